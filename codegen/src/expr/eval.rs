@@ -1,0 +1,41 @@
+//! Direct f64 evaluation of the DAG (the reference the lowered program is checked against).
+
+use super::{ExprId, ExprPool, Func, Node, Symbol};
+
+impl ExprPool {
+    /// Evaluates several roots at once; `value_of` gives every free variable (q for the atoms).
+    pub fn eval_many(&self, roots: &[ExprId], value_of: &dyn Fn(Symbol) -> f64) -> Vec<f64> {
+        let order = self.reachable(roots);
+        let mut values = vec![0.0; self.len()];
+        for id in order {
+            values[id.index()] = match self.node(id) {
+                Node::Const(v) => v.get(),
+                Node::Symbol(s) => value_of(*s),
+                Node::Sin(i) => value_of(Symbol::q(*i as usize)).sin(),
+                Node::Cos(i) => value_of(Symbol::q(*i as usize)).cos(),
+                Node::Sum { terms, constant } => terms
+                    .iter()
+                    .fold(constant.get(), |acc, &(c, t)| acc + c.get() * values[t.index()]),
+                Node::Product(factors) => factors
+                    .iter()
+                    .fold(1.0, |acc, &(b, e)| acc * values[b.index()].powi(e)),
+                Node::Call(func, args) => {
+                    let a = |k: usize| values[args[k].index()];
+                    match func {
+                        Func::Sin => a(0).sin(),
+                        Func::Cos => a(0).cos(),
+                        Func::Sqrt => a(0).sqrt(),
+                        Func::Atan2 => a(0).atan2(a(1)),
+                        Func::Acos => a(0).acos(),
+                    }
+                }
+            };
+        }
+        roots.iter().map(|r| values[r.index()]).collect()
+    }
+
+    /// Evaluates one expression.
+    pub fn eval(&self, root: ExprId, value_of: &dyn Fn(Symbol) -> f64) -> f64 {
+        self.eval_many(&[root], value_of)[0]
+    }
+}

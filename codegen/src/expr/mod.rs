@@ -1,0 +1,248 @@
+//! The symbolic core: a hash-consed expression DAG in one arena.
+//!
+//! An [`ExprPool`] owns every node; an [`ExprId`] is a 32-bit handle into it. Nodes are
+//! interned, so structurally equal expressions have equal ids, and children are always created
+//! before their parents, so the node vector is in dependency order (walking it forwards is a
+//! valid evaluation schedule). The constructors in [`build`] keep sums and products in a
+//! canonical n-ary form (flattened, sorted by id, like terms merged, constants folded).
+//!
+//! This module knows nothing about RON, mechanics or output languages.
+//!
+//! **Architecture invariant:** no hash-map iteration order is ever observed. Maps here are
+//! only used for lookups (interning and memoisation); everything that reaches an output is
+//! ordered by id, and ids are handed out in construction order, which is deterministic.
+
+mod build;
+mod diff;
+mod display;
+mod eval;
+mod simplify;
+
+use std::collections::HashMap;
+
+pub use display::Names;
+pub(crate) use display::number as number_text;
+pub use simplify::Normalizer;
+
+/// A handle to a node of an [`ExprPool`]. Only meaningful for the pool that made it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ExprId(u32);
+
+impl ExprId {
+    /// The position of the node in its pool.
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+/// Which vector of the model's signals a [`Symbol`] belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum SignalKind {
+    /// Joint position q (rad or m).
+    Q,
+    /// Joint velocity q̇.
+    Qd,
+    /// Joint acceleration q̈.
+    Qdd,
+    /// Joint effort τ (N·m or N).
+    Tau,
+    /// A Cartesian point (m), e.g. the target of inverse kinematics.
+    Point,
+}
+
+/// A free variable: element `index` of a signal vector.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Symbol {
+    /// The signal vector.
+    pub kind: SignalKind,
+    /// The element, counted from 0.
+    pub index: u16,
+}
+
+impl Symbol {
+    /// Joint position `i`.
+    pub fn q(i: usize) -> Self {
+        Self { kind: SignalKind::Q, index: i as u16 }
+    }
+    /// Joint velocity `i`.
+    pub fn qd(i: usize) -> Self {
+        Self { kind: SignalKind::Qd, index: i as u16 }
+    }
+    /// Joint acceleration `i`.
+    pub fn qdd(i: usize) -> Self {
+        Self { kind: SignalKind::Qdd, index: i as u16 }
+    }
+    /// Joint effort `i`.
+    pub fn tau(i: usize) -> Self {
+        Self { kind: SignalKind::Tau, index: i as u16 }
+    }
+}
+
+/// A finite f64 stored by its bits so that it can be hashed; −0 is stored as +0.
+///
+/// Invariant: never NaN (constructors assert it), so bit equality is value equality.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Real(u64);
+
+impl Real {
+    /// Wraps a value; panics on NaN, which would be a bug upstream (user input is validated).
+    pub fn new(value: f64) -> Self {
+        assert!(!value.is_nan(), "NaN reached the expression pool");
+        Real(if value == 0.0 { 0 } else { value.to_bits() })
+    }
+    /// The wrapped value.
+    pub fn get(self) -> f64 {
+        f64::from_bits(self.0)
+    }
+}
+
+/// A library function that is not a polynomial operation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Func {
+    /// sin of a general argument (joint angles use the [`Node::Sin`] atom instead).
+    Sin,
+    /// cos of a general argument.
+    Cos,
+    /// Square root.
+    Sqrt,
+    /// Two-argument arctangent, `atan2(y, x)`.
+    Atan2,
+    /// Arc cosine.
+    Acos,
+}
+
+impl Func {
+    /// The name used by printers.
+    pub fn name(self) -> &'static str {
+        match self {
+            Func::Sin => "sin",
+            Func::Cos => "cos",
+            Func::Sqrt => "sqrt",
+            Func::Atan2 => "atan2",
+            Func::Acos => "acos",
+        }
+    }
+}
+
+/// One node of the DAG. Children are [`ExprId`]s of nodes created earlier.
+///
+/// Canonical-form invariants, maintained by the constructors in `build`:
+/// - `Sum`: at least one term; terms sorted by id, distinct, coefficients non-zero; no term is a
+///   `Const` or a `Sum`; not a single term with coefficient 1 and constant 0.
+/// - `Product`: factors sorted by id, distinct, exponents non-zero; no factor is a `Const`,
+///   a `Product` or a single-term `Sum` without constant; not a single factor with exponent 1.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub enum Node {
+    /// A number.
+    Const(Real),
+    /// A free variable.
+    Symbol(Symbol),
+    /// sin(q_i) of joint `i`, an atom: d/dq_i sin(q_i) = cos(q_i).
+    Sin(u16),
+    /// cos(q_i) of joint `i`, an atom: d/dq_i cos(q_i) = −sin(q_i).
+    Cos(u16),
+    /// `constant + Σ coefficient · term`.
+    Sum {
+        /// (coefficient, term) pairs.
+        terms: Box<[(Real, ExprId)]>,
+        /// The constant part.
+        constant: Real,
+    },
+    /// `Π base ^ exponent`.
+    Product(Box<[(ExprId, i32)]>),
+    /// A library call.
+    Call(Func, Box<[ExprId]>),
+}
+
+/// The arena of expression nodes. See the module documentation.
+#[derive(Default)]
+pub struct ExprPool {
+    nodes: Vec<Node>,
+    interned: HashMap<Node, ExprId>,
+    derivatives: HashMap<(ExprId, Symbol), ExprId>,
+}
+
+impl ExprPool {
+    /// An empty pool.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The node behind an id.
+    pub fn node(&self, id: ExprId) -> &Node {
+        &self.nodes[id.index()]
+    }
+
+    /// The number of nodes created so far.
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// True when no node exists yet.
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    /// Interns a node that is already in canonical form.
+    fn intern(&mut self, node: Node) -> ExprId {
+        if let Some(&id) = self.interned.get(&node) {
+            return id;
+        }
+        let id = ExprId(u32::try_from(self.nodes.len()).expect("expression pool overflow"));
+        self.nodes.push(node.clone());
+        self.interned.insert(node, id);
+        id
+    }
+
+    /// The constant value of a node, if it is a constant.
+    pub fn as_const(&self, id: ExprId) -> Option<f64> {
+        match self.node(id) {
+            Node::Const(r) => Some(r.get()),
+            _ => None,
+        }
+    }
+
+    /// True when the node is the constant zero.
+    pub fn is_zero(&self, id: ExprId) -> bool {
+        self.as_const(id) == Some(0.0)
+    }
+
+    /// The nodes reachable from `roots`, in ascending id order (a valid evaluation order).
+    pub fn reachable(&self, roots: &[ExprId]) -> Vec<ExprId> {
+        let mut seen = vec![false; self.nodes.len()];
+        let mut stack: Vec<ExprId> = roots.to_vec();
+        while let Some(id) = stack.pop() {
+            if std::mem::replace(&mut seen[id.index()], true) {
+                continue;
+            }
+            self.for_each_child(id, |c| stack.push(c));
+        }
+        seen.iter()
+            .enumerate()
+            .filter(|(_, &s)| s)
+            .map(|(i, _)| ExprId(i as u32))
+            .collect()
+    }
+
+    /// Calls `f` on every child of a node, in stored order.
+    pub fn for_each_child(&self, id: ExprId, mut f: impl FnMut(ExprId)) {
+        match self.node(id) {
+            Node::Const(_) | Node::Symbol(_) | Node::Sin(_) | Node::Cos(_) => {}
+            Node::Sum { terms, .. } => terms.iter().for_each(|&(_, t)| f(t)),
+            Node::Product(factors) => factors.iter().for_each(|&(b, _)| f(b)),
+            Node::Call(_, args) => args.iter().for_each(|&a| f(a)),
+        }
+    }
+
+    /// True when the expression depends on the symbol (through the trig atoms, for q).
+    pub fn depends_on(&self, id: ExprId, symbol: Symbol) -> bool {
+        self.reachable(&[id]).into_iter().any(|n| match *self.node(n) {
+            Node::Symbol(s) => s == symbol,
+            Node::Sin(i) | Node::Cos(i) => symbol == Symbol::q(i as usize),
+            _ => false,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,53 @@
+//! arm-codegen: from a RON robot-arm model to verified dynamics code.
+//!
+//! The pipeline runs one way:
+//!
+//! 1. [`model`] parses and validates a RON file (the only stage that can fail on user input);
+//! 2. [`mechanics`] derives, in the symbolic engine [`expr`], the mass matrix M(q), the
+//!    Coriolis terms C(q,q̇)q̇, gravity G(q), the energies and the Lagrangian;
+//! 3. [`program`] lowers a set of named outputs to straight-line programs (shared
+//!    temporaries = CSE) that an interpreter runs and emitters print.
+//!
+//! ```
+//! use arm_codegen::{analyze, program::Inputs};
+//!
+//! let text = r#"(
+//!     name: "pendulum",
+//!     gravity: (0.0, -9.81, 0.0),
+//!     links: [(name: "base"), (name: "bob", mass: 2.0, com: (0.5, 0.0, 0.0))],
+//!     joints: [(name: "pivot", parent: "base", child: "bob", axis: (0.0, 0.0, 1.0))],
+//!     end_effector: (link: "bob", point: (0.5, 0.0, 0.0)),
+//! )"#;
+//! let analysis = analyze(arm_codegen::model::Model::parse(text, "pendulum.ron").unwrap());
+//! let m = analysis.functions.get("mass_matrix").run(&Inputs { q: &[0.3], ..Default::default() }).unwrap();
+//! assert!((m[0][0] - 2.0 * 0.5 * 0.5).abs() < 1e-15); // m l²
+//! ```
+#![warn(missing_docs)]
+
+pub mod expr;
+pub mod mechanics;
+pub mod model;
+pub mod program;
+pub mod report;
+
+use mechanics::Derivation;
+use model::Model;
+use program::FunctionSet;
+
+/// A model with its derivation and lowered functions.
+pub struct Analysis {
+    /// The validated model.
+    pub model: Model,
+    /// The symbolic derivation (owns the expression pool).
+    pub derivation: Derivation,
+    /// The lowered functions.
+    pub functions: FunctionSet,
+}
+
+/// Derives and lowers a validated model. Infallible: every input problem was caught by
+/// validation.
+pub fn analyze(model: Model) -> Analysis {
+    let mut derivation = mechanics::derive(&model);
+    let functions = program::build_functions(&model, &mut derivation);
+    Analysis { model, derivation, functions }
+}

@@ -1,0 +1,236 @@
+//! Symbolic rigid-body mechanics: kinematics, energies, the equations of motion.
+//!
+//! From a validated [`Model`] this builds, in one [`ExprPool`]: the world pose of every link,
+//! the centre-of-mass Jacobians, the mass matrix M(q) = Σ mᵢJvᵢᵀJvᵢ + JωᵢᵀRᵢIᵢRᵢᵀJωᵢ (+
+//! armature), the potential V(q) and gravity G = ∂V/∂q, the Coriolis matrix from the
+//! Christoffel symbols of M (so that Ṁ − 2C is skew-symmetric by construction), C(q,q̇)q̇, the
+//! kinetic energy T = ½q̇ᵀMq̇, the Lagrangian, viscous friction and the inverse dynamics.
+//!
+//! Mechanics knows nothing about output languages; it only builds expressions.
+
+mod kinematics;
+
+use crate::expr::{ExprId, ExprPool, Normalizer, Symbol};
+use crate::model::Model;
+
+pub use kinematics::{Frame, Kinematics};
+
+/// The equations of motion of a model, as expressions in a pool.
+///
+/// Layouts: matrices are `Vec` of rows, indexed `[row][column]` by joint; vectors are indexed
+/// by joint. All polynomial quantities (M, C, G, T, V) are in the pool's normal form.
+#[derive(Clone, Debug)]
+pub struct Dynamics {
+    /// Degrees of freedom N.
+    pub dof: usize,
+    /// M(q), N × N, symmetric (kg·m², kg).
+    pub mass_matrix: Vec<Vec<ExprId>>,
+    /// C(q, q̇) with C_ij = Σ_k Γ_ijk q̇_k, Γ the Christoffel symbols of the first kind.
+    pub coriolis_matrix: Vec<Vec<ExprId>>,
+    /// C(q, q̇)q̇, the Coriolis and centrifugal generalised forces.
+    pub coriolis: Vec<ExprId>,
+    /// G(q) = ∂V/∂q.
+    pub gravity: Vec<ExprId>,
+    /// Viscous friction forces b_i q̇_i.
+    pub friction: Vec<ExprId>,
+    /// T = ½ q̇ᵀ M q̇ (J).
+    pub kinetic_energy: ExprId,
+    /// V(q) = −Σ mᵢ g·p_com,i (J); zero at the base's origin.
+    pub potential_energy: ExprId,
+    /// L = T − V (J).
+    pub lagrangian: ExprId,
+    /// τ = M q̈ + C q̇ + G + friction.
+    pub inverse_dynamics: Vec<ExprId>,
+    /// End-effector position in the base frame (m).
+    pub end_effector: [ExprId; 3],
+    /// The position Jacobian ∂p_ee/∂q, 3 × N.
+    pub end_effector_jacobian: Vec<Vec<ExprId>>,
+}
+
+/// A model's derivation: the pool that owns every expression and the results.
+pub struct Derivation {
+    /// The expression arena.
+    pub pool: ExprPool,
+    /// The normaliser whose memo belongs to `pool`.
+    pub normalizer: Normalizer,
+    /// The kinematics the dynamics were built from.
+    pub kinematics: Kinematics,
+    /// The equations of motion.
+    pub dynamics: Dynamics,
+}
+
+/// Derives the equations of motion of a model.
+pub fn derive(model: &Model) -> Derivation {
+    let mut pool = ExprPool::new();
+    let mut norm = Normalizer::new();
+    let n = model.dof();
+    let kin = Kinematics::build(&mut pool, model);
+
+    // Mass matrix.
+    let mut m = vec![vec![pool.zero(); n]; n];
+    for (l, link) in model.links.iter().enumerate() {
+        let has_rotational = link.inertia.iter().flatten().any(|&v| v != 0.0);
+        if link.mass == 0.0 && !has_rotational {
+            continue;
+        }
+        let chain = model.chain_to(l);
+        let com = kin.com_position(&mut pool, model, l);
+        let jv: Vec<[ExprId; 3]> =
+            (0..n).map(|k| com.map(|p| pool.diff(p, Symbol::q(k)))).collect();
+        let jw: Vec<[ExprId; 3]> = (0..n)
+            .map(|k| {
+                if chain.contains(&k) && model.joints[k].kind == crate::model::JointKind::Revolute {
+                    kin.joint_axes[k]
+                } else {
+                    [pool.zero(); 3]
+                }
+            })
+            .collect();
+        // World inertia R I Rᵀ.
+        let r = kin.link_frames[l].rotation;
+        let inertia_world = has_rotational.then(|| {
+            let i_local = link.inertia.map(|row| row.map(|v| pool.constant(v)));
+            let ri = kinematics::mat_mul(&mut pool, &r, &i_local);
+            let rt = kinematics::transpose(&r);
+            kinematics::mat_mul(&mut pool, &ri, &rt)
+        });
+        for i in 0..n {
+            for j in i..n {
+                let vv = pool.dot(&jv[i], &jv[j]);
+                let mut entry = pool.scale(link.mass, vv);
+                if let Some(iw) = &inertia_world {
+                    let iwj = kinematics::mat_vec(&mut pool, iw, &jw[j]);
+                    let ww = pool.dot(&jw[i], &iwj);
+                    entry = pool.add(entry, ww);
+                }
+                m[i][j] = pool.add(m[i][j], entry);
+            }
+        }
+    }
+    for i in 0..n {
+        let arm = pool.constant(model.joints[i].armature);
+        m[i][i] = pool.add(m[i][i], arm);
+        for j in i..n {
+            m[i][j] = norm.normalize(&mut pool, m[i][j]);
+            m[j][i] = m[i][j];
+        }
+    }
+
+    // Potential energy and gravity.
+    let mut v_terms = Vec::new();
+    for (l, link) in model.links.iter().enumerate() {
+        if link.mass == 0.0 {
+            continue;
+        }
+        let com = kin.com_position(&mut pool, model, l);
+        for (axis, &g) in model.gravity.iter().enumerate() {
+            v_terms.push((-link.mass * g, com[axis]));
+        }
+    }
+    let v = pool.linear_combination(v_terms, 0.0);
+    let v = norm.normalize(&mut pool, v);
+    let gravity: Vec<ExprId> = (0..n)
+        .map(|k| {
+            let d = pool.diff(v, Symbol::q(k));
+            norm.normalize(&mut pool, d)
+        })
+        .collect();
+
+    // Christoffel symbols: Γ_ijk = ½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i).
+    let qd: Vec<ExprId> = (0..n).map(|k| pool.symbol(Symbol::qd(k))).collect();
+    let dm: Vec<Vec<Vec<ExprId>>> = (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|j| {
+                    (0..n)
+                        .map(|k| {
+                            let d = pool.diff(m[i][j], Symbol::q(k));
+                            norm.normalize(&mut pool, d)
+                        })
+                        .collect()
+                })
+                .collect()
+        })
+        .collect();
+    let mut coriolis_matrix = vec![vec![pool.zero(); n]; n];
+    for i in 0..n {
+        for j in 0..n {
+            let mut terms = Vec::new();
+            for k in 0..n {
+                let a = pool.add(dm[i][j][k], dm[i][k][j]);
+                let gamma = pool.sub(a, dm[j][k][i]);
+                let t = pool.mul(gamma, qd[k]);
+                terms.push((0.5, t));
+            }
+            let cij = pool.linear_combination(terms, 0.0);
+            coriolis_matrix[i][j] = norm.normalize(&mut pool, cij);
+        }
+    }
+    let coriolis: Vec<ExprId> = (0..n)
+        .map(|i| {
+            let row = coriolis_matrix[i].clone();
+            let d = pool.dot(&row, &qd);
+            norm.normalize(&mut pool, d)
+        })
+        .collect();
+
+    // Energies.
+    let mut t_terms = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            let qq = pool.mul(qd[i], qd[j]);
+            let t = pool.mul(m[i][j], qq);
+            t_terms.push((0.5, t));
+        }
+    }
+    let t = pool.linear_combination(t_terms, 0.0);
+    let kinetic_energy = norm.normalize(&mut pool, t);
+    let lagrangian = pool.sub(kinetic_energy, v);
+
+    // Friction and inverse dynamics.
+    let friction: Vec<ExprId> =
+        (0..n).map(|i| pool.scale(model.joints[i].friction, qd[i])).collect();
+    let qdd: Vec<ExprId> = (0..n).map(|k| pool.symbol(Symbol::qdd(k))).collect();
+    let inverse_dynamics: Vec<ExprId> = (0..n)
+        .map(|i| {
+            let mq = pool.dot(&m[i], &qdd);
+            pool.sum([mq, coriolis[i], gravity[i], friction[i]])
+        })
+        .collect();
+
+    // End effector.
+    let (ee_link, point) = model.end_effector;
+    let frame = kin.link_frames[ee_link].clone();
+    let ee = frame.transform_point(&mut pool, point);
+    let end_effector = ee.map(|e| norm.normalize(&mut pool, e));
+    let end_effector_jacobian: Vec<Vec<ExprId>> = (0..3)
+        .map(|a| {
+            (0..n)
+                .map(|k| {
+                    let d = pool.diff(end_effector[a], Symbol::q(k));
+                    norm.normalize(&mut pool, d)
+                })
+                .collect()
+        })
+        .collect();
+
+    Derivation {
+        pool,
+        normalizer: norm,
+        kinematics: kin,
+        dynamics: Dynamics {
+            dof: n,
+            mass_matrix: m,
+            coriolis_matrix,
+            coriolis,
+            gravity,
+            friction,
+            kinetic_energy,
+            potential_energy: v,
+            lagrangian,
+            inverse_dynamics,
+            end_effector,
+            end_effector_jacobian,
+        },
+    }
+}

@@ -1,0 +1,181 @@
+//! The standard function set of a model, lowered: what every emitter prints.
+
+use super::lower::{lower, FunctionSpec};
+use super::Program;
+use crate::expr::{ExprId, ExprPool, SignalKind, Symbol};
+use crate::mechanics::Derivation;
+use crate::model::Model;
+
+/// A pivot of the LDLᵀ factorisation of M below this fraction of the joint's inertia at the
+/// zero configuration means M is singular there (for the paper's point-mass arm pointing
+/// straight up, M11 is 1e-35 against 1e-2 at q = 0).
+pub const SINGULAR_PIVOT_RATIO: f64 = 1e-10;
+
+/// Every lowered function of a model, in a fixed order.
+#[derive(Clone, Debug)]
+pub struct FunctionSet {
+    /// Degrees of freedom.
+    pub dof: usize,
+    /// The functions, in emission order.
+    pub programs: Vec<Program>,
+}
+
+impl FunctionSet {
+    /// The function with a name.
+    pub fn get(&self, name: &str) -> &Program {
+        self.programs
+            .iter()
+            .find(|p| p.name == name)
+            .unwrap_or_else(|| panic!("no function `{name}`"))
+    }
+
+    /// A listing of every program (deterministic).
+    pub fn to_text(&self) -> String {
+        self.programs.iter().map(Program::to_text).collect::<Vec<_>>().join("\n")
+    }
+}
+
+fn flat(m: &[Vec<ExprId>]) -> Vec<ExprId> {
+    m.iter().flatten().copied().collect()
+}
+
+/// `M x = b` by an unrolled LDLᵀ factorisation; returns x and the pivots D.
+fn ldlt_solve(pool: &mut ExprPool, m: &[Vec<ExprId>], b: &[ExprId]) -> (Vec<ExprId>, Vec<ExprId>) {
+    let n = b.len();
+    let mut l = vec![vec![pool.zero(); n]; n];
+    let mut d = vec![pool.zero(); n];
+    for j in 0..n {
+        let mut terms = vec![(1.0, m[j][j])];
+        for k in 0..j {
+            let t = pool.product([(l[j][k], 2), (d[k], 1)]);
+            terms.push((-1.0, t));
+        }
+        d[j] = pool.linear_combination(terms, 0.0);
+        for i in j + 1..n {
+            let mut terms = vec![(1.0, m[i][j])];
+            for k in 0..j {
+                let t = pool.product([(l[i][k], 1), (l[j][k], 1), (d[k], 1)]);
+                terms.push((-1.0, t));
+            }
+            let num = pool.linear_combination(terms, 0.0);
+            l[i][j] = pool.div(num, d[j]);
+        }
+    }
+    let mut y = vec![pool.zero(); n];
+    for i in 0..n {
+        let mut terms = vec![(1.0, b[i])];
+        for k in 0..i {
+            let t = pool.mul(l[i][k], y[k]);
+            terms.push((-1.0, t));
+        }
+        y[i] = pool.linear_combination(terms, 0.0);
+    }
+    let mut x = vec![pool.zero(); n];
+    for i in (0..n).rev() {
+        let z = pool.div(y[i], d[i]);
+        let mut terms = vec![(1.0, z)];
+        for k in i + 1..n {
+            let t = pool.mul(l[k][i], x[k]);
+            terms.push((-1.0, t));
+        }
+        x[i] = pool.linear_combination(terms, 0.0);
+    }
+    (x, d)
+}
+
+/// Lowers the standard functions of a derived model.
+pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSet {
+    use SignalKind::{Q, Qd, Qdd, Tau};
+    let n = model.dof();
+    let dy = derivation.dynamics.clone();
+    let pool = &mut derivation.pool;
+    let mut specs = Vec::new();
+    let spec = |name: &str, doc: &str, inputs: Vec<SignalKind>, outputs: Vec<(&str, usize, usize, Vec<ExprId>)>| FunctionSpec {
+        name: name.into(),
+        doc: doc.into(),
+        inputs,
+        outputs: outputs.into_iter().map(|(a, r, c, v)| (a.to_string(), r, c, v)).collect(),
+        guards: Vec::new(),
+    };
+    specs.push(spec(
+        "mass_matrix",
+        "Joint-space mass matrix M(q) (kg·m² for revolute rows/columns, kg for prismatic), N×N row-major, symmetric.",
+        vec![Q],
+        vec![("mass_matrix", n, n, flat(&dy.mass_matrix))],
+    ));
+    specs.push(spec(
+        "coriolis",
+        "Coriolis and centrifugal forces C(q, q̇)·q̇ (N·m or N), length N.",
+        vec![Q, Qd],
+        vec![("coriolis", n, 1, dy.coriolis.clone())],
+    ));
+    specs.push(spec(
+        "coriolis_matrix",
+        "Coriolis matrix C(q, q̇) from the Christoffel symbols of M (so Ṁ − 2C is skew-symmetric), N×N row-major.",
+        vec![Q, Qd],
+        vec![("coriolis_matrix", n, n, flat(&dy.coriolis_matrix))],
+    ));
+    specs.push(spec(
+        "gravity",
+        "Gravity forces G(q) = ∂V/∂q (N·m or N), length N.",
+        vec![Q],
+        vec![("gravity", n, 1, dy.gravity.clone())],
+    ));
+    specs.push(spec("kinetic_energy", "Kinetic energy T = ½ q̇ᵀ M(q) q̇ (J).", vec![Q, Qd], vec![("kinetic_energy", 1, 1, vec![dy.kinetic_energy])]));
+    specs.push(spec(
+        "potential_energy",
+        "Gravitational potential energy V(q) (J), zero with every centre of mass at the base origin's height.",
+        vec![Q],
+        vec![("potential_energy", 1, 1, vec![dy.potential_energy])],
+    ));
+    specs.push(spec("lagrangian", "Lagrangian L = T − V (J).", vec![Q, Qd], vec![("lagrangian", 1, 1, vec![dy.lagrangian])]));
+    specs.push(spec(
+        "inverse_dynamics",
+        "Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + friction (N·m or N), length N.",
+        vec![Q, Qd, Qdd],
+        vec![("inverse_dynamics", n, 1, dy.inverse_dynamics.clone())],
+    ));
+
+    // Forward dynamics q̈ = M⁻¹ (τ − C q̇ − G − friction), guarded by the LDLᵀ pivots.
+    let tau: Vec<ExprId> = (0..n).map(|i| pool.symbol(Symbol::tau(i))).collect();
+    let rhs: Vec<ExprId> = (0..n)
+        .map(|i| pool.linear_combination([(1.0, tau[i]), (-1.0, dy.coriolis[i]), (-1.0, dy.gravity[i]), (-1.0, dy.friction[i])], 0.0))
+        .collect();
+    let (qdd, pivots) = ldlt_solve(pool, &dy.mass_matrix, &rhs);
+    let zero_q = vec![0.0; n];
+    let diag: Vec<f64> = (0..n)
+        .map(|i| pool.eval(dy.mass_matrix[i][i], &|s: Symbol| if s.kind == Q { zero_q[s.index as usize] } else { 0.0 }))
+        .collect();
+    let fallback = diag.iter().copied().fold(0.0_f64, f64::max).max(f64::MIN_POSITIVE);
+    let mut fd = spec(
+        "forward_dynamics",
+        "Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − friction) by an unrolled LDLᵀ solve, length N. Fails (status 1) when a pivot of M is not positive: M is singular there (e.g. a point-mass arm pointing straight up without armature).",
+        vec![Q, Qd, Tau],
+        vec![("forward_dynamics", n, 1, qdd)],
+    );
+    fd.guards = pivots
+        .iter()
+        .enumerate()
+        .map(|(j, &p)| {
+            let scale = if diag[j] > 0.0 { diag[j] } else { fallback };
+            (p, SINGULAR_PIVOT_RATIO * scale, format!("pivot {} of M(q) (joint `{}`) is not positive: the mass matrix is singular here; add armature to the joint or avoid this configuration", j + 1, model.joints[j].name))
+        })
+        .collect();
+    specs.push(fd);
+
+    specs.push(spec(
+        "forward_kinematics",
+        "End-effector position in the base frame (m), [x, y, z].",
+        vec![Q],
+        vec![("forward_kinematics", 3, 1, dy.end_effector.to_vec())],
+    ));
+    specs.push(spec(
+        "end_effector_jacobian",
+        "Position Jacobian ∂p/∂q of the end effector (m/rad or m/m), 3×N row-major.",
+        vec![Q],
+        vec![("end_effector_jacobian", 3, n, flat(&dy.end_effector_jacobian))],
+    ));
+    let _ = Qdd;
+    let programs = specs.into_iter().map(|s| lower(pool, s)).collect();
+    FunctionSet { dof: n, programs }
+}

@@ -1,0 +1,188 @@
+//! Lowering expression DAGs to a straight-line [`Program`], with value numbering.
+
+use std::collections::HashMap;
+
+use super::{Guard, Op, Output, Program, Temp};
+use crate::expr::{ExprId, ExprPool, Func, Node, Real, SignalKind, Symbol};
+
+/// The outputs of one function before lowering.
+pub struct FunctionSpec {
+    /// Function name.
+    pub name: String,
+    /// Doc text.
+    pub doc: String,
+    /// Input vectors, in signature order.
+    pub inputs: Vec<SignalKind>,
+    /// (name, rows, cols, row-major expressions).
+    pub outputs: Vec<(String, usize, usize, Vec<ExprId>)>,
+    /// (expression, threshold, meaning): the program fails unless expression > threshold.
+    pub guards: Vec<(ExprId, f64, String)>,
+}
+
+struct Lowering<'p> {
+    pool: &'p ExprPool,
+    ops: Vec<Op>,
+    numbering: HashMap<Op, Temp>,
+    temps: Vec<Option<Temp>>,
+}
+
+impl Lowering<'_> {
+    fn emit(&mut self, op: Op) -> Temp {
+        let op = match op {
+            // Commutative ops in a canonical operand order, so a·b and b·a number alike.
+            Op::Add(a, b) if b < a => Op::Add(b, a),
+            Op::Mul(a, b) if b < a => Op::Mul(b, a),
+            other => other,
+        };
+        if let Some(&t) = self.numbering.get(&op) {
+            return t;
+        }
+        let t = Temp(self.ops.len() as u32);
+        self.ops.push(op.clone());
+        self.numbering.insert(op, t);
+        t
+    }
+
+    fn constant(&mut self, v: f64) -> Temp {
+        self.emit(Op::Const(Real::new(v)))
+    }
+
+    fn temp(&self, id: ExprId) -> Temp {
+        self.temps[id.index()].expect("children are lowered before parents")
+    }
+
+    /// `acc + c · t` (acc = None means "nothing yet").
+    fn accumulate(&mut self, acc: Option<Temp>, c: f64, t: Temp) -> Temp {
+        match acc {
+            None => {
+                if c == 1.0 {
+                    t
+                } else if c == -1.0 {
+                    self.emit(Op::Neg(t))
+                } else {
+                    let k = self.constant(c);
+                    self.emit(Op::Mul(k, t))
+                }
+            }
+            Some(a) => {
+                if c == 1.0 {
+                    self.emit(Op::Add(a, t))
+                } else if c == -1.0 {
+                    self.emit(Op::Sub(a, t))
+                } else if c < 0.0 {
+                    let k = self.constant(-c);
+                    let m = self.emit(Op::Mul(k, t));
+                    self.emit(Op::Sub(a, m))
+                } else {
+                    let k = self.constant(c);
+                    let m = self.emit(Op::Mul(k, t));
+                    self.emit(Op::Add(a, m))
+                }
+            }
+        }
+    }
+
+    /// `base ^ n` for n ≥ 1 by repeated squaring.
+    fn power(&mut self, base: Temp, n: u32) -> Temp {
+        match n {
+            1 => base,
+            _ if n % 2 == 0 => {
+                let h = self.power(base, n / 2);
+                self.emit(Op::Mul(h, h))
+            }
+            _ => {
+                let h = self.power(base, n - 1);
+                self.emit(Op::Mul(h, base))
+            }
+        }
+    }
+
+    fn lower_node(&mut self, id: ExprId) -> Temp {
+        match self.pool.node(id) {
+            Node::Const(v) => self.emit(Op::Const(*v)),
+            Node::Symbol(s) => self.emit(Op::Input(*s)),
+            Node::Sin(i) | Node::Cos(i) => {
+                let func = if matches!(self.pool.node(id), Node::Sin(_)) { Func::Sin } else { Func::Cos };
+                let q = self.emit(Op::Input(Symbol::q(*i as usize)));
+                self.emit(Op::Call(func, vec![q]))
+            }
+            Node::Sum { terms, constant } => {
+                // Start from a positive term when there is one: saves a negation.
+                let mut order: Vec<(f64, ExprId)> = terms.iter().map(|&(c, t)| (c.get(), t)).collect();
+                if let Some(k) = order.iter().position(|&(c, _)| c > 0.0) {
+                    let first = order.remove(k);
+                    order.insert(0, first);
+                }
+                let mut acc = None;
+                for (c, t) in order {
+                    let tt = self.temp(t);
+                    acc = Some(self.accumulate(acc, c, tt));
+                }
+                let k = constant.get();
+                let acc = acc.expect("a sum has terms");
+                if k > 0.0 {
+                    let kt = self.constant(k);
+                    self.emit(Op::Add(acc, kt))
+                } else if k < 0.0 {
+                    let kt = self.constant(-k);
+                    self.emit(Op::Sub(acc, kt))
+                } else {
+                    acc
+                }
+            }
+            Node::Product(factors) => {
+                let mut numerator = None;
+                let mut denominator = None;
+                for &(b, e) in factors.iter() {
+                    let p = self.power(self.temp(b), e.unsigned_abs());
+                    let slot = if e > 0 { &mut numerator } else { &mut denominator };
+                    *slot = Some(match *slot {
+                        None => p,
+                        Some(acc) => self.emit(Op::Mul(acc, p)),
+                    });
+                }
+                match (numerator, denominator) {
+                    (Some(n), None) => n,
+                    (Some(n), Some(d)) => self.emit(Op::Div(n, d)),
+                    (None, Some(d)) => {
+                        let one = self.constant(1.0);
+                        self.emit(Op::Div(one, d))
+                    }
+                    (None, None) => unreachable!("a product has factors"),
+                }
+            }
+            Node::Call(f, args) => {
+                let a: Vec<Temp> = args.iter().map(|&x| self.temp(x)).collect();
+                self.emit(Op::Call(*f, a))
+            }
+        }
+    }
+}
+
+/// Lowers a function's outputs and guards to one program.
+pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
+    let mut roots: Vec<ExprId> = spec.outputs.iter().flat_map(|o| o.3.iter().copied()).collect();
+    roots.extend(spec.guards.iter().map(|g| g.0));
+    let mut l = Lowering { pool, ops: Vec::new(), numbering: HashMap::new(), temps: vec![None; pool.len()] };
+    // Inputs first, in signature order, so listings read naturally.
+    for id in pool.reachable(&roots) {
+        let t = l.lower_node(id);
+        l.temps[id.index()] = Some(t);
+    }
+    let outputs = spec
+        .outputs
+        .iter()
+        .map(|(name, rows, cols, values)| Output {
+            name: name.clone(),
+            rows: *rows,
+            cols: *cols,
+            values: values.iter().map(|&v| l.temp(v)).collect(),
+        })
+        .collect();
+    let guards = spec
+        .guards
+        .iter()
+        .map(|(e, threshold, meaning)| Guard { value: l.temp(*e), threshold: *threshold, meaning: meaning.clone() })
+        .collect();
+    Program { name: spec.name, doc: spec.doc, inputs: spec.inputs, ops: l.ops, outputs, guards }
+}

@@ -1,0 +1,256 @@
+//! Straight-line programs: the lowered form every emitter prints and the interpreter runs.
+//!
+//! A [`Program`] is one function: inputs (signal vectors such as q and q̇), a list of
+//! single-assignment [`Op`]s over numbered temporaries, named outputs (row-major arrays of
+//! temporaries) and guards (temporaries that must exceed a threshold, such as the pivots of
+//! the mass-matrix factorisation). Lowering ([`lower`]) walks the expression DAG in id order
+//! and value-numbers the ops, so every shared subexpression is computed once (CSE across all
+//! outputs of the function). Emitters never simplify: they print the program they are given,
+//! so the numbers the interpreter ([`Program::run`]) gives are the numbers emitted code gives.
+
+mod functions;
+mod lower;
+
+use std::fmt::Write as _;
+
+use crate::expr::{Func, Real, SignalKind, Symbol};
+
+pub use functions::{build_functions, FunctionSet};
+pub use lower::lower;
+
+/// A temporary of a program, numbered in schedule order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Temp(pub u32);
+
+/// One operation; operands are earlier temporaries.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub enum Op {
+    /// Read an input element.
+    Input(Symbol),
+    /// A number.
+    Const(Real),
+    /// `a + b`.
+    Add(Temp, Temp),
+    /// `a − b`.
+    Sub(Temp, Temp),
+    /// `a · b`.
+    Mul(Temp, Temp),
+    /// `a / b`.
+    Div(Temp, Temp),
+    /// `−a`.
+    Neg(Temp),
+    /// A library call.
+    Call(Func, Vec<Temp>),
+}
+
+/// A named output: `rows × cols` temporaries, row-major (a vector has `cols == 1`).
+#[derive(Clone, Debug)]
+pub struct Output {
+    /// Name, e.g. `mass_matrix`.
+    pub name: String,
+    /// Rows.
+    pub rows: usize,
+    /// Columns.
+    pub cols: usize,
+    /// The temporaries, row-major.
+    pub values: Vec<Temp>,
+}
+
+/// A condition for the result to be meaningful: `value > threshold`.
+#[derive(Clone, Debug)]
+pub struct Guard {
+    /// The guarded temporary.
+    pub value: Temp,
+    /// The smallest admissible value (exclusive).
+    pub threshold: f64,
+    /// What failing means, for messages.
+    pub meaning: String,
+}
+
+/// A straight-line function. See the module documentation.
+#[derive(Clone, Debug)]
+pub struct Program {
+    /// Function name (without model prefix), e.g. `mass_matrix`.
+    pub name: String,
+    /// What it computes, its units and layout (becomes the doc comment).
+    pub doc: String,
+    /// The input vectors it reads, in signature order.
+    pub inputs: Vec<SignalKind>,
+    /// The schedule.
+    pub ops: Vec<Op>,
+    /// Named outputs.
+    pub outputs: Vec<Output>,
+    /// Guards, checked before the outputs are used.
+    pub guards: Vec<Guard>,
+}
+
+/// Operation counts of a program (constants and input reads are free).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct OpCounts {
+    /// Additions and subtractions.
+    pub adds: usize,
+    /// Multiplications.
+    pub muls: usize,
+    /// Divisions.
+    pub divs: usize,
+    /// Negations.
+    pub negs: usize,
+    /// sin and cos calls.
+    pub trig: usize,
+    /// Square roots.
+    pub sqrts: usize,
+    /// Other library calls (atan2, acos).
+    pub other_calls: usize,
+}
+
+impl OpCounts {
+    /// Every counted operation.
+    pub fn total(&self) -> usize {
+        self.adds + self.muls + self.divs + self.negs + self.trig + self.sqrts + self.other_calls
+    }
+}
+
+/// A guard failed: the inputs are outside the function's domain.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GuardFailure {
+    /// The guard's meaning.
+    pub meaning: String,
+    /// The value found.
+    pub value: f64,
+    /// The threshold it had to exceed.
+    pub threshold: f64,
+}
+
+/// Values for a program's inputs. Missing vectors read as zeros.
+#[derive(Clone, Debug, Default)]
+pub struct Inputs<'a> {
+    /// Joint positions.
+    pub q: &'a [f64],
+    /// Joint velocities.
+    pub qd: &'a [f64],
+    /// Joint accelerations.
+    pub qdd: &'a [f64],
+    /// Joint efforts.
+    pub tau: &'a [f64],
+    /// A Cartesian point.
+    pub point: &'a [f64],
+}
+
+impl Inputs<'_> {
+    fn get(&self, s: Symbol) -> f64 {
+        let v = match s.kind {
+            SignalKind::Q => self.q,
+            SignalKind::Qd => self.qd,
+            SignalKind::Qdd => self.qdd,
+            SignalKind::Tau => self.tau,
+            SignalKind::Point => self.point,
+        };
+        v.get(s.index as usize).copied().unwrap_or(0.0)
+    }
+}
+
+impl Program {
+    /// Runs the program: every output, in order, or the first failed guard.
+    pub fn run(&self, inputs: &Inputs<'_>) -> Result<Vec<Vec<f64>>, GuardFailure> {
+        let mut t: Vec<f64> = Vec::with_capacity(self.ops.len());
+        for op in &self.ops {
+            let v = match op {
+                Op::Input(s) => inputs.get(*s),
+                Op::Const(c) => c.get(),
+                Op::Add(a, b) => t[a.0 as usize] + t[b.0 as usize],
+                Op::Sub(a, b) => t[a.0 as usize] - t[b.0 as usize],
+                Op::Mul(a, b) => t[a.0 as usize] * t[b.0 as usize],
+                Op::Div(a, b) => t[a.0 as usize] / t[b.0 as usize],
+                Op::Neg(a) => -t[a.0 as usize],
+                Op::Call(f, args) => {
+                    let a = |k: usize| -> f64 { t[args[k].0 as usize] };
+                    match f {
+                        Func::Sin => a(0).sin(),
+                        Func::Cos => a(0).cos(),
+                        Func::Sqrt => a(0).sqrt(),
+                        Func::Atan2 => a(0).atan2(a(1)),
+                        Func::Acos => a(0).acos(),
+                    }
+                }
+            };
+            t.push(v);
+        }
+        for g in &self.guards {
+            let v = t[g.value.0 as usize];
+            // Written so that NaN fails too.
+            if !(v > g.threshold) {
+                return Err(GuardFailure { meaning: g.meaning.clone(), value: v, threshold: g.threshold });
+            }
+        }
+        Ok(self
+            .outputs
+            .iter()
+            .map(|o| o.values.iter().map(|x| t[x.0 as usize]).collect())
+            .collect())
+    }
+
+    /// Counts the operations of the schedule.
+    pub fn op_counts(&self) -> OpCounts {
+        let mut c = OpCounts::default();
+        for op in &self.ops {
+            match op {
+                Op::Input(_) | Op::Const(_) => {}
+                Op::Add(..) | Op::Sub(..) => c.adds += 1,
+                Op::Mul(..) => c.muls += 1,
+                Op::Div(..) => c.divs += 1,
+                Op::Neg(_) => c.negs += 1,
+                Op::Call(Func::Sin | Func::Cos, _) => c.trig += 1,
+                Op::Call(Func::Sqrt, _) => c.sqrts += 1,
+                Op::Call(..) => c.other_calls += 1,
+            }
+        }
+        c
+    }
+
+    /// The output with a name.
+    pub fn output(&self, name: &str) -> Option<&Output> {
+        self.outputs.iter().find(|o| o.name == name)
+    }
+
+    /// A plain-text listing, one op per line (stable: used by determinism checks).
+    pub fn to_text(&self) -> String {
+        let mut out = String::new();
+        let inputs: Vec<&str> = self.inputs.iter().map(|k| signal_name(*k)).collect();
+        let _ = writeln!(out, "fn {}({})", self.name, inputs.join(", "));
+        for (i, op) in self.ops.iter().enumerate() {
+            let _ = write!(out, "  t{i} = ");
+            let _ = match op {
+                Op::Input(s) => writeln!(out, "{}[{}]", signal_name(s.kind), s.index),
+                Op::Const(c) => writeln!(out, "{}", crate::expr::number_text(c.get())),
+                Op::Add(a, b) => writeln!(out, "t{} + t{}", a.0, b.0),
+                Op::Sub(a, b) => writeln!(out, "t{} - t{}", a.0, b.0),
+                Op::Mul(a, b) => writeln!(out, "t{} * t{}", a.0, b.0),
+                Op::Div(a, b) => writeln!(out, "t{} / t{}", a.0, b.0),
+                Op::Neg(a) => writeln!(out, "-t{}", a.0),
+                Op::Call(f, args) => {
+                    let a: Vec<String> = args.iter().map(|t| format!("t{}", t.0)).collect();
+                    writeln!(out, "{}({})", f.name(), a.join(", "))
+                }
+            };
+        }
+        for g in &self.guards {
+            let _ = writeln!(out, "  require t{} > {:e}  // {}", g.value.0, g.threshold, g.meaning);
+        }
+        for o in &self.outputs {
+            let v: Vec<String> = o.values.iter().map(|t| format!("t{}", t.0)).collect();
+            let _ = writeln!(out, "  {}[{}x{}] = [{}]", o.name, o.rows, o.cols, v.join(", "));
+        }
+        out
+    }
+}
+
+/// The conventional name of a signal vector in signatures.
+pub fn signal_name(kind: SignalKind) -> &'static str {
+    match kind {
+        SignalKind::Q => "q",
+        SignalKind::Qd => "qd",
+        SignalKind::Qdd => "qdd",
+        SignalKind::Tau => "tau",
+        SignalKind::Point => "p",
+    }
+}
