@@ -1,1 +1,156 @@
-//! Shared test helpers.
+//! Shared helpers for armgen's cross-crate tests: loading models, calling the interpreted
+//! functions with plain vectors, seeded random states and central finite differences.
+
+use std::path::PathBuf;
+
+use arm_codegen::model::Model;
+use arm_codegen::program::Inputs;
+use arm_codegen::{analyze, Analysis};
+use nalgebra::{DMatrix, DVector};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+/// The workspace root (where `models/` lives).
+pub fn workspace_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// Loads `models/<name>.ron`; panics with the rendered diagnostic if it is invalid.
+pub fn load_model(name: &str) -> Model {
+    let path = workspace_root().join("models").join(format!("{name}.ron"));
+    Model::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A derived model with convenience calls returning nalgebra values.
+pub struct Arm {
+    /// The analysis (derivation + lowered functions).
+    pub analysis: Analysis,
+}
+
+impl Arm {
+    /// Derives `models/<name>.ron`.
+    pub fn new(name: &str) -> Self {
+        Self::from_model(load_model(name))
+    }
+
+    /// Derives an in-memory (possibly modified) model.
+    pub fn from_model(model: Model) -> Self {
+        Arm { analysis: analyze(model) }
+    }
+
+    /// Degrees of freedom.
+    pub fn dof(&self) -> usize {
+        self.analysis.model.dof()
+    }
+
+    fn call(&self, name: &str, inputs: &Inputs<'_>) -> Vec<f64> {
+        self.analysis.functions.get(name).run(inputs).unwrap_or_else(|g| panic!("{name}: {g:?}"))[0].clone()
+    }
+
+    /// M(q).
+    pub fn mass_matrix(&self, q: &[f64]) -> DMatrix<f64> {
+        let n = self.dof();
+        DMatrix::from_row_slice(n, n, &self.call("mass_matrix", &Inputs { q, ..Default::default() }))
+    }
+
+    /// C(q, q̇) (the matrix).
+    pub fn coriolis_matrix(&self, q: &[f64], qd: &[f64]) -> DMatrix<f64> {
+        let n = self.dof();
+        DMatrix::from_row_slice(n, n, &self.call("coriolis_matrix", &Inputs { q, qd, ..Default::default() }))
+    }
+
+    /// C(q, q̇) q̇.
+    pub fn coriolis(&self, q: &[f64], qd: &[f64]) -> DVector<f64> {
+        DVector::from_vec(self.call("coriolis", &Inputs { q, qd, ..Default::default() }))
+    }
+
+    /// G(q).
+    pub fn gravity(&self, q: &[f64]) -> DVector<f64> {
+        DVector::from_vec(self.call("gravity", &Inputs { q, ..Default::default() }))
+    }
+
+    /// T(q, q̇).
+    pub fn kinetic_energy(&self, q: &[f64], qd: &[f64]) -> f64 {
+        self.call("kinetic_energy", &Inputs { q, qd, ..Default::default() })[0]
+    }
+
+    /// V(q).
+    pub fn potential_energy(&self, q: &[f64]) -> f64 {
+        self.call("potential_energy", &Inputs { q, ..Default::default() })[0]
+    }
+
+    /// L(q, q̇).
+    pub fn lagrangian(&self, q: &[f64], qd: &[f64]) -> f64 {
+        self.call("lagrangian", &Inputs { q, qd, ..Default::default() })[0]
+    }
+
+    /// τ = M q̈ + C q̇ + G + friction.
+    pub fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> DVector<f64> {
+        DVector::from_vec(self.call("inverse_dynamics", &Inputs { q, qd, qdd, ..Default::default() }))
+    }
+
+    /// q̈ = M⁻¹(τ − C q̇ − G − friction), or the guard failure.
+    pub fn forward_dynamics(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> Result<DVector<f64>, String> {
+        self.analysis
+            .functions
+            .get("forward_dynamics")
+            .run(&Inputs { q, qd, tau, ..Default::default() })
+            .map(|o| DVector::from_vec(o[0].clone()))
+            .map_err(|g| g.meaning)
+    }
+
+    /// End-effector position.
+    pub fn forward_kinematics(&self, q: &[f64]) -> DVector<f64> {
+        DVector::from_vec(self.call("forward_kinematics", &Inputs { q, ..Default::default() }))
+    }
+
+    /// ∂p_ee/∂q, 3 × N.
+    pub fn end_effector_jacobian(&self, q: &[f64]) -> DMatrix<f64> {
+        DMatrix::from_row_slice(3, self.dof(), &self.call("end_effector_jacobian", &Inputs { q, ..Default::default() }))
+    }
+}
+
+/// A seeded generator, so failures reproduce.
+pub fn rng(seed: u64) -> StdRng {
+    StdRng::seed_from_u64(seed)
+}
+
+/// `n` values uniform in `[-scale, scale]`.
+pub fn random_vec(rng: &mut StdRng, n: usize, scale: f64) -> Vec<f64> {
+    (0..n).map(|_| rng.gen_range(-scale..=scale)).collect()
+}
+
+/// `x + h e_k`.
+pub fn shifted(x: &[f64], k: usize, h: f64) -> Vec<f64> {
+    let mut y = x.to_vec();
+    y[k] += h;
+    y
+}
+
+/// `x + t v`.
+pub fn along(x: &[f64], v: &[f64], t: f64) -> Vec<f64> {
+    x.iter().zip(v).map(|(a, b)| a + t * b).collect()
+}
+
+/// Central difference `(f(x + h e_k) − f(x − h e_k)) / 2h` of a scalar function.
+pub fn central<F: Fn(&[f64]) -> f64>(f: F, x: &[f64], k: usize, h: f64) -> f64 {
+    (f(&shifted(x, k, h)) - f(&shifted(x, k, -h))) / (2.0 * h)
+}
+
+/// The largest absolute entry of a matrix (at least `floor`), for relative tolerances.
+pub fn scale_of(m: &DMatrix<f64>, floor: f64) -> f64 {
+    m.iter().fold(floor, |a, v| a.max(v.abs()))
+}
+
+/// Every model in `models/` (the valid ones), by name.
+pub fn model_names() -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(workspace_root().join("models"))
+        .expect("models/ exists")
+        .filter_map(|e| {
+            let p = e.ok()?.path();
+            if p.extension()? == "ron" { Some(p.file_stem()?.to_string_lossy().into_owned()) } else { None }
+        })
+        .collect();
+    names.sort();
+    names
+}

@@ -1,6 +1,7 @@
 use super::*;
 
-fn env(q: &[f64], qd: &[f64]) -> impl Fn(Symbol) -> f64 + '_ {
+fn env(q: &[f64], qd: &[f64]) -> impl Fn(Symbol) -> f64 {
+    let (q, qd) = (q.to_vec(), qd.to_vec());
     move |s: Symbol| match s.kind {
         SignalKind::Q => q[s.index as usize],
         SignalKind::Qd => qd[s.index as usize],
@@ -58,7 +59,8 @@ fn trig_atoms_differentiate_and_reduce() {
     assert_eq!(p.diff(s, Symbol::q(0)), c);
     let ds = p.diff(c, Symbol::q(0));
     assert_eq!(ds, p.neg(s));
-    assert!(p.is_zero(p.clone_diff(s, Symbol::q(1))));
+    let unrelated = p.diff(s, Symbol::q(1));
+    assert!(p.is_zero(unrelated));
     // s² + c² normalises to 1
     let s2 = p.powi(s, 2);
     let c2 = p.powi(c, 2);
@@ -155,10 +157,4 @@ fn printer_is_readable() {
     let b = p.scale(-9.81, s);
     let e = p.add(a, b);
     assert_eq!(p.to_text(e), "-9.81*sin(q1) + 0.5*qd2^2");
-}
-
-impl ExprPool {
-    fn clone_diff(&mut self, e: ExprId, x: Symbol) -> ExprId {
-        self.diff(e, x)
-    }
 }
