@@ -1,6 +1,6 @@
 //! Constructors that keep every node in canonical form (see [`Node`]).
 
-use super::{ExprId, ExprPool, Func, Node, Real, Symbol};
+use super::{Angle, ExprId, ExprPool, Func, Node, Real, Symbol};
 
 impl ExprPool {
     /// A constant.
@@ -25,12 +25,22 @@ impl ExprPool {
 
     /// sin(q_joint), the trig atom of a revolute joint.
     pub fn sin_q(&mut self, joint: usize) -> ExprId {
-        self.intern(Node::Sin(joint as u16))
+        self.intern(Node::Sin(Angle::joint(joint)))
     }
 
     /// cos(q_joint), the trig atom of a revolute joint.
     pub fn cos_q(&mut self, joint: usize) -> ExprId {
-        self.intern(Node::Cos(joint as u16))
+        self.intern(Node::Cos(Angle::joint(joint)))
+    }
+
+    /// sin of a sum of joint angles.
+    pub fn sin_angle(&mut self, angle: Angle) -> ExprId {
+        self.intern(Node::Sin(angle))
+    }
+
+    /// cos of a sum of joint angles.
+    pub fn cos_angle(&mut self, angle: Angle) -> ExprId {
+        self.intern(Node::Cos(angle))
     }
 
     /// A library call. sin/cos of a bare joint angle become the trig atoms; calls on

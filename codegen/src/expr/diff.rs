@@ -21,16 +21,16 @@ impl ExprPool {
         match self.node(e).clone() {
             Node::Const(_) => self.zero(),
             Node::Symbol(s) => self.constant(if s == x { 1.0 } else { 0.0 }),
-            Node::Sin(i) => {
-                if x.kind == SignalKind::Q && x.index == i {
-                    self.cos_q(i as usize)
+            Node::Sin(a) => {
+                if x.kind == SignalKind::Q && a.contains(x.index as usize) {
+                    self.cos_angle(a)
                 } else {
                     self.zero()
                 }
             }
-            Node::Cos(i) => {
-                if x.kind == SignalKind::Q && x.index == i {
-                    let s = self.sin_q(i as usize);
+            Node::Cos(a) => {
+                if x.kind == SignalKind::Q && a.contains(x.index as usize) {
+                    let s = self.sin_angle(a);
                     self.neg(s)
                 } else {
                     self.zero()
@@ -115,14 +115,16 @@ impl ExprPool {
             let new = match self.node(id).clone() {
                 Node::Const(_) => id,
                 Node::Symbol(s) => lookup(s).unwrap_or(id),
-                Node::Sin(i) => match lookup(Symbol::q(i as usize)) {
-                    Some(v) => self.call(Func::Sin, &[v]),
-                    None => id,
-                },
-                Node::Cos(i) => match lookup(Symbol::q(i as usize)) {
-                    Some(v) => self.call(Func::Cos, &[v]),
-                    None => id,
-                },
+                Node::Sin(a) | Node::Cos(a) if a.joints().any(|k| lookup(Symbol::q(k)).is_some()) => {
+                    let parts: Vec<ExprId> = a
+                        .joints()
+                        .map(|k| lookup(Symbol::q(k)).unwrap_or_else(|| self.symbol(Symbol::q(k))))
+                        .collect();
+                    let angle = self.sum(parts);
+                    let func = if matches!(self.node(id), Node::Sin(_)) { Func::Sin } else { Func::Cos };
+                    self.call(func, &[angle])
+                }
+                Node::Sin(_) | Node::Cos(_) => id,
                 Node::Sum { terms, constant } => {
                     let t: Vec<(f64, ExprId)> = terms
                         .iter()

@@ -2,7 +2,7 @@
 
 use std::fmt::Write;
 
-use super::{ExprId, ExprPool, Node, SignalKind, Symbol};
+use super::{Angle, ExprId, ExprPool, Node, SignalKind, Symbol};
 
 /// How printers name free variables. Indices shown to people count from 1, as in the
 /// robotics literature (θ1, θ2, θ3).
@@ -33,6 +33,11 @@ pub(crate) fn number(v: f64) -> String {
     }
 }
 
+/// `q2 + q3` for an angle sum.
+pub(crate) fn angle_text(a: Angle) -> String {
+    a.joints().map(|k| Names.symbol(Symbol::q(k))).collect::<Vec<_>>().join(" + ")
+}
+
 impl ExprPool {
     /// Prints an expression in infix form, e.g. `0.5*qd1^2 + 9.81*sin(q1)`.
     pub fn to_text(&self, e: ExprId) -> String {
@@ -53,11 +58,11 @@ impl ExprPool {
                 }
             }
             Node::Symbol(s) => out.push_str(&Names.symbol(*s)),
-            Node::Sin(i) => {
-                let _ = write!(out, "sin({})", Names.symbol(Symbol::q(*i as usize)));
+            Node::Sin(a) => {
+                let _ = write!(out, "sin({})", angle_text(*a));
             }
-            Node::Cos(i) => {
-                let _ = write!(out, "cos({})", Names.symbol(Symbol::q(*i as usize)));
+            Node::Cos(a) => {
+                let _ = write!(out, "cos({})", angle_text(*a));
             }
             Node::Call(f, args) => {
                 out.push_str(f.name());

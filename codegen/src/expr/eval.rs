@@ -11,8 +11,8 @@ impl ExprPool {
             values[id.index()] = match self.node(id) {
                 Node::Const(v) => v.get(),
                 Node::Symbol(s) => value_of(*s),
-                Node::Sin(i) => value_of(Symbol::q(*i as usize)).sin(),
-                Node::Cos(i) => value_of(Symbol::q(*i as usize)).cos(),
+                Node::Sin(a) => a.value(|k| value_of(Symbol::q(k))).sin(),
+                Node::Cos(a) => a.value(|k| value_of(Symbol::q(k))).cos(),
                 Node::Sum { terms, constant } => terms
                     .iter()
                     .fold(constant.get(), |acc, &(c, t)| acc + c.get() * values[t.index()]),

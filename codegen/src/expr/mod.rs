@@ -78,6 +78,63 @@ impl Symbol {
     }
 }
 
+/// A sum of joint angles q_a + q_b + …, as a set of joint indices (at most 64 joints).
+///
+/// Rotations about parallel axes compose by adding angles, so the kinematics of a pitch–pitch
+/// chain naturally contains sin(q2 + q3); keeping that as one atom keeps M and G compact.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Angle(u64);
+
+impl Angle {
+    /// The angle of one joint.
+    pub fn joint(k: usize) -> Self {
+        assert!(k < 64, "at most 64 joints");
+        Angle(1 << k)
+    }
+    /// The sum of two disjoint angle sets.
+    pub fn plus(self, other: Angle) -> Self {
+        debug_assert!(self.0 & other.0 == 0, "angle sets overlap");
+        Angle(self.0 | other.0)
+    }
+    /// True when q_k is one of the summands.
+    pub fn contains(self, k: usize) -> bool {
+        k < 64 && self.0 & (1 << k) != 0
+    }
+    /// The joints summed, ascending.
+    pub fn joints(self) -> impl Iterator<Item = usize> {
+        (0..64).filter(move |&k| self.0 & (1 << k) != 0)
+    }
+    /// The number of summands.
+    pub fn len(self) -> usize {
+        self.0.count_ones() as usize
+    }
+    /// True for the empty sum (never stored in a node).
+    pub fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+    /// Splits off the highest joint: (rest, last). Used to build sums from products.
+    pub fn split_last(self) -> (Angle, usize) {
+        let last = 63 - self.0.leading_zeros() as usize;
+        (Angle(self.0 & !(1 << last)), last)
+    }
+    /// True when every summand of `self` is a summand of `other`.
+    pub fn is_subset(self, other: Angle) -> bool {
+        self.0 & !other.0 == 0
+    }
+    /// True when the two sums share no joint.
+    pub fn is_disjoint(self, other: Angle) -> bool {
+        self.0 & other.0 == 0
+    }
+    /// The summands of `self` that are not in `other`.
+    pub fn minus(self, other: Angle) -> Angle {
+        Angle(self.0 & !other.0)
+    }
+    /// The value for given joint positions.
+    pub fn value(self, q: impl Fn(usize) -> f64) -> f64 {
+        self.joints().map(q).sum()
+    }
+}
+
 /// A finite f64 stored by its bits so that it can be hashed; −0 is stored as +0.
 ///
 /// Invariant: never NaN (constructors assert it), so bit equality is value equality.
@@ -137,10 +194,11 @@ pub enum Node {
     Const(Real),
     /// A free variable.
     Symbol(Symbol),
-    /// sin(q_i) of joint `i`, an atom: d/dq_i sin(q_i) = cos(q_i).
-    Sin(u16),
-    /// cos(q_i) of joint `i`, an atom: d/dq_i cos(q_i) = −sin(q_i).
-    Cos(u16),
+    /// sin(θ) of a joint angle or a sum of joint angles θ, an atom: ∂sin θ/∂q_k = cos θ for
+    /// every summand q_k.
+    Sin(Angle),
+    /// cos(θ), an atom: ∂cos θ/∂q_k = −sin θ for every summand q_k.
+    Cos(Angle),
     /// `constant + Σ coefficient · term`.
     Sum {
         /// (coefficient, term) pairs.
@@ -238,7 +296,7 @@ impl ExprPool {
     pub fn depends_on(&self, id: ExprId, symbol: Symbol) -> bool {
         self.reachable(&[id]).into_iter().any(|n| match *self.node(n) {
             Node::Symbol(s) => s == symbol,
-            Node::Sin(i) | Node::Cos(i) => symbol == Symbol::q(i as usize),
+            Node::Sin(a) | Node::Cos(a) => symbol.kind == SignalKind::Q && a.contains(symbol.index as usize),
             _ => false,
         })
     }

@@ -1,15 +1,19 @@
-//! Polynomial normal form: expansion and the reduction sin²qᵢ = 1 − cos²qᵢ.
+//! Polynomial normal form: expansion, sin²θ = 1 − cos²θ, and the addition theorems.
 //!
 //! Mechanics outputs (the mass matrix, energies, gravity, Christoffel sums) are polynomials in
-//! the trig atoms sᵢ, cᵢ and the velocities. Expanding them into monomials and replacing every
-//! sᵢ² by 1 − cᵢ² gives a *unique* representative modulo the ideal (sᵢ² + cᵢ² − 1) — a
-//! Gröbner normal form, since the generators have pairwise coprime leading terms — so two
-//! derivations of the same physical quantity normalise to the same node. Anything that is
-//! not polynomial (a library call, a negative power) is treated as an opaque atom.
+//! the trig atoms sin θ, cos θ (θ a joint angle or a sum of joint angles) and the velocities.
+//! Normalising expands them into monomials, replaces every sin²θ by 1 − cos²θ, and then
+//! contracts pairs of monomials by the angle addition theorems (c₂c₂₃ + s₂s₂₃ → c₃), which
+//! keeps the result as compact as the textbook form. With single-joint atoms only, the first
+//! two steps alone give a unique representative modulo the ideal (sᵢ² + cᵢ² − 1) (a Gröbner
+//! normal form: the generators have coprime leading terms); with angle-sum atoms and
+//! contraction the form is deterministic — the same input gives the same node — but two
+//! different derivations of one quantity may normalise differently. Anything that is not
+//! polynomial (a library call, a negative power) is an opaque atom.
 
 use std::collections::BTreeMap;
 
-use super::{ExprId, ExprPool, Node};
+use super::{Angle, ExprId, ExprPool, Node};
 
 /// A monomial: atoms with positive exponents, sorted by atom id.
 type Monomial = Vec<(ExprId, u32)>;
@@ -38,6 +42,7 @@ impl Normalizer {
     /// The normal form of `e`, as a node of the same pool.
     pub fn normalize(&mut self, pool: &mut ExprPool, e: ExprId) -> ExprId {
         let poly = self.expand(pool, e);
+        let poly = contract(pool, poly);
         rebuild(pool, &poly)
     }
 
@@ -148,8 +153,8 @@ fn reduce_into(pool: &mut ExprPool, m: Monomial, c: f64, out: &mut Poly) {
         *out.entry(m).or_insert(0.0) += c;
         return;
     };
-    let Node::Sin(joint) = *pool.node(m[k].0) else { unreachable!() };
-    let cosine = pool.cos_q(joint as usize);
+    let Node::Sin(angle) = *pool.node(m[k].0) else { unreachable!() };
+    let cosine = pool.cos_angle(angle);
     let mut lowered = m.clone();
     lowered[k].1 -= 2;
     lowered.retain(|&(_, e)| e > 0);
@@ -157,6 +162,104 @@ fn reduce_into(pool: &mut ExprPool, m: Monomial, c: f64, out: &mut Poly) {
     let with_cos2 = merge_monomials(&lowered, &vec![(cosine, 2)]);
     reduce_into(pool, lowered, c, out);
     reduce_into(pool, with_cos2, -c, out);
+}
+
+/// The trig atom behind an id: (is_sine, angle).
+fn trig_atom(pool: &ExprPool, id: ExprId) -> Option<(bool, Angle)> {
+    match *pool.node(id) {
+        Node::Sin(a) => Some((true, a)),
+        Node::Cos(a) => Some((false, a)),
+        _ => None,
+    }
+}
+
+fn with_factor(m: &Monomial, atom: ExprId, delta: i32) -> Monomial {
+    let mut out = m.clone();
+    match out.iter().position(|&(a, _)| a == atom) {
+        Some(k) => {
+            let e = out[k].1 as i32 + delta;
+            debug_assert!(e >= 0);
+            if e == 0 {
+                out.remove(k);
+            } else {
+                out[k].1 = e as u32;
+            }
+        }
+        None => {
+            debug_assert!(delta > 0);
+            out = merge_monomials(&out, &vec![(atom, delta as u32)]);
+        }
+    }
+    out
+}
+
+fn same_coefficient(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-12 * a.abs().max(b.abs())
+}
+
+/// Applies the angle addition theorems backwards where a pair of monomials allows it:
+/// `cA·cB + sA·sB = cos(B − A)` (A ⊂ B), `cA·cB − sA·sB = cos(A + B)` and
+/// `sA·cB + cA·sB = sin(A + B)` (A, B disjoint), `sA·cB − cA·sB = sin(A − B)` (one contains
+/// the other). Repeated until nothing changes; deterministic (monomials in map order).
+fn contract(pool: &mut ExprPool, mut p: Poly) -> Poly {
+    'again: loop {
+        let keys: Vec<Monomial> = p.keys().cloned().collect();
+        for m1 in &keys {
+            let k1 = p[m1];
+            let trig: Vec<(ExprId, bool, Angle)> = m1
+                .iter()
+                .filter_map(|&(id, _)| trig_atom(pool, id).map(|(s, a)| (id, s, a)))
+                .collect();
+            for &(u, u_sin, a) in &trig {
+                for &(v, v_sin, b) in &trig {
+                    if u == v || u_sin || a == b {
+                        continue; // u is always a cosine here; the partner roles cover the rest
+                    }
+                    // m1 = r·cos A·(v), partner m2 = r·sin A·(v's partner)
+                    let partner_v = if v_sin { pool.cos_angle(b) } else { pool.sin_angle(b) };
+                    let su = pool.sin_angle(a);
+                    let r = with_factor(&with_factor(m1, u, -1), v, -1);
+                    let m2 = with_factor(&with_factor(&r, su, 1), partner_v, 1);
+                    let Some(&k2) = p.get(&m2) else { continue };
+                    // result: Some((coefficient, is_sine, angle))
+                    let result = if !v_sin {
+                        // k1 cA cB + k2 sA sB
+                        if same_coefficient(k1, k2) && (a.is_subset(b) || b.is_subset(a)) {
+                            let d = if a.is_subset(b) { b.minus(a) } else { a.minus(b) };
+                            Some((k1, false, d))
+                        } else if same_coefficient(k1, -k2) && a.is_disjoint(b) {
+                            Some((k1, false, a.plus(b)))
+                        } else {
+                            None
+                        }
+                    } else {
+                        // k1 cA sB + k2 sA cB
+                        if same_coefficient(k1, k2) && a.is_disjoint(b) {
+                            Some((k1, true, a.plus(b)))
+                        } else if same_coefficient(k1, -k2) && b.is_subset(a) {
+                            // k1 (cA sB − sA cB) = k1 sin(B − A) = −k1 sin(A∖B)
+                            Some((-k1, true, a.minus(b)))
+                        } else if same_coefficient(k1, -k2) && a.is_subset(b) {
+                            Some((k1, true, b.minus(a)))
+                        } else {
+                            None
+                        }
+                    };
+                    let Some((k, sine, angle)) = result else { continue };
+                    p.remove(m1);
+                    p.remove(&m2);
+                    let atom = if sine { pool.sin_angle(angle) } else { pool.cos_angle(angle) };
+                    let m = with_factor(&r, atom, 1);
+                    let mut out = Poly::new();
+                    reduce_into(pool, m, k, &mut out);
+                    add_scaled(&mut p, &out, 1.0);
+                    p = clean(p);
+                    continue 'again;
+                }
+            }
+        }
+        return p;
+    }
 }
 
 fn rebuild(pool: &mut ExprPool, p: &Poly) -> ExprId {

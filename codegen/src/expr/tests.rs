@@ -158,3 +158,50 @@ fn printer_is_readable() {
     let e = p.add(a, b);
     assert_eq!(p.to_text(e), "-9.81*sin(q1) + 0.5*qd2^2");
 }
+
+#[test]
+fn addition_theorems_contract_to_angle_sums() {
+    let mut p = ExprPool::new();
+    let mut n = Normalizer::new();
+    let (s0, c0, s1, c1) = (p.sin_q(0), p.cos_q(0), p.sin_q(1), p.cos_q(1));
+    // c0 c1 − s0 s1 = cos(q1 + q2)
+    let cc = p.mul(c0, c1);
+    let ss = p.mul(s0, s1);
+    let e = p.sub(cc, ss);
+    let got = n.normalize(&mut p, e);
+    assert_eq!(got, p.cos_angle(Angle::joint(0).plus(Angle::joint(1))));
+    // s0 c1 + c0 s1 = sin(q1 + q2)
+    let sc = p.mul(s0, c1);
+    let cs = p.mul(c0, s1);
+    let e = p.add(sc, cs);
+    let got = n.normalize(&mut p, e);
+    let both = Angle::joint(0).plus(Angle::joint(1));
+    assert_eq!(got, p.sin_angle(both));
+    // cos(q1) cos(q1 + q2) + sin(q1) sin(q1 + q2) = cos(q2), scaled and with a rest factor
+    let (s01, c01) = (p.sin_angle(both), p.cos_angle(both));
+    let qd = p.symbol(Symbol::qd(0));
+    let a = p.product([(c0, 1), (c01, 1), (qd, 1)]);
+    let b = p.product([(s0, 1), (s01, 1), (qd, 1)]);
+    let e = p.linear_combination([(0.3, a), (0.3, b)], 0.0);
+    let got = n.normalize(&mut p, e);
+    let want = p.mul(c1, qd);
+    assert_eq!(got, p.scale(0.3, want));
+    // the contracted forms keep their values
+    for (x, y) in [(0.3, 1.1), (-2.0, 0.4)] {
+        let f = env(&[x, y], &[0.7]);
+        assert!((p.eval(got, &f) - 0.3 * y.cos() * 0.7).abs() < 1e-15);
+    }
+}
+
+#[test]
+fn angle_sum_atoms_differentiate_in_every_summand() {
+    let mut p = ExprPool::new();
+    let both = Angle::joint(0).plus(Angle::joint(2));
+    let s = p.sin_angle(both);
+    let c = p.cos_angle(both);
+    assert_eq!(p.diff(s, Symbol::q(0)), c);
+    assert_eq!(p.diff(s, Symbol::q(2)), c);
+    let d1 = p.diff(s, Symbol::q(1));
+    assert!(p.is_zero(d1));
+    assert_eq!(p.to_text(c), "cos(q1 + q3)");
+}

@@ -1,6 +1,6 @@
 //! Forward kinematics in the trig atoms: link poses as rotation matrices and positions.
 
-use crate::expr::{ExprId, ExprPool, Symbol};
+use crate::expr::{Angle, ExprId, ExprPool, Symbol};
 use crate::model::{JointKind, Model};
 
 /// A symbolic 3-vector.
@@ -43,6 +43,10 @@ impl Kinematics {
         let mut frames: Vec<Option<Frame>> = vec![None; model.links.len()];
         let mut axes: Vec<Vec3> = vec![zero; model.joints.len()];
         frames[model.root_link] = Some(Frame { rotation: identity, origin: zero });
+        // For links whose rotation ends in a revolute joint: the rotation before it, the
+        // axis and the angle, so a following joint about the same axis adds its angle
+        // (R(u, a)·R(u, b) = R(u, a + b)) instead of multiplying matrices.
+        let mut runs: Vec<Option<(Mat3, [f64; 3], Angle)>> = vec![None; model.links.len()];
         // Joints in base-to-tip order: every chain lists ancestors first.
         let mut order: Vec<usize> = Vec::new();
         for l in 0..model.links.len() {
@@ -62,8 +66,16 @@ impl Kinematics {
             axes[j] = mat_vec(pool, &placed, &axis_local);
             let frame = match joint.kind {
                 JointKind::Revolute => {
-                    let r = axis_rotation(pool, joint.axis, j);
-                    Frame { rotation: mat_mul(pool, &placed, &r), origin: xyz }
+                    let untwisted = joint.rpy.iter().all(|&a| a == 0.0);
+                    let (pre, angle) = match runs[joint.parent] {
+                        Some((pre, axis, angle)) if untwisted && same_axis(axis, joint.axis) => {
+                            (pre, angle.plus(Angle::joint(j)))
+                        }
+                        _ => (placed, Angle::joint(j)),
+                    };
+                    runs[joint.child] = Some((pre, joint.axis, angle));
+                    let r = axis_rotation(pool, joint.axis, angle);
+                    Frame { rotation: mat_mul(pool, &pre, &r), origin: xyz }
                 }
                 JointKind::Prismatic => {
                     let q = pool.symbol(Symbol::q(j));
@@ -120,11 +132,15 @@ fn constant_matrix(pool: &mut ExprPool, m: [[f64; 3]; 3]) -> Mat3 {
     m.map(|row| row.map(|v| pool.constant(v)))
 }
 
-/// Rodrigues' rotation about a unit axis u by q_joint, in the trig atoms:
-/// `R = u uᵀ + cos q (I − u uᵀ) + sin q [u]×`.
-fn axis_rotation(pool: &mut ExprPool, u: [f64; 3], joint: usize) -> Mat3 {
-    let s = pool.sin_q(joint);
-    let c = pool.cos_q(joint);
+fn same_axis(a: [f64; 3], b: [f64; 3]) -> bool {
+    a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-12)
+}
+
+/// Rodrigues' rotation about a unit axis u by an angle (sum), in the trig atoms:
+/// `R = u uᵀ + cos θ (I − u uᵀ) + sin θ [u]×`.
+fn axis_rotation(pool: &mut ExprPool, u: [f64; 3], angle: Angle) -> Mat3 {
+    let s = pool.sin_angle(angle);
+    let c = pool.cos_angle(angle);
     let cross = [[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]];
     let mut out = identity(pool);
     for i in 0..3 {

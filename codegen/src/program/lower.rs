@@ -3,7 +3,7 @@
 use std::collections::HashMap;
 
 use super::{Guard, Op, Output, Program, Temp};
-use crate::expr::{ExprId, ExprPool, Func, Node, Real, SignalKind, Symbol};
+use crate::expr::{Angle, ExprId, ExprPool, Func, Node, Real, SignalKind, Symbol};
 
 /// The outputs of one function before lowering.
 pub struct FunctionSpec {
@@ -97,15 +97,36 @@ impl Lowering<'_> {
         }
     }
 
+    /// sin or cos of an angle sum, built from the single-joint sines and cosines by the
+    /// addition theorems (sin(A + b) = sA·cb + cA·sb, cos(A + b) = cA·cb − sA·sb), so a
+    /// function calls at most one sin and one cos per joint.
+    fn trig(&mut self, angle: Angle, sine: bool) -> Temp {
+        if angle.len() == 1 {
+            let k = angle.joints().next().expect("one joint");
+            let q = self.emit(Op::Input(Symbol::q(k)));
+            return self.emit(Op::Call(if sine { Func::Sin } else { Func::Cos }, vec![q]));
+        }
+        let (rest, last) = angle.split_last();
+        let (sa, ca) = (self.trig(rest, true), self.trig(rest, false));
+        let last = Angle::joint(last);
+        let (sb, cb) = (self.trig(last, true), self.trig(last, false));
+        if sine {
+            let x = self.emit(Op::Mul(sa, cb));
+            let y = self.emit(Op::Mul(ca, sb));
+            self.emit(Op::Add(x, y))
+        } else {
+            let x = self.emit(Op::Mul(ca, cb));
+            let y = self.emit(Op::Mul(sa, sb));
+            self.emit(Op::Sub(x, y))
+        }
+    }
+
     fn lower_node(&mut self, id: ExprId) -> Temp {
         match self.pool.node(id) {
             Node::Const(v) => self.emit(Op::Const(*v)),
             Node::Symbol(s) => self.emit(Op::Input(*s)),
-            Node::Sin(i) | Node::Cos(i) => {
-                let func = if matches!(self.pool.node(id), Node::Sin(_)) { Func::Sin } else { Func::Cos };
-                let q = self.emit(Op::Input(Symbol::q(*i as usize)));
-                self.emit(Op::Call(func, vec![q]))
-            }
+            Node::Sin(a) => self.trig(*a, true),
+            Node::Cos(a) => self.trig(*a, false),
             Node::Sum { terms, constant } => {
                 // Start from a positive term when there is one: saves a negation.
                 let mut order: Vec<(f64, ExprId)> = terms.iter().map(|&(c, t)| (c.get(), t)).collect();
