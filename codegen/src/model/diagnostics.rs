@@ -49,17 +49,19 @@ pub enum ModelError {
 
 impl ModelError {
     pub(crate) fn syntax(path: &str, text: &str, e: ron::error::SpannedError) -> Self {
+        let lines: Vec<&str> = text.lines().collect();
         let line = e.position.line.max(1);
-        let source_line = text.lines().nth(line - 1).unwrap_or("").to_string();
-        // RON reports the column just past the offending token at the end of a line; keep
-        // the caret on the line.
-        let column = e.position.col.clamp(1, source_line.chars().count() + 1);
+        let current = lines.get(line - 1).copied().unwrap_or("");
+        // RON counts columns in bytes; people and editors count characters. RON also reports
+        // the column just past the offending token at the end of a line: keep the caret on it.
+        let column = char_column(current, e.position.col);
+        let (line, column, message) = explain(&lines, line, column, &e.code);
         ModelError::Syntax {
             path: path.to_string(),
             line,
             column,
-            message: e.code.to_string(),
-            source_line,
+            message,
+            source_line: lines.get(line - 1).copied().unwrap_or("").to_string(),
         }
     }
 
@@ -70,6 +72,185 @@ impl ModelError {
             _ => None,
         }
     }
+}
+
+/// The 1-based character column of the 1-based byte column `byte_col` in `line`, at most one
+/// past the end.
+fn char_column(line: &str, byte_col: usize) -> usize {
+    let mut end = byte_col.saturating_sub(1).min(line.len());
+    while !line.is_char_boundary(end) {
+        end -= 1;
+    }
+    line[..end].chars().count() + 1
+}
+
+/// Rewrites RON's message for people and moves the caret where the fix goes: after the value
+/// that lacks its comma, onto the start of a misspelt name.
+fn explain(lines: &[&str], line: usize, column: usize, code: &ron::Error) -> (usize, usize, String) {
+    use ron::Error as E;
+    let text = |l: usize| lines.get(l - 1).copied().unwrap_or("");
+    let found = || found_at(lines, line, column).map(|f| format!(", found {f}")).unwrap_or_default();
+    match code {
+        E::ExpectedComma => {
+            let (line, column) = after_previous_token(lines, line, column);
+            (line, column, "expected `,` after this value".to_string())
+        }
+        E::NoSuchStructField { expected, found, outer } => {
+            let column = start_of_name(text(line), column, found);
+            let message = format!(
+                "unknown field `{found}`{}{} ({})",
+                within(outer),
+                suggestion(found, expected),
+                alternatives("fields", expected)
+            );
+            (line, column, message)
+        }
+        E::NoSuchEnumVariant { expected, found, outer } => {
+            let column = start_of_name(text(line), column, found);
+            let within = outer.as_deref().map(|o| format!(" of `{o}`")).unwrap_or_default();
+            let message = format!(
+                "unknown variant `{found}`{within}{} ({})",
+                suggestion(found, expected),
+                alternatives("variants", expected)
+            );
+            (line, column, message)
+        }
+        E::DuplicateStructField { field, outer } => {
+            let column = start_of_name(text(line), column, field);
+            (line, column, format!("field `{field}` is given twice{}; remove one", within(outer)))
+        }
+        E::MissingStructField { field, outer } => {
+            (line, column, format!("missing field `{field}`{}; add it", within(outer)))
+        }
+        E::ExpectedFloat => (line, column, format!("expected a number{}", found())),
+        E::ExpectedInteger => (line, column, format!("expected an integer{}", found())),
+        E::ExpectedString => (line, column, format!("expected a string in double quotes{}", found())),
+        E::ExpectedBoolean
+        | E::ExpectedArray
+        | E::ExpectedArrayEnd
+        | E::ExpectedStructLike
+        | E::ExpectedNamedStructLike(_)
+        | E::ExpectedStructLikeEnd
+        | E::ExpectedOption
+        | E::ExpectedOptionEnd
+        | E::ExpectedIdentifier
+        | E::ExpectedMapColon => (line, column, format!("{}{}", lowercase_first(&code.to_string()), found())),
+        other => (line, column, lowercase_first(&other.to_string())),
+    }
+}
+
+/// ` in `Link``, or ` in the model` for the top level.
+fn within(outer: &Option<String>) -> String {
+    match outer.as_deref() {
+        Some("ModelFile") => " in the model".to_string(),
+        Some(o) => format!(" in `{o}`"),
+        None => String::new(),
+    }
+}
+
+fn alternatives(what: &str, expected: &[&str]) -> String {
+    if expected.is_empty() {
+        return format!("there are no {what} here");
+    }
+    format!("{what} are: {}", expected.join(", "))
+}
+
+/// `; did you mean `mass`?` when one expected name is a small edit away from `found`.
+fn suggestion(found: &str, expected: &[&str]) -> String {
+    expected
+        .iter()
+        .map(|e| (edit_distance(&found.to_lowercase(), &e.to_lowercase()), *e))
+        .filter(|&(d, e)| d <= 2 && d < found.chars().count().max(e.chars().count()))
+        .min_by_key(|&(d, _)| d)
+        .map(|(_, e)| format!("; did you mean `{e}`?"))
+        .unwrap_or_default()
+}
+
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let next = (diagonal + usize::from(ca != cb)).min(row[j] + 1).min(row[j + 1] + 1);
+            diagonal = row[j + 1];
+            row[j + 1] = next;
+        }
+    }
+    row[b.len()]
+}
+
+/// The column where `name` starts, when it ends just before `column` (RON reports the position
+/// after a field name); otherwise `column`.
+fn start_of_name(line: &str, column: usize, name: &str) -> usize {
+    let before: String = line.chars().take(column - 1).collect();
+    let trimmed = before.trim_end();
+    if !name.is_empty() && trimmed.ends_with(name) {
+        trimmed.chars().count() - name.chars().count() + 1
+    } else {
+        column
+    }
+}
+
+/// The position just after the last token before (`line`, `column`), skipping blanks and line
+/// comments: where a missing comma belongs.
+fn after_previous_token(lines: &[&str], line: usize, column: usize) -> (usize, usize) {
+    let current = lines.get(line - 1).copied().unwrap_or("");
+    let before: String = current.chars().take(column - 1).collect();
+    let code = before.trim_end();
+    if !code.is_empty() {
+        return (line, code.chars().count() + 1);
+    }
+    for l in (1..line).rev() {
+        let code = without_comment(lines[l - 1]).trim_end();
+        if !code.is_empty() {
+            return (l, code.chars().count() + 1);
+        }
+    }
+    (line, column)
+}
+
+/// `line` without a trailing `//` comment (one outside a string).
+fn without_comment(line: &str) -> &str {
+    let mut in_string = false;
+    let mut escaped = false;
+    let mut previous_slash = false;
+    for (i, c) in line.char_indices() {
+        if in_string {
+            match c {
+                _ if escaped => escaped = false,
+                '\\' => escaped = true,
+                '"' => in_string = false,
+                _ => {}
+            }
+            continue;
+        }
+        match c {
+            '"' => in_string = true,
+            '/' if previous_slash => return &line[..i - 1],
+            _ => {}
+        }
+        previous_slash = c == '/';
+    }
+    line
+}
+
+/// What the file has at (`line`, `column`), for "expected X, found Y".
+fn found_at(lines: &[&str], line: usize, column: usize) -> Option<String> {
+    let rest: String = lines.get(line - 1)?.chars().skip(column - 1).collect();
+    let Some(c) = rest.chars().next() else {
+        return (line >= lines.len()).then(|| "the end of the file".to_string());
+    };
+    Some(match c {
+        '"' => "a string".to_string(),
+        '0'..='9' | '-' | '+' | '.' => "a number".to_string(),
+        c if c.is_alphabetic() || c == '_' => {
+            let word: String = rest.chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
+            format!("`{word}`")
+        }
+        c => format!("`{c}`"),
+    })
 }
 
 fn render_syntax(path: &str, line: usize, column: usize, message: &str, source: &str) -> String {
@@ -107,5 +288,57 @@ fn lowercase_first(s: &str) -> String {
     match chars.next() {
         Some(c) => c.to_lowercase().chain(chars).collect(),
         None => String::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn syntax_error(text: &str) -> ModelError {
+        let e = ron::Options::default()
+            .from_str::<crate::model::schema::ModelFile>(text)
+            .expect_err("the text must not parse");
+        ModelError::syntax("m.ron", text, e)
+    }
+
+    const BODY: &str = r#"    gravity: (0.0, -9.81, 0.0),
+    links: [(name: "base"), (name: "bob", mass: 0.5)],
+    joints: [(name: "pivot", parent: "base", child: "bob", axis: (0.0, 0.0, 1.0))],
+    end_effector: (link: "bob"),
+)"#;
+
+    #[test]
+    fn columns_count_characters_not_bytes() {
+        // "à" and "θ" are two bytes each; the caret must still sit after the closing quote.
+        let text = format!("(\n    name: \"p\",\n    description: \"à θ\" \"x\",\n{BODY}");
+        let e = syntax_error(&text);
+        assert_eq!(e.location(), Some((3, 23)), "{e}");
+        assert!(e.to_string().ends_with("|                       ^"), "{e}");
+    }
+
+    #[test]
+    fn a_missing_comma_is_shown_after_the_value_across_lines_and_comments() {
+        let text = format!("(\n    name: \"p\" // the name\n    // more comment\n\n{BODY}");
+        let e = syntax_error(&text);
+        assert_eq!(e.location(), Some((2, 14)), "{e}");
+        assert!(e.to_string().contains("expected `,` after this value"), "{e}");
+    }
+
+    #[test]
+    fn comments_are_cut_outside_strings_only() {
+        assert_eq!(without_comment(r#"  a: "x//y", // c"#), r#"  a: "x//y", "#);
+        assert_eq!(without_comment(r#"  a: "x\"//y""#), r#"  a: "x\"//y""#);
+    }
+
+    #[test]
+    fn unknown_names_point_at_their_start_and_suggest_the_nearest() {
+        let text = format!("(\n    nmae: \"p\",\n{BODY}");
+        let e = syntax_error(&text);
+        assert_eq!(e.location(), Some((2, 5)), "{e}");
+        assert!(e.to_string().contains("unknown field `nmae` in the model; did you mean `name`?"), "{e}");
+        assert_eq!(suggestion("zzz", &["name", "mass"]), "");
+        assert_eq!(edit_distance("mas", "mass"), 1);
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
     }
 }

@@ -17,9 +17,11 @@ impl Checker {
         self.problems.push(Problem { field: field.into(), message: message.into() });
     }
 
-    fn finite(&mut self, field: &str, values: &[f64]) -> bool {
+    /// Reports the first value that is NaN or infinite; `what` names the item, e.g.
+    /// "link `bob`: centre of mass".
+    fn finite(&mut self, field: &str, what: &str, values: &[f64]) -> bool {
         if let Some(v) = values.iter().find(|v| !v.is_finite()) {
-            self.report(field, format!("every value must be a finite number, got {v}"));
+            self.report(field, format!("{what} must be finite, got {v}"));
             false
         } else {
             true
@@ -59,6 +61,16 @@ fn is_identifier(s: &str) -> bool {
         && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
 }
 
+/// `name` made into an identifier, for suggestions: other characters become `_`.
+fn identifier_like(name: &str) -> String {
+    let body: String = name.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
+    if body.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_') {
+        body
+    } else {
+        format!("model_{body}")
+    }
+}
+
 fn listing(names: &BTreeMap<String, usize>) -> String {
     let mut by_index: Vec<(&usize, &String)> = names.iter().map(|(n, i)| (i, n)).collect();
     by_index.sort();
@@ -72,20 +84,24 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
         c.report(
             "name",
             format!(
-                "model name `{}` must be an identifier (letters, digits, `_`, not starting with a digit): it prefixes the emitted C functions",
-                file.name
+                "model name `{}` must be an identifier (letters, digits, `_`, not starting with a digit), such as `{}`: it prefixes the emitted C functions",
+                file.name,
+                identifier_like(&file.name)
             ),
         );
     }
-    c.finite("gravity", &file.gravity);
+    c.finite("gravity", "gravity", &file.gravity);
 
-    // Links.
+    // Links. The tree checks below only make sense when every link name is unique and every
+    // joint names existing, distinct links; otherwise they would repeat the same mistake.
+    let before_names = c.problems.len();
     let link_names = c.names("links", "link", file.links.iter().map(|l| l.name.as_str()));
+    let mut links_resolved = c.problems.len() == before_names;
     let mut links = Vec::with_capacity(file.links.len());
     for (i, l) in file.links.iter().enumerate() {
         let at = format!("links[{i}]");
         c.non_negative(&format!("{at}.mass"), &format!("link `{}`: mass", l.name), l.mass);
-        c.finite(&format!("{at}.com"), &l.com);
+        c.finite(&format!("{at}.com"), &format!("link `{}`: centre of mass", l.name), &l.com);
         let inertia = match &l.inertia {
             None => [[0.0; 3]; 3],
             Some(t) => check_inertia(&mut c, &format!("{at}.inertia"), &l.name, t),
@@ -124,16 +140,20 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
                 }
             }
         };
+        let resolved_before = c.problems.len();
         let parent = find(&mut c, "parent", "parent", &j.parent);
         let child = find(&mut c, "child", "child", &j.child);
         if parent != usize::MAX && parent == child {
-            c.report(format!("{at}.child"), format!("joint `{}`: a link cannot be its own parent (`{}`)", j.name, j.child));
+            c.report(
+                format!("{at}.child"),
+                format!("joint `{}`: link `{}` cannot be both its parent and its child; name another child link", j.name, j.child),
+            );
         } else if child != usize::MAX {
             if let Some(&other) = child_of.get(&child) {
                 c.report(
                     format!("{at}.child"),
                     format!(
-                        "link `{}` is the child of two joints, `{}` and `{}`: the joints must form a tree",
+                        "link `{}` is the child of two joints, `{}` and `{}`: the joints must form a tree, so give each link at most one parent joint",
                         j.child, file.joints[other].name, j.name
                     ),
                 );
@@ -141,13 +161,22 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
                 child_of.insert(child, i);
             }
         }
-        c.finite(&format!("{at}.origin.xyz"), &j.origin.xyz);
-        c.finite(&format!("{at}.origin.rpy"), &j.origin.rpy);
+        if c.problems.len() > resolved_before {
+            links_resolved = false;
+        }
+        c.finite(&format!("{at}.origin.xyz"), &format!("joint `{}`: origin translation", j.name), &j.origin.xyz);
+        c.finite(&format!("{at}.origin.rpy"), &format!("joint `{}`: origin rotation", j.name), &j.origin.rpy);
         let mut axis = j.axis;
-        if c.finite(&format!("{at}.axis"), &j.axis) {
+        if c.finite(&format!("{at}.axis"), &format!("joint `{}`: axis", j.name), &j.axis) {
             let norm = j.axis.iter().map(|a| a * a).sum::<f64>().sqrt();
             if norm < 1e-9 {
-                c.report(format!("{at}.axis"), format!("joint `{}`: axis must not be zero, got {:?}", j.name, j.axis));
+                c.report(
+                    format!("{at}.axis"),
+                    format!(
+                        "joint `{}`: axis must not be zero, got ({:?}, {:?}, {:?}); give a direction such as (0.0, 0.0, 1.0)",
+                        j.name, j.axis[0], j.axis[1], j.axis[2]
+                    ),
+                );
             } else {
                 axis = j.axis.map(|a| a / norm);
             }
@@ -196,36 +225,24 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
     let mut root_link = 0;
     if links.is_empty() {
         c.report("links", "a model needs at least one link (the base)");
-    } else if roots.len() > 1 && c.problems.is_empty() {
-        let names: Vec<String> = roots.iter().map(|&r| format!("`{}`", links[r].name)).collect();
-        c.report(
-            "joints",
-            format!(
-                "the joints do not connect all links into one tree: {} are not moved by any joint; attach all but the base with a joint",
-                names.join(", ")
-            ),
-        );
-    } else if roots.is_empty() && c.problems.is_empty() {
-        c.report("joints", "every link is the child of a joint, so the joints form a cycle; one link must be the base");
-    } else if let Some(&r) = roots.first() {
-        root_link = r;
-    }
-    if c.problems.is_empty() {
-        for start in 0..links.len() {
-            let mut l = start;
-            let mut steps = 0;
-            while let Some(j) = links[l].parent_joint {
-                l = joints[j].parent;
-                steps += 1;
-                if steps > links.len() {
-                    c.report("joints", format!("the joints form a cycle through link `{}`", links[start].name));
-                    break;
-                }
-            }
-            if steps > links.len() {
-                break;
-            }
+    } else if !links_resolved {
+        // Already reported: an unknown or repeated link name leaves links without a parent.
+    } else if let Some((&base, others)) = roots.split_first() {
+        root_link = base;
+        for &r in others {
+            c.report(
+                format!("links[{r}]"),
+                format!(
+                    "link `{}` is not moved by any joint, so it is not connected to the base `{}`; add a joint with `child: \"{}\"`",
+                    links[r].name, links[base].name, links[r].name
+                ),
+            );
         }
+        if others.is_empty() {
+            check_cycles(&mut c, &links, &joints);
+        }
+    } else {
+        c.report("joints", "every link is the child of a joint, so the joints form a cycle; one link must be the base");
     }
 
     // End effector.
@@ -239,7 +256,7 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
             0
         }
     };
-    c.finite("end_effector.point", &file.end_effector.point);
+    c.finite("end_effector.point", "end-effector point", &file.end_effector.point);
 
     let dof = file.joints.len();
     let controller = file.controller.as_ref().map(|ctl| check_controller(&mut c, ctl, dof));
@@ -255,7 +272,7 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
     }
     let _ = c.names("waypoints", "waypoint", file.waypoints.iter().map(|w| w.name.as_str()));
     for (i, w) in file.waypoints.iter().enumerate() {
-        c.finite(&format!("waypoints[{i}].xyz"), &w.xyz);
+        c.finite(&format!("waypoints[{i}].xyz"), &format!("waypoint `{}`", w.name), &w.xyz);
     }
     let _ = joint_names;
 
@@ -279,7 +296,7 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
 
 fn check_inertia(c: &mut Checker, at: &str, link: &str, t: &schema::Inertia) -> [[f64; 3]; 3] {
     let m = [[t.ixx, t.ixy, t.ixz], [t.ixy, t.iyy, t.iyz], [t.ixz, t.iyz, t.izz]];
-    if !c.finite(at, &[t.ixx, t.iyy, t.izz, t.ixy, t.ixz, t.iyz]) {
+    if !c.finite(at, &format!("link `{link}`: inertia"), &[t.ixx, t.iyy, t.izz, t.ixy, t.ixz, t.iyz]) {
         return m;
     }
     let eig = Matrix3::from_fn(|i, j| m[i][j]).symmetric_eigenvalues();
@@ -291,7 +308,7 @@ fn check_inertia(c: &mut Checker, at: &str, link: &str, t: &schema::Inertia) -> 
         c.report(
             at,
             format!(
-                "link `{link}`: inertia tensor must be positive semi-definite, its principal moments are {}, {}, {}",
+                "link `{link}`: inertia tensor must be positive semi-definite, its principal moments are {}, {}, {}; check the signs of the moments and the size of the products",
                 p[0], p[1], p[2]
             ),
         );
@@ -313,10 +330,10 @@ fn check_controller(c: &mut Checker, ctl: &schema::Controller, dof: usize) -> Op
     if q.len() != dof {
         c.report(
             "controller.operating_point.q",
-            format!("operating point has {} entries, the model has {dof} joints", q.len()),
+            format!("operating point has {} entries, the model has {dof} joints; give one position per joint", q.len()),
         );
     }
-    c.finite("controller.operating_point.q", q);
+    c.finite("controller.operating_point.q", "operating point", q);
     if !(ctl.sample_period.is_finite() && ctl.sample_period > 0.0) {
         c.report("controller.sample_period", format!("sample period must be a positive number of seconds, got {}", ctl.sample_period));
     }
@@ -343,7 +360,7 @@ fn check_controller(c: &mut Checker, ctl: &schema::Controller, dof: usize) -> Op
             c.report("controller.reference_gain", format!("gain must be {dof} rows of {} entries", 2 * dof));
         }
         for row in k {
-            c.finite("controller.reference_gain", row);
+            c.finite("controller.reference_gain", "reference gain", row);
         }
     }
     (c.problems.len() == before).then(|| ControllerSpec {
@@ -368,21 +385,21 @@ fn weight_matrix(
     let m: Vec<Vec<f64>> = match w {
         Weight::Diagonal(d) => {
             if d.len() != n {
-                c.report(at, format!("weight set `{set}`: {what} diagonal has {} entries, expected {n}", d.len()));
+                c.report(at, format!("weight set `{set}`: {what} diagonal has {} entries, expected {n} ({})", d.len(), sizes(what, n)));
                 return vec![vec![0.0; n]; n];
             }
             (0..n).map(|i| (0..n).map(|j| if i == j { d[i] } else { 0.0 }).collect()).collect()
         }
         Weight::Full(rows) => {
             if rows.len() != n || rows.iter().any(|r| r.len() != n) {
-                c.report(at, format!("weight set `{set}`: {what} must be {n}×{n}"));
+                c.report(at, format!("weight set `{set}`: {what} must be {n}×{n} ({})", sizes(what, n)));
                 return vec![vec![0.0; n]; n];
             }
             rows.clone()
         }
     };
     let flat: Vec<f64> = m.iter().flatten().copied().collect();
-    if !c.finite(at, &flat) {
+    if !c.finite(at, &format!("weight set `{set}`: {what}"), &flat) {
         return m;
     }
     let scale = flat.iter().fold(0.0_f64, |a, v| a.max(v.abs())).max(1e-300);
@@ -402,4 +419,81 @@ fn weight_matrix(
         c.report(at, format!("weight set `{set}`: {what} must be positive semi-definite, its smallest eigenvalue is {smallest}"));
     }
     m
+}
+
+/// Why a weight matrix has `n` rows, for size messages.
+fn sizes(what: &str, n: usize) -> String {
+    if what == "Q" {
+        format!("one per state: {} joint positions, then {} velocities", n / 2, n / 2)
+    } else {
+        format!("one per joint: {n} joints")
+    }
+}
+
+/// With one root and every link resolved, walks up from each link; a walk longer than the
+/// number of links has gone round a cycle.
+fn check_cycles(c: &mut Checker, links: &[LinkSpec], joints: &[JointSpec]) {
+    for start in 0..links.len() {
+        let mut l = start;
+        let mut steps = 0;
+        while let Some(j) = links[l].parent_joint {
+            l = joints[j].parent;
+            steps += 1;
+            if steps > links.len() {
+                c.report("joints", format!("the joints form a cycle through link `{}`; one link must be the base", links[start].name));
+                return;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::model::{Model, ModelError};
+
+    fn problems(text: &str) -> Vec<String> {
+        match Model::parse(text, "m.ron") {
+            Err(ModelError::Invalid { problems, .. }) => problems.into_iter().map(|p| p.field).collect(),
+            other => panic!("expected validation problems, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_disconnected_link_is_reported_beside_unrelated_problems() {
+        let text = r#"(
+            name: "p",
+            gravity: (0.0, -9.81, 0.0),
+            links: [(name: "base"), (name: "bob", mass: -1.0), (name: "tool")],
+            joints: [(name: "pivot", parent: "base", child: "bob", axis: (0.0, 0.0, 1.0))],
+            end_effector: (link: "bob"),
+        )"#;
+        assert_eq!(problems(text), ["links[1].mass", "links[2]"]);
+    }
+
+    #[test]
+    fn an_unknown_link_name_is_not_reported_again_as_a_disconnected_link() {
+        let text = r#"(
+            name: "p",
+            gravity: (0.0, -9.81, 0.0),
+            links: [(name: "base"), (name: "bob", mass: 1.0)],
+            joints: [(name: "pivot", parent: "base", child: "bobb", axis: (0.0, 0.0, 1.0))],
+            end_effector: (link: "bob"),
+        )"#;
+        assert_eq!(problems(text), ["joints[0].child"]);
+    }
+
+    #[test]
+    fn a_cycle_away_from_the_base_is_reported() {
+        let text = r#"(
+            name: "p",
+            gravity: (0.0, -9.81, 0.0),
+            links: [(name: "base"), (name: "a", mass: 1.0), (name: "b", mass: 1.0)],
+            joints: [
+                (name: "j1", parent: "a", child: "b", axis: (0.0, 0.0, 1.0)),
+                (name: "j2", parent: "b", child: "a", axis: (0.0, 0.0, 1.0)),
+            ],
+            end_effector: (link: "b"),
+        )"#;
+        assert_eq!(problems(text), ["joints"]);
+    }
 }
