@@ -24,6 +24,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod emit;
 pub mod expr;
 pub mod mechanics;
 pub mod model;
@@ -33,6 +34,22 @@ pub mod report;
 use mechanics::Derivation;
 use model::Model;
 use program::FunctionSet;
+
+/// Writes `text` to `path` unless the file already holds exactly that text (so build
+/// scripts do not touch timestamps needlessly). The text goes to a temporary file beside the
+/// target first and is renamed over it, so a reader never sees a half-written file.
+pub fn write_if_changed(path: &std::path::Path, text: &str) -> std::io::Result<bool> {
+    if std::fs::read(path).is_ok_and(|old| old == text.as_bytes()) {
+        return Ok(false);
+    }
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
+    std::fs::write(&tmp, text)?;
+    std::fs::rename(&tmp, path).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })?;
+    Ok(true)
+}
 
 /// A model with its derivation and lowered functions.
 pub struct Analysis {

@@ -43,6 +43,23 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Write the generated Rust module and/or C header.
+    Emit {
+        /// The model file (RON).
+        model: PathBuf,
+        /// Where to write the Rust items (for `include!`).
+        #[arg(long)]
+        rust: Option<PathBuf>,
+        /// Where to write the C header.
+        #[arg(long)]
+        c: Option<PathBuf>,
+        /// Floating-point type: f64 (default) or f32.
+        #[arg(long, default_value = "f64")]
+        real: String,
+        /// Rust only: call `libm` instead of std float methods (for `#![no_std]`).
+        #[arg(long)]
+        libm: bool,
+    },
     /// End-effector position at a joint state.
     Fk {
         /// The model file (RON).
@@ -195,6 +212,27 @@ fn run(command: Command) -> Result<String, Failure> {
                 );
             }
             Ok(out)
+        }
+        Command::Emit { model, rust, c, real, libm } => {
+            let precision = arm_codegen::emit::Precision::parse(&real)
+                .ok_or_else(|| Failure::input(format!("error: --real: expected f32 or f64, got `{real}`")))?;
+            if rust.is_none() && c.is_none() {
+                return Err(Failure::input("error: nothing to emit: give --rust FILE and/or --c FILE"));
+            }
+            let a = analyze(load(&model)?);
+            let mut written = String::new();
+            if let Some(path) = rust {
+                let text = arm_codegen::emit::rust::emit(&a, &arm_codegen::emit::rust::RustOptions { precision, libm });
+                arm_codegen::write_if_changed(&path, &text).map_err(|e| Failure { message: format!("error: {}: {e}", path.display()), status: 1 })?;
+                written += &format!("wrote {}\n", path.display());
+            }
+            if let Some(path) = c {
+                let text = arm_codegen::emit::c::emit(&a, &arm_codegen::emit::c::COptions { precision });
+                arm_codegen::write_if_changed(&path, &text).map_err(|e| Failure { message: format!("error: {}: {e}", path.display()), status: 1 })?;
+                written += &format!("wrote {}\n", path.display());
+            }
+            eprint!("{written}");
+            Ok(String::new())
         }
         Command::Fk { model, q, json } => {
             let a = analyze(load(&model)?);

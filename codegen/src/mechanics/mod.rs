@@ -45,6 +45,14 @@ pub struct Dynamics {
     pub end_effector: [ExprId; 3],
     /// The position Jacobian ∂p_ee/∂q, 3 × N.
     pub end_effector_jacobian: Vec<Vec<ExprId>>,
+    /// ∂M/∂q_k, indexed `[k][row][column]`.
+    pub mass_matrix_derivatives: Vec<Vec<Vec<ExprId>>>,
+    /// ∂G/∂q, `[row][column]` = ∂G_row/∂q_column.
+    pub gravity_jacobian: Vec<Vec<ExprId>>,
+    /// ∂(C q̇)/∂q, `[row][column]`.
+    pub coriolis_jacobian_q: Vec<Vec<ExprId>>,
+    /// ∂(C q̇)/∂q̇, `[row][column]`.
+    pub coriolis_jacobian_qd: Vec<Vec<ExprId>>,
 }
 
 /// A model's derivation: the pool that owns every expression and the results.
@@ -214,6 +222,25 @@ pub fn derive(model: &Model) -> Derivation {
         })
         .collect();
 
+    let jacobian = |pool: &mut ExprPool, norm: &mut Normalizer, f: &[ExprId], by: fn(usize) -> Symbol| -> Vec<Vec<ExprId>> {
+        f.iter()
+            .map(|&fi| {
+                (0..n)
+                    .map(|k| {
+                        let d = pool.diff(fi, by(k));
+                        norm.normalize(pool, d)
+                    })
+                    .collect()
+            })
+            .collect()
+    };
+    let gravity_jacobian = jacobian(&mut pool, &mut norm, &gravity, Symbol::q);
+    let coriolis_jacobian_q = jacobian(&mut pool, &mut norm, &coriolis, Symbol::q);
+    let coriolis_jacobian_qd = jacobian(&mut pool, &mut norm, &coriolis, Symbol::qd);
+    // dm is [i][j][k]; store as [k][i][j].
+    let mass_matrix_derivatives: Vec<Vec<Vec<ExprId>>> =
+        (0..n).map(|k| (0..n).map(|i| (0..n).map(|j| dm[i][j][k]).collect()).collect()).collect();
+
     Derivation {
         pool,
         normalizer: norm,
@@ -231,6 +258,10 @@ pub fn derive(model: &Model) -> Derivation {
             inverse_dynamics,
             end_effector,
             end_effector_jacobian,
+            mass_matrix_derivatives,
+            gravity_jacobian,
+            coriolis_jacobian_q,
+            coriolis_jacobian_qd,
         },
     }
 }

@@ -39,48 +39,67 @@ fn flat(m: &[Vec<ExprId>]) -> Vec<ExprId> {
     m.iter().flatten().copied().collect()
 }
 
-/// `M x = b` by an unrolled LDLᵀ factorisation; returns x and the pivots D.
-fn ldlt_solve(pool: &mut ExprPool, m: &[Vec<ExprId>], b: &[ExprId]) -> (Vec<ExprId>, Vec<ExprId>) {
-    let n = b.len();
-    let mut l = vec![vec![pool.zero(); n]; n];
-    let mut d = vec![pool.zero(); n];
-    for j in 0..n {
-        let mut terms = vec![(1.0, m[j][j])];
-        for k in 0..j {
-            let t = pool.product([(l[j][k], 2), (d[k], 1)]);
-            terms.push((-1.0, t));
-        }
-        d[j] = pool.linear_combination(terms, 0.0);
-        for i in j + 1..n {
-            let mut terms = vec![(1.0, m[i][j])];
+/// The unrolled LDLᵀ factorisation of a symmetric matrix: M = L D Lᵀ, L unit lower
+/// triangular. Structural zeros of M fold away (the paper's M has M12 = M13 = 0).
+struct Ldlt {
+    l: Vec<Vec<ExprId>>,
+    d: Vec<ExprId>,
+}
+
+impl Ldlt {
+    fn new(pool: &mut ExprPool, m: &[Vec<ExprId>]) -> Self {
+        let n = m.len();
+        let mut l = vec![vec![pool.zero(); n]; n];
+        let mut d = vec![pool.zero(); n];
+        for j in 0..n {
+            let mut terms = vec![(1.0, m[j][j])];
             for k in 0..j {
-                let t = pool.product([(l[i][k], 1), (l[j][k], 1), (d[k], 1)]);
+                let t = pool.product([(l[j][k], 2), (d[k], 1)]);
                 terms.push((-1.0, t));
             }
-            let num = pool.linear_combination(terms, 0.0);
-            l[i][j] = pool.div(num, d[j]);
+            d[j] = pool.linear_combination(terms, 0.0);
+            for i in j + 1..n {
+                let mut terms = vec![(1.0, m[i][j])];
+                for k in 0..j {
+                    let t = pool.product([(l[i][k], 1), (l[j][k], 1), (d[k], 1)]);
+                    terms.push((-1.0, t));
+                }
+                let num = pool.linear_combination(terms, 0.0);
+                l[i][j] = pool.div(num, d[j]);
+            }
         }
+        Ldlt { l, d }
     }
-    let mut y = vec![pool.zero(); n];
-    for i in 0..n {
-        let mut terms = vec![(1.0, b[i])];
-        for k in 0..i {
-            let t = pool.mul(l[i][k], y[k]);
-            terms.push((-1.0, t));
+
+    /// x with M x = b.
+    fn solve(&self, pool: &mut ExprPool, b: &[ExprId]) -> Vec<ExprId> {
+        let n = b.len();
+        let mut y = vec![pool.zero(); n];
+        for i in 0..n {
+            let mut terms = vec![(1.0, b[i])];
+            for k in 0..i {
+                let t = pool.mul(self.l[i][k], y[k]);
+                terms.push((-1.0, t));
+            }
+            y[i] = pool.linear_combination(terms, 0.0);
         }
-        y[i] = pool.linear_combination(terms, 0.0);
-    }
-    let mut x = vec![pool.zero(); n];
-    for i in (0..n).rev() {
-        let z = pool.div(y[i], d[i]);
-        let mut terms = vec![(1.0, z)];
-        for k in i + 1..n {
-            let t = pool.mul(l[k][i], x[k]);
-            terms.push((-1.0, t));
+        let mut x = vec![pool.zero(); n];
+        for i in (0..n).rev() {
+            let z = pool.div(y[i], self.d[i]);
+            let mut terms = vec![(1.0, z)];
+            for k in i + 1..n {
+                let t = pool.mul(self.l[k][i], x[k]);
+                terms.push((-1.0, t));
+            }
+            x[i] = pool.linear_combination(terms, 0.0);
         }
-        x[i] = pool.linear_combination(terms, 0.0);
+        x
     }
-    (x, d)
+}
+
+fn columns_to_rows(cols: &[Vec<ExprId>]) -> Vec<Vec<ExprId>> {
+    let n = cols.first().map_or(0, Vec::len);
+    (0..n).map(|i| cols.iter().map(|c| c[i]).collect()).collect()
 }
 
 /// Lowers the standard functions of a derived model.
@@ -141,27 +160,93 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
     let rhs: Vec<ExprId> = (0..n)
         .map(|i| pool.linear_combination([(1.0, tau[i]), (-1.0, dy.coriolis[i]), (-1.0, dy.gravity[i]), (-1.0, dy.friction[i])], 0.0))
         .collect();
-    let (qdd, pivots) = ldlt_solve(pool, &dy.mass_matrix, &rhs);
+    let ldlt = Ldlt::new(pool, &dy.mass_matrix);
+    let qdd = ldlt.solve(pool, &rhs);
     let zero_q = vec![0.0; n];
     let diag: Vec<f64> = (0..n)
         .map(|i| pool.eval(dy.mass_matrix[i][i], &|s: Symbol| if s.kind == Q { zero_q[s.index as usize] } else { 0.0 }))
         .collect();
     let fallback = diag.iter().copied().fold(0.0_f64, f64::max).max(f64::MIN_POSITIVE);
+    let guards: Vec<(ExprId, f64, usize, String)> = ldlt
+        .d
+        .iter()
+        .enumerate()
+        .filter(|(_, &p)| pool.as_const(p).is_none())
+        .map(|(j, &p)| {
+            let scale = if diag[j] > 0.0 { diag[j] } else { fallback };
+            (p, SINGULAR_PIVOT_RATIO * scale, j + 1, format!("pivot {} of M(q) (joint `{}`) is not positive: the mass matrix is singular here; add armature to the joint or avoid this configuration", j + 1, model.joints[j].name))
+        })
+        .collect();
     let mut fd = spec(
         "forward_dynamics",
         "Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − friction) by an unrolled LDLᵀ solve, length N. Fails (status 1) when a pivot of M is not positive: M is singular there (e.g. a point-mass arm pointing straight up without armature).",
         vec![Q, Qd, Tau],
-        vec![("forward_dynamics", n, 1, qdd)],
+        vec![("forward_dynamics", n, 1, qdd.clone())],
     );
-    fd.guards = pivots
-        .iter()
-        .enumerate()
-        .map(|(j, &p)| {
-            let scale = if diag[j] > 0.0 { diag[j] } else { fallback };
-            (p, SINGULAR_PIVOT_RATIO * scale, format!("pivot {} of M(q) (joint `{}`) is not positive: the mass matrix is singular here; add armature to the joint or avoid this configuration", j + 1, model.joints[j].name))
-        })
-        .collect();
+    fd.guards = guards.clone();
     specs.push(fd);
+
+    specs.push(spec(
+        "gravity_jacobian",
+        "Gravity Jacobian ∂G/∂q (N·m/rad), N×N row-major: entry (i, k) = ∂G_i/∂q_k.",
+        vec![Q],
+        vec![("gravity_jacobian", n, n, flat(&dy.gravity_jacobian))],
+    ));
+    specs.push(spec(
+        "coriolis_jacobians",
+        "Jacobians of C(q, q̇)q̇: `dq` = ∂(Cq̇)/∂q and `dqd` = ∂(Cq̇)/∂q̇, each N×N row-major, entry (i, k) = ∂(Cq̇)_i/∂x_k.",
+        vec![Q, Qd],
+        vec![("dq", n, n, flat(&dy.coriolis_jacobian_q)), ("dqd", n, n, flat(&dy.coriolis_jacobian_qd))],
+    ));
+
+    // Linearisation of ẋ = f(x, u) = [q̇; q̈(q, q̇, u)] at any (x, u):
+    // ∂q̈/∂q_k = −M⁻¹ (∂M/∂q_k q̈ + ∂(Cq̇)/∂q_k + ∂G/∂q_k), which includes the ∂M⁻¹/∂q term;
+    // ∂q̈/∂q̇_k = −M⁻¹ (∂(Cq̇)/∂q̇_k + b_k e_k); ∂q̈/∂u = M⁻¹. Every solve reuses one LDLᵀ.
+    let mut dqdd_dq = Vec::with_capacity(n);
+    let mut dqdd_dqd = Vec::with_capacity(n);
+    let mut minv = Vec::with_capacity(n);
+    for k in 0..n {
+        let r: Vec<ExprId> = (0..n)
+            .map(|i| {
+                let dm_qdd = pool.dot(&dy.mass_matrix_derivatives[k][i], &qdd);
+                pool.linear_combination([(-1.0, dm_qdd), (-1.0, dy.coriolis_jacobian_q[i][k]), (-1.0, dy.gravity_jacobian[i][k])], 0.0)
+            })
+            .collect();
+        dqdd_dq.push(ldlt.solve(pool, &r));
+        let r: Vec<ExprId> = (0..n)
+            .map(|i| {
+                let b = if i == k { model.joints[k].friction } else { 0.0 };
+                pool.linear_combination([(-1.0, dy.coriolis_jacobian_qd[i][k])], -b)
+            })
+            .collect();
+        dqdd_dqd.push(ldlt.solve(pool, &r));
+        let e: Vec<ExprId> = (0..n).map(|i| pool.constant(if i == k { 1.0 } else { 0.0 })).collect();
+        minv.push(ldlt.solve(pool, &e));
+    }
+    let (dq_rows, dqd_rows, minv_rows) = (columns_to_rows(&dqdd_dq), columns_to_rows(&dqdd_dqd), columns_to_rows(&minv));
+    let (zero, one) = (pool.zero(), pool.one());
+    let mut a = Vec::with_capacity(4 * n * n);
+    for i in 0..n {
+        for j in 0..2 * n {
+            a.push(if j == n + i { one } else { zero });
+        }
+    }
+    for i in 0..n {
+        a.extend(dq_rows[i].iter().copied());
+        a.extend(dqd_rows[i].iter().copied());
+    }
+    let mut b = vec![zero; n * n];
+    for row in &minv_rows {
+        b.extend(row.iter().copied());
+    }
+    let mut lin = spec(
+        "linearize",
+        "Linearisation of ẋ = f(x, u), x = [q; q̇], u = τ, at any state and input: `A` = ∂f/∂x (2N×2N) and `B` = ∂f/∂u (2N×N), row-major. Includes the ∂M⁻¹/∂q·(u − C q̇ − G) term, so it is exact away from equilibria too. Fails (status 1) where M is singular.",
+        vec![Q, Qd, Tau],
+        vec![("A", 2 * n, 2 * n, a), ("B", 2 * n, n, b)],
+    );
+    lin.guards = guards;
+    specs.push(lin);
 
     specs.push(spec(
         "forward_kinematics",

@@ -15,12 +15,15 @@ pub struct FunctionSpec {
     pub inputs: Vec<SignalKind>,
     /// (name, rows, cols, row-major expressions).
     pub outputs: Vec<(String, usize, usize, Vec<ExprId>)>,
-    /// (expression, threshold, meaning): the program fails unless expression > threshold.
-    pub guards: Vec<(ExprId, f64, String)>,
+    /// (expression, threshold, pivot, meaning): the program fails unless expression > threshold.
+    pub guards: Vec<(ExprId, f64, usize, String)>,
 }
 
 struct Lowering<'p> {
     pool: &'p ExprPool,
+    /// How many products of the function divide by each denominator: shared denominators
+    /// are inverted once and multiplied (one division instead of many).
+    denominator_uses: HashMap<Vec<(ExprId, i32)>, usize>,
     ops: Vec<Op>,
     numbering: HashMap<Op, Temp>,
     temps: Vec<Option<Temp>>,
@@ -162,8 +165,14 @@ impl Lowering<'_> {
                         Some(acc) => self.emit(Op::Mul(acc, p)),
                     });
                 }
+                let shared = self.denominator_uses.get(&denominator_key(factors)).copied().unwrap_or(0) > 1;
                 match (numerator, denominator) {
                     (Some(n), None) => n,
+                    (Some(n), Some(d)) if shared => {
+                        let one = self.constant(1.0);
+                        let r = self.emit(Op::Div(one, d));
+                        self.emit(Op::Mul(n, r))
+                    }
                     (Some(n), Some(d)) => self.emit(Op::Div(n, d)),
                     (None, Some(d)) => {
                         let one = self.constant(1.0);
@@ -180,13 +189,26 @@ impl Lowering<'_> {
     }
 }
 
+fn denominator_key(factors: &[(ExprId, i32)]) -> Vec<(ExprId, i32)> {
+    factors.iter().filter(|f| f.1 < 0).copied().collect()
+}
+
 /// Lowers a function's outputs and guards to one program.
 pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
     let mut roots: Vec<ExprId> = spec.outputs.iter().flat_map(|o| o.3.iter().copied()).collect();
     roots.extend(spec.guards.iter().map(|g| g.0));
-    let mut l = Lowering { pool, ops: Vec::new(), numbering: HashMap::new(), temps: vec![None; pool.len()] };
-    // Inputs first, in signature order, so listings read naturally.
-    for id in pool.reachable(&roots) {
+    let order = pool.reachable(&roots);
+    let mut denominator_uses = HashMap::new();
+    for &id in &order {
+        if let Node::Product(factors) = pool.node(id) {
+            let key = denominator_key(factors);
+            if !key.is_empty() {
+                *denominator_uses.entry(key).or_insert(0) += 1;
+            }
+        }
+    }
+    let mut l = Lowering { pool, denominator_uses, ops: Vec::new(), numbering: HashMap::new(), temps: vec![None; pool.len()] };
+    for id in order {
         let t = l.lower_node(id);
         l.temps[id.index()] = Some(t);
     }
@@ -200,10 +222,16 @@ pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
             values: values.iter().map(|&v| l.temp(v)).collect(),
         })
         .collect();
-    let guards = spec
+    let mut guards: Vec<Guard> = spec
         .guards
         .iter()
-        .map(|(e, threshold, meaning)| Guard { value: l.temp(*e), threshold: *threshold, meaning: meaning.clone() })
+        .map(|(e, threshold, pivot, meaning)| Guard {
+            value: l.temp(*e),
+            threshold: *threshold,
+            pivot: *pivot,
+            meaning: meaning.clone(),
+        })
         .collect();
+    guards.sort_by_key(|g| g.value);
     Program { name: spec.name, doc: spec.doc, inputs: spec.inputs, ops: l.ops, outputs, guards }
 }

@@ -56,13 +56,16 @@ pub struct Output {
     pub values: Vec<Temp>,
 }
 
-/// A condition for the result to be meaningful: `value > threshold`.
+/// A condition for the result to be meaningful: `value > threshold`. A program's guards are
+/// sorted by temporary; each is checked right after its temporary is computed.
 #[derive(Clone, Debug)]
 pub struct Guard {
     /// The guarded temporary.
     pub value: Temp,
     /// The smallest admissible value (exclusive).
     pub threshold: f64,
+    /// Which pivot of the mass matrix it guards, counted from 1 (reported by emitted code).
+    pub pivot: usize,
     /// What failing means, for messages.
     pub meaning: String,
 }
@@ -153,7 +156,8 @@ impl Program {
     /// Runs the program: every output, in order, or the first failed guard.
     pub fn run(&self, inputs: &Inputs<'_>) -> Result<Vec<Vec<f64>>, GuardFailure> {
         let mut t: Vec<f64> = Vec::with_capacity(self.ops.len());
-        for op in &self.ops {
+        let mut guards = self.guards.iter().peekable();
+        for (i, op) in self.ops.iter().enumerate() {
             let v = match op {
                 Op::Input(s) => inputs.get(*s),
                 Op::Const(c) => c.get(),
@@ -174,12 +178,12 @@ impl Program {
                 }
             };
             t.push(v);
-        }
-        for g in &self.guards {
-            let v = t[g.value.0 as usize];
-            // Written so that NaN fails too.
-            if !(v > g.threshold) {
-                return Err(GuardFailure { meaning: g.meaning.clone(), value: v, threshold: g.threshold });
+            // A guard is checked as soon as its value exists, before anything divides by it;
+            // written so that NaN fails too.
+            while let Some(g) = guards.next_if(|g| g.value.0 as usize == i) {
+                if !(v > g.threshold) {
+                    return Err(GuardFailure { meaning: g.meaning.clone(), value: v, threshold: g.threshold });
+                }
             }
         }
         Ok(self

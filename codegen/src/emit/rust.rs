@@ -1,0 +1,244 @@
+//! The Rust back end: `quote!` tokens → `syn::File` → prettyplease.
+//!
+//! The output is a list of items (constants, an error type, one function per program) meant to
+//! be `include!`d into a module or expanded by `arm_model!`. It has no dependencies: math
+//! goes through `f64::sin` and friends, or `libm::sin` with [`RustOptions::libm`] for
+//! `#![no_std]` crates.
+
+use proc_macro2::{Literal, TokenStream};
+use quote::{format_ident, quote};
+
+use super::{describe_counts, generated_from, Operand, Precision, Schedule};
+use crate::expr::Func;
+use crate::program::{Op, Program, Temp};
+use crate::Analysis;
+
+/// Options of the Rust back end.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RustOptions {
+    /// `f64` (default) or `f32`.
+    pub precision: Precision,
+    /// Call `libm` instead of the `std` float methods (for `#![no_std]`; the user's crate then
+    /// depends on `libm`).
+    pub libm: bool,
+}
+
+struct Printer {
+    options: RustOptions,
+}
+
+impl Printer {
+    fn real(&self) -> TokenStream {
+        match self.options.precision {
+            Precision::F32 => quote!(f32),
+            Precision::F64 => quote!(f64),
+        }
+    }
+
+    fn literal(&self, v: f64) -> TokenStream {
+        let lit = match self.options.precision {
+            Precision::F32 => Literal::f32_unsuffixed((v as f32).abs()),
+            Precision::F64 => Literal::f64_unsuffixed(v.abs()),
+        };
+        if v < 0.0 {
+            quote!(-#lit)
+        } else {
+            quote!(#lit)
+        }
+    }
+
+    fn operand(&self, s: &Schedule<'_>, t: Temp) -> TokenStream {
+        match s.operand(t) {
+            Operand::Temp(k) => {
+                let id = format_ident!("t{}", k);
+                quote!(#id)
+            }
+            Operand::Input(v, i) => {
+                let v = format_ident!("{}", v);
+                let i = Literal::usize_unsuffixed(i);
+                quote!(#v[#i])
+            }
+            Operand::Const(c) => {
+                let lit = self.literal(c);
+                if c < 0.0 {
+                    quote!((#lit))
+                } else {
+                    lit
+                }
+            }
+        }
+    }
+
+    fn call(&self, func: Func, args: &[TokenStream]) -> TokenStream {
+        if self.options.libm {
+            let suffix = if self.options.precision == Precision::F32 { "f" } else { "" };
+            let name = format_ident!("{}{}", func.name(), suffix);
+            quote!(libm::#name(#(#args),*))
+        } else {
+            let name = format_ident!("{}", func.name());
+            let recv = &args[0];
+            let rest = &args[1..];
+            quote!(#recv.#name(#(#rest),*))
+        }
+    }
+
+    fn function(&self, p: &Program, n: usize) -> TokenStream {
+        let s = Schedule::new(p);
+        let real = self.real();
+        let name = format_ident!("{}", p.name);
+        let doc = format!(" {}", p.doc);
+        let counts = format!(" {}", describe_counts(&p.op_counts()));
+        let params: Vec<TokenStream> = p
+            .inputs
+            .iter()
+            .map(|k| {
+                let v = format_ident!("{}", crate::program::signal_name(*k));
+                let len = Literal::usize_unsuffixed(if *k == crate::expr::SignalKind::Point { 3 } else { n });
+                quote!(#v: &[#real; #len])
+            })
+            .collect();
+        let unused = p.inputs.iter().any(|k| !s.reads(crate::program::signal_name(*k)));
+        let allow_unused = unused.then(|| quote!(#[allow(unused_variables)]));
+        let mut body = Vec::new();
+        let mut guards = p.guards.iter().peekable();
+        for (i, k, op) in s.statements() {
+            let t = format_ident!("t{}", k);
+            let o = |x: &Temp| self.operand(&s, *x);
+            let value = match op {
+                Op::Add(a, b) => {
+                    let (a, b) = (o(a), o(b));
+                    quote!(#a + #b)
+                }
+                Op::Sub(a, b) => {
+                    let (a, b) = (o(a), o(b));
+                    quote!(#a - #b)
+                }
+                Op::Mul(a, b) => {
+                    let (a, b) = (o(a), o(b));
+                    quote!(#a * #b)
+                }
+                Op::Div(a, b) => {
+                    let (a, b) = (o(a), o(b));
+                    quote!(#a / #b)
+                }
+                Op::Neg(a) => {
+                    let a = o(a);
+                    quote!(-#a)
+                }
+                Op::Call(f, args) => {
+                    let args: Vec<TokenStream> = args.iter().map(o).collect();
+                    self.call(*f, &args)
+                }
+                Op::Input(_) | Op::Const(_) => unreachable!("inlined"),
+            };
+            body.push(quote!(let #t = #value;));
+            while let Some(g) = guards.next_if(|g| g.value.0 as usize == i) {
+                let threshold = self.literal(g.threshold);
+                let pivot = Literal::usize_unsuffixed(g.pivot);
+                body.push(quote! {
+                    if !(#t > #threshold) {
+                        return Err(SingularMassMatrix { pivot: #pivot });
+                    }
+                });
+            }
+        }
+        let (types, values): (Vec<TokenStream>, Vec<TokenStream>) = p
+            .outputs
+            .iter()
+            .map(|out| {
+                let cells: Vec<TokenStream> = out.values.iter().map(|t| self.operand(&s, *t)).collect();
+                let (rows, cols) = (Literal::usize_unsuffixed(out.rows), Literal::usize_unsuffixed(out.cols));
+                if out.rows * out.cols == 1 {
+                    (real.clone(), cells[0].clone())
+                } else if out.cols == 1 {
+                    (quote!([#real; #rows]), quote!([#(#cells),*]))
+                } else {
+                    let row_values: Vec<TokenStream> = cells.chunks(out.cols).map(|r| quote!([#(#r),*])).collect();
+                    (quote!([[#real; #cols]; #rows]), quote!([#(#row_values),*]))
+                }
+            })
+            .unzip();
+        let (ty, value) = if types.len() == 1 {
+            (types[0].clone(), values[0].clone())
+        } else {
+            (quote!((#(#types),*)), quote!((#(#values),*)))
+        };
+        let (ty, value) = if p.guards.is_empty() {
+            (ty, value)
+        } else {
+            (quote!(Result<#ty, SingularMassMatrix>), quote!(Ok(#value)))
+        };
+        let output_doc = if p.outputs.len() > 1 {
+            let names: Vec<&str> = p.outputs.iter().map(|o| o.name.as_str()).collect();
+            Some(format!(" Returns ({}).", names.join(", ")))
+        } else {
+            None
+        };
+        let output_doc = output_doc.map(|d| quote!(#[doc = ""] #[doc = #d]));
+        quote! {
+            #[doc = #doc]
+            #output_doc
+            #[doc = ""]
+            #[doc = #counts]
+            #[inline]
+            #[allow(clippy::neg_cmp_op_on_partial_ord, clippy::excessive_precision, clippy::unreadable_literal, clippy::too_many_lines)]
+            #allow_unused
+            pub fn #name(#(#params),*) -> #ty {
+                #(#body)*
+                #value
+            }
+        }
+    }
+}
+
+/// The items of the generated module, as tokens (what `arm_model!` expands to, inside a
+/// module).
+pub fn items(analysis: &Analysis, options: &RustOptions) -> TokenStream {
+    let printer = Printer { options: *options };
+    let model = &analysis.model;
+    let n = model.dof();
+    let real = printer.real();
+    let dof = Literal::usize_unsuffixed(n);
+    let names: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
+    let gravity: Vec<TokenStream> = model.gravity.iter().map(|&g| printer.literal(g)).collect();
+    let friction: Vec<TokenStream> = model.joints.iter().map(|j| printer.literal(j.friction)).collect();
+    let armature: Vec<TokenStream> = model.joints.iter().map(|j| printer.literal(j.armature)).collect();
+    let model_name = &model.name;
+    let functions: Vec<TokenStream> = analysis.functions.programs.iter().map(|p| printer.function(p, n)).collect();
+    quote! {
+        /// The model's name.
+        pub const MODEL: &str = #model_name;
+        /// Degrees of freedom N: the length of q, q̇, q̈ and τ.
+        pub const DOF: usize = #dof;
+        /// Joint names, in the order of q.
+        pub const JOINT_NAMES: [&str; #dof] = [#(#names),*];
+        /// Gravity in the base frame (m/s²).
+        pub const GRAVITY: [#real; 3] = [#(#gravity),*];
+        /// Viscous friction per joint (N·m·s/rad or N·s/m).
+        pub const FRICTION: [#real; #dof] = [#(#friction),*];
+        /// Armature (rotor inertia) per joint (kg·m² or kg).
+        pub const ARMATURE: [#real; #dof] = [#(#armature),*];
+
+        /// The mass matrix is singular (a pivot of its LDLᵀ factorisation is not positive) at
+        /// the given state, so accelerations are undefined there.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub struct SingularMassMatrix {
+            /// The failing pivot, counted from 1 (joint order).
+            pub pivot: usize,
+        }
+
+        #(#functions)*
+    }
+}
+
+/// The whole generated file: the `@generated` line, then the items, formatted by
+/// prettyplease. Deterministic: the same model text gives the same bytes.
+pub fn emit(analysis: &Analysis, options: &RustOptions) -> String {
+    let tokens = items(analysis, options);
+    let file: syn::File = syn::parse2(tokens).expect("the Rust emitter produces valid items");
+    format!(
+        "// @generated by arm-codegen from {}. Do not edit.\n{}",
+        generated_from(&analysis.model.source),
+        prettyplease::unparse(&file)
+    )
+}
