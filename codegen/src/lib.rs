@@ -24,6 +24,7 @@
 //! ```
 #![warn(missing_docs)]
 
+mod build;
 pub mod emit;
 pub mod expr;
 pub mod mechanics;
@@ -31,6 +32,7 @@ pub mod model;
 pub mod program;
 pub mod report;
 
+pub use build::{Build, BuildError};
 use mechanics::Derivation;
 use model::Model;
 use program::FunctionSet;

@@ -76,7 +76,7 @@ impl Printer {
             let name = if single { "out" } else { o.name.as_str() };
             params.push(format!("{real} {name}[{}]", o.rows * o.cols));
         }
-        let ret = if p.guards.is_empty() { "void" } else { "int" };
+        let ret = if p.fallible { "int" } else { "void" };
         format!("{ret} {}_{}({})", self.prefix, p.name, params.join(", "))
     }
 
@@ -95,7 +95,7 @@ impl Printer {
                 let _ = writeln!(out, " * Output `{}`: {}×{}, row-major.", o.name, o.rows, o.cols);
             }
         }
-        if !p.guards.is_empty() {
+        if p.fallible {
             let _ = writeln!(out, " * Returns 0 on success; otherwise the failing pivot of M (from 1), outputs untouched.");
         }
         let _ = writeln!(out, " * {}", describe_counts(&p.op_counts()));
@@ -134,7 +134,7 @@ impl Printer {
                 let _ = writeln!(out, "    {name}[{idx}] = {};", self.operand(&s, *t));
             }
         }
-        if !p.guards.is_empty() {
+        if p.fallible {
             let _ = writeln!(out, "    return 0;");
         }
         let _ = writeln!(out, "}}\n");

@@ -10,7 +10,7 @@ use quote::{format_ident, quote};
 
 use super::{describe_counts, generated_from, Operand, Precision, Schedule};
 use crate::expr::Func;
-use crate::program::{Op, Program, Temp};
+use crate::program::{Op, Program, Shape, Temp};
 use crate::Analysis;
 
 /// Options of the Rust back end.
@@ -148,9 +148,9 @@ impl Printer {
             .map(|out| {
                 let cells: Vec<TokenStream> = out.values.iter().map(|t| self.operand(&s, *t)).collect();
                 let (rows, cols) = (Literal::usize_unsuffixed(out.rows), Literal::usize_unsuffixed(out.cols));
-                if out.rows * out.cols == 1 {
+                if out.shape == Shape::Scalar {
                     (real.clone(), cells[0].clone())
-                } else if out.cols == 1 {
+                } else if out.shape == Shape::Vector {
                     (quote!([#real; #rows]), quote!([#(#cells),*]))
                 } else {
                     let row_values: Vec<TokenStream> = cells.chunks(out.cols).map(|r| quote!([#(#r),*])).collect();
@@ -163,7 +163,7 @@ impl Printer {
         } else {
             (quote!((#(#types),*)), quote!((#(#values),*)))
         };
-        let (ty, value) = if p.guards.is_empty() {
+        let (ty, value) = if !p.fallible {
             (ty, value)
         } else {
             (quote!(Result<#ty, SingularMassMatrix>), quote!(Ok(#value)))

@@ -115,6 +115,7 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
         inputs,
         outputs: outputs.into_iter().map(|(a, r, c, v)| (a.to_string(), r, c, v)).collect(),
         guards: Vec::new(),
+        fallible: false,
     };
     specs.push(spec(
         "mass_matrix",
@@ -184,6 +185,7 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
         vec![("forward_dynamics", n, 1, qdd.clone())],
     );
     fd.guards = guards.clone();
+    fd.fallible = true;
     specs.push(fd);
 
     specs.push(spec(
@@ -246,6 +248,7 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
         vec![("A", 2 * n, 2 * n, a), ("B", 2 * n, n, b)],
     );
     lin.guards = guards;
+    lin.fallible = true;
     specs.push(lin);
 
     specs.push(spec(

@@ -2,7 +2,7 @@
 
 use std::collections::HashMap;
 
-use super::{Guard, Op, Output, Program, Temp};
+use super::{Guard, Op, Output, Program, Shape, Temp};
 use crate::expr::{Angle, ExprId, ExprPool, Func, Node, Real, SignalKind, Symbol};
 
 /// The outputs of one function before lowering.
@@ -17,6 +17,8 @@ pub struct FunctionSpec {
     pub outputs: Vec<(String, usize, usize, Vec<ExprId>)>,
     /// (expression, threshold, pivot, meaning): the program fails unless expression > threshold.
     pub guards: Vec<(ExprId, f64, usize, String)>,
+    /// See [`Program::fallible`].
+    pub fallible: bool,
 }
 
 struct Lowering<'p> {
@@ -189,6 +191,16 @@ impl Lowering<'_> {
     }
 }
 
+/// Outputs that are matrices whatever their size (a 1-DOF mass matrix is still 1×1).
+fn name_is_matrix(name: &str) -> bool {
+    matches!(name, "mass_matrix" | "coriolis_matrix" | "gravity_jacobian" | "dq" | "dqd" | "A" | "B" | "end_effector_jacobian")
+}
+
+/// Outputs that are numbers.
+fn name_is_scalar(name: &str) -> bool {
+    name.ends_with("energy") || name == "lagrangian"
+}
+
 fn denominator_key(factors: &[(ExprId, i32)]) -> Vec<(ExprId, i32)> {
     factors.iter().filter(|f| f.1 < 0).copied().collect()
 }
@@ -217,6 +229,13 @@ pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
         .iter()
         .map(|(name, rows, cols, values)| Output {
             name: name.clone(),
+            shape: if *cols > 1 || name_is_matrix(name) {
+                Shape::Matrix
+            } else if *rows == 1 && name_is_scalar(name) {
+                Shape::Scalar
+            } else {
+                Shape::Vector
+            },
             rows: *rows,
             cols: *cols,
             values: values.iter().map(|&v| l.temp(v)).collect(),
@@ -233,5 +252,5 @@ pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
         })
         .collect();
     guards.sort_by_key(|g| g.value);
-    Program { name: spec.name, doc: spec.doc, inputs: spec.inputs, ops: l.ops, outputs, guards }
+    Program { name: spec.name, doc: spec.doc, inputs: spec.inputs, ops: l.ops, outputs, guards, fallible: spec.fallible }
 }

@@ -43,11 +43,24 @@ pub enum Op {
     Call(Func, Vec<Temp>),
 }
 
+/// How an output is typed in emitted code.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shape {
+    /// A number (`f64`).
+    Scalar,
+    /// A vector (`[f64; rows]`).
+    Vector,
+    /// A matrix (`[[f64; cols]; rows]`).
+    Matrix,
+}
+
 /// A named output: `rows × cols` temporaries, row-major (a vector has `cols == 1`).
 #[derive(Clone, Debug)]
 pub struct Output {
     /// Name, e.g. `mass_matrix`.
     pub name: String,
+    /// Scalar, vector or matrix.
+    pub shape: Shape,
     /// Rows.
     pub rows: usize,
     /// Columns.
@@ -85,6 +98,9 @@ pub struct Program {
     pub outputs: Vec<Output>,
     /// Guards, checked before the outputs are used.
     pub guards: Vec<Guard>,
+    /// True when the function can fail for some model (it solves with M): emitted code
+    /// returns a `Result` / status code even when this model's guards are all constant.
+    pub fallible: bool,
 }
 
 /// Operation counts of a program (constants and input reads are free).

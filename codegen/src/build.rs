@@ -1,0 +1,172 @@
+//! The `build.rs` API, in the style of `prost-build`.
+//!
+//! ```no_run
+//! // build.rs of a crate that wants the paper's arm:
+//! fn main() {
+//!     arm_codegen::Build::new()
+//!         .model("models/sofyan3dof.ron")
+//!         .compile()
+//!         .unwrap(); // the error's Debug is the rendered diagnostic (file:line:column)
+//! }
+//! // src/lib.rs:
+//! // pub mod sofyan3dof { include!(concat!(env!("OUT_DIR"), "/sofyan3dof.rs")); }
+//! ```
+//!
+//! Paths are relative to the crate (Cargo runs build scripts in the crate directory). Every
+//! model gets a `cargo:rerun-if-changed` line; output goes to `OUT_DIR` (or
+//! [`Build::out_dir`]) as `<model name>.rs`, written only when its content changed.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use crate::emit::c::{self, COptions};
+use crate::emit::rust::{self, RustOptions};
+use crate::emit::Precision;
+use crate::model::{Model, ModelError};
+use crate::{analyze, write_if_changed};
+
+/// Why a build failed.
+pub enum BuildError {
+    /// A model file is missing or invalid.
+    Model(ModelError),
+    /// Neither `out_dir` nor the `OUT_DIR` environment variable is set.
+    NoOutDir,
+    /// Writing an output failed.
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The reason.
+        message: String,
+    },
+}
+
+impl fmt::Display for BuildError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            BuildError::Model(e) => write!(f, "{e}"),
+            BuildError::NoOutDir => write!(f, "error: no output directory: call `out_dir(..)` or run from a build script (OUT_DIR)"),
+            BuildError::Io { path, message } => write!(f, "error: {}: {message}", path.display()),
+        }
+    }
+}
+
+/// `Debug` shows the rendered message, so `.compile().unwrap()` in a build script prints
+/// the diagnostic with its file, line and column rather than a struct dump.
+impl fmt::Debug for BuildError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "\n{self}")
+    }
+}
+
+impl std::error::Error for BuildError {}
+
+/// Configures code generation from a build script. See the module documentation.
+#[derive(Clone, Debug, Default)]
+pub struct Build {
+    models: Vec<PathBuf>,
+    watch_dirs: Vec<PathBuf>,
+    out_dir: Option<PathBuf>,
+    rust: RustOptions,
+    c_header: Option<COptions>,
+    quiet: bool,
+}
+
+impl Build {
+    /// A build with no models, f64 Rust output and no C header.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds a model file.
+    pub fn model(mut self, path: impl AsRef<Path>) -> Self {
+        self.models.push(path.as_ref().to_path_buf());
+        self
+    }
+
+    /// Adds every `*.ron` file directly in a directory (sorted by name), and reruns the build
+    /// when files are added or removed there.
+    pub fn models_in(mut self, dir: impl AsRef<Path>) -> Result<Self, BuildError> {
+        let dir = dir.as_ref();
+        let entries = std::fs::read_dir(dir).map_err(|e| BuildError::Io { path: dir.to_path_buf(), message: e.to_string() })?;
+        let mut found: Vec<PathBuf> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "ron"))
+            .collect();
+        found.sort();
+        self.models.extend(found);
+        self.watch_dirs.push(dir.to_path_buf());
+        Ok(self)
+    }
+
+    /// Where to write (default: `$OUT_DIR`).
+    pub fn out_dir(mut self, dir: impl AsRef<Path>) -> Self {
+        self.out_dir = Some(dir.as_ref().to_path_buf());
+        self
+    }
+
+    /// f64 (default) or f32 for the Rust output.
+    pub fn precision(mut self, precision: Precision) -> Self {
+        self.rust.precision = precision;
+        self
+    }
+
+    /// Use `libm` for math (for `#![no_std]` crates that depend on `libm`).
+    pub fn libm(mut self, yes: bool) -> Self {
+        self.rust.libm = yes;
+        self
+    }
+
+    /// Also write a C header `<model name>.h` of the given precision.
+    pub fn c_header(mut self, precision: Precision) -> Self {
+        self.c_header = Some(COptions { precision });
+        self
+    }
+
+    /// Do not print `cargo:` lines (for use outside build scripts).
+    pub fn quiet(mut self) -> Self {
+        self.quiet = true;
+        self
+    }
+
+    /// Generates every model; returns the files it wrote or found up to date.
+    pub fn compile(self) -> Result<Vec<PathBuf>, BuildError> {
+        let out_dir = match &self.out_dir {
+            Some(d) => d.clone(),
+            None => std::env::var_os("OUT_DIR").map(PathBuf::from).ok_or(BuildError::NoOutDir)?,
+        };
+        if !self.quiet {
+            for dir in &self.watch_dirs {
+                println!("cargo:rerun-if-changed={}", dir.display());
+            }
+        }
+        let mut outputs = Vec::new();
+        for path in &self.models {
+            if !self.quiet {
+                println!("cargo:rerun-if-changed={}", path.display());
+            }
+            let model = Model::load(path).map_err(BuildError::Model)?;
+            let name = model.name.clone();
+            let analysis = analyze(model);
+            let mut write = |file: PathBuf, text: String| -> Result<(), BuildError> {
+                write_if_changed(&file, &text).map_err(|e| BuildError::Io { path: file.clone(), message: e.to_string() })?;
+                outputs.push(file);
+                Ok(())
+            };
+            write(out_dir.join(format!("{name}.rs")), rust::emit(&analysis, &self.rust))?;
+            if let Some(options) = &self.c_header {
+                write(out_dir.join(format!("{name}.h")), c::emit(&analysis, options))?;
+            }
+        }
+        Ok(outputs)
+    }
+}
+
+impl Precision {
+    /// `f32` or `f64`.
+    pub fn rust_name(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
+        }
+    }
+}
