@@ -1,0 +1,47 @@
+// Example sketch for the arm of Sofyan et al. (models/sofyan3dof.ron) on an Arduino Uno.
+//
+// sofyan3dof.h beside this file is generated (float, header-only C99):
+//   cargo run -p arm-codegen --bin armgen -- emit models/sofyan3dof.ron \
+//       --c generated/c/sofyan3dof/sofyan3dof.h --real f32
+// Every 10 ms the sketch reads the joint angles, computes the torque that holds the arm
+// against gravity, G(q), and writes it to the motor drivers. The hardware I/O sits behind
+// read_joint_angles() and write_torques(): replace their bodies with your sensors and drivers.
+
+#include "sofyan3dof.h"
+
+static const unsigned long PERIOD_US = 10000UL;  // 100 Hz control
+
+// Joint angles (rad) from three potentiometers on A0..A2: 0..1023 over -150..150 degrees.
+static void read_joint_angles(float q[SOFYAN3DOF_DOF]) {
+  const float counts_to_rad = 5.235988f / 1023.0f;  // 300 degrees of travel
+  for (int i = 0; i < SOFYAN3DOF_DOF; ++i) {
+    q[i] = (float)analogRead(A0 + i) * counts_to_rad - 2.617994f;
+  }
+}
+
+// Joint torques (N·m) to three PWM motor drivers on pins 9..11: ±0.5 N·m full scale.
+static void write_torques(const float tau[SOFYAN3DOF_DOF]) {
+  static const int pins[SOFYAN3DOF_DOF] = {9, 10, 11};
+  for (int i = 0; i < SOFYAN3DOF_DOF; ++i) {
+    float duty = 127.5f + 255.0f * tau[i];
+    if (duty < 0.0f) duty = 0.0f;
+    if (duty > 255.0f) duty = 255.0f;
+    analogWrite(pins[i], (int)duty);
+  }
+}
+
+void setup() {
+  Serial.begin(115200);
+}
+
+void loop() {
+  static unsigned long next = 0;
+  if ((long)(micros() - next) < 0) return;
+  next += PERIOD_US;
+
+  float q[SOFYAN3DOF_DOF];
+  float tau[SOFYAN3DOF_DOF];
+  read_joint_angles(q);
+  sofyan3dof_gravity(q, tau);
+  write_torques(tau);
+}

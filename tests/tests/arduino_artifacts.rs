@@ -1,0 +1,28 @@
+//! The checked-in Arduino artefacts in `generated/c/` are current: the float header equals
+//! what the emitter produces from models/sofyan3dof.ron now, and the example sketch uses it.
+
+use arm_codegen::emit::c::{emit, COptions};
+use arm_codegen::emit::Precision;
+use arm_tests::{load_model, workspace_root};
+
+const REGENERATE: &str = "cargo run -p arm-codegen --bin armgen -- emit models/sofyan3dof.ron --c generated/c/sofyan3dof/sofyan3dof.h --real f32";
+
+#[test]
+fn checked_in_float_header_is_fresh() {
+    let mut model = load_model("sofyan3dof");
+    model.source = "models/sofyan3dof.ron".into();
+    let want = emit(&arm_codegen::analyze(model), &COptions { precision: Precision::F32 });
+    let path = workspace_root().join("generated/c/sofyan3dof/sofyan3dof.h");
+    let have = std::fs::read_to_string(&path).unwrap_or_default();
+    assert!(have == want, "generated/c/sofyan3dof/sofyan3dof.h is stale; regenerate it with:\n    {REGENERATE}");
+}
+
+#[test]
+fn example_sketch_uses_the_header() {
+    let sketch = std::fs::read_to_string(workspace_root().join("generated/c/sofyan3dof/sofyan3dof.ino")).expect("sketch exists");
+    assert!(sketch.contains("#include \"sofyan3dof.h\""));
+    let header = std::fs::read_to_string(workspace_root().join("generated/c/sofyan3dof/sofyan3dof.h")).expect("header exists");
+    for called in sketch.split(|c: char| !(c.is_alphanumeric() || c == '_')).filter(|w| w.starts_with("sofyan3dof_")) {
+        assert!(header.contains(&format!(" {called}(")), "the sketch calls `{called}`, which the header does not define");
+    }
+}
