@@ -159,11 +159,14 @@ fn jacobians_and_linearisation_match_finite_differences() {
     jacobian_checks!(sofyan3dof);
 }
 
-/// The trig rule of the generated code, asserted from the programs' op counts: each
-/// function calls sin and cos at most once per revolute joint (angle sums such as
-/// sin(q2 + q3) are built from products), and nothing else transcendental.
+/// The trig rule of the generated code, asserted from the programs' op counts: a function
+/// calls sin and cos at most once per distinct angle and at most twice per joint in all;
+/// an angle sum is either built from products by the addition theorems or, where the stated
+/// cost model (`TRIG_COST` flops per call) makes it cheaper, one call on q_a + q_b; nothing
+/// else transcendental is called.
 #[test]
 fn at_most_one_sin_and_one_cos_per_joint() {
+    use arm_codegen::program::Op;
     for name in arm_tests::model_names() {
         let arm = Arm::new(&name);
         for p in &arm.analysis.functions.programs {
@@ -172,11 +175,17 @@ fn at_most_one_sin_and_one_cos_per_joint() {
             assert_eq!(c.other_calls + c.sqrts, 0, "{name}::{}", p.name);
             let mut seen = std::collections::BTreeSet::new();
             for op in &p.ops {
-                if let arm_codegen::program::Op::Call(f, args) = op {
+                if let Op::Call(f, args) = op {
                     assert!(seen.insert((f.name(), args.clone())), "{name}::{}: {} called twice on one argument", p.name, f.name());
-                    // the argument is a joint angle read directly, not an angle sum
-                    let arg = &p.ops[args[0].0 as usize];
-                    assert!(matches!(arg, arm_codegen::program::Op::Input(_)), "{name}::{}: trig of a computed angle", p.name);
+                    // the argument is a joint angle, or a sum of joint angles
+                    let mut stack = vec![args[0]];
+                    while let Some(t) = stack.pop() {
+                        match &p.ops[t.0 as usize] {
+                            Op::Input(s) => assert_eq!(s.kind, arm_codegen::expr::SignalKind::Q),
+                            Op::Add(a, b) => stack.extend([*a, *b]),
+                            other => panic!("{name}::{}: trig of a computed value {other:?}", p.name),
+                        }
+                    }
                 }
             }
         }

@@ -264,6 +264,18 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
         vec![("end_effector_jacobian", 3, n, flat(&dy.end_effector_jacobian))],
     ));
     let _ = Qdd;
-    let programs = specs.into_iter().map(|s| lower(pool, s)).collect();
+    let mut factorizer = super::optimize::Factorizer::new();
+    let programs = specs
+        .into_iter()
+        .map(|mut s| {
+            for o in &mut s.outputs {
+                o.3 = o.3.iter().map(|&e| factorizer.factor(pool, e)).collect();
+            }
+            for g in &mut s.guards {
+                g.0 = factorizer.factor(pool, g.0);
+            }
+            lower(pool, s)
+        })
+        .collect();
     FunctionSet { dof: n, programs }
 }

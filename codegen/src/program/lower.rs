@@ -26,6 +26,9 @@ struct Lowering<'p> {
     /// How many products of the function divide by each denominator: shared denominators
     /// are inverted once and multiplied (one division instead of many).
     denominator_uses: HashMap<Vec<(ExprId, i32)>, usize>,
+    /// Angle sums computed by one library call on q_a + q_b (the others come from the
+    /// addition theorems); chosen by [`choose_direct_angles`].
+    direct_angles: Vec<Angle>,
     ops: Vec<Op>,
     numbering: HashMap<Op, Temp>,
     temps: Vec<Option<Temp>>,
@@ -111,6 +114,16 @@ impl Lowering<'_> {
             let q = self.emit(Op::Input(Symbol::q(k)));
             return self.emit(Op::Call(if sine { Func::Sin } else { Func::Cos }, vec![q]));
         }
+        if self.direct_angles.contains(&angle) {
+            let mut parts = angle.joints().map(|k| Op::Input(Symbol::q(k)));
+            let first = parts.next().expect("a sum has summands");
+            let mut acc = self.emit(first);
+            for p in parts {
+                let t = self.emit(p);
+                acc = self.emit(Op::Add(acc, t));
+            }
+            return self.emit(Op::Call(if sine { Func::Sin } else { Func::Cos }, vec![acc]));
+        }
         let (rest, last) = angle.split_last();
         let (sa, ca) = (self.trig(rest, true), self.trig(rest, false));
         let last = Angle::joint(last);
@@ -133,15 +146,47 @@ impl Lowering<'_> {
             Node::Sin(a) => self.trig(*a, true),
             Node::Cos(a) => self.trig(*a, false),
             Node::Sum { terms, constant } => {
+                // Terms whose coefficients share a magnitude are added first and scaled once:
+                // a·x − a·y + b·z → a·(x − y) + b·z. Groups keep the order of their first term.
+                let mut groups: Vec<(f64, Vec<(f64, ExprId)>)> = Vec::new();
+                for &(c, t) in terms.iter() {
+                    let (c, magnitude) = (c.get(), c.get().abs());
+                    match groups.iter_mut().find(|g| g.0 == magnitude) {
+                        Some(g) => g.1.push((c / magnitude, t)),
+                        None => groups.push((magnitude, vec![(c / magnitude, t)])),
+                    }
+                }
+                let mut parts: Vec<(f64, Temp)> = Vec::new();
+                for (magnitude, members) in groups {
+                    if members.len() == 1 || magnitude == 1.0 {
+                        parts.extend(members.iter().map(|&(s, t)| (s * magnitude, self.temp(t))));
+                        continue;
+                    }
+                    // Σ ±t, then one multiplication (a leading minus folds into the sign).
+                    let mut order = members;
+                    let negate = order.iter().all(|m| m.0 < 0.0);
+                    if negate {
+                        order.iter_mut().for_each(|m| m.0 = -m.0);
+                    }
+                    if let Some(k) = order.iter().position(|m| m.0 > 0.0) {
+                        let first = order.remove(k);
+                        order.insert(0, first);
+                    }
+                    let mut inner = None;
+                    for (s, t) in order {
+                        let tt = self.temp(t);
+                        inner = Some(self.accumulate(inner, s, tt));
+                    }
+                    let inner = inner.expect("a group has members");
+                    parts.push((if negate { -magnitude } else { magnitude }, inner));
+                }
                 // Start from a positive term when there is one: saves a negation.
-                let mut order: Vec<(f64, ExprId)> = terms.iter().map(|&(c, t)| (c.get(), t)).collect();
-                if let Some(k) = order.iter().position(|&(c, _)| c > 0.0) {
-                    let first = order.remove(k);
-                    order.insert(0, first);
+                if let Some(k) = parts.iter().position(|&(c, _)| c > 0.0) {
+                    let first = parts.remove(k);
+                    parts.insert(0, first);
                 }
                 let mut acc = None;
-                for (c, t) in order {
-                    let tt = self.temp(t);
+                for (c, tt) in parts {
                     acc = Some(self.accumulate(acc, c, tt));
                 }
                 let k = constant.get();
@@ -191,6 +236,68 @@ impl Lowering<'_> {
     }
 }
 
+/// The cost of one sin or cos call in floating-point operations. On the ATmega328P a
+/// `sinf` takes about 1 700 cycles against 140 for an `fmul` (12×); on x86-64 a libm `sin`
+/// costs a few tens of cycles against one or two for a multiply. 12 is the stated model for
+/// both targets.
+pub const TRIG_COST: usize = 12;
+
+/// Decides, for every angle sum A the function needs (as sin A and/or cos A), whether to call
+/// sin/cos on q_a + q_b + … directly or to build it by the addition theorems from the
+/// single-joint sines and cosines, whichever costs less under [`TRIG_COST`] given what the
+/// function computes anyway. Deterministic: angles are visited by size, then by joint set.
+fn choose_direct_angles(pool: &ExprPool, order: &[ExprId]) -> Vec<Angle> {
+    use std::collections::BTreeMap;
+    // angle → (needs sin, needs cos)
+    let mut needed: BTreeMap<(usize, Angle), (bool, bool)> = BTreeMap::new();
+    for &id in order {
+        let (a, sine) = match pool.node(id) {
+            Node::Sin(a) => (*a, true),
+            Node::Cos(a) => (*a, false),
+            _ => continue,
+        };
+        let e = needed.entry((a.len(), a)).or_insert((false, false));
+        if sine {
+            e.0 = true;
+        } else {
+            e.1 = true;
+        }
+    }
+    // Single-joint calls the function makes anyway.
+    let mut available: Vec<(Angle, bool)> = Vec::new();
+    for (&(len, a), &(s, c)) in &needed {
+        if len == 1 {
+            if s {
+                available.push((a, true));
+            }
+            if c {
+                available.push((a, false));
+            }
+        }
+    }
+    let mut direct = Vec::new();
+    for (&(len, a), &(s, c)) in &needed {
+        if len < 2 {
+            continue;
+        }
+        let twins = usize::from(s) + usize::from(c);
+        let missing = a
+            .joints()
+            .flat_map(|k| [(Angle::joint(k), true), (Angle::joint(k), false)])
+            .filter(|x| !available.contains(x))
+            .count();
+        // Products: 2 mul + 1 add per needed twin (per split level), plus the missing calls.
+        let products = 3 * twins * (len - 1) + TRIG_COST * missing;
+        let calls = TRIG_COST * twins + (len - 1);
+        if calls < products {
+            direct.push(a);
+        } else {
+            available.extend(a.joints().flat_map(|k| [(Angle::joint(k), true), (Angle::joint(k), false)]));
+        }
+    }
+    direct
+}
+
 /// Outputs that are matrices whatever their size (a 1-DOF mass matrix is still 1×1).
 fn name_is_matrix(name: &str) -> bool {
     matches!(name, "mass_matrix" | "coriolis_matrix" | "gravity_jacobian" | "dq" | "dqd" | "A" | "B" | "end_effector_jacobian")
@@ -219,7 +326,15 @@ pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
             }
         }
     }
-    let mut l = Lowering { pool, denominator_uses, ops: Vec::new(), numbering: HashMap::new(), temps: vec![None; pool.len()] };
+    let direct_angles = choose_direct_angles(pool, &order);
+    let mut l = Lowering {
+        pool,
+        denominator_uses,
+        direct_angles,
+        ops: Vec::new(),
+        numbering: HashMap::new(),
+        temps: vec![None; pool.len()],
+    };
     for id in order {
         let t = l.lower_node(id);
         l.temps[id.index()] = Some(t);

@@ -10,6 +10,7 @@
 
 mod functions;
 mod lower;
+pub mod optimize;
 
 use std::fmt::Write as _;
 
