@@ -25,6 +25,7 @@
 #![warn(missing_docs)]
 
 mod build;
+pub mod control;
 pub mod emit;
 pub mod expr;
 pub mod mechanics;

@@ -1,0 +1,7 @@
+//! Control design on the derived model: LQR (continuous and discrete), operating points,
+//! inverse kinematics, closed-loop simulation and metrics.
+//!
+//! Control reads the lowered programs through the interpreter, so the matrices it designs
+//! with are the ones the emitted `linearize` computes.
+
+pub mod lqr;
