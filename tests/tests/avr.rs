@@ -1,0 +1,85 @@
+//! The float header on the Arduino Uno's compiler: `avr-gcc -mmcu=atmega328p -Os -Wall
+//! -Wextra -Werror` compiles a program that calls every function of each model (written by
+//! build.rs as `avr_<model>.c`, on global arrays so nothing is folded or dropped), and
+//! `avr-size` reports the flash the functions take (text + data of the object) and the flash
+//! of the linked program (with avr-libc's float and trigonometric routines).
+//!
+//! Without avr-gcc the test prints why it skips and passes; with `ARMGEN_REQUIRE_AVR=1` (set
+//! by .ci/run, which installs gcc-avr) a missing compiler fails it instead.
+//!
+//! `-Wdouble-promotion` is left out on purpose: avr-libc defines `sinf` and friends as macros
+//! for the (32-bit) double functions, so it warns about correct float code there.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The Uno's flash less the 512 B bootloader.
+const UNO_FLASH: u64 = 32_256;
+/// The Uno's RAM.
+const UNO_RAM: u64 = 2_048;
+
+const AVR_FLAGS: &[&str] = &["-mmcu=atmega328p", "-Os", "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror"];
+
+/// Runs a command; panics with its output when it fails.
+fn run(command: &mut Command) -> String {
+    let output = command.output().unwrap_or_else(|e| panic!("run {command:?}: {e}"));
+    assert!(
+        output.status.success(),
+        "{command:?} failed:\n{}{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+/// `avr-size` (Berkeley format) of a file: (text, data, bss).
+fn size(file: &Path) -> (u64, u64, u64) {
+    let text = run(Command::new("avr-size").arg(file));
+    let line = text.lines().nth(1).unwrap_or_else(|| panic!("avr-size printed no sizes:\n{text}"));
+    let numbers: Vec<u64> = line.split_whitespace().take(3).map(|n| n.parse().expect("a size in bytes")).collect();
+    (numbers[0], numbers[1], numbers[2])
+}
+
+/// The version line of avr-gcc, or why it cannot be used.
+fn avr_gcc() -> Result<String, String> {
+    match Command::new("avr-gcc").arg("--version").output() {
+        Ok(o) if o.status.success() => Ok(String::from_utf8_lossy(&o.stdout).lines().next().unwrap_or("").to_string()),
+        Ok(o) => Err(format!("`avr-gcc --version` failed: {}", String::from_utf8_lossy(&o.stderr))),
+        Err(e) => Err(format!("avr-gcc is not installed ({e})")),
+    }
+}
+
+#[test]
+fn float_header_compiles_for_the_uno() {
+    let version = match avr_gcc() {
+        Ok(v) => v,
+        Err(why) => {
+            let required = std::env::var("ARMGEN_REQUIRE_AVR").is_ok_and(|v| v == "1");
+            assert!(!required, "ARMGEN_REQUIRE_AVR=1 but {why}: install gcc-avr, avr-libc and binutils-avr");
+            println!("SKIPPED: {why}; install gcc-avr avr-libc binutils-avr to compile the float header for the Uno");
+            return;
+        }
+    };
+    let out_dir = Path::new(env!("OUT_DIR"));
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("avr");
+    std::fs::create_dir_all(&dir).expect("create a scratch directory");
+    println!("{version}, flags {}", AVR_FLAGS.join(" "));
+    for model in arm_tests::model_names() {
+        let source = out_dir.join(format!("avr_{model}.c"));
+        let object = dir.join(format!("{model}.o"));
+        let elf = dir.join(format!("{model}.elf"));
+        run(Command::new("avr-gcc").args(AVR_FLAGS).arg("-I").arg(out_dir).arg("-c").arg(&source).arg("-o").arg(&object));
+        run(Command::new("avr-gcc").args(&AVR_FLAGS[..2]).arg(&object).arg("-o").arg(&elf).arg("-lm"));
+        let (text, data, _) = size(&object);
+        let (elf_text, elf_data, elf_bss) = size(&elf);
+        println!(
+            "{model}: every float function {} B of flash (object text+data); linked with avr-libc {} B of {UNO_FLASH}; static RAM (the test's arrays) {} B",
+            text + data,
+            elf_text + elf_data,
+            elf_data + elf_bss
+        );
+        assert!(text > 0, "{model}: the object has no code: were the calls dropped?");
+        assert!(elf_text + elf_data <= UNO_FLASH, "{model}: {} B of flash do not fit the Uno", elf_text + elf_data);
+        assert!(elf_data + elf_bss < UNO_RAM, "{model}: {} B of static RAM do not fit the Uno", elf_data + elf_bss);
+    }
+}
