@@ -5,3 +5,4 @@
 //! with are the ones the emitted `linearize` computes.
 
 pub mod lqr;
+pub mod design;

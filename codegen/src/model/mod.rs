@@ -116,7 +116,75 @@ pub struct NamedWeights {
     pub r: Vec<Vec<f64>>,
 }
 
+/// The geometry of a yaw–pitch–pitch arm, read off its joints (see
+/// [`Model::yaw_pitch_pitch`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct YawPitchPitch {
+    /// Height of the shoulder axis above the base origin (m).
+    pub shoulder_height: f64,
+    /// Shoulder-to-elbow length (m).
+    pub upper_arm: f64,
+    /// Elbow-to-tool length (m).
+    pub forearm: f64,
+    /// +1 when q1 > 0 turns counter-clockwise seen from above (yaw axis +z), −1 for −z.
+    pub yaw_sign: f64,
+    /// +1 when q2, q3 > 0 raise the arm (pitch axes −y), −1 for +y.
+    pub pitch_sign: f64,
+    /// The elbow solution the model selects.
+    pub branch: ElbowBranch,
+}
+
+impl YawPitchPitch {
+    /// The largest distance from the shoulder the tool reaches (m).
+    pub fn reach(&self) -> f64 {
+        self.upper_arm + self.forearm
+    }
+    /// The smallest distance from the shoulder the tool reaches (m).
+    pub fn inner_reach(&self) -> f64 {
+        (self.upper_arm - self.forearm).abs()
+    }
+}
+
 impl Model {
+    /// The yaw–pitch–pitch geometry, when the joints have that structure: joint 1 about ±z at
+    /// the base axis, joint 2 about ±y at (0, 0, h) above it, joint 3 about the same axis at
+    /// (l2, 0, 0) along link 2, the tool at (l3, 0, 0) on link 3, no fixed rotations.
+    pub fn yaw_pitch_pitch(&self) -> Result<YawPitchPitch, String> {
+        if self.dof() != 3 || self.joints.iter().any(|j| j.kind != JointKind::Revolute) {
+            return Err(format!("it needs 3 revolute joints, the model has {} joints", self.dof()));
+        }
+        let [j1, j2, j3] = [&self.joints[0], &self.joints[1], &self.joints[2]];
+        let zero = |v: f64| v.abs() < 1e-12;
+        if j2.parent != j1.child || j3.parent != j2.child || self.end_effector.0 != j3.child {
+            return Err("joints 1, 2, 3 and the end effector must form one chain in that order".into());
+        }
+        if self.joints.iter().any(|j| j.rpy.iter().any(|&a| !zero(a))) {
+            return Err("joint origins must have no rotation (rpy = 0)".into());
+        }
+        if !(zero(j1.axis[0]) && zero(j1.axis[1])) || !zero(j1.xyz[0]) || !zero(j1.xyz[1]) {
+            return Err(format!("joint `{}` must turn about the vertical z axis through the base origin", j1.name));
+        }
+        if !(zero(j2.axis[0]) && zero(j2.axis[2])) || !(zero(j2.xyz[0]) && zero(j2.xyz[1])) {
+            return Err(format!("joint `{}` must turn about a horizontal y axis straight above joint `{}`", j2.name, j1.name));
+        }
+        if j3.axis != j2.axis || !(zero(j3.xyz[1]) && zero(j3.xyz[2])) || j3.xyz[0] <= 0.0 {
+            return Err(format!("joint `{}` must turn about the same axis as `{}`, at (l2, 0, 0) with l2 > 0", j3.name, j2.name));
+        }
+        let p = self.end_effector.1;
+        if !(zero(p[1]) && zero(p[2])) || p[0] <= 0.0 {
+            return Err("the end effector must sit at (l3, 0, 0) on the last link with l3 > 0".into());
+        }
+        let branch = self.ik.as_ref().map_or(ElbowBranch::Positive, |ik| ik.branch);
+        Ok(YawPitchPitch {
+            shoulder_height: j1.xyz[2] + j2.xyz[2],
+            upper_arm: j3.xyz[0],
+            forearm: p[0],
+            yaw_sign: j1.axis[2].signum(),
+            pitch_sign: -j2.axis[1].signum(),
+            branch,
+        })
+    }
+
     /// Reads, parses and validates a model file. `path` is shown in messages as given.
     pub fn load(path: impl AsRef<Path>) -> Result<Model, ModelError> {
         let path = path.as_ref();

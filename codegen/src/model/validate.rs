@@ -279,7 +279,7 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
     if !c.problems.is_empty() {
         return Err(ModelError::Invalid { path: source.to_string(), problems: c.problems });
     }
-    Ok(Model {
+    let model = Model {
         name: file.name,
         description: file.description,
         source: source.to_string(),
@@ -291,7 +291,14 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
         controller: controller.flatten(),
         ik: file.ik,
         waypoints: file.waypoints,
-    })
+    };
+    if model.ik.is_some() {
+        if let Err(reason) = model.yaw_pitch_pitch() {
+            c.report("ik.kind", format!("YawPitchPitch inverse kinematics does not fit this arm: {reason}"));
+            return Err(ModelError::Invalid { path: source.to_string(), problems: c.problems });
+        }
+    }
+    Ok(model)
 }
 
 fn check_inertia(c: &mut Checker, at: &str, link: &str, t: &schema::Inertia) -> [[f64; 3]; 3] {

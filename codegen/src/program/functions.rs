@@ -149,6 +149,13 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
         vec![("potential_energy", 1, 1, vec![dy.potential_energy])],
     ));
     specs.push(spec("lagrangian", "Lagrangian L = T − V (J).", vec![Q, Qd], vec![("lagrangian", 1, 1, vec![dy.lagrangian])]));
+    let bias: Vec<ExprId> = (0..n).map(|i| pool.sum([dy.coriolis[i], dy.gravity[i], dy.friction[i]])).collect();
+    specs.push(spec(
+        "nonlinear_effects",
+        "Nonlinear effects h(q, q̇) = C(q, q̇) q̇ + G(q) + friction (N·m or N), length N: the inverse dynamics at q̈ = 0.",
+        vec![Q, Qd],
+        vec![("nonlinear_effects", n, 1, bias)],
+    ));
     specs.push(spec(
         "inverse_dynamics",
         "Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + friction (N·m or N), length N.",

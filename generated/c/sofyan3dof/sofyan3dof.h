@@ -290,6 +290,70 @@ static inline void sofyan3dof_lagrangian(const float q[3], const float qd[3], fl
 }
 
 /**
+ * Nonlinear effects h(q, q̇) = C(q, q̇) q̇ + G(q) + friction (N·m or N), length N: the inverse
+ * dynamics at q̈ = 0.
+ * Output `out`: 3×1, row-major.
+ * Operation counts: 15 add/sub, 33 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt, 0 other calls (52 in all).
+ */
+static inline void sofyan3dof_nonlinear_effects(const float q[3], const float qd[3], float out[3]) {
+    const float t0 = sinf(q[1]);
+    const float t1 = cosf(q[1]);
+    const float t2 = sinf(q[2]);
+    const float t3 = cosf(q[2]);
+    const float t4 = t0 * t3;
+    const float t5 = t1 * t2;
+    const float t6 = t4 + t5;
+    const float t7 = t1 * t3;
+    const float t8 = t0 * t2;
+    const float t9 = t7 - t8;
+    const float t10 = qd[1] * qd[1];
+    const float t11 = t2 * t10;
+    const float t12 = qd[1] + qd[2];
+    const float t13 = t12 * (-0.00901836f);
+    const float t14 = t1 * t13;
+    const float t15 = t12 * (-0.0064090476f);
+    const float t16 = t9 * t15;
+    const float t17 = t14 + t16;
+    const float t18 = t6 * t17;
+    const float t19 = t1 * (-0.013275f);
+    const float t20 = t9 * 0.00901836f;
+    const float t21 = t19 - t20;
+    const float t22 = t0 * qd[1];
+    const float t23 = t21 * t22;
+    const float t24 = t18 + t23;
+    const float t25 = qd[0] * t24;
+    const float t26 = t1 * 0.0066375f;
+    const float t27 = t9 * 0.00450918f;
+    const float t28 = t26 + t27;
+    const float t29 = t0 * t28;
+    const float t30 = t1 * 0.00450918f;
+    const float t31 = t9 * 0.0032045238f;
+    const float t32 = t30 + t31;
+    const float t33 = t6 * t32;
+    const float t34 = t29 + t33;
+    const float t35 = qd[0] * qd[0];
+    const float t36 = t34 * t35;
+    const float t37 = qd[1] * (-0.00901836f);
+    const float t38 = qd[2] * 0.00450918f;
+    const float t39 = t37 - t38;
+    const float t40 = t2 * qd[2];
+    const float t41 = t39 * t40;
+    const float t42 = t6 * t35;
+    const float t43 = t32 * t42;
+    const float t44 = t1 * 0.453222f;
+    const float t45 = t9 * 0.29490036f;
+    const float t46 = t44 + t45;
+    const float t47 = t36 + t46;
+    const float t48 = t41 + t47;
+    const float t49 = t11 * 0.00450918f;
+    const float t50 = t45 + t49;
+    const float t51 = t43 + t50;
+    out[0] = t25;
+    out[1] = t48;
+    out[2] = t51;
+}
+
+/**
  * Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + friction (N·m or N), length N.
  * Output `out`: 3×1, row-major.
  * Operation counts: 24 add/sub, 43 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt, 0 other calls (71 in all).
