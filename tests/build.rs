@@ -223,7 +223,7 @@ fn ffi(models: &[(Analysis, Vec<Function>)]) -> String {
             let body = if fallible {
                 quote!(match #value {
                     Ok(v) => (0, #flatten),
-                    Err(e) => (i32::try_from(e.pivot).expect("a small pivot"), Vec::new()),
+                    Err(e) => (i32::try_from(e.code()).expect("a small status code"), Vec::new()),
                 })
             } else {
                 quote!({ let v = #value; (0, #flatten) })

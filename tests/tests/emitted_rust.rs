@@ -26,6 +26,15 @@ fn arr<const N: usize>(v: &[f64]) -> [f64; N] {
 
 /// Every emitted function of a module as `(name, fn(q, qd, qdd, tau) -> Option<outputs>)`.
 macro_rules! emitted {
+    ($m:ident, ik) => {{
+        let (name, mut table) = emitted!($m);
+        use arm_generated::$m as m;
+        let ik: fn(&[f64], &[f64], &[f64], &[f64]) -> Option<Vec<Vec<f64>>> =
+            |q, _, _, _| m::inverse_kinematics(&arr::<3>(&q[..3])).ok().map(|x| vec![x.flat()]);
+        let at = table.iter().position(|f| f.0 == "forward_kinematics").expect("fk");
+        table.insert(at, ("inverse_kinematics", ik));
+        (name, table)
+    }};
     ($m:ident) => {{
         use arm_generated::$m as m;
         const N: usize = m::DOF;
@@ -55,7 +64,7 @@ macro_rules! emitted {
 }
 
 fn all_models() -> Vec<(&'static str, Vec<(&'static str, fn(&[f64], &[f64], &[f64], &[f64]) -> Option<Vec<Vec<f64>>>)>)> {
-    vec![emitted!(pendulum), emitted!(planar2), emitted!(sofyan3dof)]
+    vec![emitted!(pendulum), emitted!(planar2), emitted!(sofyan3dof, ik)]
 }
 
 #[test]
@@ -81,7 +90,11 @@ fn emitted_rust_equals_the_interpreter() {
             let (q, qd) = (random_vec(&mut r, n, 3.0), random_vec(&mut r, n, 2.0));
             let (qdd, tau) = (random_vec(&mut r, n, 5.0), random_vec(&mut r, n, 5.0));
             for (f, call) in &table {
-                let inputs = Inputs { q: &q, qd: &qd, qdd: &qdd, tau: &tau, ..Default::default() };
+                // Inverse kinematics reads a point: use q's first three entries, scaled into
+                // the workspace of a ~0.35 m arm.
+                let point: Vec<f64> = q.iter().chain(&qd).take(3).map(|v| v * 0.06).collect();
+                let inputs = Inputs { q: &q, qd: &qd, qdd: &qdd, tau: &tau, point: &point };
+                let q = if *f == "inverse_kinematics" { point.clone() } else { q.clone() };
                 let interpreted = arm.analysis.functions.get(f).run(&inputs).ok();
                 let compiled = call(&q, &qd, &qdd, &tau);
                 let (Some(a), Some(b)) = (&interpreted, &compiled) else {
@@ -173,6 +186,12 @@ fn at_most_one_sin_and_one_cos_per_joint() {
         for p in &arm.analysis.functions.programs {
             let c = p.op_counts();
             assert!(c.trig <= 2 * arm.dof(), "{name}::{}: {} trig calls for {} joints", p.name, c.trig, arm.dof());
+            if p.name == "inverse_kinematics" {
+                // One atan2 per angle, no acos (issue: fewer transcendental calls on the AVR).
+                assert!(c.other_calls == 3 && c.sqrts <= 2 && c.trig == 0, "{name}::{}: {c:?}", p.name);
+                assert!(!p.ops.iter().any(|op| matches!(op, Op::Call(arm_codegen::expr::Func::Acos, _))));
+                continue;
+            }
             assert_eq!(c.other_calls + c.sqrts, 0, "{name}::{}", p.name);
             let mut seen = std::collections::BTreeSet::new();
             for op in &p.ops {

@@ -10,7 +10,7 @@ use quote::{format_ident, quote};
 
 use super::{describe_counts, generated_from, Operand, Precision, Schedule};
 use crate::expr::Func;
-use crate::program::{Op, Program, Shape, Temp};
+use crate::program::{FailureKind, Op, Program, Shape, Temp};
 use crate::Analysis;
 
 /// Options of the Rust back end.
@@ -135,9 +135,14 @@ impl Printer {
             while let Some(g) = guards.next_if(|g| g.value.0 as usize == i) {
                 let threshold = self.literal(g.threshold);
                 let pivot = Literal::usize_unsuffixed(g.pivot);
+                let check = if p.failure == FailureKind::Unreachable {
+                    quote!(return Err(Unreachable { code: #pivot });)
+                } else {
+                    quote!(return Err(SingularMassMatrix { pivot: #pivot });)
+                };
                 body.push(quote! {
                     if !(#t > #threshold) {
-                        return Err(SingularMassMatrix { pivot: #pivot });
+                        #check
                     }
                 });
             }
@@ -166,7 +171,8 @@ impl Printer {
         let (ty, value) = if !p.fallible {
             (ty, value)
         } else {
-            (quote!(Result<#ty, SingularMassMatrix>), quote!(Ok(#value)))
+            let error = format_ident!("{}", p.failure.type_name());
+            (quote!(Result<#ty, #error>), quote!(Ok(#value)))
         };
         let output_doc = if p.outputs.len() > 1 {
             let names: Vec<&str> = p.outputs.iter().map(|o| o.name.as_str()).collect();
@@ -205,6 +211,24 @@ pub fn items(analysis: &Analysis, options: &RustOptions) -> TokenStream {
     let armature: Vec<TokenStream> = model.joints.iter().map(|j| printer.literal(j.armature)).collect();
     let model_name = &model.name;
     let functions: Vec<TokenStream> = analysis.functions.programs.iter().map(|p| printer.function(p, n)).collect();
+    let has_ik = analysis.functions.programs.iter().any(|p| p.fallible && p.failure == FailureKind::Unreachable);
+    let unreachable = has_ik.then(|| {
+        quote! {
+            /// Inverse kinematics has no solution: the target is outside the workspace.
+            #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+            pub struct Unreachable {
+                /// 1: beyond the reach of the arm; 2: closer to the shoulder than it can fold.
+                pub code: usize,
+            }
+
+            impl Unreachable {
+                /// The status code the C header returns for this failure.
+                pub fn code(&self) -> usize {
+                    self.code
+                }
+            }
+        }
+    });
     quote! {
         /// The model's name.
         pub const MODEL: &str = #model_name;
@@ -226,6 +250,15 @@ pub fn items(analysis: &Analysis, options: &RustOptions) -> TokenStream {
             /// The failing pivot, counted from 1 (joint order).
             pub pivot: usize,
         }
+
+        impl SingularMassMatrix {
+            /// The status code the C header returns for this failure.
+            pub fn code(&self) -> usize {
+                self.pivot
+            }
+        }
+
+        #unreachable
 
         #(#functions)*
     }

@@ -102,6 +102,63 @@ fn columns_to_rows(cols: &[Vec<ExprId>]) -> Vec<Vec<ExprId>> {
     (0..n).map(|i| cols.iter().map(|c| c[i]).collect()).collect()
 }
 
+/// Below this, 1 ∓ cos(elbow) counts as zero: the target is on the boundary of the workspace,
+/// where the elbow angle is not differentiable and the arm is singular.
+pub const IK_BOUNDARY: f64 = 1e-12;
+
+/// Closed-form inverse kinematics of a yaw–pitch–pitch arm with one atan2 per angle and no
+/// acos: θ1 = atan2(y, x); with r1 = √(x² + y²), r2 = z − h and
+/// D = (r1² + r2² − l2² − l3²)/(2 l2 l3) = cos φ3, s = ±√(1 − D²) (the branch),
+/// φ3 = atan2(s, D) and φ2 = atan2(r2 k1 − r1 k2, r1 k1 + r2 k2) with k1 = l2 + l3 D,
+/// k2 = l3 s (the difference of the two angles of the paper's eq. 9 as one atan2).
+fn inverse_kinematics(pool: &mut ExprPool, g: &crate::model::YawPitchPitch) -> FunctionSpec {
+    use crate::expr::Func;
+    let p: Vec<ExprId> = (0..3).map(|i| pool.symbol(Symbol { kind: SignalKind::Point, index: i })).collect();
+    let yaw = pool.call(Func::Atan2, &[p[1], p[0]]);
+    let x2 = pool.powi(p[0], 2);
+    let y2 = pool.powi(p[1], 2);
+    let r1_sq = pool.add(x2, y2);
+    let r1 = pool.call(Func::Sqrt, &[r1_sq]);
+    let r2 = pool.linear_combination([(1.0, p[2])], -g.shoulder_height);
+    let r2_sq = pool.powi(r2, 2);
+    let (l2, l3) = (g.upper_arm, g.forearm);
+    let d = pool.linear_combination([(1.0 / (2.0 * l2 * l3), r1_sq), (1.0 / (2.0 * l2 * l3), r2_sq)], -(l2 * l2 + l3 * l3) / (2.0 * l2 * l3));
+    let beyond = pool.linear_combination([(-1.0, d)], 1.0); // 1 − D > 0: not too far
+    let inside = pool.linear_combination([(1.0, d)], 1.0); // 1 + D > 0: not too close
+    let d_sq = pool.powi(d, 2);
+    let one_minus = pool.linear_combination([(-1.0, d_sq)], 1.0);
+    let root = pool.call(Func::Sqrt, &[one_minus]);
+    let sign = if g.branch == crate::model::ElbowBranch::Positive { 1.0 } else { -1.0 };
+    let s = pool.scale(sign, root);
+    let phi3 = pool.call(Func::Atan2, &[s, d]);
+    let k1 = pool.linear_combination([(l3, d)], l2);
+    let k2 = pool.scale(l3, s);
+    let (a, b) = (pool.mul(r2, k1), pool.mul(r1, k2));
+    let num = pool.sub(a, b);
+    let (c, e) = (pool.mul(r1, k1), pool.mul(r2, k2));
+    let den = pool.add(c, e);
+    let phi2 = pool.call(Func::Atan2, &[num, den]);
+    let q = vec![pool.scale(g.yaw_sign, yaw), pool.scale(g.pitch_sign, phi2), pool.scale(g.pitch_sign, phi3)];
+    FunctionSpec {
+        name: "inverse_kinematics".into(),
+        doc: format!(
+            "Closed-form inverse kinematics: joint angles (rad) that put the end effector at p = [x, y, z] (m), elbow branch {:?} (θ3 {} 0). Fails with code 1 when p is beyond the reach l2 + l3 = {} m from the shoulder, 2 when it is closer than |l2 − l3| = {} m (boundaries included).",
+            g.branch,
+            if sign > 0.0 { ">" } else { "<" },
+            g.reach(),
+            g.inner_reach()
+        ),
+        inputs: vec![SignalKind::Point],
+        outputs: vec![("inverse_kinematics".into(), 3, 1, q)],
+        guards: vec![
+            (beyond, IK_BOUNDARY, 1, format!("the target is beyond the reach of the arm ({} m from the shoulder)", g.reach())),
+            (inside, IK_BOUNDARY, 2, format!("the target is closer to the shoulder than the arm can fold ({} m)", g.inner_reach())),
+        ],
+        fallible: true,
+        failure: super::FailureKind::Unreachable,
+    }
+}
+
 /// Lowers the standard functions of a derived model.
 pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSet {
     use SignalKind::{Q, Qd, Qdd, Tau};
@@ -116,6 +173,7 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
         outputs: outputs.into_iter().map(|(a, r, c, v)| (a.to_string(), r, c, v)).collect(),
         guards: Vec::new(),
         fallible: false,
+        failure: super::FailureKind::SingularMassMatrix,
     };
     specs.push(spec(
         "mass_matrix",
@@ -257,6 +315,10 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
     lin.guards = guards;
     lin.fallible = true;
     specs.push(lin);
+
+    if let (Some(_), Ok(g)) = (&model.ik, model.yaw_pitch_pitch()) {
+        specs.push(inverse_kinematics(pool, &g));
+    }
 
     specs.push(spec(
         "forward_kinematics",

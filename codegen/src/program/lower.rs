@@ -19,6 +19,8 @@ pub struct FunctionSpec {
     pub guards: Vec<(ExprId, f64, usize, String)>,
     /// See [`Program::fallible`].
     pub fallible: bool,
+    /// See [`Program::failure`].
+    pub failure: super::FailureKind,
 }
 
 struct Lowering<'p> {
@@ -180,16 +182,20 @@ impl Lowering<'_> {
                     let inner = inner.expect("a group has members");
                     parts.push((if negate { -magnitude } else { magnitude }, inner));
                 }
-                // Start from a positive term when there is one: saves a negation.
-                if let Some(k) = parts.iter().position(|&(c, _)| c > 0.0) {
-                    let first = parts.remove(k);
-                    parts.insert(0, first);
-                }
+                // Start from a positive term when there is one, else from a positive constant
+                // (k − a·x, not −a·x + k): saves a negation.
+                let mut k = constant.get();
                 let mut acc = None;
+                if let Some(i) = parts.iter().position(|&(c, _)| c > 0.0) {
+                    let first = parts.remove(i);
+                    parts.insert(0, first);
+                } else if k > 0.0 {
+                    acc = Some(self.constant(k));
+                    k = 0.0;
+                }
                 for (c, tt) in parts {
                     acc = Some(self.accumulate(acc, c, tt));
                 }
-                let k = constant.get();
                 let acc = acc.expect("a sum has terms");
                 if k > 0.0 {
                     let kt = self.constant(k);
@@ -367,5 +373,5 @@ pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
         })
         .collect();
     guards.sort_by_key(|g| g.value);
-    Program { name: spec.name, doc: spec.doc, inputs: spec.inputs, ops: l.ops, outputs, guards, fallible: spec.fallible }
+    Program { name: spec.name, doc: spec.doc, inputs: spec.inputs, ops: l.ops, outputs, guards, fallible: spec.fallible, failure: spec.failure }
 }

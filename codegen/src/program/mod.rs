@@ -78,7 +78,8 @@ pub struct Guard {
     pub value: Temp,
     /// The smallest admissible value (exclusive).
     pub threshold: f64,
-    /// Which pivot of the mass matrix it guards, counted from 1 (reported by emitted code).
+    /// The status code reported when the guard fails (≥ 1): the pivot of M, counted from
+    /// 1, or the reason code of an unreachable target.
     pub pivot: usize,
     /// What failing means, for messages.
     pub meaning: String,
@@ -99,9 +100,31 @@ pub struct Program {
     pub outputs: Vec<Output>,
     /// Guards, checked before the outputs are used.
     pub guards: Vec<Guard>,
-    /// True when the function can fail for some model (it solves with M): emitted code
-    /// returns a `Result` / status code even when this model's guards are all constant.
+    /// True when the function can fail for some model (it solves with M, or inverts the
+    /// kinematics): emitted code returns a `Result` / status code even when this model's
+    /// guards are all constant.
     pub fallible: bool,
+    /// What a failure means, for fallible functions.
+    pub failure: FailureKind,
+}
+
+/// The kinds of failure a fallible function reports; the code is the failed guard's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FailureKind {
+    /// A pivot of M's factorisation is not positive (code = the pivot, from 1).
+    SingularMassMatrix,
+    /// The target is out of reach (code 1: too far, 2: too close to the shoulder).
+    Unreachable,
+}
+
+impl FailureKind {
+    /// The name of the Rust error type.
+    pub fn type_name(self) -> &'static str {
+        match self {
+            FailureKind::SingularMassMatrix => "SingularMassMatrix",
+            FailureKind::Unreachable => "Unreachable",
+        }
+    }
 }
 
 /// Operation counts of a program (constants and input reads are free).
