@@ -6,3 +6,5 @@
 
 pub mod lqr;
 pub mod design;
+pub mod experiments;
+pub mod simulate;

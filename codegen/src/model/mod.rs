@@ -99,6 +99,8 @@ pub struct ControllerSpec {
     pub sample_period: f64,
     /// Index into `weights` of the default set.
     pub default_weights: usize,
+    /// Index into `weights` of the waypoint experiment's set.
+    pub waypoint_weights: usize,
     /// Named weight sets with full matrices: (name, Q 2N×2N, R N×N).
     pub weights: Vec<NamedWeights>,
     /// A gain printed in a source, for comparison.

@@ -209,6 +209,9 @@ pub struct Controller {
     pub default_weights: String,
     /// Named weight sets.
     pub weights: Vec<WeightSet>,
+    /// The weight set of the waypoint experiment (default: `default_weights`).
+    #[serde(default)]
+    pub waypoint_weights: Option<String>,
     /// A gain printed in a source, kept for comparison (N × 2N).
     #[serde(default)]
     pub reference_gain: Option<Vec<Vec<f64>>>,

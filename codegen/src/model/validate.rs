@@ -355,6 +355,19 @@ fn check_controller(c: &mut Checker, ctl: &schema::Controller, dof: usize) -> Op
             0
         }
     };
+    let waypoint_weights = match &ctl.waypoint_weights {
+        None => default_weights,
+        Some(name) => match names.get(name) {
+            Some(&k) => k,
+            None => {
+                c.report(
+                    "controller.waypoint_weights",
+                    format!("weight set `{name}` is not defined (weight sets are: {})", listing(&names)),
+                );
+                0
+            }
+        },
+    };
     let mut weights = Vec::new();
     for (i, w) in ctl.weights.iter().enumerate() {
         let at = format!("controller.weights[{i}]");
@@ -375,6 +388,7 @@ fn check_controller(c: &mut Checker, ctl: &schema::Controller, dof: usize) -> Op
         form: ctl.form,
         sample_period: ctl.sample_period,
         default_weights,
+        waypoint_weights,
         weights,
         reference_gain: ctl.reference_gain.clone(),
     })

@@ -1,0 +1,192 @@
+//! The paper's experiments, reproduced on the nonlinear model: the joint step test of
+//! section 3.1 for each weight set, and the pick-and-place waypoint test of section 3.2
+//! (Tables 3 and 4), nominal and disturbed.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::design::{self, Law};
+use super::simulate::{simulate, step_metrics, Control, Measurement, SimConfig, StepMetrics, Trajectory};
+use crate::model::NamedWeights;
+use crate::program::Inputs;
+use crate::Analysis;
+
+/// An LQR law with a (possibly time-varying) reference and a gain schedule.
+pub struct LqrControl<'a> {
+    /// The controller's model (for G): the nominal model, whatever the plant is.
+    pub model: &'a Analysis,
+    /// The law.
+    pub law: Law,
+    /// (time from which it applies, gain), sorted by time.
+    pub schedule: Vec<(f64, DMatrix<f64>)>,
+    /// Reference (q_ref, q̇_ref) at a time.
+    pub reference: Box<dyn Fn(f64) -> (Vec<f64>, Vec<f64>) + 'a>,
+}
+
+impl Control for LqrControl<'_> {
+    fn control(&mut self, m: &Measurement<'_>) -> (Vec<f64>, Vec<f64>) {
+        let n = m.q.len();
+        let (qr, qdr) = (self.reference)(m.t);
+        let k = &self.schedule.iter().rev().find(|(t0, _)| m.t >= *t0).unwrap_or(&self.schedule[0]).1;
+        let e = DVector::from_iterator(2 * n, (0..n).map(|i| m.q[i] - qr[i]).chain((0..n).map(|i| m.qd[i] - qdr[i])));
+        let feedback = k * e;
+        let ff = match self.law {
+            Law::Feedforward => design::gravity(self.model, &qr),
+            Law::GravityCompensation => design::gravity(self.model, m.q),
+            Law::PaperZeroInput => vec![0.0; n],
+        };
+        ((0..n).map(|i| ff[i] - feedback[i]).collect(), qr)
+    }
+}
+
+/// The result of the step test for one weight set and law.
+#[derive(Clone, Debug)]
+pub struct StepExperiment {
+    /// Weight set name.
+    pub weights: String,
+    /// The law.
+    pub law: Law,
+    /// The gain applied (discrete-time, at the model's sample period).
+    pub gain: DMatrix<f64>,
+    /// Per joint j: the metrics of joint j in its own step run.
+    pub metrics: Vec<StepMetrics>,
+    /// Per joint j: the run in which joint j steps.
+    pub runs: Vec<Trajectory>,
+    /// Per joint j: start and target of its run.
+    pub starts: Vec<Vec<f64>>,
+    /// Targets.
+    pub targets: Vec<Vec<f64>>,
+}
+
+/// Section 3.1's step test: each joint in turn steps from 0 to 90° from rest, the other
+/// joints held at the operating point q*, with the gain designed at q*. (Stepping all joints
+/// at once drives the point-mass arm of the paper through configurations where M11 → 0 —
+/// forearm vertical above the shoulder — where no controller without armature is defined.)
+pub fn step_test(analysis: &Analysis, weights: &NamedWeights, law: Law, config: &SimConfig) -> Result<StepExperiment, String> {
+    let n = analysis.model.dof();
+    let ctl = analysis.model.controller.as_ref().ok_or("the model has no controller section")?;
+    let (q, r) = design::weights(weights);
+    let d = design::design(analysis, law, &ctl.operating_q, &q, &r, Some(config.period)).map_err(|e| e.to_string())?;
+    let (mut metrics, mut runs, mut starts, mut targets) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for j in 0..n {
+        let mut start = ctl.operating_q.clone();
+        start[j] = 0.0;
+        let mut target = ctl.operating_q.clone();
+        target[j] = std::f64::consts::FRAC_PI_2;
+        let tgt = target.clone();
+        let mut control = LqrControl {
+            model: analysis,
+            law,
+            schedule: vec![(0.0, d.gain().clone())],
+            reference: Box::new(move |_| (tgt.clone(), vec![0.0; n])),
+        };
+        let run = simulate(analysis, &mut control, &start, &vec![0.0; n], config).map_err(|e| format!("step of joint {}: {e}", j + 1))?;
+        metrics.push(step_metrics(&run, j, start[j], target[j]));
+        runs.push(run);
+        starts.push(start);
+        targets.push(target);
+    }
+    Ok(StepExperiment { weights: weights.name.clone(), law, gain: d.gain().clone(), metrics, runs, starts, targets })
+}
+
+/// One row of the Table 4 analogue.
+#[derive(Clone, Debug)]
+pub struct WaypointRow {
+    /// Waypoint label.
+    pub name: String,
+    /// Reference position (m).
+    pub reference: [f64; 3],
+    /// Reached position at the end of the hold (m).
+    pub reached: [f64; 3],
+}
+
+impl WaypointRow {
+    /// |reached − reference| per axis (m).
+    pub fn error(&self) -> [f64; 3] {
+        [0, 1, 2].map(|i| (self.reached[i] - self.reference[i]).abs())
+    }
+}
+
+/// The waypoint run.
+#[derive(Clone, Debug)]
+pub struct WaypointExperiment {
+    /// Per waypoint.
+    pub rows: Vec<WaypointRow>,
+    /// The run.
+    pub trajectory: Trajectory,
+    /// Joint targets from inverse kinematics.
+    pub joint_targets: Vec<Vec<f64>>,
+    /// Times at which each waypoint's hold ends (where the rows are measured).
+    pub measure_times: Vec<f64>,
+}
+
+/// Quintic (minimum-jerk) interpolation from a to b over [0, T]: position and velocity.
+fn quintic(a: &[f64], b: &[f64], t: f64, duration: f64) -> (Vec<f64>, Vec<f64>) {
+    let s = (t / duration).clamp(0.0, 1.0);
+    let p = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+    let dp = if (0.0..=1.0).contains(&(t / duration)) { 30.0 * s * s * (1.0 - s) * (1.0 - s) / duration } else { 0.0 };
+    (a.iter().zip(b).map(|(x, y)| x + (y - x) * p).collect(), a.iter().zip(b).map(|(x, y)| (y - x) * dp).collect())
+}
+
+/// Joint targets for the model's waypoints by its inverse kinematics.
+pub fn waypoint_joints(analysis: &Analysis) -> Result<Vec<Vec<f64>>, String> {
+    let ik = analysis.functions.programs.iter().find(|p| p.name == "inverse_kinematics").ok_or("the model declares no inverse kinematics")?;
+    analysis
+        .model
+        .waypoints
+        .iter()
+        .map(|w| {
+            ik.run(&Inputs { point: &w.xyz, ..Default::default() })
+                .map(|mut o| o.remove(0))
+                .map_err(|g| format!("waypoint `{}` at {:?}: {}", w.name, w.xyz, g.meaning))
+        })
+        .collect()
+}
+
+/// The pick-and-place run: start at rest on waypoint 1; move to each next waypoint along a
+/// minimum-jerk joint trajectory in `move_time` s, hold for `hold_time` s, and measure the
+/// end-effector position at the end of the hold. The gain of each segment is designed at its
+/// target waypoint (gain scheduling). `plant` may differ from `analysis` (payload, errors).
+pub fn waypoint_test(
+    analysis: &Analysis,
+    plant: &Analysis,
+    weights: &NamedWeights,
+    law: Law,
+    config: &SimConfig,
+    move_time: f64,
+    hold_time: f64,
+) -> Result<WaypointExperiment, String> {
+    let targets = waypoint_joints(analysis)?;
+    let (q, r) = design::weights(weights);
+    let segment = move_time + hold_time;
+    let mut schedule = Vec::new();
+    for (i, qt) in targets.iter().enumerate() {
+        let d = design::design(analysis, law, qt, &q, &r, Some(config.period)).map_err(|e| format!("waypoint {}: {e}", i + 1))?;
+        // Segment i (i ≥ 1) moves to waypoint i; the first hold uses waypoint 1's gain.
+        let from = if i == 0 { 0.0 } else { hold_time + (i - 1) as f64 * segment };
+        schedule.push((from, d.gain().clone()));
+    }
+    let tg = targets.clone();
+    let reference = move |t: f64| -> (Vec<f64>, Vec<f64>) {
+        if t < hold_time {
+            return (tg[0].clone(), vec![0.0; tg[0].len()]);
+        }
+        let k = (((t - hold_time) / segment).floor() as usize + 1).min(tg.len() - 1);
+        let t0 = hold_time + (k - 1) as f64 * segment;
+        quintic(&tg[k - 1], &tg[k], t - t0, move_time)
+    };
+    let mut control = LqrControl { model: analysis, law, schedule, reference: Box::new(reference) };
+    let mut cfg = config.clone();
+    cfg.duration = hold_time + (targets.len() - 1) as f64 * segment;
+    let trajectory = simulate(plant, &mut control, &targets[0], &vec![0.0; targets[0].len()], &cfg)?;
+    let fk = analysis.functions.get("forward_kinematics");
+    let mut rows = Vec::new();
+    let mut measure_times = Vec::new();
+    for (i, w) in analysis.model.waypoints.iter().enumerate() {
+        let t_end = hold_time + i as f64 * segment;
+        let k = trajectory.t.iter().rposition(|&t| t <= t_end + 1e-9).unwrap_or(0);
+        let p = fk.run(&Inputs { q: &trajectory.q[k], ..Default::default() }).expect("no guards").remove(0);
+        rows.push(WaypointRow { name: w.name.clone(), reference: w.xyz, reached: [p[0], p[1], p[2]] });
+        measure_times.push(trajectory.t[k]);
+    }
+    Ok(WaypointExperiment { rows, trajectory, joint_targets: targets, measure_times })
+}
