@@ -9,6 +9,7 @@ use std::time::Instant;
 
 use arm_codegen::model::Model;
 use arm_codegen::program::{Inputs, OpCounts};
+use arm_codegen::control::design::{self, Law};
 use arm_codegen::{analyze, report, Analysis};
 use clap::{Parser, Subcommand};
 use serde_json::{json, Value};
@@ -59,6 +60,68 @@ enum Command {
         /// Rust only: call `libm` instead of std float methods (for `#![no_std]`).
         #[arg(long)]
         libm: bool,
+    },
+    /// LQR design at an operating point: A, B, K, P, u*, closed-loop eigenvalues, residual.
+    Lqr {
+        /// The model file (RON).
+        model: PathBuf,
+        /// Weight set (default: the model's default).
+        #[arg(long)]
+        weights: Option<String>,
+        /// Operating point q* (default: the model's).
+        #[arg(long, allow_hyphen_values = true)]
+        at: Option<String>,
+        /// Discrete-time design (DARE) at the model's sample period, on the ZOH model.
+        #[arg(long)]
+        discrete: bool,
+        /// Control law: feedforward, gravity-compensation or paper (u* = 0; comparison only).
+        #[arg(long)]
+        law: Option<String>,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Inverse kinematics of a tool position.
+    Ik {
+        /// The model file (RON).
+        model: PathBuf,
+        /// Target x,y,z (m).
+        #[arg(long, allow_hyphen_values = true)]
+        xyz: String,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run one of the paper's experiments on the nonlinear model.
+    Simulate {
+        /// The model file (RON).
+        model: PathBuf,
+        /// `step` (section 3.1) or `waypoints` (section 3.2).
+        #[arg(long)]
+        experiment: String,
+        /// Weight set (default: the model's default for step, its waypoint set for waypoints).
+        #[arg(long)]
+        weights: Option<String>,
+        /// Control law: feedforward, gravity-compensation or paper.
+        #[arg(long)]
+        law: Option<String>,
+        /// Waypoints only: add the disturbance case (50 g payload, 12-bit encoders, ±1.5 N·m).
+        #[arg(long)]
+        disturbed: bool,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The main job: derivation, LQR, experiments and plots into DIR/report.md and SVGs.
+    Report {
+        /// The model file (default: the paper's arm, built in).
+        model: Option<PathBuf>,
+        /// Output directory (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+        /// No progress on stderr.
+        #[arg(long)]
+        quiet: bool,
     },
     /// End-effector position at a joint state.
     Fk {
@@ -234,6 +297,15 @@ fn run(command: Command) -> Result<String, Failure> {
             eprint!("{written}");
             Ok(String::new())
         }
+        Command::Lqr { model, weights, at, discrete, law, json } => lqr(model, weights, at, discrete, law, json),
+        Command::Ik { model, xyz, json } => {
+            let a = analyze(load(&model)?);
+            let p = vector("xyz", &xyz, 3)?;
+            let q = arm_codegen::control::ik::solve(&a, [p[0], p[1], p[2]]).map_err(|e| Failure::input(format!("error: {e}")))?;
+            Ok(if json { format!("{}\n", json!({"q": q})) } else { format!("{}\n", q.iter().map(f64::to_string).collect::<Vec<_>>().join(" ")) })
+        }
+        Command::Simulate { model, experiment, weights, law, disturbed, json } => simulate(model, &experiment, weights, law, disturbed, json),
+        Command::Report { model, out, quiet } => report(model, out, quiet),
         Command::Fk { model, q, json } => {
             let a = analyze(load(&model)?);
             let q = vector("q", &q, a.model.dof())?;
@@ -275,6 +347,144 @@ fn run(command: Command) -> Result<String, Failure> {
             })
         }
     }
+}
+
+/// The paper's arm, built in so that `armgen report` works from any directory.
+const PAPER_MODEL: &str = include_str!("../../../models/sofyan3dof.ron");
+const PAPER_ERRATA: &str = include_str!("../../../models/sofyan3dof.errata.md");
+
+fn parse_law(law: Option<String>, model: &Model) -> Result<Law, Failure> {
+    match law.as_deref() {
+        None => Ok(model.controller.as_ref().map_or(Law::Feedforward, |c| Law::from(c.form))),
+        Some("feedforward") => Ok(Law::Feedforward),
+        Some("gravity-compensation") => Ok(Law::GravityCompensation),
+        Some("paper") => Ok(Law::PaperZeroInput),
+        Some(other) => Err(Failure::input(format!("error: --law: expected feedforward, gravity-compensation or paper, got `{other}`"))),
+    }
+}
+
+fn weight_set<'m>(model: &'m Model, name: Option<&str>, default: usize) -> Result<&'m arm_codegen::model::NamedWeights, Failure> {
+    let ctl = model.controller.as_ref().ok_or_else(|| Failure::input(format!("error: {}: the model has no controller section", model.source)))?;
+    match name {
+        None => Ok(&ctl.weights[default]),
+        Some(n) => ctl.weights.iter().find(|w| w.name == n).ok_or_else(|| {
+            let names: Vec<&str> = ctl.weights.iter().map(|w| w.name.as_str()).collect();
+            Failure::input(format!("error: --weights: weight set `{n}` is not defined (weight sets are: {})", names.join(", ")))
+        }),
+    }
+}
+
+fn matrix_json(m: &nalgebra::DMatrix<f64>) -> Value {
+    Value::Array((0..m.nrows()).map(|i| json!((0..m.ncols()).map(|j| m[(i, j)]).collect::<Vec<_>>())).collect())
+}
+
+fn lqr(model: PathBuf, weights: Option<String>, at: Option<String>, discrete: bool, law: Option<String>, json: bool) -> Result<String, Failure> {
+    let a = analyze(load(&model)?);
+    let law = parse_law(law, &a.model)?;
+    let ctl = a.model.controller.clone().ok_or_else(|| Failure::input(format!("error: {}: the model has no controller section", a.model.source)))?;
+    let w = weight_set(&a.model, weights.as_deref(), ctl.default_weights)?;
+    let q_star = match at {
+        Some(t) => vector("at", &t, a.model.dof())?,
+        None => ctl.operating_q.clone(),
+    };
+    let (q, r) = design::weights(w);
+    let d = design::design(&a, law, &q_star, &q, &r, discrete.then_some(ctl.sample_period))
+        .map_err(|e| Failure::input(format!("error: LQR at q = {q_star:?}: {e}")))?;
+    let (am, bm) = if discrete { arm_codegen::control::lqr::discretize(&d.model.a, &d.model.b, ctl.sample_period) } else { (d.model.a.clone(), d.model.b.clone()) };
+    let s = d.discrete.as_ref().unwrap_or(&d.continuous);
+    let eig: Vec<[f64; 2]> = s.closed_loop_eigenvalues.iter().map(|l| [l.re, l.im]).collect();
+    let v = json!({
+        "law": law.label(), "weights": w.name, "at": q_star, "discrete": discrete,
+        "sample_period": if discrete { Some(ctl.sample_period) } else { None },
+        "A": matrix_json(&am), "B": matrix_json(&bm), "K": matrix_json(&s.k), "P": matrix_json(&s.p),
+        "u_star": d.model.u_star, "closed_loop_eigenvalues": eig, "residual": s.residual, "stabilising": s.stabilising,
+    });
+    Ok(if json {
+        format!("{v}\n")
+    } else {
+        format!("{} — weights `{}` at q* = {:?}{}\nK ={}residual {:.2e}, stabilising: {}\n", law.label(), w.name, q_star, if discrete { format!(", discrete at T = {} s", ctl.sample_period) } else { String::new() }, s.k, s.residual, s.stabilising)
+    })
+}
+
+fn simulate(model: PathBuf, experiment: &str, weights: Option<String>, law: Option<String>, disturbed: bool, json: bool) -> Result<String, Failure> {
+    use arm_codegen::report::paper::{run_waypoints, ReportSettings};
+    let a = analyze(load(&model)?);
+    let law = parse_law(law, &a.model)?;
+    let settings = ReportSettings::default();
+    let mut quiet = |_: &str| {};
+    match experiment {
+        "step" => {
+            let ctl = a.model.controller.clone().ok_or_else(|| Failure::input("error: the model has no controller section"))?;
+            let w = weight_set(&a.model, weights.as_deref(), ctl.default_weights)?;
+            let (period, step, duration) = settings.step;
+            let cfg = arm_codegen::control::simulate::SimConfig { step, period, duration, torque_limits: None, encoder_bits: None };
+            let e = arm_codegen::control::experiments::step_test(&a, w, law, &cfg).map_err(|e| Failure::input(format!("error: {e}")))?;
+            let rows: Vec<Value> = e.metrics.iter().enumerate().map(|(j, m)| json!({
+                "joint": j + 1, "rise_time": m.rise_time, "settling_time": m.settling_time, "overshoot_percent": m.overshoot,
+                "steady_state_error": m.steady_state_error, "peak_torque": m.peak_torque, "effort": m.effort})).collect();
+            if json {
+                return Ok(format!("{}\n", json!({"experiment": "step", "weights": w.name, "law": law.label(), "joints": rows})));
+            }
+            let mut out = format!("step test, weights `{}`, {}\njoint  rise(s)  settle(s)  overshoot(%)  sse(rad)  peak(N·m)  effort\n", w.name, law.label());
+            for (j, m) in e.metrics.iter().enumerate() {
+                out += &format!("θ{}  {:>8.3} {:>10.3} {:>13.1} {:>9.4} {:>10.3} {:>7.4}\n", j + 1, m.rise_time, m.settling_time, m.overshoot, m.steady_state_error, m.peak_torque, m.effort);
+            }
+            Ok(out)
+        }
+        "waypoints" => {
+            if weights.is_some() || law != parse_law(None, &a.model)? {
+                return Err(Failure::input("error: the waypoint experiment uses the model's waypoint weights and controller form; edit the model to change them"));
+            }
+            let (nominal, dist) = run_waypoints(&a, &settings, &mut quiet).map_err(|e| Failure::input(format!("error: {e}")))?;
+            let e = if disturbed { dist } else { nominal };
+            let rows: Vec<Value> = e.rows.iter().map(|r| json!({"waypoint": r.name, "reference": r.reference, "reached": r.reached, "error": r.error()})).collect();
+            if json {
+                return Ok(format!("{}\n", json!({"experiment": "waypoints", "disturbed": disturbed, "rows": rows})));
+            }
+            let mut out = format!("waypoint test{}\nwaypoint      error x (cm)  error y (cm)  error z (cm)\n", if disturbed { ", disturbed (50 g payload, 12-bit encoders, ±1.5 N·m)" } else { ", nominal" });
+            for r in &e.rows {
+                let err = r.error();
+                out += &format!("{:<12} {:>12.3} {:>13.3} {:>13.3}\n", r.name, err[0] * 100.0, err[1] * 100.0, err[2] * 100.0);
+            }
+            Ok(out)
+        }
+        other => Err(Failure::input(format!("error: --experiment: expected step or waypoints, got `{other}`"))),
+    }
+}
+
+fn report(model: Option<PathBuf>, out: PathBuf, quiet: bool) -> Result<String, Failure> {
+    let start = Instant::now();
+    let (m, errata) = match &model {
+        Some(path) => {
+            let m = load(path)?;
+            let errata_path = path.with_extension("errata.md");
+            (m, std::fs::read_to_string(errata_path).ok())
+        }
+        None => (
+            Model::parse(PAPER_MODEL, "models/sofyan3dof.ron").map_err(|e| Failure { message: e.to_string(), status: 1 })?,
+            Some(PAPER_ERRATA.to_string()),
+        ),
+    };
+    let bar = if quiet { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new_spinner() };
+    bar.set_style(indicatif::ProgressStyle::with_template("{spinner} {elapsed} {msg}").expect("a valid template"));
+    bar.enable_steady_tick(std::time::Duration::from_millis(120));
+    bar.set_message("deriving");
+    let a = analyze(m);
+    let mut progress = |step: &str| bar.set_message(step.to_string());
+    let files = arm_codegen::report::paper::report(&a, errata.as_deref(), &Default::default(), &mut progress)
+        .map_err(|e| Failure::input(format!("error: {e}")))?;
+    bar.finish_and_clear();
+    std::fs::create_dir_all(&out).map_err(|e| Failure { message: format!("error: {}: {e}", out.display()), status: 1 })?;
+    let mut listing = String::new();
+    for (name, text) in &files {
+        let path = out.join(name);
+        arm_codegen::write_if_changed(&path, text).map_err(|e| Failure { message: format!("error: {}: {e}", path.display()), status: 1 })?;
+        listing += &format!("{}\n", path.display());
+    }
+    if !quiet {
+        eprintln!("report written in {:.1} s", start.elapsed().as_secs_f64());
+    }
+    Ok(listing)
 }
 
 fn run_program(a: &Analysis, name: &str, inputs: &Inputs<'_>) -> Result<Vec<Vec<f64>>, Failure> {

@@ -8,3 +8,4 @@ pub mod lqr;
 pub mod design;
 pub mod experiments;
 pub mod simulate;
+pub mod ik;

@@ -72,8 +72,11 @@ fn quantise(q: f64, bits: u32) -> f64 {
 pub fn simulate(plant: &Analysis, control: &mut dyn Control, q0: &[f64], qd0: &[f64], config: &SimConfig) -> Result<Trajectory, String> {
     let n = plant.model.dof();
     let fd = plant.functions.get("forward_dynamics");
+    let scratch = std::cell::RefCell::new(Vec::with_capacity(fd.ops.len()));
     let accel = |q: &[f64], qd: &[f64], u: &[f64]| -> Result<Vec<f64>, String> {
-        fd.run(&Inputs { q, qd, tau: u, ..Default::default() }).map(|mut o| o.remove(0)).map_err(|g| g.meaning)
+        let mut out = vec![0.0; q.len()];
+        fd.run_first(&Inputs { q, qd, tau: u, ..Default::default() }, &mut scratch.borrow_mut(), &mut out).map_err(|g| g.meaning)?;
+        Ok(out)
     };
     let substeps = ((config.period / config.step).round() as usize).max(1);
     let h = config.period / substeps as f64;

@@ -7,6 +7,7 @@
 //! order.
 
 pub mod c;
+pub mod latex;
 pub mod rust;
 
 use crate::program::{Op, OpCounts, Program, Temp};

@@ -195,7 +195,23 @@ impl Inputs<'_> {
 impl Program {
     /// Runs the program: every output, in order, or the first failed guard.
     pub fn run(&self, inputs: &Inputs<'_>) -> Result<Vec<Vec<f64>>, GuardFailure> {
-        let mut t: Vec<f64> = Vec::with_capacity(self.ops.len());
+        let mut t = Vec::with_capacity(self.ops.len());
+        self.run_with(inputs, &mut t)?;
+        Ok(self.outputs.iter().map(|o| o.values.iter().map(|x| t[x.0 as usize]).collect()).collect())
+    }
+
+    /// Runs the program into a reusable buffer of temporaries (no allocation once it has
+    /// grown) and returns the first output; for inner loops such as simulation.
+    pub fn run_first(&self, inputs: &Inputs<'_>, scratch: &mut Vec<f64>, out: &mut [f64]) -> Result<(), GuardFailure> {
+        self.run_with(inputs, scratch)?;
+        for (o, x) in out.iter_mut().zip(&self.outputs[0].values) {
+            *o = scratch[x.0 as usize];
+        }
+        Ok(())
+    }
+
+    fn run_with(&self, inputs: &Inputs<'_>, t: &mut Vec<f64>) -> Result<(), GuardFailure> {
+        t.clear();
         let mut guards = self.guards.iter().peekable();
         for (i, op) in self.ops.iter().enumerate() {
             let v = match op {
@@ -226,11 +242,7 @@ impl Program {
                 }
             }
         }
-        Ok(self
-            .outputs
-            .iter()
-            .map(|o| o.values.iter().map(|x| t[x.0 as usize]).collect())
-            .collect())
+        Ok(())
     }
 
     /// Counts the operations of the schedule.

@@ -1,5 +1,8 @@
 //! Human-readable renderings of a derivation (plain text for `armgen derive`).
 
+pub mod paper;
+pub mod plots;
+
 use std::fmt::Write as _;
 
 use crate::Analysis;

@@ -1,0 +1,303 @@
+//! `armgen report`: the whole chain on one model — derivation, linearisation, LQR for every
+//! weight set, the step and waypoint experiments — as `report.md` plus SVG plots.
+//!
+//! The text has no timestamp and no machine-dependent numbers, so the same model gives the
+//! same report.
+
+use std::fmt::Write as _;
+
+use nalgebra::DMatrix;
+
+use super::plots;
+use crate::control::design::{self, Law};
+use crate::control::experiments::{self, StepExperiment, WaypointExperiment};
+use crate::control::simulate::{with_payload, SimConfig};
+use crate::emit::latex;
+use crate::program::Inputs;
+use crate::{analyze, Analysis};
+
+/// The settings of the experiments, stated in the report.
+#[derive(Clone, Debug)]
+pub struct ReportSettings {
+    /// Step test: controller period (s), RK4 step (s) and duration (s).
+    pub step: (f64, f64, f64),
+    /// Waypoint test: move and hold times per waypoint (s).
+    pub waypoint_timing: (f64, f64),
+    /// Disturbance case: payload (kg), encoder bits, torque limit (N·m).
+    pub disturbance: (f64, u32, f64),
+}
+
+impl Default for ReportSettings {
+    fn default() -> Self {
+        ReportSettings { step: (1e-4, 1e-4, 10.0), waypoint_timing: (1.5, 1.5), disturbance: (0.05, 12, 1.5) }
+    }
+}
+
+fn matrix(m: &DMatrix<f64>) -> String {
+    let mut out = String::from("```text\n");
+    for i in 0..m.nrows() {
+        let row: Vec<String> = (0..m.ncols()).map(|j| format!("{:>11.5}", m[(i, j)] + 0.0)).collect();
+        let _ = writeln!(out, "{}", row.join(" "));
+    }
+    out.push_str("```\n");
+    out
+}
+
+fn vector(v: &[f64]) -> String {
+    format!("({})", v.iter().map(|x| format!("{:.5}", x + 0.0)).collect::<Vec<_>>().join(", "))
+}
+
+fn seconds(v: f64) -> String {
+    if v.is_nan() {
+        "—".into()
+    } else {
+        format!("{v:.3}")
+    }
+}
+
+/// The step experiments of every weight set but the waypoint set (model's law) and the comparison laws for
+/// the default weights.
+pub struct StepResults {
+    /// One per weight set, in model order (the model's controller form).
+    pub by_weights: Vec<StepExperiment>,
+    /// The default weights with every law.
+    pub by_law: Vec<StepExperiment>,
+}
+
+/// Runs the report's experiments.
+pub fn run_steps(a: &Analysis, settings: &ReportSettings, progress: &mut dyn FnMut(&str)) -> Result<StepResults, String> {
+    let ctl = a.model.controller.as_ref().ok_or("the model has no controller section")?;
+    let law = Law::from(ctl.form);
+    let (period, step, duration) = settings.step;
+    let config = SimConfig { step, period, duration, torque_limits: None, encoder_bits: None };
+    let mut by_weights = Vec::new();
+    // The waypoint weights are for small moves along a trajectory, not for 90° steps.
+    let waypoint_only = ctl.waypoint_weights != ctl.default_weights;
+    for (k, w) in ctl.weights.iter().enumerate() {
+        if waypoint_only && k == ctl.waypoint_weights {
+            continue;
+        }
+        progress(&format!("step test, weights `{}`", w.name));
+        by_weights.push(experiments::step_test(a, w, law, &config)?);
+    }
+    let mut by_law = Vec::new();
+    for l in [Law::Feedforward, Law::GravityCompensation, Law::PaperZeroInput] {
+        progress(&format!("step test, {}", l.label()));
+        by_law.push(experiments::step_test(a, &ctl.weights[ctl.default_weights], l, &config)?);
+    }
+    Ok(StepResults { by_weights, by_law })
+}
+
+/// The nominal and disturbed waypoint runs.
+pub fn run_waypoints(a: &Analysis, settings: &ReportSettings, progress: &mut dyn FnMut(&str)) -> Result<(WaypointExperiment, WaypointExperiment), String> {
+    let ctl = a.model.controller.as_ref().ok_or("the model has no controller section")?;
+    let law = Law::from(ctl.form);
+    let w = &ctl.weights[ctl.waypoint_weights];
+    let (move_time, hold_time) = settings.waypoint_timing;
+    let mut nominal_cfg = SimConfig::new(0.0);
+    nominal_cfg.period = ctl.sample_period;
+    progress("waypoint test, nominal");
+    let nominal = experiments::waypoint_test(a, a, w, law, &nominal_cfg, move_time, hold_time)?;
+    let (payload, bits, limit) = settings.disturbance;
+    let plant = analyze(with_payload(&a.model, payload));
+    let mut cfg = nominal_cfg.clone();
+    cfg.encoder_bits = Some(bits);
+    cfg.torque_limits = Some(vec![limit; a.model.dof()]);
+    progress("waypoint test, disturbed");
+    let disturbed = experiments::waypoint_test(a, &plant, w, law, &cfg, move_time, hold_time)?;
+    Ok((nominal, disturbed))
+}
+
+fn tool_path(a: &Analysis, e: &WaypointExperiment) -> Vec<[f64; 3]> {
+    let fk = a.functions.get("forward_kinematics");
+    e.trajectory
+        .q
+        .iter()
+        .step_by(2)
+        .map(|q| {
+            let p = fk.run(&Inputs { q, ..Default::default() }).expect("no guards").remove(0);
+            [p[0], p[1], p[2]]
+        })
+        .collect()
+}
+
+fn waypoint_table(out: &mut String, e: &WaypointExperiment) -> f64 {
+    let _ = writeln!(out, "| waypoint | reference x, y, z (cm) | reached x, y, z (cm) | error x | error y | error z |");
+    let _ = writeln!(out, "|---|---|---|---:|---:|---:|");
+    let mut worst: f64 = 0.0;
+    for r in &e.rows {
+        let err = r.error();
+        worst = worst.max(err.iter().copied().fold(0.0, f64::max));
+        let cm = |p: [f64; 3]| format!("{:.2}, {:.2}, {:.2}", p[0] * 100.0 + 0.0, p[1] * 100.0 + 0.0, p[2] * 100.0 + 0.0);
+        let _ = writeln!(out, "| {} | {} | {} | {:.3} | {:.3} | {:.3} |", r.name, cm(r.reference), cm(r.reached), err[0] * 100.0, err[1] * 100.0, err[2] * 100.0);
+    }
+    worst
+}
+
+/// Table 2's claims against one weight change: (label, set name, "faster/more torque" expected).
+const CLAIMS: [(&str, &str, bool); 4] = [
+    ("Q increased", "q_up", true),
+    ("Q decreased", "q_down", false),
+    ("R increased", "r_up", false),
+    ("R decreased", "r_down", true),
+];
+
+/// Writes the report. `errata` is the paper's errata text (Markdown), when the model has one.
+/// Returns the files: `report.md` and the SVG plots.
+pub fn report(a: &Analysis, errata: Option<&str>, settings: &ReportSettings, progress: &mut dyn FnMut(&str)) -> Result<Vec<(String, String)>, String> {
+    let model = &a.model;
+    let ctl = model.controller.as_ref().ok_or("the model has no controller section: nothing to design")?;
+    let n = model.dof();
+    let pool = &a.derivation.pool;
+    let d = &a.derivation.dynamics;
+    let mut files = Vec::new();
+    let mut md = String::new();
+    let _ = writeln!(md, "# armgen report: `{}`\n", model.name);
+    let _ = writeln!(md, "{}\n", model.description);
+    let _ = writeln!(md, "Generated by `armgen report` from `{}`: the derivation, the linearisation, the LQR for every weight set, and the paper's step and waypoint experiments on the nonlinear model. SI units throughout (angles in rad unless marked).\n", crate::emit::generated_from(&model.source));
+
+    // 1. Model.
+    let _ = writeln!(md, "## 1. Model\n");
+    let _ = writeln!(md, "| joint | kind | parent → child | origin xyz (m) | axis | friction | armature |\n|---|---|---|---|---|---:|---:|");
+    for j in &model.joints {
+        let _ = writeln!(md, "| {} | {:?} | {} → {} | {:?} | {:?} | {} | {} |", j.name, j.kind, model.links[j.parent].name, model.links[j.child].name, j.xyz, j.axis, j.friction, j.armature);
+    }
+    let _ = writeln!(md, "\n| link | mass (kg) | centre of mass (m) |\n|---|---:|---|");
+    for l in &model.links {
+        let _ = writeln!(md, "| {} | {} | {:?} |", l.name, l.mass, l.com);
+    }
+
+    // 2. Equations.
+    progress("equations");
+    let _ = writeln!(md, "\n## 2. Derived equations\n");
+    let _ = writeln!(md, "Derived symbolically from the model (M = Σ mᵢJᵥᵢᵀJᵥᵢ + JωᵢᵀRᵢIᵢRᵢᵀJωᵢ, G = ∂V/∂q, C from the Christoffel symbols of M), not typed in. Coefficients are rounded to six digits here; the emitted code keeps full precision.\n");
+    let _ = writeln!(md, "$$T = {}$$\n", latex::expression(pool, d.kinetic_energy));
+    let _ = writeln!(md, "$$V = {}$$\n", latex::expression(pool, d.potential_energy));
+    for i in 0..n {
+        for j in i..n {
+            let _ = writeln!(md, "$$M_{{{}{}}} = {}$$\n", i + 1, j + 1, latex::expression(pool, d.mass_matrix[i][j]));
+        }
+    }
+    for i in 0..n {
+        let _ = writeln!(md, "$$(C\\dot\\theta)_{{{}}} = {}$$\n", i + 1, latex::expression(pool, d.coriolis[i]));
+    }
+    for i in 0..n {
+        let _ = writeln!(md, "$$G_{{{}}} = {}$$\n", i + 1, latex::expression(pool, d.gravity[i]));
+    }
+    if let Some(text) = errata {
+        let _ = writeln!(md, "## 3. Errata of the paper\n\n{}\n", text.trim());
+    } else {
+        let _ = writeln!(md, "## 3. Errata\n\nNo source to compare with for this model.\n");
+    }
+
+    // 4. Operating point.
+    progress("linearisation");
+    let q_star = &ctl.operating_q;
+    let ff = design::design_model(a, Law::Feedforward, q_star).map_err(|e| format!("operating point: {e}"))?;
+    let gc = design::design_model(a, Law::GravityCompensation, q_star).map_err(|e| format!("operating point: {e}"))?;
+    let zero = vec![0.0; n];
+    let accel_zero = a.functions.get("forward_dynamics").run(&Inputs { q: q_star, qd: &zero, tau: &zero, ..Default::default() }).map_err(|g| g.meaning)?.remove(0);
+    let _ = writeln!(md, "## 4. Operating point and linearisation\n");
+    let _ = writeln!(md, "x* = (q*, 0) with q* = {}. The holding input is u* = G(q*) = {} N·m, and f(x*, u*) = 0: the largest |q̈| there is {:.1e} rad/s² (rounding).\n", vector(q_star), vector(&ff.u_star), ff.drift);
+    let _ = writeln!(md, "With the paper's u* = 0 instead, q̈(x*, 0) = {} rad/s²: the arm falls, so x* is not an equilibrium and ẋ = Ax + Bu is not the linearisation there. The consistent designs below use u* = G(q*).\n", vector(&accel_zero));
+    let _ = writeln!(md, "Feedforward design model (u = G(q_ref) − K(x − x_ref)), A = ∂f/∂x at (x*, u*), with the gravity gradient −M⁻¹∂G/∂q:\n\n{}", matrix(&ff.a));
+    let _ = writeln!(md, "B = ∂f/∂u = [0; M⁻¹(q*)]:\n\n{}", matrix(&ff.b));
+    let _ = writeln!(md, "Gravity-compensated design model (u = G(q) − K(x − x_ref)): the same B, and A without the gravity term:\n\n{}", matrix(&gc.a));
+
+    // 5. Gains.
+    progress("LQR gains");
+    let _ = writeln!(md, "## 5. LQR gains\n");
+    let _ = writeln!(md, "Continuous-time K from the CARE (sign function + Newton–Kleinman), discrete-time K from the DARE on the exact zero-order-hold discretisation at T = {} s (what the {} Hz controller applies). Residuals are relative (Frobenius).\n", ctl.sample_period, (1.0 / ctl.sample_period).round());
+    for w in &ctl.weights {
+        let (q, r) = design::weights(w);
+        let qd: Vec<f64> = (0..2 * n).map(|i| q[(i, i)]).collect();
+        let rd: Vec<f64> = (0..n).map(|i| r[(i, i)]).collect();
+        let _ = writeln!(md, "### Weights `{}`: Q = diag{}, R = diag{}\n", w.name, vector(&qd), vector(&rd));
+        for law in [Law::Feedforward, Law::GravityCompensation] {
+            let dsg = design::design(a, law, q_star, &q, &r, Some(ctl.sample_period)).map_err(|e| format!("weights `{}`: {e}", w.name))?;
+            let disc = dsg.discrete.as_ref().expect("a period was given");
+            let eig: Vec<String> = dsg.continuous.closed_loop_eigenvalues.iter().map(|l| if l.im.abs() < 1e-9 { format!("{:.3}", l.re) } else { format!("{:.3}{:+.3}i", l.re, l.im) }).collect();
+            let _ = writeln!(md, "{}: continuous K (residual {:.1e}, closed-loop eigenvalues {}; stabilising: {}):\n\n{}", law.label(), dsg.continuous.residual, eig.join(", "), dsg.continuous.stabilising, matrix(&dsg.continuous.k));
+            let _ = writeln!(md, "discrete K at T = {} s (residual {:.1e}, spectral radius {:.4}):\n\n{}", ctl.sample_period, disc.residual, disc.closed_loop_eigenvalues.iter().map(|l| l.norm()).fold(0.0, f64::max), matrix(&disc.k));
+        }
+    }
+    if let Some(k) = &ctl.reference_gain {
+        let kp = DMatrix::from_fn(n, 2 * n, |i, j| k[i][j]);
+        let _ = writeln!(md, "### The gain printed in the paper (section 3.2)\n\n{}", matrix(&kp));
+        let m11 = ff.b[(n, 0)].recip();
+        let (k1, k4) = (kp[(0, 0)], kp[(0, n)]);
+        let _ = writeln!(md, "Its Q and R are not given. Its yaw row is that of a continuous LQR of the yaw axis alone (a double integrator with inertia M11(q*) = {:.5} kg·m²), for which K = [√(Q11/R11), √(Q44/R11 + 2·M11·√(Q11/R11))]: the printed values fit Q11/R11 = {:.4} and Q44/R11 = {:.4}. No weight set of section 3.1 gives these ratios (their Q11/R11 are 0.12–0.29).\n", m11, k1 * k1, k4 * k4 - 2.0 * m11 * k1);
+    }
+
+    // 6. Step test.
+    let steps = run_steps(a, settings, progress)?;
+    let (period, step, duration) = settings.step;
+    let _ = writeln!(md, "## 6. Step test (section 3.1)\n");
+    let _ = writeln!(md, "Each joint in turn steps from 0 to 90° from rest while the others sit at q*, on the nonlinear model (RK4, {} s steps), for {} s, with the gain designed at q* and the controller at {} s (zero-order hold). A joint at a time: with all three at once, the point-mass arm passes through configurations with M11 → 0 (forearm vertical over the shoulder), where no controller without armature is defined. The stretched arm (θ3 = 0) has a nearly singular M (its lower-right 2×2 has determinant ~1e-6), so the controller runs faster than the arm's 100 Hz here; section 8 uses 100 Hz away from that configuration. Rise time 10–90 %, settling to within 2 % of the step, overshoot in % of the step, steady-state error at the end, peak |τ| and ∫τ² dt of the stepping joint.\n", step, duration, period);
+    let _ = writeln!(md, "| weights | joint | rise (s) | settling (s) | overshoot (%) | steady-state error (rad) | peak torque (N·m) | effort ∫τ²dt |\n|---|---|---:|---:|---:|---:|---:|---:|");
+    for e in &steps.by_weights {
+        for (j, m) in e.metrics.iter().enumerate() {
+            let _ = writeln!(md, "| {} | θ{} | {} | {} | {:.1} | {:.4} | {:.3} | {:.4} |", e.weights, j + 1, seconds(m.rise_time), seconds(m.settling_time), m.overshoot, m.steady_state_error, m.peak_torque, m.effort);
+        }
+    }
+    let _ = writeln!(md, "\nThe three control laws with the default weights `{}`:\n", ctl.weights[ctl.default_weights].name);
+    let _ = writeln!(md, "| law | joint | rise (s) | settling (s) | overshoot (%) | steady-state error (rad) | peak torque (N·m) |\n|---|---|---:|---:|---:|---:|---:|");
+    for e in &steps.by_law {
+        for (j, m) in e.metrics.iter().enumerate() {
+            let _ = writeln!(md, "| {} | θ{} | {} | {} | {:.1} | {:.4} | {:.3} |", e.law.label(), j + 1, seconds(m.rise_time), seconds(m.settling_time), m.overshoot, m.steady_state_error, m.peak_torque);
+        }
+    }
+    let _ = writeln!(md, "\nThe paper's law (no gravity term) leaves a steady-state error wherever gravity loads a joint: LQR without the holding input cannot reach the reference. The gravity-compensated law has no gravity stiffness to work with and, with these weights, gets a soft elbow.\n");
+    for e in &steps.by_weights {
+        let name = format!("step_{}.svg", e.weights);
+        files.push((name.clone(), plots::step_plot(e)?));
+        let _ = writeln!(md, "![step response, weights {}]({name})\n", e.weights);
+    }
+
+    // 7. Table 2's claims.
+    let _ = writeln!(md, "## 7. Table 2's claims, checked\n");
+    let _ = writeln!(md, "Table 2 says more Q gives a faster rise and more torque, more R a slower rise and less torque. Against the `initial` set, per joint:\n");
+    let _ = writeln!(md, "| change | joint | rise: initial → changed (s) | faster as claimed? | peak torque: initial → changed (N·m) | torque as claimed? |\n|---|---|---|---|---|---|");
+    let base = steps.by_weights.iter().find(|e| e.weights == "initial");
+    let mut failures = 0;
+    if let Some(base) = base {
+        for (label, set, more) in CLAIMS {
+            let Some(e) = steps.by_weights.iter().find(|e| e.weights == set) else { continue };
+            for j in 0..n {
+                let (r0, r1) = (base.metrics[j].rise_time, e.metrics[j].rise_time);
+                let (t0, t1) = (base.metrics[j].peak_torque, e.metrics[j].peak_torque);
+                let rise_ok = if more { r1 < r0 } else { r1 > r0 };
+                let torque_ok = if more { t1 > t0 } else { t1 < t0 };
+                let verdict = |ok: bool, a: f64, b: f64| if a.is_nan() || b.is_nan() { "no rise".to_string() } else if (a - b).abs() < 1e-9 { "unchanged".into() } else if ok { "holds".into() } else { "fails".into() };
+                let rv = verdict(rise_ok, r0, r1);
+                let tv = verdict(torque_ok, t0, t1);
+                failures += usize::from(rv != "holds") + usize::from(tv != "holds");
+                let _ = writeln!(md, "| {label} | θ{} | {} → {} | {rv} | {:.4} → {:.4} | {tv} |", j + 1, seconds(r0), seconds(r1), t0, t1);
+            }
+        }
+    }
+    let _ = writeln!(md, "\n{failures} of the {} per-joint claims do not hold as stated. The printed weight sets change the diagonal unevenly: `q_up` raises the velocity weights by 50 % but the position weights by 25 %, which adds damping and can slow the rise; `r_up` raises R11 by 30 % but R22, R33 by 4 %; and the peak torque of a step is set by the position gain times the initial error, so it follows √(Q_pos/R), not Q or R alone. What LQR does guarantee — scaling all of R up (or Q down) never increases the control energy and never decreases the state cost, from a fixed initial state of the linear loop — is asserted in the test suite.\n", CLAIMS.len() * n * 2);
+
+    // 8. Waypoints.
+    let (nominal, disturbed) = run_waypoints(a, settings, progress)?;
+    let (payload, bits, limit) = settings.disturbance;
+    let (move_time, hold_time) = settings.waypoint_timing;
+    let _ = writeln!(md, "## 8. Waypoint test (section 3.2, Tables 3 and 4)\n");
+    let _ = writeln!(md, "Joint targets by the closed-form IK (the paper's branch, θ3 ∈ (0, π)):\n");
+    let _ = writeln!(md, "| waypoint | x, y, z (cm) | θ1, θ2, θ3 (deg) |\n|---|---|---|");
+    for (w, q) in model.waypoints.iter().zip(&nominal.joint_targets) {
+        let _ = writeln!(md, "| {} | {:.1}, {:.1}, {:.1} | {:.2}, {:.2}, {:.2} |", w.name, w.xyz[0] * 100.0, w.xyz[1] * 100.0, w.xyz[2] * 100.0, q[0].to_degrees(), q[1].to_degrees(), q[2].to_degrees());
+    }
+    let _ = writeln!(md, "\nThe arm starts at rest on waypoint 1, moves to each next one along a minimum-jerk joint trajectory in {move_time} s and holds for {hold_time} s; the position is measured at the end of each hold. Controller: {}, weights `{}`, at {} Hz, with the gain of each segment designed at its target waypoint (gain scheduling: the paper's \"gain tuned for the trajectory\" done per operating point).\n", Law::from(ctl.form).label(), ctl.weights[ctl.waypoint_weights].name, (1.0 / ctl.sample_period).round());
+    let _ = writeln!(md, "Nominal (plant = model, exact sensors):\n");
+    let worst_nominal = waypoint_table(&mut md, &nominal);
+    let _ = writeln!(md, "\nDisturbed: an unmodelled {} g payload at the tool, {}-bit encoders (velocities by differencing), torque limits ±{} N·m:\n", payload * 1000.0, bits, limit);
+    let worst_disturbed = waypoint_table(&mut md, &disturbed);
+    let verdict = |w: f64| if w <= 0.01 { "meets" } else { "misses" };
+    let _ = writeln!(md, "\nLargest error on any axis: {:.3} cm nominal, {:.3} cm disturbed — {} / {} the paper's requirement of ≤ 1 cm on every axis (the paper measured up to 1.2 cm on z).\n", worst_nominal * 100.0, worst_disturbed * 100.0, verdict(worst_nominal), verdict(worst_disturbed));
+    let paths = [("nominal", tool_path(a, &nominal)), ("disturbed", tool_path(a, &disturbed))];
+    files.push(("waypoints.svg".into(), plots::waypoint_plot(&nominal, &paths)?));
+    let _ = writeln!(md, "![waypoint path](waypoints.svg)");
+    files.insert(0, ("report.md".into(), md));
+    Ok(files)
+}
