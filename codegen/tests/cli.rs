@@ -153,3 +153,105 @@ fn derive_output_is_byte_identical_from_run_to_run() {
         }
     }
 }
+
+fn json_of(args: &[&str]) -> Value {
+    let o = armgen(args);
+    assert!(o.status.success(), "armgen {args:?} failed: {}", stderr(&o));
+    serde_json::from_str(stdout(&o)).unwrap_or_else(|e| panic!("armgen {args:?}: not JSON ({e}): {}", stdout(&o)))
+}
+
+#[test]
+fn lqr_json_has_the_design() {
+    for discrete in [false, true] {
+        let mut args = vec!["lqr", "models/sofyan3dof.ron", "--json"];
+        if discrete {
+            args.push("--discrete");
+        }
+        let v = json_of(&args);
+        for key in ["A", "B", "K", "P", "u_star", "closed_loop_eigenvalues", "residual"] {
+            assert!(v.get(key).is_some(), "lqr --json lacks `{key}`");
+        }
+        assert_eq!(v["A"].as_array().unwrap().len(), 6);
+        assert_eq!(v["K"].as_array().unwrap().len(), 3);
+        assert_eq!(v["K"][0].as_array().unwrap().len(), 6);
+        assert!(v["residual"].as_f64().unwrap() < 1e-10);
+        assert!(v["stabilising"].as_bool().unwrap());
+        for e in v["closed_loop_eigenvalues"].as_array().unwrap() {
+            let (re, im) = (e[0].as_f64().unwrap(), e[1].as_f64().unwrap());
+            assert!(if discrete { (re * re + im * im).sqrt() < 1.0 } else { re < 0.0 });
+        }
+        // u* = G(q*): the holding torque of the shoulder.
+        assert!((v["u_star"][1].as_f64().unwrap() - 0.453222).abs() < 1e-6);
+    }
+    let v = json_of(&["lqr", "models/sofyan3dof.ron", "--weights", "r_up", "--at", "0,0.3,1.2", "--law", "gravity-compensation", "--json"]);
+    assert_eq!(v["weights"], "r_up");
+    let msg = assert_input_error(&["lqr", "models/sofyan3dof.ron", "--weights", "nope", "--json"]);
+    assert!(msg.contains("nope") && msg.contains("initial"), "{msg}");
+    assert_input_error(&["lqr", "models/pendulum.ron", "--json"]);
+}
+
+#[test]
+fn ik_json_round_trips_and_unreachable_is_bad_input() {
+    let v = json_of(&["ik", "models/sofyan3dof.ron", "--xyz", "0.12,-0.11,0.049", "--json"]);
+    let q: Vec<String> = v["q"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap().to_string()).collect();
+    let p = json_of(&["fk", "models/sofyan3dof.ron", "--q", &q.join(","), "--json"]);
+    for (a, b) in p["position"].as_array().unwrap().iter().zip([0.12, -0.11, 0.049]) {
+        assert!((a.as_f64().unwrap() - b).abs() < 1e-12);
+    }
+    let msg = assert_input_error(&["ik", "models/sofyan3dof.ron", "--xyz", "0.5,0,0.133", "--json"]);
+    assert!(msg.contains("0.5000 m from the shoulder") && msg.contains("reach l2 + l3 = 0.35"), "{msg}");
+    // A model without closed-form IK uses damped least squares.
+    let v = json_of(&["ik", "models/planar2.ron", "--xyz", "0.6,0.3,0", "--json"]);
+    let q: Vec<String> = v["q"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap().to_string()).collect();
+    let p = json_of(&["fk", "models/planar2.ron", "--q", &q.join(","), "--json"]);
+    assert!((p["position"][0].as_f64().unwrap() - 0.6).abs() < 1e-9 && (p["position"][1].as_f64().unwrap() - 0.3).abs() < 1e-9);
+}
+
+#[test]
+fn simulate_runs_both_experiments() {
+    let v = json_of(&["simulate", "models/sofyan3dof.ron", "--experiment", "waypoints", "--json"]);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 7);
+    for r in rows {
+        assert!(r["error"].as_array().unwrap().iter().all(|e| e.as_f64().unwrap() <= 0.01));
+    }
+    let v = json_of(&["simulate", "models/sofyan3dof.ron", "--experiment", "step", "--weights", "q_up", "--json"]);
+    assert_eq!(v["joints"].as_array().unwrap().len(), 3);
+    assert_input_error(&["simulate", "models/sofyan3dof.ron", "--experiment", "dance"]);
+}
+
+/// The main job: every promised file is written and parses; the tables have their rows.
+#[test]
+fn report_writes_every_promised_file() {
+    let out = std::env::temp_dir().join(format!("armgen-report-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let o = armgen(&["report", "--out", out.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = std::fs::read_to_string(out.join("report.md")).expect("report.md");
+    for section in ["## 2. Derived equations", "## 3. Errata of the paper", "## 4. Operating point", "## 5. LQR gains", "## 6. Step test", "## 7. Table 2", "## 8. Waypoint test"] {
+        assert!(md.contains(section), "report.md lacks `{section}`");
+    }
+    assert!(md.contains("$$M_{11} ="), "equations in LaTeX");
+    assert!(md.contains("E4, c11"), "the errata are included");
+    let count = |prefix: &str| md.lines().filter(|l| l.starts_with(prefix)).count();
+    // five paper weight sets × three joints in the step table, three laws × three joints
+    for w in ["initial", "q_up", "q_down", "r_up", "r_down"] {
+        assert_eq!(count(&format!("| {w} | θ")), 3, "step rows of `{w}`");
+        assert!(md.contains(&format!("![step response, weights {w}](step_{w}.svg)")));
+    }
+    // the waypoint tables: 7 rows nominal and 7 disturbed
+    assert_eq!(count("| 5 place |"), 3, "IK table + nominal + disturbed rows of waypoint 5");
+    let mut svgs = 0;
+    for entry in std::fs::read_dir(&out).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "svg") {
+            let text = std::fs::read_to_string(&path).unwrap();
+            let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{}: not XML: {e}", path.display()));
+            assert_eq!(doc.root_element().tag_name().name(), "svg");
+            assert!(md.contains(path.file_name().unwrap().to_str().unwrap()), "{} is not referenced", path.display());
+            svgs += 1;
+        }
+    }
+    assert_eq!(svgs, 6, "five step plots and the waypoint plot");
+    let _ = std::fs::remove_dir_all(&out);
+}
