@@ -1,0 +1,15 @@
+//! The code armgen generates for every model in `models/`, compiled as a crate: one module
+//! per model, produced by `build.rs` through `arm_codegen::Build` (the prost-build style
+//! API), exactly as a downstream crate would get it.
+//!
+//! `c/` holds the checked-in C header for the Arduino (float) and an example sketch; a test
+//! in `arm-tests` fails, with the command that regenerates them, when they are stale.
+
+include!(concat!(env!("OUT_DIR"), "/models.rs"));
+
+/// The paper's arm once more, expanded by the `arm_model!` proc macro instead of `build.rs`.
+/// Both paths print the same emitter text, so `via_macro::sofyan3dof` and [`sofyan3dof`] are
+/// the same code; `tests/macro_matches_build.rs` checks that they compute the same bits.
+pub mod via_macro {
+    arm_macros::arm_model!("../models/sofyan3dof.ron");
+}
