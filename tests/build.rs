@@ -25,7 +25,6 @@ use std::path::{Path, PathBuf};
 
 use arm_codegen::emit::c::{self, COptions};
 use arm_codegen::emit::{generated_from, Precision};
-use arm_codegen::expr::SignalKind;
 use arm_codegen::model::Model;
 use arm_codegen::program::{signal_name, Program};
 use arm_codegen::{analyze, write_if_changed, Analysis};
@@ -71,7 +70,7 @@ impl Function {
         let inputs = p
             .inputs
             .iter()
-            .map(|k| Param { name: signal_name(*k).to_string(), len: if *k == SignalKind::Point { 3 } else { dof } })
+            .map(|k| Param { name: signal_name(*k).to_string(), len: k.len(dof) })
             .collect();
         // The header calls a single output `out`; the table keeps the program's names.
         let outputs = p.outputs.iter().map(|o| Param { name: o.name.clone(), len: o.rows * o.cols }).collect();

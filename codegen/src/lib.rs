@@ -62,6 +62,9 @@ pub struct Analysis {
     pub derivation: Derivation,
     /// The lowered functions.
     pub functions: FunctionSet,
+    /// The controller baked into the generated code, for models with a controller section;
+    /// `Err` when no stabilising design exists (then no control functions are emitted).
+    pub control: Option<Result<control::emitted::ControlConstants, String>>,
 }
 
 /// Derives and lowers a validated model. Infallible: every input problem was caught by
@@ -69,5 +72,10 @@ pub struct Analysis {
 pub fn analyze(model: Model) -> Analysis {
     let mut derivation = mechanics::derive(&model);
     let functions = program::build_functions(&model, &mut derivation);
-    Analysis { model, derivation, functions }
+    let mut analysis = Analysis { model, derivation, functions, control: None };
+    analysis.control = control::emitted::design_constants(&analysis);
+    if let Some(Ok(c)) = analysis.control.clone() {
+        control::emitted::append_programs(&mut analysis, &c);
+    }
+    analysis
 }

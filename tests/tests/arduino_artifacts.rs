@@ -22,7 +22,14 @@ fn example_sketch_uses_the_header() {
     let sketch = std::fs::read_to_string(workspace_root().join("generated/c/sofyan3dof/sofyan3dof.ino")).expect("sketch exists");
     assert!(sketch.contains("#include \"sofyan3dof.h\""));
     let header = std::fs::read_to_string(workspace_root().join("generated/c/sofyan3dof/sofyan3dof.h")).expect("header exists");
-    for called in sketch.split(|c: char| !(c.is_alphanumeric() || c == '_')).filter(|w| w.starts_with("sofyan3dof_")) {
-        assert!(header.contains(&format!(" {called}(")), "the sketch calls `{called}`, which the header does not define");
+    // Every `sofyan3dof_…(` the sketch calls is defined by the header.
+    let mut calls = 0;
+    for (at, _) in sketch.match_indices("sofyan3dof_") {
+        let name: String = sketch[at..].chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
+        if sketch[at + name.len()..].starts_with('(') {
+            assert!(header.contains(&format!(" {name}(")), "the sketch calls `{name}`, which the header does not define");
+            calls += 1;
+        }
     }
+    assert!(calls >= 3, "the sketch should use the generated controller");
 }

@@ -24,13 +24,17 @@ mod ffi {
 
 use ffi::{call, call_into, rust_call, Function, Lang, FUNCTIONS, LANGS};
 
-/// A seeded random state: q ∈ [-3, 3], q̇ ∈ [-2, 2], q̈ and τ ∈ [-5, 5], a point in [-0.5, 0.5].
+/// A seeded random state: q ∈ [-3, 3], q̇ ∈ [-2, 2], q̈ and τ ∈ [-5, 5], a point in [-0.5, 0.5],
+/// controller state and reference in [-2, 2], a cached feedforward in [-1, 1].
 struct State {
     q: Vec<f64>,
     qd: Vec<f64>,
     qdd: Vec<f64>,
     tau: Vec<f64>,
     p: Vec<f64>,
+    x: Vec<f64>,
+    x_ref: Vec<f64>,
+    g_ref: Vec<f64>,
 }
 
 impl State {
@@ -41,6 +45,9 @@ impl State {
             qdd: random_vec(rng, dof, 5.0),
             tau: random_vec(rng, dof, 5.0),
             p: random_vec(rng, 3, 0.5),
+            x: random_vec(rng, 2 * dof, 2.0),
+            x_ref: random_vec(rng, 2 * dof, 2.0),
+            g_ref: random_vec(rng, dof, 1.0),
         }
     }
 
@@ -54,6 +61,9 @@ impl State {
                 "qdd" => &self.qdd,
                 "tau" => &self.tau,
                 "p" => &self.p,
+                "x" => &self.x,
+                "x_ref" => &self.x_ref,
+                "g_ref" => &self.g_ref,
                 other => panic!("{}::{}: unknown input `{other}`", f.model, f.name),
             })
             .collect()
@@ -364,6 +374,9 @@ fn singular_configuration_returns_status_without_writing() {
         qdd: vec![0.0; 3],
         tau: vec![0.5, -0.5, 1.0],
         p: vec![0.0; 3],
+        x: vec![0.0; 6],
+        x_ref: vec![0.0; 6],
+        g_ref: vec![0.0; 3],
     };
     for name in ["forward_dynamics", "linearize"] {
         let f = ffi::function(model, name);

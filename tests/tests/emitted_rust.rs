@@ -26,6 +26,21 @@ fn arr<const N: usize>(v: &[f64]) -> [f64; N] {
 
 /// Every emitted function of a module as `(name, fn(q, qd, qdd, tau) -> Option<outputs>)`.
 macro_rules! emitted {
+    ($m:ident, ik, control) => {{
+        let (name, mut table) = emitted!($m, ik);
+        use arm_generated::$m as m;
+        type F = fn(&[f64], &[f64], &[f64], &[f64]) -> Option<Vec<Vec<f64>>>;
+        // Control functions read x = [q; qd], x_ref = [qdd; tau] and g_ref = tau.
+        let x = |a: &[f64], b: &[f64]| -> [f64; 2 * m::DOF] { arr(&[a, b].concat()) };
+        let _ = x;
+        let ff: F = |_, _, a, t| Some(vec![m::control_feedforward(&arr::<{ 2 * m::DOF }>(&[a, t].concat())).flat()]);
+        let tick: F = |q, v, a, t| Some(vec![m::control_tick(&arr::<{ 2 * m::DOF }>(&[q, v].concat()), &arr::<{ 2 * m::DOF }>(&[a, t].concat()), &arr::<{ m::DOF }>(t)).flat()]);
+        let step: F = |q, v, a, t| Some(vec![m::control_step(&arr::<{ 2 * m::DOF }>(&[q, v].concat()), &arr::<{ 2 * m::DOF }>(&[a, t].concat())).flat()]);
+        table.push(("control_feedforward", ff));
+        table.push(("control_tick", tick));
+        table.push(("control_step", step));
+        (name, table)
+    }};
     ($m:ident, ik) => {{
         let (name, mut table) = emitted!($m);
         use arm_generated::$m as m;
@@ -64,7 +79,7 @@ macro_rules! emitted {
 }
 
 fn all_models() -> Vec<(&'static str, Vec<(&'static str, fn(&[f64], &[f64], &[f64], &[f64]) -> Option<Vec<Vec<f64>>>)>)> {
-    vec![emitted!(pendulum), emitted!(planar2), emitted!(sofyan3dof, ik)]
+    vec![emitted!(pendulum), emitted!(planar2), emitted!(sofyan3dof, ik, control)]
 }
 
 #[test]
@@ -93,7 +108,8 @@ fn emitted_rust_equals_the_interpreter() {
                 // Inverse kinematics reads a point: use q's first three entries, scaled into
                 // the workspace of a ~0.35 m arm.
                 let point: Vec<f64> = q.iter().chain(&qd).take(3).map(|v| v * 0.06).collect();
-                let inputs = Inputs { q: &q, qd: &qd, qdd: &qdd, tau: &tau, point: &point };
+                let (x, x_ref) = ([q.clone(), qd.clone()].concat(), [qdd.clone(), tau.clone()].concat());
+                let inputs = Inputs { q: &q, qd: &qd, qdd: &qdd, tau: &tau, point: &point, x: &x, x_ref: &x_ref, g_ref: &tau };
                 let q = if *f == "inverse_kinematics" { point.clone() } else { q.clone() };
                 let interpreted = arm.analysis.functions.get(f).run(&inputs).ok();
                 let compiled = call(&q, &qd, &qdd, &tau);
@@ -201,7 +217,11 @@ fn at_most_one_sin_and_one_cos_per_joint() {
                     let mut stack = vec![args[0]];
                     while let Some(t) = stack.pop() {
                         match &p.ops[t.0 as usize] {
-                            Op::Input(s) => assert_eq!(s.kind, arm_codegen::expr::SignalKind::Q),
+                            // a joint angle: q, or the position part of x or x_ref
+                            Op::Input(s) => {
+                                use arm_codegen::expr::SignalKind::{Reference, State, Q};
+                                assert!(s.kind == Q || (matches!(s.kind, State | Reference) && (s.index as usize) < arm.dof()), "{name}::{}: trig of {s:?}", p.name);
+                            }
                             Op::Add(a, b) => stack.extend([*a, *b]),
                             other => panic!("{name}::{}: trig of a computed value {other:?}", p.name),
                         }

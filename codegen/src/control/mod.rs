@@ -9,3 +9,4 @@ pub mod design;
 pub mod experiments;
 pub mod simulate;
 pub mod ik;
+pub mod emitted;

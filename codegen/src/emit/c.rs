@@ -10,7 +10,7 @@
 use std::fmt::Write as _;
 
 use super::{describe_counts, generated_from, Operand, Precision, Schedule};
-use crate::expr::{Func, SignalKind};
+use crate::expr::Func;
 use crate::program::{signal_name, Op, Program, Temp};
 use crate::Analysis;
 
@@ -62,6 +62,33 @@ impl Printer {
         format!("{}{}", func.name(), suffix)
     }
 
+    fn control_constants(&self, c: &crate::control::emitted::ControlConstants, n: usize, upper: &str, out: &mut String) {
+        // Tables live in function-local statics behind inline accessors: a header-only
+        // library then has no unused file-scope objects, and each table is stored once.
+        let real = self.real();
+        let m = &self.prefix;
+        let flat = |v: &mut dyn Iterator<Item = f64>| v.map(|x| self.literal(x)).collect::<Vec<_>>().join(", ");
+        let k: Vec<f64> = (0..n).flat_map(|i| (0..2 * n).map(move |j| (i, j))).map(|(i, j)| c.gain[(i, j)]).collect();
+        let _ = writeln!(out, "/** LQR gain K, {n}×{} row-major (N·m per rad, per rad/s): discrete-time, weights `{}`, T = {} s, at q* ({}). */", 2 * n, c.weights, c.period, c.law.label());
+        let _ = writeln!(out, "static inline const {real} *{m}_gain(void) {{\n    static const {real} k[{}] = {{{}}};\n    return k;\n}}\n", 2 * n * n, flat(&mut k.into_iter()));
+        let _ = writeln!(out, "/** Operating point q* (rad) of the design; q̇* = 0. */");
+        let _ = writeln!(out, "static inline const {real} *{m}_q_star(void) {{\n    static const {real} q[{n}] = {{{}}};\n    return q;\n}}\n", flat(&mut c.q_star.iter().copied()));
+        let _ = writeln!(out, "/** Holding input u* = G(q*) (N·m). */");
+        let _ = writeln!(out, "static inline const {real} *{m}_u_star(void) {{\n    static const {real} u[{n}] = {{{}}};\n    return u;\n}}\n", flat(&mut c.u_star.iter().copied()));
+        let _ = writeln!(out, "/** Control period (s) the gains are designed for. */\n#define {upper}_SAMPLE_PERIOD {}\n", self.literal(c.period));
+        if !c.table.is_empty() {
+            let e = c.table.len();
+            let names = c.table.iter().map(|t| t.0.as_str()).collect::<Vec<_>>().join(", ");
+            let _ = writeln!(out, "/** Entries of the gain table: the waypoints {names}. */\n#define {upper}_GAIN_TABLE_SIZE {e}\n");
+            let qs: Vec<f64> = c.table.iter().flat_map(|t| t.1.iter().copied()).collect();
+            let _ = writeln!(out, "/** Joint targets (rad) of gain-table entry i (0 ≤ i < {upper}_GAIN_TABLE_SIZE). */");
+            let _ = writeln!(out, "static inline const {real} *{m}_gain_table_q(int i) {{\n    static const {real} q[{}] = {{{}}};\n    return q + {n} * i;\n}}\n", e * n, flat(&mut qs.into_iter()));
+            let ks: Vec<f64> = c.table.iter().flat_map(|t| (0..n).flat_map(move |i| (0..2 * n).map(move |j| t.2[(i, j)]))).collect();
+            let _ = writeln!(out, "/** The gain (row-major {n}×{}) designed at gain-table entry i (weights `{}`). */", 2 * n, c.table_weights);
+            let _ = writeln!(out, "static inline const {real} *{m}_gain_table(int i) {{\n    static const {real} k[{}] = {{{}}};\n    return k + {} * i;\n}}\n", e * 2 * n * n, flat(&mut ks.into_iter()), 2 * n * n);
+        }
+    }
+
     /// The C signature (without `static inline`), e.g.
     /// `void arm_mass_matrix(const double q[3], double out[9])`.
     fn signature(&self, p: &Program, n: usize) -> String {
@@ -69,7 +96,7 @@ impl Printer {
         let mut params: Vec<String> = p
             .inputs
             .iter()
-            .map(|k| format!("const {real} {}[{}]", signal_name(*k), if *k == SignalKind::Point { 3 } else { n }))
+            .map(|k| format!("const {real} {}[{}]", signal_name(*k), k.len(n)))
             .collect();
         let single = p.outputs.len() == 1;
         for o in &p.outputs {
@@ -183,8 +210,35 @@ pub fn emit(analysis: &Analysis, options: &COptions) -> String {
     let _ = writeln!(out, "#include <math.h>\n");
     let _ = writeln!(out, "#ifdef __cplusplus\nextern \"C\" {{\n#endif\n");
     let _ = writeln!(out, "/** Degrees of freedom. */\n#define {upper}_DOF {n}\n");
+    if let Some(Ok(c)) = &analysis.control {
+        printer.control_constants(c, n, &upper, &mut out);
+    }
     for p in &analysis.functions.programs {
         printer.function(p, n, &mut out);
+    }
+    if let Some(Ok(c)) = &analysis.control {
+        if c.law == crate::control::design::Law::Feedforward {
+            let real = printer.real();
+            let m = &model.name;
+            let _ = writeln!(out, "/** A reference x_ref = [q_ref; q̇_ref] with its feedforward G(q_ref) cached. */");
+            let _ = writeln!(out, "typedef struct {{
+    {real} x_ref[{}];
+    {real} g_ref[{n}];
+}} {m}_reference;
+", 2 * n);
+            let _ = writeln!(out, "/** Sets a reference and caches G(q_ref): the only trigonometry of the controller. */");
+            let _ = writeln!(out, "static inline void {m}_set_reference({m}_reference *r, const {real} x_ref[{}]) {{", 2 * n);
+            let _ = writeln!(out, "    int i;
+    for (i = 0; i < {}; ++i) r->x_ref[i] = x_ref[i];", 2 * n);
+            let _ = writeln!(out, "    {m}_control_feedforward(x_ref, r->g_ref);
+}}
+");
+            let _ = writeln!(out, "/** One control tick for the measured x = [q; q̇]: u = G(q_ref) − K (x − x_ref), no trigonometry. */");
+            let _ = writeln!(out, "static inline void {m}_control_reference(const {m}_reference *r, const {real} x[{}], {real} u[{n}]) {{", 2 * n);
+            let _ = writeln!(out, "    {m}_control_tick(x, r->x_ref, r->g_ref, u);
+}}
+");
+        }
     }
     let _ = writeln!(out, "#ifdef __cplusplus\n}} /* extern \"C\" */\n#endif\n");
     let _ = writeln!(out, "#endif /* {guard} */");

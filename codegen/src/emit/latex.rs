@@ -14,6 +14,9 @@ fn symbol(s: Symbol) -> String {
         SignalKind::Qdd => format!("\\ddot\\theta_{{{i}}}"),
         SignalKind::Tau => format!("\\tau_{{{i}}}"),
         SignalKind::Point => ["x", "y", "z"].get(s.index as usize).map_or(format!("p_{{{i}}}"), |n| n.to_string()),
+        SignalKind::State => format!("x_{{{i}}}"),
+        SignalKind::Reference => format!("x^{{ref}}_{{{i}}}"),
+        SignalKind::Feedforward => format!("g^{{ref}}_{{{i}}}"),
     }
 }
 

@@ -82,6 +82,79 @@ impl Printer {
         }
     }
 
+    fn matrix(&self, m: &nalgebra::DMatrix<f64>) -> TokenStream {
+        let rows: Vec<TokenStream> = (0..m.nrows())
+            .map(|i| {
+                let r: Vec<TokenStream> = (0..m.ncols()).map(|j| self.literal(m[(i, j)])).collect();
+                quote!([#(#r),*])
+            })
+            .collect();
+        quote!([#(#rows),*])
+    }
+
+    fn control_items(&self, c: &crate::control::emitted::ControlConstants, n: usize) -> TokenStream {
+        let real = self.real();
+        let (rows, cols) = (Literal::usize_unsuffixed(n), Literal::usize_unsuffixed(2 * n));
+        let k = self.matrix(&c.gain);
+        let q_star: Vec<TokenStream> = c.q_star.iter().map(|&v| self.literal(v)).collect();
+        let u_star: Vec<TokenStream> = c.u_star.iter().map(|&v| self.literal(v)).collect();
+        let period = self.literal(c.period);
+        let k_doc = format!(" LQR gain K (N×2N, N·m per rad and per rad/s): discrete-time, weights `{}`, T = {} s, at q* ({}).", c.weights, c.period, c.law.label());
+        let entries = Literal::usize_unsuffixed(c.table.len());
+        let table_q: Vec<TokenStream> = c.table.iter().map(|(_, q, _)| {
+            let v: Vec<TokenStream> = q.iter().map(|&x| self.literal(x)).collect();
+            quote!([#(#v),*])
+        }).collect();
+        let table_k: Vec<TokenStream> = c.table.iter().map(|(_, _, k)| self.matrix(k)).collect();
+        let table_names: Vec<&str> = c.table.iter().map(|(name, _, _)| name.as_str()).collect();
+        let table_doc = format!(" Gain table for gain scheduling: the gain designed at each waypoint's joint target (weights `{}`), same order as `GAIN_TABLE_Q`.", c.table_weights);
+        let table = (!c.table.is_empty()).then(|| quote! {
+            /// Waypoint names of the gain table.
+            pub const GAIN_TABLE_NAMES: [&str; #entries] = [#(#table_names),*];
+            /// Joint targets (rad) of the gain table's operating points.
+            pub const GAIN_TABLE_Q: [[#real; #rows]; #entries] = [#(#table_q),*];
+            #[doc = #table_doc]
+            pub const GAIN_TABLE: [[[#real; #cols]; #rows]; #entries] = [#(#table_k),*];
+        });
+        let reference = (c.law == crate::control::design::Law::Feedforward).then(|| quote! {
+            /// A reference with its feedforward G(q_ref) cached: make one per reference with
+            /// [`set_reference`], then call [`Reference::control`] every tick (no trigonometry).
+            #[derive(Clone, Copy, Debug, PartialEq)]
+            pub struct Reference {
+                /// x_ref = [q_ref; q̇_ref].
+                pub x_ref: [#real; #cols],
+                /// G(q_ref) (N·m).
+                pub g_ref: [#real; #rows],
+            }
+
+            /// Caches the feedforward of a reference (the only trigonometry of the controller).
+            #[inline]
+            pub fn set_reference(x_ref: &[#real; #cols]) -> Reference {
+                Reference { x_ref: *x_ref, g_ref: control_feedforward(x_ref) }
+            }
+
+            impl Reference {
+                /// One control tick: u = G(q_ref) − K (x − x_ref) (N·m) for the measured x.
+                #[inline]
+                pub fn control(&self, x: &[#real; #cols]) -> [#real; #rows] {
+                    control_tick(x, &self.x_ref, &self.g_ref)
+                }
+            }
+        });
+        quote! {
+            #[doc = #k_doc]
+            pub const K: [[#real; #cols]; #rows] = #k;
+            /// The operating point q* of the design (rad); q̇* = 0.
+            pub const Q_STAR: [#real; #rows] = [#(#q_star),*];
+            /// The holding input u* = G(q*) (N·m).
+            pub const U_STAR: [#real; #rows] = [#(#u_star),*];
+            /// The control period the gains are designed for (s).
+            pub const SAMPLE_PERIOD: #real = #period;
+            #table
+            #reference
+        }
+    }
+
     fn function(&self, p: &Program, n: usize) -> TokenStream {
         let s = Schedule::new(p);
         let real = self.real();
@@ -93,7 +166,7 @@ impl Printer {
             .iter()
             .map(|k| {
                 let v = format_ident!("{}", crate::program::signal_name(*k));
-                let len = Literal::usize_unsuffixed(if *k == crate::expr::SignalKind::Point { 3 } else { n });
+                let len = Literal::usize_unsuffixed(k.len(n));
                 quote!(#v: &[#real; #len])
             })
             .collect();
@@ -229,6 +302,10 @@ pub fn items(analysis: &Analysis, options: &RustOptions) -> TokenStream {
             }
         }
     });
+    let control = match &analysis.control {
+        Some(Ok(c)) => printer.control_items(c, n),
+        _ => TokenStream::new(),
+    };
     quote! {
         /// The model's name.
         pub const MODEL: &str = #model_name;
@@ -259,6 +336,8 @@ pub fn items(analysis: &Analysis, options: &RustOptions) -> TokenStream {
         }
 
         #unreachable
+
+        #control
 
         #(#functions)*
     }

@@ -19,6 +19,9 @@ impl Names {
             SignalKind::Qdd => format!("qdd{i}"),
             SignalKind::Tau => format!("tau{i}"),
             SignalKind::Point => ["x", "y", "z"].get(s.index as usize).map_or(format!("p{i}"), |n| n.to_string()),
+            SignalKind::State => format!("x{i}"),
+            SignalKind::Reference => format!("x_ref{i}"),
+            SignalKind::Feedforward => format!("g_ref{i}"),
         }
     }
 }

@@ -48,6 +48,23 @@ pub enum SignalKind {
     Tau,
     /// A Cartesian point (m), e.g. the target of inverse kinematics.
     Point,
+    /// The measured state x = [q; q̇] (2N).
+    State,
+    /// The reference state x_ref = [q_ref; q̇_ref] (2N).
+    Reference,
+    /// A cached feedforward input, G(q_ref) (N).
+    Feedforward,
+}
+
+impl SignalKind {
+    /// The length of the vector for a model with `dof` joints.
+    pub fn len(self, dof: usize) -> usize {
+        match self {
+            SignalKind::Point => 3,
+            SignalKind::State | SignalKind::Reference => 2 * dof,
+            _ => dof,
+        }
+    }
 }
 
 /// A free variable: element `index` of a signal vector.

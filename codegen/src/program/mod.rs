@@ -17,7 +17,7 @@ use std::fmt::Write as _;
 use crate::expr::{Func, Real, SignalKind, Symbol};
 
 pub use functions::{build_functions, FunctionSet};
-pub use lower::lower;
+pub use lower::{lower, FunctionSpec};
 
 /// A temporary of a program, numbered in schedule order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -177,6 +177,12 @@ pub struct Inputs<'a> {
     pub tau: &'a [f64],
     /// A Cartesian point.
     pub point: &'a [f64],
+    /// The measured state [q; q̇].
+    pub x: &'a [f64],
+    /// The reference state.
+    pub x_ref: &'a [f64],
+    /// The cached feedforward G(q_ref).
+    pub g_ref: &'a [f64],
 }
 
 impl Inputs<'_> {
@@ -187,6 +193,9 @@ impl Inputs<'_> {
             SignalKind::Qdd => self.qdd,
             SignalKind::Tau => self.tau,
             SignalKind::Point => self.point,
+            SignalKind::State => self.x,
+            SignalKind::Reference => self.x_ref,
+            SignalKind::Feedforward => self.g_ref,
         };
         v.get(s.index as usize).copied().unwrap_or(0.0)
     }
@@ -308,5 +317,8 @@ pub fn signal_name(kind: SignalKind) -> &'static str {
         SignalKind::Qdd => "qdd",
         SignalKind::Tau => "tau",
         SignalKind::Point => "p",
+        SignalKind::State => "x",
+        SignalKind::Reference => "x_ref",
+        SignalKind::Feedforward => "g_ref",
     }
 }

@@ -16,6 +16,42 @@ extern "C" {
 /** Degrees of freedom. */
 #define SOFYAN3DOF_DOF 3
 
+/** LQR gain K, 3×6 row-major (N·m per rad, per rad/s): discrete-time, weights `initial`, T = 0.01 s, at q* (feedforward G(q_ref)). */
+static inline const float *sofyan3dof_gain(void) {
+    static const float k[18] = {0.40667632f, 0.0f, 0.0f, 0.11690983f, 0.0f, 0.0f, 0.0f, 0.79298556f, 0.5124241f, 0.0f, 0.35561463f, 0.07215412f, 0.0f, 0.44455191f, 0.56612986f, 0.0f, (-0.033727597f), 0.1045675f};
+    return k;
+}
+
+/** Operating point q* (rad) of the design; q̇* = 0. */
+static inline const float *sofyan3dof_q_star(void) {
+    static const float q[3] = {0.0f, 0.0f, 1.5707964f};
+    return q;
+}
+
+/** Holding input u* = G(q*) (N·m). */
+static inline const float *sofyan3dof_u_star(void) {
+    static const float u[3] = {0.0f, 0.453222f, 1.805744e-17f};
+    return u;
+}
+
+/** Control period (s) the gains are designed for. */
+#define SOFYAN3DOF_SAMPLE_PERIOD 0.01f
+
+/** Entries of the gain table: the waypoints 1, 2 pick, 3, 4, 5 place, 6, 7 stand-by. */
+#define SOFYAN3DOF_GAIN_TABLE_SIZE 7
+
+/** Joint targets (rad) of gain-table entry i (0 ≤ i < SOFYAN3DOF_GAIN_TABLE_SIZE). */
+static inline const float *sofyan3dof_gain_table_q(int i) {
+    static const float q[21] = {1.5707964f, (-0.9569748f), 2.2041483f, 1.5707964f, (-1.8429149f), 2.1553774f, 1.5707964f, (-0.9569748f), 2.2041483f, (-0.7419473f), (-0.92206717f), 2.1237268f, (-0.7419473f), (-1.7506763f), 2.074189f, (-0.7599799f), (-0.91023046f), 2.097188f, 0.0f, (-0.806905f), 1.8756812f};
+    return q + 3 * i;
+}
+
+/** The gain (row-major 3×6) designed at gain-table entry i (weights `waypoints`). */
+static inline const float *sofyan3dof_gain_table(int i) {
+    static const float k[126] = {6.604617f, 0.0f, 0.0f, 0.4052672f, 0.0f, 0.0f, 0.0f, 6.8782516f, 0.95226127f, 0.0f, 0.4286912f, 0.044728436f, 0.0f, 0.9567986f, 5.5732517f, 0.0f, 0.044774894f, 0.32395998f, 1.932067f, 0.0f, 0.0f, 0.1161244f, 0.0f, 0.0f, 0.0f, 7.0201178f, 0.9776547f, 0.0f, 0.45320293f, 0.05750924f, 0.0f, 0.9816731f, 5.369125f, 0.0f, 0.057550073f, 0.32218593f, 6.604617f, 0.0f, 0.0f, 0.4052672f, 0.0f, 0.0f, 0.0f, 6.8782516f, 0.95226127f, 0.0f, 0.4286912f, 0.044728436f, 0.0f, 0.9567986f, 5.5732517f, 0.0f, 0.044774894f, 0.32395998f, 7.3326464f, 0.0f, 0.0f, 0.45265913f, 0.0f, 0.0f, 0.0f, 7.5113935f, 1.285933f, 0.0f, 0.47058308f, 0.06695205f, 0.0f, 1.2926197f, 5.5302024f, 0.0f, 0.06702463f, 0.3220038f, 2.77673f, 0.0f, 0.0f, 0.16720518f, 0.0f, 0.0f, 0.0f, 7.622616f, 1.3145494f, 0.0f, 0.49429873f, 0.07967935f, 0.0f, 1.3203962f, 5.322231f, 0.0f, 0.07974187f, 0.319654f, 7.565319f, 0.0f, 0.0f, 0.4680228f, 0.0f, 0.0f, 0.0f, 7.7109847f, 1.3931699f, 0.0f, 0.48403242f, 0.07419717f, 0.0f, 1.4005729f, 5.5119824f, 0.0f, 0.07427887f, 0.3211567f, 9.319777f, 0.0f, 0.0f, 0.588328f, 0.0f, 0.0f, 0.0f, 9.1718445f, 2.2204123f, 0.0f, 0.5873311f, 0.13208729f, 0.0f, 2.2336912f, 5.2819357f, 0.0f, 0.13224679f, 0.31014314f};
+    return k + 18 * i;
+}
+
 /**
  * Joint-space mass matrix M(q) (kg·m² for revolute rows/columns, kg for prismatic), N×N
  * row-major, symmetric.
@@ -1095,6 +1131,128 @@ static inline void sofyan3dof_end_effector_jacobian(const float q[3], float out[
     out[6] = 0.0f;
     out[7] = t13;
     out[8] = t12;
+}
+
+/**
+ * The feedforward term G(q_ref) (N·m) of the reference x_ref = [q_ref; q̇_ref]: compute once
+ * per reference and pass to `control_tick`.
+ * Output `out`: 3×1, row-major.
+ * Operation counts: 2 add/sub, 2 mul, 0 div, 0 neg, 2 sin/cos, 0 sqrt, 0 other calls (6 in all).
+ */
+static inline void sofyan3dof_control_feedforward(const float x_ref[6], float out[3]) {
+    const float t0 = cosf(x_ref[1]);
+    const float t1 = x_ref[1] + x_ref[2];
+    const float t2 = cosf(t1);
+    const float t3 = t0 * 0.453222f;
+    const float t4 = t2 * 0.29490036f;
+    const float t5 = t3 + t4;
+    out[0] = 0.0f;
+    out[1] = t5;
+    out[2] = t4;
+}
+
+/**
+ * One control tick with the feedforward cached: u = G(q_ref) − K (x − x_ref), g_ref = G(q_ref)
+ * from `control_feedforward`; no trigonometry. x = [q; q̇] measured, u in N·m. K is the
+ * discrete-time LQR gain of weights `initial` at T = 0.01 s, designed at q* = [0.0, 0.0,
+ * 1.5707963267948966].
+ * Output `out`: 3×1, row-major.
+ * Operation counts: 17 add/sub, 10 mul, 0 div, 0 neg, 0 sin/cos, 0 sqrt, 0 other calls (27 in all).
+ */
+static inline void sofyan3dof_control_tick(const float x[6], const float x_ref[6], const float g_ref[3], float out[3]) {
+    const float t0 = x_ref[0] - x[0];
+    const float t1 = x_ref[3] - x[3];
+    const float t2 = t0 * 0.40667632f;
+    const float t3 = t1 * 0.11690983f;
+    const float t4 = t2 + t3;
+    const float t5 = g_ref[0] + t4;
+    const float t6 = x_ref[1] - x[1];
+    const float t7 = x_ref[2] - x[2];
+    const float t8 = x_ref[4] - x[4];
+    const float t9 = x_ref[5] - x[5];
+    const float t10 = t6 * 0.79298556f;
+    const float t11 = t7 * 0.5124241f;
+    const float t12 = t10 + t11;
+    const float t13 = t8 * 0.35561463f;
+    const float t14 = t12 + t13;
+    const float t15 = t9 * 0.07215412f;
+    const float t16 = t14 + t15;
+    const float t17 = g_ref[1] + t16;
+    const float t18 = x[4] - x_ref[4];
+    const float t19 = t6 * 0.44455191f;
+    const float t20 = t7 * 0.56612986f;
+    const float t21 = t19 + t20;
+    const float t22 = t18 * 0.033727597f;
+    const float t23 = t21 + t22;
+    const float t24 = t9 * 0.1045675f;
+    const float t25 = t23 + t24;
+    const float t26 = g_ref[2] + t25;
+    out[0] = t5;
+    out[1] = t17;
+    out[2] = t26;
+}
+
+/**
+ * The control law u = G(q_ref) − K (x − x_ref) (N·m), x = [q; q̇] measured, x_ref the
+ * reference. K is the discrete-time LQR gain of weights `initial` at T = 0.01 s, designed at
+ * q* = [0.0, 0.0, 1.5707963267948966].
+ * Output `out`: 3×1, row-major.
+ * Operation counts: 18 add/sub, 12 mul, 0 div, 0 neg, 2 sin/cos, 0 sqrt, 0 other calls (32 in all).
+ */
+static inline void sofyan3dof_control_step(const float x[6], const float x_ref[6], float out[3]) {
+    const float t0 = cosf(x_ref[1]);
+    const float t1 = x_ref[1] + x_ref[2];
+    const float t2 = cosf(t1);
+    const float t3 = x_ref[0] - x[0];
+    const float t4 = x_ref[3] - x[3];
+    const float t5 = t3 * 0.40667632f;
+    const float t6 = t4 * 0.11690983f;
+    const float t7 = t5 + t6;
+    const float t8 = x_ref[1] - x[1];
+    const float t9 = x_ref[2] - x[2];
+    const float t10 = x_ref[4] - x[4];
+    const float t11 = x_ref[5] - x[5];
+    const float t12 = t8 * 0.79298556f;
+    const float t13 = t9 * 0.5124241f;
+    const float t14 = t12 + t13;
+    const float t15 = t10 * 0.35561463f;
+    const float t16 = t14 + t15;
+    const float t17 = t11 * 0.07215412f;
+    const float t18 = t16 + t17;
+    const float t19 = t0 * 0.453222f;
+    const float t20 = t18 + t19;
+    const float t21 = t2 * 0.29490036f;
+    const float t22 = t20 + t21;
+    const float t23 = x[4] - x_ref[4];
+    const float t24 = t8 * 0.44455191f;
+    const float t25 = t9 * 0.56612986f;
+    const float t26 = t24 + t25;
+    const float t27 = t23 * 0.033727597f;
+    const float t28 = t26 + t27;
+    const float t29 = t11 * 0.1045675f;
+    const float t30 = t28 + t29;
+    const float t31 = t21 + t30;
+    out[0] = t7;
+    out[1] = t22;
+    out[2] = t31;
+}
+
+/** A reference x_ref = [q_ref; q̇_ref] with its feedforward G(q_ref) cached. */
+typedef struct {
+    float x_ref[6];
+    float g_ref[3];
+} sofyan3dof_reference;
+
+/** Sets a reference and caches G(q_ref): the only trigonometry of the controller. */
+static inline void sofyan3dof_set_reference(sofyan3dof_reference *r, const float x_ref[6]) {
+    int i;
+    for (i = 0; i < 6; ++i) r->x_ref[i] = x_ref[i];
+    sofyan3dof_control_feedforward(x_ref, r->g_ref);
+}
+
+/** One control tick for the measured x = [q; q̇]: u = G(q_ref) − K (x − x_ref), no trigonometry. */
+static inline void sofyan3dof_control_reference(const sofyan3dof_reference *r, const float x[6], float u[3]) {
+    sofyan3dof_control_tick(x, r->x_ref, r->g_ref, u);
 }
 
 #ifdef __cplusplus

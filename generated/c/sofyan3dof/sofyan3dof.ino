@@ -3,13 +3,15 @@
 // sofyan3dof.h beside this file is generated (float, header-only C99):
 //   cargo run -p arm-codegen --bin armgen -- emit models/sofyan3dof.ron \
 //       --c generated/c/sofyan3dof/sofyan3dof.h --real f32
-// Every 10 ms the sketch reads the joint angles, computes the torque that holds the arm
-// against gravity, G(q), and writes it to the motor drivers. The hardware I/O sits behind
-// read_joint_angles() and write_torques(): replace their bodies with your sensors and drivers.
+// Every 10 ms the sketch reads the joint angles, estimates the velocities, and applies the
+// LQR law baked into the header, u = G(q_ref) − K (x − x_ref), towards the operating point
+// of the design. G(q_ref) is computed once by set_reference(), so a control tick has no
+// trigonometry. The hardware I/O sits behind read_joint_angles() and write_torques():
+// replace their bodies with your sensors and drivers.
 
 #include "sofyan3dof.h"
 
-static const unsigned long PERIOD_US = 10000UL;  // 100 Hz control
+static const unsigned long PERIOD_US = 10000UL;  // the period the gain is designed for
 
 // Joint angles (rad) from three potentiometers on A0..A2: 0..1023 over -150..150 degrees.
 static void read_joint_angles(float q[SOFYAN3DOF_DOF]) {
@@ -30,8 +32,20 @@ static void write_torques(const float tau[SOFYAN3DOF_DOF]) {
   }
 }
 
+static sofyan3dof_reference reference;
+static float previous_q[SOFYAN3DOF_DOF];
+
 void setup() {
   Serial.begin(115200);
+  // Hold the operating point of the design: q* with zero velocity.
+  float x_ref[2 * SOFYAN3DOF_DOF];
+  const float *q_star = sofyan3dof_q_star();
+  for (int i = 0; i < SOFYAN3DOF_DOF; ++i) {
+    x_ref[i] = q_star[i];
+    x_ref[SOFYAN3DOF_DOF + i] = 0.0f;
+  }
+  sofyan3dof_set_reference(&reference, x_ref);
+  read_joint_angles(previous_q);
 }
 
 void loop() {
@@ -39,9 +53,13 @@ void loop() {
   if ((long)(micros() - next) < 0) return;
   next += PERIOD_US;
 
-  float q[SOFYAN3DOF_DOF];
+  float x[2 * SOFYAN3DOF_DOF];
   float tau[SOFYAN3DOF_DOF];
-  read_joint_angles(q);
-  sofyan3dof_gravity(q, tau);
+  read_joint_angles(x);
+  for (int i = 0; i < SOFYAN3DOF_DOF; ++i) {
+    x[SOFYAN3DOF_DOF + i] = (x[i] - previous_q[i]) / SOFYAN3DOF_SAMPLE_PERIOD;  // velocity by differencing
+    previous_q[i] = x[i];
+  }
+  sofyan3dof_control_reference(&reference, x, tau);
   write_torques(tau);
 }
