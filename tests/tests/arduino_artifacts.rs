@@ -27,7 +27,7 @@ fn example_sketch_uses_the_header() {
     for (at, _) in sketch.match_indices("sofyan3dof_") {
         let name: String = sketch[at..].chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
         if sketch[at + name.len()..].starts_with('(') {
-            assert!(header.contains(&format!(" {name}(")), "the sketch calls `{name}`, which the header does not define");
+            assert!(header.contains(&format!(" {name}(")) || header.contains(&format!("*{name}(")), "the sketch calls `{name}`, which the header does not define");
             calls += 1;
         }
     }
