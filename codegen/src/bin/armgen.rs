@@ -237,10 +237,15 @@ fn run(command: Command) -> Result<String, Failure> {
         Command::Stats { model, json } => {
             let m = load(&model)?;
             let start = Instant::now();
-            let mut derivation = arm_codegen::mechanics::derive(&m);
+            let derivation = arm_codegen::mechanics::derive(&m);
             let derived = start.elapsed();
-            let functions = arm_codegen::program::build_functions(&m, &mut derivation);
-            let lowered = start.elapsed() - derived;
+            drop(derivation);
+            let start = Instant::now();
+            let analysis = analyze(m.clone());
+            // `analyze` derives again, lowers, and designs the baked-in controller.
+            let lowered = start.elapsed();
+            let functions = &analysis.functions;
+            let derivation = &analysis.derivation;
             let counts: Vec<(String, OpCounts)> =
                 functions.programs.iter().map(|p| (p.name.clone(), p.op_counts())).collect();
             if json {
@@ -253,12 +258,12 @@ fn run(command: Command) -> Result<String, Failure> {
                     );
                 }
                 let v = json!({"model": m.name, "derive_seconds": derived.as_secs_f64(),
-                               "lower_seconds": lowered.as_secs_f64(), "expression_nodes": derivation.pool.len(),
+                               "analyze_seconds": lowered.as_secs_f64(), "expression_nodes": derivation.pool.len(),
                                "functions": f});
                 return Ok(format!("{v}\n"));
             }
             let mut out = format!(
-                "{}: derived in {:.2} ms, lowered in {:.2} ms, {} expression nodes\n",
+                "{}: derived in {:.2} ms; derived, lowered and controller designed in {:.2} ms; {} expression nodes\n",
                 m.name,
                 derived.as_secs_f64() * 1e3,
                 lowered.as_secs_f64() * 1e3,
