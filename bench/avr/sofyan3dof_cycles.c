@@ -1,0 +1,48 @@
+/* Cycle counts of the paper's arm on the ATmega328P, with ../shared/tools/avr-cycles:
+ *   avr-cycles.sh -O Os bench/avr/sofyan3dof_cycles.c -- -Igenerated/c/sofyan3dof
+ * States: the joint targets of the seven waypoints and the step test's start and end states,
+ * swept in a loop (float timing depends on the data); min..max are reported. */
+#include "avr_cycles.h"
+#include "sofyan3dof.h"
+
+#define STATES 10
+static const float Q[STATES][3] = {
+    {1.5707964f, -0.9569748f, 2.2041483f}, {1.5707964f, -1.8429149f, 2.1553774f},
+    {-0.7419473f, -0.92206717f, 2.1237268f}, {-0.7419473f, -1.7506763f, 2.074189f},
+    {-0.7599799f, -0.91023046f, 2.097188f}, {0.0f, -0.806905f, 1.8756812f},
+    {0.0f, 0.0f, 1.5707964f}, {1.5707964f, 0.0f, 1.5707964f}, {0.0f, 1.5707964f, 1.5707964f},
+    {0.0f, 0.0f, 0.3f}};
+static const float P[7][3] = {{0.0f, 0.15f, 0.2f}, {0.0f, 0.15f, 0.05f}, {0.0f, 0.15f, 0.2f},
+    {0.12f, -0.11f, 0.2f}, {0.12f, -0.11f, 0.049f}, {0.121f, -0.115f, 0.2f}, {0.2f, 0.0f, 0.2f}};
+
+float q[3], qd[3], tau[3], out[9], out2[9], x[6], x_ref[6], u[3], p[3];
+sofyan3dof_reference ref;
+
+int main(void)
+{
+    int s, i, status = 0;
+    for (s = 0; s < STATES; ++s) {
+        for (i = 0; i < 3; ++i) {
+            q[i] = Q[s][i];
+            qd[i] = 0.3f - 0.2f * (float)i;
+            tau[i] = 0.1f * (float)(i + 1);
+            x[i] = Q[s][i] + 0.01f;
+            x[3 + i] = qd[i];
+            x_ref[i] = Q[s][i];
+            x_ref[3 + i] = 0.0f;
+        }
+        CYC_MEASURE("gravity", sofyan3dof_gravity(q, out));
+        CYC_MEASURE("mass_matrix", sofyan3dof_mass_matrix(q, out));
+        CYC_MEASURE("coriolis", sofyan3dof_coriolis(q, qd, out));
+        CYC_MEASURE("M+C+G", (sofyan3dof_mass_matrix(q, out), sofyan3dof_coriolis(q, qd, out2), sofyan3dof_gravity(q, out2)));
+        CYC_MEASURE("forward_dynamics", status |= sofyan3dof_forward_dynamics(q, qd, tau, out));
+        CYC_MEASURE("control_step", sofyan3dof_control_step(x, x_ref, u));
+        CYC_MEASURE("set_reference", sofyan3dof_set_reference(&ref, x_ref));
+        CYC_MEASURE("control tick (after set_reference)", sofyan3dof_control_reference(&ref, x, u));
+    }
+    for (s = 0; s < 7; ++s) {
+        for (i = 0; i < 3; ++i) p[i] = P[s][i];
+        CYC_MEASURE("inverse_kinematics", status |= sofyan3dof_inverse_kinematics(p, out));
+    }
+    return status;
+}
