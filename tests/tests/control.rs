@@ -5,7 +5,7 @@
 use arm_codegen::control::design::{self, Law};
 use arm_codegen::control::experiments::{self, LqrControl};
 use arm_codegen::control::lqr;
-use arm_codegen::control::simulate::{simulate, with_payload, SimConfig};
+use arm_codegen::control::simulate::{simulate, with_mass_error, with_payload, SimConfig};
 use arm_codegen::model::NamedWeights;
 use arm_tests::Arm;
 use nalgebra::{DMatrix, DVector};
@@ -191,4 +191,23 @@ fn waypoint_test_meets_one_centimetre_nominally_and_disturbed() {
     // The paper's law (no gravity term) misses the requirement even nominally.
     let paper_law = experiments::waypoint_test(&arm.analysis, &arm.analysis, w, Law::PaperZeroInput, &SimConfig { encoder_bits: None, torque_limits: None, ..cfg.clone() }, 1.5, 1.5).unwrap();
     assert!(paper_law.rows.iter().any(|r| r.error().iter().any(|&e| e > 0.01)), "without gravity feedforward the arm should sag beyond 1 cm");
+}
+
+/// Model-parameter errors: links 10 % lighter or heavier than the controller believes still
+/// leave the tool within 1 cm of every waypoint.
+#[test]
+fn waypoint_test_tolerates_mass_errors() {
+    let arm = paper();
+    let ctl = arm.analysis.model.controller.clone().unwrap();
+    let w = &ctl.weights[ctl.waypoint_weights];
+    let mut cfg = SimConfig::new(0.0);
+    cfg.period = ctl.sample_period;
+    for factor in [0.9, 1.1] {
+        let plant = arm_codegen::analyze(with_mass_error(&arm.analysis.model, factor));
+        let e = experiments::waypoint_test(&arm.analysis, &plant, w, Law::Feedforward, &cfg, 1.5, 1.5).unwrap();
+        for r in &e.rows {
+            assert!(r.error().iter().all(|&x| x <= 0.01), "mass ×{factor}, waypoint {}: {:?} m", r.name, r.error());
+        }
+        assert!(e.rows.iter().any(|r| r.error()[2] > 1e-4), "the error must show");
+    }
 }

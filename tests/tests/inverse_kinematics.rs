@@ -80,3 +80,22 @@ fn unreachable_and_boundary_targets_are_errors() {
     let q = arm::inverse_kinematics(&[l2 + l3 - 1e-6, 0.0, h]).unwrap();
     assert!(q.iter().all(|v| v.is_finite()));
 }
+
+/// The other elbow branch (θ3 < 0) of the same arm also round-trips, through the interpreter
+/// of a model that selects it.
+#[test]
+fn the_negative_elbow_branch_round_trips() {
+    use arm_codegen::program::Inputs;
+    let mut model = load_model("sofyan3dof");
+    model.ik.as_mut().unwrap().branch = arm_codegen::model::ElbowBranch::Negative;
+    let a = arm_codegen::analyze(model);
+    let ik = a.functions.get("inverse_kinematics");
+    for w in &a.model.waypoints {
+        let q = ik.run(&Inputs { point: &w.xyz, ..Default::default() }).unwrap().remove(0);
+        let q: [f64; 3] = [q[0], q[1], q[2]];
+        assert!(q[2] < 0.0, "waypoint {}: θ3 = {} is not the negative branch", w.name, q[2]);
+        assert!(dist(&fk(&q), &w.xyz) < 1e-12, "waypoint {}", w.name);
+        let positive = arm::inverse_kinematics(&w.xyz).unwrap();
+        assert!((q[2] + positive[2]).abs() < 1e-12, "the branches mirror the elbow angle");
+    }
+}

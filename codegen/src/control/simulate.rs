@@ -159,6 +159,17 @@ pub fn with_payload(model: &Model, mass: f64) -> Model {
     m
 }
 
+/// The model with every link's mass and inertia scaled by `factor` (a parameter error of the
+/// plant against the controller's model, e.g. 1.1 for 10 % heavier links).
+pub fn with_mass_error(model: &Model, factor: f64) -> Model {
+    let mut m = model.clone();
+    for l in &mut m.links {
+        l.mass *= factor;
+        l.inertia = l.inertia.map(|row| row.map(|v| v * factor));
+    }
+    m
+}
+
 /// Step-response metrics of one joint.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepMetrics {
