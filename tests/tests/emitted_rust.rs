@@ -62,6 +62,10 @@ macro_rules! emitted {
             ("kinetic_energy", |q, v, _, _| Some(vec![m::kinetic_energy(&arr::<N>(q), &arr::<N>(v)).flat()])),
             ("potential_energy", |q, _, _, _| Some(vec![m::potential_energy(&arr::<N>(q)).flat()])),
             ("lagrangian", |q, v, _, _| Some(vec![m::lagrangian(&arr::<N>(q), &arr::<N>(v)).flat()])),
+            ("mass_coriolis_gravity", |q, v, _, _| {
+                let (a, b, c) = m::mass_coriolis_gravity(&arr::<N>(q), &arr::<N>(v));
+                Some(vec![a.flat(), b.flat(), c.flat()])
+            }),
             ("nonlinear_effects", |q, v, _, _| Some(vec![m::nonlinear_effects(&arr::<N>(q), &arr::<N>(v)).flat()])),
             ("inverse_dynamics", |q, v, a, _| Some(vec![m::inverse_dynamics(&arr::<N>(q), &arr::<N>(v), &arr::<N>(a)).flat()])),
             ("forward_dynamics", |q, v, _, t| m::forward_dynamics(&arr::<N>(q), &arr::<N>(v), &arr::<N>(t)).ok().map(|x| vec![x.flat()])),

@@ -207,6 +207,12 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
         vec![("potential_energy", 1, 1, vec![dy.potential_energy])],
     ));
     specs.push(spec("lagrangian", "Lagrangian L = T − V (J).", vec![Q, Qd], vec![("lagrangian", 1, 1, vec![dy.lagrangian])]));
+    specs.push(spec(
+        "mass_coriolis_gravity",
+        "M(q), C(q, q̇)·q̇ and G(q) in one call, sharing the trigonometry and the common subexpressions (cheaper than three calls, e.g. on a microcontroller where a sin/cos costs a dozen multiplies).",
+        vec![Q, Qd],
+        vec![("M", n, n, flat(&dy.mass_matrix)), ("c", n, 1, dy.coriolis.clone()), ("g", n, 1, dy.gravity.clone())],
+    ));
     let bias: Vec<ExprId> = (0..n).map(|i| pool.sum([dy.coriolis[i], dy.gravity[i], dy.friction[i]])).collect();
     specs.push(spec(
         "nonlinear_effects",

@@ -306,7 +306,7 @@ fn choose_direct_angles(pool: &ExprPool, order: &[ExprId]) -> Vec<Angle> {
 
 /// Outputs that are matrices whatever their size (a 1-DOF mass matrix is still 1×1).
 fn name_is_matrix(name: &str) -> bool {
-    matches!(name, "mass_matrix" | "coriolis_matrix" | "gravity_jacobian" | "dq" | "dqd" | "A" | "B" | "end_effector_jacobian")
+    matches!(name, "mass_matrix" | "coriolis_matrix" | "gravity_jacobian" | "dq" | "dqd" | "A" | "B" | "M" | "end_effector_jacobian")
 }
 
 /// Outputs that are numbers.
