@@ -34,7 +34,8 @@ int main(void)
         CYC_MEASURE("gravity", sofyan3dof_gravity(q, out));
         CYC_MEASURE("mass_matrix", sofyan3dof_mass_matrix(q, out));
         CYC_MEASURE("coriolis", sofyan3dof_coriolis(q, qd, out));
-        CYC_MEASURE("M+C+G", (sofyan3dof_mass_matrix(q, out), sofyan3dof_coriolis(q, qd, out2), sofyan3dof_gravity(q, out2)));
+        CYC_MEASURE("M+C+G (three calls)", (sofyan3dof_mass_matrix(q, out), sofyan3dof_coriolis(q, qd, out2), sofyan3dof_gravity(q, out2)));
+        CYC_MEASURE("mass_coriolis_gravity", sofyan3dof_mass_coriolis_gravity(q, qd, out, out2, tau));
         CYC_MEASURE("forward_dynamics", status |= sofyan3dof_forward_dynamics(q, qd, tau, out));
         CYC_MEASURE("control_step", sofyan3dof_control_step(x, x_ref, u));
         CYC_MEASURE("set_reference", sofyan3dof_set_reference(&ref, x_ref));
