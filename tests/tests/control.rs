@@ -167,13 +167,19 @@ fn nonlinear_loop_shows_the_same_trade_off() {
     assert!(jx4 > jx1, "state cost {jx1} → {jx4}");
 }
 
+/// The model's waypoint weights and a simulation at its sample period.
+fn waypoint_setup(arm: &Arm) -> (NamedWeights, SimConfig) {
+    let ctl = arm.analysis.model.controller.clone().unwrap();
+    let mut cfg = SimConfig::new(0.0);
+    cfg.period = ctl.sample_period;
+    (ctl.weights[ctl.waypoint_weights].clone(), cfg)
+}
+
 #[test]
 fn waypoint_test_meets_one_centimetre_nominally_and_disturbed() {
     let arm = paper();
-    let ctl = arm.analysis.model.controller.clone().unwrap();
-    let w = &ctl.weights[ctl.waypoint_weights];
-    let mut cfg = SimConfig::new(0.0);
-    cfg.period = ctl.sample_period;
+    let (w, mut cfg) = waypoint_setup(&arm);
+    let w = &w;
     let nominal = experiments::waypoint_test(&arm.analysis, &arm.analysis, w, Law::Feedforward, &cfg, 1.5, 1.5).unwrap();
     assert_eq!(nominal.rows.len(), 7);
     for r in &nominal.rows {
@@ -198,10 +204,8 @@ fn waypoint_test_meets_one_centimetre_nominally_and_disturbed() {
 #[test]
 fn waypoint_test_tolerates_mass_errors() {
     let arm = paper();
-    let ctl = arm.analysis.model.controller.clone().unwrap();
-    let w = &ctl.weights[ctl.waypoint_weights];
-    let mut cfg = SimConfig::new(0.0);
-    cfg.period = ctl.sample_period;
+    let (w, cfg) = waypoint_setup(&arm);
+    let w = &w;
     for factor in [0.9, 1.1] {
         let plant = arm_codegen::analyze(with_mass_error(&arm.analysis.model, factor));
         let e = experiments::waypoint_test(&arm.analysis, &plant, w, Law::Feedforward, &cfg, 1.5, 1.5).unwrap();
