@@ -1,13 +1,11 @@
 //! The `build.rs` API, in the style of `prost-build`.
 //!
 //! ```no_run
-//! // build.rs of a crate that wants the paper's arm:
-//! fn main() {
-//!     arm_codegen::Build::new()
-//!         .model("models/sofyan3dof.ron")
-//!         .compile()
-//!         .unwrap(); // the error's Debug is the rendered diagnostic (file:line:column)
-//! }
+//! // build.rs of a crate that wants the paper's arm, in its `fn main()`:
+//! arm_codegen::Build::new()
+//!     .model("models/sofyan3dof.ron")
+//!     .compile()
+//!     .unwrap(); // the error's Debug is the rendered diagnostic (file:line:column)
 //! // src/lib.rs:
 //! // pub mod sofyan3dof { include!(concat!(env!("OUT_DIR"), "/sofyan3dof.rs")); }
 //! ```

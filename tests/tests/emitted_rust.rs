@@ -82,7 +82,10 @@ macro_rules! emitted {
     }};
 }
 
-fn all_models() -> Vec<(&'static str, Vec<(&'static str, fn(&[f64], &[f64], &[f64], &[f64]) -> Option<Vec<Vec<f64>>>)>)> {
+/// A model's name and its emitted functions.
+type Table = (&'static str, Vec<(&'static str, fn(&[f64], &[f64], &[f64], &[f64]) -> Option<Vec<Vec<f64>>>)>);
+
+fn all_models() -> Vec<Table> {
     vec![emitted!(pendulum), emitted!(planar2), emitted!(sofyan3dof, ik, control)]
 }
 

@@ -10,6 +10,9 @@ use crate::model::NamedWeights;
 use crate::program::Inputs;
 use crate::Analysis;
 
+/// A reference trajectory: (q_ref, q̇_ref) at a time.
+pub type ReferenceFn<'a> = Box<dyn Fn(f64) -> (Vec<f64>, Vec<f64>) + 'a>;
+
 /// An LQR law with a (possibly time-varying) reference and a gain schedule.
 pub struct LqrControl<'a> {
     /// The controller's model (for G): the nominal model, whatever the plant is.
@@ -19,7 +22,7 @@ pub struct LqrControl<'a> {
     /// (time from which it applies, gain), sorted by time.
     pub schedule: Vec<(f64, DMatrix<f64>)>,
     /// Reference (q_ref, q̇_ref) at a time.
-    pub reference: Box<dyn Fn(f64) -> (Vec<f64>, Vec<f64>) + 'a>,
+    pub reference: ReferenceFn<'a>,
 }
 
 impl Control for LqrControl<'_> {

@@ -112,8 +112,10 @@ impl Printer {
             /// Waypoint names of the gain table.
             pub const GAIN_TABLE_NAMES: [&str; #entries] = [#(#table_names),*];
             /// Joint targets (rad) of the gain table's operating points.
+            #[allow(clippy::approx_constant, clippy::excessive_precision, clippy::unreadable_literal)]
             pub const GAIN_TABLE_Q: [[#real; #rows]; #entries] = [#(#table_q),*];
             #[doc = #table_doc]
+            #[allow(clippy::approx_constant, clippy::excessive_precision, clippy::unreadable_literal)]
             pub const GAIN_TABLE: [[[#real; #cols]; #rows]; #entries] = [#(#table_k),*];
         });
         let reference = (c.law == crate::control::design::Law::Feedforward).then(|| quote! {
@@ -143,12 +145,16 @@ impl Printer {
         });
         quote! {
             #[doc = #k_doc]
+            #[allow(clippy::approx_constant, clippy::excessive_precision, clippy::unreadable_literal)]
             pub const K: [[#real; #cols]; #rows] = #k;
             /// The operating point q* of the design (rad); q̇* = 0.
+            #[allow(clippy::approx_constant, clippy::excessive_precision, clippy::unreadable_literal)]
             pub const Q_STAR: [#real; #rows] = [#(#q_star),*];
             /// The holding input u* = G(q*) (N·m).
+            #[allow(clippy::approx_constant, clippy::excessive_precision, clippy::unreadable_literal)]
             pub const U_STAR: [#real; #rows] = [#(#u_star),*];
             /// The control period the gains are designed for (s).
+            #[allow(clippy::approx_constant, clippy::excessive_precision, clippy::unreadable_literal)]
             pub const SAMPLE_PERIOD: #real = #period;
             #table
             #reference
@@ -260,7 +266,15 @@ impl Printer {
             #[doc = ""]
             #[doc = #counts]
             #[inline]
-            #[allow(clippy::neg_cmp_op_on_partial_ord, clippy::excessive_precision, clippy::unreadable_literal, clippy::too_many_lines)]
+            #[allow(
+                clippy::neg_cmp_op_on_partial_ord,
+                clippy::excessive_precision,
+                clippy::unreadable_literal,
+                clippy::too_many_lines,
+                clippy::approx_constant,
+                clippy::let_and_return,
+                clippy::type_complexity
+            )]
             #allow_unused
             pub fn #name(#(#params),*) -> #ty {
                 #(#body)*
@@ -314,11 +328,14 @@ pub fn items(analysis: &Analysis, options: &RustOptions) -> TokenStream {
         /// Joint names, in the order of q.
         pub const JOINT_NAMES: [&str; #dof] = [#(#names),*];
         /// Gravity in the base frame (m/s²).
-        pub const GRAVITY: [#real; 3] = [#(#gravity),*];
+        #[allow(clippy::approx_constant, clippy::excessive_precision, clippy::unreadable_literal)]
+            pub const GRAVITY: [#real; 3] = [#(#gravity),*];
         /// Viscous friction per joint (N·m·s/rad or N·s/m).
-        pub const FRICTION: [#real; #dof] = [#(#friction),*];
+        #[allow(clippy::approx_constant, clippy::excessive_precision, clippy::unreadable_literal)]
+            pub const FRICTION: [#real; #dof] = [#(#friction),*];
         /// Armature (rotor inertia) per joint (kg·m² or kg).
-        pub const ARMATURE: [#real; #dof] = [#(#armature),*];
+        #[allow(clippy::approx_constant, clippy::excessive_precision, clippy::unreadable_literal)]
+            pub const ARMATURE: [#real; #dof] = [#(#armature),*];
 
         /// The mass matrix is singular (a pivot of its LDLᵀ factorisation is not positive) at
         /// the given state, so accelerations are undefined there.

@@ -115,7 +115,7 @@ impl ExprPool {
                 let positive: Vec<_> = factors.iter().filter(|f| f.1 > 0).collect();
                 let negative: Vec<_> = factors.iter().filter(|f| f.1 < 0).collect();
                 if positive.is_empty() {
-                    out.push_str("1");
+                    out.push('1');
                 }
                 for (k, &&(b, e)) in positive.iter().enumerate() {
                     if k > 0 {

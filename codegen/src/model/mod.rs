@@ -163,17 +163,18 @@ impl Model {
         if self.joints.iter().any(|j| j.rpy.iter().any(|&a| !zero(a))) {
             return Err("joint origins must have no rotation (rpy = 0)".into());
         }
-        if !(zero(j1.axis[0]) && zero(j1.axis[1])) || !zero(j1.xyz[0]) || !zero(j1.xyz[1]) {
+        let off = |v: f64| !zero(v);
+        if off(j1.axis[0]) || off(j1.axis[1]) || off(j1.xyz[0]) || off(j1.xyz[1]) {
             return Err(format!("joint `{}` must turn about the vertical z axis through the base origin", j1.name));
         }
-        if !(zero(j2.axis[0]) && zero(j2.axis[2])) || !(zero(j2.xyz[0]) && zero(j2.xyz[1])) {
+        if off(j2.axis[0]) || off(j2.axis[2]) || off(j2.xyz[0]) || off(j2.xyz[1]) {
             return Err(format!("joint `{}` must turn about a horizontal y axis straight above joint `{}`", j2.name, j1.name));
         }
-        if j3.axis != j2.axis || !(zero(j3.xyz[1]) && zero(j3.xyz[2])) || j3.xyz[0] <= 0.0 {
+        if j3.axis != j2.axis || off(j3.xyz[1]) || off(j3.xyz[2]) || j3.xyz[0] <= 0.0 {
             return Err(format!("joint `{}` must turn about the same axis as `{}`, at (l2, 0, 0) with l2 > 0", j3.name, j2.name));
         }
         let p = self.end_effector.1;
-        if !(zero(p[1]) && zero(p[2])) || p[0] <= 0.0 {
+        if off(p[1]) || off(p[2]) || p[0] <= 0.0 {
             return Err("the end effector must sit at (l3, 0, 0) on the last link with l3 > 0".into());
         }
         let branch = self.ik.as_ref().map_or(ElbowBranch::Positive, |ik| ik.branch);
