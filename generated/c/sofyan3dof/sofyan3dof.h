@@ -326,6 +326,92 @@ static inline void sofyan3dof_lagrangian(const float q[3], const float qd[3], fl
 }
 
 /**
+ * M(q), C(q, q̇)·q̇ and G(q) in one call, sharing the trigonometry and the common
+ * subexpressions (cheaper than three calls, e.g. on a microcontroller where a sin/cos costs a
+ * dozen multiplies).
+ * Output `M`: 3×3, row-major.
+ * Output `c`: 3×1, row-major.
+ * Output `g`: 3×1, row-major.
+ * Operation counts: 17 add/sub, 38 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt, 0 other calls (59 in all).
+ */
+static inline void sofyan3dof_mass_coriolis_gravity(const float q[3], const float qd[3], float M[9], float c[3], float g[3]) {
+    const float t0 = sinf(q[1]);
+    const float t1 = cosf(q[1]);
+    const float t2 = sinf(q[2]);
+    const float t3 = cosf(q[2]);
+    const float t4 = t0 * t3;
+    const float t5 = t1 * t2;
+    const float t6 = t4 + t5;
+    const float t7 = t1 * t3;
+    const float t8 = t0 * t2;
+    const float t9 = t7 - t8;
+    const float t10 = t9 * t9;
+    const float t11 = t3 * 0.00901836f;
+    const float t12 = t11 + 0.009842024f;
+    const float t13 = t3 * 0.00450918f;
+    const float t14 = t13 + 0.0032045238f;
+    const float t15 = t1 * 0.453222f;
+    const float t16 = t9 * 0.29490036f;
+    const float t17 = t15 + t16;
+    const float t18 = qd[1] * qd[1];
+    const float t19 = t2 * t18;
+    const float t20 = t1 * 0.0066375f;
+    const float t21 = t9 * 0.00901836f;
+    const float t22 = t20 + t21;
+    const float t23 = t1 * t22;
+    const float t24 = t10 * 0.0032045238f;
+    const float t25 = t23 + t24;
+    const float t26 = qd[1] + qd[2];
+    const float t27 = t26 * (-0.00901836f);
+    const float t28 = t1 * t27;
+    const float t29 = t26 * (-0.0064090476f);
+    const float t30 = t9 * t29;
+    const float t31 = t28 + t30;
+    const float t32 = t6 * t31;
+    const float t33 = t1 * (-0.013275f);
+    const float t34 = t33 - t21;
+    const float t35 = t0 * qd[1];
+    const float t36 = t34 * t35;
+    const float t37 = t32 + t36;
+    const float t38 = qd[0] * t37;
+    const float t39 = t9 * 0.00450918f;
+    const float t40 = t20 + t39;
+    const float t41 = t0 * t40;
+    const float t42 = t1 * 0.00450918f;
+    const float t43 = t9 * 0.0032045238f;
+    const float t44 = t42 + t43;
+    const float t45 = t6 * t44;
+    const float t46 = t41 + t45;
+    const float t47 = qd[0] * qd[0];
+    const float t48 = t46 * t47;
+    const float t49 = qd[1] * (-0.00901836f);
+    const float t50 = 0.00450918f * qd[2];
+    const float t51 = t49 - t50;
+    const float t52 = t2 * qd[2];
+    const float t53 = t51 * t52;
+    const float t54 = t48 + t53;
+    const float t55 = t6 * t47;
+    const float t56 = t44 * t55;
+    const float t57 = t19 * 0.00450918f;
+    const float t58 = t56 + t57;
+    M[0] = t25;
+    M[1] = 0.0f;
+    M[2] = 0.0f;
+    M[3] = 0.0f;
+    M[4] = t12;
+    M[5] = t14;
+    M[6] = 0.0f;
+    M[7] = t14;
+    M[8] = 0.0032045238f;
+    c[0] = t38;
+    c[1] = t54;
+    c[2] = t58;
+    g[0] = 0.0f;
+    g[1] = t17;
+    g[2] = t16;
+}
+
+/**
  * Nonlinear effects h(q, q̇) = C(q, q̇) q̇ + G(q) + friction (N·m or N), length N: the inverse
  * dynamics at q̈ = 0.
  * Output `out`: 3×1, row-major.
