@@ -79,7 +79,7 @@ fn small_offsets_decay_as_the_linearisation_predicts() {
     let mut control = LqrControl {
         model: &arm.analysis,
         law: Law::Feedforward,
-        schedule: vec![(0.0, d.gain().clone())],
+        schedule: vec![(target.clone(), d.gain().clone())],
         reference: Box::new(move |_| (tg.clone(), vec![0.0; 3])),
     };
     let start = [target[0] + 1e-3, target[1] + 1e-3, target[2] - 1e-3];
@@ -146,7 +146,7 @@ fn nonlinear_loop_shows_the_same_trade_off() {
         let mut control = LqrControl {
             model: &arm.analysis,
             law: Law::Feedforward,
-            schedule: vec![(0.0, d.gain().clone())],
+            schedule: vec![(target.clone(), d.gain().clone())],
             reference: Box::new(move |_| (tg.clone(), vec![0.0; 3])),
         };
         let cfg = SimConfig { step: 1e-3, period: 1e-3, duration: 40.0, torque_limits: None, encoder_bits: None };

@@ -19,8 +19,10 @@ pub struct LqrControl<'a> {
     pub model: &'a Analysis,
     /// The law.
     pub law: Law,
-    /// (time from which it applies, gain), sorted by time.
-    pub schedule: Vec<(f64, DMatrix<f64>)>,
+    /// Gain schedule: (operating point q, gain designed there). Each tick applies the gain
+    /// of the operating point nearest to q_ref (joint-space distance): near a waypoint its
+    /// own gain, never one designed for a configuration with a very different M.
+    pub schedule: Vec<(Vec<f64>, DMatrix<f64>)>,
     /// Reference (q_ref, q̇_ref) at a time.
     pub reference: ReferenceFn<'a>,
 }
@@ -29,7 +31,8 @@ impl Control for LqrControl<'_> {
     fn control(&mut self, m: &Measurement<'_>) -> (Vec<f64>, Vec<f64>) {
         let n = m.q.len();
         let (qr, qdr) = (self.reference)(m.t);
-        let k = &self.schedule.iter().rev().find(|(t0, _)| m.t >= *t0).unwrap_or(&self.schedule[0]).1;
+        let distance = |q: &[f64]| q.iter().zip(&qr).map(|(a, b)| (a - b) * (a - b)).sum::<f64>();
+        let k = &self.schedule.iter().min_by(|a, b| distance(&a.0).total_cmp(&distance(&b.0))).expect("a gain").1;
         let e = DVector::from_iterator(2 * n, (0..n).map(|i| m.q[i] - qr[i]).chain((0..n).map(|i| m.qd[i] - qdr[i])));
         let feedback = k * e;
         let ff = match self.law {
@@ -79,7 +82,7 @@ pub fn step_test(analysis: &Analysis, weights: &NamedWeights, law: Law, config: 
         let mut control = LqrControl {
             model: analysis,
             law,
-            schedule: vec![(0.0, d.gain().clone())],
+            schedule: vec![(ctl.operating_q.clone(), d.gain().clone())],
             reference: Box::new(move |_| (tgt.clone(), vec![0.0; n])),
         };
         let run = simulate(analysis, &mut control, &start, &vec![0.0; n], config).map_err(|e| format!("step of joint {}: {e}", j + 1))?;
@@ -147,8 +150,9 @@ pub fn waypoint_joints(analysis: &Analysis) -> Result<Vec<Vec<f64>>, String> {
 
 /// The pick-and-place run: start at rest on waypoint 1; move to each next waypoint along a
 /// minimum-jerk joint trajectory in `move_time` s, hold for `hold_time` s, and measure the
-/// end-effector position at the end of the hold. The gain of each segment is designed at its
-/// target waypoint (gain scheduling). `plant` may differ from `analysis` (payload, errors).
+/// end-effector position at the end of the hold. Gains are designed at every waypoint and
+/// scheduled by the nearest one to the reference (see [`LqrControl::schedule`]). `plant` may
+/// differ from `analysis` (payload, errors).
 pub fn waypoint_test(
     analysis: &Analysis,
     plant: &Analysis,
@@ -164,9 +168,7 @@ pub fn waypoint_test(
     let mut schedule = Vec::new();
     for (i, qt) in targets.iter().enumerate() {
         let d = design::design(analysis, law, qt, &q, &r, Some(config.period)).map_err(|e| format!("waypoint {}: {e}", i + 1))?;
-        // Segment i (i ≥ 1) moves to waypoint i; the first hold uses waypoint 1's gain.
-        let from = if i == 0 { 0.0 } else { hold_time + (i - 1) as f64 * segment };
-        schedule.push((from, d.gain().clone()));
+        schedule.push((qt.clone(), d.gain().clone()));
     }
     let tg = targets.clone();
     let reference = move |t: f64| -> (Vec<f64>, Vec<f64>) {
