@@ -109,8 +109,9 @@ pub const IK_BOUNDARY: f64 = 1e-12;
 /// Closed-form inverse kinematics of a yaw–pitch–pitch arm with one atan2 per angle and no
 /// acos: θ1 = atan2(y, x); with r1 = √(x² + y²), r2 = z − h and
 /// D = (r1² + r2² − l2² − l3²)/(2 l2 l3) = cos φ3, s = ±√(1 − D²) (the branch),
-/// φ3 = atan2(s, D) and φ2 = atan2(r2 k1 − r1 k2, r1 k1 + r2 k2) with k1 = l2 + l3 D,
-/// k2 = l3 s (the difference of the two angles of the paper's eq. 9 as one atan2).
+/// φ3 = atan2(s, D) and φ2 = atan2(r2 k1 − r1 s, r1 k1 + r2 s) with k1 = l2/l3 + D (the
+/// difference of the two angles of the paper's eq. 9 as one atan2, both arguments divided by
+/// l3 > 0, which leaves atan2 unchanged and saves two multiplications).
 fn inverse_kinematics(pool: &mut ExprPool, g: &crate::model::YawPitchPitch) -> FunctionSpec {
     use crate::expr::Func;
     let p: Vec<ExprId> = (0..3).map(|i| pool.symbol(Symbol { kind: SignalKind::Point, index: i })).collect();
@@ -131,8 +132,8 @@ fn inverse_kinematics(pool: &mut ExprPool, g: &crate::model::YawPitchPitch) -> F
     let sign = if g.branch == crate::model::ElbowBranch::Positive { 1.0 } else { -1.0 };
     let s = pool.scale(sign, root);
     let phi3 = pool.call(Func::Atan2, &[s, d]);
-    let k1 = pool.linear_combination([(l3, d)], l2);
-    let k2 = pool.scale(l3, s);
+    let k1 = pool.linear_combination([(1.0, d)], l2 / l3);
+    let k2 = s;
     let (a, b) = (pool.mul(r2, k1), pool.mul(r1, k2));
     let num = pool.sub(a, b);
     let (c, e) = (pool.mul(r1, k1), pool.mul(r2, k2));

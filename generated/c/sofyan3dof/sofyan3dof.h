@@ -1114,7 +1114,7 @@ static inline int sofyan3dof_linearize(const float q[3], const float qd[3], cons
  * (boundaries included).
  * Output `out`: 3×1, row-major.
  * Returns 0 on success; otherwise the failing pivot of M (from 1), outputs untouched.
- * Operation counts: 10 add/sub, 12 mul, 0 div, 0 neg, 0 sin/cos, 2 sqrt, 3 other calls (27 in all).
+ * Operation counts: 10 add/sub, 9 mul, 0 div, 0 neg, 0 sin/cos, 2 sqrt, 3 other calls (24 in all).
  */
 static inline int sofyan3dof_inverse_kinematics(const float p[3], float out[3]) {
     const float t0 = atan2f(p[1], p[0]);
@@ -1135,19 +1135,16 @@ static inline int sofyan3dof_inverse_kinematics(const float p[3], float out[3]) 
     const float t13 = 1.0f - t12;
     const float t14 = sqrtf(t13);
     const float t15 = atan2f(t14, t9);
-    const float t16 = t7 * 3.3333333f;
-    const float t17 = t16 - 0.058333334f;
-    const float t18 = t5 * t17;
-    const float t19 = t4 * t14;
-    const float t20 = t19 * 0.2f;
-    const float t21 = t18 - t20;
-    const float t22 = t4 * t17;
-    const float t23 = t5 * t14;
-    const float t24 = 0.2f * t23;
-    const float t25 = t22 + t24;
-    const float t26 = atan2f(t21, t25);
+    const float t16 = t8 - 0.29166666f;
+    const float t17 = t5 * t16;
+    const float t18 = t4 * t14;
+    const float t19 = t17 - t18;
+    const float t20 = t4 * t16;
+    const float t21 = t5 * t14;
+    const float t22 = t20 + t21;
+    const float t23 = atan2f(t19, t22);
     out[0] = t0;
-    out[1] = t26;
+    out[1] = t23;
     out[2] = t15;
     return 0;
 }
