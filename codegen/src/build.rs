@@ -145,6 +145,9 @@ impl Build {
             let model = Model::load(path).map_err(BuildError::Model)?;
             let name = model.name.clone();
             let analysis = analyze(model);
+            if let (Some(Err(why)), false) = (&analysis.control, self.quiet) {
+                println!("cargo:warning={}: no controller emitted: {why}", path.display());
+            }
             let mut write = |file: PathBuf, text: String| -> Result<(), BuildError> {
                 write_if_changed(&file, &text).map_err(|e| BuildError::Io { path: file.clone(), message: e.to_string() })?;
                 outputs.push(file);

@@ -227,6 +227,9 @@ fn run(command: Command) -> Result<String, Failure> {
             if let Some(c) = &m.controller {
                 let names: Vec<&str> = c.weights.iter().map(|w| w.name.as_str()).collect();
                 out += &format!("  controller {:?}, weight sets: {}\n", c.form, names.join(", "));
+                if let Some(Err(why)) = analyze(m.clone()).control {
+                    return Err(Failure::input(format!("error: {}: {why}", m.source)));
+                }
             }
             Ok(out)
         }
@@ -289,6 +292,9 @@ fn run(command: Command) -> Result<String, Failure> {
             }
             let a = analyze(load(&model)?);
             let mut written = String::new();
+            if let Some(Err(why)) = &a.control {
+                written += &format!("warning: {}: no controller emitted: {why}\n", a.model.source);
+            }
             if let Some(path) = rust {
                 let text = arm_codegen::emit::rust::emit(&a, &arm_codegen::emit::rust::RustOptions { precision, libm });
                 arm_codegen::write_if_changed(&path, &text).map_err(|e| Failure { message: format!("error: {}: {e}", path.display()), status: 1 })?;
