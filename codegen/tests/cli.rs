@@ -255,3 +255,24 @@ fn report_writes_every_promised_file() {
     assert_eq!(svgs, 6, "five step plots and the waypoint plot");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// A controller section without a stabilising LQR (an unstable mode with no weight in Q) is
+/// bad input for `check`, and `emit` says why no controller was emitted.
+#[test]
+fn a_controller_without_a_stabilising_design_is_reported() {
+    let text = std::fs::read_to_string(PathBuf::from(WORKSPACE).join("models/pendulum.ron")).unwrap();
+    let text = text.trim_end().trim_end_matches(')').to_string()
+        + "    controller: (operating_point: (q: [1.5707963267948966]), default_weights: \"none\",\n        weights: [(name: \"none\", q: Diagonal([0.0, 0.0]), r: Diagonal([1.0]))]),\n)\n";
+    let dir = std::env::temp_dir().join(format!("armgen-undetectable-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("pendulum_up.ron");
+    std::fs::write(&path, text).unwrap();
+    let msg = assert_input_error(&["check", path.to_str().unwrap()]);
+    assert!(msg.contains("not detectable"), "{msg}");
+    let rust = dir.join("out.rs");
+    let o = armgen(&["emit", path.to_str().unwrap(), "--rust", rust.to_str().unwrap()]);
+    assert!(o.status.success());
+    assert!(stderr(&o).contains("warning") && stderr(&o).contains("no controller emitted"), "{}", stderr(&o));
+    assert!(!std::fs::read_to_string(&rust).unwrap().contains("pub fn control_step"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
