@@ -83,3 +83,48 @@ fn float_header_compiles_for_the_uno() {
         assert!(elf_data + elf_bss < UNO_RAM, "{model}: {} B of static RAM do not fit the Uno", elf_data + elf_bss);
     }
 }
+
+/// The example sketch `generated/c/sofyan3dof/sofyan3dof.ino` builds headless for the Uno
+/// against Debian's Arduino core (`arduino-core-avr`), through the workplace's Makefile
+/// `../shared/tools/arduino-build/Makefile` (which carries the `-DDECIMAL_DIG` fix for
+/// avr-gcc 5.4), with no warning from the sketch or the header, and fits the Uno.
+#[test]
+fn example_sketch_builds_for_the_uno() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let makefile = root.join("../shared/tools/arduino-build/Makefile");
+    let core = Path::new("/usr/share/arduino/hardware/arduino/avr/cores/arduino/Arduino.h");
+    let missing = if avr_gcc().is_err() {
+        Some("avr-gcc is not installed".to_string())
+    } else if !core.exists() {
+        Some(format!("the Arduino core is not installed ({} is missing)", core.display()))
+    } else if !makefile.exists() {
+        Some(format!("the arduino-build Makefile is not at {}", makefile.display()))
+    } else {
+        None
+    };
+    if let Some(why) = missing {
+        let required = std::env::var("ARMGEN_REQUIRE_AVR").is_ok_and(|v| v == "1");
+        assert!(!required, "ARMGEN_REQUIRE_AVR=1 but {why}: install gcc-avr, avr-libc and arduino-core-avr");
+        println!("SKIPPED: {why}");
+        return;
+    }
+    let build = std::env::temp_dir().join(format!("armgen-sketch-{}", std::process::id()));
+    let sketch = root.join("generated/c/sofyan3dof/sofyan3dof.ino");
+    let output = Command::new("make")
+        .arg("-s")
+        .arg("-f")
+        .arg(&makefile)
+        .arg(format!("SKETCH={}", sketch.display()))
+        .arg("INC=")
+        .arg(format!("BUILD={}", build.display()))
+        .output()
+        .expect("make runs");
+    let text = format!("{}{}", String::from_utf8_lossy(&output.stdout), String::from_utf8_lossy(&output.stderr));
+    assert!(output.status.success(), "the sketch does not build:\n{text}");
+    let ours: Vec<&str> = text.lines().filter(|l| l.contains("warning") && (l.contains("sofyan3dof.ino") || l.contains("sofyan3dof.h"))).collect();
+    assert!(ours.is_empty(), "warnings from the sketch or the header:\n{}", ours.join("\n"));
+    let (text_size, data, bss) = size(&build.join("sofyan3dof.elf"));
+    println!("sketch: {} B of flash, {} B of static RAM", text_size + data, data + bss);
+    assert!(text_size + data <= UNO_FLASH && data + bss <= UNO_RAM);
+    let _ = std::fs::remove_dir_all(&build);
+}

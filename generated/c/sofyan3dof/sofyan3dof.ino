@@ -1,7 +1,7 @@
 // Example sketch for the arm of Sofyan et al. (models/sofyan3dof.ron) on an Arduino Uno.
 //
 // sofyan3dof.h beside this file is generated (float, header-only C99):
-//   cargo run -p arm-codegen --bin armgen -- emit models/sofyan3dof.ron \
+//   cargo run -p arm-codegen --bin armgen -- emit models/sofyan3dof.ron
 //       --c generated/c/sofyan3dof/sofyan3dof.h --real f32
 // Every 10 ms the sketch reads the joint angles, estimates the velocities, and applies the
 // LQR law baked into the header, u = G(q_ref) − K (x − x_ref), towards the operating point
