@@ -61,6 +61,17 @@ fn holding_input_makes_the_operating_point_an_equilibrium() {
     }
 }
 
+/// The feedforward law holding `target` at rest with one gain.
+fn hold<'a>(arm: &'a Arm, target: &[f64], gain: &DMatrix<f64>) -> LqrControl<'a> {
+    let tg = target.to_vec();
+    LqrControl {
+        model: &arm.analysis,
+        law: Law::Feedforward,
+        schedule: vec![(target.to_vec(), gain.clone())],
+        reference: Box::new(move |_| (tg.clone(), vec![0.0; tg.len()])),
+    }
+}
+
 /// From a small offset, the nonlinear closed loop decays at the rate of the slowest
 /// closed-loop eigenvalue of the linearisation.
 #[test]
@@ -75,13 +86,7 @@ fn small_offsets_decay_as_the_linearisation_predicts() {
     let slowest = disc.closed_loop_eigenvalues.iter().map(|z| z.norm()).fold(0.0_f64, f64::max);
     let predicted = slowest.ln() / ctl.sample_period;
     let target = ctl.operating_q.clone();
-    let tg = target.clone();
-    let mut control = LqrControl {
-        model: &arm.analysis,
-        law: Law::Feedforward,
-        schedule: vec![(target.clone(), d.gain().clone())],
-        reference: Box::new(move |_| (tg.clone(), vec![0.0; 3])),
-    };
+    let mut control = hold(&arm, &target, d.gain());
     let start = [target[0] + 1e-3, target[1] + 1e-3, target[2] - 1e-3];
     let mut cfg = SimConfig::new(6.0);
     cfg.period = ctl.sample_period;
@@ -142,13 +147,7 @@ fn nonlinear_loop_shows_the_same_trade_off() {
     let g = design::gravity(&arm.analysis, &target);
     let cost = |rho: f64| {
         let d = design::design(&arm.analysis, Law::Feedforward, &target, &q0, &(&r0 * rho), Some(1e-3)).unwrap();
-        let tg = target.clone();
-        let mut control = LqrControl {
-            model: &arm.analysis,
-            law: Law::Feedforward,
-            schedule: vec![(target.clone(), d.gain().clone())],
-            reference: Box::new(move |_| (tg.clone(), vec![0.0; 3])),
-        };
+        let mut control = hold(&arm, &target, d.gain());
         let cfg = SimConfig { step: 1e-3, period: 1e-3, duration: 40.0, torque_limits: None, encoder_bits: None };
         let start = [target[0] + 0.3, target[1] - 0.2, target[2] + 0.25];
         let run = simulate(&arm.analysis, &mut control, &start, &[0.0; 3], &cfg).unwrap();
