@@ -32,9 +32,6 @@ int main(void)
             x_ref[3 + i] = 0.0f;
         }
         CYC_MEASURE("gravity", sofyan3dof_gravity(q, out));
-        CYC_MEASURE("mass_matrix", sofyan3dof_mass_matrix(q, out));
-        CYC_MEASURE("coriolis", sofyan3dof_coriolis(q, qd, out));
-        CYC_MEASURE("M+C+G (three calls)", (sofyan3dof_mass_matrix(q, out), sofyan3dof_coriolis(q, qd, out2), sofyan3dof_gravity(q, out2)));
         CYC_MEASURE("mass_coriolis_gravity", sofyan3dof_mass_coriolis_gravity(q, qd, out, out2, tau));
         CYC_MEASURE("forward_dynamics", status |= sofyan3dof_forward_dynamics(q, qd, tau, out));
         CYC_MEASURE("control_step", sofyan3dof_control_step(x, x_ref, u));

@@ -276,3 +276,11 @@ fn a_controller_without_a_stabilising_design_is_reported() {
     assert!(!std::fs::read_to_string(&rust).unwrap().contains("pub fn control_step"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn emit_rejects_unknown_functions() {
+    let out = std::env::temp_dir().join(format!("armgen-sel-{}.h", std::process::id()));
+    let msg = assert_input_error(&["emit", "models/sofyan3dof.ron", "--c", out.to_str().unwrap(), "--functions", "gravity,nope"]);
+    assert!(msg.contains("`nope`") && msg.contains("mass_matrix"), "{msg}");
+    assert!(!out.exists(), "nothing is written on bad input");
+}

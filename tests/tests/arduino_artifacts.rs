@@ -1,17 +1,24 @@
 //! The checked-in Arduino artefacts in `generated/c/` are current: the float header equals
 //! what the emitter produces from models/sofyan3dof.ron now, and the example sketch uses it.
 
-use arm_codegen::emit::c::{emit, COptions};
+use arm_codegen::emit::c::{emit_functions, COptions};
 use arm_codegen::emit::Precision;
 use arm_tests::{load_model, workspace_root};
 
-const REGENERATE: &str = "cargo run -p arm-codegen --bin armgen -- emit models/sofyan3dof.ron --c generated/c/sofyan3dof/sofyan3dof.h --real f32";
+/// What the Arduino needs: gravity, dynamics for estimation, IK, FK and the controller — so
+/// the header's functions fit the Uno's flash (the full header is tested in avr.rs).
+const FUNCTIONS: &str = "gravity,mass_coriolis_gravity,forward_dynamics,inverse_kinematics,forward_kinematics,control_feedforward,control_tick,control_step";
+const REGENERATE: &str = concat!(
+    "cargo run -p arm-codegen --bin armgen -- emit models/sofyan3dof.ron --c generated/c/sofyan3dof/sofyan3dof.h --real f32 --functions ",
+    "gravity,mass_coriolis_gravity,forward_dynamics,inverse_kinematics,forward_kinematics,control_feedforward,control_tick,control_step"
+);
 
 #[test]
 fn checked_in_float_header_is_fresh() {
     let mut model = load_model("sofyan3dof");
     model.source = "models/sofyan3dof.ron".into();
-    let want = emit(&arm_codegen::analyze(model), &COptions { precision: Precision::F32 });
+    let functions: Vec<String> = FUNCTIONS.split(',').map(String::from).collect();
+    let want = emit_functions(&arm_codegen::analyze(model), &COptions { precision: Precision::F32 }, Some(&functions));
     let path = workspace_root().join("generated/c/sofyan3dof/sofyan3dof.h");
     let have = std::fs::read_to_string(&path).unwrap_or_default();
     assert!(have == want, "generated/c/sofyan3dof/sofyan3dof.h is stale; regenerate it with:\n    {REGENERATE}");

@@ -128,3 +128,54 @@ fn example_sketch_builds_for_the_uno() {
     assert!(text_size + data <= UNO_FLASH && data + bss <= UNO_RAM);
     let _ = std::fs::remove_dir_all(&build);
 }
+
+/// The checked-in Arduino header (`generated/c/sofyan3dof/sofyan3dof.h`, the functions a
+/// sketch needs) fits the budget of 6 KB of flash for all its functions together (object
+/// text + data at -Os, every function called).
+#[test]
+fn arduino_header_functions_fit_in_six_kilobytes() {
+    if let Err(why) = avr_gcc() {
+        let required = std::env::var("ARMGEN_REQUIRE_AVR").is_ok_and(|v| v == "1");
+        assert!(!required, "ARMGEN_REQUIRE_AVR=1 but {why}");
+        println!("SKIPPED: {why}");
+        return;
+    }
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let dir = std::env::temp_dir().join(format!("armgen-arduino-flash-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let source = dir.join("calls.c");
+    std::fs::write(
+        &source,
+        r#"#include "sofyan3dof.h"
+float q[3], qd[3], tau[3], m[9], c[3], g[3], x[6], x_ref[6], u[3], p[3];
+sofyan3dof_reference r;
+int main(void) {
+    int s = 0;
+    sofyan3dof_gravity(q, g);
+    sofyan3dof_mass_coriolis_gravity(q, qd, m, c, g);
+    s |= sofyan3dof_forward_dynamics(q, qd, tau, u);
+    s |= sofyan3dof_inverse_kinematics(p, u);
+    sofyan3dof_forward_kinematics(q, p);
+    sofyan3dof_control_feedforward(x_ref, g);
+    sofyan3dof_control_tick(x, x_ref, g, u);
+    sofyan3dof_control_step(x, x_ref, u);
+    sofyan3dof_set_reference(&r, x_ref);
+    sofyan3dof_control_reference(&r, x, u);
+    return s + (int)sofyan3dof_gain()[0] + (int)sofyan3dof_gain_table(0)[0];
+}
+"#,
+    )
+    .unwrap();
+    let object = dir.join("calls.o");
+    run(Command::new("avr-gcc")
+        .args(AVR_FLAGS)
+        .arg(format!("-I{}", root.join("generated/c/sofyan3dof").display()))
+        .arg("-c")
+        .arg(&source)
+        .arg("-o")
+        .arg(&object));
+    let (text, data, _) = size(&object);
+    println!("Arduino header: {} B of flash for all its functions", text + data);
+    assert!(text + data <= 6 * 1024, "{} B of flash: over the 6 KB budget", text + data);
+    let _ = std::fs::remove_dir_all(&dir);
+}

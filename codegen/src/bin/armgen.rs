@@ -60,6 +60,9 @@ enum Command {
         /// Rust only: call `libm` instead of std float methods (for `#![no_std]`).
         #[arg(long)]
         libm: bool,
+        /// C only: emit just these functions, comma-separated (e.g. for a microcontroller).
+        #[arg(long)]
+        functions: Option<String>,
     },
     /// LQR design at an operating point: A, B, K, P, u*, closed-loop eigenvalues, residual.
     Lqr {
@@ -284,7 +287,7 @@ fn run(command: Command) -> Result<String, Failure> {
             }
             Ok(out)
         }
-        Command::Emit { model, rust, c, real, libm } => {
+        Command::Emit { model, rust, c, real, libm, functions } => {
             let precision = arm_codegen::emit::Precision::parse(&real)
                 .ok_or_else(|| Failure::input(format!("error: --real: expected f32 or f64, got `{real}`")))?;
             if rust.is_none() && c.is_none() {
@@ -301,7 +304,14 @@ fn run(command: Command) -> Result<String, Failure> {
                 written += &format!("wrote {}\n", path.display());
             }
             if let Some(path) = c {
-                let text = arm_codegen::emit::c::emit(&a, &arm_codegen::emit::c::COptions { precision });
+                let selection: Option<Vec<String>> = functions.map(|f| f.split(',').map(|s| s.trim().to_string()).collect());
+                if let Some(names) = &selection {
+                    let known: Vec<&str> = a.functions.programs.iter().map(|p| p.name.as_str()).collect();
+                    if let Some(bad) = names.iter().find(|n| !known.contains(&n.as_str())) {
+                        return Err(Failure::input(format!("error: --functions: `{bad}` is not a function of {} (functions are: {})", a.model.name, known.join(", "))));
+                    }
+                }
+                let text = arm_codegen::emit::c::emit_functions(&a, &arm_codegen::emit::c::COptions { precision }, selection.as_deref());
                 arm_codegen::write_if_changed(&path, &text).map_err(|e| Failure { message: format!("error: {}: {e}", path.display()), status: 1 })?;
                 written += &format!("wrote {}\n", path.display());
             }

@@ -194,6 +194,15 @@ pub fn signature(analysis: &Analysis, program: &Program, options: &COptions) -> 
 
 /// The whole header. Deterministic: the same model text gives the same bytes.
 pub fn emit(analysis: &Analysis, options: &COptions) -> String {
+    emit_functions(analysis, options, None)
+}
+
+/// A header with only the named functions (and the control constants, and `set_reference`
+/// when both `control_feedforward` and `control_tick` are among them) — for a microcontroller
+/// whose flash holds what the firmware uses. `None` means every function. Names must exist
+/// (`Program::name`); the CLI checks them.
+pub fn emit_functions(analysis: &Analysis, options: &COptions, functions: Option<&[String]>) -> String {
+    let wanted = |name: &str| functions.is_none_or(|f| f.iter().any(|x| x == name));
     let model = &analysis.model;
     let printer = Printer { options: *options, prefix: model.name.clone() };
     let n = model.dof();
@@ -213,11 +222,11 @@ pub fn emit(analysis: &Analysis, options: &COptions) -> String {
     if let Some(Ok(c)) = &analysis.control {
         printer.control_constants(c, n, &upper, &mut out);
     }
-    for p in &analysis.functions.programs {
+    for p in analysis.functions.programs.iter().filter(|p| wanted(&p.name)) {
         printer.function(p, n, &mut out);
     }
     if let Some(Ok(c)) = &analysis.control {
-        if c.law == crate::control::design::Law::Feedforward {
+        if c.law == crate::control::design::Law::Feedforward && wanted("control_feedforward") && wanted("control_tick") {
             let real = printer.real();
             let m = &model.name;
             let _ = writeln!(out, "/** A reference x_ref = [q_ref; q̇_ref] with its feedforward G(q_ref) cached. */");
