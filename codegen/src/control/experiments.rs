@@ -164,25 +164,46 @@ pub fn waypoint_test(
 ) -> Result<WaypointExperiment, String> {
     let targets = waypoint_joints(analysis)?;
     let (q, r) = design::weights(weights);
-    let segment = move_time + hold_time;
     let mut schedule = Vec::new();
     for (i, qt) in targets.iter().enumerate() {
         let d = design::design(analysis, law, qt, &q, &r, Some(config.period)).map_err(|e| format!("waypoint {}: {e}", i + 1))?;
         schedule.push((qt.clone(), d.gain().clone()));
     }
-    let tg = targets.clone();
-    let reference = move |t: f64| -> (Vec<f64>, Vec<f64>) {
+    let reference = waypoint_reference(&targets, move_time, hold_time);
+    let mut control = LqrControl { model: analysis, law, schedule, reference };
+    run_waypoints_with(analysis, plant, &mut control, config, move_time, hold_time)
+}
+
+/// The waypoint run's reference: at rest on waypoint 1 for `hold_time`, then a minimum-jerk
+/// move of `move_time` to each next waypoint followed by a hold.
+pub fn waypoint_reference(targets: &[Vec<f64>], move_time: f64, hold_time: f64) -> ReferenceFn<'static> {
+    let tg = targets.to_vec();
+    let segment = move_time + hold_time;
+    Box::new(move |t: f64| -> (Vec<f64>, Vec<f64>) {
         if t < hold_time {
             return (tg[0].clone(), vec![0.0; tg[0].len()]);
         }
         let k = (((t - hold_time) / segment).floor() as usize + 1).min(tg.len() - 1);
         let t0 = hold_time + (k - 1) as f64 * segment;
         quintic(&tg[k - 1], &tg[k], t - t0, move_time)
-    };
-    let mut control = LqrControl { model: analysis, law, schedule, reference: Box::new(reference) };
+    })
+}
+
+/// Runs the waypoint experiment with any controller (e.g. the emitted float C one), which
+/// must track [`waypoint_reference`] with the same timing, and measures the rows.
+pub fn run_waypoints_with(
+    analysis: &Analysis,
+    plant: &Analysis,
+    control: &mut dyn super::simulate::Control,
+    config: &SimConfig,
+    move_time: f64,
+    hold_time: f64,
+) -> Result<WaypointExperiment, String> {
+    let targets = waypoint_joints(analysis)?;
+    let segment = move_time + hold_time;
     let mut cfg = config.clone();
     cfg.duration = hold_time + (targets.len() - 1) as f64 * segment;
-    let trajectory = simulate(plant, &mut control, &targets[0], &vec![0.0; targets[0].len()], &cfg)?;
+    let trajectory = simulate(plant, control, &targets[0], &vec![0.0; targets[0].len()], &cfg)?;
     let fk = analysis.functions.get("forward_kinematics");
     let mut rows = Vec::new();
     let mut measure_times = Vec::new();
