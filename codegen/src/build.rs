@@ -85,7 +85,10 @@ impl Build {
     /// when files are added or removed there.
     pub fn models_in(mut self, dir: impl AsRef<Path>) -> Result<Self, BuildError> {
         let dir = dir.as_ref();
-        let entries = std::fs::read_dir(dir).map_err(|e| BuildError::Io { path: dir.to_path_buf(), message: e.to_string() })?;
+        let entries = std::fs::read_dir(dir).map_err(|e| BuildError::Io {
+            path: dir.to_path_buf(),
+            message: e.to_string(),
+        })?;
         let mut found: Vec<PathBuf> = entries
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "ron"))
@@ -130,7 +133,9 @@ impl Build {
     pub fn compile(self) -> Result<Vec<PathBuf>, BuildError> {
         let out_dir = match &self.out_dir {
             Some(d) => d.clone(),
-            None => std::env::var_os("OUT_DIR").map(PathBuf::from).ok_or(BuildError::NoOutDir)?,
+            None => std::env::var_os("OUT_DIR")
+                .map(PathBuf::from)
+                .ok_or(BuildError::NoOutDir)?,
         };
         if !self.quiet {
             for dir in &self.watch_dirs {
@@ -146,16 +151,28 @@ impl Build {
             let name = model.name.clone();
             let analysis = analyze(model);
             if let (Some(Err(why)), false) = (&analysis.control, self.quiet) {
-                println!("cargo:warning={}: no controller emitted: {why}", path.display());
+                println!(
+                    "cargo:warning={}: no controller emitted: {why}",
+                    path.display()
+                );
             }
             let mut write = |file: PathBuf, text: String| -> Result<(), BuildError> {
-                write_if_changed(&file, &text).map_err(|e| BuildError::Io { path: file.clone(), message: e.to_string() })?;
+                write_if_changed(&file, &text).map_err(|e| BuildError::Io {
+                    path: file.clone(),
+                    message: e.to_string(),
+                })?;
                 outputs.push(file);
                 Ok(())
             };
-            write(out_dir.join(format!("{name}.rs")), rust::emit(&analysis, &self.rust))?;
+            write(
+                out_dir.join(format!("{name}.rs")),
+                rust::emit(&analysis, &self.rust),
+            )?;
             if let Some(options) = &self.c_header {
-                write(out_dir.join(format!("{name}.h")), c::emit(&analysis, options))?;
+                write(
+                    out_dir.join(format!("{name}.h")),
+                    c::emit(&analysis, options),
+                )?;
             }
         }
         Ok(outputs)

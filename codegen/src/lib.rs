@@ -45,7 +45,10 @@ pub fn write_if_changed(path: &std::path::Path, text: &str) -> std::io::Result<b
     if std::fs::read(path).is_ok_and(|old| old == text.as_bytes()) {
         return Ok(false);
     }
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
     std::fs::write(&tmp, text)?;
     std::fs::rename(&tmp, path).inspect_err(|_| {
@@ -72,7 +75,12 @@ pub struct Analysis {
 pub fn analyze(model: Model) -> Analysis {
     let mut derivation = mechanics::derive(&model);
     let functions = program::build_functions(&model, &mut derivation);
-    let mut analysis = Analysis { model, derivation, functions, control: None };
+    let mut analysis = Analysis {
+        model,
+        derivation,
+        functions,
+        control: None,
+    };
     analysis.control = control::emitted::design_constants(&analysis);
     if let Some(Ok(c)) = analysis.control.clone() {
         control::emitted::append_programs(&mut analysis, &c);

@@ -28,10 +28,22 @@ fn stderr(o: &Output) -> &str {
 /// Asserts a bad-input failure: status 2, empty stdout, a message starting with `error:`.
 fn assert_input_error(args: &[&str]) -> String {
     let o = armgen(args);
-    assert_eq!(o.status.code(), Some(2), "armgen {args:?}\nstderr: {}", stderr(&o));
-    assert!(o.stdout.is_empty(), "armgen {args:?} printed on stdout: {}", stdout(&o));
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "armgen {args:?}\nstderr: {}",
+        stderr(&o)
+    );
+    assert!(
+        o.stdout.is_empty(),
+        "armgen {args:?} printed on stdout: {}",
+        stdout(&o)
+    );
     let message = stderr(&o).to_string();
-    assert!(message.starts_with("error:"), "armgen {args:?}: stderr is {message:?}");
+    assert!(
+        message.starts_with("error:"),
+        "armgen {args:?}: stderr is {message:?}"
+    );
     message
 }
 
@@ -40,7 +52,12 @@ fn invalid_models() -> Vec<String> {
     let dir = PathBuf::from(WORKSPACE).join("models/invalid");
     let mut files: Vec<String> = std::fs::read_dir(&dir)
         .expect("models/invalid exists")
-        .map(|e| e.expect("a directory entry").file_name().to_string_lossy().into_owned())
+        .map(|e| {
+            e.expect("a directory entry")
+                .file_name()
+                .to_string_lossy()
+                .into_owned()
+        })
         .filter(|name| name.ends_with(".ron"))
         .map(|name| format!("models/invalid/{name}"))
         .collect();
@@ -55,9 +72,18 @@ fn eval_json(args: &[&str]) -> serde_json::Map<String, Value> {
     all.extend_from_slice(args);
     all.push("--json");
     let o = armgen(&all);
-    assert_eq!(o.status.code(), Some(0), "armgen {all:?}\nstderr: {}", stderr(&o));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "armgen {all:?}\nstderr: {}",
+        stderr(&o)
+    );
     let text = stdout(&o);
-    assert_eq!(text.lines().count(), 1, "one JSON object on one line: {text}");
+    assert_eq!(
+        text.lines().count(),
+        1,
+        "one JSON object on one line: {text}"
+    );
     match serde_json::from_str(text).expect("stdout is JSON") {
         Value::Object(map) => map,
         other => panic!("expected a JSON object, got {other}"),
@@ -65,16 +91,27 @@ fn eval_json(args: &[&str]) -> serde_json::Map<String, Value> {
 }
 
 fn vector(v: &Value, n: usize) -> Vec<f64> {
-    let items = v.as_array().unwrap_or_else(|| panic!("expected an array, got {v}"));
+    let items = v
+        .as_array()
+        .unwrap_or_else(|| panic!("expected an array, got {v}"));
     assert_eq!(items.len(), n, "{v}");
-    items.iter().map(|x| x.as_f64().unwrap_or_else(|| panic!("expected a number, got {x}"))).collect()
+    items
+        .iter()
+        .map(|x| {
+            x.as_f64()
+                .unwrap_or_else(|| panic!("expected a number, got {x}"))
+        })
+        .collect()
 }
 
 #[test]
 fn every_invalid_model_is_rejected_by_check_and_eval() {
     for model in invalid_models() {
         let message = assert_input_error(&["check", &model]);
-        assert!(message.contains(&model), "the message names the file: {message}");
+        assert!(
+            message.contains(&model),
+            "the message names the file: {message}"
+        );
         assert_input_error(&["eval", &model, "--q", "0"]);
     }
 }
@@ -84,7 +121,16 @@ fn eval_json_has_the_dynamics_at_the_state() {
     let out = eval_json(&["--q", "0,0,1"]);
     let mut keys: Vec<&str> = out.keys().map(String::as_str).collect();
     keys.sort_unstable();
-    assert_eq!(keys, ["coriolis", "gravity", "kinetic_energy", "mass_matrix", "potential_energy"]);
+    assert_eq!(
+        keys,
+        [
+            "coriolis",
+            "gravity",
+            "kinetic_energy",
+            "mass_matrix",
+            "potential_energy"
+        ]
+    );
     let rows = out["mass_matrix"].as_array().expect("mass_matrix is rows");
     assert_eq!(rows.len(), 3);
     let m: Vec<Vec<f64>> = rows.iter().map(|r| vector(r, 3)).collect();
@@ -98,7 +144,10 @@ fn eval_json_has_the_dynamics_at_the_state() {
     assert_eq!(vector(&out["coriolis"], 3), [0.0; 3]);
     assert_eq!(out["kinetic_energy"].as_f64(), Some(0.0));
     vector(&out["gravity"], 3);
-    assert!(out["potential_energy"].as_f64().expect("a number").is_finite());
+    assert!(out["potential_energy"]
+        .as_f64()
+        .expect("a number")
+        .is_finite());
 }
 
 #[test]
@@ -146,10 +195,23 @@ fn derive_output_is_byte_identical_from_run_to_run() {
         for args in [vec!["derive", model, "--program"], vec!["derive", model]] {
             let first = armgen(&args);
             let second = armgen(&args);
-            assert_eq!(first.status.code(), Some(0), "armgen {args:?}\nstderr: {}", stderr(&first));
-            assert_eq!(second.status.code(), Some(0), "armgen {args:?}\nstderr: {}", stderr(&second));
+            assert_eq!(
+                first.status.code(),
+                Some(0),
+                "armgen {args:?}\nstderr: {}",
+                stderr(&first)
+            );
+            assert_eq!(
+                second.status.code(),
+                Some(0),
+                "armgen {args:?}\nstderr: {}",
+                stderr(&second)
+            );
             assert!(!first.stdout.is_empty(), "armgen {args:?} printed nothing");
-            assert!(first.stdout == second.stdout, "armgen {args:?} printed different text on two runs");
+            assert!(
+                first.stdout == second.stdout,
+                "armgen {args:?} printed different text on two runs"
+            );
         }
     }
 }
@@ -157,7 +219,8 @@ fn derive_output_is_byte_identical_from_run_to_run() {
 fn json_of(args: &[&str]) -> Value {
     let o = armgen(args);
     assert!(o.status.success(), "armgen {args:?} failed: {}", stderr(&o));
-    serde_json::from_str(stdout(&o)).unwrap_or_else(|e| panic!("armgen {args:?}: not JSON ({e}): {}", stdout(&o)))
+    serde_json::from_str(stdout(&o))
+        .unwrap_or_else(|e| panic!("armgen {args:?}: not JSON ({e}): {}", stdout(&o)))
 }
 
 #[test]
@@ -168,7 +231,15 @@ fn lqr_json_has_the_design() {
             args.push("--discrete");
         }
         let v = json_of(&args);
-        for key in ["A", "B", "K", "P", "u_star", "closed_loop_eigenvalues", "residual"] {
+        for key in [
+            "A",
+            "B",
+            "K",
+            "P",
+            "u_star",
+            "closed_loop_eigenvalues",
+            "residual",
+        ] {
             assert!(v.get(key).is_some(), "lqr --json lacks `{key}`");
         }
         assert_eq!(v["A"].as_array().unwrap().len(), 6);
@@ -178,44 +249,115 @@ fn lqr_json_has_the_design() {
         assert!(v["stabilising"].as_bool().unwrap());
         for e in v["closed_loop_eigenvalues"].as_array().unwrap() {
             let (re, im) = (e[0].as_f64().unwrap(), e[1].as_f64().unwrap());
-            assert!(if discrete { (re * re + im * im).sqrt() < 1.0 } else { re < 0.0 });
+            assert!(if discrete {
+                (re * re + im * im).sqrt() < 1.0
+            } else {
+                re < 0.0
+            });
         }
         // u* = G(q*): the holding torque of the shoulder.
         assert!((v["u_star"][1].as_f64().unwrap() - 0.453222).abs() < 1e-6);
     }
-    let v = json_of(&["lqr", "models/sofyan3dof.ron", "--weights", "r_up", "--at", "0,0.3,1.2", "--law", "gravity-compensation", "--json"]);
+    let v = json_of(&[
+        "lqr",
+        "models/sofyan3dof.ron",
+        "--weights",
+        "r_up",
+        "--at",
+        "0,0.3,1.2",
+        "--law",
+        "gravity-compensation",
+        "--json",
+    ]);
     assert_eq!(v["weights"], "r_up");
-    let msg = assert_input_error(&["lqr", "models/sofyan3dof.ron", "--weights", "nope", "--json"]);
+    let msg = assert_input_error(&[
+        "lqr",
+        "models/sofyan3dof.ron",
+        "--weights",
+        "nope",
+        "--json",
+    ]);
     assert!(msg.contains("nope") && msg.contains("initial"), "{msg}");
     assert_input_error(&["lqr", "models/pendulum.ron", "--json"]);
 }
 
 #[test]
 fn ik_json_round_trips_and_unreachable_is_bad_input() {
-    let v = json_of(&["ik", "models/sofyan3dof.ron", "--xyz", "0.12,-0.11,0.049", "--json"]);
-    let q: Vec<String> = v["q"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap().to_string()).collect();
+    let v = json_of(&[
+        "ik",
+        "models/sofyan3dof.ron",
+        "--xyz",
+        "0.12,-0.11,0.049",
+        "--json",
+    ]);
+    let q: Vec<String> = v["q"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap().to_string())
+        .collect();
     let p = json_of(&["fk", "models/sofyan3dof.ron", "--q", &q.join(","), "--json"]);
-    for (a, b) in p["position"].as_array().unwrap().iter().zip([0.12, -0.11, 0.049]) {
+    for (a, b) in p["position"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip([0.12, -0.11, 0.049])
+    {
         assert!((a.as_f64().unwrap() - b).abs() < 1e-12);
     }
-    let msg = assert_input_error(&["ik", "models/sofyan3dof.ron", "--xyz", "0.5,0,0.133", "--json"]);
-    assert!(msg.contains("0.5000 m from the shoulder") && msg.contains("reach l2 + l3 = 0.35"), "{msg}");
+    let msg = assert_input_error(&[
+        "ik",
+        "models/sofyan3dof.ron",
+        "--xyz",
+        "0.5,0,0.133",
+        "--json",
+    ]);
+    assert!(
+        msg.contains("0.5000 m from the shoulder") && msg.contains("reach l2 + l3 = 0.35"),
+        "{msg}"
+    );
     // A model without closed-form IK uses damped least squares.
     let v = json_of(&["ik", "models/planar2.ron", "--xyz", "0.6,0.3,0", "--json"]);
-    let q: Vec<String> = v["q"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap().to_string()).collect();
+    let q: Vec<String> = v["q"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap().to_string())
+        .collect();
     let p = json_of(&["fk", "models/planar2.ron", "--q", &q.join(","), "--json"]);
-    assert!((p["position"][0].as_f64().unwrap() - 0.6).abs() < 1e-9 && (p["position"][1].as_f64().unwrap() - 0.3).abs() < 1e-9);
+    assert!(
+        (p["position"][0].as_f64().unwrap() - 0.6).abs() < 1e-9
+            && (p["position"][1].as_f64().unwrap() - 0.3).abs() < 1e-9
+    );
 }
 
 #[test]
 fn simulate_runs_both_experiments() {
-    let v = json_of(&["simulate", "models/sofyan3dof.ron", "--experiment", "waypoints", "--json"]);
+    let v = json_of(&[
+        "simulate",
+        "models/sofyan3dof.ron",
+        "--experiment",
+        "waypoints",
+        "--json",
+    ]);
     let rows = v["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 7);
     for r in rows {
-        assert!(r["error"].as_array().unwrap().iter().all(|e| e.as_f64().unwrap() <= 0.01));
+        assert!(r["error"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|e| e.as_f64().unwrap() <= 0.01));
     }
-    let v = json_of(&["simulate", "models/sofyan3dof.ron", "--experiment", "step", "--weights", "q_up", "--json"]);
+    let v = json_of(&[
+        "simulate",
+        "models/sofyan3dof.ron",
+        "--experiment",
+        "step",
+        "--weights",
+        "q_up",
+        "--json",
+    ]);
     assert_eq!(v["joints"].as_array().unwrap().len(), 3);
     assert_input_error(&["simulate", "models/sofyan3dof.ron", "--experiment", "dance"]);
 }
@@ -228,7 +370,15 @@ fn report_writes_every_promised_file() {
     let o = armgen(&["report", "--out", out.to_str().unwrap(), "--quiet"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let md = std::fs::read_to_string(out.join("report.md")).expect("report.md");
-    for section in ["## 2. Derived equations", "## 3. Errata of the paper", "## 4. Operating point", "## 5. LQR gains", "## 6. Step test", "## 7. Table 2", "## 8. Waypoint test"] {
+    for section in [
+        "## 2. Derived equations",
+        "## 3. Errata of the paper",
+        "## 4. Operating point",
+        "## 5. LQR gains",
+        "## 6. Step test",
+        "## 7. Table 2",
+        "## 8. Waypoint test",
+    ] {
         assert!(md.contains(section), "report.md lacks `{section}`");
     }
     assert!(md.contains("$$M_{11} ="), "equations in LaTeX");
@@ -240,15 +390,24 @@ fn report_writes_every_promised_file() {
         assert!(md.contains(&format!("![step response, weights {w}](step_{w}.svg)")));
     }
     // the waypoint tables: 7 rows nominal and 7 disturbed
-    assert_eq!(count("| 5 place |"), 3, "IK table + nominal + disturbed rows of waypoint 5");
+    assert_eq!(
+        count("| 5 place |"),
+        3,
+        "IK table + nominal + disturbed rows of waypoint 5"
+    );
     let mut svgs = 0;
     for entry in std::fs::read_dir(&out).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "svg") {
             let text = std::fs::read_to_string(&path).unwrap();
-            let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{}: not XML: {e}", path.display()));
+            let doc = roxmltree::Document::parse(&text)
+                .unwrap_or_else(|e| panic!("{}: not XML: {e}", path.display()));
             assert_eq!(doc.root_element().tag_name().name(), "svg");
-            assert!(md.contains(path.file_name().unwrap().to_str().unwrap()), "{} is not referenced", path.display());
+            assert!(
+                md.contains(path.file_name().unwrap().to_str().unwrap()),
+                "{} is not referenced",
+                path.display()
+            );
             svgs += 1;
         }
     }
@@ -260,7 +419,8 @@ fn report_writes_every_promised_file() {
 /// bad input for `check`, and `emit` says why no controller was emitted.
 #[test]
 fn a_controller_without_a_stabilising_design_is_reported() {
-    let text = std::fs::read_to_string(PathBuf::from(WORKSPACE).join("models/pendulum.ron")).unwrap();
+    let text =
+        std::fs::read_to_string(PathBuf::from(WORKSPACE).join("models/pendulum.ron")).unwrap();
     let text = text.trim_end().trim_end_matches(')').to_string()
         + "    controller: (operating_point: (q: [1.5707963267948966]), default_weights: \"none\",\n        weights: [(name: \"none\", q: Diagonal([0.0, 0.0]), r: Diagonal([1.0]))]),\n)\n";
     let dir = std::env::temp_dir().join(format!("armgen-undetectable-{}", std::process::id()));
@@ -270,17 +430,38 @@ fn a_controller_without_a_stabilising_design_is_reported() {
     let msg = assert_input_error(&["check", path.to_str().unwrap()]);
     assert!(msg.contains("not detectable"), "{msg}");
     let rust = dir.join("out.rs");
-    let o = armgen(&["emit", path.to_str().unwrap(), "--rust", rust.to_str().unwrap()]);
+    let o = armgen(&[
+        "emit",
+        path.to_str().unwrap(),
+        "--rust",
+        rust.to_str().unwrap(),
+    ]);
     assert!(o.status.success());
-    assert!(stderr(&o).contains("warning") && stderr(&o).contains("no controller emitted"), "{}", stderr(&o));
-    assert!(!std::fs::read_to_string(&rust).unwrap().contains("pub fn control_step"));
+    assert!(
+        stderr(&o).contains("warning") && stderr(&o).contains("no controller emitted"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!std::fs::read_to_string(&rust)
+        .unwrap()
+        .contains("pub fn control_step"));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn emit_rejects_unknown_functions() {
     let out = std::env::temp_dir().join(format!("armgen-sel-{}.h", std::process::id()));
-    let msg = assert_input_error(&["emit", "models/sofyan3dof.ron", "--c", out.to_str().unwrap(), "--functions", "gravity,nope"]);
-    assert!(msg.contains("`nope`") && msg.contains("mass_matrix"), "{msg}");
+    let msg = assert_input_error(&[
+        "emit",
+        "models/sofyan3dof.ron",
+        "--c",
+        out.to_str().unwrap(),
+        "--functions",
+        "gravity,nope",
+    ]);
+    assert!(
+        msg.contains("`nope`") && msg.contains("mass_matrix"),
+        "{msg}"
+    );
     assert!(!out.exists(), "nothing is written on bad input");
 }

@@ -102,7 +102,16 @@ impl State {
     fn at(q: [f64; N]) -> Self {
         let mut x = [0.0; 2 * N];
         x[..N].copy_from_slice(&q);
-        State { q, qd: [0.0; N], qdd: [0.0; N], tau: [0.0; N], p: [0.2, 0.0, 0.1], x, x_ref: x, g_ref: [0.0; N] }
+        State {
+            q,
+            qd: [0.0; N],
+            qdd: [0.0; N],
+            tau: [0.0; N],
+            p: [0.2, 0.0, 0.1],
+            x,
+            x_ref: x,
+            g_ref: [0.0; N],
+        }
     }
 }
 
@@ -144,8 +153,18 @@ fn compare(s: &State) -> (Vec<&'static str>, bool) {
     same!(called, s, infallible, control_step(x, x_ref));
     // The hand-written controller API: a cached reference and its tick.
     let (a, b) = (build::set_reference(&s.x_ref), mac::set_reference(&s.x_ref));
-    assert_eq!((a.x_ref, a.g_ref).bits(), (b.x_ref, b.g_ref).bits(), "set_reference differs at {:?}", s.x_ref);
-    assert_eq!(a.control(&s.x).bits(), b.control(&s.x).bits(), "Reference::control differs at {:?}", s.x);
+    assert_eq!(
+        (a.x_ref, a.g_ref).bits(),
+        (b.x_ref, b.g_ref).bits(),
+        "set_reference differs at {:?}",
+        s.x_ref
+    );
+    assert_eq!(
+        a.control(&s.x).bits(),
+        b.control(&s.x).bits(),
+        "Reference::control differs at {:?}",
+        s.x
+    );
     called.push("set_reference");
     (called, matches!(forward, Outcome::Error(_)))
 }
@@ -166,7 +185,17 @@ fn compare_constants() -> Vec<&'static str> {
         )*};
     }
     equal!(MODEL, DOF, JOINT_NAMES, GAIN_TABLE_NAMES);
-    same_bits!(GRAVITY, FRICTION, ARMATURE, K, Q_STAR, U_STAR, SAMPLE_PERIOD, GAIN_TABLE_Q, GAIN_TABLE);
+    same_bits!(
+        GRAVITY,
+        FRICTION,
+        ARMATURE,
+        K,
+        Q_STAR,
+        U_STAR,
+        SAMPLE_PERIOD,
+        GAIN_TABLE_Q,
+        GAIN_TABLE
+    );
     compared
 }
 
@@ -185,16 +214,28 @@ fn every_function_gives_the_same_bits_at_random_states() {
 fn both_fail_alike_where_the_mass_matrix_is_singular() {
     // Upper arm and forearm straight up: every mass lies on the yaw axis, so M11 = 0.
     let (_, failed) = compare(&State::at([0.0, std::f64::consts::FRAC_PI_2, 0.0]));
-    assert!(failed, "forward dynamics should report the singular mass matrix");
+    assert!(
+        failed,
+        "forward dynamics should report the singular mass matrix"
+    );
 }
 
 #[test]
 fn the_constants_are_equal() {
     compare_constants();
     let pivot = 2;
-    assert_eq!(format!("{:?}", mac::SingularMassMatrix { pivot }), format!("{:?}", build::SingularMassMatrix { pivot }));
-    assert_eq!(mac::SingularMassMatrix { pivot }.code(), build::SingularMassMatrix { pivot }.code());
-    assert_eq!(mac::Unreachable { code: 1 }.code(), build::Unreachable { code: 1 }.code());
+    assert_eq!(
+        format!("{:?}", mac::SingularMassMatrix { pivot }),
+        format!("{:?}", build::SingularMassMatrix { pivot })
+    );
+    assert_eq!(
+        mac::SingularMassMatrix { pivot }.code(),
+        build::SingularMassMatrix { pivot }.code()
+    );
+    assert_eq!(
+        mac::Unreachable { code: 1 }.code(),
+        build::Unreachable { code: 1 }.code()
+    );
 }
 
 #[test]
@@ -203,12 +244,22 @@ fn the_comparison_covers_every_item_build_rs_wrote() {
     let file = include_str!(concat!(env!("OUT_DIR"), "/sofyan3dof.rs"));
     let mut generated: Vec<&str> = file
         .lines()
-        .filter_map(|l| l.strip_prefix("pub fn ").or_else(|| l.strip_prefix("pub const ")))
-        .map(|rest| rest.split(|c: char| !(c.is_alphanumeric() || c == '_')).next().unwrap_or(""))
+        .filter_map(|l| {
+            l.strip_prefix("pub fn ")
+                .or_else(|| l.strip_prefix("pub const "))
+        })
+        .map(|rest| {
+            rest.split(|c: char| !(c.is_alphanumeric() || c == '_'))
+                .next()
+                .unwrap_or("")
+        })
         .collect();
     let (mut covered, _) = compare(&State::at([0.0; N]));
     covered.extend(compare_constants());
     generated.sort_unstable();
     covered.sort_unstable();
-    assert_eq!(covered, generated, "an item was added to or removed from the generated module: update this test");
+    assert_eq!(
+        covered, generated,
+        "an item was added to or removed from the generated module: update this test"
+    );
 }

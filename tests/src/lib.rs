@@ -35,7 +35,9 @@ impl Arm {
 
     /// Derives an in-memory (possibly modified) model.
     pub fn from_model(model: Model) -> Self {
-        Arm { analysis: analyze(model) }
+        Arm {
+            analysis: analyze(model),
+        }
     }
 
     /// Degrees of freedom.
@@ -44,69 +46,162 @@ impl Arm {
     }
 
     fn call(&self, name: &str, inputs: &Inputs<'_>) -> Vec<f64> {
-        self.analysis.functions.get(name).run(inputs).unwrap_or_else(|g| panic!("{name}: {g:?}"))[0].clone()
+        self.analysis
+            .functions
+            .get(name)
+            .run(inputs)
+            .unwrap_or_else(|g| panic!("{name}: {g:?}"))[0]
+            .clone()
     }
 
     /// M(q).
     pub fn mass_matrix(&self, q: &[f64]) -> DMatrix<f64> {
         let n = self.dof();
-        DMatrix::from_row_slice(n, n, &self.call("mass_matrix", &Inputs { q, ..Default::default() }))
+        DMatrix::from_row_slice(
+            n,
+            n,
+            &self.call(
+                "mass_matrix",
+                &Inputs {
+                    q,
+                    ..Default::default()
+                },
+            ),
+        )
     }
 
     /// C(q, q̇) (the matrix).
     pub fn coriolis_matrix(&self, q: &[f64], qd: &[f64]) -> DMatrix<f64> {
         let n = self.dof();
-        DMatrix::from_row_slice(n, n, &self.call("coriolis_matrix", &Inputs { q, qd, ..Default::default() }))
+        DMatrix::from_row_slice(
+            n,
+            n,
+            &self.call(
+                "coriolis_matrix",
+                &Inputs {
+                    q,
+                    qd,
+                    ..Default::default()
+                },
+            ),
+        )
     }
 
     /// C(q, q̇) q̇.
     pub fn coriolis(&self, q: &[f64], qd: &[f64]) -> DVector<f64> {
-        DVector::from_vec(self.call("coriolis", &Inputs { q, qd, ..Default::default() }))
+        DVector::from_vec(self.call(
+            "coriolis",
+            &Inputs {
+                q,
+                qd,
+                ..Default::default()
+            },
+        ))
     }
 
     /// G(q).
     pub fn gravity(&self, q: &[f64]) -> DVector<f64> {
-        DVector::from_vec(self.call("gravity", &Inputs { q, ..Default::default() }))
+        DVector::from_vec(self.call(
+            "gravity",
+            &Inputs {
+                q,
+                ..Default::default()
+            },
+        ))
     }
 
     /// T(q, q̇).
     pub fn kinetic_energy(&self, q: &[f64], qd: &[f64]) -> f64 {
-        self.call("kinetic_energy", &Inputs { q, qd, ..Default::default() })[0]
+        self.call(
+            "kinetic_energy",
+            &Inputs {
+                q,
+                qd,
+                ..Default::default()
+            },
+        )[0]
     }
 
     /// V(q).
     pub fn potential_energy(&self, q: &[f64]) -> f64 {
-        self.call("potential_energy", &Inputs { q, ..Default::default() })[0]
+        self.call(
+            "potential_energy",
+            &Inputs {
+                q,
+                ..Default::default()
+            },
+        )[0]
     }
 
     /// L(q, q̇).
     pub fn lagrangian(&self, q: &[f64], qd: &[f64]) -> f64 {
-        self.call("lagrangian", &Inputs { q, qd, ..Default::default() })[0]
+        self.call(
+            "lagrangian",
+            &Inputs {
+                q,
+                qd,
+                ..Default::default()
+            },
+        )[0]
     }
 
     /// τ = M q̈ + C q̇ + G + friction.
     pub fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> DVector<f64> {
-        DVector::from_vec(self.call("inverse_dynamics", &Inputs { q, qd, qdd, ..Default::default() }))
+        DVector::from_vec(self.call(
+            "inverse_dynamics",
+            &Inputs {
+                q,
+                qd,
+                qdd,
+                ..Default::default()
+            },
+        ))
     }
 
     /// q̈ = M⁻¹(τ − C q̇ − G − friction), or the guard failure.
-    pub fn forward_dynamics(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> Result<DVector<f64>, String> {
+    pub fn forward_dynamics(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+    ) -> Result<DVector<f64>, String> {
         self.analysis
             .functions
             .get("forward_dynamics")
-            .run(&Inputs { q, qd, tau, ..Default::default() })
+            .run(&Inputs {
+                q,
+                qd,
+                tau,
+                ..Default::default()
+            })
             .map(|o| DVector::from_vec(o[0].clone()))
             .map_err(|g| g.meaning)
     }
 
     /// End-effector position.
     pub fn forward_kinematics(&self, q: &[f64]) -> DVector<f64> {
-        DVector::from_vec(self.call("forward_kinematics", &Inputs { q, ..Default::default() }))
+        DVector::from_vec(self.call(
+            "forward_kinematics",
+            &Inputs {
+                q,
+                ..Default::default()
+            },
+        ))
     }
 
     /// ∂p_ee/∂q, 3 × N.
     pub fn end_effector_jacobian(&self, q: &[f64]) -> DMatrix<f64> {
-        DMatrix::from_row_slice(3, self.dof(), &self.call("end_effector_jacobian", &Inputs { q, ..Default::default() }))
+        DMatrix::from_row_slice(
+            3,
+            self.dof(),
+            &self.call(
+                "end_effector_jacobian",
+                &Inputs {
+                    q,
+                    ..Default::default()
+                },
+            ),
+        )
     }
 }
 
@@ -148,7 +243,11 @@ pub fn model_names() -> Vec<String> {
         .expect("models/ exists")
         .filter_map(|e| {
             let p = e.ok()?.path();
-            if p.extension()? == "ron" { Some(p.file_stem()?.to_string_lossy().into_owned()) } else { None }
+            if p.extension()? == "ron" {
+                Some(p.file_stem()?.to_string_lossy().into_owned())
+            } else {
+                None
+            }
         })
         .collect();
     names.sort();

@@ -18,23 +18,42 @@ fn checked_in_float_header_is_fresh() {
     let mut model = load_model("sofyan3dof");
     model.source = "models/sofyan3dof.ron".into();
     let functions: Vec<String> = FUNCTIONS.split(',').map(String::from).collect();
-    let want = emit_functions(&arm_codegen::analyze(model), &COptions { precision: Precision::F32 }, Some(&functions));
+    let want = emit_functions(
+        &arm_codegen::analyze(model),
+        &COptions {
+            precision: Precision::F32,
+        },
+        Some(&functions),
+    );
     let path = workspace_root().join("generated/c/sofyan3dof/sofyan3dof.h");
     let have = std::fs::read_to_string(&path).unwrap_or_default();
-    assert!(have == want, "generated/c/sofyan3dof/sofyan3dof.h is stale; regenerate it with:\n    {REGENERATE}");
+    assert!(
+        have == want,
+        "generated/c/sofyan3dof/sofyan3dof.h is stale; regenerate it with:\n    {REGENERATE}"
+    );
 }
 
 #[test]
 fn example_sketch_uses_the_header() {
-    let sketch = std::fs::read_to_string(workspace_root().join("generated/c/sofyan3dof/sofyan3dof.ino")).expect("sketch exists");
+    let sketch =
+        std::fs::read_to_string(workspace_root().join("generated/c/sofyan3dof/sofyan3dof.ino"))
+            .expect("sketch exists");
     assert!(sketch.contains("#include \"sofyan3dof.h\""));
-    let header = std::fs::read_to_string(workspace_root().join("generated/c/sofyan3dof/sofyan3dof.h")).expect("header exists");
+    let header =
+        std::fs::read_to_string(workspace_root().join("generated/c/sofyan3dof/sofyan3dof.h"))
+            .expect("header exists");
     // Every `sofyan3dof_…(` the sketch calls is defined by the header.
     let mut calls = 0;
     for (at, _) in sketch.match_indices("sofyan3dof_") {
-        let name: String = sketch[at..].chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
+        let name: String = sketch[at..]
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect();
         if sketch[at + name.len()..].starts_with('(') {
-            assert!(header.contains(&format!(" {name}(")) || header.contains(&format!("*{name}(")), "the sketch calls `{name}`, which the header does not define");
+            assert!(
+                header.contains(&format!(" {name}(")) || header.contains(&format!("*{name}(")),
+                "the sketch calls `{name}`, which the header does not define"
+            );
             calls += 1;
         }
     }

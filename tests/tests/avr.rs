@@ -18,11 +18,21 @@ const UNO_FLASH: u64 = 32_256;
 /// The Uno's RAM.
 const UNO_RAM: u64 = 2_048;
 
-const AVR_FLAGS: &[&str] = &["-mmcu=atmega328p", "-Os", "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror"];
+const AVR_FLAGS: &[&str] = &[
+    "-mmcu=atmega328p",
+    "-Os",
+    "-std=c99",
+    "-pedantic",
+    "-Wall",
+    "-Wextra",
+    "-Werror",
+];
 
 /// Runs a command; panics with its output when it fails.
 fn run(command: &mut Command) -> String {
-    let output = command.output().unwrap_or_else(|e| panic!("run {command:?}: {e}"));
+    let output = command
+        .output()
+        .unwrap_or_else(|e| panic!("run {command:?}: {e}"));
     assert!(
         output.status.success(),
         "{command:?} failed:\n{}{}",
@@ -35,16 +45,30 @@ fn run(command: &mut Command) -> String {
 /// `avr-size` (Berkeley format) of a file: (text, data, bss).
 fn size(file: &Path) -> (u64, u64, u64) {
     let text = run(Command::new("avr-size").arg(file));
-    let line = text.lines().nth(1).unwrap_or_else(|| panic!("avr-size printed no sizes:\n{text}"));
-    let numbers: Vec<u64> = line.split_whitespace().take(3).map(|n| n.parse().expect("a size in bytes")).collect();
+    let line = text
+        .lines()
+        .nth(1)
+        .unwrap_or_else(|| panic!("avr-size printed no sizes:\n{text}"));
+    let numbers: Vec<u64> = line
+        .split_whitespace()
+        .take(3)
+        .map(|n| n.parse().expect("a size in bytes"))
+        .collect();
     (numbers[0], numbers[1], numbers[2])
 }
 
 /// The version line of avr-gcc, or why it cannot be used.
 fn avr_gcc() -> Result<String, String> {
     match Command::new("avr-gcc").arg("--version").output() {
-        Ok(o) if o.status.success() => Ok(String::from_utf8_lossy(&o.stdout).lines().next().unwrap_or("").to_string()),
-        Ok(o) => Err(format!("`avr-gcc --version` failed: {}", String::from_utf8_lossy(&o.stderr))),
+        Ok(o) if o.status.success() => Ok(String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .next()
+            .unwrap_or("")
+            .to_string()),
+        Ok(o) => Err(format!(
+            "`avr-gcc --version` failed: {}",
+            String::from_utf8_lossy(&o.stderr)
+        )),
         Err(e) => Err(format!("avr-gcc is not installed ({e})")),
     }
 }
@@ -55,7 +79,10 @@ fn float_header_compiles_for_the_uno() {
         Ok(v) => v,
         Err(why) => {
             let required = std::env::var("ARMGEN_REQUIRE_AVR").is_ok_and(|v| v == "1");
-            assert!(!required, "ARMGEN_REQUIRE_AVR=1 but {why}: install gcc-avr, avr-libc and binutils-avr");
+            assert!(
+                !required,
+                "ARMGEN_REQUIRE_AVR=1 but {why}: install gcc-avr, avr-libc and binutils-avr"
+            );
             println!("SKIPPED: {why}; install gcc-avr avr-libc binutils-avr to compile the float header for the Uno");
             return;
         }
@@ -68,8 +95,20 @@ fn float_header_compiles_for_the_uno() {
         let source = out_dir.join(format!("avr_{model}.c"));
         let object = dir.join(format!("{model}.o"));
         let elf = dir.join(format!("{model}.elf"));
-        run(Command::new("avr-gcc").args(AVR_FLAGS).arg("-I").arg(out_dir).arg("-c").arg(&source).arg("-o").arg(&object));
-        run(Command::new("avr-gcc").args(&AVR_FLAGS[..2]).arg(&object).arg("-o").arg(&elf).arg("-lm"));
+        run(Command::new("avr-gcc")
+            .args(AVR_FLAGS)
+            .arg("-I")
+            .arg(out_dir)
+            .arg("-c")
+            .arg(&source)
+            .arg("-o")
+            .arg(&object));
+        run(Command::new("avr-gcc")
+            .args(&AVR_FLAGS[..2])
+            .arg(&object)
+            .arg("-o")
+            .arg(&elf)
+            .arg("-lm"));
         let (text, data, _) = size(&object);
         let (elf_text, elf_data, elf_bss) = size(&elf);
         println!(
@@ -78,9 +117,20 @@ fn float_header_compiles_for_the_uno() {
             elf_text + elf_data,
             elf_data + elf_bss
         );
-        assert!(text > 0, "{model}: the object has no code: were the calls dropped?");
-        assert!(elf_text + elf_data <= UNO_FLASH, "{model}: {} B of flash do not fit the Uno", elf_text + elf_data);
-        assert!(elf_data + elf_bss < UNO_RAM, "{model}: {} B of static RAM do not fit the Uno", elf_data + elf_bss);
+        assert!(
+            text > 0,
+            "{model}: the object has no code: were the calls dropped?"
+        );
+        assert!(
+            elf_text + elf_data <= UNO_FLASH,
+            "{model}: {} B of flash do not fit the Uno",
+            elf_text + elf_data
+        );
+        assert!(
+            elf_data + elf_bss < UNO_RAM,
+            "{model}: {} B of static RAM do not fit the Uno",
+            elf_data + elf_bss
+        );
     }
 }
 
@@ -96,15 +146,24 @@ fn example_sketch_builds_for_the_uno() {
     let missing = if avr_gcc().is_err() {
         Some("avr-gcc is not installed".to_string())
     } else if !core.exists() {
-        Some(format!("the Arduino core is not installed ({} is missing)", core.display()))
+        Some(format!(
+            "the Arduino core is not installed ({} is missing)",
+            core.display()
+        ))
     } else if !makefile.exists() {
-        Some(format!("the arduino-build Makefile is not at {}", makefile.display()))
+        Some(format!(
+            "the arduino-build Makefile is not at {}",
+            makefile.display()
+        ))
     } else {
         None
     };
     if let Some(why) = missing {
         let required = std::env::var("ARMGEN_REQUIRE_AVR").is_ok_and(|v| v == "1");
-        assert!(!required, "ARMGEN_REQUIRE_AVR=1 but {why}: install gcc-avr, avr-libc and arduino-core-avr");
+        assert!(
+            !required,
+            "ARMGEN_REQUIRE_AVR=1 but {why}: install gcc-avr, avr-libc and arduino-core-avr"
+        );
         println!("SKIPPED: {why}");
         return;
     }
@@ -119,12 +178,32 @@ fn example_sketch_builds_for_the_uno() {
         .arg(format!("BUILD={}", build.display()))
         .output()
         .expect("make runs");
-    let text = format!("{}{}", String::from_utf8_lossy(&output.stdout), String::from_utf8_lossy(&output.stderr));
-    assert!(output.status.success(), "the sketch does not build:\n{text}");
-    let ours: Vec<&str> = text.lines().filter(|l| l.contains("warning") && (l.contains("sofyan3dof.ino") || l.contains("sofyan3dof.h"))).collect();
-    assert!(ours.is_empty(), "warnings from the sketch or the header:\n{}", ours.join("\n"));
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(
+        output.status.success(),
+        "the sketch does not build:\n{text}"
+    );
+    let ours: Vec<&str> = text
+        .lines()
+        .filter(|l| {
+            l.contains("warning") && (l.contains("sofyan3dof.ino") || l.contains("sofyan3dof.h"))
+        })
+        .collect();
+    assert!(
+        ours.is_empty(),
+        "warnings from the sketch or the header:\n{}",
+        ours.join("\n")
+    );
     let (text_size, data, bss) = size(&build.join("sofyan3dof.elf"));
-    println!("sketch: {} B of flash, {} B of static RAM", text_size + data, data + bss);
+    println!(
+        "sketch: {} B of flash, {} B of static RAM",
+        text_size + data,
+        data + bss
+    );
     assert!(text_size + data <= UNO_FLASH && data + bss <= UNO_RAM);
     let _ = std::fs::remove_dir_all(&build);
 }
@@ -169,13 +248,23 @@ int main(void) {
     let object = dir.join("calls.o");
     run(Command::new("avr-gcc")
         .args(AVR_FLAGS)
-        .arg(format!("-I{}", root.join("generated/c/sofyan3dof").display()))
+        .arg(format!(
+            "-I{}",
+            root.join("generated/c/sofyan3dof").display()
+        ))
         .arg("-c")
         .arg(&source)
         .arg("-o")
         .arg(&object));
     let (text, data, _) = size(&object);
-    println!("Arduino header: {} B of flash for all its functions", text + data);
-    assert!(text + data <= 6 * 1024, "{} B of flash: over the 6 KB budget", text + data);
+    println!(
+        "Arduino header: {} B of flash for all its functions",
+        text + data
+    );
+    assert!(
+        text + data <= 6 * 1024,
+        "{} B of flash: over the 6 KB budget",
+        text + data
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -77,7 +77,11 @@ fn models() -> Vec<&'static str> {
 }
 
 fn dof(model: &str) -> usize {
-    FUNCTIONS.iter().find(|f| f.model == model).map(|f| f.inputs[0].1).expect("a model with functions")
+    FUNCTIONS
+        .iter()
+        .find(|f| f.model == model)
+        .map(|f| f.inputs[0].1)
+        .expect("a model with functions")
 }
 
 /// The largest magnitude of an output, the unit its errors are measured in.
@@ -87,20 +91,45 @@ fn scale(values: &[f64]) -> f64 {
 
 /// (largest absolute difference, that over the output's scale) between two outputs.
 fn difference(reference: &[f64], other: &[f64]) -> (f64, f64) {
-    let abs = reference.iter().zip(other).fold(0.0_f64, |a, (r, o)| a.max((r - o).abs()));
+    let abs = reference
+        .iter()
+        .zip(other)
+        .fold(0.0_f64, |a, (r, o)| a.max((r - o).abs()));
     let s = scale(reference);
-    (abs, if s > 0.0 { abs / s } else if abs == 0.0 { 0.0 } else { f64::INFINITY })
+    (
+        abs,
+        if s > 0.0 {
+            abs / s
+        } else if abs == 0.0 {
+            0.0
+        } else {
+            f64::INFINITY
+        },
+    )
 }
 
 /// The library's model names must be the table's: a model added to `models/` reaches both.
 #[test]
 fn every_model_is_compiled() {
     let expected = arm_tests::model_names();
-    assert_eq!(models(), expected.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_eq!(
+        models(),
+        expected.iter().map(String::as_str).collect::<Vec<_>>()
+    );
     for model in &expected {
         let arm = arm_tests::Arm::new(model);
-        let names: Vec<&str> = FUNCTIONS.iter().filter(|f| f.model == model).map(|f| f.name).collect();
-        let programs: Vec<&str> = arm.analysis.functions.programs.iter().map(|p| p.name.as_str()).collect();
+        let names: Vec<&str> = FUNCTIONS
+            .iter()
+            .filter(|f| f.model == model)
+            .map(|f| f.name)
+            .collect();
+        let programs: Vec<&str> = arm
+            .analysis
+            .functions
+            .programs
+            .iter()
+            .map(|p| p.name.as_str())
+            .collect();
         assert_eq!(names, programs, "{model}");
         for f in FUNCTIONS.iter().filter(|f| f.model == model) {
             let p = arm.analysis.functions.get(f.name);
@@ -135,7 +164,11 @@ fn double_c_and_cpp_equal_rust() {
                 let (rust_status, rust) = rust_call(model, f.name, &inputs);
                 for lang in LANGS {
                     let (status, c) = call(model, Precision::F64, lang, f.name, &inputs);
-                    assert_eq!(status, rust_status, "{model}::{} ({lang:?}) at {inputs:?}", f.name);
+                    assert_eq!(
+                        status, rust_status,
+                        "{model}::{} ({lang:?}) at {inputs:?}",
+                        f.name
+                    );
                     if status != 0 {
                         continue;
                     }
@@ -184,25 +217,40 @@ fn float_error_bound(program: &Program, inputs: &[&[f64]]) -> Vec<Vec<f64>> {
         let get = |t: &Temp| (value[t.0 as usize], error[t.0 as usize]);
         let (v, e) = match op {
             Op::Input(s) => {
-                let slot = program.inputs.iter().position(|k| *k == s.kind).expect("a declared input");
+                let slot = program
+                    .inputs
+                    .iter()
+                    .position(|k| *k == s.kind)
+                    .expect("a declared input");
                 let v = inputs[slot][usize::from(s.index)];
                 (v, u * v.abs())
             }
             Op::Const(c) => (c.get(), u * c.get().abs()),
             Op::Add(a, b) | Op::Sub(a, b) => {
                 let ((a, ea), (b, eb)) = (get(a), get(b));
-                let v = if matches!(op, Op::Add(..)) { a + b } else { a - b };
+                let v = if matches!(op, Op::Add(..)) {
+                    a + b
+                } else {
+                    a - b
+                };
                 (v, (ea + eb) * (1.0 + u) + u * v.abs())
             }
             Op::Mul(a, b) => {
                 let ((a, ea), (b, eb)) = (get(a), get(b));
                 let v = a * b;
-                (v, (a.abs() * eb + b.abs() * ea + ea * eb) * (1.0 + u) + u * v.abs())
+                (
+                    v,
+                    (a.abs() * eb + b.abs() * ea + ea * eb) * (1.0 + u) + u * v.abs(),
+                )
             }
             Op::Div(a, b) => {
                 let ((a, ea), (b, eb)) = (get(a), get(b));
                 let v = a / b;
-                let e = if eb < b.abs() { (ea + v.abs() * eb) / (b.abs() - eb) * (1.0 + u) + u * v.abs() } else { f64::INFINITY };
+                let e = if eb < b.abs() {
+                    (ea + v.abs() * eb) / (b.abs() - eb) * (1.0 + u) + u * v.abs()
+                } else {
+                    f64::INFINITY
+                };
                 (v, e)
             }
             Op::Neg(a) => {
@@ -218,7 +266,11 @@ fn float_error_bound(program: &Program, inputs: &[&[f64]]) -> Vec<Vec<f64>> {
                     }
                     Func::Sqrt => {
                         let v = a.sqrt();
-                        let e = if ea <= a { ea / ((a - ea).sqrt() + v) * (1.0 + u) + u * v } else { f64::INFINITY };
+                        let e = if ea <= a {
+                            ea / ((a - ea).sqrt() + v) * (1.0 + u) + u * v
+                        } else {
+                            f64::INFINITY
+                        };
                         (v, e)
                     }
                     Func::Atan2 => {
@@ -226,13 +278,21 @@ fn float_error_bound(program: &Program, inputs: &[&[f64]]) -> Vec<Vec<f64>> {
                         let v = a.atan2(x);
                         // |∂atan2/∂y| = |x|/r², |∂atan2/∂x| = |y|/r², with r shrunk by the errors.
                         let r = (a.abs() - ea).max(0.0).hypot((x.abs() - ex).max(0.0));
-                        (v, (x.abs() * ea + a.abs() * ex + ea * ex) / (r * r) * (1.0 + 2.0 * u) + 2.0 * u * v.abs())
+                        (
+                            v,
+                            (x.abs() * ea + a.abs() * ex + ea * ex) / (r * r) * (1.0 + 2.0 * u)
+                                + 2.0 * u * v.abs(),
+                        )
                     }
                     Func::Acos => {
                         let v = a.acos();
                         // |acos′| = 1/√(1 − a²), taken at the worst point of [a − eₐ, a + eₐ].
                         let edge = (a.abs() + ea).min(1.0);
-                        let e = if edge < 1.0 { ea / (1.0 - edge * edge).sqrt() * (1.0 + 2.0 * u) + 2.0 * u * v.abs() } else { f64::INFINITY };
+                        let e = if edge < 1.0 {
+                            ea / (1.0 - edge * edge).sqrt() * (1.0 + 2.0 * u) + 2.0 * u * v.abs()
+                        } else {
+                            f64::INFINITY
+                        };
                         (v, e)
                     }
                 }
@@ -241,7 +301,11 @@ fn float_error_bound(program: &Program, inputs: &[&[f64]]) -> Vec<Vec<f64>> {
         value.push(v);
         error.push(e + SMALLEST_SUBNORMAL);
     }
-    program.outputs.iter().map(|o| o.values.iter().map(|t| error[t.0 as usize]).collect()).collect()
+    program
+        .outputs
+        .iter()
+        .map(|o| o.values.iter().map(|t| error[t.0 as usize]).collect())
+        .collect()
 }
 
 /// What the float comparison found for one function: the largest absolute error, that over
@@ -269,11 +333,16 @@ fn float_errors(model: &str, samples: usize, seed: u64) -> Vec<(&'static str, Fl
             let bounds = float_error_bound(arm.analysis.functions.get(f.name), &inputs);
             for lang in LANGS {
                 let (status, c) = call(model, Precision::F32, lang, f.name, &inputs);
-                assert_eq!(status, rust_status, "{model}::{} (float, {lang:?}) at {inputs:?}", f.name);
+                assert_eq!(
+                    status, rust_status,
+                    "{model}::{} (float, {lang:?}) at {inputs:?}",
+                    f.name
+                );
                 if status != 0 {
                     continue;
                 }
-                for (((r, o), bound), (name, _)) in rust.iter().zip(&c).zip(&bounds).zip(f.outputs) {
+                for (((r, o), bound), (name, _)) in rust.iter().zip(&c).zip(&bounds).zip(f.outputs)
+                {
                     let (abs, rel) = difference(r, o);
                     let s = scale(r);
                     e.abs = e.abs.max(abs);
@@ -307,9 +376,15 @@ fn float_c_and_cpp_within_running_error_bound() {
     for model in models() {
         let errors = float_errors(model, 200, 0xF10A7);
         println!("{model}: float header vs f64 Rust, 200 states, C and C++");
-        println!("  {:<24} {:>10} {:>10} {:>10} {:>10}", "function", "max abs", "max rel", "growth γ", "err/bound");
+        println!(
+            "  {:<24} {:>10} {:>10} {:>10} {:>10}",
+            "function", "max abs", "max rel", "growth γ", "err/bound"
+        );
         for (name, e) in &errors {
-            println!("  {name:<24} {:>10.2e} {:>10.2e} {:>10.2e} {:>10.3}", e.abs, e.rel, e.growth, e.used);
+            println!(
+                "  {name:<24} {:>10.2e} {:>10.2e} {:>10.2e} {:>10.3}",
+                e.abs, e.rel, e.growth, e.used
+            );
         }
     }
 }
@@ -331,13 +406,21 @@ fn header_included_twice_compiles() {
     for real in ["double", "float"] {
         let mut text = String::new();
         for model in models() {
-            text.push_str(&format!("#include \"{real}/{model}.h\"\n#include \"{real}/{model}.h\"\n"));
+            text.push_str(&format!(
+                "#include \"{real}/{model}.h\"\n#include \"{real}/{model}.h\"\n"
+            ));
         }
         text.push_str("int armtest_twice(void);\nint armtest_twice(void) { return 0; }\n");
         for lang in LANGS {
             let (ext, flags): (&str, &[&str]) = match lang {
-                Lang::C => ("c", &["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]),
-                Lang::Cpp => ("cpp", &["-std=c++11", "-Wall", "-Wextra", "-Werror", "-pedantic"]),
+                Lang::C => (
+                    "c",
+                    &["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"],
+                ),
+                Lang::Cpp => (
+                    "cpp",
+                    &["-std=c++11", "-Wall", "-Wextra", "-Werror", "-pedantic"],
+                ),
             };
             let file = dir.join(format!("twice_{real}.{ext}"));
             std::fs::write(&file, &text).expect("write the translation unit");
@@ -380,16 +463,30 @@ fn singular_configuration_returns_status_without_writing() {
     };
     for name in ["forward_dynamics", "linearize"] {
         let f = ffi::function(model, name);
-        assert!(f.fallible, "{model}::{name} solves with M, so it must report a singular M");
+        assert!(
+            f.fallible,
+            "{model}::{name} solves with M, so it must report a singular M"
+        );
         let inputs = state.inputs(f);
-        assert_eq!(rust_call(model, name, &inputs).0, 1, "{model}::{name} in Rust");
+        assert_eq!(
+            rust_call(model, name, &inputs).0,
+            1,
+            "{model}::{name} in Rust"
+        );
         for precision in [Precision::F64, Precision::F32] {
             for lang in LANGS {
-                let mut outputs: Vec<Vec<f64>> = f.outputs.iter().map(|(_, len)| vec![SENTINEL; *len]).collect();
+                let mut outputs: Vec<Vec<f64>> = f
+                    .outputs
+                    .iter()
+                    .map(|(_, len)| vec![SENTINEL; *len])
+                    .collect();
                 let status = call_into(model, precision, lang, name, &inputs, &mut outputs);
                 assert_eq!(status, 1, "{model}::{name} ({precision:?}, {lang:?})");
                 for (o, (output, _)) in outputs.iter().zip(f.outputs) {
-                    assert!(o.iter().all(|&x| x == SENTINEL), "{model}::{name} ({precision:?}, {lang:?}) wrote `{output}`: {o:?}");
+                    assert!(
+                        o.iter().all(|&x| x == SENTINEL),
+                        "{model}::{name} ({precision:?}, {lang:?}) wrote `{output}`: {o:?}"
+                    );
                 }
             }
         }

@@ -15,7 +15,13 @@ fn paper() -> Arm {
 }
 
 fn weight_sets(arm: &Arm) -> Vec<NamedWeights> {
-    arm.analysis.model.controller.as_ref().expect("controller").weights.clone()
+    arm.analysis
+        .model
+        .controller
+        .as_ref()
+        .expect("controller")
+        .weights
+        .clone()
 }
 
 #[test]
@@ -25,23 +31,57 @@ fn riccati_solutions_are_accurate_and_stabilising_for_every_weight_set() {
     for w in weight_sets(&arm) {
         let (q, r) = design::weights(&w);
         for law in [Law::Feedforward, Law::GravityCompensation] {
-            let d = design::design(&arm.analysis, law, &ctl.operating_q, &q, &r, Some(ctl.sample_period)).unwrap();
-            for (kind, s) in [("CARE", &d.continuous), ("DARE", d.discrete.as_ref().unwrap())] {
-                assert!(s.residual <= 1e-10, "{} {law:?} {kind}: residual {:e}", w.name, s.residual);
+            let d = design::design(
+                &arm.analysis,
+                law,
+                &ctl.operating_q,
+                &q,
+                &r,
+                Some(ctl.sample_period),
+            )
+            .unwrap();
+            for (kind, s) in [
+                ("CARE", &d.continuous),
+                ("DARE", d.discrete.as_ref().unwrap()),
+            ] {
+                assert!(
+                    s.residual <= 1e-10,
+                    "{} {law:?} {kind}: residual {:e}",
+                    w.name,
+                    s.residual
+                );
                 assert!((&s.p - s.p.transpose()).amax() <= 1e-12 * s.p.amax());
                 let smallest = s.p.clone().symmetric_eigenvalues().min();
-                assert!(smallest >= -1e-12 * s.p.amax(), "{} {kind}: P not PSD ({smallest:e})", w.name);
+                assert!(
+                    smallest >= -1e-12 * s.p.amax(),
+                    "{} {kind}: P not PSD ({smallest:e})",
+                    w.name
+                );
                 assert!(s.stabilising, "{} {law:?} {kind}", w.name);
             }
-            assert!(d.continuous.closed_loop_eigenvalues.iter().all(|l| l.re < 0.0));
-            assert!(d.discrete.as_ref().unwrap().closed_loop_eigenvalues.iter().all(|l| l.norm() < 1.0));
+            assert!(d
+                .continuous
+                .closed_loop_eigenvalues
+                .iter()
+                .all(|l| l.re < 0.0));
+            assert!(d
+                .discrete
+                .as_ref()
+                .unwrap()
+                .closed_loop_eigenvalues
+                .iter()
+                .all(|l| l.norm() < 1.0));
             // The DARE gain tends to the CARE gain as the period shrinks.
             let mut last = f64::INFINITY;
             for t in [1e-2, 1e-3, 1e-4, 1e-5] {
                 let (ad, bd) = lqr::discretize(&d.model.a, &d.model.b, t);
                 let kd = lqr::dare(&ad, &bd, &(&q * t), &(&r * t)).unwrap().k;
                 let err = (&kd - &d.continuous.k).amax() / d.continuous.k.amax();
-                assert!(err < last, "{}: DARE gain does not approach CARE gain at T = {t}", w.name);
+                assert!(
+                    err < last,
+                    "{}: DARE gain does not approach CARE gain at T = {t}",
+                    w.name
+                );
                 last = err;
             }
             assert!(last < 1e-2, "{}: {last}", w.name);
@@ -52,7 +92,14 @@ fn riccati_solutions_are_accurate_and_stabilising_for_every_weight_set() {
 #[test]
 fn holding_input_makes_the_operating_point_an_equilibrium() {
     let arm = paper();
-    let q_star = arm.analysis.model.controller.as_ref().unwrap().operating_q.clone();
+    let q_star = arm
+        .analysis
+        .model
+        .controller
+        .as_ref()
+        .unwrap()
+        .operating_q
+        .clone();
     for law in [Law::Feedforward, Law::GravityCompensation] {
         let m = design::design_model(&arm.analysis, law, &q_star).unwrap();
         assert!(m.drift < 1e-13, "{law:?}: |f(x*, u*)| = {:e}", m.drift);
@@ -80,10 +127,22 @@ fn small_offsets_decay_as_the_linearisation_predicts() {
     let ctl = arm.analysis.model.controller.clone().unwrap();
     let w = &ctl.weights[ctl.default_weights];
     let (q, r) = design::weights(w);
-    let d = design::design(&arm.analysis, Law::Feedforward, &ctl.operating_q, &q, &r, Some(ctl.sample_period)).unwrap();
+    let d = design::design(
+        &arm.analysis,
+        Law::Feedforward,
+        &ctl.operating_q,
+        &q,
+        &r,
+        Some(ctl.sample_period),
+    )
+    .unwrap();
     let disc = d.discrete.as_ref().unwrap();
     // The slowest discrete mode, as a continuous rate: ln|z| / T.
-    let slowest = disc.closed_loop_eigenvalues.iter().map(|z| z.norm()).fold(0.0_f64, f64::max);
+    let slowest = disc
+        .closed_loop_eigenvalues
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0_f64, f64::max);
     let predicted = slowest.ln() / ctl.sample_period;
     let target = ctl.operating_q.clone();
     let mut control = hold(&arm, &target, d.gain());
@@ -91,12 +150,23 @@ fn small_offsets_decay_as_the_linearisation_predicts() {
     let mut cfg = SimConfig::new(6.0);
     cfg.period = ctl.sample_period;
     let run = simulate(&arm.analysis, &mut control, &start, &[0.0; 3], &cfg).unwrap();
-    let err = |k: usize| (0..3).map(|i| (run.q[k][i] - target[i]).powi(2) + run.qd[k][i].powi(2)).sum::<f64>().sqrt();
+    let err = |k: usize| {
+        (0..3)
+            .map(|i| (run.q[k][i] - target[i]).powi(2) + run.qd[k][i].powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
     // Once the fast modes have died out, the error shrinks like exp(predicted · t).
-    let (k1, k2) = (run.t.iter().position(|&t| t >= 3.0).unwrap(), run.t.len() - 1);
+    let (k1, k2) = (
+        run.t.iter().position(|&t| t >= 3.0).unwrap(),
+        run.t.len() - 1,
+    );
     let measured = (err(k2) / err(k1)).ln() / (run.t[k2] - run.t[k1]);
     assert!(err(k2) < err(0), "the loop must converge");
-    assert!((measured - predicted).abs() < 0.03 * predicted.abs(), "decay rate {measured} vs slowest eigenvalue {predicted}");
+    assert!(
+        (measured - predicted).abs() < 0.03 * predicted.abs(),
+        "decay rate {measured} vs slowest eigenvalue {predicted}"
+    );
 }
 
 /// ∫ xᵀWx dt along ẋ = A_cl x from x0: x0ᵀ X x0 with A_clᵀX + XA_cl = −W.
@@ -120,14 +190,30 @@ fn scaling_r_trades_state_cost_for_control_energy() {
         let (q0, r0) = design::weights(&w);
         let mut last: Option<(f64, f64)> = None;
         for rho in [1.0, 1.5, 2.0, 4.0, 10.0] {
-            let d = design::design(&arm.analysis, Law::Feedforward, &ctl.operating_q, &q0, &(&r0 * rho), None).unwrap();
+            let d = design::design(
+                &arm.analysis,
+                Law::Feedforward,
+                &ctl.operating_q,
+                &q0,
+                &(&r0 * rho),
+                None,
+            )
+            .unwrap();
             let k = &d.continuous.k;
             let acl = &d.model.a - &d.model.b * k;
             let ju = quadratic_cost(&acl, &(k.transpose() * &r0 * k), &x0);
             let jx = quadratic_cost(&acl, &q0, &x0);
             if let Some((pu, px)) = last {
-                assert!(ju <= pu * (1.0 + 1e-9), "{}: ρ = {rho}: control energy rose {pu} → {ju}", w.name);
-                assert!(jx >= px * (1.0 - 1e-9), "{}: ρ = {rho}: state cost fell {px} → {jx}", w.name);
+                assert!(
+                    ju <= pu * (1.0 + 1e-9),
+                    "{}: ρ = {rho}: control energy rose {pu} → {ju}",
+                    w.name
+                );
+                assert!(
+                    jx >= px * (1.0 - 1e-9),
+                    "{}: ρ = {rho}: state cost fell {px} → {jx}",
+                    w.name
+                );
             }
             last = Some((ju, jx));
         }
@@ -146,15 +232,34 @@ fn nonlinear_loop_shows_the_same_trade_off() {
     let target = ctl.operating_q.clone();
     let g = design::gravity(&arm.analysis, &target);
     let cost = |rho: f64| {
-        let d = design::design(&arm.analysis, Law::Feedforward, &target, &q0, &(&r0 * rho), Some(1e-3)).unwrap();
+        let d = design::design(
+            &arm.analysis,
+            Law::Feedforward,
+            &target,
+            &q0,
+            &(&r0 * rho),
+            Some(1e-3),
+        )
+        .unwrap();
         let mut control = hold(&arm, &target, d.gain());
-        let cfg = SimConfig { step: 1e-3, period: 1e-3, duration: 40.0, torque_limits: None, encoder_bits: None };
+        let cfg = SimConfig {
+            step: 1e-3,
+            period: 1e-3,
+            duration: 40.0,
+            torque_limits: None,
+            encoder_bits: None,
+        };
         let start = [target[0] + 0.3, target[1] - 0.2, target[2] + 0.25];
         let run = simulate(&arm.analysis, &mut control, &start, &[0.0; 3], &cfg).unwrap();
         let (mut ju, mut jx) = (0.0, 0.0);
         for k in 0..run.t.len() - 1 {
             let du = DVector::from_iterator(3, (0..3).map(|i| run.u[k][i] - g[i]));
-            let dx = DVector::from_iterator(6, (0..3).map(|i| run.q[k][i] - target[i]).chain((0..3).map(|i| run.qd[k][i])));
+            let dx = DVector::from_iterator(
+                6,
+                (0..3)
+                    .map(|i| run.q[k][i] - target[i])
+                    .chain((0..3).map(|i| run.qd[k][i])),
+            );
             ju += (du.transpose() * &r0 * &du)[(0, 0)] * cfg.period;
             jx += (dx.transpose() * &q0 * &dx)[(0, 0)] * cfg.period;
         }
@@ -179,23 +284,63 @@ fn waypoint_test_meets_one_centimetre_nominally_and_disturbed() {
     let arm = paper();
     let (w, mut cfg) = waypoint_setup(&arm);
     let w = &w;
-    let nominal = experiments::waypoint_test(&arm.analysis, &arm.analysis, w, Law::Feedforward, &cfg, 1.5, 1.5).unwrap();
+    let nominal = experiments::waypoint_test(
+        &arm.analysis,
+        &arm.analysis,
+        w,
+        Law::Feedforward,
+        &cfg,
+        1.5,
+        1.5,
+    )
+    .unwrap();
     assert_eq!(nominal.rows.len(), 7);
     for r in &nominal.rows {
-        assert!(r.error().iter().all(|&e| e <= 1e-4), "nominal {}: {:?} m", r.name, r.error());
+        assert!(
+            r.error().iter().all(|&e| e <= 1e-4),
+            "nominal {}: {:?} m",
+            r.name,
+            r.error()
+        );
     }
     let plant = arm_codegen::analyze(with_payload(&arm.analysis.model, 0.05));
     cfg.encoder_bits = Some(12);
     cfg.torque_limits = Some(vec![1.5; 3]);
-    let disturbed = experiments::waypoint_test(&arm.analysis, &plant, w, Law::Feedforward, &cfg, 1.5, 1.5).unwrap();
+    let disturbed =
+        experiments::waypoint_test(&arm.analysis, &plant, w, Law::Feedforward, &cfg, 1.5, 1.5)
+            .unwrap();
     for r in &disturbed.rows {
-        assert!(r.error().iter().all(|&e| e <= 0.01), "disturbed {}: {:?} m", r.name, r.error());
+        assert!(
+            r.error().iter().all(|&e| e <= 0.01),
+            "disturbed {}: {:?} m",
+            r.name,
+            r.error()
+        );
     }
     // The payload does show: the disturbed arm sags.
     assert!(disturbed.rows.iter().any(|r| r.error()[2] > 1e-3));
     // The paper's law (no gravity term) misses the requirement even nominally.
-    let paper_law = experiments::waypoint_test(&arm.analysis, &arm.analysis, w, Law::PaperZeroInput, &SimConfig { encoder_bits: None, torque_limits: None, ..cfg.clone() }, 1.5, 1.5).unwrap();
-    assert!(paper_law.rows.iter().any(|r| r.error().iter().any(|&e| e > 0.01)), "without gravity feedforward the arm should sag beyond 1 cm");
+    let paper_law = experiments::waypoint_test(
+        &arm.analysis,
+        &arm.analysis,
+        w,
+        Law::PaperZeroInput,
+        &SimConfig {
+            encoder_bits: None,
+            torque_limits: None,
+            ..cfg.clone()
+        },
+        1.5,
+        1.5,
+    )
+    .unwrap();
+    assert!(
+        paper_law
+            .rows
+            .iter()
+            .any(|r| r.error().iter().any(|&e| e > 0.01)),
+        "without gravity feedforward the arm should sag beyond 1 cm"
+    );
 }
 
 /// Model-parameter errors: links 10 % lighter or heavier than the controller believes still
@@ -207,10 +352,20 @@ fn waypoint_test_tolerates_mass_errors() {
     let w = &w;
     for factor in [0.9, 1.1] {
         let plant = arm_codegen::analyze(with_mass_error(&arm.analysis.model, factor));
-        let e = experiments::waypoint_test(&arm.analysis, &plant, w, Law::Feedforward, &cfg, 1.5, 1.5).unwrap();
+        let e =
+            experiments::waypoint_test(&arm.analysis, &plant, w, Law::Feedforward, &cfg, 1.5, 1.5)
+                .unwrap();
         for r in &e.rows {
-            assert!(r.error().iter().all(|&x| x <= 0.01), "mass ×{factor}, waypoint {}: {:?} m", r.name, r.error());
+            assert!(
+                r.error().iter().all(|&x| x <= 0.01),
+                "mass ×{factor}, waypoint {}: {:?} m",
+                r.name,
+                r.error()
+            );
         }
-        assert!(e.rows.iter().any(|r| r.error()[2] > 1e-4), "the error must show");
+        assert!(
+            e.rows.iter().any(|r| r.error()[2] > 1e-4),
+            "the error must show"
+        );
     }
 }

@@ -41,7 +41,9 @@ fn ron_files(dir: &str) -> Vec<PathBuf> {
 }
 
 fn file_name(path: &Path) -> &str {
-    path.file_name().and_then(|n| n.to_str()).expect("a UTF-8 file name")
+    path.file_name()
+        .and_then(|n| n.to_str())
+        .expect("a UTF-8 file name")
 }
 
 fn load_err(path: &Path) -> ModelError {
@@ -54,7 +56,11 @@ fn load_err(path: &Path) -> ModelError {
 #[test]
 fn every_invalid_model_is_rejected_with_a_snapshotted_message() {
     let files = ron_files("models/invalid");
-    assert!(files.len() >= 16, "models/invalid/ has only {} files", files.len());
+    assert!(
+        files.len() >= 16,
+        "models/invalid/ has only {} files",
+        files.len()
+    );
     for path in &files {
         let text = std::fs::read_to_string(path).expect("readable");
         let first = text.lines().next().unwrap_or("");
@@ -80,9 +86,19 @@ fn syntax_errors_point_at_the_line_of_the_mistake() {
         match load_err(&path) {
             e @ ModelError::Syntax { .. } => {
                 assert_eq!(e.location(), Some((line, column)), "{name}:\n{e}");
-                let ModelError::Syntax { source_line, path: shown, .. } = &e else { unreachable!() };
+                let ModelError::Syntax {
+                    source_line,
+                    path: shown,
+                    ..
+                } = &e
+                else {
+                    unreachable!()
+                };
                 let text = std::fs::read_to_string(&path).expect("readable");
-                assert_eq!(source_line, text.lines().nth(line - 1).expect("the line exists"));
+                assert_eq!(
+                    source_line,
+                    text.lines().nth(line - 1).expect("the line exists")
+                );
                 assert_eq!(shown, &format!("models/invalid/{name}"));
             }
             other => panic!("{name}: expected a syntax error, got:\n{other}"),
@@ -101,13 +117,24 @@ fn every_other_invalid_model_fails_validation_with_well_formed_problems() {
             ModelError::Invalid { problems, .. } => {
                 assert!(!problems.is_empty(), "{name}");
                 for p in &problems {
-                    assert!(!p.field.is_empty(), "{name}: a problem without a field path: {p:?}");
+                    assert!(
+                        !p.field.is_empty(),
+                        "{name}: a problem without a field path: {p:?}"
+                    );
                     let first = p.message.chars().next().expect("a message");
-                    assert!(!first.is_uppercase(), "{name}: messages start lowercase: {p:?}");
-                    assert!(!p.message.ends_with('.'), "{name}: messages have no final period: {p:?}");
+                    assert!(
+                        !first.is_uppercase(),
+                        "{name}: messages start lowercase: {p:?}"
+                    );
+                    assert!(
+                        !p.message.ends_with('.'),
+                        "{name}: messages have no final period: {p:?}"
+                    );
                 }
             }
-            other => panic!("{name}: expected validation problems (or add it to SYNTAX), got:\n{other}"),
+            other => {
+                panic!("{name}: expected validation problems (or add it to SYNTAX), got:\n{other}")
+            }
         }
     }
 }
@@ -117,7 +144,11 @@ fn several_problems_are_reported_together() {
     at_workspace_root();
     match load_err(Path::new("models/invalid/several_problems.ron")) {
         ModelError::Invalid { problems, .. } => {
-            assert!(problems.len() >= 4, "only {} problems: {problems:#?}", problems.len());
+            assert!(
+                problems.len() >= 4,
+                "only {} problems: {problems:#?}",
+                problems.len()
+            );
         }
         other => panic!("expected validation problems, got:\n{other}"),
     }

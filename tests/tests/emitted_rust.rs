@@ -33,9 +33,27 @@ macro_rules! emitted {
         // Control functions read x = [q; qd], x_ref = [qdd; tau] and g_ref = tau.
         let x = |a: &[f64], b: &[f64]| -> [f64; 2 * m::DOF] { arr(&[a, b].concat()) };
         let _ = x;
-        let ff: F = |_, _, a, t| Some(vec![m::control_feedforward(&arr::<{ 2 * m::DOF }>(&[a, t].concat())).flat()]);
-        let tick: F = |q, v, a, t| Some(vec![m::control_tick(&arr::<{ 2 * m::DOF }>(&[q, v].concat()), &arr::<{ 2 * m::DOF }>(&[a, t].concat()), &arr::<{ m::DOF }>(t)).flat()]);
-        let step: F = |q, v, a, t| Some(vec![m::control_step(&arr::<{ 2 * m::DOF }>(&[q, v].concat()), &arr::<{ 2 * m::DOF }>(&[a, t].concat())).flat()]);
+        let ff: F = |_, _, a, t| {
+            Some(vec![m::control_feedforward(&arr::<{ 2 * m::DOF }>(
+                &[a, t].concat(),
+            ))
+            .flat()])
+        };
+        let tick: F = |q, v, a, t| {
+            Some(vec![m::control_tick(
+                &arr::<{ 2 * m::DOF }>(&[q, v].concat()),
+                &arr::<{ 2 * m::DOF }>(&[a, t].concat()),
+                &arr::<{ m::DOF }>(t),
+            )
+            .flat()])
+        };
+        let step: F = |q, v, a, t| {
+            Some(vec![m::control_step(
+                &arr::<{ 2 * m::DOF }>(&[q, v].concat()),
+                &arr::<{ 2 * m::DOF }>(&[a, t].concat()),
+            )
+            .flat()])
+        };
         table.push(("control_feedforward", ff));
         table.push(("control_tick", tick));
         table.push(("control_step", step));
@@ -44,9 +62,15 @@ macro_rules! emitted {
     ($m:ident, ik) => {{
         let (name, mut table) = emitted!($m);
         use arm_generated::$m as m;
-        let ik: fn(&[f64], &[f64], &[f64], &[f64]) -> Option<Vec<Vec<f64>>> =
-            |q, _, _, _| m::inverse_kinematics(&arr::<3>(&q[..3])).ok().map(|x| vec![x.flat()]);
-        let at = table.iter().position(|f| f.0 == "forward_kinematics").expect("fk");
+        let ik: fn(&[f64], &[f64], &[f64], &[f64]) -> Option<Vec<Vec<f64>>> = |q, _, _, _| {
+            m::inverse_kinematics(&arr::<3>(&q[..3]))
+                .ok()
+                .map(|x| vec![x.flat()])
+        };
+        let at = table
+            .iter()
+            .position(|f| f.0 == "forward_kinematics")
+            .expect("fk");
         table.insert(at, ("inverse_kinematics", ik));
         (name, table)
     }};
@@ -55,49 +79,109 @@ macro_rules! emitted {
         const N: usize = m::DOF;
         type F = fn(&[f64], &[f64], &[f64], &[f64]) -> Option<Vec<Vec<f64>>>;
         let table: Vec<(&str, F)> = vec![
-            ("mass_matrix", |q, _, _, _| Some(vec![m::mass_matrix(&arr::<N>(q)).flat()])),
-            ("coriolis", |q, v, _, _| Some(vec![m::coriolis(&arr::<N>(q), &arr::<N>(v)).flat()])),
-            ("coriolis_matrix", |q, v, _, _| Some(vec![m::coriolis_matrix(&arr::<N>(q), &arr::<N>(v)).flat()])),
-            ("gravity", |q, _, _, _| Some(vec![m::gravity(&arr::<N>(q)).flat()])),
-            ("kinetic_energy", |q, v, _, _| Some(vec![m::kinetic_energy(&arr::<N>(q), &arr::<N>(v)).flat()])),
-            ("potential_energy", |q, _, _, _| Some(vec![m::potential_energy(&arr::<N>(q)).flat()])),
-            ("lagrangian", |q, v, _, _| Some(vec![m::lagrangian(&arr::<N>(q), &arr::<N>(v)).flat()])),
+            ("mass_matrix", |q, _, _, _| {
+                Some(vec![m::mass_matrix(&arr::<N>(q)).flat()])
+            }),
+            ("coriolis", |q, v, _, _| {
+                Some(vec![m::coriolis(&arr::<N>(q), &arr::<N>(v)).flat()])
+            }),
+            ("coriolis_matrix", |q, v, _, _| {
+                Some(vec![m::coriolis_matrix(&arr::<N>(q), &arr::<N>(v)).flat()])
+            }),
+            ("gravity", |q, _, _, _| {
+                Some(vec![m::gravity(&arr::<N>(q)).flat()])
+            }),
+            ("kinetic_energy", |q, v, _, _| {
+                Some(vec![m::kinetic_energy(&arr::<N>(q), &arr::<N>(v)).flat()])
+            }),
+            ("potential_energy", |q, _, _, _| {
+                Some(vec![m::potential_energy(&arr::<N>(q)).flat()])
+            }),
+            ("lagrangian", |q, v, _, _| {
+                Some(vec![m::lagrangian(&arr::<N>(q), &arr::<N>(v)).flat()])
+            }),
             ("mass_coriolis_gravity", |q, v, _, _| {
                 let (a, b, c) = m::mass_coriolis_gravity(&arr::<N>(q), &arr::<N>(v));
                 Some(vec![a.flat(), b.flat(), c.flat()])
             }),
-            ("nonlinear_effects", |q, v, _, _| Some(vec![m::nonlinear_effects(&arr::<N>(q), &arr::<N>(v)).flat()])),
-            ("inverse_dynamics", |q, v, a, _| Some(vec![m::inverse_dynamics(&arr::<N>(q), &arr::<N>(v), &arr::<N>(a)).flat()])),
-            ("forward_dynamics", |q, v, _, t| m::forward_dynamics(&arr::<N>(q), &arr::<N>(v), &arr::<N>(t)).ok().map(|x| vec![x.flat()])),
-            ("gravity_jacobian", |q, _, _, _| Some(vec![m::gravity_jacobian(&arr::<N>(q)).flat()])),
+            ("nonlinear_effects", |q, v, _, _| {
+                Some(vec![m::nonlinear_effects(&arr::<N>(q), &arr::<N>(v)).flat()])
+            }),
+            ("inverse_dynamics", |q, v, a, _| {
+                Some(vec![m::inverse_dynamics(
+                    &arr::<N>(q),
+                    &arr::<N>(v),
+                    &arr::<N>(a),
+                )
+                .flat()])
+            }),
+            ("forward_dynamics", |q, v, _, t| {
+                m::forward_dynamics(&arr::<N>(q), &arr::<N>(v), &arr::<N>(t))
+                    .ok()
+                    .map(|x| vec![x.flat()])
+            }),
+            ("gravity_jacobian", |q, _, _, _| {
+                Some(vec![m::gravity_jacobian(&arr::<N>(q)).flat()])
+            }),
             ("coriolis_jacobians", |q, v, _, _| {
                 let (a, b) = m::coriolis_jacobians(&arr::<N>(q), &arr::<N>(v));
                 Some(vec![a.flat(), b.flat()])
             }),
-            ("linearize", |q, v, _, t| m::linearize(&arr::<N>(q), &arr::<N>(v), &arr::<N>(t)).ok().map(|(a, b)| vec![a.flat(), b.flat()])),
-            ("forward_kinematics", |q, _, _, _| Some(vec![m::forward_kinematics(&arr::<N>(q)).flat()])),
-            ("end_effector_jacobian", |q, _, _, _| Some(vec![m::end_effector_jacobian(&arr::<N>(q)).flat()])),
+            ("linearize", |q, v, _, t| {
+                m::linearize(&arr::<N>(q), &arr::<N>(v), &arr::<N>(t))
+                    .ok()
+                    .map(|(a, b)| vec![a.flat(), b.flat()])
+            }),
+            ("forward_kinematics", |q, _, _, _| {
+                Some(vec![m::forward_kinematics(&arr::<N>(q)).flat()])
+            }),
+            ("end_effector_jacobian", |q, _, _, _| {
+                Some(vec![m::end_effector_jacobian(&arr::<N>(q)).flat()])
+            }),
         ];
         (stringify!($m), table)
     }};
 }
 
 /// A model's name and its emitted functions.
-type Table = (&'static str, Vec<(&'static str, fn(&[f64], &[f64], &[f64], &[f64]) -> Option<Vec<Vec<f64>>>)>);
+type Table = (
+    &'static str,
+    Vec<(
+        &'static str,
+        fn(&[f64], &[f64], &[f64], &[f64]) -> Option<Vec<Vec<f64>>>,
+    )>,
+);
 
 fn all_models() -> Vec<Table> {
-    vec![emitted!(pendulum), emitted!(planar2), emitted!(sofyan3dof, ik, control)]
+    vec![
+        emitted!(pendulum),
+        emitted!(planar2),
+        emitted!(sofyan3dof, ik, control),
+    ]
 }
 
 #[test]
 fn every_model_is_covered() {
     let covered: Vec<&str> = all_models().iter().map(|m| m.0).collect();
-    assert_eq!(covered, arm_tests::model_names(), "add the new model to all_models()");
+    assert_eq!(
+        covered,
+        arm_tests::model_names(),
+        "add the new model to all_models()"
+    );
     for (name, table) in all_models() {
         let arm = Arm::new(name);
         let emitted: Vec<&str> = table.iter().map(|f| f.0).collect();
-        let programs: Vec<&str> = arm.analysis.functions.programs.iter().map(|p| p.name.as_str()).collect();
-        assert_eq!(emitted, programs, "{name}: the test table must list every emitted function");
+        let programs: Vec<&str> = arm
+            .analysis
+            .functions
+            .programs
+            .iter()
+            .map(|p| p.name.as_str())
+            .collect();
+        assert_eq!(
+            emitted, programs,
+            "{name}: the test table must list every emitted function"
+        );
     }
 }
 
@@ -115,19 +199,42 @@ fn emitted_rust_equals_the_interpreter() {
                 // Inverse kinematics reads a point: use q's first three entries, scaled into
                 // the workspace of a ~0.35 m arm.
                 let point: Vec<f64> = q.iter().chain(&qd).take(3).map(|v| v * 0.06).collect();
-                let (x, x_ref) = ([q.clone(), qd.clone()].concat(), [qdd.clone(), tau.clone()].concat());
-                let inputs = Inputs { q: &q, qd: &qd, qdd: &qdd, tau: &tau, point: &point, x: &x, x_ref: &x_ref, g_ref: &tau };
-                let q = if *f == "inverse_kinematics" { point.clone() } else { q.clone() };
+                let (x, x_ref) = (
+                    [q.clone(), qd.clone()].concat(),
+                    [qdd.clone(), tau.clone()].concat(),
+                );
+                let inputs = Inputs {
+                    q: &q,
+                    qd: &qd,
+                    qdd: &qdd,
+                    tau: &tau,
+                    point: &point,
+                    x: &x,
+                    x_ref: &x_ref,
+                    g_ref: &tau,
+                };
+                let q = if *f == "inverse_kinematics" {
+                    point.clone()
+                } else {
+                    q.clone()
+                };
                 let interpreted = arm.analysis.functions.get(f).run(&inputs).ok();
                 let compiled = call(&q, &qd, &qdd, &tau);
                 let (Some(a), Some(b)) = (&interpreted, &compiled) else {
-                    assert_eq!(interpreted.is_some(), compiled.is_some(), "{name}::{f}: guard outcome differs");
+                    assert_eq!(
+                        interpreted.is_some(),
+                        compiled.is_some(),
+                        "{name}::{f}: guard outcome differs"
+                    );
                     continue;
                 };
                 for (x, y) in a.iter().flatten().zip(b.iter().flatten()) {
                     let err = (x - y).abs() / x.abs().max(1.0);
                     worst = worst.max(err);
-                    assert!(err <= 1e-12, "{name}::{f} at q={q:?}: interpreter {x}, emitted {y}");
+                    assert!(
+                        err <= 1e-12,
+                        "{name}::{f} at q={q:?}: interpreter {x}, emitted {y}"
+                    );
                 }
             }
         }
@@ -140,13 +247,20 @@ fn fd(f: impl Fn(&[f64]) -> Vec<f64>, x: &[f64], k: usize, h: f64) -> Vec<f64> {
     let (mut p, mut m) = (x.to_vec(), x.to_vec());
     p[k] += h;
     m[k] -= h;
-    f(&p).iter().zip(f(&m)).map(|(a, b)| (a - b) / (2.0 * h)).collect()
+    f(&p)
+        .iter()
+        .zip(f(&m))
+        .map(|(a, b)| (a - b) / (2.0 * h))
+        .collect()
 }
 
 fn assert_column(what: &str, exact: &[f64], approx: &[f64], scale: f64) {
     for (i, (e, a)) in exact.iter().zip(approx).enumerate() {
         // h = 1e-6: truncation ~h²·f''' and rounding ~eps·|f|/h, both ≲ 1e-9 of the scale.
-        assert!((e - a).abs() <= 1e-6 * scale.max(1.0), "{what}[{i}]: symbolic {e}, finite difference {a}");
+        assert!(
+            (e - a).abs() <= 1e-6 * scale.max(1.0),
+            "{what}[{i}]: symbolic {e}, finite difference {a}"
+        );
     }
 }
 
@@ -162,7 +276,9 @@ macro_rules! jacobian_checks {
             let h = 1e-6;
             let gj = m::gravity_jacobian(&q);
             let (cq, cqd) = m::coriolis_jacobians(&q, &qd);
-            let Ok((a, b)) = m::linearize(&q, &qd, &tau) else { continue };
+            let Ok((a, b)) = m::linearize(&q, &qd, &tau) else {
+                continue;
+            };
             let fd_of_forward = |x: &[f64]| -> Vec<f64> {
                 let (qq, vv) = x.split_at(N);
                 let acc = m::forward_dynamics(&arr(qq), &arr(vv), &tau).expect("regular");
@@ -172,18 +288,47 @@ macro_rules! jacobian_checks {
             let scale = a.iter().flatten().fold(0.0_f64, |s, v| s.max(v.abs()));
             for k in 0..N {
                 let col: Vec<f64> = (0..N).map(|i| gj[i][k]).collect();
-                assert_column("dG/dq", &col, &fd(|x| m::gravity(&arr(x)).to_vec(), &q, k, h), 1.0);
+                assert_column(
+                    "dG/dq",
+                    &col,
+                    &fd(|x| m::gravity(&arr(x)).to_vec(), &q, k, h),
+                    1.0,
+                );
                 let col: Vec<f64> = (0..N).map(|i| cq[i][k]).collect();
-                assert_column("d(Cqd)/dq", &col, &fd(|x| m::coriolis(&arr(x), &qd).to_vec(), &q, k, h), 1.0);
+                assert_column(
+                    "d(Cqd)/dq",
+                    &col,
+                    &fd(|x| m::coriolis(&arr(x), &qd).to_vec(), &q, k, h),
+                    1.0,
+                );
                 let col: Vec<f64> = (0..N).map(|i| cqd[i][k]).collect();
-                assert_column("d(Cqd)/dqd", &col, &fd(|v| m::coriolis(&q, &arr(v)).to_vec(), &qd, k, h), 1.0);
+                assert_column(
+                    "d(Cqd)/dqd",
+                    &col,
+                    &fd(|v| m::coriolis(&q, &arr(v)).to_vec(), &qd, k, h),
+                    1.0,
+                );
                 let col: Vec<f64> = (0..N).map(|i| b[N + i][k]).collect();
-                let dtau = fd(|t| m::forward_dynamics(&q, &qd, &arr(t)).expect("regular").to_vec(), &tau, k, h);
+                let dtau = fd(
+                    |t| {
+                        m::forward_dynamics(&q, &qd, &arr(t))
+                            .expect("regular")
+                            .to_vec()
+                    },
+                    &tau,
+                    k,
+                    h,
+                );
                 assert_column("B", &col, &dtau, scale);
             }
             for k in 0..2 * N {
                 let col: Vec<f64> = (0..2 * N).map(|i| a[i][k]).collect();
-                assert_column(concat!(stringify!($m), " A"), &col, &fd(fd_of_forward, &x, k, h), scale);
+                assert_column(
+                    concat!(stringify!($m), " A"),
+                    &col,
+                    &fd(fd_of_forward, &x, k, h),
+                    scale,
+                );
             }
         }
     }};
@@ -208,18 +353,36 @@ fn at_most_one_sin_and_one_cos_per_joint() {
         let arm = Arm::new(&name);
         for p in &arm.analysis.functions.programs {
             let c = p.op_counts();
-            assert!(c.trig <= 2 * arm.dof(), "{name}::{}: {} trig calls for {} joints", p.name, c.trig, arm.dof());
+            assert!(
+                c.trig <= 2 * arm.dof(),
+                "{name}::{}: {} trig calls for {} joints",
+                p.name,
+                c.trig,
+                arm.dof()
+            );
             if p.name == "inverse_kinematics" {
                 // One atan2 per angle, no acos (issue: fewer transcendental calls on the AVR).
-                assert!(c.other_calls == 3 && c.sqrts <= 2 && c.trig == 0, "{name}::{}: {c:?}", p.name);
-                assert!(!p.ops.iter().any(|op| matches!(op, Op::Call(arm_codegen::expr::Func::Acos, _))));
+                assert!(
+                    c.other_calls == 3 && c.sqrts <= 2 && c.trig == 0,
+                    "{name}::{}: {c:?}",
+                    p.name
+                );
+                assert!(!p
+                    .ops
+                    .iter()
+                    .any(|op| matches!(op, Op::Call(arm_codegen::expr::Func::Acos, _))));
                 continue;
             }
             assert_eq!(c.other_calls + c.sqrts, 0, "{name}::{}", p.name);
             let mut seen = std::collections::BTreeSet::new();
             for op in &p.ops {
                 if let Op::Call(f, args) = op {
-                    assert!(seen.insert((f.name(), args.clone())), "{name}::{}: {} called twice on one argument", p.name, f.name());
+                    assert!(
+                        seen.insert((f.name(), args.clone())),
+                        "{name}::{}: {} called twice on one argument",
+                        p.name,
+                        f.name()
+                    );
                     // the argument is a joint angle, or a sum of joint angles
                     let mut stack = vec![args[0]];
                     while let Some(t) = stack.pop() {
@@ -227,10 +390,18 @@ fn at_most_one_sin_and_one_cos_per_joint() {
                             // a joint angle: q, or the position part of x or x_ref
                             Op::Input(s) => {
                                 use arm_codegen::expr::SignalKind::{Reference, State, Q};
-                                assert!(s.kind == Q || (matches!(s.kind, State | Reference) && (s.index as usize) < arm.dof()), "{name}::{}: trig of {s:?}", p.name);
+                                assert!(
+                                    s.kind == Q
+                                        || (matches!(s.kind, State | Reference)
+                                            && (s.index as usize) < arm.dof()),
+                                    "{name}::{}: trig of {s:?}",
+                                    p.name
+                                );
                             }
                             Op::Add(a, b) => stack.extend([*a, *b]),
-                            other => panic!("{name}::{}: trig of a computed value {other:?}", p.name),
+                            other => {
+                                panic!("{name}::{}: trig of a computed value {other:?}", p.name)
+                            }
                         }
                     }
                 }

@@ -22,7 +22,13 @@ fn mass_matrix_derivatives_match_finite_differences() {
         let mut r = rng(1);
         for _ in 0..STATES {
             let q = random_vec(&mut r, n, 3.0);
-            let env = |s: Symbol| if s.kind == SignalKind::Q { q[s.index as usize] } else { 0.0 };
+            let env = |s: Symbol| {
+                if s.kind == SignalKind::Q {
+                    q[s.index as usize]
+                } else {
+                    0.0
+                }
+            };
             for i in 0..n {
                 for j in 0..n {
                     for k in 0..n {
@@ -31,7 +37,10 @@ fn mass_matrix_derivatives_match_finite_differences() {
                         let d = pool.diff(mij, Symbol::q(k));
                         let exact = pool.eval(d, &env);
                         let fd = central(|x| arm.mass_matrix(x)[(i, j)], &q, k, H);
-                        assert!(close(exact, fd, 1.0), "{name}: dM{i}{j}/dq{k} at {q:?}: symbolic {exact}, fd {fd}");
+                        assert!(
+                            close(exact, fd, 1.0),
+                            "{name}: dM{i}{j}/dq{k} at {q:?}: symbolic {exact}, fd {fd}"
+                        );
                     }
                 }
             }
@@ -50,7 +59,11 @@ fn gravity_is_the_gradient_of_potential_energy() {
             let g = arm.gravity(&q);
             for k in 0..n {
                 let fd = central(|x| arm.potential_energy(x), &q, k, H);
-                assert!(close(g[k], fd, g.amax()), "{name}: G{k} at {q:?}: {} vs dV/dq {fd}", g[k]);
+                assert!(
+                    close(g[k], fd, g.amax()),
+                    "{name}: G{k} at {q:?}: {} vs dV/dq {fd}",
+                    g[k]
+                );
             }
         }
     }
@@ -68,7 +81,11 @@ fn generalised_momentum_is_the_velocity_gradient_of_kinetic_energy() {
             let p = arm.mass_matrix(&q) * nalgebra::DVector::from_column_slice(&qd);
             for k in 0..n {
                 let fd = central(|v| arm.kinetic_energy(&q, v), &qd, k, H);
-                assert!(close(p[k], fd, p.amax()), "{name}: (M qd){k} = {} vs dT/dqd {fd}", p[k]);
+                assert!(
+                    close(p[k], fd, p.amax()),
+                    "{name}: (M qd){k} = {} vs dT/dqd {fd}",
+                    p[k]
+                );
             }
         }
     }
@@ -88,7 +105,11 @@ fn end_effector_jacobian_matches_finite_differences() {
                 let minus = arm.forward_kinematics(&shifted(&q, k, -H));
                 for a in 0..3 {
                     let fd = (plus[a] - minus[a]) / (2.0 * H);
-                    assert!(close(j[(a, k)], fd, 1.0), "{name}: J[{a},{k}] = {} vs {fd}", j[(a, k)]);
+                    assert!(
+                        close(j[(a, k)], fd, 1.0),
+                        "{name}: J[{a},{k}] = {} vs {fd}",
+                        j[(a, k)]
+                    );
                 }
             }
         }
@@ -115,10 +136,16 @@ fn interpreter_agrees_with_direct_dag_evaluation() {
             let m = arm.mass_matrix(&q);
             for i in 0..n {
                 let direct = d.pool.eval(d.dynamics.coriolis[i], &env);
-                assert!((direct - c[i]).abs() <= 1e-13 * c.amax().max(1.0), "{name}: c{i}");
+                assert!(
+                    (direct - c[i]).abs() <= 1e-13 * c.amax().max(1.0),
+                    "{name}: c{i}"
+                );
                 for j in 0..n {
                     let direct = d.pool.eval(d.dynamics.mass_matrix[i][j], &env);
-                    assert!((direct - m[(i, j)]).abs() <= 1e-14 * m.amax().max(1e-3), "{name}: M{i}{j}");
+                    assert!(
+                        (direct - m[(i, j)]).abs() <= 1e-14 * m.amax().max(1e-3),
+                        "{name}: M{i}{j}"
+                    );
                 }
             }
             let t = d.pool.eval(d.dynamics.kinetic_energy, &env);

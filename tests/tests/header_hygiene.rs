@@ -15,7 +15,16 @@ use arm_codegen::emit::Precision;
 use arm_codegen::program::signal_name;
 use arm_tests::{load_model, model_names};
 
-const WARNINGS: &[&str] = &["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wdouble-promotion", "-Wconversion", "-Wshadow"];
+const WARNINGS: &[&str] = &[
+    "-std=c99",
+    "-Wall",
+    "-Wextra",
+    "-Werror",
+    "-pedantic",
+    "-Wdouble-promotion",
+    "-Wconversion",
+    "-Wshadow",
+];
 
 fn headers(dir: &Path) -> Vec<(String, Precision, String)> {
     let mut out = Vec::new();
@@ -25,7 +34,11 @@ fn headers(dir: &Path) -> Vec<(String, Precision, String)> {
             let file = format!("{name}_{}.h", precision.rust_name());
             std::fs::write(dir.join(&file), c::emit(&analysis, &COptions { precision })).unwrap();
             // A driver calling every function on pseudo-random inputs, 200 times.
-            let real = if precision == Precision::F32 { "float" } else { "double" };
+            let real = if precision == Precision::F32 {
+                "float"
+            } else {
+                "double"
+            };
             let mut d = format!("#include <stdio.h>\n#include \"{file}\"\n#include \"{file}\"\n\nstatic unsigned long seed = 12345;\nstatic {real} rnd(double scale) {{\n    seed = seed * 1103515245UL + 12345UL;\n    return ({real})(scale * ((double)((seed >> 8) % 20001UL) / 10000.0 - 1.0));\n}}\n\nint main(void) {{\n    volatile {real} sink = 0;\n    int it, i, status = 0;\n    for (it = 0; it < 200; ++it) {{\n");
             for p in &analysis.functions.programs {
                 let n = analysis.model.dof();
@@ -49,7 +62,11 @@ fn headers(dir: &Path) -> Vec<(String, Precision, String)> {
                     let _ = writeln!(d, "            {call};");
                 }
                 for (k, o) in p.outputs.iter().enumerate() {
-                    let _ = writeln!(d, "            for (i = 0; i < {}; ++i) sink += o{k}[i];", o.rows * o.cols);
+                    let _ = writeln!(
+                        d,
+                        "            for (i = 0; i < {}; ++i) sink += o{k}[i];",
+                        o.rows * o.cols
+                    );
                 }
                 let _ = writeln!(d, "        }}");
             }
@@ -64,7 +81,14 @@ fn headers(dir: &Path) -> Vec<(String, Precision, String)> {
 
 fn run(cmd: &mut Command) -> (bool, String) {
     let o = cmd.output().unwrap_or_else(|e| panic!("{cmd:?}: {e}"));
-    (o.status.success(), format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr)))
+    (
+        o.status.success(),
+        format!(
+            "{}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        ),
+    )
 }
 
 fn scratch(tag: &str) -> std::path::PathBuf {
@@ -77,13 +101,19 @@ fn scratch(tag: &str) -> std::path::PathBuf {
 fn headers_compile_with_clang_warning_free_included_twice() {
     if Command::new("clang").arg("--version").output().is_err() {
         let required = std::env::var("ARMGEN_REQUIRE_CLANG").is_ok_and(|v| v == "1");
-        assert!(!required, "ARMGEN_REQUIRE_CLANG=1 but clang is not installed");
+        assert!(
+            !required,
+            "ARMGEN_REQUIRE_CLANG=1 but clang is not installed"
+        );
         println!("SKIPPED: clang is not installed");
         return;
     }
     let dir = scratch("clang");
     for (name, precision, driver) in headers(&dir) {
-        let (ok, text) = run(Command::new("clang").args(WARNINGS).arg("-fsyntax-only").arg(dir.join(&driver)));
+        let (ok, text) = run(Command::new("clang")
+            .args(WARNINGS)
+            .arg("-fsyntax-only")
+            .arg(dir.join(&driver)));
         assert!(ok, "clang rejects the {name} {precision:?} header:\n{text}");
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -96,14 +126,26 @@ fn random_sweep_is_clean_under_address_and_undefined_behaviour_sanitizers() {
         let exe = dir.join(format!("{name}_{}", precision.rust_name()));
         let (ok, text) = run(Command::new("gcc")
             .args(WARNINGS)
-            .args(["-g", "-O1", "-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer"])
+            .args([
+                "-g",
+                "-O1",
+                "-fsanitize=address,undefined",
+                "-fno-sanitize-recover=all",
+                "-fno-omit-frame-pointer",
+            ])
             .arg(dir.join(&driver))
             .arg("-lm")
             .arg("-o")
             .arg(&exe));
-        assert!(ok, "gcc with sanitizers rejects the {name} {precision:?} driver:\n{text}");
+        assert!(
+            ok,
+            "gcc with sanitizers rejects the {name} {precision:?} driver:\n{text}"
+        );
         let (ok, text) = run(&mut Command::new(&exe));
-        assert!(ok && !text.contains("runtime error") && !text.contains("AddressSanitizer"), "{name} {precision:?}: sanitizer report:\n{text}");
+        assert!(
+            ok && !text.contains("runtime error") && !text.contains("AddressSanitizer"),
+            "{name} {precision:?}: sanitizer report:\n{text}"
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -14,11 +14,17 @@ fn mass_matrix_is_symmetric_positive_definite_away_from_singularities() {
         for _ in 0..200 {
             let q = random_vec(&mut r, n, 3.1);
             let m = arm.mass_matrix(&q);
-            assert!((&m - m.transpose()).amax() == 0.0, "{name}: M not symmetric at {q:?}");
+            assert!(
+                (&m - m.transpose()).amax() == 0.0,
+                "{name}: M not symmetric at {q:?}"
+            );
             // The paper's point-mass arm is singular where the horizontal reach of both masses
             // vanishes (tested below); random states stay away from that set almost surely.
             let eig = m.clone().symmetric_eigen().eigenvalues;
-            assert!(eig.min() > 0.0, "{name}: M not positive definite at {q:?}: eigenvalues {eig}");
+            assert!(
+                eig.min() > 0.0,
+                "{name}: M not positive definite at {q:?}: eigenvalues {eig}"
+            );
             assert!(m.cholesky().is_some());
         }
     }
@@ -38,7 +44,9 @@ fn paper_arm_mass_matrix_is_singular_pointing_straight_up() {
     let mut model = arm.analysis.model.clone();
     model.joints[0].armature = 1e-4;
     let with_armature = Arm::from_model(model);
-    assert!(with_armature.forward_dynamics(&up, &[0.0; 3], &[0.0; 3]).is_ok());
+    assert!(with_armature
+        .forward_dynamics(&up, &[0.0; 3], &[0.0; 3])
+        .is_ok());
     assert!((with_armature.mass_matrix(&up)[(0, 0)] - 1e-4).abs() < 1e-18);
 }
 
@@ -53,14 +61,18 @@ fn mdot_minus_two_c_is_skew_symmetric() {
             let qd = random_vec(&mut r, n, 2.0);
             // Ṁ along the motion, by a central difference in time: dM/dt = Σ ∂M/∂q_k q̇_k.
             let h = 1e-5;
-            let mdot = (arm.mass_matrix(&along(&q, &qd, h)) - arm.mass_matrix(&along(&q, &qd, -h))) / (2.0 * h);
+            let mdot = (arm.mass_matrix(&along(&q, &qd, h)) - arm.mass_matrix(&along(&q, &qd, -h)))
+                / (2.0 * h);
             let c = arm.coriolis_matrix(&q, &qd);
             let s = &mdot - 2.0 * &c;
             let asym = (&s + s.transpose()).amax();
             // Central difference: truncation ~h²·|M'''|·|q̇|³ and rounding ~eps·|M|/h, both
             // ≈ 1e-11 of the larger of |M| and |Ṁ|.
             let scale = scale_of(&mdot, 0.0) + scale_of(&arm.mass_matrix(&q), 0.0);
-            assert!(asym < 1e-8 * scale, "{name}: Ṁ − 2C + (Ṁ − 2C)ᵀ = {asym:e} (scale {scale:e}) at {q:?}");
+            assert!(
+                asym < 1e-8 * scale,
+                "{name}: Ṁ − 2C + (Ṁ − 2C)ᵀ = {asym:e} (scale {scale:e}) at {q:?}"
+            );
             // And the vector form agrees with the matrix: C(q, q̇) q̇.
             let cv = arm.coriolis(&q, &qd);
             let cm = c * DVector::from_column_slice(&qd);
@@ -74,17 +86,23 @@ fn euler_lagrange(arm: &Arm, q: &[f64], qd: &[f64], qdd: &[f64]) -> DVector<f64>
     let n = arm.dof();
     // ∂L/∂q̇ at (q, q̇): L is quadratic in q̇, so the central difference is exact up to rounding.
     let momentum = |q: &[f64], qd: &[f64]| -> Vec<f64> {
-        (0..n).map(|k| central(|v| arm.lagrangian(q, v), qd, k, 1e-3)).collect()
+        (0..n)
+            .map(|k| central(|v| arm.lagrangian(q, v), qd, k, 1e-3))
+            .collect()
     };
     // Along the path q(t) = q + t q̇ + ½t² q̈, q̇(t) = q̇ + t q̈, differentiate at t = 0.
     let h = 1e-4;
     let at = |t: f64| {
-        let qt: Vec<f64> = (0..n).map(|i| q[i] + t * qd[i] + 0.5 * t * t * qdd[i]).collect();
+        let qt: Vec<f64> = (0..n)
+            .map(|i| q[i] + t * qd[i] + 0.5 * t * t * qdd[i])
+            .collect();
         let vt: Vec<f64> = (0..n).map(|i| qd[i] + t * qdd[i]).collect();
         momentum(&qt, &vt)
     };
     let (plus, minus) = (at(h), at(-h));
-    DVector::from_fn(n, |k, _| (plus[k] - minus[k]) / (2.0 * h) - central(|x| arm.lagrangian(x, qd), q, k, 1e-5))
+    DVector::from_fn(n, |k, _| {
+        (plus[k] - minus[k]) / (2.0 * h) - central(|x| arm.lagrangian(x, qd), q, k, 1e-5)
+    })
 }
 
 #[test]
@@ -98,11 +116,21 @@ fn euler_lagrange_residual_vanishes() {
             let qd = random_vec(&mut r, n, 2.0);
             let qdd = random_vec(&mut r, n, 5.0);
             let el = euler_lagrange(&arm, &q, &qd, &qdd);
-            let friction: Vec<f64> = arm.analysis.model.joints.iter().zip(&qd).map(|(j, v)| j.friction * v).collect();
+            let friction: Vec<f64> = arm
+                .analysis
+                .model
+                .joints
+                .iter()
+                .zip(&qd)
+                .map(|(j, v)| j.friction * v)
+                .collect();
             let tau = arm.inverse_dynamics(&q, &qd, &qdd) - DVector::from_vec(friction);
             let err = (&el - &tau).amax();
             // Nested differences: truncation ~h²·d³p/dt³ ≈ 1e-8, rounding ≈ eps·L/h² ≈ 1e-10.
-            assert!(err < 1e-6 * tau.amax().max(0.1), "{name}: EL {el} vs M qdd + C qd + G {tau}");
+            assert!(
+                err < 1e-6 * tau.amax().max(0.1),
+                "{name}: EL {el} vs M qdd + C qd + G {tau}"
+            );
         }
     }
 }
@@ -115,15 +143,22 @@ fn rk4(arm: &Arm, q: &[f64], qd: &[f64], h: f64) -> (Vec<f64>, Vec<f64>) {
         let a = arm.forward_dynamics(q, v, &tau).expect("regular state");
         (v.to_vec(), a.as_slice().to_vec())
     };
-    let add = |x: &[f64], d: &[f64], s: f64| -> Vec<f64> { x.iter().zip(d).map(|(a, b)| a + s * b).collect() };
+    let add = |x: &[f64], d: &[f64], s: f64| -> Vec<f64> {
+        x.iter().zip(d).map(|(a, b)| a + s * b).collect()
+    };
     let (k1q, k1v) = f(q, qd);
     let (k2q, k2v) = f(&add(q, &k1q, h / 2.0), &add(qd, &k1v, h / 2.0));
     let (k3q, k3v) = f(&add(q, &k2q, h / 2.0), &add(qd, &k2v, h / 2.0));
     let (k4q, k4v) = f(&add(q, &k3q, h), &add(qd, &k3v, h));
     let step = |x: &[f64], a: &[f64], b: &[f64], c: &[f64], d: &[f64]| -> Vec<f64> {
-        (0..n).map(|i| x[i] + h / 6.0 * (a[i] + 2.0 * b[i] + 2.0 * c[i] + d[i])).collect()
+        (0..n)
+            .map(|i| x[i] + h / 6.0 * (a[i] + 2.0 * b[i] + 2.0 * c[i] + d[i]))
+            .collect()
     };
-    (step(q, &k1q, &k2q, &k3q, &k4q), step(qd, &k1v, &k2v, &k3v, &k4v))
+    (
+        step(q, &k1q, &k2q, &k3q, &k4q),
+        step(qd, &k1v, &k2v, &k3v, &k4v),
+    )
 }
 
 #[test]
@@ -153,8 +188,14 @@ fn energy_is_conserved_without_input_or_friction() {
         // RK4's global error is O(h⁴): with h = 1 ms and the arms' fastest motions at tens of
         // rad/s, (ωh)⁴ ≈ 1e-7 per unit time; over 2 s the drift must stay below 1e-6 of the
         // largest kinetic energy reached (the energy that sloshes between T and V).
-        assert!(drift <= 1e-6 * t_max, "{name}: energy drift {drift:e} vs max kinetic energy {t_max:e}");
+        assert!(
+            drift <= 1e-6 * t_max,
+            "{name}: energy drift {drift:e} vs max kinetic energy {t_max:e}"
+        );
         assert!(t_max > 0.0);
-        eprintln!("{name}: energy drift {drift:e}, max T {t_max:e}, ratio {:e}", drift / t_max);
+        eprintln!(
+            "{name}: energy drift {drift:e}, max T {t_max:e}, ratio {:e}",
+            drift / t_max
+        );
     }
 }

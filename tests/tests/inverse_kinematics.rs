@@ -10,7 +10,11 @@ fn fk(q: &[f64; 3]) -> [f64; 3] {
 }
 
 fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
 }
 
 /// The paper's eqs. 7–10 as printed (with eq. 9's `L13` read as L1), for comparison.
@@ -31,14 +35,32 @@ fn waypoints_round_trip_and_match_the_papers_equations() {
     let model = load_model("sofyan3dof");
     assert_eq!(model.waypoints.len(), 7);
     for w in &model.waypoints {
-        let q = arm::inverse_kinematics(&w.xyz).unwrap_or_else(|e| panic!("waypoint {}: {e:?}", w.name));
-        assert!(dist(&fk(&q), &w.xyz) < 1e-12, "waypoint {}: FK(IK(p)) = {:?}", w.name, fk(&q));
-        assert!(q[2] > 0.0 && q[2] < std::f64::consts::PI, "waypoint {}: θ3 = {} is not the paper's branch", w.name, q[2]);
+        let q = arm::inverse_kinematics(&w.xyz)
+            .unwrap_or_else(|e| panic!("waypoint {}: {e:?}", w.name));
+        assert!(
+            dist(&fk(&q), &w.xyz) < 1e-12,
+            "waypoint {}: FK(IK(p)) = {:?}",
+            w.name,
+            fk(&q)
+        );
+        assert!(
+            q[2] > 0.0 && q[2] < std::f64::consts::PI,
+            "waypoint {}: θ3 = {} is not the paper's branch",
+            w.name,
+            q[2]
+        );
         let paper = paper_ik(w.xyz);
         // The paper's tan⁻¹(y/x) forms agree where x > 0 (every waypoint but x = 0 ones, where
         // atan2 and the printed formula coincide as well).
         for k in 0..3 {
-            assert!((q[k] - paper[k]).abs() < 1e-9, "waypoint {}: θ{} = {} vs paper {}", w.name, k + 1, q[k], paper[k]);
+            assert!(
+                (q[k] - paper[k]).abs() < 1e-9,
+                "waypoint {}: θ{} = {} vs paper {}",
+                w.name,
+                k + 1,
+                q[k],
+                paper[k]
+            );
         }
     }
 }
@@ -52,13 +74,26 @@ fn random_reachable_points_round_trip() {
         // Joint states of the selected branch (θ3 ∈ (0, π)), away from the boundary.
         let q = [v[0], v[1], 0.05 + (v[2].abs() / 3.1) * 3.0];
         let p = fk(&q);
-        let Ok(back) = arm::inverse_kinematics(&p) else { panic!("reachable point {p:?} (q = {q:?}) rejected") };
-        assert!(dist(&fk(&back), &p) < 1e-12, "{p:?}: FK(IK(p)) = {:?}", fk(&back));
+        let Ok(back) = arm::inverse_kinematics(&p) else {
+            panic!("reachable point {p:?} (q = {q:?}) rejected")
+        };
+        assert!(
+            dist(&fk(&back), &p) < 1e-12,
+            "{p:?}: FK(IK(p)) = {:?}",
+            fk(&back)
+        );
         // The same joint angles, modulo 2π (θ1 is ambiguous only on the yaw axis).
-        let wrap = |a: f64| (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
-        if (p[0] * p[0] + p[1] * p[1]).sqrt() > 1e-6 && q[1].cos() * 0.15 + (q[1] + q[2]).cos() * 0.2 > 1e-6 {
+        let wrap = |a: f64| {
+            (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI
+        };
+        if (p[0] * p[0] + p[1] * p[1]).sqrt() > 1e-6
+            && q[1].cos() * 0.15 + (q[1] + q[2]).cos() * 0.2 > 1e-6
+        {
             for k in 0..3 {
-                assert!(wrap(back[k] - q[k]).abs() < 1e-9, "{q:?} -> {p:?} -> {back:?}");
+                assert!(
+                    wrap(back[k] - q[k]).abs() < 1e-9,
+                    "{q:?} -> {p:?} -> {back:?}"
+                );
             }
         }
         tested += 1;
@@ -70,12 +105,30 @@ fn unreachable_and_boundary_targets_are_errors() {
     let (h, l2, l3) = (0.133, 0.150, 0.200);
     // Too far: beyond l2 + l3 from the shoulder.
     assert_eq!(arm::inverse_kinematics(&[0.4, 0.0, h]).unwrap_err().code, 1);
-    assert_eq!(arm::inverse_kinematics(&[0.0, 0.0, 1.0]).unwrap_err().code, 1);
+    assert_eq!(
+        arm::inverse_kinematics(&[0.0, 0.0, 1.0]).unwrap_err().code,
+        1
+    );
     // Too close: inside |l2 − l3| of the shoulder.
-    assert_eq!(arm::inverse_kinematics(&[0.02, 0.0, h + 0.01]).unwrap_err().code, 2);
+    assert_eq!(
+        arm::inverse_kinematics(&[0.02, 0.0, h + 0.01])
+            .unwrap_err()
+            .code,
+        2
+    );
     // Exactly on the outer and inner boundaries (the stretched and folded arm).
-    assert_eq!(arm::inverse_kinematics(&[l2 + l3, 0.0, h]).unwrap_err().code, 1);
-    assert_eq!(arm::inverse_kinematics(&[0.0, l3 - l2, h]).unwrap_err().code, 2);
+    assert_eq!(
+        arm::inverse_kinematics(&[l2 + l3, 0.0, h])
+            .unwrap_err()
+            .code,
+        1
+    );
+    assert_eq!(
+        arm::inverse_kinematics(&[0.0, l3 - l2, h])
+            .unwrap_err()
+            .code,
+        2
+    );
     // Just inside: fine, and no NaN anywhere.
     let q = arm::inverse_kinematics(&[l2 + l3 - 1e-6, 0.0, h]).unwrap();
     assert!(q.iter().all(|v| v.is_finite()));
@@ -91,11 +144,25 @@ fn the_negative_elbow_branch_round_trips() {
     let a = arm_codegen::analyze(model);
     let ik = a.functions.get("inverse_kinematics");
     for w in &a.model.waypoints {
-        let q = ik.run(&Inputs { point: &w.xyz, ..Default::default() }).unwrap().remove(0);
+        let q = ik
+            .run(&Inputs {
+                point: &w.xyz,
+                ..Default::default()
+            })
+            .unwrap()
+            .remove(0);
         let q: [f64; 3] = [q[0], q[1], q[2]];
-        assert!(q[2] < 0.0, "waypoint {}: θ3 = {} is not the negative branch", w.name, q[2]);
+        assert!(
+            q[2] < 0.0,
+            "waypoint {}: θ3 = {} is not the negative branch",
+            w.name,
+            q[2]
+        );
         assert!(dist(&fk(&q), &w.xyz) < 1e-12, "waypoint {}", w.name);
         let positive = arm::inverse_kinematics(&w.xyz).unwrap();
-        assert!((q[2] + positive[2]).abs() < 1e-12, "the branches mirror the elbow angle");
+        assert!(
+            (q[2] + positive[2]).abs() < 1e-12,
+            "the branches mirror the elbow angle"
+        );
     }
 }

@@ -3,7 +3,10 @@
 use arm_tests::{random_vec, rng, Arm};
 
 fn assert_close(what: &str, got: f64, want: f64) {
-    assert!((got - want).abs() <= 1e-13 * want.abs().max(1e-3), "{what}: derived {got}, textbook {want}");
+    assert!(
+        (got - want).abs() <= 1e-13 * want.abs().max(1e-3),
+        "{what}: derived {got}, textbook {want}"
+    );
 }
 
 #[test]
@@ -21,12 +24,20 @@ fn pendulum_matches_closed_form() {
         assert_close("M", arm.mass_matrix(&[th])[(0, 0)], m * l * l);
         assert_close("G", arm.gravity(&[th])[0], m * g * l * th.cos());
         assert_close("V", arm.potential_energy(&[th]), m * g * l * th.sin());
-        assert_close("T", arm.kinetic_energy(&[th], &[thd]), 0.5 * m * l * l * thd * thd);
+        assert_close(
+            "T",
+            arm.kinetic_energy(&[th], &[thd]),
+            0.5 * m * l * l * thd * thd,
+        );
         assert_close("C qd", arm.coriolis(&[th], &[thd])[0], 0.0);
         let tau = m * l * l * thdd + m * g * l * th.cos() + b * thd;
         assert_close("ID", arm.inverse_dynamics(&[th], &[thd], &[thdd])[0], tau);
         let fd = arm.forward_dynamics(&[th], &[thd], &[0.7]).unwrap()[0];
-        assert_close("FD", fd, (0.7 - m * g * l * th.cos() - b * thd) / (m * l * l));
+        assert_close(
+            "FD",
+            fd,
+            (0.7 - m * g * l * th.cos() - b * thd) / (m * l * l),
+        );
         let p = arm.forward_kinematics(&[th]);
         assert_close("x", p[0], l * th.cos());
         assert_close("y", p[1], l * th.sin());
@@ -38,8 +49,16 @@ fn pendulum_matches_closed_form() {
 fn planar_two_link_matches_closed_form() {
     let arm = Arm::new("planar2");
     let model = &arm.analysis.model;
-    let (m1, lc1, i1) = (model.links[1].mass, model.links[1].com[0], model.links[1].inertia[2][2]);
-    let (m2, lc2, i2) = (model.links[2].mass, model.links[2].com[0], model.links[2].inertia[2][2]);
+    let (m1, lc1, i1) = (
+        model.links[1].mass,
+        model.links[1].com[0],
+        model.links[1].inertia[2][2],
+    );
+    let (m2, lc2, i2) = (
+        model.links[2].mass,
+        model.links[2].com[0],
+        model.links[2].inertia[2][2],
+    );
     let l1 = model.joints[1].xyz[0];
     let l2 = model.end_effector.1[0];
     let g = -model.gravity[1];
@@ -68,7 +87,11 @@ fn planar_two_link_matches_closed_form() {
         assert_close("C21", cm[(1, 0)], -h * qd[0]);
         assert_close("C22", cm[(1, 1)], 0.0);
         let gv = arm.gravity(&q);
-        assert_close("G1", gv[0], (m1 * lc1 + m2 * l1) * g * c1 + m2 * lc2 * g * c12);
+        assert_close(
+            "G1",
+            gv[0],
+            (m1 * lc1 + m2 * l1) * g * c1 + m2 * lc2 * g * c12,
+        );
         assert_close("G2", gv[1], m2 * lc2 * g * c12);
         let p = arm.forward_kinematics(&q);
         assert_close("x", p[0], l1 * c1 + l2 * c12);

@@ -7,15 +7,19 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
+use arm_codegen::control::design::{self, Law};
 use arm_codegen::model::Model;
 use arm_codegen::program::{Inputs, OpCounts};
-use arm_codegen::control::design::{self, Law};
 use arm_codegen::{analyze, report, Analysis};
 use clap::{Parser, Subcommand};
 use serde_json::{json, Value};
 
 #[derive(Parser)]
-#[command(name = "armgen", version, about = "Verified robot-arm dynamics from a RON model")]
+#[command(
+    name = "armgen",
+    version,
+    about = "Verified robot-arm dynamics from a RON model"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -167,7 +171,10 @@ struct Failure {
 
 impl Failure {
     fn input(message: impl Into<String>) -> Self {
-        Failure { message: message.into(), status: 2 }
+        Failure {
+            message: message.into(),
+            status: 2,
+        }
     }
 }
 
@@ -192,7 +199,9 @@ fn load(path: &PathBuf) -> Result<Model, Failure> {
 fn vector(flag: &str, text: &str, n: usize) -> Result<Vec<f64>, Failure> {
     let values: Result<Vec<f64>, _> = text.split(',').map(|s| s.trim().parse::<f64>()).collect();
     let values = values.map_err(|_| {
-        Failure::input(format!("error: --{flag}: expected {n} comma-separated numbers, got `{text}`"))
+        Failure::input(format!(
+            "error: --{flag}: expected {n} comma-separated numbers, got `{text}`"
+        ))
     })?;
     if values.len() != n {
         return Err(Failure::input(format!(
@@ -201,7 +210,9 @@ fn vector(flag: &str, text: &str, n: usize) -> Result<Vec<f64>, Failure> {
         )));
     }
     if let Some(v) = values.iter().find(|v| !v.is_finite()) {
-        return Err(Failure::input(format!("error: --{flag}: every value must be finite, got {v}")));
+        return Err(Failure::input(format!(
+            "error: --{flag}: every value must be finite, got {v}"
+        )));
     }
     Ok(values)
 }
@@ -229,7 +240,11 @@ fn run(command: Command) -> Result<String, Failure> {
             out += &format!("  total mass {mass} kg, {} links\n", m.links.len());
             if let Some(c) = &m.controller {
                 let names: Vec<&str> = c.weights.iter().map(|w| w.name.as_str()).collect();
-                out += &format!("  controller {:?}, weight sets: {}\n", c.form, names.join(", "));
+                out += &format!(
+                    "  controller {:?}, weight sets: {}\n",
+                    c.form,
+                    names.join(", ")
+                );
                 if let Some(Err(why)) = analyze(m.clone()).control {
                     return Err(Failure::input(format!("error: {}: {why}", m.source)));
                 }
@@ -238,7 +253,11 @@ fn run(command: Command) -> Result<String, Failure> {
         }
         Command::Derive { model, program } => {
             let a = analyze(load(&model)?);
-            Ok(if program { a.functions.to_text() } else { report::derivation_text(&a) })
+            Ok(if program {
+                a.functions.to_text()
+            } else {
+                report::derivation_text(&a)
+            })
         }
         Command::Stats { model, json } => {
             let m = load(&model)?;
@@ -252,8 +271,11 @@ fn run(command: Command) -> Result<String, Failure> {
             let lowered = start.elapsed();
             let functions = &analysis.functions;
             let derivation = &analysis.derivation;
-            let counts: Vec<(String, OpCounts)> =
-                functions.programs.iter().map(|p| (p.name.clone(), p.op_counts())).collect();
+            let counts: Vec<(String, OpCounts)> = functions
+                .programs
+                .iter()
+                .map(|p| (p.name.clone(), p.op_counts()))
+                .collect();
             if json {
                 let mut f = serde_json::Map::new();
                 for (name, c) in &counts {
@@ -282,62 +304,138 @@ fn run(command: Command) -> Result<String, Failure> {
             for (name, c) in counts {
                 out += &format!(
                     "{:<22}{:>6}{:>6}{:>6}{:>6}{:>6}{:>6}{:>7}{:>7}\n",
-                    name, c.adds, c.muls, c.divs, c.negs, c.trig, c.sqrts, c.other_calls, c.total()
+                    name,
+                    c.adds,
+                    c.muls,
+                    c.divs,
+                    c.negs,
+                    c.trig,
+                    c.sqrts,
+                    c.other_calls,
+                    c.total()
                 );
             }
             Ok(out)
         }
-        Command::Emit { model, rust, c, real, libm, functions } => {
-            let precision = arm_codegen::emit::Precision::parse(&real)
-                .ok_or_else(|| Failure::input(format!("error: --real: expected f32 or f64, got `{real}`")))?;
+        Command::Emit {
+            model,
+            rust,
+            c,
+            real,
+            libm,
+            functions,
+        } => {
+            let precision = arm_codegen::emit::Precision::parse(&real).ok_or_else(|| {
+                Failure::input(format!("error: --real: expected f32 or f64, got `{real}`"))
+            })?;
             if rust.is_none() && c.is_none() {
-                return Err(Failure::input("error: nothing to emit: give --rust FILE and/or --c FILE"));
+                return Err(Failure::input(
+                    "error: nothing to emit: give --rust FILE and/or --c FILE",
+                ));
             }
             let a = analyze(load(&model)?);
             let mut written = String::new();
             if let Some(Err(why)) = &a.control {
-                written += &format!("warning: {}: no controller emitted: {why}\n", a.model.source);
+                written += &format!(
+                    "warning: {}: no controller emitted: {why}\n",
+                    a.model.source
+                );
             }
             if let Some(path) = rust {
-                let text = arm_codegen::emit::rust::emit(&a, &arm_codegen::emit::rust::RustOptions { precision, libm });
-                arm_codegen::write_if_changed(&path, &text).map_err(|e| Failure { message: format!("error: {}: {e}", path.display()), status: 1 })?;
+                let text = arm_codegen::emit::rust::emit(
+                    &a,
+                    &arm_codegen::emit::rust::RustOptions { precision, libm },
+                );
+                arm_codegen::write_if_changed(&path, &text).map_err(|e| Failure {
+                    message: format!("error: {}: {e}", path.display()),
+                    status: 1,
+                })?;
                 written += &format!("wrote {}\n", path.display());
             }
             if let Some(path) = c {
-                let selection: Option<Vec<String>> = functions.map(|f| f.split(',').map(|s| s.trim().to_string()).collect());
+                let selection: Option<Vec<String>> =
+                    functions.map(|f| f.split(',').map(|s| s.trim().to_string()).collect());
                 if let Some(names) = &selection {
-                    let known: Vec<&str> = a.functions.programs.iter().map(|p| p.name.as_str()).collect();
+                    let known: Vec<&str> = a
+                        .functions
+                        .programs
+                        .iter()
+                        .map(|p| p.name.as_str())
+                        .collect();
                     if let Some(bad) = names.iter().find(|n| !known.contains(&n.as_str())) {
                         return Err(Failure::input(format!("error: --functions: `{bad}` is not a function of {} (functions are: {})", a.model.name, known.join(", "))));
                     }
                 }
-                let text = arm_codegen::emit::c::emit_functions(&a, &arm_codegen::emit::c::COptions { precision }, selection.as_deref());
-                arm_codegen::write_if_changed(&path, &text).map_err(|e| Failure { message: format!("error: {}: {e}", path.display()), status: 1 })?;
+                let text = arm_codegen::emit::c::emit_functions(
+                    &a,
+                    &arm_codegen::emit::c::COptions { precision },
+                    selection.as_deref(),
+                );
+                arm_codegen::write_if_changed(&path, &text).map_err(|e| Failure {
+                    message: format!("error: {}: {e}", path.display()),
+                    status: 1,
+                })?;
                 written += &format!("wrote {}\n", path.display());
             }
             eprint!("{written}");
             Ok(String::new())
         }
-        Command::Lqr { model, weights, at, discrete, law, json } => lqr(model, weights, at, discrete, law, json),
+        Command::Lqr {
+            model,
+            weights,
+            at,
+            discrete,
+            law,
+            json,
+        } => lqr(model, weights, at, discrete, law, json),
         Command::Ik { model, xyz, json } => {
             let a = analyze(load(&model)?);
             let p = vector("xyz", &xyz, 3)?;
-            let q = arm_codegen::control::ik::solve(&a, [p[0], p[1], p[2]]).map_err(|e| Failure::input(format!("error: {e}")))?;
-            Ok(if json { format!("{}\n", json!({"q": q})) } else { format!("{}\n", q.iter().map(f64::to_string).collect::<Vec<_>>().join(" ")) })
+            let q = arm_codegen::control::ik::solve(&a, [p[0], p[1], p[2]])
+                .map_err(|e| Failure::input(format!("error: {e}")))?;
+            Ok(if json {
+                format!("{}\n", json!({"q": q}))
+            } else {
+                format!(
+                    "{}\n",
+                    q.iter().map(f64::to_string).collect::<Vec<_>>().join(" ")
+                )
+            })
         }
-        Command::Simulate { model, experiment, weights, law, disturbed, json } => simulate(model, &experiment, weights, law, disturbed, json),
+        Command::Simulate {
+            model,
+            experiment,
+            weights,
+            law,
+            disturbed,
+            json,
+        } => simulate(model, &experiment, weights, law, disturbed, json),
         Command::Report { model, out, quiet } => report(model, out, quiet),
         Command::Fk { model, q, json } => {
             let a = analyze(load(&model)?);
             let q = vector("q", &q, a.model.dof())?;
-            let p = run_program(&a, "forward_kinematics", &Inputs { q: &q, ..Default::default() })?;
+            let p = run_program(
+                &a,
+                "forward_kinematics",
+                &Inputs {
+                    q: &q,
+                    ..Default::default()
+                },
+            )?;
             Ok(if json {
                 format!("{}\n", json!({"position": p[0]}))
             } else {
                 format!("{} {} {}\n", p[0][0], p[0][1], p[0][2])
             })
         }
-        Command::Eval { model, q, qd, qdd, tau, json } => {
+        Command::Eval {
+            model,
+            q,
+            qd,
+            qdd,
+            tau,
+            json,
+        } => {
             let a = analyze(load(&model)?);
             let n = a.model.dof();
             let q = vector("q", &q, n)?;
@@ -347,24 +445,56 @@ fn run(command: Command) -> Result<String, Failure> {
             };
             let qdd = qdd.map(|t| vector("qdd", &t, n)).transpose()?;
             let tau = tau.map(|t| vector("tau", &t, n)).transpose()?;
-            let inputs = Inputs { q: &q, qd: &qd, qdd: qdd.as_deref().unwrap_or(&[]), tau: tau.as_deref().unwrap_or(&[]), ..Default::default() };
+            let inputs = Inputs {
+                q: &q,
+                qd: &qd,
+                qdd: qdd.as_deref().unwrap_or(&[]),
+                tau: tau.as_deref().unwrap_or(&[]),
+                ..Default::default()
+            };
             let mut out = serde_json::Map::new();
-            out.insert("mass_matrix".into(), rows(&run_program(&a, "mass_matrix", &inputs)?[0], n));
-            out.insert("coriolis".into(), json!(run_program(&a, "coriolis", &inputs)?[0]));
-            out.insert("gravity".into(), json!(run_program(&a, "gravity", &inputs)?[0]));
-            out.insert("kinetic_energy".into(), json!(run_program(&a, "kinetic_energy", &inputs)?[0][0]));
-            out.insert("potential_energy".into(), json!(run_program(&a, "potential_energy", &inputs)?[0][0]));
+            out.insert(
+                "mass_matrix".into(),
+                rows(&run_program(&a, "mass_matrix", &inputs)?[0], n),
+            );
+            out.insert(
+                "coriolis".into(),
+                json!(run_program(&a, "coriolis", &inputs)?[0]),
+            );
+            out.insert(
+                "gravity".into(),
+                json!(run_program(&a, "gravity", &inputs)?[0]),
+            );
+            out.insert(
+                "kinetic_energy".into(),
+                json!(run_program(&a, "kinetic_energy", &inputs)?[0][0]),
+            );
+            out.insert(
+                "potential_energy".into(),
+                json!(run_program(&a, "potential_energy", &inputs)?[0][0]),
+            );
             if qdd.is_some() {
-                out.insert("inverse_dynamics".into(), json!(run_program(&a, "inverse_dynamics", &inputs)?[0]));
+                out.insert(
+                    "inverse_dynamics".into(),
+                    json!(run_program(&a, "inverse_dynamics", &inputs)?[0]),
+                );
             }
             if tau.is_some() {
-                out.insert("forward_dynamics".into(), json!(run_program(&a, "forward_dynamics", &inputs)?[0]));
+                out.insert(
+                    "forward_dynamics".into(),
+                    json!(run_program(&a, "forward_dynamics", &inputs)?[0]),
+                );
             }
             let v = Value::Object(out);
             Ok(if json {
                 format!("{v}\n")
             } else {
-                serde_json::to_string_pretty(&v).map(|s| s + "\n").map_err(|e| Failure { message: e.to_string(), status: 1 })?
+                serde_json::to_string_pretty(&v)
+                    .map(|s| s + "\n")
+                    .map_err(|e| Failure {
+                        message: e.to_string(),
+                        status: 1,
+                    })?
             })
         }
     }
@@ -376,44 +506,92 @@ const PAPER_ERRATA: &str = include_str!("../../../models/sofyan3dof.errata.md");
 
 fn parse_law(law: Option<String>, model: &Model) -> Result<Law, Failure> {
     match law.as_deref() {
-        None => Ok(model.controller.as_ref().map_or(Law::Feedforward, |c| Law::from(c.form))),
+        None => Ok(model
+            .controller
+            .as_ref()
+            .map_or(Law::Feedforward, |c| Law::from(c.form))),
         Some("feedforward") => Ok(Law::Feedforward),
         Some("gravity-compensation") => Ok(Law::GravityCompensation),
         Some("paper") => Ok(Law::PaperZeroInput),
-        Some(other) => Err(Failure::input(format!("error: --law: expected feedforward, gravity-compensation or paper, got `{other}`"))),
+        Some(other) => Err(Failure::input(format!(
+            "error: --law: expected feedforward, gravity-compensation or paper, got `{other}`"
+        ))),
     }
 }
 
-fn weight_set<'m>(model: &'m Model, name: Option<&str>, default: usize) -> Result<&'m arm_codegen::model::NamedWeights, Failure> {
-    let ctl = model.controller.as_ref().ok_or_else(|| Failure::input(format!("error: {}: the model has no controller section", model.source)))?;
+fn weight_set<'m>(
+    model: &'m Model,
+    name: Option<&str>,
+    default: usize,
+) -> Result<&'m arm_codegen::model::NamedWeights, Failure> {
+    let ctl = model.controller.as_ref().ok_or_else(|| {
+        Failure::input(format!(
+            "error: {}: the model has no controller section",
+            model.source
+        ))
+    })?;
     match name {
         None => Ok(&ctl.weights[default]),
         Some(n) => ctl.weights.iter().find(|w| w.name == n).ok_or_else(|| {
             let names: Vec<&str> = ctl.weights.iter().map(|w| w.name.as_str()).collect();
-            Failure::input(format!("error: --weights: weight set `{n}` is not defined (weight sets are: {})", names.join(", ")))
+            Failure::input(format!(
+                "error: --weights: weight set `{n}` is not defined (weight sets are: {})",
+                names.join(", ")
+            ))
         }),
     }
 }
 
 fn matrix_json(m: &nalgebra::DMatrix<f64>) -> Value {
-    Value::Array((0..m.nrows()).map(|i| json!((0..m.ncols()).map(|j| m[(i, j)]).collect::<Vec<_>>())).collect())
+    Value::Array(
+        (0..m.nrows())
+            .map(|i| json!((0..m.ncols()).map(|j| m[(i, j)]).collect::<Vec<_>>()))
+            .collect(),
+    )
 }
 
-fn lqr(model: PathBuf, weights: Option<String>, at: Option<String>, discrete: bool, law: Option<String>, json: bool) -> Result<String, Failure> {
+fn lqr(
+    model: PathBuf,
+    weights: Option<String>,
+    at: Option<String>,
+    discrete: bool,
+    law: Option<String>,
+    json: bool,
+) -> Result<String, Failure> {
     let a = analyze(load(&model)?);
     let law = parse_law(law, &a.model)?;
-    let ctl = a.model.controller.clone().ok_or_else(|| Failure::input(format!("error: {}: the model has no controller section", a.model.source)))?;
+    let ctl = a.model.controller.clone().ok_or_else(|| {
+        Failure::input(format!(
+            "error: {}: the model has no controller section",
+            a.model.source
+        ))
+    })?;
     let w = weight_set(&a.model, weights.as_deref(), ctl.default_weights)?;
     let q_star = match at {
         Some(t) => vector("at", &t, a.model.dof())?,
         None => ctl.operating_q.clone(),
     };
     let (q, r) = design::weights(w);
-    let d = design::design(&a, law, &q_star, &q, &r, discrete.then_some(ctl.sample_period))
-        .map_err(|e| Failure::input(format!("error: LQR at q = {q_star:?}: {e}")))?;
-    let (am, bm) = if discrete { arm_codegen::control::lqr::discretize(&d.model.a, &d.model.b, ctl.sample_period) } else { (d.model.a.clone(), d.model.b.clone()) };
+    let d = design::design(
+        &a,
+        law,
+        &q_star,
+        &q,
+        &r,
+        discrete.then_some(ctl.sample_period),
+    )
+    .map_err(|e| Failure::input(format!("error: LQR at q = {q_star:?}: {e}")))?;
+    let (am, bm) = if discrete {
+        arm_codegen::control::lqr::discretize(&d.model.a, &d.model.b, ctl.sample_period)
+    } else {
+        (d.model.a.clone(), d.model.b.clone())
+    };
     let s = d.discrete.as_ref().unwrap_or(&d.continuous);
-    let eig: Vec<[f64; 2]> = s.closed_loop_eigenvalues.iter().map(|l| [l.re, l.im]).collect();
+    let eig: Vec<[f64; 2]> = s
+        .closed_loop_eigenvalues
+        .iter()
+        .map(|l| [l.re, l.im])
+        .collect();
     let v = json!({
         "law": law.label(), "weights": w.name, "at": q_star, "discrete": discrete,
         "sample_period": if discrete { Some(ctl.sample_period) } else { None },
@@ -423,11 +601,31 @@ fn lqr(model: PathBuf, weights: Option<String>, at: Option<String>, discrete: bo
     Ok(if json {
         format!("{v}\n")
     } else {
-        format!("{} — weights `{}` at q* = {:?}{}\nK ={}residual {:.2e}, stabilising: {}\n", law.label(), w.name, q_star, if discrete { format!(", discrete at T = {} s", ctl.sample_period) } else { String::new() }, s.k, s.residual, s.stabilising)
+        format!(
+            "{} — weights `{}` at q* = {:?}{}\nK ={}residual {:.2e}, stabilising: {}\n",
+            law.label(),
+            w.name,
+            q_star,
+            if discrete {
+                format!(", discrete at T = {} s", ctl.sample_period)
+            } else {
+                String::new()
+            },
+            s.k,
+            s.residual,
+            s.stabilising
+        )
     })
 }
 
-fn simulate(model: PathBuf, experiment: &str, weights: Option<String>, law: Option<String>, disturbed: bool, json: bool) -> Result<String, Failure> {
+fn simulate(
+    model: PathBuf,
+    experiment: &str,
+    weights: Option<String>,
+    law: Option<String>,
+    disturbed: bool,
+    json: bool,
+) -> Result<String, Failure> {
     use arm_codegen::report::paper::{run_waypoints, ReportSettings};
     let a = analyze(load(&model)?);
     let law = parse_law(law, &a.model)?;
@@ -435,20 +633,43 @@ fn simulate(model: PathBuf, experiment: &str, weights: Option<String>, law: Opti
     let mut quiet = |_: &str| {};
     match experiment {
         "step" => {
-            let ctl = a.model.controller.clone().ok_or_else(|| Failure::input("error: the model has no controller section"))?;
+            let ctl = a
+                .model
+                .controller
+                .clone()
+                .ok_or_else(|| Failure::input("error: the model has no controller section"))?;
             let w = weight_set(&a.model, weights.as_deref(), ctl.default_weights)?;
             let (period, step, duration) = settings.step;
-            let cfg = arm_codegen::control::simulate::SimConfig { step, period, duration, torque_limits: None, encoder_bits: None };
-            let e = arm_codegen::control::experiments::step_test(&a, w, law, &cfg).map_err(|e| Failure::input(format!("error: {e}")))?;
+            let cfg = arm_codegen::control::simulate::SimConfig {
+                step,
+                period,
+                duration,
+                torque_limits: None,
+                encoder_bits: None,
+            };
+            let e = arm_codegen::control::experiments::step_test(&a, w, law, &cfg)
+                .map_err(|e| Failure::input(format!("error: {e}")))?;
             let rows: Vec<Value> = e.metrics.iter().enumerate().map(|(j, m)| json!({
                 "joint": j + 1, "rise_time": m.rise_time, "settling_time": m.settling_time, "overshoot_percent": m.overshoot,
                 "steady_state_error": m.steady_state_error, "peak_torque": m.peak_torque, "effort": m.effort})).collect();
             if json {
-                return Ok(format!("{}\n", json!({"experiment": "step", "weights": w.name, "law": law.label(), "joints": rows})));
+                return Ok(format!(
+                    "{}\n",
+                    json!({"experiment": "step", "weights": w.name, "law": law.label(), "joints": rows})
+                ));
             }
             let mut out = format!("step test, weights `{}`, {}\njoint  rise(s)  settle(s)  overshoot(%)  sse(rad)  peak(N·m)  effort\n", w.name, law.label());
             for (j, m) in e.metrics.iter().enumerate() {
-                out += &format!("θ{}  {:>8.3} {:>10.3} {:>13.1} {:>9.4} {:>10.3} {:>7.4}\n", j + 1, m.rise_time, m.settling_time, m.overshoot, m.steady_state_error, m.peak_torque, m.effort);
+                out += &format!(
+                    "θ{}  {:>8.3} {:>10.3} {:>13.1} {:>9.4} {:>10.3} {:>7.4}\n",
+                    j + 1,
+                    m.rise_time,
+                    m.settling_time,
+                    m.overshoot,
+                    m.steady_state_error,
+                    m.peak_torque,
+                    m.effort
+                );
             }
             Ok(out)
         }
@@ -456,20 +677,39 @@ fn simulate(model: PathBuf, experiment: &str, weights: Option<String>, law: Opti
             if weights.is_some() || law != parse_law(None, &a.model)? {
                 return Err(Failure::input("error: the waypoint experiment uses the model's waypoint weights and controller form; edit the model to change them"));
             }
-            let (nominal, dist) = run_waypoints(&a, &settings, &mut quiet).map_err(|e| Failure::input(format!("error: {e}")))?;
+            let (nominal, dist) = run_waypoints(&a, &settings, &mut quiet)
+                .map_err(|e| Failure::input(format!("error: {e}")))?;
             let e = if disturbed { dist } else { nominal };
             let rows: Vec<Value> = e.rows.iter().map(|r| json!({"waypoint": r.name, "reference": r.reference, "reached": r.reached, "error": r.error()})).collect();
             if json {
-                return Ok(format!("{}\n", json!({"experiment": "waypoints", "disturbed": disturbed, "rows": rows})));
+                return Ok(format!(
+                    "{}\n",
+                    json!({"experiment": "waypoints", "disturbed": disturbed, "rows": rows})
+                ));
             }
-            let mut out = format!("waypoint test{}\nwaypoint      error x (cm)  error y (cm)  error z (cm)\n", if disturbed { ", disturbed (50 g payload, 12-bit encoders, ±1.5 N·m)" } else { ", nominal" });
+            let mut out = format!(
+                "waypoint test{}\nwaypoint      error x (cm)  error y (cm)  error z (cm)\n",
+                if disturbed {
+                    ", disturbed (50 g payload, 12-bit encoders, ±1.5 N·m)"
+                } else {
+                    ", nominal"
+                }
+            );
             for r in &e.rows {
                 let err = r.error();
-                out += &format!("{:<12} {:>12.3} {:>13.3} {:>13.3}\n", r.name, err[0] * 100.0, err[1] * 100.0, err[2] * 100.0);
+                out += &format!(
+                    "{:<12} {:>12.3} {:>13.3} {:>13.3}\n",
+                    r.name,
+                    err[0] * 100.0,
+                    err[1] * 100.0,
+                    err[2] * 100.0
+                );
             }
             Ok(out)
         }
-        other => Err(Failure::input(format!("error: --experiment: expected step or waypoints, got `{other}`"))),
+        other => Err(Failure::input(format!(
+            "error: --experiment: expected step or waypoints, got `{other}`"
+        ))),
     }
 }
 
@@ -482,24 +722,45 @@ fn report(model: Option<PathBuf>, out: PathBuf, quiet: bool) -> Result<String, F
             (m, std::fs::read_to_string(errata_path).ok())
         }
         None => (
-            Model::parse(PAPER_MODEL, "models/sofyan3dof.ron").map_err(|e| Failure { message: e.to_string(), status: 1 })?,
+            Model::parse(PAPER_MODEL, "models/sofyan3dof.ron").map_err(|e| Failure {
+                message: e.to_string(),
+                status: 1,
+            })?,
             Some(PAPER_ERRATA.to_string()),
         ),
     };
-    let bar = if quiet { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new_spinner() };
-    bar.set_style(indicatif::ProgressStyle::with_template("{spinner} {elapsed} {msg}").expect("a valid template"));
+    let bar = if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new_spinner()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} {elapsed} {msg}")
+            .expect("a valid template"),
+    );
     bar.enable_steady_tick(std::time::Duration::from_millis(120));
     bar.set_message("deriving");
     let a = analyze(m);
     let mut progress = |step: &str| bar.set_message(step.to_string());
-    let files = arm_codegen::report::paper::report(&a, errata.as_deref(), &Default::default(), &mut progress)
-        .map_err(|e| Failure::input(format!("error: {e}")))?;
+    let files = arm_codegen::report::paper::report(
+        &a,
+        errata.as_deref(),
+        &Default::default(),
+        &mut progress,
+    )
+    .map_err(|e| Failure::input(format!("error: {e}")))?;
     bar.finish_and_clear();
-    std::fs::create_dir_all(&out).map_err(|e| Failure { message: format!("error: {}: {e}", out.display()), status: 1 })?;
+    std::fs::create_dir_all(&out).map_err(|e| Failure {
+        message: format!("error: {}: {e}", out.display()),
+        status: 1,
+    })?;
     let mut listing = String::new();
     for (name, text) in &files {
         let path = out.join(name);
-        arm_codegen::write_if_changed(&path, text).map_err(|e| Failure { message: format!("error: {}: {e}", path.display()), status: 1 })?;
+        arm_codegen::write_if_changed(&path, text).map_err(|e| Failure {
+            message: format!("error: {}: {e}", path.display()),
+            status: 1,
+        })?;
         listing += &format!("{}\n", path.display());
     }
     if !quiet {

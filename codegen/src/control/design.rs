@@ -69,20 +69,50 @@ pub struct DesignModel {
 /// Runs a function of the analysis; the state is regular by contract of the callers
 /// (operating points are checked by [`design_model`]).
 fn run(analysis: &Analysis, name: &str, inputs: &Inputs<'_>) -> Result<Vec<Vec<f64>>, String> {
-    analysis.functions.get(name).run(inputs).map_err(|g| g.meaning)
+    analysis
+        .functions
+        .get(name)
+        .run(inputs)
+        .map_err(|g| g.meaning)
 }
 
 /// G(q).
 pub fn gravity(analysis: &Analysis, q: &[f64]) -> Vec<f64> {
-    run(analysis, "gravity", &Inputs { q, ..Default::default() }).expect("gravity has no guards").remove(0)
+    run(
+        analysis,
+        "gravity",
+        &Inputs {
+            q,
+            ..Default::default()
+        },
+    )
+    .expect("gravity has no guards")
+    .remove(0)
 }
 
 /// The linearisation (A, B) of ẋ = f(x, u) at any state and input, from the emitted
 /// `linearize` program.
-pub fn linearize(analysis: &Analysis, q: &[f64], qd: &[f64], u: &[f64]) -> Result<(DMatrix<f64>, DMatrix<f64>), String> {
+pub fn linearize(
+    analysis: &Analysis,
+    q: &[f64],
+    qd: &[f64],
+    u: &[f64],
+) -> Result<(DMatrix<f64>, DMatrix<f64>), String> {
     let n = analysis.model.dof();
-    let out = run(analysis, "linearize", &Inputs { q, qd, tau: u, ..Default::default() })?;
-    Ok((DMatrix::from_row_slice(2 * n, 2 * n, &out[0]), DMatrix::from_row_slice(2 * n, n, &out[1])))
+    let out = run(
+        analysis,
+        "linearize",
+        &Inputs {
+            q,
+            qd,
+            tau: u,
+            ..Default::default()
+        },
+    )?;
+    Ok((
+        DMatrix::from_row_slice(2 * n, 2 * n, &out[0]),
+        DMatrix::from_row_slice(2 * n, n, &out[1]),
+    ))
 }
 
 /// The design model of a control law at q* (q̇* = 0).
@@ -100,15 +130,39 @@ pub fn design_model(analysis: &Analysis, law: Law, q: &[f64]) -> Result<DesignMo
     };
     if law == Law::GravityCompensation {
         // u = G(q) + v: ∂f/∂q gains +M⁻¹ ∂G/∂q, cancelling the gravity gradient.
-        let gj = run(analysis, "gravity_jacobian", &Inputs { q, ..Default::default() })?.remove(0);
+        let gj = run(
+            analysis,
+            "gravity_jacobian",
+            &Inputs {
+                q,
+                ..Default::default()
+            },
+        )?
+        .remove(0);
         let gj = DMatrix::from_row_slice(n, n, &gj);
         let correction = b.view((n, 0), (n, n)) * gj;
         let mut lower = a.view_mut((n, 0), (n, n));
         lower += correction;
     }
-    let accel = run(analysis, "forward_dynamics", &Inputs { q, qd: &zero, tau: &u_star, ..Default::default() })?.remove(0);
+    let accel = run(
+        analysis,
+        "forward_dynamics",
+        &Inputs {
+            q,
+            qd: &zero,
+            tau: &u_star,
+            ..Default::default()
+        },
+    )?
+    .remove(0);
     let drift = accel.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-    Ok(DesignModel { q: q.to_vec(), u_star, a, b, drift })
+    Ok(DesignModel {
+        q: q.to_vec(),
+        u_star,
+        a,
+        b,
+        drift,
+    })
 }
 
 /// Q and R of a named weight set as matrices.
@@ -160,7 +214,13 @@ pub fn design(
         }
         None => None,
     };
-    Ok(Design { law, model, continuous, discrete, period: period.unwrap_or(0.0) })
+    Ok(Design {
+        law,
+        model,
+        continuous,
+        discrete,
+        period: period.unwrap_or(0.0),
+    })
 }
 
 /// Why a design failed.

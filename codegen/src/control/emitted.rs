@@ -54,16 +54,27 @@ pub fn design_constants(a: &Analysis) -> Option<Result<ControlConstants, String>
     let run = || -> Result<ControlConstants, String> {
         let w = &ctl.weights[ctl.default_weights];
         let (q, r) = design::weights(w);
-        let d = design::design(a, law, &ctl.operating_q, &q, &r, Some(ctl.sample_period))
-            .map_err(|e| format!("controller: weight set `{}` at the operating point: {e}", w.name))?;
+        let d = design::design(a, law, &ctl.operating_q, &q, &r, Some(ctl.sample_period)).map_err(
+            |e| {
+                format!(
+                    "controller: weight set `{}` at the operating point: {e}",
+                    w.name
+                )
+            },
+        )?;
         let tw = &ctl.weights[ctl.waypoint_weights];
         let (tq, tr) = design::weights(tw);
         let mut table = Vec::new();
-        if a.functions.programs.iter().any(|p| p.name == "inverse_kinematics") {
+        if a.functions
+            .programs
+            .iter()
+            .any(|p| p.name == "inverse_kinematics")
+        {
             let targets = super::experiments::waypoint_joints(a)?;
             for (wp, qt) in a.model.waypoints.iter().zip(targets) {
-                let dt = design::design(a, law, &qt, &tq, &tr, Some(ctl.sample_period))
-                    .map_err(|e| format!("controller: gain table at waypoint `{}`: {e}", wp.name))?;
+                let dt = design::design(a, law, &qt, &tq, &tr, Some(ctl.sample_period)).map_err(
+                    |e| format!("controller: gain table at waypoint `{}`: {e}", wp.name),
+                )?;
                 table.push((wp.name.clone(), qt, snap(dt.gain())));
             }
         }
@@ -86,8 +97,22 @@ pub fn append_programs(a: &mut Analysis, c: &ControlConstants) {
     let n = a.model.dof();
     let pool = &mut a.derivation.pool;
     let gravity = a.derivation.dynamics.gravity.clone();
-    let x: Vec<ExprId> = (0..2 * n).map(|i| pool.symbol(Symbol { kind: SignalKind::State, index: i as u16 })).collect();
-    let xr: Vec<ExprId> = (0..2 * n).map(|i| pool.symbol(Symbol { kind: SignalKind::Reference, index: i as u16 })).collect();
+    let x: Vec<ExprId> = (0..2 * n)
+        .map(|i| {
+            pool.symbol(Symbol {
+                kind: SignalKind::State,
+                index: i as u16,
+            })
+        })
+        .collect();
+    let xr: Vec<ExprId> = (0..2 * n)
+        .map(|i| {
+            pool.symbol(Symbol {
+                kind: SignalKind::Reference,
+                index: i as u16,
+            })
+        })
+        .collect();
     // −K(x − x_ref), skipping zero gains.
     let feedback = |pool: &mut crate::expr::ExprPool, extra: &[ExprId]| -> Vec<ExprId> {
         (0..n)
@@ -112,7 +137,10 @@ pub fn append_programs(a: &mut Analysis, c: &ControlConstants) {
         Law::Feedforward => "u = G(q_ref) − K (x − x_ref)",
         _ => "u = G(q) − K (x − x_ref)",
     };
-    let gain_doc = format!("K is the discrete-time LQR gain of weights `{}` at T = {} s, designed at q* = {:?}.", c.weights, c.period, c.q_star);
+    let gain_doc = format!(
+        "K is the discrete-time LQR gain of weights `{}` at T = {} s, designed at q* = {:?}.",
+        c.weights, c.period, c.q_star
+    );
     let mut specs = Vec::new();
     let spec = |name: &str, doc: String, inputs: Vec<SignalKind>, out: Vec<ExprId>| FunctionSpec {
         name: name.into(),
@@ -132,7 +160,14 @@ pub fn append_programs(a: &mut Analysis, c: &ControlConstants) {
                 vec![SignalKind::Reference],
                 g_ref.clone(),
             ));
-            let cached: Vec<ExprId> = (0..n).map(|i| pool.symbol(Symbol { kind: SignalKind::Feedforward, index: i as u16 })).collect();
+            let cached: Vec<ExprId> = (0..n)
+                .map(|i| {
+                    pool.symbol(Symbol {
+                        kind: SignalKind::Feedforward,
+                        index: i as u16,
+                    })
+                })
+                .collect();
             let tick = feedback(pool, &cached);
             specs.push(spec(
                 "control_tick",

@@ -5,7 +5,9 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::design::{self, Law};
-use super::simulate::{simulate, step_metrics, Control, Measurement, SimConfig, StepMetrics, Trajectory};
+use super::simulate::{
+    simulate, step_metrics, Control, Measurement, SimConfig, StepMetrics, Trajectory,
+};
 use crate::model::NamedWeights;
 use crate::program::Inputs;
 use crate::Analysis;
@@ -31,9 +33,24 @@ impl Control for LqrControl<'_> {
     fn control(&mut self, m: &Measurement<'_>) -> (Vec<f64>, Vec<f64>) {
         let n = m.q.len();
         let (qr, qdr) = (self.reference)(m.t);
-        let distance = |q: &[f64]| q.iter().zip(&qr).map(|(a, b)| (a - b) * (a - b)).sum::<f64>();
-        let k = &self.schedule.iter().min_by(|a, b| distance(&a.0).total_cmp(&distance(&b.0))).expect("a gain").1;
-        let e = DVector::from_iterator(2 * n, (0..n).map(|i| m.q[i] - qr[i]).chain((0..n).map(|i| m.qd[i] - qdr[i])));
+        let distance = |q: &[f64]| {
+            q.iter()
+                .zip(&qr)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+        };
+        let k = &self
+            .schedule
+            .iter()
+            .min_by(|a, b| distance(&a.0).total_cmp(&distance(&b.0)))
+            .expect("a gain")
+            .1;
+        let e = DVector::from_iterator(
+            2 * n,
+            (0..n)
+                .map(|i| m.q[i] - qr[i])
+                .chain((0..n).map(|i| m.qd[i] - qdr[i])),
+        );
         let feedback = k * e;
         let ff = match self.law {
             Law::Feedforward => design::gravity(self.model, &qr),
@@ -67,12 +84,23 @@ pub struct StepExperiment {
 /// joints held at the operating point q*, with the gain designed at q*. (Stepping all joints
 /// at once drives the point-mass arm of the paper through configurations where M11 → 0 —
 /// forearm vertical above the shoulder — where no controller without armature is defined.)
-pub fn step_test(analysis: &Analysis, weights: &NamedWeights, law: Law, config: &SimConfig) -> Result<StepExperiment, String> {
+pub fn step_test(
+    analysis: &Analysis,
+    weights: &NamedWeights,
+    law: Law,
+    config: &SimConfig,
+) -> Result<StepExperiment, String> {
     let n = analysis.model.dof();
-    let ctl = analysis.model.controller.as_ref().ok_or("the model has no controller section")?;
+    let ctl = analysis
+        .model
+        .controller
+        .as_ref()
+        .ok_or("the model has no controller section")?;
     let (q, r) = design::weights(weights);
-    let d = design::design(analysis, law, &ctl.operating_q, &q, &r, Some(config.period)).map_err(|e| e.to_string())?;
-    let (mut metrics, mut runs, mut starts, mut targets) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let d = design::design(analysis, law, &ctl.operating_q, &q, &r, Some(config.period))
+        .map_err(|e| e.to_string())?;
+    let (mut metrics, mut runs, mut starts, mut targets) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for j in 0..n {
         let mut start = ctl.operating_q.clone();
         start[j] = 0.0;
@@ -85,13 +113,22 @@ pub fn step_test(analysis: &Analysis, weights: &NamedWeights, law: Law, config: 
             schedule: vec![(ctl.operating_q.clone(), d.gain().clone())],
             reference: Box::new(move |_| (tgt.clone(), vec![0.0; n])),
         };
-        let run = simulate(analysis, &mut control, &start, &vec![0.0; n], config).map_err(|e| format!("step of joint {}: {e}", j + 1))?;
+        let run = simulate(analysis, &mut control, &start, &vec![0.0; n], config)
+            .map_err(|e| format!("step of joint {}: {e}", j + 1))?;
         metrics.push(step_metrics(&run, j, start[j], target[j]));
         runs.push(run);
         starts.push(start);
         targets.push(target);
     }
-    Ok(StepExperiment { weights: weights.name.clone(), law, gain: d.gain().clone(), metrics, runs, starts, targets })
+    Ok(StepExperiment {
+        weights: weights.name.clone(),
+        law,
+        gain: d.gain().clone(),
+        metrics,
+        runs,
+        starts,
+        targets,
+    })
 }
 
 /// One row of the Table 4 analogue.
@@ -129,21 +166,36 @@ pub struct WaypointExperiment {
 fn quintic(a: &[f64], b: &[f64], t: f64, duration: f64) -> (Vec<f64>, Vec<f64>) {
     let s = (t / duration).clamp(0.0, 1.0);
     let p = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
-    let dp = if (0.0..=1.0).contains(&(t / duration)) { 30.0 * s * s * (1.0 - s) * (1.0 - s) / duration } else { 0.0 };
-    (a.iter().zip(b).map(|(x, y)| x + (y - x) * p).collect(), a.iter().zip(b).map(|(x, y)| (y - x) * dp).collect())
+    let dp = if (0.0..=1.0).contains(&(t / duration)) {
+        30.0 * s * s * (1.0 - s) * (1.0 - s) / duration
+    } else {
+        0.0
+    };
+    (
+        a.iter().zip(b).map(|(x, y)| x + (y - x) * p).collect(),
+        a.iter().zip(b).map(|(x, y)| (y - x) * dp).collect(),
+    )
 }
 
 /// Joint targets for the model's waypoints by its inverse kinematics.
 pub fn waypoint_joints(analysis: &Analysis) -> Result<Vec<Vec<f64>>, String> {
-    let ik = analysis.functions.programs.iter().find(|p| p.name == "inverse_kinematics").ok_or("the model declares no inverse kinematics")?;
+    let ik = analysis
+        .functions
+        .programs
+        .iter()
+        .find(|p| p.name == "inverse_kinematics")
+        .ok_or("the model declares no inverse kinematics")?;
     analysis
         .model
         .waypoints
         .iter()
         .map(|w| {
-            ik.run(&Inputs { point: &w.xyz, ..Default::default() })
-                .map(|mut o| o.remove(0))
-                .map_err(|g| format!("waypoint `{}` at {:?}: {}", w.name, w.xyz, g.meaning))
+            ik.run(&Inputs {
+                point: &w.xyz,
+                ..Default::default()
+            })
+            .map(|mut o| o.remove(0))
+            .map_err(|g| format!("waypoint `{}` at {:?}: {}", w.name, w.xyz, g.meaning))
         })
         .collect()
 }
@@ -166,17 +218,27 @@ pub fn waypoint_test(
     let (q, r) = design::weights(weights);
     let mut schedule = Vec::new();
     for (i, qt) in targets.iter().enumerate() {
-        let d = design::design(analysis, law, qt, &q, &r, Some(config.period)).map_err(|e| format!("waypoint {}: {e}", i + 1))?;
+        let d = design::design(analysis, law, qt, &q, &r, Some(config.period))
+            .map_err(|e| format!("waypoint {}: {e}", i + 1))?;
         schedule.push((qt.clone(), d.gain().clone()));
     }
     let reference = waypoint_reference(&targets, move_time, hold_time);
-    let mut control = LqrControl { model: analysis, law, schedule, reference };
+    let mut control = LqrControl {
+        model: analysis,
+        law,
+        schedule,
+        reference,
+    };
     run_waypoints_with(analysis, plant, &mut control, config, move_time, hold_time)
 }
 
 /// The waypoint run's reference: at rest on waypoint 1 for `hold_time`, then a minimum-jerk
 /// move of `move_time` to each next waypoint followed by a hold.
-pub fn waypoint_reference(targets: &[Vec<f64>], move_time: f64, hold_time: f64) -> ReferenceFn<'static> {
+pub fn waypoint_reference(
+    targets: &[Vec<f64>],
+    move_time: f64,
+    hold_time: f64,
+) -> ReferenceFn<'static> {
     let tg = targets.to_vec();
     let segment = move_time + hold_time;
     Box::new(move |t: f64| -> (Vec<f64>, Vec<f64>) {
@@ -203,16 +265,41 @@ pub fn run_waypoints_with(
     let segment = move_time + hold_time;
     let mut cfg = config.clone();
     cfg.duration = hold_time + (targets.len() - 1) as f64 * segment;
-    let trajectory = simulate(plant, control, &targets[0], &vec![0.0; targets[0].len()], &cfg)?;
+    let trajectory = simulate(
+        plant,
+        control,
+        &targets[0],
+        &vec![0.0; targets[0].len()],
+        &cfg,
+    )?;
     let fk = analysis.functions.get("forward_kinematics");
     let mut rows = Vec::new();
     let mut measure_times = Vec::new();
     for (i, w) in analysis.model.waypoints.iter().enumerate() {
         let t_end = hold_time + i as f64 * segment;
-        let k = trajectory.t.iter().rposition(|&t| t <= t_end + 1e-9).unwrap_or(0);
-        let p = fk.run(&Inputs { q: &trajectory.q[k], ..Default::default() }).expect("no guards").remove(0);
-        rows.push(WaypointRow { name: w.name.clone(), reference: w.xyz, reached: [p[0], p[1], p[2]] });
+        let k = trajectory
+            .t
+            .iter()
+            .rposition(|&t| t <= t_end + 1e-9)
+            .unwrap_or(0);
+        let p = fk
+            .run(&Inputs {
+                q: &trajectory.q[k],
+                ..Default::default()
+            })
+            .expect("no guards")
+            .remove(0);
+        rows.push(WaypointRow {
+            name: w.name.clone(),
+            reference: w.xyz,
+            reached: [p[0], p[1], p[2]],
+        });
         measure_times.push(trajectory.t[k]);
     }
-    Ok(WaypointExperiment { rows, trajectory, joint_targets: targets, measure_times })
+    Ok(WaypointExperiment {
+        rows,
+        trajectory,
+        joint_targets: targets,
+        measure_times,
+    })
 }

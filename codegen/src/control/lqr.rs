@@ -62,7 +62,12 @@ pub struct LqrSolution {
     pub stabilising: bool,
 }
 
-fn check_sizes(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<(), LqrError> {
+fn check_sizes(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<(), LqrError> {
     let (n, m) = (a.nrows(), b.ncols());
     if a.ncols() != n || b.nrows() != n || q.shape() != (n, n) || r.shape() != (m, m) {
         return Err(LqrError::Dimensions(format!(
@@ -112,21 +117,39 @@ fn to_complex(m: &DMatrix<f64>) -> DMatrix<Complex<f64>> {
 }
 
 /// PBH tests on every mode that needs stabilising (`unstable` decides which).
-fn check_modes(a: &DMatrix<f64>, b: &DMatrix<f64>, c: &DMatrix<f64>, unstable: impl Fn(Complex<f64>) -> bool) -> Result<(), LqrError> {
+fn check_modes(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    unstable: impl Fn(Complex<f64>) -> bool,
+) -> Result<(), LqrError> {
     let n = a.nrows();
-    for lambda in a.complex_eigenvalues().iter().copied().filter(|&l| unstable(l)) {
+    for lambda in a
+        .complex_eigenvalues()
+        .iter()
+        .copied()
+        .filter(|&l| unstable(l))
+    {
         let shifted = to_complex(a) - DMatrix::<Complex<f64>>::identity(n, n) * lambda;
         let mut ctrl = DMatrix::<Complex<f64>>::zeros(n, n + b.ncols());
         ctrl.view_mut((0, 0), (n, n)).copy_from(&shifted);
-        ctrl.view_mut((0, n), (n, b.ncols())).copy_from(&to_complex(b));
+        ctrl.view_mut((0, n), (n, b.ncols()))
+            .copy_from(&to_complex(b));
         if rank(&ctrl) < n {
-            return Err(LqrError::NotStabilisable { re: lambda.re, im: lambda.im });
+            return Err(LqrError::NotStabilisable {
+                re: lambda.re,
+                im: lambda.im,
+            });
         }
         let mut obs = DMatrix::<Complex<f64>>::zeros(n + c.nrows(), n);
         obs.view_mut((0, 0), (n, n)).copy_from(&shifted);
-        obs.view_mut((n, 0), (c.nrows(), n)).copy_from(&to_complex(c));
+        obs.view_mut((n, 0), (c.nrows(), n))
+            .copy_from(&to_complex(c));
         if rank(&obs) < n {
-            return Err(LqrError::NotDetectable { re: lambda.re, im: lambda.im });
+            return Err(LqrError::NotDetectable {
+                re: lambda.re,
+                im: lambda.im,
+            });
         }
     }
     Ok(())
@@ -137,7 +160,13 @@ fn frobenius(m: &DMatrix<f64>) -> f64 {
 }
 
 /// AᵀP + PA − PBR⁻¹BᵀP + Q, and its relative size.
-fn care_residual(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r_inv: &DMatrix<f64>, p: &DMatrix<f64>) -> (DMatrix<f64>, f64) {
+fn care_residual(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r_inv: &DMatrix<f64>,
+    p: &DMatrix<f64>,
+) -> (DMatrix<f64>, f64) {
     let atp = a.transpose() * p;
     let pbrbp = p * b * r_inv * b.transpose() * p;
     let res = &atp + atp.transpose() - &pbrbp + q;
@@ -154,7 +183,11 @@ fn lyapunov(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     let big = id.kronecker(&a.transpose()) + a.transpose().kronecker(&id);
     let rhs = DVector::from_iterator(n * n, c.iter().map(|v| -v));
     let x = big.lu().solve(&rhs)?;
-    Some(symmetric_part(&DMatrix::from_column_slice(n, n, x.as_slice())))
+    Some(symmetric_part(&DMatrix::from_column_slice(
+        n,
+        n,
+        x.as_slice(),
+    )))
 }
 
 /// The matrix sign function by scaled Newton iteration.
@@ -162,9 +195,15 @@ fn sign(h: &DMatrix<f64>) -> Result<DMatrix<f64>, LqrError> {
     let n = h.nrows() as f64;
     let mut z = h.clone();
     for _ in 0..100 {
-        let inv = z.clone().try_inverse().ok_or(LqrError::NoConvergence("singular iterate in the sign function"))?;
+        let inv = z.clone().try_inverse().ok_or(LqrError::NoConvergence(
+            "singular iterate in the sign function",
+        ))?;
         let det = z.determinant().abs();
-        let c = if det > 0.0 && det.is_finite() { det.powf(1.0 / n) } else { 1.0 };
+        let c = if det > 0.0 && det.is_finite() {
+            det.powf(1.0 / n)
+        } else {
+            1.0
+        };
         let next = (&z / c + inv * c) * 0.5;
         let change = frobenius(&(&next - &z)) / frobenius(&next).max(f64::MIN_POSITIVE);
         z = next;
@@ -182,12 +221,19 @@ fn closed_loop(a: &DMatrix<f64>, b: &DMatrix<f64>, k: &DMatrix<f64>) -> Vec<Comp
 }
 
 /// Continuous-time LQR: P solves AᵀP + PA − PBR⁻¹BᵀP + Q = 0, K = R⁻¹BᵀP.
-pub fn care(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<LqrSolution, LqrError> {
+pub fn care(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<LqrSolution, LqrError> {
     check_sizes(a, b, q, r)?;
     check_weights(q, r)?;
     let n = a.nrows();
     check_modes(a, b, &sqrt_factor(q), |l| l.re >= -1e-12 * (1.0 + l.norm()))?;
-    let r_inv = symmetric_part(r).try_inverse().ok_or(LqrError::RNotPositiveDefinite)?;
+    let r_inv = symmetric_part(r)
+        .try_inverse()
+        .ok_or(LqrError::RNotPositiveDefinite)?;
     let g = b * &r_inv * b.transpose();
     let mut h = DMatrix::<f64>::zeros(2 * n, 2 * n);
     h.view_mut((0, 0), (n, n)).copy_from(a);
@@ -207,12 +253,19 @@ pub fn care(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f6
     // [W12; W22 + I] P = −[W11 + I; W21].
     let id = DMatrix::<f64>::identity(n, n);
     let mut lhs = DMatrix::<f64>::zeros(2 * n, n);
-    lhs.view_mut((0, 0), (n, n)).copy_from(&w.view((0, n), (n, n)));
-    lhs.view_mut((n, 0), (n, n)).copy_from(&(w.view((n, n), (n, n)) + &id));
+    lhs.view_mut((0, 0), (n, n))
+        .copy_from(&w.view((0, n), (n, n)));
+    lhs.view_mut((n, 0), (n, n))
+        .copy_from(&(w.view((n, n), (n, n)) + &id));
     let mut rhs = DMatrix::<f64>::zeros(2 * n, n);
-    rhs.view_mut((0, 0), (n, n)).copy_from(&(-(w.view((0, 0), (n, n)) + &id)));
-    rhs.view_mut((n, 0), (n, n)).copy_from(&(-w.view((n, 0), (n, n))));
-    let p0 = lhs.svd(true, true).solve(&rhs, 1e-14).map_err(|_| LqrError::NoConvergence("invariant subspace"))?;
+    rhs.view_mut((0, 0), (n, n))
+        .copy_from(&(-(w.view((0, 0), (n, n)) + &id)));
+    rhs.view_mut((n, 0), (n, n))
+        .copy_from(&(-w.view((n, 0), (n, n))));
+    let p0 = lhs
+        .svd(true, true)
+        .solve(&rhs, 1e-14)
+        .map_err(|_| LqrError::NoConvergence("invariant subspace"))?;
     let mut p = symmetric_part(&p0);
     // Newton–Kleinman refinement: K_i = R⁻¹BᵀP_i; (A − BK_i)ᵀP + P(A − BK_i) = −(Q + K_iᵀRK_i).
     let mut best = care_residual(a, b, q, &r_inv, &p).1;
@@ -223,7 +276,9 @@ pub fn care(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f6
         let k = &r_inv * b.transpose() * &p;
         let acl = a - b * &k;
         let c = q + k.transpose() * r * &k;
-        let Some(next) = lyapunov(&acl, &c) else { break };
+        let Some(next) = lyapunov(&acl, &c) else {
+            break;
+        };
         let rel = care_residual(a, b, q, &r_inv, &next).1;
         if rel < best {
             best = rel;
@@ -235,7 +290,13 @@ pub fn care(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f6
     let k = &r_inv * b.transpose() * &p;
     let eig = closed_loop(a, b, &k);
     let stabilising = eig.iter().all(|l| l.re < 0.0);
-    Ok(LqrSolution { k, p, residual: best, closed_loop_eigenvalues: eig, stabilising })
+    Ok(LqrSolution {
+        k,
+        p,
+        residual: best,
+        closed_loop_eigenvalues: eig,
+        stabilising,
+    })
 }
 
 /// Exact zero-order-hold discretisation: [Ad Bd; 0 I] = exp([A B; 0 0]·T).
@@ -245,32 +306,53 @@ pub fn discretize(a: &DMatrix<f64>, b: &DMatrix<f64>, period: f64) -> (DMatrix<f
     big.view_mut((0, 0), (n, n)).copy_from(&(a * period));
     big.view_mut((0, n), (n, m)).copy_from(&(b * period));
     let e = big.exp();
-    (e.view((0, 0), (n, n)).into_owned(), e.view((0, n), (n, m)).into_owned())
+    (
+        e.view((0, 0), (n, n)).into_owned(),
+        e.view((0, n), (n, m)).into_owned(),
+    )
 }
 
 /// P − (AᵀPA − AᵀPB(R + BᵀPB)⁻¹BᵀPA + Q), relative.
-fn dare_residual(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>, p: &DMatrix<f64>) -> f64 {
+fn dare_residual(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    p: &DMatrix<f64>,
+) -> f64 {
     let apa = a.transpose() * p * a;
     let bpa = b.transpose() * p * a;
     let s = r + b.transpose() * p * b;
-    let Some(s_inv) = s.try_inverse() else { return f64::INFINITY };
+    let Some(s_inv) = s.try_inverse() else {
+        return f64::INFINITY;
+    };
     let corr = bpa.transpose() * s_inv * &bpa;
     let res = p - (&apa - &corr + q);
-    frobenius(&res) / (frobenius(p) + frobenius(&apa) + frobenius(&corr) + frobenius(q)).max(f64::MIN_POSITIVE)
+    frobenius(&res)
+        / (frobenius(p) + frobenius(&apa) + frobenius(&corr) + frobenius(q)).max(f64::MIN_POSITIVE)
 }
 
 /// Discrete-time LQR: P solves P = AᵀPA − AᵀPB(R + BᵀPB)⁻¹BᵀPA + Q, K = (R + BᵀPB)⁻¹BᵀPA.
-pub fn dare(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<LqrSolution, LqrError> {
+pub fn dare(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<LqrSolution, LqrError> {
     check_sizes(a, b, q, r)?;
     check_weights(q, r)?;
     let n = a.nrows();
     check_modes(a, b, &sqrt_factor(q), |l| l.norm() >= 1.0 - 1e-12)?;
-    let r_inv = symmetric_part(r).try_inverse().ok_or(LqrError::RNotPositiveDefinite)?;
+    let r_inv = symmetric_part(r)
+        .try_inverse()
+        .ok_or(LqrError::RNotPositiveDefinite)?;
     let id = DMatrix::<f64>::identity(n, n);
     let (mut ak, mut gk, mut hk) = (a.clone(), b * &r_inv * b.transpose(), symmetric_part(q));
     let mut converged = false;
     for _ in 0..100 {
-        let w = (&id + &gk * &hk).try_inverse().ok_or(LqrError::NoConvergence("doubling: singular I + GH"))?;
+        let w = (&id + &gk * &hk)
+            .try_inverse()
+            .ok_or(LqrError::NoConvergence("doubling: singular I + GH"))?;
         let a_next = &ak * &w * &ak;
         let g_next = symmetric_part(&(&gk + &ak * &w * &gk * ak.transpose()));
         let h_next = symmetric_part(&(&hk + ak.transpose() * &hk * &w * &ak));
@@ -291,11 +373,22 @@ pub fn dare(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f6
     }
     let p = hk;
     let s = r + b.transpose() * &p * b;
-    let k = s.try_inverse().ok_or(LqrError::NoConvergence("R + BᵀPB singular"))? * b.transpose() * &p * a;
+    let k = s
+        .try_inverse()
+        .ok_or(LqrError::NoConvergence("R + BᵀPB singular"))?
+        * b.transpose()
+        * &p
+        * a;
     let residual = dare_residual(a, b, q, r, &p);
     let eig = closed_loop(a, b, &k);
     let stabilising = eig.iter().all(|l| l.norm() < 1.0);
-    Ok(LqrSolution { k, p, residual, closed_loop_eigenvalues: eig, stabilising })
+    Ok(LqrSolution {
+        k,
+        p,
+        residual,
+        closed_loop_eigenvalues: eig,
+        stabilising,
+    })
 }
 
 #[cfg(test)]
@@ -314,20 +407,40 @@ mod tests {
             let s = care(&a, &b, &m(2, 2, &[q1, 0.0, 0.0, q2]), &m(1, 1, &[r])).unwrap();
             let k1 = (q1 / r).sqrt();
             let k2 = (q2 / r + 2.0 * k1).sqrt();
-            assert!((s.k[(0, 0)] - k1).abs() < 1e-12 * k1 && (s.k[(0, 1)] - k2).abs() < 1e-12 * k2, "{} vs {k1} {k2}", s.k);
+            assert!(
+                (s.k[(0, 0)] - k1).abs() < 1e-12 * k1 && (s.k[(0, 1)] - k2).abs() < 1e-12 * k2,
+                "{} vs {k1} {k2}",
+                s.k
+            );
             assert!(s.residual < 1e-13 && s.stabilising);
         }
     }
 
     #[test]
     fn scalar_systems_match_closed_forms() {
-        for (a, b, q, r) in [(1.0, 2.0, 3.0, 0.5), (-2.0, 0.3, 1.0, 4.0), (0.0, 1.0, 1.0, 1.0)] {
-            let s = care(&m(1, 1, &[a]), &m(1, 1, &[b]), &m(1, 1, &[q]), &m(1, 1, &[r])).unwrap();
+        for (a, b, q, r) in [
+            (1.0, 2.0, 3.0, 0.5),
+            (-2.0, 0.3, 1.0, 4.0),
+            (0.0, 1.0, 1.0, 1.0),
+        ] {
+            let s = care(
+                &m(1, 1, &[a]),
+                &m(1, 1, &[b]),
+                &m(1, 1, &[q]),
+                &m(1, 1, &[r]),
+            )
+            .unwrap();
             let p = (a * r + (a * a * r * r + b * b * q * r).sqrt()) / (b * b);
             assert!((s.p[(0, 0)] - p).abs() < 1e-12 * p, "{} vs {p}", s.p);
             // discrete scalar: p = a²p − a²b²p²/(r + b²p) + q, the positive root of
             // b²p² + (r(1 − a²) − qb²)p − qr = 0
-            let d = dare(&m(1, 1, &[a]), &m(1, 1, &[b]), &m(1, 1, &[q]), &m(1, 1, &[r])).unwrap();
+            let d = dare(
+                &m(1, 1, &[a]),
+                &m(1, 1, &[b]),
+                &m(1, 1, &[q]),
+                &m(1, 1, &[r]),
+            )
+            .unwrap();
             let (qa, qb, qc) = (b * b, r * (1.0 - a * a) - q * b * b, -q * r);
             let pd = (-qb + (qb * qb - 4.0 * qa * qc).sqrt()) / (2.0 * qa);
             assert!((d.p[(0, 0)] - pd).abs() < 1e-11 * pd, "{} vs {pd}", d.p);
@@ -359,14 +472,28 @@ mod tests {
         let b = m(2, 1, &[1.0, 0.0]);
         let q = DMatrix::identity(2, 2);
         let r = m(1, 1, &[1.0]);
-        assert!(matches!(care(&a, &b, &q, &r), Err(LqrError::NotStabilisable { re, .. }) if (re - 2.0).abs() < 1e-12));
+        assert!(
+            matches!(care(&a, &b, &q, &r), Err(LqrError::NotStabilisable { re, .. }) if (re - 2.0).abs() < 1e-12)
+        );
         let b2 = m(2, 1, &[1.0, 1.0]);
         let q0 = m(2, 2, &[1.0, 0.0, 0.0, 0.0]);
-        assert!(matches!(care(&a, &b2, &q0, &r), Err(LqrError::NotDetectable { .. })));
-        assert_eq!(care(&a, &b2, &q, &m(1, 1, &[-1.0])).unwrap_err(), LqrError::RNotPositiveDefinite);
+        assert!(matches!(
+            care(&a, &b2, &q0, &r),
+            Err(LqrError::NotDetectable { .. })
+        ));
+        assert_eq!(
+            care(&a, &b2, &q, &m(1, 1, &[-1.0])).unwrap_err(),
+            LqrError::RNotPositiveDefinite
+        );
         // An undamped oscillator with no state weight on it: Hamiltonian on the imaginary axis.
         let osc = m(2, 2, &[0.0, 1.0, -1.0, 0.0]);
         let err = care(&osc, &b2, &DMatrix::zeros(2, 2), &r).unwrap_err();
-        assert!(matches!(err, LqrError::NotDetectable { .. } | LqrError::ImaginaryAxis(_)), "{err:?}");
+        assert!(
+            matches!(
+                err,
+                LqrError::NotDetectable { .. } | LqrError::ImaginaryAxis(_)
+            ),
+            "{err:?}"
+        );
     }
 }

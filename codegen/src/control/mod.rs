@@ -4,9 +4,9 @@
 //! Control reads the lowered programs through the interpreter, so the matrices it designs
 //! with are the ones the emitted `linearize` computes.
 
-pub mod lqr;
 pub mod design;
-pub mod experiments;
-pub mod simulate;
-pub mod ik;
 pub mod emitted;
+pub mod experiments;
+pub mod ik;
+pub mod lqr;
+pub mod simulate;

@@ -28,7 +28,13 @@ pub struct SimConfig {
 impl SimConfig {
     /// 1 ms RK4 steps, 10 ms control, exact sensors, no limits.
     pub fn new(duration: f64) -> Self {
-        SimConfig { step: 1e-3, period: 1e-2, duration, torque_limits: None, encoder_bits: None }
+        SimConfig {
+            step: 1e-3,
+            period: 1e-2,
+            duration,
+            torque_limits: None,
+            encoder_bits: None,
+        }
     }
 }
 
@@ -69,13 +75,29 @@ fn quantise(q: f64, bits: u32) -> f64 {
 }
 
 /// Runs the closed loop from (q0, q̇0). Fails if the plant reaches a singular mass matrix.
-pub fn simulate(plant: &Analysis, control: &mut dyn Control, q0: &[f64], qd0: &[f64], config: &SimConfig) -> Result<Trajectory, String> {
+pub fn simulate(
+    plant: &Analysis,
+    control: &mut dyn Control,
+    q0: &[f64],
+    qd0: &[f64],
+    config: &SimConfig,
+) -> Result<Trajectory, String> {
     let n = plant.model.dof();
     let fd = plant.functions.get("forward_dynamics");
     let scratch = std::cell::RefCell::new(Vec::with_capacity(fd.ops.len()));
     let accel = |q: &[f64], qd: &[f64], u: &[f64]| -> Result<Vec<f64>, String> {
         let mut out = vec![0.0; q.len()];
-        fd.run_first(&Inputs { q, qd, tau: u, ..Default::default() }, &mut scratch.borrow_mut(), &mut out).map_err(|g| g.meaning)?;
+        fd.run_first(
+            &Inputs {
+                q,
+                qd,
+                tau: u,
+                ..Default::default()
+            },
+            &mut scratch.borrow_mut(),
+            &mut out,
+        )
+        .map_err(|g| g.meaning)?;
         Ok(out)
     };
     let substeps = ((config.period / config.step).round() as usize).max(1);
@@ -91,14 +113,22 @@ pub fn simulate(plant: &Analysis, control: &mut dyn Control, q0: &[f64], qd0: &[
             Some(bits) => {
                 let qm: Vec<f64> = q.iter().map(|&v| quantise(v, bits)).collect();
                 let qdm = match &previous_measured {
-                    Some(prev) => qm.iter().zip(prev).map(|(a, b)| (a - b) / config.period).collect(),
+                    Some(prev) => qm
+                        .iter()
+                        .zip(prev)
+                        .map(|(a, b)| (a - b) / config.period)
+                        .collect(),
                     None => vec![0.0; n],
                 };
                 previous_measured = Some(qm.clone());
                 (qm, qdm)
             }
         };
-        let (mut u, q_ref) = control.control(&Measurement { t, q: &qm, qd: &qdm });
+        let (mut u, q_ref) = control.control(&Measurement {
+            t,
+            q: &qm,
+            qd: &qdm,
+        });
         if let Some(limits) = &config.torque_limits {
             for (ui, &l) in u.iter_mut().zip(limits) {
                 *ui = ui.clamp(-l, l);
@@ -113,7 +143,9 @@ pub fn simulate(plant: &Analysis, control: &mut dyn Control, q0: &[f64], qd0: &[
             break;
         }
         for _ in 0..substeps {
-            let add = |x: &[f64], d: &[f64], s: f64| -> Vec<f64> { x.iter().zip(d).map(|(a, b)| a + s * b).collect() };
+            let add = |x: &[f64], d: &[f64], s: f64| -> Vec<f64> {
+                x.iter().zip(d).map(|(a, b)| a + s * b).collect()
+            };
             let k1v = accel(&q, &qd, &u).map_err(|e| format!("at t = {t:.3} s: {e}"))?;
             let k1q = qd.clone();
             let (q2, v2) = (add(&q, &k1q, h / 2.0), add(&qd, &k1v, h / 2.0));
@@ -191,7 +223,12 @@ pub struct StepMetrics {
 pub fn step_metrics(tr: &Trajectory, j: usize, start: f64, target: f64) -> StepMetrics {
     let size = target - start;
     let frac = |v: f64| (v - start) / size;
-    let cross = |level: f64| tr.t.iter().zip(&tr.q).find(|(_, q)| frac(q[j]) >= level).map_or(f64::NAN, |(t, _)| *t);
+    let cross = |level: f64| {
+        tr.t.iter()
+            .zip(&tr.q)
+            .find(|(_, q)| frac(q[j]) >= level)
+            .map_or(f64::NAN, |(t, _)| *t)
+    };
     let rise_time = cross(0.9) - cross(0.1);
     let band = 0.02 * size.abs();
     let last_out = tr.q.iter().rposition(|q| (q[j] - target).abs() > band);
@@ -200,11 +237,29 @@ pub fn step_metrics(tr: &Trajectory, j: usize, start: f64, target: f64) -> StepM
         Some(k) if k + 1 < tr.t.len() => tr.t[k + 1],
         Some(_) => f64::NAN,
     };
-    let peak = tr.q.iter().map(|q| frac(q[j])).fold(f64::NEG_INFINITY, f64::max);
+    let peak =
+        tr.q.iter()
+            .map(|q| frac(q[j]))
+            .fold(f64::NEG_INFINITY, f64::max);
     let overshoot = ((peak - 1.0) * 100.0).max(0.0);
     let steady_state_error = (target - tr.q.last().map_or(start, |q| q[j])).abs();
     let peak_torque = tr.u.iter().map(|u| u[j].abs()).fold(0.0, f64::max);
-    let dt = if tr.t.len() > 1 { tr.t[1] - tr.t[0] } else { 0.0 };
-    let effort = tr.u.iter().take(tr.u.len().saturating_sub(1)).map(|u| u[j] * u[j] * dt).sum();
-    StepMetrics { rise_time, settling_time, overshoot, steady_state_error, peak_torque, effort }
+    let dt = if tr.t.len() > 1 {
+        tr.t[1] - tr.t[0]
+    } else {
+        0.0
+    };
+    let effort =
+        tr.u.iter()
+            .take(tr.u.len().saturating_sub(1))
+            .map(|u| u[j] * u[j] * dt)
+            .sum();
+    StepMetrics {
+        rise_time,
+        settling_time,
+        overshoot,
+        steady_state_error,
+        peak_torque,
+        effort,
+    }
 }

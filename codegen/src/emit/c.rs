@@ -40,8 +40,16 @@ impl Printer {
             Precision::F64 => format!("{v:?}"),
         };
         // `{:?}` prints the shortest round-trip form, with a `.` or an exponent.
-        let s = if s.contains(['.', 'e']) { s } else { format!("{s}.0") };
-        let s = if self.options.precision == Precision::F32 { format!("{s}f") } else { s };
+        let s = if s.contains(['.', 'e']) {
+            s
+        } else {
+            format!("{s}.0")
+        };
+        let s = if self.options.precision == Precision::F32 {
+            format!("{s}f")
+        } else {
+            s
+        };
         if v < 0.0 {
             format!("({s})")
         } else {
@@ -58,33 +66,65 @@ impl Printer {
     }
 
     fn call(&self, func: Func) -> String {
-        let suffix = if self.options.precision == Precision::F32 { "f" } else { "" };
+        let suffix = if self.options.precision == Precision::F32 {
+            "f"
+        } else {
+            ""
+        };
         format!("{}{}", func.name(), suffix)
     }
 
-    fn control_constants(&self, c: &crate::control::emitted::ControlConstants, n: usize, upper: &str, out: &mut String) {
+    fn control_constants(
+        &self,
+        c: &crate::control::emitted::ControlConstants,
+        n: usize,
+        upper: &str,
+        out: &mut String,
+    ) {
         // Tables live in function-local statics behind inline accessors: a header-only
         // library then has no unused file-scope objects, and each table is stored once.
         let real = self.real();
         let m = &self.prefix;
-        let flat = |v: &mut dyn Iterator<Item = f64>| v.map(|x| self.literal(x)).collect::<Vec<_>>().join(", ");
-        let k: Vec<f64> = (0..n).flat_map(|i| (0..2 * n).map(move |j| (i, j))).map(|(i, j)| c.gain[(i, j)]).collect();
+        let flat = |v: &mut dyn Iterator<Item = f64>| {
+            v.map(|x| self.literal(x)).collect::<Vec<_>>().join(", ")
+        };
+        let k: Vec<f64> = (0..n)
+            .flat_map(|i| (0..2 * n).map(move |j| (i, j)))
+            .map(|(i, j)| c.gain[(i, j)])
+            .collect();
         let _ = writeln!(out, "/** LQR gain K, {n}×{} row-major (N·m per rad, per rad/s): discrete-time, weights `{}`, T = {} s, at q* ({}). */", 2 * n, c.weights, c.period, c.law.label());
         let _ = writeln!(out, "static inline const {real} *{m}_gain(void) {{\n    static const {real} k[{}] = {{{}}};\n    return k;\n}}\n", 2 * n * n, flat(&mut k.into_iter()));
-        let _ = writeln!(out, "/** Operating point q* (rad) of the design; q̇* = 0. */");
+        let _ = writeln!(
+            out,
+            "/** Operating point q* (rad) of the design; q̇* = 0. */"
+        );
         let _ = writeln!(out, "static inline const {real} *{m}_q_star(void) {{\n    static const {real} q[{n}] = {{{}}};\n    return q;\n}}\n", flat(&mut c.q_star.iter().copied()));
         let _ = writeln!(out, "/** Holding input u* = G(q*) (N·m). */");
         let _ = writeln!(out, "static inline const {real} *{m}_u_star(void) {{\n    static const {real} u[{n}] = {{{}}};\n    return u;\n}}\n", flat(&mut c.u_star.iter().copied()));
         let _ = writeln!(out, "/** Control period (s) the gains are designed for. */\n#define {upper}_SAMPLE_PERIOD {}\n", self.literal(c.period));
         if !c.table.is_empty() {
             let e = c.table.len();
-            let names = c.table.iter().map(|t| t.0.as_str()).collect::<Vec<_>>().join(", ");
+            let names = c
+                .table
+                .iter()
+                .map(|t| t.0.as_str())
+                .collect::<Vec<_>>()
+                .join(", ");
             let _ = writeln!(out, "/** Entries of the gain table: the waypoints {names}. */\n#define {upper}_GAIN_TABLE_SIZE {e}\n");
             let qs: Vec<f64> = c.table.iter().flat_map(|t| t.1.iter().copied()).collect();
             let _ = writeln!(out, "/** Joint targets (rad) of gain-table entry i (0 ≤ i < {upper}_GAIN_TABLE_SIZE). */");
             let _ = writeln!(out, "static inline const {real} *{m}_gain_table_q(int i) {{\n    static const {real} q[{}] = {{{}}};\n    return q + {n} * i;\n}}\n", e * n, flat(&mut qs.into_iter()));
-            let ks: Vec<f64> = c.table.iter().flat_map(|t| (0..n).flat_map(move |i| (0..2 * n).map(move |j| t.2[(i, j)]))).collect();
-            let _ = writeln!(out, "/** The gain (row-major {n}×{}) designed at gain-table entry i (weights `{}`). */", 2 * n, c.table_weights);
+            let ks: Vec<f64> = c
+                .table
+                .iter()
+                .flat_map(|t| (0..n).flat_map(move |i| (0..2 * n).map(move |j| t.2[(i, j)])))
+                .collect();
+            let _ = writeln!(
+                out,
+                "/** The gain (row-major {n}×{}) designed at gain-table entry i (weights `{}`). */",
+                2 * n,
+                c.table_weights
+            );
             let _ = writeln!(out, "static inline const {real} *{m}_gain_table(int i) {{\n    static const {real} k[{}] = {{{}}};\n    return k + {} * i;\n}}\n", e * 2 * n * n, flat(&mut ks.into_iter()), 2 * n * n);
         }
     }
@@ -119,7 +159,11 @@ impl Printer {
             let _ = writeln!(out, " * Output `out`: {}×{}, row-major.", o.rows, o.cols);
         } else {
             for o in &p.outputs {
-                let _ = writeln!(out, " * Output `{}`: {}×{}, row-major.", o.name, o.rows, o.cols);
+                let _ = writeln!(
+                    out,
+                    " * Output `{}`: {}×{}, row-major.",
+                    o.name, o.rows, o.cols
+                );
             }
         }
         if p.fallible {
@@ -151,7 +195,12 @@ impl Printer {
             };
             let _ = writeln!(out, "    const {real} t{k} = {value};");
             while let Some(g) = guards.next_if(|g| g.value.0 as usize == i) {
-                let _ = writeln!(out, "    if (!(t{k} > {})) return {};", self.literal(g.threshold), g.pivot);
+                let _ = writeln!(
+                    out,
+                    "    if (!(t{k} > {})) return {};",
+                    self.literal(g.threshold),
+                    g.pivot
+                );
             }
         }
         let single = p.outputs.len() == 1;
@@ -188,7 +237,10 @@ fn wrap(text: &str, width: usize) -> Vec<String> {
 
 /// The C signature of one function of a model, for wrappers and documentation.
 pub fn signature(analysis: &Analysis, program: &Program, options: &COptions) -> String {
-    let printer = Printer { options: *options, prefix: analysis.model.name.clone() };
+    let printer = Printer {
+        options: *options,
+        prefix: analysis.model.name.clone(),
+    };
     printer.signature(program, analysis.model.dof())
 }
 
@@ -201,19 +253,53 @@ pub fn emit(analysis: &Analysis, options: &COptions) -> String {
 /// when both `control_feedforward` and `control_tick` are among them) — for a microcontroller
 /// whose flash holds what the firmware uses. `None` means every function. Names must exist
 /// (`Program::name`); the CLI checks them.
-pub fn emit_functions(analysis: &Analysis, options: &COptions, functions: Option<&[String]>) -> String {
+pub fn emit_functions(
+    analysis: &Analysis,
+    options: &COptions,
+    functions: Option<&[String]>,
+) -> String {
     let wanted = |name: &str| functions.is_none_or(|f| f.iter().any(|x| x == name));
     let model = &analysis.model;
-    let printer = Printer { options: *options, prefix: model.name.clone() };
+    let printer = Printer {
+        options: *options,
+        prefix: model.name.clone(),
+    };
     let n = model.dof();
     let upper = model.name.to_uppercase();
     let guard = format!("ARM_{upper}_H");
     let mut out = String::new();
-    let _ = writeln!(out, "/* @generated by arm-codegen from {}. Do not edit. */", generated_from(&model.source));
+    let _ = writeln!(
+        out,
+        "/* @generated by arm-codegen from {}. Do not edit. */",
+        generated_from(&model.source)
+    );
     let _ = writeln!(out, "/*");
-    let _ = writeln!(out, " * {}: {}", model.name, if model.description.is_empty() { "robot-arm dynamics" } else { &model.description });
-    let _ = writeln!(out, " * Real type: {}. Arrays are row-major; q, qd, qdd and tau have {} entries (joints: {}).", printer.real(), n, model.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>().join(", "));
-    let _ = writeln!(out, " * SI units: m, kg, s, rad, N·m. Header-only C99; no allocation, no recursion, no VLAs.");
+    let _ = writeln!(
+        out,
+        " * {}: {}",
+        model.name,
+        if model.description.is_empty() {
+            "robot-arm dynamics"
+        } else {
+            &model.description
+        }
+    );
+    let _ = writeln!(
+        out,
+        " * Real type: {}. Arrays are row-major; q, qd, qdd and tau have {} entries (joints: {}).",
+        printer.real(),
+        n,
+        model
+            .joints
+            .iter()
+            .map(|j| j.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let _ = writeln!(
+        out,
+        " * SI units: m, kg, s, rad, N·m. Header-only C99; no allocation, no recursion, no VLAs."
+    );
     let _ = writeln!(out, " */");
     let _ = writeln!(out, "#ifndef {guard}\n#define {guard}\n");
     let _ = writeln!(out, "#include <math.h>\n");
@@ -222,31 +308,60 @@ pub fn emit_functions(analysis: &Analysis, options: &COptions, functions: Option
     if let Some(Ok(c)) = &analysis.control {
         printer.control_constants(c, n, &upper, &mut out);
     }
-    for p in analysis.functions.programs.iter().filter(|p| wanted(&p.name)) {
+    for p in analysis
+        .functions
+        .programs
+        .iter()
+        .filter(|p| wanted(&p.name))
+    {
         printer.function(p, n, &mut out);
     }
     if let Some(Ok(c)) = &analysis.control {
-        if c.law == crate::control::design::Law::Feedforward && wanted("control_feedforward") && wanted("control_tick") {
+        if c.law == crate::control::design::Law::Feedforward
+            && wanted("control_feedforward")
+            && wanted("control_tick")
+        {
             let real = printer.real();
             let m = &model.name;
-            let _ = writeln!(out, "/** A reference x_ref = [q_ref; q̇_ref] with its feedforward G(q_ref) cached. */");
-            let _ = writeln!(out, "typedef struct {{
+            let _ = writeln!(
+                out,
+                "/** A reference x_ref = [q_ref; q̇_ref] with its feedforward G(q_ref) cached. */"
+            );
+            let _ = writeln!(
+                out,
+                "typedef struct {{
     {real} x_ref[{}];
     {real} g_ref[{n}];
 }} {m}_reference;
-", 2 * n);
+",
+                2 * n
+            );
             let _ = writeln!(out, "/** Sets a reference and caches G(q_ref): the only trigonometry of the controller. */");
-            let _ = writeln!(out, "static inline void {m}_set_reference({m}_reference *r, const {real} x_ref[{}]) {{", 2 * n);
-            let _ = writeln!(out, "    int i;
-    for (i = 0; i < {}; ++i) r->x_ref[i] = x_ref[i];", 2 * n);
-            let _ = writeln!(out, "    {m}_control_feedforward(x_ref, r->g_ref);
+            let _ = writeln!(
+                out,
+                "static inline void {m}_set_reference({m}_reference *r, const {real} x_ref[{}]) {{",
+                2 * n
+            );
+            let _ = writeln!(
+                out,
+                "    int i;
+    for (i = 0; i < {}; ++i) r->x_ref[i] = x_ref[i];",
+                2 * n
+            );
+            let _ = writeln!(
+                out,
+                "    {m}_control_feedforward(x_ref, r->g_ref);
 }}
-");
+"
+            );
             let _ = writeln!(out, "/** One control tick for the measured x = [q; q̇]: u = G(q_ref) − K (x − x_ref), no trigonometry. */");
             let _ = writeln!(out, "static inline void {m}_control_reference(const {m}_reference *r, const {real} x[{}], {real} u[{n}]) {{", 2 * n);
-            let _ = writeln!(out, "    {m}_control_tick(x, r->x_ref, r->g_ref, u);
+            let _ = writeln!(
+                out,
+                "    {m}_control_tick(x, r->x_ref, r->g_ref, u);
 }}
-");
+"
+            );
         }
     }
     let _ = writeln!(out, "#ifdef __cplusplus\n}} /* extern \"C\" */\n#endif\n");

@@ -13,7 +13,9 @@ fn symbol(s: Symbol) -> String {
         SignalKind::Qd => format!("\\dot\\theta_{{{i}}}"),
         SignalKind::Qdd => format!("\\ddot\\theta_{{{i}}}"),
         SignalKind::Tau => format!("\\tau_{{{i}}}"),
-        SignalKind::Point => ["x", "y", "z"].get(s.index as usize).map_or(format!("p_{{{i}}}"), |n| n.to_string()),
+        SignalKind::Point => ["x", "y", "z"]
+            .get(s.index as usize)
+            .map_or(format!("p_{{{i}}}"), |n| n.to_string()),
         SignalKind::State => format!("x_{{{i}}}"),
         SignalKind::Reference => format!("x^{{ref}}_{{{i}}}"),
         SignalKind::Feedforward => format!("g^{{ref}}_{{{i}}}"),
@@ -21,7 +23,10 @@ fn symbol(s: Symbol) -> String {
 }
 
 fn angle(a: Angle) -> String {
-    a.joints().map(|k| symbol(Symbol::q(k))).collect::<Vec<_>>().join(" + ")
+    a.joints()
+        .map(|k| symbol(Symbol::q(k)))
+        .collect::<Vec<_>>()
+        .join(" + ")
 }
 
 /// A number with six significant digits, without trailing zeros, in LaTeX.
@@ -33,7 +38,11 @@ pub fn number(v: f64) -> String {
     if (-3..5).contains(&exp) {
         let decimals = (5 - exp).max(0) as usize;
         let s = format!("{v:.decimals$}");
-        let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
+        let s = if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        };
         s
     } else {
         let mantissa = v / 10f64.powi(exp);
@@ -114,7 +123,12 @@ fn write(pool: &ExprPool, out: &mut String, e: ExprId, precedence: u8) {
             }
             let k = constant.get();
             if k != 0.0 {
-                let _ = write!(out, " {} {}", if k < 0.0 { "-" } else { "+" }, number(k.abs()));
+                let _ = write!(
+                    out,
+                    " {} {}",
+                    if k < 0.0 { "-" } else { "+" },
+                    number(k.abs())
+                );
             }
             if precedence > 0 {
                 out.push_str("\\right)");
@@ -122,7 +136,11 @@ fn write(pool: &ExprPool, out: &mut String, e: ExprId, precedence: u8) {
         }
         Node::Product(factors) => {
             let num: Vec<(ExprId, i32)> = factors.iter().filter(|f| f.1 > 0).copied().collect();
-            let den: Vec<(ExprId, i32)> = factors.iter().filter(|f| f.1 < 0).map(|&(b, e)| (b, -e)).collect();
+            let den: Vec<(ExprId, i32)> = factors
+                .iter()
+                .filter(|f| f.1 < 0)
+                .map(|&(b, e)| (b, -e))
+                .collect();
             let power = |out: &mut String, b: ExprId, e: i32| {
                 let base_is_trig = matches!(pool.node(b), Node::Sin(_) | Node::Cos(_));
                 if e != 1 && base_is_trig {
@@ -157,7 +175,11 @@ fn write(pool: &ExprPool, out: &mut String, e: ExprId, precedence: u8) {
                     }
                     power(&mut d, b, e);
                 }
-                let _ = write!(out, "\\frac{{{}}}{{{d}}}", if body.is_empty() { "1".into() } else { body });
+                let _ = write!(
+                    out,
+                    "\\frac{{{}}}{{{d}}}",
+                    if body.is_empty() { "1".into() } else { body }
+                );
             }
         }
     }

@@ -90,7 +90,9 @@ impl<'p> Schedule<'p> {
         let mut next = 0;
         for op in &program.ops {
             operand.push(match op {
-                Op::Input(s) => Operand::Input(crate::program::signal_name(s.kind), s.index as usize),
+                Op::Input(s) => {
+                    Operand::Input(crate::program::signal_name(s.kind), s.index as usize)
+                }
                 Op::Const(c) => Operand::Const(c.get()),
                 _ => {
                     next += 1;
@@ -107,14 +109,20 @@ impl<'p> Schedule<'p> {
 
     /// The ops that become statements: (schedule index, renumbered temp, op).
     pub fn statements(&self) -> impl Iterator<Item = (usize, usize, &'p Op)> + '_ {
-        self.program.ops.iter().enumerate().filter_map(move |(i, op)| match self.operand[i] {
-            Operand::Temp(k) => Some((i, k, op)),
-            _ => None,
-        })
+        self.program
+            .ops
+            .iter()
+            .enumerate()
+            .filter_map(move |(i, op)| match self.operand[i] {
+                Operand::Temp(k) => Some((i, k, op)),
+                _ => None,
+            })
     }
 
     /// True when the program reads any element of the input vector.
     pub fn reads(&self, vector: &str) -> bool {
-        self.operand.iter().any(|o| matches!(o, Operand::Input(v, _) if *v == vector))
+        self.operand
+            .iter()
+            .any(|o| matches!(o, Operand::Input(v, _) if *v == vector))
     }
 }

@@ -71,7 +71,11 @@ impl Printer {
 
     fn call(&self, func: Func, args: &[TokenStream]) -> TokenStream {
         if self.options.libm {
-            let suffix = if self.options.precision == Precision::F32 { "f" } else { "" };
+            let suffix = if self.options.precision == Precision::F32 {
+                "f"
+            } else {
+                ""
+            };
             let name = format_ident!("{}{}", func.name(), suffix);
             quote!(libm::#name(#(#args),*))
         } else {
@@ -92,19 +96,30 @@ impl Printer {
         quote!([#(#rows),*])
     }
 
-    fn control_items(&self, c: &crate::control::emitted::ControlConstants, n: usize) -> TokenStream {
+    fn control_items(
+        &self,
+        c: &crate::control::emitted::ControlConstants,
+        n: usize,
+    ) -> TokenStream {
         let real = self.real();
-        let (rows, cols) = (Literal::usize_unsuffixed(n), Literal::usize_unsuffixed(2 * n));
+        let (rows, cols) = (
+            Literal::usize_unsuffixed(n),
+            Literal::usize_unsuffixed(2 * n),
+        );
         let k = self.matrix(&c.gain);
         let q_star: Vec<TokenStream> = c.q_star.iter().map(|&v| self.literal(v)).collect();
         let u_star: Vec<TokenStream> = c.u_star.iter().map(|&v| self.literal(v)).collect();
         let period = self.literal(c.period);
         let k_doc = format!(" LQR gain K (N×2N, N·m per rad and per rad/s): discrete-time, weights `{}`, T = {} s, at q* ({}).", c.weights, c.period, c.law.label());
         let entries = Literal::usize_unsuffixed(c.table.len());
-        let table_q: Vec<TokenStream> = c.table.iter().map(|(_, q, _)| {
-            let v: Vec<TokenStream> = q.iter().map(|&x| self.literal(x)).collect();
-            quote!([#(#v),*])
-        }).collect();
+        let table_q: Vec<TokenStream> = c
+            .table
+            .iter()
+            .map(|(_, q, _)| {
+                let v: Vec<TokenStream> = q.iter().map(|&x| self.literal(x)).collect();
+                quote!([#(#v),*])
+            })
+            .collect();
         let table_k: Vec<TokenStream> = c.table.iter().map(|(_, _, k)| self.matrix(k)).collect();
         let table_names: Vec<&str> = c.table.iter().map(|(name, _, _)| name.as_str()).collect();
         let table_doc = format!(" Gain table for gain scheduling: the gain designed at each waypoint's joint target (weights `{}`), same order as `GAIN_TABLE_Q`.", c.table_weights);
@@ -118,28 +133,30 @@ impl Printer {
             #[allow(clippy::approx_constant, clippy::excessive_precision, clippy::unreadable_literal)]
             pub const GAIN_TABLE: [[[#real; #cols]; #rows]; #entries] = [#(#table_k),*];
         });
-        let reference = (c.law == crate::control::design::Law::Feedforward).then(|| quote! {
-            /// A reference with its feedforward G(q_ref) cached: make one per reference with
-            /// [`set_reference`], then call [`Reference::control`] every tick (no trigonometry).
-            #[derive(Clone, Copy, Debug, PartialEq)]
-            pub struct Reference {
-                /// x_ref = [q_ref; q̇_ref].
-                pub x_ref: [#real; #cols],
-                /// G(q_ref) (N·m).
-                pub g_ref: [#real; #rows],
-            }
+        let reference = (c.law == crate::control::design::Law::Feedforward).then(|| {
+            quote! {
+                /// A reference with its feedforward G(q_ref) cached: make one per reference with
+                /// [`set_reference`], then call [`Reference::control`] every tick (no trigonometry).
+                #[derive(Clone, Copy, Debug, PartialEq)]
+                pub struct Reference {
+                    /// x_ref = [q_ref; q̇_ref].
+                    pub x_ref: [#real; #cols],
+                    /// G(q_ref) (N·m).
+                    pub g_ref: [#real; #rows],
+                }
 
-            /// Caches the feedforward of a reference (the only trigonometry of the controller).
-            #[inline]
-            pub fn set_reference(x_ref: &[#real; #cols]) -> Reference {
-                Reference { x_ref: *x_ref, g_ref: control_feedforward(x_ref) }
-            }
-
-            impl Reference {
-                /// One control tick: u = G(q_ref) − K (x − x_ref) (N·m) for the measured x.
+                /// Caches the feedforward of a reference (the only trigonometry of the controller).
                 #[inline]
-                pub fn control(&self, x: &[#real; #cols]) -> [#real; #rows] {
-                    control_tick(x, &self.x_ref, &self.g_ref)
+                pub fn set_reference(x_ref: &[#real; #cols]) -> Reference {
+                    Reference { x_ref: *x_ref, g_ref: control_feedforward(x_ref) }
+                }
+
+                impl Reference {
+                    /// One control tick: u = G(q_ref) − K (x − x_ref) (N·m) for the measured x.
+                    #[inline]
+                    pub fn control(&self, x: &[#real; #cols]) -> [#real; #rows] {
+                        control_tick(x, &self.x_ref, &self.g_ref)
+                    }
                 }
             }
         });
@@ -176,7 +193,10 @@ impl Printer {
                 quote!(#v: &[#real; #len])
             })
             .collect();
-        let unused = p.inputs.iter().any(|k| !s.reads(crate::program::signal_name(*k)));
+        let unused = p
+            .inputs
+            .iter()
+            .any(|k| !s.reads(crate::program::signal_name(*k)));
         let allow_unused = unused.then(|| quote!(#[allow(unused_variables)]));
         let mut body = Vec::new();
         let mut guards = p.guards.iter().peekable();
@@ -230,14 +250,19 @@ impl Printer {
             .outputs
             .iter()
             .map(|out| {
-                let cells: Vec<TokenStream> = out.values.iter().map(|t| self.operand(&s, *t)).collect();
-                let (rows, cols) = (Literal::usize_unsuffixed(out.rows), Literal::usize_unsuffixed(out.cols));
+                let cells: Vec<TokenStream> =
+                    out.values.iter().map(|t| self.operand(&s, *t)).collect();
+                let (rows, cols) = (
+                    Literal::usize_unsuffixed(out.rows),
+                    Literal::usize_unsuffixed(out.cols),
+                );
                 if out.shape == Shape::Scalar {
                     (real.clone(), cells[0].clone())
                 } else if out.shape == Shape::Vector {
                     (quote!([#real; #rows]), quote!([#(#cells),*]))
                 } else {
-                    let row_values: Vec<TokenStream> = cells.chunks(out.cols).map(|r| quote!([#(#r),*])).collect();
+                    let row_values: Vec<TokenStream> =
+                        cells.chunks(out.cols).map(|r| quote!([#(#r),*])).collect();
                     (quote!([[#real; #cols]; #rows]), quote!([#(#row_values),*]))
                 }
             })
@@ -294,11 +319,28 @@ pub fn items(analysis: &Analysis, options: &RustOptions) -> TokenStream {
     let dof = Literal::usize_unsuffixed(n);
     let names: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
     let gravity: Vec<TokenStream> = model.gravity.iter().map(|&g| printer.literal(g)).collect();
-    let friction: Vec<TokenStream> = model.joints.iter().map(|j| printer.literal(j.friction)).collect();
-    let armature: Vec<TokenStream> = model.joints.iter().map(|j| printer.literal(j.armature)).collect();
+    let friction: Vec<TokenStream> = model
+        .joints
+        .iter()
+        .map(|j| printer.literal(j.friction))
+        .collect();
+    let armature: Vec<TokenStream> = model
+        .joints
+        .iter()
+        .map(|j| printer.literal(j.armature))
+        .collect();
     let model_name = &model.name;
-    let functions: Vec<TokenStream> = analysis.functions.programs.iter().map(|p| printer.function(p, n)).collect();
-    let has_ik = analysis.functions.programs.iter().any(|p| p.fallible && p.failure == FailureKind::Unreachable);
+    let functions: Vec<TokenStream> = analysis
+        .functions
+        .programs
+        .iter()
+        .map(|p| printer.function(p, n))
+        .collect();
+    let has_ik = analysis
+        .functions
+        .programs
+        .iter()
+        .any(|p| p.fallible && p.failure == FailureKind::Unreachable);
     let unreachable = has_ik.then(|| {
         quote! {
             /// Inverse kinematics has no solution: the target is outside the workspace.

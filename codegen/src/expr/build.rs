@@ -112,7 +112,10 @@ impl ExprPool {
         match merged.as_slice() {
             [] => self.constant(constant),
             [(c, id)] if c.get() == 1.0 && constant == 0.0 => *id,
-            _ => self.intern(Node::Sum { terms: merged.into(), constant: Real::new(constant) }),
+            _ => self.intern(Node::Sum {
+                terms: merged.into(),
+                constant: Real::new(constant),
+            }),
         }
     }
 

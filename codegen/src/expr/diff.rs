@@ -37,8 +37,10 @@ impl ExprPool {
                 }
             }
             Node::Sum { terms, .. } => {
-                let parts: Vec<(f64, ExprId)> =
-                    terms.iter().map(|&(c, t)| (c.get(), self.diff(t, x))).collect();
+                let parts: Vec<(f64, ExprId)> = terms
+                    .iter()
+                    .map(|&(c, t)| (c.get(), self.diff(t, x)))
+                    .collect();
                 self.linear_combination(parts, 0.0)
             }
             Node::Product(factors) => {
@@ -115,13 +117,19 @@ impl ExprPool {
             let new = match self.node(id).clone() {
                 Node::Const(_) => id,
                 Node::Symbol(s) => lookup(s).unwrap_or(id),
-                Node::Sin(a) | Node::Cos(a) if a.joints().any(|k| lookup(Symbol::q(k)).is_some()) => {
+                Node::Sin(a) | Node::Cos(a)
+                    if a.joints().any(|k| lookup(Symbol::q(k)).is_some()) =>
+                {
                     let parts: Vec<ExprId> = a
                         .joints()
                         .map(|k| lookup(Symbol::q(k)).unwrap_or_else(|| self.symbol(Symbol::q(k))))
                         .collect();
                     let angle = self.sum(parts);
-                    let func = if matches!(self.node(id), Node::Sin(_)) { Func::Sin } else { Func::Cos };
+                    let func = if matches!(self.node(id), Node::Sin(_)) {
+                        Func::Sin
+                    } else {
+                        Func::Cos
+                    };
                     self.call(func, &[angle])
                 }
                 Node::Sin(_) | Node::Cos(_) => id,
@@ -140,8 +148,10 @@ impl ExprPool {
                     self.product(f)
                 }
                 Node::Call(func, args) => {
-                    let a: Vec<ExprId> =
-                        args.iter().map(|a| done[a.index()].expect("child first")).collect();
+                    let a: Vec<ExprId> = args
+                        .iter()
+                        .map(|a| done[a.index()].expect("child first"))
+                        .collect();
                     self.call(func, &a)
                 }
             };

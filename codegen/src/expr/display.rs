@@ -18,7 +18,9 @@ impl Names {
             SignalKind::Qd => format!("qd{i}"),
             SignalKind::Qdd => format!("qdd{i}"),
             SignalKind::Tau => format!("tau{i}"),
-            SignalKind::Point => ["x", "y", "z"].get(s.index as usize).map_or(format!("p{i}"), |n| n.to_string()),
+            SignalKind::Point => ["x", "y", "z"]
+                .get(s.index as usize)
+                .map_or(format!("p{i}"), |n| n.to_string()),
             SignalKind::State => format!("x{i}"),
             SignalKind::Reference => format!("x_ref{i}"),
             SignalKind::Feedforward => format!("g_ref{i}"),
@@ -38,7 +40,10 @@ pub(crate) fn number(v: f64) -> String {
 
 /// `q2 + q3` for an angle sum.
 pub(crate) fn angle_text(a: Angle) -> String {
-    a.joints().map(|k| Names.symbol(Symbol::q(k))).collect::<Vec<_>>().join(" + ")
+    a.joints()
+        .map(|k| Names.symbol(Symbol::q(k)))
+        .collect::<Vec<_>>()
+        .join(" + ")
 }
 
 impl ExprPool {
@@ -102,7 +107,12 @@ impl ExprPool {
                 }
                 let k = constant.get();
                 if k != 0.0 {
-                    let _ = write!(out, " {} {}", if k < 0.0 { "-" } else { "+" }, number(k.abs()));
+                    let _ = write!(
+                        out,
+                        " {} {}",
+                        if k < 0.0 { "-" } else { "+" },
+                        number(k.abs())
+                    );
                 }
                 if precedence > 0 {
                     out.push(')');

@@ -13,9 +13,11 @@ impl ExprPool {
                 Node::Symbol(s) => value_of(*s),
                 Node::Sin(a) => a.value(|k| value_of(Symbol::q(k))).sin(),
                 Node::Cos(a) => a.value(|k| value_of(Symbol::q(k))).cos(),
-                Node::Sum { terms, constant } => terms
-                    .iter()
-                    .fold(constant.get(), |acc, &(c, t)| acc + c.get() * values[t.index()]),
+                Node::Sum { terms, constant } => {
+                    terms.iter().fold(constant.get(), |acc, &(c, t)| {
+                        acc + c.get() * values[t.index()]
+                    })
+                }
                 Node::Product(factors) => factors
                     .iter()
                     .fold(1.0, |acc, &(b, e)| acc * values[b.index()].powi(e)),

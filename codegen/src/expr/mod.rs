@@ -20,8 +20,8 @@ mod simplify;
 
 use std::collections::HashMap;
 
-pub use display::Names;
 pub(crate) use display::number as number_text;
+pub use display::Names;
 pub use simplify::Normalizer;
 
 /// A handle to a node of an [`ExprPool`]. Only meaningful for the pool that made it.
@@ -79,19 +79,31 @@ pub struct Symbol {
 impl Symbol {
     /// Joint position `i`.
     pub fn q(i: usize) -> Self {
-        Self { kind: SignalKind::Q, index: i as u16 }
+        Self {
+            kind: SignalKind::Q,
+            index: i as u16,
+        }
     }
     /// Joint velocity `i`.
     pub fn qd(i: usize) -> Self {
-        Self { kind: SignalKind::Qd, index: i as u16 }
+        Self {
+            kind: SignalKind::Qd,
+            index: i as u16,
+        }
     }
     /// Joint acceleration `i`.
     pub fn qdd(i: usize) -> Self {
-        Self { kind: SignalKind::Qdd, index: i as u16 }
+        Self {
+            kind: SignalKind::Qdd,
+            index: i as u16,
+        }
     }
     /// Joint effort `i`.
     pub fn tau(i: usize) -> Self {
-        Self { kind: SignalKind::Tau, index: i as u16 }
+        Self {
+            kind: SignalKind::Tau,
+            index: i as u16,
+        }
     }
 }
 
@@ -311,11 +323,15 @@ impl ExprPool {
 
     /// True when the expression depends on the symbol (through the trig atoms, for q).
     pub fn depends_on(&self, id: ExprId, symbol: Symbol) -> bool {
-        self.reachable(&[id]).into_iter().any(|n| match *self.node(n) {
-            Node::Symbol(s) => s == symbol,
-            Node::Sin(a) | Node::Cos(a) => symbol.kind == SignalKind::Q && a.contains(symbol.index as usize),
-            _ => false,
-        })
+        self.reachable(&[id])
+            .into_iter()
+            .any(|n| match *self.node(n) {
+                Node::Symbol(s) => s == symbol,
+                Node::Sin(a) | Node::Cos(a) => {
+                    symbol.kind == SignalKind::Q && a.contains(symbol.index as usize)
+                }
+                _ => false,
+            })
     }
 }
 

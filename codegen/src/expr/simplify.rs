@@ -148,12 +148,16 @@ fn merge_monomials(a: &Monomial, b: &Monomial) -> Monomial {
 
 /// Adds `c · m` to `out`, rewriting sᵢ² → 1 − cᵢ² until no sine has exponent ≥ 2.
 fn reduce_into(pool: &mut ExprPool, m: Monomial, c: f64, out: &mut Poly) {
-    let position = m.iter().position(|&(atom, e)| e >= 2 && matches!(pool.node(atom), Node::Sin(_)));
+    let position = m
+        .iter()
+        .position(|&(atom, e)| e >= 2 && matches!(pool.node(atom), Node::Sin(_)));
     let Some(k) = position else {
         *out.entry(m).or_insert(0.0) += c;
         return;
     };
-    let Node::Sin(angle) = *pool.node(m[k].0) else { unreachable!() };
+    let Node::Sin(angle) = *pool.node(m[k].0) else {
+        unreachable!()
+    };
     let cosine = pool.cos_angle(angle);
     let mut lowered = m.clone();
     lowered[k].1 -= 2;
@@ -216,7 +220,11 @@ fn contract(pool: &mut ExprPool, mut p: Poly) -> Poly {
                         continue; // u is always a cosine here; the partner roles cover the rest
                     }
                     // m1 = r·cos A·(v), partner m2 = r·sin A·(v's partner)
-                    let partner_v = if v_sin { pool.cos_angle(b) } else { pool.sin_angle(b) };
+                    let partner_v = if v_sin {
+                        pool.cos_angle(b)
+                    } else {
+                        pool.sin_angle(b)
+                    };
                     let su = pool.sin_angle(a);
                     let r = with_factor(&with_factor(m1, u, -1), v, -1);
                     let m2 = with_factor(&with_factor(&r, su, 1), partner_v, 1);
@@ -225,7 +233,11 @@ fn contract(pool: &mut ExprPool, mut p: Poly) -> Poly {
                     let result = if !v_sin {
                         // k1 cA cB + k2 sA sB
                         if same_coefficient(k1, k2) && (a.is_subset(b) || b.is_subset(a)) {
-                            let d = if a.is_subset(b) { b.minus(a) } else { a.minus(b) };
+                            let d = if a.is_subset(b) {
+                                b.minus(a)
+                            } else {
+                                a.minus(b)
+                            };
                             Some((k1, false, d))
                         } else if same_coefficient(k1, -k2) && a.is_disjoint(b) {
                             Some((k1, false, a.plus(b)))
@@ -245,10 +257,16 @@ fn contract(pool: &mut ExprPool, mut p: Poly) -> Poly {
                             None
                         }
                     };
-                    let Some((k, sine, angle)) = result else { continue };
+                    let Some((k, sine, angle)) = result else {
+                        continue;
+                    };
                     p.remove(m1);
                     p.remove(&m2);
-                    let atom = if sine { pool.sin_angle(angle) } else { pool.cos_angle(angle) };
+                    let atom = if sine {
+                        pool.sin_angle(angle)
+                    } else {
+                        pool.cos_angle(angle)
+                    };
                     let m = with_factor(&r, atom, 1);
                     let mut out = Poly::new();
                     reduce_into(pool, m, k, &mut out);

@@ -107,7 +107,10 @@ fn derivative_matches_central_difference() {
         };
         let fd = (shifted(h) - shifted(-h)) / (2.0 * h);
         let exact = p.eval(d, &env(&q, &v));
-        assert!((fd - exact).abs() < 1e-8 * (1.0 + exact.abs()), "{x:?}: {fd} vs {exact}");
+        assert!(
+            (fd - exact).abs() < 1e-8 * (1.0 + exact.abs()),
+            "{x:?}: {fd} vs {exact}"
+        );
     }
 }
 
@@ -132,7 +135,10 @@ fn normal_form_keeps_value() {
     }
     // the normal form has no sine squared
     let text = p.to_text(ne);
-    assert!(!text.contains("sin(q1)^2") && !text.contains("sin(q1)^3"), "{text}");
+    assert!(
+        !text.contains("sin(q1)^2") && !text.contains("sin(q1)^3"),
+        "{text}"
+    );
 }
 
 #[test]

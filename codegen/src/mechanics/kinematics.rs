@@ -42,7 +42,10 @@ impl Kinematics {
         let zero = [pool.zero(); 3];
         let mut frames: Vec<Option<Frame>> = vec![None; model.links.len()];
         let mut axes: Vec<Vec3> = vec![zero; model.joints.len()];
-        frames[model.root_link] = Some(Frame { rotation: identity, origin: zero });
+        frames[model.root_link] = Some(Frame {
+            rotation: identity,
+            origin: zero,
+        });
         // For links whose rotation ends in a revolute joint: the rotation before it, the
         // axis and the angle, so a following joint about the same axis adds its angle
         // (R(u, a)·R(u, b) = R(u, a + b)) instead of multiplying matrices.
@@ -75,7 +78,10 @@ impl Kinematics {
                     };
                     runs[joint.child] = Some((pre, joint.axis, angle));
                     let r = axis_rotation(pool, joint.axis, angle);
-                    Frame { rotation: mat_mul(pool, &pre, &r), origin: xyz }
+                    Frame {
+                        rotation: mat_mul(pool, &pre, &r),
+                        origin: xyz,
+                    }
                 }
                 JointKind::Prismatic => {
                     let q = pool.symbol(Symbol::q(j));
@@ -83,13 +89,19 @@ impl Kinematics {
                         let shift = pool.mul(axes[j][i], q);
                         pool.add(xyz[i], shift)
                     });
-                    Frame { rotation: placed, origin }
+                    Frame {
+                        rotation: placed,
+                        origin,
+                    }
                 }
             };
             frames[joint.child] = Some(frame);
         }
         Kinematics {
-            link_frames: frames.into_iter().map(|f| f.expect("every link is reached")).collect(),
+            link_frames: frames
+                .into_iter()
+                .map(|f| f.expect("every link is reached"))
+                .collect(),
             joint_axes: axes,
         }
     }

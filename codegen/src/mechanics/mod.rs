@@ -83,8 +83,9 @@ pub fn derive(model: &Model) -> Derivation {
         }
         let chain = model.chain_to(l);
         let com = kin.com_position(&mut pool, model, l);
-        let jv: Vec<[ExprId; 3]> =
-            (0..n).map(|k| com.map(|p| pool.diff(p, Symbol::q(k)))).collect();
+        let jv: Vec<[ExprId; 3]> = (0..n)
+            .map(|k| com.map(|p| pool.diff(p, Symbol::q(k))))
+            .collect();
         let jw: Vec<[ExprId; 3]> = (0..n)
             .map(|k| {
                 if chain.contains(&k) && model.joints[k].kind == crate::model::JointKind::Revolute {
@@ -196,8 +197,9 @@ pub fn derive(model: &Model) -> Derivation {
     let lagrangian = pool.sub(kinetic_energy, v);
 
     // Friction and inverse dynamics.
-    let friction: Vec<ExprId> =
-        (0..n).map(|i| pool.scale(model.joints[i].friction, qd[i])).collect();
+    let friction: Vec<ExprId> = (0..n)
+        .map(|i| pool.scale(model.joints[i].friction, qd[i]))
+        .collect();
     let qdd: Vec<ExprId> = (0..n).map(|k| pool.symbol(Symbol::qdd(k))).collect();
     let inverse_dynamics: Vec<ExprId> = (0..n)
         .map(|i| {
@@ -222,7 +224,11 @@ pub fn derive(model: &Model) -> Derivation {
         })
         .collect();
 
-    let jacobian = |pool: &mut ExprPool, norm: &mut Normalizer, f: &[ExprId], by: fn(usize) -> Symbol| -> Vec<Vec<ExprId>> {
+    let jacobian = |pool: &mut ExprPool,
+                    norm: &mut Normalizer,
+                    f: &[ExprId],
+                    by: fn(usize) -> Symbol|
+     -> Vec<Vec<ExprId>> {
         f.iter()
             .map(|&fi| {
                 (0..n)
@@ -238,8 +244,13 @@ pub fn derive(model: &Model) -> Derivation {
     let coriolis_jacobian_q = jacobian(&mut pool, &mut norm, &coriolis, Symbol::q);
     let coriolis_jacobian_qd = jacobian(&mut pool, &mut norm, &coriolis, Symbol::qd);
     // dm is [i][j][k]; store as [k][i][j].
-    let mass_matrix_derivatives: Vec<Vec<Vec<ExprId>>> =
-        (0..n).map(|k| (0..n).map(|i| (0..n).map(|j| dm[i][j][k]).collect()).collect()).collect();
+    let mass_matrix_derivatives: Vec<Vec<Vec<ExprId>>> = (0..n)
+        .map(|k| {
+            (0..n)
+                .map(|i| (0..n).map(|j| dm[i][j][k]).collect())
+                .collect()
+        })
+        .collect();
 
     Derivation {
         pool,

@@ -86,16 +86,29 @@ fn char_column(line: &str, byte_col: usize) -> usize {
 
 /// Rewrites RON's message for people and moves the caret where the fix goes: after the value
 /// that lacks its comma, onto the start of a misspelt name.
-fn explain(lines: &[&str], line: usize, column: usize, code: &ron::Error) -> (usize, usize, String) {
+fn explain(
+    lines: &[&str],
+    line: usize,
+    column: usize,
+    code: &ron::Error,
+) -> (usize, usize, String) {
     use ron::Error as E;
     let text = |l: usize| lines.get(l - 1).copied().unwrap_or("");
-    let found = || found_at(lines, line, column).map(|f| format!(", found {f}")).unwrap_or_default();
+    let found = || {
+        found_at(lines, line, column)
+            .map(|f| format!(", found {f}"))
+            .unwrap_or_default()
+    };
     match code {
         E::ExpectedComma => {
             let (line, column) = after_previous_token(lines, line, column);
             (line, column, "expected `,` after this value".to_string())
         }
-        E::NoSuchStructField { expected, found, outer } => {
+        E::NoSuchStructField {
+            expected,
+            found,
+            outer,
+        } => {
             let column = start_of_name(text(line), column, found);
             let message = format!(
                 "unknown field `{found}`{}{} ({})",
@@ -105,9 +118,16 @@ fn explain(lines: &[&str], line: usize, column: usize, code: &ron::Error) -> (us
             );
             (line, column, message)
         }
-        E::NoSuchEnumVariant { expected, found, outer } => {
+        E::NoSuchEnumVariant {
+            expected,
+            found,
+            outer,
+        } => {
             let column = start_of_name(text(line), column, found);
-            let within = outer.as_deref().map(|o| format!(" of `{o}`")).unwrap_or_default();
+            let within = outer
+                .as_deref()
+                .map(|o| format!(" of `{o}`"))
+                .unwrap_or_default();
             let message = format!(
                 "unknown variant `{found}`{within}{} ({})",
                 suggestion(found, expected),
@@ -117,14 +137,27 @@ fn explain(lines: &[&str], line: usize, column: usize, code: &ron::Error) -> (us
         }
         E::DuplicateStructField { field, outer } => {
             let column = start_of_name(text(line), column, field);
-            (line, column, format!("field `{field}` is given twice{}; remove one", within(outer)))
+            (
+                line,
+                column,
+                format!(
+                    "field `{field}` is given twice{}; remove one",
+                    within(outer)
+                ),
+            )
         }
-        E::MissingStructField { field, outer } => {
-            (line, column, format!("missing field `{field}`{}; add it", within(outer)))
-        }
+        E::MissingStructField { field, outer } => (
+            line,
+            column,
+            format!("missing field `{field}`{}; add it", within(outer)),
+        ),
         E::ExpectedFloat => (line, column, format!("expected a number{}", found())),
         E::ExpectedInteger => (line, column, format!("expected an integer{}", found())),
-        E::ExpectedString => (line, column, format!("expected a string in double quotes{}", found())),
+        E::ExpectedString => (
+            line,
+            column,
+            format!("expected a string in double quotes{}", found()),
+        ),
         E::ExpectedBoolean
         | E::ExpectedArray
         | E::ExpectedArrayEnd
@@ -134,7 +167,11 @@ fn explain(lines: &[&str], line: usize, column: usize, code: &ron::Error) -> (us
         | E::ExpectedOption
         | E::ExpectedOptionEnd
         | E::ExpectedIdentifier
-        | E::ExpectedMapColon => (line, column, format!("{}{}", lowercase_first(&code.to_string()), found())),
+        | E::ExpectedMapColon => (
+            line,
+            column,
+            format!("{}{}", lowercase_first(&code.to_string()), found()),
+        ),
         other => (line, column, lowercase_first(&other.to_string())),
     }
 }
@@ -173,7 +210,9 @@ fn edit_distance(a: &str, b: &str) -> usize {
         let mut diagonal = row[0];
         row[0] = i + 1;
         for (j, &cb) in b.iter().enumerate() {
-            let next = (diagonal + usize::from(ca != cb)).min(row[j] + 1).min(row[j + 1] + 1);
+            let next = (diagonal + usize::from(ca != cb))
+                .min(row[j] + 1)
+                .min(row[j + 1] + 1);
             diagonal = row[j + 1];
             row[j + 1] = next;
         }
@@ -246,7 +285,10 @@ fn found_at(lines: &[&str], line: usize, column: usize) -> Option<String> {
         '"' => "a string".to_string(),
         '0'..='9' | '-' | '+' | '.' => "a number".to_string(),
         c if c.is_alphabetic() || c == '_' => {
-            let word: String = rest.chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
+            let word: String = rest
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_')
+                .collect();
             format!("`{word}`")
         }
         c => format!("`{c}`"),
@@ -262,7 +304,11 @@ fn render_syntax(path: &str, line: usize, column: usize, message: &str, source: 
         .map(|c| if c == '\t' { '\t' } else { ' ' })
         .collect();
     let mut out = String::new();
-    let _ = writeln!(out, "error: {path}:{line}:{column}: {}", lowercase_first(message));
+    let _ = writeln!(
+        out,
+        "error: {path}:{line}:{column}: {}",
+        lowercase_first(message)
+    );
     let _ = writeln!(out, "{pad} |");
     let _ = writeln!(out, "{number} | {source}");
     let _ = write!(out, "{pad} | {caret_pad}^");
@@ -322,7 +368,10 @@ mod tests {
         let text = format!("(\n    name: \"p\" // the name\n    // more comment\n\n{BODY}");
         let e = syntax_error(&text);
         assert_eq!(e.location(), Some((2, 14)), "{e}");
-        assert!(e.to_string().contains("expected `,` after this value"), "{e}");
+        assert!(
+            e.to_string().contains("expected `,` after this value"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -336,7 +385,11 @@ mod tests {
         let text = format!("(\n    nmae: \"p\",\n{BODY}");
         let e = syntax_error(&text);
         assert_eq!(e.location(), Some((2, 5)), "{e}");
-        assert!(e.to_string().contains("unknown field `nmae` in the model; did you mean `name`?"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("unknown field `nmae` in the model; did you mean `name`?"),
+            "{e}"
+        );
         assert_eq!(suggestion("zzz", &["name", "mass"]), "");
         assert_eq!(edit_distance("mas", "mass"), 1);
         assert_eq!(edit_distance("kitten", "sitting"), 3);

@@ -153,31 +153,50 @@ impl Model {
     /// (l2, 0, 0) along link 2, the tool at (l3, 0, 0) on link 3, no fixed rotations.
     pub fn yaw_pitch_pitch(&self) -> Result<YawPitchPitch, String> {
         if self.dof() != 3 || self.joints.iter().any(|j| j.kind != JointKind::Revolute) {
-            return Err(format!("it needs 3 revolute joints, the model has {} joints", self.dof()));
+            return Err(format!(
+                "it needs 3 revolute joints, the model has {} joints",
+                self.dof()
+            ));
         }
         let [j1, j2, j3] = [&self.joints[0], &self.joints[1], &self.joints[2]];
         let zero = |v: f64| v.abs() < 1e-12;
         if j2.parent != j1.child || j3.parent != j2.child || self.end_effector.0 != j3.child {
-            return Err("joints 1, 2, 3 and the end effector must form one chain in that order".into());
+            return Err(
+                "joints 1, 2, 3 and the end effector must form one chain in that order".into(),
+            );
         }
         if self.joints.iter().any(|j| j.rpy.iter().any(|&a| !zero(a))) {
             return Err("joint origins must have no rotation (rpy = 0)".into());
         }
         let off = |v: f64| !zero(v);
         if off(j1.axis[0]) || off(j1.axis[1]) || off(j1.xyz[0]) || off(j1.xyz[1]) {
-            return Err(format!("joint `{}` must turn about the vertical z axis through the base origin", j1.name));
+            return Err(format!(
+                "joint `{}` must turn about the vertical z axis through the base origin",
+                j1.name
+            ));
         }
         if off(j2.axis[0]) || off(j2.axis[2]) || off(j2.xyz[0]) || off(j2.xyz[1]) {
-            return Err(format!("joint `{}` must turn about a horizontal y axis straight above joint `{}`", j2.name, j1.name));
+            return Err(format!(
+                "joint `{}` must turn about a horizontal y axis straight above joint `{}`",
+                j2.name, j1.name
+            ));
         }
         if j3.axis != j2.axis || off(j3.xyz[1]) || off(j3.xyz[2]) || j3.xyz[0] <= 0.0 {
-            return Err(format!("joint `{}` must turn about the same axis as `{}`, at (l2, 0, 0) with l2 > 0", j3.name, j2.name));
+            return Err(format!(
+                "joint `{}` must turn about the same axis as `{}`, at (l2, 0, 0) with l2 > 0",
+                j3.name, j2.name
+            ));
         }
         let p = self.end_effector.1;
         if off(p[1]) || off(p[2]) || p[0] <= 0.0 {
-            return Err("the end effector must sit at (l3, 0, 0) on the last link with l3 > 0".into());
+            return Err(
+                "the end effector must sit at (l3, 0, 0) on the last link with l3 > 0".into(),
+            );
         }
-        let branch = self.ik.as_ref().map_or(ElbowBranch::Positive, |ik| ik.branch);
+        let branch = self
+            .ik
+            .as_ref()
+            .map_or(ElbowBranch::Positive, |ik| ik.branch);
         Ok(YawPitchPitch {
             shoulder_height: j1.xyz[2] + j2.xyz[2],
             upper_arm: j3.xyz[0],

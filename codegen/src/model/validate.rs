@@ -14,7 +14,10 @@ struct Checker {
 
 impl Checker {
     fn report(&mut self, field: impl Into<String>, message: impl Into<String>) {
-        self.problems.push(Problem { field: field.into(), message: message.into() });
+        self.problems.push(Problem {
+            field: field.into(),
+            message: message.into(),
+        });
     }
 
     /// Reports the first value that is NaN or infinite; `what` names the item, e.g.
@@ -37,15 +40,25 @@ impl Checker {
     }
 
     /// Checks names are non-empty and unique; returns name → first index.
-    fn names<'a>(&mut self, list: &str, what: &str, names: impl Iterator<Item = &'a str>) -> BTreeMap<String, usize> {
+    fn names<'a>(
+        &mut self,
+        list: &str,
+        what: &str,
+        names: impl Iterator<Item = &'a str>,
+    ) -> BTreeMap<String, usize> {
         let mut seen = BTreeMap::new();
         for (i, name) in names.enumerate() {
             if name.trim().is_empty() {
-                self.report(format!("{list}[{i}].name"), format!("{what} name must not be empty"));
+                self.report(
+                    format!("{list}[{i}].name"),
+                    format!("{what} name must not be empty"),
+                );
             } else if let Some(&first) = seen.get(name) {
                 self.report(
                     format!("{list}[{i}].name"),
-                    format!("{what} `{name}` is defined twice (first at {list}[{first}]); rename one"),
+                    format!(
+                        "{what} `{name}` is defined twice (first at {list}[{first}]); rename one"
+                    ),
                 );
             } else {
                 seen.insert(name.to_string(), i);
@@ -63,7 +76,10 @@ fn is_identifier(s: &str) -> bool {
 
 /// `name` made into an identifier, for suggestions: other characters become `_`.
 fn identifier_like(name: &str) -> String {
-    let body: String = name.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
+    let body: String = name
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
     if body.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_') {
         body
     } else {
@@ -74,11 +90,17 @@ fn identifier_like(name: &str) -> String {
 fn listing(names: &BTreeMap<String, usize>) -> String {
     let mut by_index: Vec<(&usize, &String)> = names.iter().map(|(n, i)| (i, n)).collect();
     by_index.sort();
-    by_index.into_iter().map(|(_, n)| n.as_str()).collect::<Vec<_>>().join(", ")
+    by_index
+        .into_iter()
+        .map(|(_, n)| n.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelError> {
-    let mut c = Checker { problems: Vec::new() };
+    let mut c = Checker {
+        problems: Vec::new(),
+    };
 
     if !is_identifier(&file.name) {
         c.report(
@@ -100,8 +122,16 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
     let mut links = Vec::with_capacity(file.links.len());
     for (i, l) in file.links.iter().enumerate() {
         let at = format!("links[{i}]");
-        c.non_negative(&format!("{at}.mass"), &format!("link `{}`: mass", l.name), l.mass);
-        c.finite(&format!("{at}.com"), &format!("link `{}`: centre of mass", l.name), &l.com);
+        c.non_negative(
+            &format!("{at}.mass"),
+            &format!("link `{}`: mass", l.name),
+            l.mass,
+        );
+        c.finite(
+            &format!("{at}.com"),
+            &format!("link `{}`: centre of mass", l.name),
+            &l.com,
+        );
         let inertia = match &l.inertia {
             None => [[0.0; 3]; 3],
             Some(t) => check_inertia(&mut c, &format!("{at}.inertia"), &l.name, t),
@@ -116,7 +146,11 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
     }
 
     // Joints.
-    let joint_names = c.names("joints", "joint", file.joints.iter().map(|j| j.name.as_str()));
+    let joint_names = c.names(
+        "joints",
+        "joint",
+        file.joints.iter().map(|j| j.name.as_str()),
+    );
     if file.joints.is_empty() {
         c.report("joints", "a model needs at least one joint");
     }
@@ -164,10 +198,22 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
         if c.problems.len() > resolved_before {
             links_resolved = false;
         }
-        c.finite(&format!("{at}.origin.xyz"), &format!("joint `{}`: origin translation", j.name), &j.origin.xyz);
-        c.finite(&format!("{at}.origin.rpy"), &format!("joint `{}`: origin rotation", j.name), &j.origin.rpy);
+        c.finite(
+            &format!("{at}.origin.xyz"),
+            &format!("joint `{}`: origin translation", j.name),
+            &j.origin.xyz,
+        );
+        c.finite(
+            &format!("{at}.origin.rpy"),
+            &format!("joint `{}`: origin rotation", j.name),
+            &j.origin.rpy,
+        );
         let mut axis = j.axis;
-        if c.finite(&format!("{at}.axis"), &format!("joint `{}`: axis", j.name), &j.axis) {
+        if c.finite(
+            &format!("{at}.axis"),
+            &format!("joint `{}`: axis", j.name),
+            &j.axis,
+        ) {
             let norm = j.axis.iter().map(|a| a * a).sum::<f64>().sqrt();
             if norm < 1e-9 {
                 c.report(
@@ -181,23 +227,40 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
                 axis = j.axis.map(|a| a / norm);
             }
         }
-        c.non_negative(&format!("{at}.friction"), &format!("joint `{}`: friction", j.name), j.friction);
-        c.non_negative(&format!("{at}.armature"), &format!("joint `{}`: armature", j.name), j.armature);
+        c.non_negative(
+            &format!("{at}.friction"),
+            &format!("joint `{}`: friction", j.name),
+            j.friction,
+        );
+        c.non_negative(
+            &format!("{at}.armature"),
+            &format!("joint `{}`: armature", j.name),
+            j.armature,
+        );
         let limits = match j.limits {
             None => (f64::NEG_INFINITY, f64::INFINITY, f64::INFINITY),
             Some(l) => {
                 if l.lower.is_nan() || l.upper.is_nan() || l.effort.is_nan() {
-                    c.report(format!("{at}.limits"), format!("joint `{}`: limits must be numbers, got NaN", j.name));
+                    c.report(
+                        format!("{at}.limits"),
+                        format!("joint `{}`: limits must be numbers, got NaN", j.name),
+                    );
                 } else if l.lower >= l.upper {
                     c.report(
                         format!("{at}.limits"),
-                        format!("joint `{}`: lower limit {} must be below upper limit {}", j.name, l.lower, l.upper),
+                        format!(
+                            "joint `{}`: lower limit {} must be below upper limit {}",
+                            j.name, l.lower, l.upper
+                        ),
                     );
                 }
                 if l.effort <= 0.0 {
                     c.report(
                         format!("{at}.limits.effort"),
-                        format!("joint `{}`: effort limit must be positive, got {}", j.name, l.effort),
+                        format!(
+                            "joint `{}`: effort limit must be positive, got {}",
+                            j.name, l.effort
+                        ),
                     );
                 }
                 (l.lower, l.upper, l.effort)
@@ -221,7 +284,9 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
     }
 
     // The tree: exactly one root, no cycles.
-    let roots: Vec<usize> = (0..links.len()).filter(|l| !child_of.contains_key(l)).collect();
+    let roots: Vec<usize> = (0..links.len())
+        .filter(|l| !child_of.contains_key(l))
+        .collect();
     let mut root_link = 0;
     if links.is_empty() {
         c.report("links", "a model needs at least one link (the base)");
@@ -251,15 +316,26 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
         None => {
             c.report(
                 "end_effector.link",
-                format!("end-effector link `{}` is not defined (links are: {})", file.end_effector.link, listing(&link_names)),
+                format!(
+                    "end-effector link `{}` is not defined (links are: {})",
+                    file.end_effector.link,
+                    listing(&link_names)
+                ),
             );
             0
         }
     };
-    c.finite("end_effector.point", "end-effector point", &file.end_effector.point);
+    c.finite(
+        "end_effector.point",
+        "end-effector point",
+        &file.end_effector.point,
+    );
 
     let dof = file.joints.len();
-    let controller = file.controller.as_ref().map(|ctl| check_controller(&mut c, ctl, dof));
+    let controller = file
+        .controller
+        .as_ref()
+        .map(|ctl| check_controller(&mut c, ctl, dof));
 
     if let Some(ik) = &file.ik {
         match ik.kind {
@@ -270,14 +346,25 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
             }
         }
     }
-    let _ = c.names("waypoints", "waypoint", file.waypoints.iter().map(|w| w.name.as_str()));
+    let _ = c.names(
+        "waypoints",
+        "waypoint",
+        file.waypoints.iter().map(|w| w.name.as_str()),
+    );
     for (i, w) in file.waypoints.iter().enumerate() {
-        c.finite(&format!("waypoints[{i}].xyz"), &format!("waypoint `{}`", w.name), &w.xyz);
+        c.finite(
+            &format!("waypoints[{i}].xyz"),
+            &format!("waypoint `{}`", w.name),
+            &w.xyz,
+        );
     }
     let _ = joint_names;
 
     if !c.problems.is_empty() {
-        return Err(ModelError::Invalid { path: source.to_string(), problems: c.problems });
+        return Err(ModelError::Invalid {
+            path: source.to_string(),
+            problems: c.problems,
+        });
     }
     let model = Model {
         name: file.name,
@@ -294,16 +381,30 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
     };
     if model.ik.is_some() {
         if let Err(reason) = model.yaw_pitch_pitch() {
-            c.report("ik.kind", format!("YawPitchPitch inverse kinematics does not fit this arm: {reason}"));
-            return Err(ModelError::Invalid { path: source.to_string(), problems: c.problems });
+            c.report(
+                "ik.kind",
+                format!("YawPitchPitch inverse kinematics does not fit this arm: {reason}"),
+            );
+            return Err(ModelError::Invalid {
+                path: source.to_string(),
+                problems: c.problems,
+            });
         }
     }
     Ok(model)
 }
 
 fn check_inertia(c: &mut Checker, at: &str, link: &str, t: &schema::Inertia) -> [[f64; 3]; 3] {
-    let m = [[t.ixx, t.ixy, t.ixz], [t.ixy, t.iyy, t.iyz], [t.ixz, t.iyz, t.izz]];
-    if !c.finite(at, &format!("link `{link}`: inertia"), &[t.ixx, t.iyy, t.izz, t.ixy, t.ixz, t.iyz]) {
+    let m = [
+        [t.ixx, t.ixy, t.ixz],
+        [t.ixy, t.iyy, t.iyz],
+        [t.ixz, t.iyz, t.izz],
+    ];
+    if !c.finite(
+        at,
+        &format!("link `{link}`: inertia"),
+        &[t.ixx, t.iyy, t.izz, t.ixy, t.ixz, t.iyz],
+    ) {
         return m;
     }
     let eig = Matrix3::from_fn(|i, j| m[i][j]).symmetric_eigenvalues();
@@ -331,7 +432,11 @@ fn check_inertia(c: &mut Checker, at: &str, link: &str, t: &schema::Inertia) -> 
     m
 }
 
-fn check_controller(c: &mut Checker, ctl: &schema::Controller, dof: usize) -> Option<ControllerSpec> {
+fn check_controller(
+    c: &mut Checker,
+    ctl: &schema::Controller,
+    dof: usize,
+) -> Option<ControllerSpec> {
     let before = c.problems.len();
     let q = &ctl.operating_point.q;
     if q.len() != dof {
@@ -342,15 +447,29 @@ fn check_controller(c: &mut Checker, ctl: &schema::Controller, dof: usize) -> Op
     }
     c.finite("controller.operating_point.q", "operating point", q);
     if !(ctl.sample_period.is_finite() && ctl.sample_period > 0.0) {
-        c.report("controller.sample_period", format!("sample period must be a positive number of seconds, got {}", ctl.sample_period));
+        c.report(
+            "controller.sample_period",
+            format!(
+                "sample period must be a positive number of seconds, got {}",
+                ctl.sample_period
+            ),
+        );
     }
-    let names = c.names("controller.weights", "weight set", ctl.weights.iter().map(|w| w.name.as_str()));
+    let names = c.names(
+        "controller.weights",
+        "weight set",
+        ctl.weights.iter().map(|w| w.name.as_str()),
+    );
     let default_weights = match names.get(&ctl.default_weights) {
         Some(&k) => k,
         None => {
             c.report(
                 "controller.default_weights",
-                format!("weight set `{}` is not defined (weight sets are: {})", ctl.default_weights, listing(&names)),
+                format!(
+                    "weight set `{}` is not defined (weight sets are: {})",
+                    ctl.default_weights,
+                    listing(&names)
+                ),
             );
             0
         }
@@ -362,7 +481,10 @@ fn check_controller(c: &mut Checker, ctl: &schema::Controller, dof: usize) -> Op
             None => {
                 c.report(
                     "controller.waypoint_weights",
-                    format!("weight set `{name}` is not defined (weight sets are: {})", listing(&names)),
+                    format!(
+                        "weight set `{name}` is not defined (weight sets are: {})",
+                        listing(&names)
+                    ),
                 );
                 0
             }
@@ -373,11 +495,18 @@ fn check_controller(c: &mut Checker, ctl: &schema::Controller, dof: usize) -> Op
         let at = format!("controller.weights[{i}]");
         let q = weight_matrix(c, &format!("{at}.q"), &w.name, "Q", &w.q, 2 * dof, false);
         let r = weight_matrix(c, &format!("{at}.r"), &w.name, "R", &w.r, dof, true);
-        weights.push(NamedWeights { name: w.name.clone(), q, r });
+        weights.push(NamedWeights {
+            name: w.name.clone(),
+            q,
+            r,
+        });
     }
     if let Some(k) = &ctl.reference_gain {
         if k.len() != dof || k.iter().any(|row| row.len() != 2 * dof) {
-            c.report("controller.reference_gain", format!("gain must be {dof} rows of {} entries", 2 * dof));
+            c.report(
+                "controller.reference_gain",
+                format!("gain must be {dof} rows of {} entries", 2 * dof),
+            );
         }
         for row in k {
             c.finite("controller.reference_gain", "reference gain", row);
@@ -406,14 +535,29 @@ fn weight_matrix(
     let m: Vec<Vec<f64>> = match w {
         Weight::Diagonal(d) => {
             if d.len() != n {
-                c.report(at, format!("weight set `{set}`: {what} diagonal has {} entries, expected {n} ({})", d.len(), sizes(what, n)));
+                c.report(
+                    at,
+                    format!(
+                        "weight set `{set}`: {what} diagonal has {} entries, expected {n} ({})",
+                        d.len(),
+                        sizes(what, n)
+                    ),
+                );
                 return vec![vec![0.0; n]; n];
             }
-            (0..n).map(|i| (0..n).map(|j| if i == j { d[i] } else { 0.0 }).collect()).collect()
+            (0..n)
+                .map(|i| (0..n).map(|j| if i == j { d[i] } else { 0.0 }).collect())
+                .collect()
         }
         Weight::Full(rows) => {
             if rows.len() != n || rows.iter().any(|r| r.len() != n) {
-                c.report(at, format!("weight set `{set}`: {what} must be {n}×{n} ({})", sizes(what, n)));
+                c.report(
+                    at,
+                    format!(
+                        "weight set `{set}`: {what} must be {n}×{n} ({})",
+                        sizes(what, n)
+                    ),
+                );
                 return vec![vec![0.0; n]; n];
             }
             rows.clone()
@@ -445,7 +589,11 @@ fn weight_matrix(
 /// Why a weight matrix has `n` rows, for size messages.
 fn sizes(what: &str, n: usize) -> String {
     if what == "Q" {
-        format!("one per state: {} joint positions, then {} velocities", n / 2, n / 2)
+        format!(
+            "one per state: {} joint positions, then {} velocities",
+            n / 2,
+            n / 2
+        )
     } else {
         format!("one per joint: {n} joints")
     }
@@ -461,7 +609,13 @@ fn check_cycles(c: &mut Checker, links: &[LinkSpec], joints: &[JointSpec]) {
             l = joints[j].parent;
             steps += 1;
             if steps > links.len() {
-                c.report("joints", format!("the joints form a cycle through link `{}`; one link must be the base", links[start].name));
+                c.report(
+                    "joints",
+                    format!(
+                        "the joints form a cycle through link `{}`; one link must be the base",
+                        links[start].name
+                    ),
+                );
                 return;
             }
         }
@@ -474,7 +628,9 @@ mod tests {
 
     fn problems(text: &str) -> Vec<String> {
         match Model::parse(text, "m.ron") {
-            Err(ModelError::Invalid { problems, .. }) => problems.into_iter().map(|p| p.field).collect(),
+            Err(ModelError::Invalid { problems, .. }) => {
+                problems.into_iter().map(|p| p.field).collect()
+            }
             other => panic!("expected validation problems, got {other:?}"),
         }
     }

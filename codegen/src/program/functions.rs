@@ -31,7 +31,11 @@ impl FunctionSet {
 
     /// A listing of every program (deterministic).
     pub fn to_text(&self) -> String {
-        self.programs.iter().map(Program::to_text).collect::<Vec<_>>().join("\n")
+        self.programs
+            .iter()
+            .map(Program::to_text)
+            .collect::<Vec<_>>()
+            .join("\n")
     }
 }
 
@@ -99,7 +103,9 @@ impl Ldlt {
 
 fn columns_to_rows(cols: &[Vec<ExprId>]) -> Vec<Vec<ExprId>> {
     let n = cols.first().map_or(0, Vec::len);
-    (0..n).map(|i| cols.iter().map(|c| c[i]).collect()).collect()
+    (0..n)
+        .map(|i| cols.iter().map(|c| c[i]).collect())
+        .collect()
 }
 
 /// Below this, 1 ∓ cos(elbow) counts as zero: the target is on the boundary of the workspace,
@@ -114,7 +120,14 @@ pub const IK_BOUNDARY: f64 = 1e-12;
 /// l3 > 0, which leaves atan2 unchanged and saves two multiplications).
 fn inverse_kinematics(pool: &mut ExprPool, g: &crate::model::YawPitchPitch) -> FunctionSpec {
     use crate::expr::Func;
-    let p: Vec<ExprId> = (0..3).map(|i| pool.symbol(Symbol { kind: SignalKind::Point, index: i })).collect();
+    let p: Vec<ExprId> = (0..3)
+        .map(|i| {
+            pool.symbol(Symbol {
+                kind: SignalKind::Point,
+                index: i,
+            })
+        })
+        .collect();
     let yaw = pool.call(Func::Atan2, &[p[1], p[0]]);
     let x2 = pool.powi(p[0], 2);
     let y2 = pool.powi(p[1], 2);
@@ -123,13 +136,23 @@ fn inverse_kinematics(pool: &mut ExprPool, g: &crate::model::YawPitchPitch) -> F
     let r2 = pool.linear_combination([(1.0, p[2])], -g.shoulder_height);
     let r2_sq = pool.powi(r2, 2);
     let (l2, l3) = (g.upper_arm, g.forearm);
-    let d = pool.linear_combination([(1.0 / (2.0 * l2 * l3), r1_sq), (1.0 / (2.0 * l2 * l3), r2_sq)], -(l2 * l2 + l3 * l3) / (2.0 * l2 * l3));
+    let d = pool.linear_combination(
+        [
+            (1.0 / (2.0 * l2 * l3), r1_sq),
+            (1.0 / (2.0 * l2 * l3), r2_sq),
+        ],
+        -(l2 * l2 + l3 * l3) / (2.0 * l2 * l3),
+    );
     let beyond = pool.linear_combination([(-1.0, d)], 1.0); // 1 − D > 0: not too far
     let inside = pool.linear_combination([(1.0, d)], 1.0); // 1 + D > 0: not too close
     let d_sq = pool.powi(d, 2);
     let one_minus = pool.linear_combination([(-1.0, d_sq)], 1.0);
     let root = pool.call(Func::Sqrt, &[one_minus]);
-    let sign = if g.branch == crate::model::ElbowBranch::Positive { 1.0 } else { -1.0 };
+    let sign = if g.branch == crate::model::ElbowBranch::Positive {
+        1.0
+    } else {
+        -1.0
+    };
     let s = pool.scale(sign, root);
     let phi3 = pool.call(Func::Atan2, &[s, d]);
     let k1 = pool.linear_combination([(1.0, d)], l2 / l3);
@@ -139,7 +162,11 @@ fn inverse_kinematics(pool: &mut ExprPool, g: &crate::model::YawPitchPitch) -> F
     let (c, e) = (pool.mul(r1, k1), pool.mul(r2, k2));
     let den = pool.add(c, e);
     let phi2 = pool.call(Func::Atan2, &[num, den]);
-    let q = vec![pool.scale(g.yaw_sign, yaw), pool.scale(g.pitch_sign, phi2), pool.scale(g.pitch_sign, phi3)];
+    let q = vec![
+        pool.scale(g.yaw_sign, yaw),
+        pool.scale(g.pitch_sign, phi2),
+        pool.scale(g.pitch_sign, phi3),
+    ];
     FunctionSpec {
         name: "inverse_kinematics".into(),
         doc: format!(
@@ -162,16 +189,22 @@ fn inverse_kinematics(pool: &mut ExprPool, g: &crate::model::YawPitchPitch) -> F
 
 /// Lowers the standard functions of a derived model.
 pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSet {
-    use SignalKind::{Q, Qd, Qdd, Tau};
+    use SignalKind::{Qd, Qdd, Tau, Q};
     let n = model.dof();
     let dy = derivation.dynamics.clone();
     let pool = &mut derivation.pool;
     let mut specs = Vec::new();
-    let spec = |name: &str, doc: &str, inputs: Vec<SignalKind>, outputs: Vec<(&str, usize, usize, Vec<ExprId>)>| FunctionSpec {
+    let spec = |name: &str,
+                doc: &str,
+                inputs: Vec<SignalKind>,
+                outputs: Vec<(&str, usize, usize, Vec<ExprId>)>| FunctionSpec {
         name: name.into(),
         doc: doc.into(),
         inputs,
-        outputs: outputs.into_iter().map(|(a, r, c, v)| (a.to_string(), r, c, v)).collect(),
+        outputs: outputs
+            .into_iter()
+            .map(|(a, r, c, v)| (a.to_string(), r, c, v))
+            .collect(),
         guards: Vec::new(),
         fallible: false,
         failure: super::FailureKind::SingularMassMatrix,
@@ -200,21 +233,33 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
         vec![Q],
         vec![("gravity", n, 1, dy.gravity.clone())],
     ));
-    specs.push(spec("kinetic_energy", "Kinetic energy T = ½ q̇ᵀ M(q) q̇ (J).", vec![Q, Qd], vec![("kinetic_energy", 1, 1, vec![dy.kinetic_energy])]));
+    specs.push(spec(
+        "kinetic_energy",
+        "Kinetic energy T = ½ q̇ᵀ M(q) q̇ (J).",
+        vec![Q, Qd],
+        vec![("kinetic_energy", 1, 1, vec![dy.kinetic_energy])],
+    ));
     specs.push(spec(
         "potential_energy",
         "Gravitational potential energy V(q) (J), zero with every centre of mass at the base origin's height.",
         vec![Q],
         vec![("potential_energy", 1, 1, vec![dy.potential_energy])],
     ));
-    specs.push(spec("lagrangian", "Lagrangian L = T − V (J).", vec![Q, Qd], vec![("lagrangian", 1, 1, vec![dy.lagrangian])]));
+    specs.push(spec(
+        "lagrangian",
+        "Lagrangian L = T − V (J).",
+        vec![Q, Qd],
+        vec![("lagrangian", 1, 1, vec![dy.lagrangian])],
+    ));
     specs.push(spec(
         "mass_coriolis_gravity",
         "M(q), C(q, q̇)·q̇ and G(q) in one call, sharing the trigonometry and the common subexpressions (cheaper than three calls, e.g. on a microcontroller where a sin/cos costs a dozen multiplies).",
         vec![Q, Qd],
         vec![("M", n, n, flat(&dy.mass_matrix)), ("c", n, 1, dy.coriolis.clone()), ("g", n, 1, dy.gravity.clone())],
     ));
-    let bias: Vec<ExprId> = (0..n).map(|i| pool.sum([dy.coriolis[i], dy.gravity[i], dy.friction[i]])).collect();
+    let bias: Vec<ExprId> = (0..n)
+        .map(|i| pool.sum([dy.coriolis[i], dy.gravity[i], dy.friction[i]]))
+        .collect();
     specs.push(spec(
         "nonlinear_effects",
         "Nonlinear effects h(q, q̇) = C(q, q̇) q̇ + G(q) + friction (N·m or N), length N: the inverse dynamics at q̈ = 0.",
@@ -231,15 +276,37 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
     // Forward dynamics q̈ = M⁻¹ (τ − C q̇ − G − friction), guarded by the LDLᵀ pivots.
     let tau: Vec<ExprId> = (0..n).map(|i| pool.symbol(Symbol::tau(i))).collect();
     let rhs: Vec<ExprId> = (0..n)
-        .map(|i| pool.linear_combination([(1.0, tau[i]), (-1.0, dy.coriolis[i]), (-1.0, dy.gravity[i]), (-1.0, dy.friction[i])], 0.0))
+        .map(|i| {
+            pool.linear_combination(
+                [
+                    (1.0, tau[i]),
+                    (-1.0, dy.coriolis[i]),
+                    (-1.0, dy.gravity[i]),
+                    (-1.0, dy.friction[i]),
+                ],
+                0.0,
+            )
+        })
         .collect();
     let ldlt = Ldlt::new(pool, &dy.mass_matrix);
     let qdd = ldlt.solve(pool, &rhs);
     let zero_q = vec![0.0; n];
     let diag: Vec<f64> = (0..n)
-        .map(|i| pool.eval(dy.mass_matrix[i][i], &|s: Symbol| if s.kind == Q { zero_q[s.index as usize] } else { 0.0 }))
+        .map(|i| {
+            pool.eval(dy.mass_matrix[i][i], &|s: Symbol| {
+                if s.kind == Q {
+                    zero_q[s.index as usize]
+                } else {
+                    0.0
+                }
+            })
+        })
         .collect();
-    let fallback = diag.iter().copied().fold(0.0_f64, f64::max).max(f64::MIN_POSITIVE);
+    let fallback = diag
+        .iter()
+        .copied()
+        .fold(0.0_f64, f64::max)
+        .max(f64::MIN_POSITIVE);
     let guards: Vec<(ExprId, f64, usize, String)> = ldlt
         .d
         .iter()
@@ -283,21 +350,38 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
         let r: Vec<ExprId> = (0..n)
             .map(|i| {
                 let dm_qdd = pool.dot(&dy.mass_matrix_derivatives[k][i], &qdd);
-                pool.linear_combination([(-1.0, dm_qdd), (-1.0, dy.coriolis_jacobian_q[i][k]), (-1.0, dy.gravity_jacobian[i][k])], 0.0)
+                pool.linear_combination(
+                    [
+                        (-1.0, dm_qdd),
+                        (-1.0, dy.coriolis_jacobian_q[i][k]),
+                        (-1.0, dy.gravity_jacobian[i][k]),
+                    ],
+                    0.0,
+                )
             })
             .collect();
         dqdd_dq.push(ldlt.solve(pool, &r));
         let r: Vec<ExprId> = (0..n)
             .map(|i| {
-                let b = if i == k { model.joints[k].friction } else { 0.0 };
+                let b = if i == k {
+                    model.joints[k].friction
+                } else {
+                    0.0
+                };
                 pool.linear_combination([(-1.0, dy.coriolis_jacobian_qd[i][k])], -b)
             })
             .collect();
         dqdd_dqd.push(ldlt.solve(pool, &r));
-        let e: Vec<ExprId> = (0..n).map(|i| pool.constant(if i == k { 1.0 } else { 0.0 })).collect();
+        let e: Vec<ExprId> = (0..n)
+            .map(|i| pool.constant(if i == k { 1.0 } else { 0.0 }))
+            .collect();
         minv.push(ldlt.solve(pool, &e));
     }
-    let (dq_rows, dqd_rows, minv_rows) = (columns_to_rows(&dqdd_dq), columns_to_rows(&dqdd_dqd), columns_to_rows(&minv));
+    let (dq_rows, dqd_rows, minv_rows) = (
+        columns_to_rows(&dqdd_dq),
+        columns_to_rows(&dqdd_dqd),
+        columns_to_rows(&minv),
+    );
     let (zero, one) = (pool.zero(), pool.one());
     let mut a = Vec::with_capacity(4 * n * n);
     for i in 0..n {
@@ -337,7 +421,12 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
         "end_effector_jacobian",
         "Position Jacobian ∂p/∂q of the end effector (m/rad or m/m), 3×N row-major.",
         vec![Q],
-        vec![("end_effector_jacobian", 3, n, flat(&dy.end_effector_jacobian))],
+        vec![(
+            "end_effector_jacobian",
+            3,
+            n,
+            flat(&dy.end_effector_jacobian),
+        )],
     ));
     let _ = Qdd;
     let mut factorizer = super::optimize::Factorizer::new();

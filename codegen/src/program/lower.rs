@@ -124,7 +124,10 @@ impl Lowering<'_> {
                 let t = self.emit(p);
                 acc = self.emit(Op::Add(acc, t));
             }
-            return self.emit(Op::Call(if sine { Func::Sin } else { Func::Cos }, vec![acc]));
+            return self.emit(Op::Call(
+                if sine { Func::Sin } else { Func::Cos },
+                vec![acc],
+            ));
         }
         let (rest, last) = angle.split_last();
         let (sa, ca) = (self.trig(rest, true), self.trig(rest, false));
@@ -212,13 +215,22 @@ impl Lowering<'_> {
                 let mut denominator = None;
                 for &(b, e) in factors.iter() {
                     let p = self.power(self.temp(b), e.unsigned_abs());
-                    let slot = if e > 0 { &mut numerator } else { &mut denominator };
+                    let slot = if e > 0 {
+                        &mut numerator
+                    } else {
+                        &mut denominator
+                    };
                     *slot = Some(match *slot {
                         None => p,
                         Some(acc) => self.emit(Op::Mul(acc, p)),
                     });
                 }
-                let shared = self.denominator_uses.get(&denominator_key(factors)).copied().unwrap_or(0) > 1;
+                let shared = self
+                    .denominator_uses
+                    .get(&denominator_key(factors))
+                    .copied()
+                    .unwrap_or(0)
+                    > 1;
                 match (numerator, denominator) {
                     (Some(n), None) => n,
                     (Some(n), Some(d)) if shared => {
@@ -298,7 +310,10 @@ fn choose_direct_angles(pool: &ExprPool, order: &[ExprId]) -> Vec<Angle> {
         if calls < products {
             direct.push(a);
         } else {
-            available.extend(a.joints().flat_map(|k| [(Angle::joint(k), true), (Angle::joint(k), false)]));
+            available.extend(
+                a.joints()
+                    .flat_map(|k| [(Angle::joint(k), true), (Angle::joint(k), false)]),
+            );
         }
     }
     direct
@@ -306,7 +321,18 @@ fn choose_direct_angles(pool: &ExprPool, order: &[ExprId]) -> Vec<Angle> {
 
 /// Outputs that are matrices whatever their size (a 1-DOF mass matrix is still 1×1).
 fn name_is_matrix(name: &str) -> bool {
-    matches!(name, "mass_matrix" | "coriolis_matrix" | "gravity_jacobian" | "dq" | "dqd" | "A" | "B" | "M" | "end_effector_jacobian")
+    matches!(
+        name,
+        "mass_matrix"
+            | "coriolis_matrix"
+            | "gravity_jacobian"
+            | "dq"
+            | "dqd"
+            | "A"
+            | "B"
+            | "M"
+            | "end_effector_jacobian"
+    )
 }
 
 /// Outputs that are numbers.
@@ -320,7 +346,11 @@ fn denominator_key(factors: &[(ExprId, i32)]) -> Vec<(ExprId, i32)> {
 
 /// Lowers a function's outputs and guards to one program.
 pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
-    let mut roots: Vec<ExprId> = spec.outputs.iter().flat_map(|o| o.3.iter().copied()).collect();
+    let mut roots: Vec<ExprId> = spec
+        .outputs
+        .iter()
+        .flat_map(|o| o.3.iter().copied())
+        .collect();
     roots.extend(spec.guards.iter().map(|g| g.0));
     let order = pool.reachable(&roots);
     let mut denominator_uses = HashMap::new();
@@ -373,5 +403,14 @@ pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
         })
         .collect();
     guards.sort_by_key(|g| g.value);
-    Program { name: spec.name, doc: spec.doc, inputs: spec.inputs, ops: l.ops, outputs, guards, fallible: spec.fallible, failure: spec.failure }
+    Program {
+        name: spec.name,
+        doc: spec.doc,
+        inputs: spec.inputs,
+        ops: l.ops,
+        outputs,
+        guards,
+        fallible: spec.fallible,
+        failure: spec.failure,
+    }
 }

@@ -206,12 +206,21 @@ impl Program {
     pub fn run(&self, inputs: &Inputs<'_>) -> Result<Vec<Vec<f64>>, GuardFailure> {
         let mut t = Vec::with_capacity(self.ops.len());
         self.run_with(inputs, &mut t)?;
-        Ok(self.outputs.iter().map(|o| o.values.iter().map(|x| t[x.0 as usize]).collect()).collect())
+        Ok(self
+            .outputs
+            .iter()
+            .map(|o| o.values.iter().map(|x| t[x.0 as usize]).collect())
+            .collect())
     }
 
     /// Runs the program into a reusable buffer of temporaries (no allocation once it has
     /// grown) and returns the first output; for inner loops such as simulation.
-    pub fn run_first(&self, inputs: &Inputs<'_>, scratch: &mut Vec<f64>, out: &mut [f64]) -> Result<(), GuardFailure> {
+    pub fn run_first(
+        &self,
+        inputs: &Inputs<'_>,
+        scratch: &mut Vec<f64>,
+        out: &mut [f64],
+    ) -> Result<(), GuardFailure> {
         self.run_with(inputs, scratch)?;
         for (o, x) in out.iter_mut().zip(&self.outputs[0].values) {
             *o = scratch[x.0 as usize];
@@ -247,7 +256,11 @@ impl Program {
             // written so that NaN fails too.
             while let Some(g) = guards.next_if(|g| g.value.0 as usize == i) {
                 if !(v > g.threshold) {
-                    return Err(GuardFailure { meaning: g.meaning.clone(), value: v, threshold: g.threshold });
+                    return Err(GuardFailure {
+                        meaning: g.meaning.clone(),
+                        value: v,
+                        threshold: g.threshold,
+                    });
                 }
             }
         }
@@ -299,11 +312,22 @@ impl Program {
             };
         }
         for g in &self.guards {
-            let _ = writeln!(out, "  require t{} > {:e}  // {}", g.value.0, g.threshold, g.meaning);
+            let _ = writeln!(
+                out,
+                "  require t{} > {:e}  // {}",
+                g.value.0, g.threshold, g.meaning
+            );
         }
         for o in &self.outputs {
             let v: Vec<String> = o.values.iter().map(|t| format!("t{}", t.0)).collect();
-            let _ = writeln!(out, "  {}[{}x{}] = [{}]", o.name, o.rows, o.cols, v.join(", "));
+            let _ = writeln!(
+                out,
+                "  {}[{}x{}] = [{}]",
+                o.name,
+                o.rows,
+                o.cols,
+                v.join(", ")
+            );
         }
         out
     }

@@ -35,14 +35,19 @@ impl Factorizer {
                 pool.call(func, &a)
             }
             Node::Product(factors) => {
-                let f: Vec<(ExprId, i32)> = factors.iter().map(|&(b, x)| (self.factor(pool, b), x)).collect();
+                let f: Vec<(ExprId, i32)> = factors
+                    .iter()
+                    .map(|&(b, x)| (self.factor(pool, b), x))
+                    .collect();
                 pool.product(f)
             }
             Node::Sum { terms, constant } => {
                 let mut split = Vec::with_capacity(terms.len());
                 for &(c, t) in terms.iter() {
                     let factors = match pool.node(t).clone() {
-                        Node::Product(fs) => fs.iter().map(|&(b, x)| (self.factor(pool, b), x)).collect(),
+                        Node::Product(fs) => {
+                            fs.iter().map(|&(b, x)| (self.factor(pool, b), x)).collect()
+                        }
                         _ => vec![(self.factor(pool, t), 1)],
                     };
                     split.push((c.get(), factors));
@@ -83,7 +88,13 @@ fn horner(pool: &mut ExprPool, terms: Vec<Term>, constant: f64) -> ExprId {
         if factors.iter().any(|&(b, x)| b == f && x > 0) {
             let reduced: Vec<(ExprId, i32)> = factors
                 .into_iter()
-                .filter_map(|(b, x)| if b == f { (x > 1).then_some((b, x - 1)) } else { Some((b, x)) })
+                .filter_map(|(b, x)| {
+                    if b == f {
+                        (x > 1).then_some((b, x - 1))
+                    } else {
+                        Some((b, x))
+                    }
+                })
                 .collect();
             with.push((c, reduced));
         } else {

@@ -13,15 +13,35 @@ pub fn derivation_text(a: &Analysis) -> String {
     let d = &a.derivation.dynamics;
     let n = d.dof;
     let mut out = String::new();
-    let _ = writeln!(out, "# {} ({} DOF), from {}", a.model.name, n, a.model.source);
-    let _ = writeln!(out, "# joints: {}", a.model.joints.iter().enumerate().map(|(i, j)| format!("q{} = {}", i + 1, j.name)).collect::<Vec<_>>().join(", "));
+    let _ = writeln!(
+        out,
+        "# {} ({} DOF), from {}",
+        a.model.name, n, a.model.source
+    );
+    let _ = writeln!(
+        out,
+        "# joints: {}",
+        a.model
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(i, j)| format!("q{} = {}", i + 1, j.name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     let _ = writeln!(out, "\nT = {}", pool.to_text(d.kinetic_energy));
     let _ = writeln!(out, "V = {}", pool.to_text(d.potential_energy));
     let _ = writeln!(out, "L = T - V");
     let _ = writeln!(out, "\n# mass matrix M(q) (symmetric; upper triangle)");
     for i in 0..n {
         for j in i..n {
-            let _ = writeln!(out, "M{}{} = {}", i + 1, j + 1, pool.to_text(d.mass_matrix[i][j]));
+            let _ = writeln!(
+                out,
+                "M{}{} = {}",
+                i + 1,
+                j + 1,
+                pool.to_text(d.mass_matrix[i][j])
+            );
         }
     }
     let _ = writeln!(out, "\n# Coriolis and centrifugal forces C(q, qd) qd");

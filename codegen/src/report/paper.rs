@@ -29,14 +29,20 @@ pub struct ReportSettings {
 
 impl Default for ReportSettings {
     fn default() -> Self {
-        ReportSettings { step: (1e-4, 1e-4, 10.0), waypoint_timing: (1.5, 1.5), disturbance: (0.05, 12, 1.5) }
+        ReportSettings {
+            step: (1e-4, 1e-4, 10.0),
+            waypoint_timing: (1.5, 1.5),
+            disturbance: (0.05, 12, 1.5),
+        }
     }
 }
 
 fn matrix(m: &DMatrix<f64>) -> String {
     let mut out = String::from("```text\n");
     for i in 0..m.nrows() {
-        let row: Vec<String> = (0..m.ncols()).map(|j| format!("{:>11.5}", m[(i, j)] + 0.0)).collect();
+        let row: Vec<String> = (0..m.ncols())
+            .map(|j| format!("{:>11.5}", m[(i, j)] + 0.0))
+            .collect();
         let _ = writeln!(out, "{}", row.join(" "));
     }
     out.push_str("```\n");
@@ -44,7 +50,13 @@ fn matrix(m: &DMatrix<f64>) -> String {
 }
 
 fn vector(v: &[f64]) -> String {
-    format!("({})", v.iter().map(|x| format!("{:.5}", x + 0.0)).collect::<Vec<_>>().join(", "))
+    format!(
+        "({})",
+        v.iter()
+            .map(|x| format!("{:.5}", x + 0.0))
+            .collect::<Vec<_>>()
+            .join(", ")
+    )
 }
 
 fn seconds(v: f64) -> String {
@@ -65,11 +77,25 @@ pub struct StepResults {
 }
 
 /// Runs the report's experiments.
-pub fn run_steps(a: &Analysis, settings: &ReportSettings, progress: &mut dyn FnMut(&str)) -> Result<StepResults, String> {
-    let ctl = a.model.controller.as_ref().ok_or("the model has no controller section")?;
+pub fn run_steps(
+    a: &Analysis,
+    settings: &ReportSettings,
+    progress: &mut dyn FnMut(&str),
+) -> Result<StepResults, String> {
+    let ctl = a
+        .model
+        .controller
+        .as_ref()
+        .ok_or("the model has no controller section")?;
     let law = Law::from(ctl.form);
     let (period, step, duration) = settings.step;
-    let config = SimConfig { step, period, duration, torque_limits: None, encoder_bits: None };
+    let config = SimConfig {
+        step,
+        period,
+        duration,
+        torque_limits: None,
+        encoder_bits: None,
+    };
     let mut by_weights = Vec::new();
     // The waypoint weights are for small moves along a trajectory, not for 90° steps.
     let waypoint_only = ctl.waypoint_weights != ctl.default_weights;
@@ -81,16 +107,33 @@ pub fn run_steps(a: &Analysis, settings: &ReportSettings, progress: &mut dyn FnM
         by_weights.push(experiments::step_test(a, w, law, &config)?);
     }
     let mut by_law = Vec::new();
-    for l in [Law::Feedforward, Law::GravityCompensation, Law::PaperZeroInput] {
+    for l in [
+        Law::Feedforward,
+        Law::GravityCompensation,
+        Law::PaperZeroInput,
+    ] {
         progress(&format!("step test, {}", l.label()));
-        by_law.push(experiments::step_test(a, &ctl.weights[ctl.default_weights], l, &config)?);
+        by_law.push(experiments::step_test(
+            a,
+            &ctl.weights[ctl.default_weights],
+            l,
+            &config,
+        )?);
     }
     Ok(StepResults { by_weights, by_law })
 }
 
 /// The nominal and disturbed waypoint runs.
-pub fn run_waypoints(a: &Analysis, settings: &ReportSettings, progress: &mut dyn FnMut(&str)) -> Result<(WaypointExperiment, WaypointExperiment), String> {
-    let ctl = a.model.controller.as_ref().ok_or("the model has no controller section")?;
+pub fn run_waypoints(
+    a: &Analysis,
+    settings: &ReportSettings,
+    progress: &mut dyn FnMut(&str),
+) -> Result<(WaypointExperiment, WaypointExperiment), String> {
+    let ctl = a
+        .model
+        .controller
+        .as_ref()
+        .ok_or("the model has no controller section")?;
     let law = Law::from(ctl.form);
     let w = &ctl.weights[ctl.waypoint_weights];
     let (move_time, hold_time) = settings.waypoint_timing;
@@ -115,7 +158,13 @@ fn tool_path(a: &Analysis, e: &WaypointExperiment) -> Vec<[f64; 3]> {
         .iter()
         .step_by(2)
         .map(|q| {
-            let p = fk.run(&Inputs { q, ..Default::default() }).expect("no guards").remove(0);
+            let p = fk
+                .run(&Inputs {
+                    q,
+                    ..Default::default()
+                })
+                .expect("no guards")
+                .remove(0);
             [p[0], p[1], p[2]]
         })
         .collect()
@@ -128,8 +177,24 @@ fn waypoint_table(out: &mut String, e: &WaypointExperiment) -> f64 {
     for r in &e.rows {
         let err = r.error();
         worst = worst.max(err.iter().copied().fold(0.0, f64::max));
-        let cm = |p: [f64; 3]| format!("{:.2}, {:.2}, {:.2}", p[0] * 100.0 + 0.0, p[1] * 100.0 + 0.0, p[2] * 100.0 + 0.0);
-        let _ = writeln!(out, "| {} | {} | {} | {:.3} | {:.3} | {:.3} |", r.name, cm(r.reference), cm(r.reached), err[0] * 100.0, err[1] * 100.0, err[2] * 100.0);
+        let cm = |p: [f64; 3]| {
+            format!(
+                "{:.2}, {:.2}, {:.2}",
+                p[0] * 100.0 + 0.0,
+                p[1] * 100.0 + 0.0,
+                p[2] * 100.0 + 0.0
+            )
+        };
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {:.3} | {:.3} | {:.3} |",
+            r.name,
+            cm(r.reference),
+            cm(r.reached),
+            err[0] * 100.0,
+            err[1] * 100.0,
+            err[2] * 100.0
+        );
     }
     worst
 }
@@ -144,9 +209,17 @@ const CLAIMS: [(&str, &str, bool); 4] = [
 
 /// Writes the report. `errata` is the paper's errata text (Markdown), when the model has one.
 /// Returns the files: `report.md` and the SVG plots.
-pub fn report(a: &Analysis, errata: Option<&str>, settings: &ReportSettings, progress: &mut dyn FnMut(&str)) -> Result<Vec<(String, String)>, String> {
+pub fn report(
+    a: &Analysis,
+    errata: Option<&str>,
+    settings: &ReportSettings,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Vec<(String, String)>, String> {
     let model = &a.model;
-    let ctl = model.controller.as_ref().ok_or("the model has no controller section: nothing to design")?;
+    let ctl = model
+        .controller
+        .as_ref()
+        .ok_or("the model has no controller section: nothing to design")?;
     let n = model.dof();
     let pool = &a.derivation.pool;
     let d = &a.derivation.dynamics;
@@ -160,9 +233,23 @@ pub fn report(a: &Analysis, errata: Option<&str>, settings: &ReportSettings, pro
     let _ = writeln!(md, "## 1. Model\n");
     let _ = writeln!(md, "| joint | kind | parent → child | origin xyz (m) | axis | friction | armature |\n|---|---|---|---|---|---:|---:|");
     for j in &model.joints {
-        let _ = writeln!(md, "| {} | {:?} | {} → {} | {:?} | {:?} | {} | {} |", j.name, j.kind, model.links[j.parent].name, model.links[j.child].name, j.xyz, j.axis, j.friction, j.armature);
+        let _ = writeln!(
+            md,
+            "| {} | {:?} | {} → {} | {:?} | {:?} | {} | {} |",
+            j.name,
+            j.kind,
+            model.links[j.parent].name,
+            model.links[j.child].name,
+            j.xyz,
+            j.axis,
+            j.friction,
+            j.armature
+        );
     }
-    let _ = writeln!(md, "\n| link | mass (kg) | centre of mass (m) |\n|---|---:|---|");
+    let _ = writeln!(
+        md,
+        "\n| link | mass (kg) | centre of mass (m) |\n|---|---:|---|"
+    );
     for l in &model.links {
         let _ = writeln!(md, "| {} | {} | {:?} |", l.name, l.mass, l.com);
     }
@@ -171,32 +258,71 @@ pub fn report(a: &Analysis, errata: Option<&str>, settings: &ReportSettings, pro
     progress("equations");
     let _ = writeln!(md, "\n## 2. Derived equations\n");
     let _ = writeln!(md, "Derived symbolically from the model (M = Σ mᵢJᵥᵢᵀJᵥᵢ + JωᵢᵀRᵢIᵢRᵢᵀJωᵢ, G = ∂V/∂q, C from the Christoffel symbols of M), not typed in. Coefficients are rounded to six digits here; the emitted code keeps full precision.\n");
-    let _ = writeln!(md, "$$T = {}$$\n", latex::expression(pool, d.kinetic_energy));
-    let _ = writeln!(md, "$$V = {}$$\n", latex::expression(pool, d.potential_energy));
+    let _ = writeln!(
+        md,
+        "$$T = {}$$\n",
+        latex::expression(pool, d.kinetic_energy)
+    );
+    let _ = writeln!(
+        md,
+        "$$V = {}$$\n",
+        latex::expression(pool, d.potential_energy)
+    );
     for i in 0..n {
         for j in i..n {
-            let _ = writeln!(md, "$$M_{{{}{}}} = {}$$\n", i + 1, j + 1, latex::expression(pool, d.mass_matrix[i][j]));
+            let _ = writeln!(
+                md,
+                "$$M_{{{}{}}} = {}$$\n",
+                i + 1,
+                j + 1,
+                latex::expression(pool, d.mass_matrix[i][j])
+            );
         }
     }
     for i in 0..n {
-        let _ = writeln!(md, "$$(C\\dot\\theta)_{{{}}} = {}$$\n", i + 1, latex::expression(pool, d.coriolis[i]));
+        let _ = writeln!(
+            md,
+            "$$(C\\dot\\theta)_{{{}}} = {}$$\n",
+            i + 1,
+            latex::expression(pool, d.coriolis[i])
+        );
     }
     for i in 0..n {
-        let _ = writeln!(md, "$$G_{{{}}} = {}$$\n", i + 1, latex::expression(pool, d.gravity[i]));
+        let _ = writeln!(
+            md,
+            "$$G_{{{}}} = {}$$\n",
+            i + 1,
+            latex::expression(pool, d.gravity[i])
+        );
     }
     if let Some(text) = errata {
         let _ = writeln!(md, "## 3. Errata of the paper\n\n{}\n", text.trim());
     } else {
-        let _ = writeln!(md, "## 3. Errata\n\nNo source to compare with for this model.\n");
+        let _ = writeln!(
+            md,
+            "## 3. Errata\n\nNo source to compare with for this model.\n"
+        );
     }
 
     // 4. Operating point.
     progress("linearisation");
     let q_star = &ctl.operating_q;
-    let ff = design::design_model(a, Law::Feedforward, q_star).map_err(|e| format!("operating point: {e}"))?;
-    let gc = design::design_model(a, Law::GravityCompensation, q_star).map_err(|e| format!("operating point: {e}"))?;
+    let ff = design::design_model(a, Law::Feedforward, q_star)
+        .map_err(|e| format!("operating point: {e}"))?;
+    let gc = design::design_model(a, Law::GravityCompensation, q_star)
+        .map_err(|e| format!("operating point: {e}"))?;
     let zero = vec![0.0; n];
-    let accel_zero = a.functions.get("forward_dynamics").run(&Inputs { q: q_star, qd: &zero, tau: &zero, ..Default::default() }).map_err(|g| g.meaning)?.remove(0);
+    let accel_zero = a
+        .functions
+        .get("forward_dynamics")
+        .run(&Inputs {
+            q: q_star,
+            qd: &zero,
+            tau: &zero,
+            ..Default::default()
+        })
+        .map_err(|g| g.meaning)?
+        .remove(0);
     let _ = writeln!(md, "## 4. Operating point and linearisation\n");
     let _ = writeln!(md, "x* = (q*, 0) with q* = {}. The holding input is u* = G(q*) = {} N·m, and f(x*, u*) = 0: the largest |q̈| there is {:.1e} rad/s² (rounding).\n", vector(q_star), vector(&ff.u_star), ff.drift);
     let _ = writeln!(md, "With the paper's u* = 0 instead, q̈(x*, 0) = {} rad/s²: the arm falls, so x* is not an equilibrium and ẋ = Ax + Bu is not the linearisation there. The consistent designs below use u* = G(q*).\n", vector(&accel_zero));
@@ -212,18 +338,50 @@ pub fn report(a: &Analysis, errata: Option<&str>, settings: &ReportSettings, pro
         let (q, r) = design::weights(w);
         let qd: Vec<f64> = (0..2 * n).map(|i| q[(i, i)]).collect();
         let rd: Vec<f64> = (0..n).map(|i| r[(i, i)]).collect();
-        let _ = writeln!(md, "### Weights `{}`: Q = diag{}, R = diag{}\n", w.name, vector(&qd), vector(&rd));
+        let _ = writeln!(
+            md,
+            "### Weights `{}`: Q = diag{}, R = diag{}\n",
+            w.name,
+            vector(&qd),
+            vector(&rd)
+        );
         for law in [Law::Feedforward, Law::GravityCompensation] {
-            let dsg = design::design(a, law, q_star, &q, &r, Some(ctl.sample_period)).map_err(|e| format!("weights `{}`: {e}", w.name))?;
+            let dsg = design::design(a, law, q_star, &q, &r, Some(ctl.sample_period))
+                .map_err(|e| format!("weights `{}`: {e}", w.name))?;
             let disc = dsg.discrete.as_ref().expect("a period was given");
-            let eig: Vec<String> = dsg.continuous.closed_loop_eigenvalues.iter().map(|l| if l.im.abs() < 1e-9 { format!("{:.3}", l.re) } else { format!("{:.3}{:+.3}i", l.re, l.im) }).collect();
+            let eig: Vec<String> = dsg
+                .continuous
+                .closed_loop_eigenvalues
+                .iter()
+                .map(|l| {
+                    if l.im.abs() < 1e-9 {
+                        format!("{:.3}", l.re)
+                    } else {
+                        format!("{:.3}{:+.3}i", l.re, l.im)
+                    }
+                })
+                .collect();
             let _ = writeln!(md, "{}: continuous K (residual {:.1e}, closed-loop eigenvalues {}; stabilising: {}):\n\n{}", law.label(), dsg.continuous.residual, eig.join(", "), dsg.continuous.stabilising, matrix(&dsg.continuous.k));
-            let _ = writeln!(md, "discrete K at T = {} s (residual {:.1e}, spectral radius {:.4}):\n\n{}", ctl.sample_period, disc.residual, disc.closed_loop_eigenvalues.iter().map(|l| l.norm()).fold(0.0, f64::max), matrix(&disc.k));
+            let _ = writeln!(
+                md,
+                "discrete K at T = {} s (residual {:.1e}, spectral radius {:.4}):\n\n{}",
+                ctl.sample_period,
+                disc.residual,
+                disc.closed_loop_eigenvalues
+                    .iter()
+                    .map(|l| l.norm())
+                    .fold(0.0, f64::max),
+                matrix(&disc.k)
+            );
         }
     }
     if let Some(k) = &ctl.reference_gain {
         let kp = DMatrix::from_fn(n, 2 * n, |i, j| k[i][j]);
-        let _ = writeln!(md, "### The gain printed in the paper (section 3.2)\n\n{}", matrix(&kp));
+        let _ = writeln!(
+            md,
+            "### The gain printed in the paper (section 3.2)\n\n{}",
+            matrix(&kp)
+        );
         let m11 = ff.b[(n, 0)].recip();
         let (k1, k4) = (kp[(0, 0)], kp[(0, n)]);
         let _ = writeln!(md, "Its Q and R are not given. Its yaw row is that of a continuous LQR of the yaw axis alone (a double integrator with inertia M11(q*) = {:.5} kg·m²), for which K = [√(Q11/R11), √(Q44/R11 + 2·M11·√(Q11/R11))]: the printed values fit Q11/R11 = {:.4} and Q44/R11 = {:.4}. No weight set of section 3.1 gives these ratios (their Q11/R11 are 0.12–0.29).\n", m11, k1 * k1, k4 * k4 - 2.0 * m11 * k1);
@@ -237,14 +395,39 @@ pub fn report(a: &Analysis, errata: Option<&str>, settings: &ReportSettings, pro
     let _ = writeln!(md, "| weights | joint | rise (s) | settling (s) | overshoot (%) | steady-state error (rad) | peak torque (N·m) | effort ∫τ²dt |\n|---|---|---:|---:|---:|---:|---:|---:|");
     for e in &steps.by_weights {
         for (j, m) in e.metrics.iter().enumerate() {
-            let _ = writeln!(md, "| {} | θ{} | {} | {} | {:.1} | {:.4} | {:.3} | {:.4} |", e.weights, j + 1, seconds(m.rise_time), seconds(m.settling_time), m.overshoot, m.steady_state_error, m.peak_torque, m.effort);
+            let _ = writeln!(
+                md,
+                "| {} | θ{} | {} | {} | {:.1} | {:.4} | {:.3} | {:.4} |",
+                e.weights,
+                j + 1,
+                seconds(m.rise_time),
+                seconds(m.settling_time),
+                m.overshoot,
+                m.steady_state_error,
+                m.peak_torque,
+                m.effort
+            );
         }
     }
-    let _ = writeln!(md, "\nThe three control laws with the default weights `{}`:\n", ctl.weights[ctl.default_weights].name);
+    let _ = writeln!(
+        md,
+        "\nThe three control laws with the default weights `{}`:\n",
+        ctl.weights[ctl.default_weights].name
+    );
     let _ = writeln!(md, "| law | joint | rise (s) | settling (s) | overshoot (%) | steady-state error (rad) | peak torque (N·m) |\n|---|---|---:|---:|---:|---:|---:|");
     for e in &steps.by_law {
         for (j, m) in e.metrics.iter().enumerate() {
-            let _ = writeln!(md, "| {} | θ{} | {} | {} | {:.1} | {:.4} | {:.3} |", e.law.label(), j + 1, seconds(m.rise_time), seconds(m.settling_time), m.overshoot, m.steady_state_error, m.peak_torque);
+            let _ = writeln!(
+                md,
+                "| {} | θ{} | {} | {} | {:.1} | {:.4} | {:.3} |",
+                e.law.label(),
+                j + 1,
+                seconds(m.rise_time),
+                seconds(m.settling_time),
+                m.overshoot,
+                m.steady_state_error,
+                m.peak_torque
+            );
         }
     }
     let _ = writeln!(md, "\nThe paper's law (no gravity term) leaves a steady-state error wherever gravity loads a joint: LQR without the holding input cannot reach the reference. The gravity-compensated law has no gravity stiffness to work with and, with these weights, gets a soft elbow.\n");
@@ -262,17 +445,37 @@ pub fn report(a: &Analysis, errata: Option<&str>, settings: &ReportSettings, pro
     let mut failures = 0;
     if let Some(base) = base {
         for (label, set, more) in CLAIMS {
-            let Some(e) = steps.by_weights.iter().find(|e| e.weights == set) else { continue };
+            let Some(e) = steps.by_weights.iter().find(|e| e.weights == set) else {
+                continue;
+            };
             for j in 0..n {
                 let (r0, r1) = (base.metrics[j].rise_time, e.metrics[j].rise_time);
                 let (t0, t1) = (base.metrics[j].peak_torque, e.metrics[j].peak_torque);
                 let rise_ok = if more { r1 < r0 } else { r1 > r0 };
                 let torque_ok = if more { t1 > t0 } else { t1 < t0 };
-                let verdict = |ok: bool, a: f64, b: f64| if a.is_nan() || b.is_nan() { "no rise".to_string() } else if (a - b).abs() < 1e-9 { "unchanged".into() } else if ok { "holds".into() } else { "fails".into() };
+                let verdict = |ok: bool, a: f64, b: f64| {
+                    if a.is_nan() || b.is_nan() {
+                        "no rise".to_string()
+                    } else if (a - b).abs() < 1e-9 {
+                        "unchanged".into()
+                    } else if ok {
+                        "holds".into()
+                    } else {
+                        "fails".into()
+                    }
+                };
                 let rv = verdict(rise_ok, r0, r1);
                 let tv = verdict(torque_ok, t0, t1);
                 failures += usize::from(rv != "holds") + usize::from(tv != "holds");
-                let _ = writeln!(md, "| {label} | θ{} | {} → {} | {rv} | {:.4} → {:.4} | {tv} |", j + 1, seconds(r0), seconds(r1), t0, t1);
+                let _ = writeln!(
+                    md,
+                    "| {label} | θ{} | {} → {} | {rv} | {:.4} → {:.4} | {tv} |",
+                    j + 1,
+                    seconds(r0),
+                    seconds(r1),
+                    t0,
+                    t1
+                );
             }
         }
     }
@@ -283,10 +486,26 @@ pub fn report(a: &Analysis, errata: Option<&str>, settings: &ReportSettings, pro
     let (payload, bits, limit) = settings.disturbance;
     let (move_time, hold_time) = settings.waypoint_timing;
     let _ = writeln!(md, "## 8. Waypoint test (section 3.2, Tables 3 and 4)\n");
-    let _ = writeln!(md, "Joint targets by the closed-form IK (the paper's branch, θ3 ∈ (0, π)):\n");
-    let _ = writeln!(md, "| waypoint | x, y, z (cm) | θ1, θ2, θ3 (deg) |\n|---|---|---|");
+    let _ = writeln!(
+        md,
+        "Joint targets by the closed-form IK (the paper's branch, θ3 ∈ (0, π)):\n"
+    );
+    let _ = writeln!(
+        md,
+        "| waypoint | x, y, z (cm) | θ1, θ2, θ3 (deg) |\n|---|---|---|"
+    );
     for (w, q) in model.waypoints.iter().zip(&nominal.joint_targets) {
-        let _ = writeln!(md, "| {} | {:.1}, {:.1}, {:.1} | {:.2}, {:.2}, {:.2} |", w.name, w.xyz[0] * 100.0, w.xyz[1] * 100.0, w.xyz[2] * 100.0, q[0].to_degrees(), q[1].to_degrees(), q[2].to_degrees());
+        let _ = writeln!(
+            md,
+            "| {} | {:.1}, {:.1}, {:.1} | {:.2}, {:.2}, {:.2} |",
+            w.name,
+            w.xyz[0] * 100.0,
+            w.xyz[1] * 100.0,
+            w.xyz[2] * 100.0,
+            q[0].to_degrees(),
+            q[1].to_degrees(),
+            q[2].to_degrees()
+        );
     }
     let _ = writeln!(md, "\nThe arm starts at rest on waypoint 1, moves to each next one along a minimum-jerk joint trajectory in {move_time} s and holds for {hold_time} s; the position is measured at the end of each hold. Controller: {}, weights `{}`, at {} Hz, with gains designed at every waypoint and, each tick, the one of the waypoint nearest to the reference applied (gain scheduling: the paper's \"gain tuned for the trajectory\" done per operating point; switching by segment instead applies a gain designed for a very different M11 and goes unstable at 100 Hz leaving the pick and place points).\n", Law::from(ctl.form).label(), ctl.weights[ctl.waypoint_weights].name, (1.0 / ctl.sample_period).round());
     let _ = writeln!(md, "Nominal (plant = model, exact sensors):\n");
@@ -295,8 +514,14 @@ pub fn report(a: &Analysis, errata: Option<&str>, settings: &ReportSettings, pro
     let worst_disturbed = waypoint_table(&mut md, &disturbed);
     let verdict = |w: f64| if w <= 0.01 { "meets" } else { "misses" };
     let _ = writeln!(md, "\nLargest error on any axis: {:.3} cm nominal, {:.3} cm disturbed — {} / {} the paper's requirement of ≤ 1 cm on every axis (the paper measured up to 1.2 cm on z).\n", worst_nominal * 100.0, worst_disturbed * 100.0, verdict(worst_nominal), verdict(worst_disturbed));
-    let paths = [("nominal", tool_path(a, &nominal)), ("disturbed", tool_path(a, &disturbed))];
-    files.push(("waypoints.svg".into(), plots::waypoint_plot(&nominal, &paths)?));
+    let paths = [
+        ("nominal", tool_path(a, &nominal)),
+        ("disturbed", tool_path(a, &disturbed)),
+    ];
+    files.push((
+        "waypoints.svg".into(),
+        plots::waypoint_plot(&nominal, &paths)?,
+    ));
     let _ = writeln!(md, "![waypoint path](waypoints.svg)");
     files.insert(0, ("report.md".into(), md));
     Ok(files)
