@@ -178,13 +178,3 @@ impl Build {
         Ok(outputs)
     }
 }
-
-impl Precision {
-    /// `f32` or `f64`.
-    pub fn rust_name(self) -> &'static str {
-        match self {
-            Precision::F32 => "f32",
-            Precision::F64 => "f64",
-        }
-    }
-}

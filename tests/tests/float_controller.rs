@@ -3,7 +3,8 @@
 //! baked into the header) driving the f64 nonlinear model meets the same ≤ 1 cm requirement,
 //! and stays close to the same controller in f64.
 
-#[allow(unsafe_code)] // FFI into the compiled headers; see tests/build.rs
+// FFI into the compiled headers (see tests/build.rs); this test uses only part of the table.
+#[allow(unsafe_code, dead_code)]
 mod ffi {
     include!(concat!(env!("OUT_DIR"), "/ffi.rs"));
 }

@@ -120,13 +120,14 @@ pub fn design_model(analysis: &Analysis, law: Law, q: &[f64]) -> Result<DesignMo
     let n = analysis.model.dof();
     let zero = vec![0.0; n];
     let g = gravity(analysis, q);
-    let (u_star, (mut a, b)) = match law {
-        Law::PaperZeroInput => {
-            // The paper's A = [0 I; −M⁻¹∂G/∂q −M⁻¹∂(Cq̇)/∂q̇]: the Jacobian at u = G with the
-            // ∂M⁻¹/∂q·(u − G) term dropped, i.e. exactly the feedforward model's A.
-            (zero.clone(), linearize(analysis, q, &zero, &g)?)
-        }
-        _ => (g.clone(), linearize(analysis, q, &zero, &g)?),
+    // Every law is designed on the Jacobian at u = G(q*). For the paper's law that is its
+    // printed A = [0 I; −M⁻¹∂G/∂q −M⁻¹∂(Cq̇)/∂q̇] (the ∂M⁻¹/∂q·(u − G) term dropped); only
+    // its input at x* differs: 0 instead of the holding torque.
+    let (mut a, b) = linearize(analysis, q, &zero, &g)?;
+    let u_star = if law == Law::PaperZeroInput {
+        zero.clone()
+    } else {
+        g
     };
     if law == Law::GravityCompensation {
         // u = G(q) + v: ∂f/∂q gains +M⁻¹ ∂G/∂q, cancelling the gravity gradient.

@@ -13,7 +13,7 @@ use nalgebra::DMatrix;
 
 use super::design::{self, Law};
 use crate::expr::{ExprId, SignalKind, Symbol};
-use crate::program::{lower, FailureKind, FunctionSpec};
+use crate::program::{factor_and_lower, FailureKind, FunctionSpec, OutputSpec};
 use crate::Analysis;
 
 /// Gains smaller than this fraction of the largest are rounding residue of exact zeros (the
@@ -146,12 +146,12 @@ pub fn append_programs(a: &mut Analysis, c: &ControlConstants) {
         name: name.into(),
         doc,
         inputs,
-        outputs: vec![(name.to_string(), n, 1, out)],
+        outputs: vec![OutputSpec::vector(name, out)],
         guards: Vec::new(),
         fallible: false,
         failure: FailureKind::SingularMassMatrix,
     };
-    match c.law {
+    let step = match c.law {
         Law::Feedforward => {
             let g_ref = at(pool, &xr);
             specs.push(spec(
@@ -175,31 +175,24 @@ pub fn append_programs(a: &mut Analysis, c: &ControlConstants) {
                 vec![SignalKind::State, SignalKind::Reference, SignalKind::Feedforward],
                 tick,
             ));
-            let step = feedback(pool, &g_ref);
-            specs.push(spec(
-                "control_step",
-                format!("The control law {doc_law} (N·m), x = [q; q̇] measured, x_ref the reference. {gain_doc}"),
-                vec![SignalKind::State, SignalKind::Reference],
-                step,
-            ));
+            feedback(pool, &g_ref)
         }
         _ => {
             let g_now = at(pool, &x);
-            let step = feedback(pool, &g_now);
-            specs.push(spec(
-                "control_step",
-                format!("The control law {doc_law} (N·m), x = [q; q̇] measured, x_ref the reference. {gain_doc}"),
-                vec![SignalKind::State, SignalKind::Reference],
-                step,
-            ));
+            feedback(pool, &g_now)
         }
-    }
+    };
+    specs.push(spec(
+        "control_step",
+        format!(
+            "The control law {doc_law} (N·m), x = [q; q̇] measured, x_ref the reference. {gain_doc}"
+        ),
+        vec![SignalKind::State, SignalKind::Reference],
+        step,
+    ));
     let mut factorizer = crate::program::optimize::Factorizer::new();
-    for mut s in specs {
-        for o in &mut s.outputs {
-            o.3 = o.3.iter().map(|&e| factorizer.factor(pool, e)).collect();
-        }
-        let p = lower(pool, s);
+    for s in specs {
+        let p = factor_and_lower(pool, &mut factorizer, s);
         a.functions.programs.push(p);
     }
 }

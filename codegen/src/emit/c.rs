@@ -199,7 +199,7 @@ impl Printer {
                     out,
                     "    if (!(t{k} > {})) return {};",
                     self.literal(g.threshold),
-                    g.pivot
+                    g.code
                 );
             }
         }

@@ -31,6 +31,14 @@ impl Precision {
             _ => None,
         }
     }
+
+    /// `f32` or `f64`.
+    pub fn rust_name(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
+        }
+    }
 }
 
 /// The first line of every generated file names the model by the path it was loaded from,

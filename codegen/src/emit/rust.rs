@@ -233,11 +233,11 @@ impl Printer {
             body.push(quote!(let #t = #value;));
             while let Some(g) = guards.next_if(|g| g.value.0 as usize == i) {
                 let threshold = self.literal(g.threshold);
-                let pivot = Literal::usize_unsuffixed(g.pivot);
+                let code = Literal::usize_unsuffixed(g.code);
                 let check = if p.failure == FailureKind::Unreachable {
-                    quote!(return Err(Unreachable { code: #pivot });)
+                    quote!(return Err(Unreachable { code: #code });)
                 } else {
-                    quote!(return Err(SingularMassMatrix { pivot: #pivot });)
+                    quote!(return Err(SingularMassMatrix { pivot: #code });)
                 };
                 body.push(quote! {
                     if !(#t > #threshold) {

@@ -146,7 +146,8 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
     }
 
     // Joints.
-    let joint_names = c.names(
+    // Joint names only need to be unique; nothing refers to them by name.
+    let _ = c.names(
         "joints",
         "joint",
         file.joints.iter().map(|j| j.name.as_str()),
@@ -358,7 +359,6 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
             &w.xyz,
         );
     }
-    let _ = joint_names;
 
     if !c.problems.is_empty() {
         return Err(ModelError::Invalid {

@@ -1,6 +1,6 @@
 //! The standard function set of a model, lowered: what every emitter prints.
 
-use super::lower::{lower, FunctionSpec};
+use super::lower::{factor_and_lower, FunctionSpec, OutputSpec};
 use super::Program;
 use crate::expr::{ExprId, ExprPool, SignalKind, Symbol};
 use crate::mechanics::Derivation;
@@ -177,7 +177,7 @@ fn inverse_kinematics(pool: &mut ExprPool, g: &crate::model::YawPitchPitch) -> F
             g.inner_reach()
         ),
         inputs: vec![SignalKind::Point],
-        outputs: vec![("inverse_kinematics".into(), 3, 1, q)],
+        outputs: vec![OutputSpec::vector("inverse_kinematics", q)],
         guards: vec![
             (beyond, IK_BOUNDARY, 1, format!("the target is beyond the reach of the arm ({} m from the shoulder)", g.reach())),
             (inside, IK_BOUNDARY, 2, format!("the target is closer to the shoulder than the arm can fold ({} m)", g.inner_reach())),
@@ -194,68 +194,63 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
     let dy = derivation.dynamics.clone();
     let pool = &mut derivation.pool;
     let mut specs = Vec::new();
-    let spec = |name: &str,
-                doc: &str,
-                inputs: Vec<SignalKind>,
-                outputs: Vec<(&str, usize, usize, Vec<ExprId>)>| FunctionSpec {
-        name: name.into(),
-        doc: doc.into(),
-        inputs,
-        outputs: outputs
-            .into_iter()
-            .map(|(a, r, c, v)| (a.to_string(), r, c, v))
-            .collect(),
-        guards: Vec::new(),
-        fallible: false,
-        failure: super::FailureKind::SingularMassMatrix,
-    };
+    let spec =
+        |name: &str, doc: &str, inputs: Vec<SignalKind>, outputs: Vec<OutputSpec>| FunctionSpec {
+            name: name.into(),
+            doc: doc.into(),
+            inputs,
+            outputs,
+            guards: Vec::new(),
+            fallible: false,
+            failure: super::FailureKind::SingularMassMatrix,
+        };
     specs.push(spec(
         "mass_matrix",
         "Joint-space mass matrix M(q) (kg·m² for revolute rows/columns, kg for prismatic), N×N row-major, symmetric.",
         vec![Q],
-        vec![("mass_matrix", n, n, flat(&dy.mass_matrix))],
+        vec![OutputSpec::matrix("mass_matrix", n, n, flat(&dy.mass_matrix))],
     ));
     specs.push(spec(
         "coriolis",
         "Coriolis and centrifugal forces C(q, q̇)·q̇ (N·m or N), length N.",
         vec![Q, Qd],
-        vec![("coriolis", n, 1, dy.coriolis.clone())],
+        vec![OutputSpec::vector("coriolis", dy.coriolis.clone())],
     ));
     specs.push(spec(
         "coriolis_matrix",
         "Coriolis matrix C(q, q̇) from the Christoffel symbols of M (so Ṁ − 2C is skew-symmetric), N×N row-major.",
         vec![Q, Qd],
-        vec![("coriolis_matrix", n, n, flat(&dy.coriolis_matrix))],
+        vec![OutputSpec::matrix("coriolis_matrix", n, n, flat(&dy.coriolis_matrix))],
     ));
     specs.push(spec(
         "gravity",
         "Gravity forces G(q) = ∂V/∂q (N·m or N), length N.",
         vec![Q],
-        vec![("gravity", n, 1, dy.gravity.clone())],
+        vec![OutputSpec::vector("gravity", dy.gravity.clone())],
     ));
     specs.push(spec(
         "kinetic_energy",
         "Kinetic energy T = ½ q̇ᵀ M(q) q̇ (J).",
         vec![Q, Qd],
-        vec![("kinetic_energy", 1, 1, vec![dy.kinetic_energy])],
+        vec![OutputSpec::scalar("kinetic_energy", dy.kinetic_energy)],
     ));
     specs.push(spec(
         "potential_energy",
         "Gravitational potential energy V(q) (J), zero with every centre of mass at the base origin's height.",
         vec![Q],
-        vec![("potential_energy", 1, 1, vec![dy.potential_energy])],
+        vec![OutputSpec::scalar("potential_energy", dy.potential_energy)],
     ));
     specs.push(spec(
         "lagrangian",
         "Lagrangian L = T − V (J).",
         vec![Q, Qd],
-        vec![("lagrangian", 1, 1, vec![dy.lagrangian])],
+        vec![OutputSpec::scalar("lagrangian", dy.lagrangian)],
     ));
     specs.push(spec(
         "mass_coriolis_gravity",
         "M(q), C(q, q̇)·q̇ and G(q) in one call, sharing the trigonometry and the common subexpressions (cheaper than three calls, e.g. on a microcontroller where a sin/cos costs a dozen multiplies).",
         vec![Q, Qd],
-        vec![("M", n, n, flat(&dy.mass_matrix)), ("c", n, 1, dy.coriolis.clone()), ("g", n, 1, dy.gravity.clone())],
+        vec![OutputSpec::matrix("M", n, n, flat(&dy.mass_matrix)), OutputSpec::vector("c", dy.coriolis.clone()), OutputSpec::vector("g", dy.gravity.clone())],
     ));
     let bias: Vec<ExprId> = (0..n)
         .map(|i| pool.sum([dy.coriolis[i], dy.gravity[i], dy.friction[i]]))
@@ -264,13 +259,16 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
         "nonlinear_effects",
         "Nonlinear effects h(q, q̇) = C(q, q̇) q̇ + G(q) + friction (N·m or N), length N: the inverse dynamics at q̈ = 0.",
         vec![Q, Qd],
-        vec![("nonlinear_effects", n, 1, bias)],
+        vec![OutputSpec::vector("nonlinear_effects", bias)],
     ));
     specs.push(spec(
         "inverse_dynamics",
         "Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + friction (N·m or N), length N.",
         vec![Q, Qd, Qdd],
-        vec![("inverse_dynamics", n, 1, dy.inverse_dynamics.clone())],
+        vec![OutputSpec::vector(
+            "inverse_dynamics",
+            dy.inverse_dynamics.clone(),
+        )],
     ));
 
     // Forward dynamics q̈ = M⁻¹ (τ − C q̇ − G − friction), guarded by the LDLᵀ pivots.
@@ -321,7 +319,7 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
         "forward_dynamics",
         "Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − friction) by an unrolled LDLᵀ solve, length N. Fails (status 1) when a pivot of M is not positive: M is singular there (e.g. a point-mass arm pointing straight up without armature).",
         vec![Q, Qd, Tau],
-        vec![("forward_dynamics", n, 1, qdd.clone())],
+        vec![OutputSpec::vector("forward_dynamics", qdd.clone())],
     );
     fd.guards = guards.clone();
     fd.fallible = true;
@@ -331,13 +329,18 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
         "gravity_jacobian",
         "Gravity Jacobian ∂G/∂q (N·m/rad), N×N row-major: entry (i, k) = ∂G_i/∂q_k.",
         vec![Q],
-        vec![("gravity_jacobian", n, n, flat(&dy.gravity_jacobian))],
+        vec![OutputSpec::matrix(
+            "gravity_jacobian",
+            n,
+            n,
+            flat(&dy.gravity_jacobian),
+        )],
     ));
     specs.push(spec(
         "coriolis_jacobians",
         "Jacobians of C(q, q̇)q̇: `dq` = ∂(Cq̇)/∂q and `dqd` = ∂(Cq̇)/∂q̇, each N×N row-major, entry (i, k) = ∂(Cq̇)_i/∂x_k.",
         vec![Q, Qd],
-        vec![("dq", n, n, flat(&dy.coriolis_jacobian_q)), ("dqd", n, n, flat(&dy.coriolis_jacobian_qd))],
+        vec![OutputSpec::matrix("dq", n, n, flat(&dy.coriolis_jacobian_q)), OutputSpec::matrix("dqd", n, n, flat(&dy.coriolis_jacobian_qd))],
     ));
 
     // Linearisation of ẋ = f(x, u) = [q̇; q̈(q, q̇, u)] at any (x, u):
@@ -401,7 +404,7 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
         "linearize",
         "Linearisation of ẋ = f(x, u), x = [q; q̇], u = τ, at any state and input: `A` = ∂f/∂x (2N×2N) and `B` = ∂f/∂u (2N×N), row-major. Includes the ∂M⁻¹/∂q·(u − C q̇ − G) term, so it is exact away from equilibria too. Fails (status 1) where M is singular.",
         vec![Q, Qd, Tau],
-        vec![("A", 2 * n, 2 * n, a), ("B", 2 * n, n, b)],
+        vec![OutputSpec::matrix("A", 2 * n, 2 * n, a), OutputSpec::matrix("B", 2 * n, n, b)],
     );
     lin.guards = guards;
     lin.fallible = true;
@@ -415,32 +418,26 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
         "forward_kinematics",
         "End-effector position in the base frame (m), [x, y, z].",
         vec![Q],
-        vec![("forward_kinematics", 3, 1, dy.end_effector.to_vec())],
+        vec![OutputSpec::vector(
+            "forward_kinematics",
+            dy.end_effector.to_vec(),
+        )],
     ));
     specs.push(spec(
         "end_effector_jacobian",
         "Position Jacobian ∂p/∂q of the end effector (m/rad or m/m), 3×N row-major.",
         vec![Q],
-        vec![(
+        vec![OutputSpec::matrix(
             "end_effector_jacobian",
             3,
             n,
             flat(&dy.end_effector_jacobian),
         )],
     ));
-    let _ = Qdd;
     let mut factorizer = super::optimize::Factorizer::new();
     let programs = specs
         .into_iter()
-        .map(|mut s| {
-            for o in &mut s.outputs {
-                o.3 = o.3.iter().map(|&e| factorizer.factor(pool, e)).collect();
-            }
-            for g in &mut s.guards {
-                g.0 = factorizer.factor(pool, g.0);
-            }
-            lower(pool, s)
-        })
+        .map(|s| factor_and_lower(pool, &mut factorizer, s))
         .collect();
     FunctionSet { dof: n, programs }
 }

@@ -2,8 +2,62 @@
 
 use std::collections::HashMap;
 
+use super::optimize::Factorizer;
 use super::{Guard, Op, Output, Program, Shape, Temp};
 use crate::expr::{Angle, ExprId, ExprPool, Func, Node, Real, SignalKind, Symbol};
+
+/// One named output before lowering: its type in emitted code, its size and its
+/// expressions, row-major.
+pub struct OutputSpec {
+    /// Name, e.g. `mass_matrix`.
+    pub name: String,
+    /// Scalar, vector or matrix, whatever the size (a 1-DOF mass matrix is still a matrix).
+    pub shape: Shape,
+    /// Rows.
+    pub rows: usize,
+    /// Columns.
+    pub cols: usize,
+    /// The expressions, row-major.
+    pub values: Vec<ExprId>,
+}
+
+impl OutputSpec {
+    /// A number.
+    pub fn scalar(name: &str, value: ExprId) -> Self {
+        OutputSpec {
+            name: name.into(),
+            shape: Shape::Scalar,
+            rows: 1,
+            cols: 1,
+            values: vec![value],
+        }
+    }
+    /// A vector.
+    pub fn vector(name: &str, values: Vec<ExprId>) -> Self {
+        OutputSpec {
+            name: name.into(),
+            shape: Shape::Vector,
+            rows: values.len(),
+            cols: 1,
+            values,
+        }
+    }
+    /// A `rows × cols` matrix given row-major.
+    pub fn matrix(name: &str, rows: usize, cols: usize, values: Vec<ExprId>) -> Self {
+        assert_eq!(
+            values.len(),
+            rows * cols,
+            "matrix `{name}` has the wrong number of entries"
+        );
+        OutputSpec {
+            name: name.into(),
+            shape: Shape::Matrix,
+            rows,
+            cols,
+            values,
+        }
+    }
+}
 
 /// The outputs of one function before lowering.
 pub struct FunctionSpec {
@@ -13,9 +67,10 @@ pub struct FunctionSpec {
     pub doc: String,
     /// Input vectors, in signature order.
     pub inputs: Vec<SignalKind>,
-    /// (name, rows, cols, row-major expressions).
-    pub outputs: Vec<(String, usize, usize, Vec<ExprId>)>,
-    /// (expression, threshold, pivot, meaning): the program fails unless expression > threshold.
+    /// The outputs.
+    pub outputs: Vec<OutputSpec>,
+    /// (expression, threshold, status code, meaning): the program fails with the code unless
+    /// expression > threshold.
     pub guards: Vec<(ExprId, f64, usize, String)>,
     /// See [`Program::fallible`].
     pub fallible: bool,
@@ -319,29 +374,28 @@ fn choose_direct_angles(pool: &ExprPool, order: &[ExprId]) -> Vec<Angle> {
     direct
 }
 
-/// Outputs that are matrices whatever their size (a 1-DOF mass matrix is still 1×1).
-fn name_is_matrix(name: &str) -> bool {
-    matches!(
-        name,
-        "mass_matrix"
-            | "coriolis_matrix"
-            | "gravity_jacobian"
-            | "dq"
-            | "dqd"
-            | "A"
-            | "B"
-            | "M"
-            | "end_effector_jacobian"
-    )
-}
-
-/// Outputs that are numbers.
-fn name_is_scalar(name: &str) -> bool {
-    name.ends_with("energy") || name == "lagrangian"
-}
-
 fn denominator_key(factors: &[(ExprId, i32)]) -> Vec<(ExprId, i32)> {
     factors.iter().filter(|f| f.1 < 0).copied().collect()
+}
+
+/// Factors every output and guard (Horner form, [`Factorizer`]) and lowers the function. One
+/// factorizer shared across a model's functions keeps their factored forms shared too.
+pub fn factor_and_lower(
+    pool: &mut ExprPool,
+    factorizer: &mut Factorizer,
+    mut spec: FunctionSpec,
+) -> Program {
+    for o in &mut spec.outputs {
+        o.values = o
+            .values
+            .iter()
+            .map(|&e| factorizer.factor(pool, e))
+            .collect();
+    }
+    for g in &mut spec.guards {
+        g.0 = factorizer.factor(pool, g.0);
+    }
+    lower(pool, spec)
 }
 
 /// Lowers a function's outputs and guards to one program.
@@ -349,7 +403,7 @@ pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
     let mut roots: Vec<ExprId> = spec
         .outputs
         .iter()
-        .flat_map(|o| o.3.iter().copied())
+        .flat_map(|o| o.values.iter().copied())
         .collect();
     roots.extend(spec.guards.iter().map(|g| g.0));
     let order = pool.reachable(&roots);
@@ -378,27 +432,21 @@ pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
     let outputs = spec
         .outputs
         .iter()
-        .map(|(name, rows, cols, values)| Output {
-            name: name.clone(),
-            shape: if *cols > 1 || name_is_matrix(name) {
-                Shape::Matrix
-            } else if *rows == 1 && name_is_scalar(name) {
-                Shape::Scalar
-            } else {
-                Shape::Vector
-            },
-            rows: *rows,
-            cols: *cols,
-            values: values.iter().map(|&v| l.temp(v)).collect(),
+        .map(|o| Output {
+            name: o.name.clone(),
+            shape: o.shape,
+            rows: o.rows,
+            cols: o.cols,
+            values: o.values.iter().map(|&v| l.temp(v)).collect(),
         })
         .collect();
     let mut guards: Vec<Guard> = spec
         .guards
         .iter()
-        .map(|(e, threshold, pivot, meaning)| Guard {
+        .map(|(e, threshold, code, meaning)| Guard {
             value: l.temp(*e),
             threshold: *threshold,
-            pivot: *pivot,
+            code: *code,
             meaning: meaning.clone(),
         })
         .collect();

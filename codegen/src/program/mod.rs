@@ -17,7 +17,7 @@ use std::fmt::Write as _;
 use crate::expr::{Func, Real, SignalKind, Symbol};
 
 pub use functions::{build_functions, FunctionSet};
-pub use lower::{lower, FunctionSpec};
+pub use lower::{factor_and_lower, lower, FunctionSpec, OutputSpec};
 
 /// A temporary of a program, numbered in schedule order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -80,7 +80,7 @@ pub struct Guard {
     pub threshold: f64,
     /// The status code reported when the guard fails (≥ 1): the pivot of M, counted from
     /// 1, or the reason code of an unreachable target.
-    pub pivot: usize,
+    pub code: usize,
     /// What failing means, for messages.
     pub meaning: String,
 }
