@@ -4,7 +4,8 @@
 //! `__cplusplus`, `static inline` functions prefixed with the model name, arrays in and out
 //! (row-major), no allocation, no recursion, no VLAs. The real type is `float` (literals with
 //! `f`, `sinf`/`cosf`) or `double`, chosen at generation. Functions that can fail (a singular
-//! mass matrix) return `int`: 0 on success, the failing pivot (counted from 1) otherwise, and
+//! mass matrix, a target out of reach) return `int`: 0 on success, otherwise a status code
+//! (the failing pivot of M, counted from 1, or the reason an IK target is unreachable), and
 //! then leave their outputs untouched.
 
 use std::fmt::Write as _;
@@ -167,7 +168,18 @@ impl Printer {
             }
         }
         if p.fallible {
-            let _ = writeln!(out, " * Returns 0 on success; otherwise the failing pivot of M (from 1), outputs untouched.");
+            let failure = match p.failure {
+                crate::program::FailureKind::SingularMassMatrix => {
+                    "the failing pivot of M (from 1)"
+                }
+                crate::program::FailureKind::Unreachable => {
+                    "1 when the target is beyond the reach, 2 when it is too close"
+                }
+            };
+            let _ = writeln!(
+                out,
+                " * Returns 0 on success; otherwise {failure}, outputs untouched."
+            );
         }
         let _ = writeln!(out, " * {}", describe_counts(&p.op_counts()));
         let _ = writeln!(out, " */");

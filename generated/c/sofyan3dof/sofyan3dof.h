@@ -258,7 +258,7 @@ static inline int sofyan3dof_forward_dynamics(const float q[3], const float qd[3
  * = 0.35 m from the shoulder, 2 when it is closer than |l2 − l3| = 0.05000000000000002 m
  * (boundaries included).
  * Output `out`: 3×1, row-major.
- * Returns 0 on success; otherwise the failing pivot of M (from 1), outputs untouched.
+ * Returns 0 on success; otherwise 1 when the target is beyond the reach, 2 when it is too close, outputs untouched.
  * Operation counts: 10 add/sub, 9 mul, 0 div, 0 neg, 0 sin/cos, 2 sqrt, 3 other calls (24 in all).
  */
 static inline int sofyan3dof_inverse_kinematics(const float p[3], float out[3]) {
