@@ -1,7 +1,12 @@
-/* Cycle counts of the paper's arm on the ATmega328P, with ../shared/tools/avr-cycles:
- *   avr-cycles.sh -O Os bench/avr/sofyan3dof_cycles.c -- -Igenerated/c/sofyan3dof
+/* Cycle counts of the paper's arm on the ATmega328P, with ../shared/tools/avr-cycles, against
+ * the full float header (every function; the Arduino header in generated/c/sofyan3dof holds
+ * the same code for the functions it keeps):
+ *   cargo run -p arm-codegen --bin armgen -- emit models/sofyan3dof.ron --c target/avr/sofyan3dof.h --real f32
+ *   ../shared/tools/avr-cycles/avr-cycles.sh -O Os bench/avr/sofyan3dof_cycles.c -- -Itarget/avr
+ * (tests/tests/avr_cycles.rs runs the same and asserts the budgets.)
  * States: the joint targets of the seven waypoints and the step test's start and end states,
- * swept in a loop (float timing depends on the data); min..max are reported. */
+ * swept in a loop (float timing depends on the data); min..max are reported. A label
+ * "name <= N" is a budget (issue 5): the run fails when the largest count exceeds N. */
 #include "avr_cycles.h"
 #include "sofyan3dof.h"
 
@@ -31,16 +36,23 @@ int main(void)
             x_ref[i] = Q[s][i];
             x_ref[3 + i] = 0.0f;
         }
-        CYC_MEASURE("gravity", sofyan3dof_gravity(q, out));
-        CYC_MEASURE("mass_coriolis_gravity", sofyan3dof_mass_coriolis_gravity(q, qd, out, out2, tau));
+        CYC_MEASURE("gravity <= 4500", sofyan3dof_gravity(q, out));
+        CYC_MEASURE("mass_matrix", sofyan3dof_mass_matrix(q, out));
+        CYC_MEASURE("coriolis", sofyan3dof_coriolis(q, qd, out));
+        CYC_MEASURE("mass_matrix + coriolis + gravity (three calls)",
+                    sofyan3dof_mass_matrix(q, out); sofyan3dof_coriolis(q, qd, out2);
+                    sofyan3dof_gravity(q, tau));
+        CYC_MEASURE("mass_coriolis_gravity <= 16000",
+                    sofyan3dof_mass_coriolis_gravity(q, qd, out, out2, tau));
         CYC_MEASURE("forward_dynamics", status |= sofyan3dof_forward_dynamics(q, qd, tau, out));
-        CYC_MEASURE("control_step", sofyan3dof_control_step(x, x_ref, u));
+        CYC_MEASURE("control_step <= 9000", sofyan3dof_control_step(x, x_ref, u));
         CYC_MEASURE("set_reference", sofyan3dof_set_reference(&ref, x_ref));
-        CYC_MEASURE("control tick (after set_reference)", sofyan3dof_control_reference(&ref, x, u));
+        CYC_MEASURE("control tick after set_reference <= 4000",
+                    sofyan3dof_control_reference(&ref, x, u));
     }
     for (s = 0; s < 7; ++s) {
         for (i = 0; i < 3; ++i) p[i] = P[s][i];
-        CYC_MEASURE("inverse_kinematics", status |= sofyan3dof_inverse_kinematics(p, out));
+        CYC_MEASURE("inverse_kinematics <= 12000", status |= sofyan3dof_inverse_kinematics(p, out));
     }
     return status;
 }

@@ -361,16 +361,31 @@ fn at_most_one_sin_and_one_cos_per_joint() {
                 arm.dof()
             );
             if p.name == "inverse_kinematics" {
-                // One atan2 per angle, no acos (issue: fewer transcendental calls on the AVR).
+                // One inverse-trigonometric call per angle (atan2 for the yaw and the
+                // shoulder, acos for the elbow: the cheaper of the two on the AVR), two roots.
+                let calls = |f: arm_codegen::expr::Func| {
+                    p.ops
+                        .iter()
+                        .filter(|op| matches!(op, Op::Call(g, _) if *g == f))
+                        .count()
+                };
                 assert!(
                     c.other_calls == 3 && c.sqrts <= 2 && c.trig == 0,
                     "{name}::{}: {c:?}",
                     p.name
                 );
-                assert!(!p
-                    .ops
-                    .iter()
-                    .any(|op| matches!(op, Op::Call(arm_codegen::expr::Func::Acos, _))));
+                assert_eq!(
+                    calls(arm_codegen::expr::Func::Atan2),
+                    2,
+                    "{name}::{}",
+                    p.name
+                );
+                assert_eq!(
+                    calls(arm_codegen::expr::Func::Acos),
+                    1,
+                    "{name}::{}",
+                    p.name
+                );
                 continue;
             }
             assert_eq!(c.other_calls + c.sqrts, 0, "{name}::{}", p.name);

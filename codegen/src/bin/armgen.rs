@@ -772,8 +772,12 @@ fn report(model: Option<PathBuf>, out: PathBuf, quiet: bool) -> Result<String, F
 fn run_program(a: &Analysis, name: &str, inputs: &Inputs<'_>) -> Result<Vec<Vec<f64>>, Failure> {
     a.functions.get(name).run(inputs).map_err(|g| {
         Failure::input(format!(
-            "error: {name} at q = {:?}: {} (value {:e}, needs > {:e})",
-            inputs.q, g.meaning, g.value, g.threshold
+            "error: {name} at q = {:?}: {} (value {:e}, needs {} {:e})",
+            inputs.q,
+            g.meaning,
+            g.value,
+            g.side.operator(),
+            g.threshold
         ))
     })
 }

@@ -209,7 +209,8 @@ impl Printer {
             while let Some(g) = guards.next_if(|g| g.value.0 as usize == i) {
                 let _ = writeln!(
                     out,
-                    "    if (!(t{k} > {})) return {};",
+                    "    if (!(t{k} {} {})) return {};",
+                    g.side.operator(),
                     self.literal(g.threshold),
                     g.code
                 );

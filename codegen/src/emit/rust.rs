@@ -10,7 +10,7 @@ use quote::{format_ident, quote};
 
 use super::{describe_counts, generated_from, Operand, Precision, Schedule};
 use crate::expr::Func;
-use crate::program::{FailureKind, Op, Program, Shape, Temp};
+use crate::program::{FailureKind, Op, Program, Shape, Side, Temp};
 use crate::Analysis;
 
 /// Options of the Rust back end.
@@ -239,8 +239,12 @@ impl Printer {
                 } else {
                     quote!(return Err(SingularMassMatrix { pivot: #code });)
                 };
+                let test = match g.side {
+                    Side::Above => quote!(#t > #threshold),
+                    Side::Below => quote!(#t < #threshold),
+                };
                 body.push(quote! {
-                    if !(#t > #threshold) {
+                    if !(#test) {
                         #check
                     }
                 });

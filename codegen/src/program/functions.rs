@@ -1,6 +1,6 @@
 //! The standard function set of a model, lowered: what every emitter prints.
 
-use super::lower::{factor_and_lower, FunctionSpec, OutputSpec};
+use super::lower::{factor_and_lower, FunctionSpec, GuardSpec, OutputSpec};
 use super::Program;
 use crate::expr::{ExprId, ExprPool, SignalKind, Symbol};
 use crate::mechanics::Derivation;
@@ -112,12 +112,18 @@ fn columns_to_rows(cols: &[Vec<ExprId>]) -> Vec<Vec<ExprId>> {
 /// where the elbow angle is not differentiable and the arm is singular.
 pub const IK_BOUNDARY: f64 = 1e-12;
 
-/// Closed-form inverse kinematics of a yaw–pitch–pitch arm with one atan2 per angle and no
-/// acos: θ1 = atan2(y, x); with r1 = √(x² + y²), r2 = z − h and
-/// D = (r1² + r2² − l2² − l3²)/(2 l2 l3) = cos φ3, s = ±√(1 − D²) (the branch),
-/// φ3 = atan2(s, D) and φ2 = atan2(r2 k1 − r1 s, r1 k1 + r2 s) with k1 = l2/l3 + D (the
-/// difference of the two angles of the paper's eq. 9 as one atan2, both arguments divided by
-/// l3 > 0, which leaves atan2 unchanged and saves two multiplications).
+/// Closed-form inverse kinematics of a yaw–pitch–pitch arm with one inverse-trigonometric call
+/// per angle: θ1 = atan2(y, x); with r1 = √(x² + y²), r2 = z − h and
+/// D = (r1² + r2² − l2² − l3²)/(2 l2 l3) = cos φ3, φ3 = ±acos D (the branch), s = ±√(1 − D²)
+/// and φ2 = atan2(r2 k1 − r1 s, r1 k1 + r2 s) with k1 = l2/l3 + D (the difference of the two
+/// angles of the paper's eq. 9 as one atan2, both arguments divided by l3 > 0, which leaves
+/// atan2 unchanged and saves two multiplications).
+///
+/// The guards compare D itself with ±1 (D < 1: not beyond reach, D > −1: not folded too
+/// close), two comparisons and no arithmetic; they keep acos and √ in their domains in any
+/// precision, since |D| < 1 gives D·D ≤ 1 after rounding (rounding is monotonic). The elbow
+/// uses acos rather than atan2(s, D) because it is cheaper where it matters: on the ATmega328P
+/// acosf takes 2 490–2 590 cycles and atan2f 2 860–3 010 at the paper's waypoints.
 fn inverse_kinematics(pool: &mut ExprPool, g: &crate::model::YawPitchPitch) -> FunctionSpec {
     use crate::expr::Func;
     let p: Vec<ExprId> = (0..3)
@@ -143,8 +149,6 @@ fn inverse_kinematics(pool: &mut ExprPool, g: &crate::model::YawPitchPitch) -> F
         ],
         -(l2 * l2 + l3 * l3) / (2.0 * l2 * l3),
     );
-    let beyond = pool.linear_combination([(-1.0, d)], 1.0); // 1 − D > 0: not too far
-    let inside = pool.linear_combination([(1.0, d)], 1.0); // 1 + D > 0: not too close
     let d_sq = pool.powi(d, 2);
     let one_minus = pool.linear_combination([(-1.0, d_sq)], 1.0);
     let root = pool.call(Func::Sqrt, &[one_minus]);
@@ -154,7 +158,8 @@ fn inverse_kinematics(pool: &mut ExprPool, g: &crate::model::YawPitchPitch) -> F
         -1.0
     };
     let s = pool.scale(sign, root);
-    let phi3 = pool.call(Func::Atan2, &[s, d]);
+    let elbow = pool.call(Func::Acos, &[d]);
+    let phi3 = pool.scale(sign, elbow);
     let k1 = pool.linear_combination([(1.0, d)], l2 / l3);
     let k2 = s;
     let (a, b) = (pool.mul(r2, k1), pool.mul(r1, k2));
@@ -179,8 +184,8 @@ fn inverse_kinematics(pool: &mut ExprPool, g: &crate::model::YawPitchPitch) -> F
         inputs: vec![SignalKind::Point],
         outputs: vec![OutputSpec::vector("inverse_kinematics", q)],
         guards: vec![
-            (beyond, IK_BOUNDARY, 1, format!("the target is beyond the reach of the arm ({} m from the shoulder)", g.reach())),
-            (inside, IK_BOUNDARY, 2, format!("the target is closer to the shoulder than the arm can fold ({} m)", g.inner_reach())),
+            GuardSpec::below(d, 1.0 - IK_BOUNDARY, 1, format!("the target is beyond the reach of the arm ({} m from the shoulder)", g.reach())),
+            GuardSpec::above(d, -1.0 + IK_BOUNDARY, 2, format!("the target is closer to the shoulder than the arm can fold ({} m)", g.inner_reach())),
         ],
         fallible: true,
         failure: super::FailureKind::Unreachable,
@@ -305,14 +310,14 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
         .copied()
         .fold(0.0_f64, f64::max)
         .max(f64::MIN_POSITIVE);
-    let guards: Vec<(ExprId, f64, usize, String)> = ldlt
+    let guards: Vec<GuardSpec> = ldlt
         .d
         .iter()
         .enumerate()
         .filter(|(_, &p)| pool.as_const(p).is_none())
         .map(|(j, &p)| {
             let scale = if diag[j] > 0.0 { diag[j] } else { fallback };
-            (p, SINGULAR_PIVOT_RATIO * scale, j + 1, format!("pivot {} of M(q) (joint `{}`) is not positive: the mass matrix is singular here; add armature to the joint or avoid this configuration", j + 1, model.joints[j].name))
+            GuardSpec::above(p, SINGULAR_PIVOT_RATIO * scale, j + 1, format!("pivot {} of M(q) (joint `{}`) is not positive: the mass matrix is singular here; add armature to the joint or avoid this configuration", j + 1, model.joints[j].name))
         })
         .collect();
     let mut fd = spec(

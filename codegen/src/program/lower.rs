@@ -3,7 +3,7 @@
 use std::collections::HashMap;
 
 use super::optimize::Factorizer;
-use super::{Guard, Op, Output, Program, Shape, Temp};
+use super::{Guard, Op, Output, Program, Shape, Side, Temp};
 use crate::expr::{Angle, ExprId, ExprPool, Func, Node, Real, SignalKind, Symbol};
 
 /// One named output before lowering: its type in emitted code, its size and its
@@ -59,6 +59,43 @@ impl OutputSpec {
     }
 }
 
+/// A guard before lowering: the function fails with `code` unless `value` lies strictly on
+/// `side` of `threshold` (see [`Guard`]).
+#[derive(Clone, Debug)]
+pub struct GuardSpec {
+    /// The guarded expression.
+    pub value: ExprId,
+    /// Which side of the threshold is admissible.
+    pub side: Side,
+    /// The bound.
+    pub threshold: f64,
+    /// The status code on failure (≥ 1).
+    pub code: usize,
+    /// What failing means, for messages.
+    pub meaning: String,
+}
+
+impl GuardSpec {
+    /// Requires `value > threshold`.
+    pub fn above(value: ExprId, threshold: f64, code: usize, meaning: String) -> Self {
+        Self {
+            value,
+            side: Side::Above,
+            threshold,
+            code,
+            meaning,
+        }
+    }
+
+    /// Requires `value < threshold`.
+    pub fn below(value: ExprId, threshold: f64, code: usize, meaning: String) -> Self {
+        Self {
+            side: Side::Below,
+            ..Self::above(value, threshold, code, meaning)
+        }
+    }
+}
+
 /// The outputs of one function before lowering.
 pub struct FunctionSpec {
     /// Function name.
@@ -69,9 +106,8 @@ pub struct FunctionSpec {
     pub inputs: Vec<SignalKind>,
     /// The outputs.
     pub outputs: Vec<OutputSpec>,
-    /// (expression, threshold, status code, meaning): the program fails with the code unless
-    /// expression > threshold.
-    pub guards: Vec<(ExprId, f64, usize, String)>,
+    /// The conditions under which the outputs mean something.
+    pub guards: Vec<GuardSpec>,
     /// See [`Program::fallible`].
     pub fallible: bool,
     /// See [`Program::failure`].
@@ -393,7 +429,7 @@ pub fn factor_and_lower(
             .collect();
     }
     for g in &mut spec.guards {
-        g.0 = factorizer.factor(pool, g.0);
+        g.value = factorizer.factor(pool, g.value);
     }
     lower(pool, spec)
 }
@@ -405,7 +441,7 @@ pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
         .iter()
         .flat_map(|o| o.values.iter().copied())
         .collect();
-    roots.extend(spec.guards.iter().map(|g| g.0));
+    roots.extend(spec.guards.iter().map(|g| g.value));
     let order = pool.reachable(&roots);
     let mut denominator_uses = HashMap::new();
     for &id in &order {
@@ -443,11 +479,12 @@ pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
     let mut guards: Vec<Guard> = spec
         .guards
         .iter()
-        .map(|(e, threshold, code, meaning)| Guard {
-            value: l.temp(*e),
-            threshold: *threshold,
-            code: *code,
-            meaning: meaning.clone(),
+        .map(|g| Guard {
+            value: l.temp(g.value),
+            side: g.side,
+            threshold: g.threshold,
+            code: g.code,
+            meaning: g.meaning.clone(),
         })
         .collect();
     guards.sort_by_key(|g| g.value);

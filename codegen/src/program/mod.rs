@@ -17,7 +17,7 @@ use std::fmt::Write as _;
 use crate::expr::{Func, Real, SignalKind, Symbol};
 
 pub use functions::{build_functions, FunctionSet};
-pub use lower::{factor_and_lower, lower, FunctionSpec, OutputSpec};
+pub use lower::{factor_and_lower, lower, FunctionSpec, GuardSpec, OutputSpec};
 
 /// A temporary of a program, numbered in schedule order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -70,13 +70,44 @@ pub struct Output {
     pub values: Vec<Temp>,
 }
 
-/// A condition for the result to be meaningful: `value > threshold`. A program's guards are
-/// sorted by temporary; each is checked right after its temporary is computed.
+/// Which side of its threshold a guarded value must lie on (strictly).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    /// `value > threshold`.
+    Above,
+    /// `value < threshold`.
+    Below,
+}
+
+impl Side {
+    /// Whether `value` lies on this side of `threshold`; false for NaN.
+    pub fn holds(self, value: f64, threshold: f64) -> bool {
+        match self {
+            Side::Above => value > threshold,
+            Side::Below => value < threshold,
+        }
+    }
+
+    /// The comparison operator, as C and Rust spell it.
+    pub fn operator(self) -> &'static str {
+        match self {
+            Side::Above => ">",
+            Side::Below => "<",
+        }
+    }
+}
+
+/// A condition for the result to be meaningful: `value > threshold` or `value < threshold`.
+/// A program's guards are sorted by temporary; each is checked right after its temporary is
+/// computed. Comparing a value the function needs anyway (rather than, say, `1 − D`) costs one
+/// comparison and no arithmetic.
 #[derive(Clone, Debug)]
 pub struct Guard {
     /// The guarded temporary.
     pub value: Temp,
-    /// The smallest admissible value (exclusive).
+    /// Which side of the threshold is admissible.
+    pub side: Side,
+    /// The bound the value must lie strictly beyond.
     pub threshold: f64,
     /// The status code reported when the guard fails (≥ 1): the pivot of M, counted from
     /// 1, or the reason code of an unreachable target.
@@ -160,7 +191,9 @@ pub struct GuardFailure {
     pub meaning: String,
     /// The value found.
     pub value: f64,
-    /// The threshold it had to exceed.
+    /// Which side of the threshold it had to lie on.
+    pub side: Side,
+    /// The threshold.
     pub threshold: f64,
 }
 
@@ -255,10 +288,11 @@ impl Program {
             // A guard is checked as soon as its value exists, before anything divides by it;
             // written so that NaN fails too.
             while let Some(g) = guards.next_if(|g| g.value.0 as usize == i) {
-                if !(v > g.threshold) {
+                if !g.side.holds(v, g.threshold) {
                     return Err(GuardFailure {
                         meaning: g.meaning.clone(),
                         value: v,
+                        side: g.side,
                         threshold: g.threshold,
                     });
                 }
@@ -314,8 +348,11 @@ impl Program {
         for g in &self.guards {
             let _ = writeln!(
                 out,
-                "  require t{} > {:e}  // {}",
-                g.value.0, g.threshold, g.meaning
+                "  require t{} {} {:e}  // {}",
+                g.value.0,
+                g.side.operator(),
+                g.threshold,
+                g.meaning
             );
         }
         for o in &self.outputs {

@@ -259,7 +259,7 @@ static inline int sofyan3dof_forward_dynamics(const float q[3], const float qd[3
  * (boundaries included).
  * Output `out`: 3×1, row-major.
  * Returns 0 on success; otherwise 1 when the target is beyond the reach, 2 when it is too close, outputs untouched.
- * Operation counts: 10 add/sub, 9 mul, 0 div, 0 neg, 0 sin/cos, 2 sqrt, 3 other calls (24 in all).
+ * Operation counts: 8 add/sub, 9 mul, 0 div, 0 neg, 0 sin/cos, 2 sqrt, 3 other calls (22 in all).
  */
 static inline int sofyan3dof_inverse_kinematics(const float p[3], float out[3]) {
     const float t0 = atan2f(p[1], p[0]);
@@ -272,25 +272,23 @@ static inline int sofyan3dof_inverse_kinematics(const float p[3], float out[3]) 
     const float t7 = t3 + t6;
     const float t8 = t7 * 16.666666f;
     const float t9 = t8 - 1.0416666f;
-    const float t10 = 2.0416667f - t8;
-    if (!(t10 > 1e-12f)) return 1;
-    const float t11 = t8 - 0.041666668f;
-    if (!(t11 > 1e-12f)) return 2;
-    const float t12 = t9 * t9;
-    const float t13 = 1.0f - t12;
-    const float t14 = sqrtf(t13);
-    const float t15 = atan2f(t14, t9);
-    const float t16 = t8 - 0.29166666f;
-    const float t17 = t5 * t16;
+    if (!(t9 < 1.0f)) return 1;
+    if (!(t9 > (-1.0f))) return 2;
+    const float t10 = t9 * t9;
+    const float t11 = 1.0f - t10;
+    const float t12 = sqrtf(t11);
+    const float t13 = acosf(t9);
+    const float t14 = t8 - 0.29166666f;
+    const float t15 = t5 * t14;
+    const float t16 = t4 * t12;
+    const float t17 = t15 - t16;
     const float t18 = t4 * t14;
-    const float t19 = t17 - t18;
-    const float t20 = t4 * t16;
-    const float t21 = t5 * t14;
-    const float t22 = t20 + t21;
-    const float t23 = atan2f(t19, t22);
+    const float t19 = t5 * t12;
+    const float t20 = t18 + t19;
+    const float t21 = atan2f(t17, t20);
     out[0] = t0;
-    out[1] = t23;
-    out[2] = t15;
+    out[1] = t21;
+    out[2] = t13;
     return 0;
 }
 
