@@ -21,6 +21,8 @@ static const float P[7][3] = {{0.0f, 0.15f, 0.2f}, {0.0f, 0.15f, 0.05f}, {0.0f, 
     {0.12f, -0.11f, 0.2f}, {0.12f, -0.11f, 0.049f}, {0.121f, -0.115f, 0.2f}, {0.2f, 0.0f, 0.2f}};
 
 float q[3], qd[3], tau[3], out[9], out2[9], x[6], x_ref[6], u[3], p[3];
+float gain[18], q_star[3], u_star[3], gain_table[18 * SOFYAN3DOF_GAIN_TABLE_SIZE],
+    gain_table_q[3 * SOFYAN3DOF_GAIN_TABLE_SIZE];
 sofyan3dof_reference ref;
 
 int main(void)
@@ -54,5 +56,26 @@ int main(void)
         for (i = 0; i < 3; ++i) p[i] = P[s][i];
         CYC_MEASURE("inverse_kinematics <= 12000", status |= sofyan3dof_inverse_kinematics(p, out));
     }
+    /* The tables live in flash (PROGMEM): copy each out, and print it so that the test can
+     * compare what the AVR reads with the Rust constants. */
+    CYC_MEASURE("gain (copy from flash)", sofyan3dof_gain(gain));
+    sofyan3dof_q_star(q_star);
+    sofyan3dof_u_star(u_star);
+    for (s = 0; s < SOFYAN3DOF_GAIN_TABLE_SIZE; ++s) {
+        CYC_MEASURE("gain_table (copy from flash)", sofyan3dof_gain_table(s, gain_table + 18 * s));
+        sofyan3dof_gain_table_q(s, gain_table_q + 3 * s);
+    }
+    CYC_PRINT("gain", gain, 18);
+    CYC_PRINT("q_star", q_star, 3);
+    CYC_PRINT("u_star", u_star, 3);
+    /* (the runner prints at most 100 entries per array: one line per table entry) */
+    CYC_PRINT("gain_table0", gain_table, 18);
+    CYC_PRINT("gain_table1", gain_table + 18, 18);
+    CYC_PRINT("gain_table2", gain_table + 36, 18);
+    CYC_PRINT("gain_table3", gain_table + 54, 18);
+    CYC_PRINT("gain_table4", gain_table + 72, 18);
+    CYC_PRINT("gain_table5", gain_table + 90, 18);
+    CYC_PRINT("gain_table6", gain_table + 108, 18);
+    CYC_PRINT("gain_table_q", gain_table_q, 3 * SOFYAN3DOF_GAIN_TABLE_SIZE);
     return status;
 }

@@ -210,7 +210,9 @@ fn example_sketch_builds_for_the_uno() {
 
 /// The checked-in Arduino header (`generated/c/sofyan3dof/sofyan3dof.h`, the functions a
 /// sketch needs) fits the budget of 6 KB of flash for all its functions together (object
-/// text + data at -Os, every function called).
+/// text + data at -Os, every function and every table accessor called), and its tables stay
+/// in flash: the linked program has no initialised RAM (`.data`), although it reads every
+/// table at a run-time index (without PROGMEM they would take 684 B of the Uno's 2 KB).
 #[test]
 fn arduino_header_functions_fit_in_six_kilobytes() {
     if let Err(why) = avr_gcc() {
@@ -226,10 +228,16 @@ fn arduino_header_functions_fit_in_six_kilobytes() {
     std::fs::write(
         &source,
         r#"#include "sofyan3dof.h"
-float q[3], qd[3], tau[3], m[9], c[3], g[3], x[6], x_ref[6], u[3], p[3];
+float q[3], qd[3], tau[3], m[9], c[3], g[3], x[6], x_ref[6], u[3], p[3], k[18];
 sofyan3dof_reference r;
+volatile int entry;
 int main(void) {
     int s = 0;
+    sofyan3dof_gain(k);
+    sofyan3dof_q_star(q);
+    sofyan3dof_u_star(u);
+    sofyan3dof_gain_table_q(entry, q);
+    sofyan3dof_gain_table(entry, k);
     sofyan3dof_gravity(q, g);
     sofyan3dof_mass_coriolis_gravity(q, qd, m, c, g);
     s |= sofyan3dof_forward_dynamics(q, qd, tau, u);
@@ -240,7 +248,7 @@ int main(void) {
     sofyan3dof_control_step(x, x_ref, u);
     sofyan3dof_set_reference(&r, x_ref);
     sofyan3dof_control_reference(&r, x, u);
-    return s + (int)sofyan3dof_gain()[0] + (int)sofyan3dof_gain_table(0)[0];
+    return s;
 }
 "#,
     )
@@ -257,9 +265,21 @@ int main(void) {
         .arg("-o")
         .arg(&object));
     let (text, data, _) = size(&object);
+    let elf = dir.join("calls.elf");
+    run(Command::new("avr-gcc")
+        .args(&AVR_FLAGS[..2])
+        .arg(&object)
+        .arg("-o")
+        .arg(&elf)
+        .arg("-lm"));
+    let (_, ram_data, ram_bss) = size(&elf);
     println!(
-        "Arduino header: {} B of flash for all its functions",
+        "Arduino header: {} B of flash for all its functions; linked: {ram_data} B of .data, {ram_bss} B of .bss (the test's arrays)",
         text + data
+    );
+    assert_eq!(
+        ram_data, 0,
+        "{ram_data} B of initialised RAM: the tables must stay in flash (PROGMEM under __AVR__)"
     );
     assert!(
         text + data <= 6 * 1024,

@@ -156,6 +156,64 @@ fn cycle_budgets_on_the_atmega328p() {
         output.status.success(),
         "avr-cycles failed (build error, crash, a failed status or a budget):\n{text}"
     );
+    // What the AVR read from its flash tables (PROGMEM, memcpy_P) is the Rust constants,
+    // rounded to float.
+    use arm_generated::sofyan3dof as m;
+    let mut printed = printed(&text);
+    let table: Vec<f32> = (0..m::GAIN_TABLE.len())
+        .flat_map(|i| {
+            printed
+                .remove(&format!("gain_table{i}"))
+                .unwrap_or_default()
+        })
+        .collect();
+    printed.insert("gain_table".to_string(), table);
+    let expected: [(&str, Vec<f64>); 5] = [
+        ("gain", m::K.iter().flatten().copied().collect()),
+        ("q_star", m::Q_STAR.to_vec()),
+        ("u_star", m::U_STAR.to_vec()),
+        (
+            "gain_table",
+            m::GAIN_TABLE.iter().flatten().flatten().copied().collect(),
+        ),
+        (
+            "gain_table_q",
+            m::GAIN_TABLE_Q.iter().flatten().copied().collect(),
+        ),
+    ];
+    for (name, values) in expected {
+        let got = printed
+            .get(name)
+            .unwrap_or_else(|| panic!("the benchmark printed no `{name}`:\n{text}"));
+        assert_eq!(got.len(), values.len(), "`{name}`: entries");
+        for (k, (g, v)) in got.iter().zip(&values).enumerate() {
+            assert_eq!(
+                *g, *v as f32,
+                "`{name}`[{k}] read on the AVR is {g}, the Rust constant {v} rounds to {}",
+                *v as f32
+            );
+        }
+    }
+}
+
+/// The arrays the benchmark printed (`  name[i] = value`, "%.9g": exact for float), in order.
+fn printed(output: &str) -> BTreeMap<String, Vec<f32>> {
+    let mut out: BTreeMap<String, Vec<f32>> = BTreeMap::new();
+    for line in output.lines() {
+        let Some((left, value)) = line.trim().split_once(" = ") else {
+            continue;
+        };
+        let Some((name, index)) = left.strip_suffix(']').and_then(|l| l.split_once('[')) else {
+            continue;
+        };
+        let (Ok(index), Ok(value)) = (index.parse::<usize>(), value.trim().parse::<f32>()) else {
+            continue;
+        };
+        let entry = out.entry(name.to_string()).or_default();
+        assert_eq!(entry.len(), index, "`{name}` printed out of order");
+        entry.push(value);
+    }
+    out
 }
 
 #[test]

@@ -492,3 +492,105 @@ fn singular_configuration_returns_status_without_writing() {
         }
     }
 }
+
+/// The control tables of the C header (copied out by `<model>_gain`, `_q_star`, `_u_star`,
+/// `_gain_table`, `_gain_table_q`; PROGMEM on the AVR, see tests/avr_cycles.rs for what the
+/// AVR reads) hold exactly the Rust constants rounded to the header's real type, entry by
+/// entry of every gain-table row — so the strides and the order agree with `arm_generated`.
+#[test]
+fn control_tables_in_c_equal_the_rust_constants() {
+    use arm_generated::sofyan3dof as m;
+    let out_dir = std::path::Path::new(env!("OUT_DIR"));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("c_tables");
+    std::fs::create_dir_all(&dir).expect("create a scratch directory");
+    let expected: [(&str, Vec<f64>); 5] = [
+        ("gain", m::K.iter().flatten().copied().collect()),
+        ("q_star", m::Q_STAR.to_vec()),
+        ("u_star", m::U_STAR.to_vec()),
+        (
+            "gain_table",
+            m::GAIN_TABLE.iter().flatten().flatten().copied().collect(),
+        ),
+        (
+            "gain_table_q",
+            m::GAIN_TABLE_Q.iter().flatten().copied().collect(),
+        ),
+    ];
+    for real in ["float", "double"] {
+        let source = dir.join(format!("tables_{real}.c"));
+        std::fs::write(
+            &source,
+            format!(
+                r#"#include <stdio.h>
+#include "{real}/sofyan3dof.h"
+static void show(const char *name, const {real} *v, int n) {{
+    int j;
+    for (j = 0; j < n; ++j) printf("%s %.17g\n", name, (double)v[j]);
+}}
+int main(void) {{
+    {real} k[18], v[3];
+    int i;
+    sofyan3dof_gain(k);
+    show("gain", k, 18);
+    sofyan3dof_q_star(v);
+    show("q_star", v, 3);
+    sofyan3dof_u_star(v);
+    show("u_star", v, 3);
+    for (i = 0; i < SOFYAN3DOF_GAIN_TABLE_SIZE; ++i) {{
+        sofyan3dof_gain_table(i, k);
+        show("gain_table", k, 18);
+    }}
+    for (i = 0; i < SOFYAN3DOF_GAIN_TABLE_SIZE; ++i) {{
+        sofyan3dof_gain_table_q(i, v);
+        show("gain_table_q", v, 3);
+    }}
+    return 0;
+}}
+"#
+            ),
+        )
+        .expect("write the table program");
+        let binary = dir.join(format!("tables_{real}"));
+        let build = std::process::Command::new(compiler(Lang::C))
+            .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"])
+            .arg(format!("-I{}", out_dir.display()))
+            .arg(&source)
+            .arg("-o")
+            .arg(&binary)
+            .arg("-lm")
+            .output()
+            .expect("run the C compiler");
+        assert!(
+            build.status.success(),
+            "{}",
+            String::from_utf8_lossy(&build.stderr)
+        );
+        let run = std::process::Command::new(&binary)
+            .output()
+            .expect("run the table program");
+        assert!(run.status.success());
+        let text = String::from_utf8_lossy(&run.stdout);
+        for (name, values) in &expected {
+            let got: Vec<f64> = text
+                .lines()
+                .filter_map(|l| l.split_once(' '))
+                .filter(|(n, _)| n == name)
+                .map(|(_, v)| v.parse().expect("a number"))
+                .collect();
+            let want: Vec<f64> = values
+                .iter()
+                .map(|&v| {
+                    if real == "float" {
+                        f64::from(v as f32)
+                    } else {
+                        v
+                    }
+                })
+                .collect();
+            assert_eq!(
+                got, want,
+                "{real} `{name}`: C table against the Rust constant"
+            );
+        }
+    }
+}

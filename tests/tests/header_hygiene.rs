@@ -70,6 +70,16 @@ fn headers(dir: &Path) -> Vec<(String, Precision, String)> {
                 }
                 let _ = writeln!(d, "        }}");
             }
+            if let Some(Ok(c)) = &analysis.control {
+                // The table accessors copy out every entry (memcpy bounds under ASan).
+                let n = analysis.model.dof();
+                let upper = name.to_uppercase();
+                let _ = writeln!(d, "        {{\n            {real} k[{}], v[{n}];\n            {name}_gain(k);\n            sink += k[{}];\n            {name}_q_star(v);\n            sink += v[{}];\n            {name}_u_star(v);\n            sink += v[{}];", 2 * n * n, 2 * n * n - 1, n - 1, n - 1);
+                if !c.table.is_empty() {
+                    let _ = writeln!(d, "            for (i = 0; i < {upper}_GAIN_TABLE_SIZE; ++i) {{\n                {name}_gain_table(i, k);\n                {name}_gain_table_q(i, v);\n                sink += k[{}] + v[{}];\n            }}", 2 * n * n - 1, n - 1);
+                }
+                let _ = writeln!(d, "        }}");
+            }
             let _ = writeln!(d, "    }}\n    printf(\"%d failed calls\\n\", status);\n    (void)sink;\n    return 0;\n}}");
             let driver = format!("{name}_{}_driver.c", precision.rust_name());
             std::fs::write(dir.join(&driver), d).unwrap();

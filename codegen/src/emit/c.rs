@@ -82,26 +82,71 @@ impl Printer {
         upper: &str,
         out: &mut String,
     ) {
-        // Tables live in function-local statics behind inline accessors: a header-only
-        // library then has no unused file-scope objects, and each table is stored once.
+        // Tables live in function-local statics behind inline accessors that copy them out:
+        // a header-only library then has no unused file-scope objects, each table is stored
+        // once, and on the AVR the tables stay in flash (`{UPPER}_TABLE` is PROGMEM there,
+        // copied with memcpy_P) instead of taking the Uno's 2 KB of RAM.
         let real = self.real();
         let m = &self.prefix;
         let flat = |v: &mut dyn Iterator<Item = f64>| {
             v.map(|x| self.literal(x)).collect::<Vec<_>>().join(", ")
         };
+        let table = |out: &mut String,
+                     doc: &str,
+                     signature: &str,
+                     values: Vec<f64>,
+                     offset: Option<usize>,
+                     len: usize,
+                     dest: &str| {
+            let _ = writeln!(out, "/** {doc} */");
+            let _ = writeln!(out, "static inline void {m}_{signature} {{");
+            let _ = writeln!(
+                out,
+                "    static const {real} table[{}] {upper}_TABLE = {{{}}};",
+                values.len(),
+                flat(&mut values.into_iter())
+            );
+            let source = match offset {
+                Some(stride) => format!("table + {stride} * i"),
+                None => "table".to_string(),
+            };
+            let _ = writeln!(
+                out,
+                "    {upper}_COPY_TABLE({dest}, {source}, sizeof({real}) * {len});\n}}\n"
+            );
+        };
         let k: Vec<f64> = (0..n)
             .flat_map(|i| (0..2 * n).map(move |j| (i, j)))
             .map(|(i, j)| c.gain[(i, j)])
             .collect();
-        let _ = writeln!(out, "/** LQR gain K, {n}×{} row-major (N·m per rad, per rad/s): discrete-time, weights `{}`, T = {} s, at q* ({}). */", 2 * n, c.weights, c.period, c.law.label());
-        let _ = writeln!(out, "static inline const {real} *{m}_gain(void) {{\n    static const {real} k[{}] = {{{}}};\n    return k;\n}}\n", 2 * n * n, flat(&mut k.into_iter()));
-        let _ = writeln!(
+        let rows = 2 * n;
+        table(
             out,
-            "/** Operating point q* (rad) of the design; q̇* = 0. */"
+            &format!("Copies the LQR gain K, {n}×{rows} row-major (N·m per rad, per rad/s), into k: discrete-time, weights `{}`, T = {} s, at q* ({}).", c.weights, c.period, c.law.label()),
+            &format!("gain({real} k[{}])", n * rows),
+            k,
+            None,
+            n * rows,
+            "k",
         );
-        let _ = writeln!(out, "static inline const {real} *{m}_q_star(void) {{\n    static const {real} q[{n}] = {{{}}};\n    return q;\n}}\n", flat(&mut c.q_star.iter().copied()));
-        let _ = writeln!(out, "/** Holding input u* = G(q*) (N·m). */");
-        let _ = writeln!(out, "static inline const {real} *{m}_u_star(void) {{\n    static const {real} u[{n}] = {{{}}};\n    return u;\n}}\n", flat(&mut c.u_star.iter().copied()));
+        table(
+            out,
+            "Copies the operating point q* (rad) of the design into q; q̇* = 0.",
+            &format!("q_star({real} q[{n}])"),
+            c.q_star.to_vec(),
+            None,
+            n,
+            "q",
+        );
+        table(
+            out,
+            "Copies the holding input u* = G(q*) (N·m) into u.",
+            &format!("u_star({real} u[{n}])"),
+            c.u_star.to_vec(),
+            None,
+            n,
+            "u",
+        );
         let _ = writeln!(out, "/** Control period (s) the gains are designed for. */\n#define {upper}_SAMPLE_PERIOD {}\n", self.literal(c.period));
         if !c.table.is_empty() {
             let e = c.table.len();
@@ -113,20 +158,32 @@ impl Printer {
                 .join(", ");
             let _ = writeln!(out, "/** Entries of the gain table: the waypoints {names}. */\n#define {upper}_GAIN_TABLE_SIZE {e}\n");
             let qs: Vec<f64> = c.table.iter().flat_map(|t| t.1.iter().copied()).collect();
-            let _ = writeln!(out, "/** Joint targets (rad) of gain-table entry i (0 ≤ i < {upper}_GAIN_TABLE_SIZE). */");
-            let _ = writeln!(out, "static inline const {real} *{m}_gain_table_q(int i) {{\n    static const {real} q[{}] = {{{}}};\n    return q + {n} * i;\n}}\n", e * n, flat(&mut qs.into_iter()));
+            table(
+                out,
+                &format!("Copies the joint targets (rad) of gain-table entry i (0 ≤ i < {upper}_GAIN_TABLE_SIZE) into q."),
+                &format!("gain_table_q(int i, {real} q[{n}])"),
+                qs,
+                Some(n),
+                n,
+                "q",
+            );
             let ks: Vec<f64> = c
                 .table
                 .iter()
                 .flat_map(|t| (0..n).flat_map(move |i| (0..2 * n).map(move |j| t.2[(i, j)])))
                 .collect();
-            let _ = writeln!(
+            table(
                 out,
-                "/** The gain (row-major {n}×{}) designed at gain-table entry i (weights `{}`). */",
-                2 * n,
-                c.table_weights
+                &format!(
+                    "Copies the gain (row-major {n}×{rows}) designed at gain-table entry i (weights `{}`) into k.",
+                    c.table_weights
+                ),
+                &format!("gain_table(int i, {real} k[{}])", n * rows),
+                ks,
+                Some(n * rows),
+                n * rows,
+                "k",
             );
-            let _ = writeln!(out, "static inline const {real} *{m}_gain_table(int i) {{\n    static const {real} k[{}] = {{{}}};\n    return k + {} * i;\n}}\n", e * 2 * n * n, flat(&mut ks.into_iter()), 2 * n * n);
         }
     }
 
@@ -315,7 +372,24 @@ pub fn emit_functions(
     );
     let _ = writeln!(out, " */");
     let _ = writeln!(out, "#ifndef {guard}\n#define {guard}\n");
-    let _ = writeln!(out, "#include <math.h>\n");
+    let _ = writeln!(out, "#include <math.h>");
+    if matches!(&analysis.control, Some(Ok(_))) {
+        let _ = writeln!(
+            out,
+            "#include <string.h>
+
+/* Tables: in flash on the AVR (PROGMEM, copied out with memcpy_P), plain constants elsewhere. */
+#if defined(__AVR__)
+#include <avr/pgmspace.h>
+#define {upper}_TABLE PROGMEM
+#define {upper}_COPY_TABLE memcpy_P
+#else
+#define {upper}_TABLE
+#define {upper}_COPY_TABLE memcpy
+#endif"
+        );
+    }
+    let _ = writeln!(out);
     let _ = writeln!(out, "#ifdef __cplusplus\nextern \"C\" {{\n#endif\n");
     let _ = writeln!(out, "/** Degrees of freedom. */\n#define {upper}_DOF {n}\n");
     if let Some(Ok(c)) = &analysis.control {

@@ -8,6 +8,17 @@
 #define ARM_SOFYAN3DOF_H
 
 #include <math.h>
+#include <string.h>
+
+/* Tables: in flash on the AVR (PROGMEM, copied out with memcpy_P), plain constants elsewhere. */
+#if defined(__AVR__)
+#include <avr/pgmspace.h>
+#define SOFYAN3DOF_TABLE PROGMEM
+#define SOFYAN3DOF_COPY_TABLE memcpy_P
+#else
+#define SOFYAN3DOF_TABLE
+#define SOFYAN3DOF_COPY_TABLE memcpy
+#endif
 
 #ifdef __cplusplus
 extern "C" {
@@ -16,22 +27,22 @@ extern "C" {
 /** Degrees of freedom. */
 #define SOFYAN3DOF_DOF 3
 
-/** LQR gain K, 3×6 row-major (N·m per rad, per rad/s): discrete-time, weights `initial`, T = 0.01 s, at q* (feedforward G(q_ref)). */
-static inline const float *sofyan3dof_gain(void) {
-    static const float k[18] = {0.40667632f, 0.0f, 0.0f, 0.11690983f, 0.0f, 0.0f, 0.0f, 0.79298556f, 0.5124241f, 0.0f, 0.35561463f, 0.07215412f, 0.0f, 0.44455191f, 0.56612986f, 0.0f, (-0.033727597f), 0.1045675f};
-    return k;
+/** Copies the LQR gain K, 3×6 row-major (N·m per rad, per rad/s), into k: discrete-time, weights `initial`, T = 0.01 s, at q* (feedforward G(q_ref)). */
+static inline void sofyan3dof_gain(float k[18]) {
+    static const float table[18] SOFYAN3DOF_TABLE = {0.40667632f, 0.0f, 0.0f, 0.11690983f, 0.0f, 0.0f, 0.0f, 0.79298556f, 0.5124241f, 0.0f, 0.35561463f, 0.07215412f, 0.0f, 0.44455191f, 0.56612986f, 0.0f, (-0.033727597f), 0.1045675f};
+    SOFYAN3DOF_COPY_TABLE(k, table, sizeof(float) * 18);
 }
 
-/** Operating point q* (rad) of the design; q̇* = 0. */
-static inline const float *sofyan3dof_q_star(void) {
-    static const float q[3] = {0.0f, 0.0f, 1.5707964f};
-    return q;
+/** Copies the operating point q* (rad) of the design into q; q̇* = 0. */
+static inline void sofyan3dof_q_star(float q[3]) {
+    static const float table[3] SOFYAN3DOF_TABLE = {0.0f, 0.0f, 1.5707964f};
+    SOFYAN3DOF_COPY_TABLE(q, table, sizeof(float) * 3);
 }
 
-/** Holding input u* = G(q*) (N·m). */
-static inline const float *sofyan3dof_u_star(void) {
-    static const float u[3] = {0.0f, 0.453222f, 1.805744e-17f};
-    return u;
+/** Copies the holding input u* = G(q*) (N·m) into u. */
+static inline void sofyan3dof_u_star(float u[3]) {
+    static const float table[3] SOFYAN3DOF_TABLE = {0.0f, 0.453222f, 1.805744e-17f};
+    SOFYAN3DOF_COPY_TABLE(u, table, sizeof(float) * 3);
 }
 
 /** Control period (s) the gains are designed for. */
@@ -40,16 +51,16 @@ static inline const float *sofyan3dof_u_star(void) {
 /** Entries of the gain table: the waypoints 1, 2 pick, 3, 4, 5 place, 6, 7 stand-by. */
 #define SOFYAN3DOF_GAIN_TABLE_SIZE 7
 
-/** Joint targets (rad) of gain-table entry i (0 ≤ i < SOFYAN3DOF_GAIN_TABLE_SIZE). */
-static inline const float *sofyan3dof_gain_table_q(int i) {
-    static const float q[21] = {1.5707964f, (-0.9569748f), 2.2041483f, 1.5707964f, (-1.8429149f), 2.1553774f, 1.5707964f, (-0.9569748f), 2.2041483f, (-0.7419473f), (-0.92206717f), 2.1237268f, (-0.7419473f), (-1.7506763f), 2.074189f, (-0.7599799f), (-0.91023046f), 2.097188f, 0.0f, (-0.806905f), 1.8756812f};
-    return q + 3 * i;
+/** Copies the joint targets (rad) of gain-table entry i (0 ≤ i < SOFYAN3DOF_GAIN_TABLE_SIZE) into q. */
+static inline void sofyan3dof_gain_table_q(int i, float q[3]) {
+    static const float table[21] SOFYAN3DOF_TABLE = {1.5707964f, (-0.9569748f), 2.2041483f, 1.5707964f, (-1.8429149f), 2.1553774f, 1.5707964f, (-0.9569748f), 2.2041483f, (-0.7419473f), (-0.92206717f), 2.1237268f, (-0.7419473f), (-1.7506763f), 2.074189f, (-0.7599799f), (-0.91023046f), 2.097188f, 0.0f, (-0.806905f), 1.8756812f};
+    SOFYAN3DOF_COPY_TABLE(q, table + 3 * i, sizeof(float) * 3);
 }
 
-/** The gain (row-major 3×6) designed at gain-table entry i (weights `waypoints`). */
-static inline const float *sofyan3dof_gain_table(int i) {
-    static const float k[126] = {6.604617f, 0.0f, 0.0f, 0.4052672f, 0.0f, 0.0f, 0.0f, 6.8782516f, 0.95226127f, 0.0f, 0.4286912f, 0.044728436f, 0.0f, 0.9567986f, 5.5732517f, 0.0f, 0.044774894f, 0.32395998f, 1.932067f, 0.0f, 0.0f, 0.1161244f, 0.0f, 0.0f, 0.0f, 7.0201178f, 0.9776547f, 0.0f, 0.45320293f, 0.05750924f, 0.0f, 0.9816731f, 5.369125f, 0.0f, 0.057550073f, 0.32218593f, 6.604617f, 0.0f, 0.0f, 0.4052672f, 0.0f, 0.0f, 0.0f, 6.8782516f, 0.95226127f, 0.0f, 0.4286912f, 0.044728436f, 0.0f, 0.9567986f, 5.5732517f, 0.0f, 0.044774894f, 0.32395998f, 7.3326464f, 0.0f, 0.0f, 0.45265913f, 0.0f, 0.0f, 0.0f, 7.5113935f, 1.285933f, 0.0f, 0.47058308f, 0.06695205f, 0.0f, 1.2926197f, 5.5302024f, 0.0f, 0.06702463f, 0.3220038f, 2.77673f, 0.0f, 0.0f, 0.16720518f, 0.0f, 0.0f, 0.0f, 7.622616f, 1.3145494f, 0.0f, 0.49429873f, 0.07967935f, 0.0f, 1.3203962f, 5.322231f, 0.0f, 0.07974187f, 0.319654f, 7.565319f, 0.0f, 0.0f, 0.4680228f, 0.0f, 0.0f, 0.0f, 7.7109847f, 1.3931699f, 0.0f, 0.48403242f, 0.07419717f, 0.0f, 1.4005729f, 5.5119824f, 0.0f, 0.07427887f, 0.3211567f, 9.319777f, 0.0f, 0.0f, 0.588328f, 0.0f, 0.0f, 0.0f, 9.1718445f, 2.2204123f, 0.0f, 0.5873311f, 0.13208729f, 0.0f, 2.2336912f, 5.2819357f, 0.0f, 0.13224679f, 0.31014314f};
-    return k + 18 * i;
+/** Copies the gain (row-major 3×6) designed at gain-table entry i (weights `waypoints`) into k. */
+static inline void sofyan3dof_gain_table(int i, float k[18]) {
+    static const float table[126] SOFYAN3DOF_TABLE = {6.604617f, 0.0f, 0.0f, 0.4052672f, 0.0f, 0.0f, 0.0f, 6.8782516f, 0.95226127f, 0.0f, 0.4286912f, 0.044728436f, 0.0f, 0.9567986f, 5.5732517f, 0.0f, 0.044774894f, 0.32395998f, 1.932067f, 0.0f, 0.0f, 0.1161244f, 0.0f, 0.0f, 0.0f, 7.0201178f, 0.9776547f, 0.0f, 0.45320293f, 0.05750924f, 0.0f, 0.9816731f, 5.369125f, 0.0f, 0.057550073f, 0.32218593f, 6.604617f, 0.0f, 0.0f, 0.4052672f, 0.0f, 0.0f, 0.0f, 6.8782516f, 0.95226127f, 0.0f, 0.4286912f, 0.044728436f, 0.0f, 0.9567986f, 5.5732517f, 0.0f, 0.044774894f, 0.32395998f, 7.3326464f, 0.0f, 0.0f, 0.45265913f, 0.0f, 0.0f, 0.0f, 7.5113935f, 1.285933f, 0.0f, 0.47058308f, 0.06695205f, 0.0f, 1.2926197f, 5.5302024f, 0.0f, 0.06702463f, 0.3220038f, 2.77673f, 0.0f, 0.0f, 0.16720518f, 0.0f, 0.0f, 0.0f, 7.622616f, 1.3145494f, 0.0f, 0.49429873f, 0.07967935f, 0.0f, 1.3203962f, 5.322231f, 0.0f, 0.07974187f, 0.319654f, 7.565319f, 0.0f, 0.0f, 0.4680228f, 0.0f, 0.0f, 0.0f, 7.7109847f, 1.3931699f, 0.0f, 0.48403242f, 0.07419717f, 0.0f, 1.4005729f, 5.5119824f, 0.0f, 0.07427887f, 0.3211567f, 9.319777f, 0.0f, 0.0f, 0.588328f, 0.0f, 0.0f, 0.0f, 9.1718445f, 2.2204123f, 0.0f, 0.5873311f, 0.13208729f, 0.0f, 2.2336912f, 5.2819357f, 0.0f, 0.13224679f, 0.31014314f};
+    SOFYAN3DOF_COPY_TABLE(k, table + 18 * i, sizeof(float) * 18);
 }
 
 /**

@@ -40,11 +40,8 @@ void setup() {
   Serial.begin(115200);
   // Hold the operating point of the design: q* with zero velocity.
   float x_ref[2 * SOFYAN3DOF_DOF];
-  const float *q_star = sofyan3dof_q_star();
-  for (int i = 0; i < SOFYAN3DOF_DOF; ++i) {
-    x_ref[i] = q_star[i];
-    x_ref[SOFYAN3DOF_DOF + i] = 0.0f;
-  }
+  sofyan3dof_q_star(x_ref);  // copied from flash (PROGMEM) into x_ref[0..DOF)
+  for (int i = 0; i < SOFYAN3DOF_DOF; ++i) x_ref[SOFYAN3DOF_DOF + i] = 0.0f;
   sofyan3dof_set_reference(&reference, x_ref);
   read_joint_angles(previous_q);
 }
