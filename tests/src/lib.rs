@@ -253,3 +253,33 @@ pub fn model_names() -> Vec<String> {
     names.sort();
     names
 }
+
+/// For a test that needs an external tool it did not find: fails when the environment
+/// variable `variable` is "1" (`.ci/run` sets `ARMGEN_REQUIRE_AVR` and `ARMGEN_REQUIRE_CLANG`,
+/// so in CI a missing tool is an error), otherwise prints why the test skips. The caller
+/// returns after it.
+pub fn skip_unless_required(variable: &str, why: &str) {
+    let required = std::env::var(variable).is_ok_and(|v| v == "1");
+    assert!(!required, "{variable}=1 but {why}");
+    println!("SKIPPED: {why}");
+}
+
+/// The control tables of the paper's arm as `arm_generated` holds them, flattened row-major,
+/// under the names of the C accessors (`sofyan3dof_<name>`): what the C header's tables must
+/// hold on the host and on the AVR.
+pub fn sofyan3dof_control_tables() -> [(&'static str, Vec<f64>); 5] {
+    use arm_generated::sofyan3dof as m;
+    [
+        ("gain", m::K.iter().flatten().copied().collect()),
+        ("q_star", m::Q_STAR.to_vec()),
+        ("u_star", m::U_STAR.to_vec()),
+        (
+            "gain_table",
+            m::GAIN_TABLE.iter().flatten().flatten().copied().collect(),
+        ),
+        (
+            "gain_table_q",
+            m::GAIN_TABLE_Q.iter().flatten().copied().collect(),
+        ),
+    ]
+}

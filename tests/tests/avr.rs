@@ -57,6 +57,16 @@ fn size(file: &Path) -> (u64, u64, u64) {
     (numbers[0], numbers[1], numbers[2])
 }
 
+/// Links an object for the Uno with avr-libc's libm.
+fn link(object: &Path, elf: &Path) {
+    run(Command::new("avr-gcc")
+        .args(&AVR_FLAGS[..2])
+        .arg(object)
+        .arg("-o")
+        .arg(elf)
+        .arg("-lm"));
+}
+
 /// The version line of avr-gcc, or why it cannot be used.
 fn avr_gcc() -> Result<String, String> {
     match Command::new("avr-gcc").arg("--version").output() {
@@ -78,12 +88,10 @@ fn float_header_compiles_for_the_uno() {
     let version = match avr_gcc() {
         Ok(v) => v,
         Err(why) => {
-            let required = std::env::var("ARMGEN_REQUIRE_AVR").is_ok_and(|v| v == "1");
-            assert!(
-                !required,
-                "ARMGEN_REQUIRE_AVR=1 but {why}: install gcc-avr, avr-libc and binutils-avr"
+            arm_tests::skip_unless_required(
+                "ARMGEN_REQUIRE_AVR",
+                &format!("{why}: install gcc-avr, avr-libc and binutils-avr to compile the float header for the Uno"),
             );
-            println!("SKIPPED: {why}; install gcc-avr avr-libc binutils-avr to compile the float header for the Uno");
             return;
         }
     };
@@ -103,12 +111,7 @@ fn float_header_compiles_for_the_uno() {
             .arg(&source)
             .arg("-o")
             .arg(&object));
-        run(Command::new("avr-gcc")
-            .args(&AVR_FLAGS[..2])
-            .arg(&object)
-            .arg("-o")
-            .arg(&elf)
-            .arg("-lm"));
+        link(&object, &elf);
         let (text, data, _) = size(&object);
         let (elf_text, elf_data, elf_bss) = size(&elf);
         println!(
@@ -159,12 +162,10 @@ fn example_sketch_builds_for_the_uno() {
         None
     };
     if let Some(why) = missing {
-        let required = std::env::var("ARMGEN_REQUIRE_AVR").is_ok_and(|v| v == "1");
-        assert!(
-            !required,
-            "ARMGEN_REQUIRE_AVR=1 but {why}: install gcc-avr, avr-libc and arduino-core-avr"
+        arm_tests::skip_unless_required(
+            "ARMGEN_REQUIRE_AVR",
+            &format!("{why}: install gcc-avr, avr-libc and arduino-core-avr"),
         );
-        println!("SKIPPED: {why}");
         return;
     }
     let build = std::env::temp_dir().join(format!("armgen-sketch-{}", std::process::id()));
@@ -216,9 +217,7 @@ fn example_sketch_builds_for_the_uno() {
 #[test]
 fn arduino_header_functions_fit_in_six_kilobytes() {
     if let Err(why) = avr_gcc() {
-        let required = std::env::var("ARMGEN_REQUIRE_AVR").is_ok_and(|v| v == "1");
-        assert!(!required, "ARMGEN_REQUIRE_AVR=1 but {why}");
-        println!("SKIPPED: {why}");
+        arm_tests::skip_unless_required("ARMGEN_REQUIRE_AVR", &why);
         return;
     }
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -266,12 +265,7 @@ int main(void) {
         .arg(&object));
     let (text, data, _) = size(&object);
     let elf = dir.join("calls.elf");
-    run(Command::new("avr-gcc")
-        .args(&AVR_FLAGS[..2])
-        .arg(&object)
-        .arg("-o")
-        .arg(&elf)
-        .arg("-lm"));
+    link(&object, &elf);
     let (_, ram_data, ram_bss) = size(&elf);
     println!(
         "Arduino header: {} B of flash for all its functions; linked: {ram_data} B of .data, {ram_bss} B of .bss (the test's arrays)",

@@ -25,14 +25,17 @@ const BUDGETED: &[&str] = &[
     "inverse_kinematics",
 ];
 
-/// What is missing to run avr-cycles, if anything.
-fn missing_tools() -> Option<String> {
+/// What is missing to run avr-cycles (the script `tool` and what it needs), if anything.
+fn missing_tools(tool: &Path) -> Option<String> {
     let runs = |cmd: &str, arg: &str| {
         Command::new(cmd)
             .arg(arg)
             .output()
             .is_ok_and(|o| o.status.success())
     };
+    if !tool.exists() {
+        return Some(format!("{} is missing", tool.display()));
+    }
     let mut missing = Vec::new();
     if !runs("avr-gcc", "--version") {
         missing.push("gcc-avr");
@@ -93,25 +96,13 @@ fn rows(output: &str) -> BTreeMap<String, (u64, u64)> {
 
 #[test]
 fn cycle_budgets_on_the_atmega328p() {
-    if let Some(why) = missing_tools() {
-        let required = std::env::var("ARMGEN_REQUIRE_AVR").is_ok_and(|v| v == "1");
-        assert!(
-            !required,
-            "ARMGEN_REQUIRE_AVR=1 but avr-cycles cannot run: {why} (install gcc-avr avr-libc binutils-avr libsimavr-dev libelf-dev pkg-config)"
-        );
-        println!("SKIPPED: avr-cycles cannot run: {why}");
-        return;
-    }
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let tool = root.join("../shared/tools/avr-cycles/avr-cycles.sh");
-    if !tool.exists() {
-        let required = std::env::var("ARMGEN_REQUIRE_AVR").is_ok_and(|v| v == "1");
-        assert!(
-            !required,
-            "ARMGEN_REQUIRE_AVR=1 but {} is missing",
-            tool.display()
+    if let Some(why) = missing_tools(&tool) {
+        arm_tests::skip_unless_required(
+            "ARMGEN_REQUIRE_AVR",
+            &format!("avr-cycles cannot run: {why} (install gcc-avr avr-libc binutils-avr libsimavr-dev libelf-dev pkg-config)"),
         );
-        println!("SKIPPED: {} is missing", tool.display());
         return;
     }
     let bench = root.join("bench/avr/sofyan3dof_cycles.c");
@@ -158,9 +149,8 @@ fn cycle_budgets_on_the_atmega328p() {
     );
     // What the AVR read from its flash tables (PROGMEM, memcpy_P) is the Rust constants,
     // rounded to float.
-    use arm_generated::sofyan3dof as m;
     let mut printed = printed(&text);
-    let table: Vec<f32> = (0..m::GAIN_TABLE.len())
+    let table: Vec<f32> = (0..arm_generated::sofyan3dof::GAIN_TABLE.len())
         .flat_map(|i| {
             printed
                 .remove(&format!("gain_table{i}"))
@@ -168,19 +158,7 @@ fn cycle_budgets_on_the_atmega328p() {
         })
         .collect();
     printed.insert("gain_table".to_string(), table);
-    let expected: [(&str, Vec<f64>); 5] = [
-        ("gain", m::K.iter().flatten().copied().collect()),
-        ("q_star", m::Q_STAR.to_vec()),
-        ("u_star", m::U_STAR.to_vec()),
-        (
-            "gain_table",
-            m::GAIN_TABLE.iter().flatten().flatten().copied().collect(),
-        ),
-        (
-            "gain_table_q",
-            m::GAIN_TABLE_Q.iter().flatten().copied().collect(),
-        ),
-    ];
+    let expected = arm_tests::sofyan3dof_control_tables();
     for (name, values) in expected {
         let got = printed
             .get(name)

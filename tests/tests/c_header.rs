@@ -499,23 +499,10 @@ fn singular_configuration_returns_status_without_writing() {
 /// entry of every gain-table row — so the strides and the order agree with `arm_generated`.
 #[test]
 fn control_tables_in_c_equal_the_rust_constants() {
-    use arm_generated::sofyan3dof as m;
     let out_dir = std::path::Path::new(env!("OUT_DIR"));
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("c_tables");
     std::fs::create_dir_all(&dir).expect("create a scratch directory");
-    let expected: [(&str, Vec<f64>); 5] = [
-        ("gain", m::K.iter().flatten().copied().collect()),
-        ("q_star", m::Q_STAR.to_vec()),
-        ("u_star", m::U_STAR.to_vec()),
-        (
-            "gain_table",
-            m::GAIN_TABLE.iter().flatten().flatten().copied().collect(),
-        ),
-        (
-            "gain_table_q",
-            m::GAIN_TABLE_Q.iter().flatten().copied().collect(),
-        ),
-    ];
+    let expected = arm_tests::sofyan3dof_control_tables();
     for real in ["float", "double"] {
         let source = dir.join(format!("tables_{real}.c"));
         std::fs::write(

@@ -110,12 +110,7 @@ fn scratch(tag: &str) -> std::path::PathBuf {
 #[test]
 fn headers_compile_with_clang_warning_free_included_twice() {
     if Command::new("clang").arg("--version").output().is_err() {
-        let required = std::env::var("ARMGEN_REQUIRE_CLANG").is_ok_and(|v| v == "1");
-        assert!(
-            !required,
-            "ARMGEN_REQUIRE_CLANG=1 but clang is not installed"
-        );
-        println!("SKIPPED: clang is not installed");
+        arm_tests::skip_unless_required("ARMGEN_REQUIRE_CLANG", "clang is not installed");
         return;
     }
     let dir = scratch("clang");

@@ -91,61 +91,68 @@ impl Printer {
         let flat = |v: &mut dyn Iterator<Item = f64>| {
             v.map(|x| self.literal(x)).collect::<Vec<_>>().join(", ")
         };
+        // `{m}_{name}([int i, ]real dest[len])`: copies `len` entries into `dest`, entry i of
+        // the table when `indexed`.
         let table = |out: &mut String,
                      doc: &str,
-                     signature: &str,
-                     values: Vec<f64>,
-                     offset: Option<usize>,
+                     name: &str,
+                     dest: &str,
                      len: usize,
-                     dest: &str| {
+                     indexed: bool,
+                     values: Vec<f64>| {
+            let (index, source) = if indexed {
+                ("int i, ", format!("table + {len} * i"))
+            } else {
+                ("", "table".to_string())
+            };
             let _ = writeln!(out, "/** {doc} */");
-            let _ = writeln!(out, "static inline void {m}_{signature} {{");
+            let _ = writeln!(
+                out,
+                "static inline void {m}_{name}({index}{real} {dest}[{len}]) {{"
+            );
             let _ = writeln!(
                 out,
                 "    static const {real} table[{}] {upper}_TABLE = {{{}}};",
                 values.len(),
                 flat(&mut values.into_iter())
             );
-            let source = match offset {
-                Some(stride) => format!("table + {stride} * i"),
-                None => "table".to_string(),
-            };
             let _ = writeln!(
                 out,
                 "    {upper}_COPY_TABLE({dest}, {source}, sizeof({real}) * {len});\n}}\n"
             );
         };
-        let k: Vec<f64> = (0..n)
-            .flat_map(|i| (0..2 * n).map(move |j| (i, j)))
-            .map(|(i, j)| c.gain[(i, j)])
-            .collect();
         let rows = 2 * n;
+        let row_major = |k: &nalgebra::DMatrix<f64>| -> Vec<f64> {
+            (0..n)
+                .flat_map(|i| (0..rows).map(move |j| k[(i, j)]))
+                .collect()
+        };
         table(
             out,
             &format!("Copies the LQR gain K, {n}×{rows} row-major (N·m per rad, per rad/s), into k: discrete-time, weights `{}`, T = {} s, at q* ({}).", c.weights, c.period, c.law.label()),
-            &format!("gain({real} k[{}])", n * rows),
-            k,
-            None,
-            n * rows,
+            "gain",
             "k",
+            n * rows,
+            false,
+            row_major(&c.gain),
         );
         table(
             out,
             "Copies the operating point q* (rad) of the design into q; q̇* = 0.",
-            &format!("q_star({real} q[{n}])"),
-            c.q_star.to_vec(),
-            None,
-            n,
+            "q_star",
             "q",
+            n,
+            false,
+            c.q_star.to_vec(),
         );
         table(
             out,
             "Copies the holding input u* = G(q*) (N·m) into u.",
-            &format!("u_star({real} u[{n}])"),
-            c.u_star.to_vec(),
-            None,
-            n,
+            "u_star",
             "u",
+            n,
+            false,
+            c.u_star.to_vec(),
         );
         let _ = writeln!(out, "/** Control period (s) the gains are designed for. */\n#define {upper}_SAMPLE_PERIOD {}\n", self.literal(c.period));
         if !c.table.is_empty() {
@@ -157,32 +164,26 @@ impl Printer {
                 .collect::<Vec<_>>()
                 .join(", ");
             let _ = writeln!(out, "/** Entries of the gain table: the waypoints {names}. */\n#define {upper}_GAIN_TABLE_SIZE {e}\n");
-            let qs: Vec<f64> = c.table.iter().flat_map(|t| t.1.iter().copied()).collect();
             table(
                 out,
                 &format!("Copies the joint targets (rad) of gain-table entry i (0 ≤ i < {upper}_GAIN_TABLE_SIZE) into q."),
-                &format!("gain_table_q(int i, {real} q[{n}])"),
-                qs,
-                Some(n),
-                n,
+                "gain_table_q",
                 "q",
+                n,
+                true,
+                c.table.iter().flat_map(|t| t.1.iter().copied()).collect(),
             );
-            let ks: Vec<f64> = c
-                .table
-                .iter()
-                .flat_map(|t| (0..n).flat_map(move |i| (0..2 * n).map(move |j| t.2[(i, j)])))
-                .collect();
             table(
                 out,
                 &format!(
                     "Copies the gain (row-major {n}×{rows}) designed at gain-table entry i (weights `{}`) into k.",
                     c.table_weights
                 ),
-                &format!("gain_table(int i, {real} k[{}])", n * rows),
-                ks,
-                Some(n * rows),
-                n * rows,
+                "gain_table",
                 "k",
+                n * rows,
+                true,
+                c.table.iter().flat_map(|t| row_major(&t.2)).collect(),
             );
         }
     }
