@@ -470,7 +470,121 @@ fn ffi(models: &[(Analysis, Vec<Function>)]) -> String {
     )
 }
 
+/// An external tool set some tests need, probed once here. The tests that need it carry
+/// `#[cfg_attr(not(<cfg>), ignore = "...")]`, so a missing tool shows up as *ignored* in
+/// cargo's summary, with the reason; with its `require` variable set to 1 (`.ci/run` sets
+/// both) a missing tool fails the build instead, naming what is missing.
+struct Toolset {
+    cfg: &'static str,
+    require: &'static str,
+    /// (what, Debian package, present)
+    parts: Vec<(&'static str, &'static str, bool)>,
+}
+
+fn runs(program: &str, arg: &str) -> bool {
+    std::process::Command::new(program)
+        .arg(arg)
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+fn probe_tools() {
+    let file = |p: &str| Path::new(p).exists();
+    let toolsets = [
+        // tests/avr.rs and tests/avr_cycles.rs: the float header for the ATmega328P.
+        Toolset {
+            cfg: "has_avr",
+            require: "ARMGEN_REQUIRE_AVR",
+            parts: vec![
+                ("avr-gcc", "gcc-avr", runs("avr-gcc", "--version")),
+                ("avr-size", "binutils-avr", runs("avr-size", "--version")),
+                (
+                    "avr/io.h",
+                    "avr-libc",
+                    file("/usr/lib/avr/include/avr/io.h"),
+                ),
+            ],
+        },
+        // tests/avr.rs: the example sketch, through tools/arduino-build.
+        Toolset {
+            cfg: "has_arduino_core",
+            require: "ARMGEN_REQUIRE_AVR",
+            parts: vec![
+                ("make", "make", runs("make", "--version")),
+                (
+                    "Arduino.h",
+                    "arduino-core-avr",
+                    file("/usr/share/arduino/hardware/arduino/avr/cores/arduino/Arduino.h"),
+                ),
+            ],
+        },
+        // tests/avr_cycles.rs: tools/avr-cycles builds its simavr runner.
+        Toolset {
+            cfg: "has_simavr",
+            require: "ARMGEN_REQUIRE_AVR",
+            parts: vec![
+                ("bash", "bash", runs("bash", "--version")),
+                ("cc", "gcc", runs("cc", "--version")),
+                ("pkg-config", "pkg-config", runs("pkg-config", "--version")),
+                (
+                    "simavr.pc",
+                    "libsimavr-dev",
+                    std::process::Command::new("pkg-config")
+                        .args(["--exists", "simavr"])
+                        .status()
+                        .is_ok_and(|s| s.success()),
+                ),
+                (
+                    "libelf.h",
+                    "libelf-dev",
+                    file("/usr/include/libelf.h") || file("/usr/include/libelf/libelf.h"),
+                ),
+            ],
+        },
+        // tests/header_hygiene.rs: clang's warnings and sanitizers.
+        Toolset {
+            cfg: "has_clang",
+            require: "ARMGEN_REQUIRE_CLANG",
+            parts: vec![("clang", "clang", runs("clang", "--version"))],
+        },
+    ];
+    // Installing or removing a Debian package rewrites dpkg's status file: probe again then.
+    if file("/var/lib/dpkg/status") {
+        println!("cargo:rerun-if-changed=/var/lib/dpkg/status");
+    }
+    println!("cargo:rerun-if-env-changed=PATH");
+    let mut failures = Vec::new();
+    for set in &toolsets {
+        println!("cargo::rustc-check-cfg=cfg({})", set.cfg);
+        println!("cargo:rerun-if-env-changed={}", set.require);
+        let missing: Vec<String> = set
+            .parts
+            .iter()
+            .filter(|(_, _, present)| !present)
+            .map(|(what, package, _)| format!("{what} (Debian package {package})"))
+            .collect();
+        if missing.is_empty() {
+            println!("cargo:rustc-cfg={}", set.cfg);
+        } else if std::env::var(set.require).is_ok_and(|v| v == "1") {
+            failures.push(format!(
+                "{}=1, but the tests behind cfg({}) cannot run: missing {}",
+                set.require,
+                set.cfg,
+                missing.join(", ")
+            ));
+        } else {
+            println!(
+                "cargo:warning=tests behind cfg({}) are ignored: missing {}",
+                set.cfg,
+                missing.join(", ")
+            );
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
 fn main() {
+    probe_tools();
     let out_dir = PathBuf::from(std::env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
     let models_dir = Path::new("../models");
     println!("cargo:rerun-if-changed={}", models_dir.display());

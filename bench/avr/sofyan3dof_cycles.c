@@ -1,8 +1,8 @@
-/* Cycle counts of the paper's arm on the ATmega328P, with ../shared/tools/avr-cycles, against
+/* Cycle counts of the paper's arm on the ATmega328P, with tools/avr-cycles, against
  * the full float header (every function; the Arduino header in generated/c/sofyan3dof holds
  * the same code for the functions it keeps):
- *   cargo run -p arm-codegen --bin armgen -- emit models/sofyan3dof.ron --c target/avr/sofyan3dof.h --real f32
- *   ../shared/tools/avr-cycles/avr-cycles.sh -O Os bench/avr/sofyan3dof_cycles.c -- -Itarget/avr
+ *   cargo run --release -p arm-codegen --features cli --bin armgen -- emit models/sofyan3dof.ron --c target/avr/sofyan3dof.h --real f32
+ *   tools/avr-cycles/avr-cycles -O Os bench/avr/sofyan3dof_cycles.c -- -Itarget/avr
  * (tests/tests/avr_cycles.rs runs the same and asserts the budgets.)
  * States: the joint targets of the seven waypoints and the step test's start and end states,
  * swept in a loop (float timing depends on the data); min..max are reported. A label

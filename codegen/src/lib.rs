@@ -31,6 +31,7 @@ pub mod expr;
 pub mod mechanics;
 pub mod model;
 pub mod program;
+#[cfg(feature = "report")]
 pub mod report;
 
 pub use build::{Build, BuildError};

@@ -254,16 +254,6 @@ pub fn model_names() -> Vec<String> {
     names
 }
 
-/// For a test that needs an external tool it did not find: fails when the environment
-/// variable `variable` is "1" (`.ci/run` sets `ARMGEN_REQUIRE_AVR` and `ARMGEN_REQUIRE_CLANG`,
-/// so in CI a missing tool is an error), otherwise prints why the test skips. The caller
-/// returns after it.
-pub fn skip_unless_required(variable: &str, why: &str) {
-    let required = std::env::var(variable).is_ok_and(|v| v == "1");
-    assert!(!required, "{variable}=1 but {why}");
-    println!("SKIPPED: {why}");
-}
-
 /// The control tables of the paper's arm as `arm_generated` holds them, flattened row-major,
 /// under the names of the C accessors (`sofyan3dof_<name>`): what the C header's tables must
 /// hold on the host and on the AVR.

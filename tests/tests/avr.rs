@@ -4,8 +4,10 @@
 //! `avr-size` reports the flash the functions take (text + data of the object) and the flash
 //! of the linked program (with avr-libc's float and trigonometric routines).
 //!
-//! Without avr-gcc the test prints why it skips and passes; with `ARMGEN_REQUIRE_AVR=1` (set
-//! by .ci/run, which installs gcc-avr) a missing compiler fails it instead.
+//! Without the AVR toolchain (gcc-avr, avr-libc, binutils-avr) or Debian's Arduino core
+//! (arduino-core-avr) the tests that need them are *ignored*, with the reason, in cargo's
+//! summary (tests/build.rs probes the tools and sets `has_avr` and `has_arduino_core`); with
+//! `ARMGEN_REQUIRE_AVR=1` (set by .ci/run, which installs them) a missing tool fails the build.
 //!
 //! `-Wdouble-promotion` is left out on purpose: avr-libc defines `sinf` and friends as macros
 //! for the (32-bit) double functions, so it warns about correct float code there.
@@ -67,34 +69,22 @@ fn link(object: &Path, elf: &Path) {
         .arg("-lm"));
 }
 
-/// The version line of avr-gcc, or why it cannot be used.
-fn avr_gcc() -> Result<String, String> {
-    match Command::new("avr-gcc").arg("--version").output() {
-        Ok(o) if o.status.success() => Ok(String::from_utf8_lossy(&o.stdout)
-            .lines()
-            .next()
-            .unwrap_or("")
-            .to_string()),
-        Ok(o) => Err(format!(
-            "`avr-gcc --version` failed: {}",
-            String::from_utf8_lossy(&o.stderr)
-        )),
-        Err(e) => Err(format!("avr-gcc is not installed ({e})")),
-    }
+/// The version line of avr-gcc.
+fn avr_gcc_version() -> String {
+    run(Command::new("avr-gcc").arg("--version"))
+        .lines()
+        .next()
+        .unwrap_or("")
+        .to_string()
 }
 
 #[test]
+#[cfg_attr(
+    not(has_avr),
+    ignore = "needs gcc-avr, avr-libc and binutils-avr (see README, Running the tests)"
+)]
 fn float_header_compiles_for_the_uno() {
-    let version = match avr_gcc() {
-        Ok(v) => v,
-        Err(why) => {
-            arm_tests::skip_unless_required(
-                "ARMGEN_REQUIRE_AVR",
-                &format!("{why}: install gcc-avr, avr-libc and binutils-avr to compile the float header for the Uno"),
-            );
-            return;
-        }
-    };
+    let version = avr_gcc_version();
     let out_dir = Path::new(env!("OUT_DIR"));
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("avr");
     std::fs::create_dir_all(&dir).expect("create a scratch directory");
@@ -138,36 +128,17 @@ fn float_header_compiles_for_the_uno() {
 }
 
 /// The example sketch `generated/c/sofyan3dof/sofyan3dof.ino` builds headless for the Uno
-/// against Debian's Arduino core (`arduino-core-avr`), through the workplace's Makefile
-/// `../shared/tools/arduino-build/Makefile` (which carries the `-DDECIMAL_DIG` fix for
-/// avr-gcc 5.4), with no warning from the sketch or the header, and fits the Uno.
+/// against Debian's Arduino core (`arduino-core-avr`), through the project's own Makefile
+/// `tools/arduino-build/Makefile` (which carries the `-DDECIMAL_DIG` fix for avr-gcc 5.4),
+/// with no warning from the sketch or the header, and fits the Uno.
 #[test]
+#[cfg_attr(
+    not(all(has_avr, has_arduino_core)),
+    ignore = "needs gcc-avr, avr-libc, binutils-avr and arduino-core-avr (see README, Running the tests)"
+)]
 fn example_sketch_builds_for_the_uno() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    let makefile = root.join("../shared/tools/arduino-build/Makefile");
-    let core = Path::new("/usr/share/arduino/hardware/arduino/avr/cores/arduino/Arduino.h");
-    let missing = if avr_gcc().is_err() {
-        Some("avr-gcc is not installed".to_string())
-    } else if !core.exists() {
-        Some(format!(
-            "the Arduino core is not installed ({} is missing)",
-            core.display()
-        ))
-    } else if !makefile.exists() {
-        Some(format!(
-            "the arduino-build Makefile is not at {}",
-            makefile.display()
-        ))
-    } else {
-        None
-    };
-    if let Some(why) = missing {
-        arm_tests::skip_unless_required(
-            "ARMGEN_REQUIRE_AVR",
-            &format!("{why}: install gcc-avr, avr-libc and arduino-core-avr"),
-        );
-        return;
-    }
+    let makefile = root.join("tools/arduino-build/Makefile");
     let build = std::env::temp_dir().join(format!("armgen-sketch-{}", std::process::id()));
     let sketch = root.join("generated/c/sofyan3dof/sofyan3dof.ino");
     let output = Command::new("make")
@@ -175,8 +146,7 @@ fn example_sketch_builds_for_the_uno() {
         .arg("-f")
         .arg(&makefile)
         .arg(format!("SKETCH={}", sketch.display()))
-        .arg("INC=")
-        .arg(format!("BUILD={}", build.display()))
+        .arg(format!("OUT={}", build.display()))
         .output()
         .expect("make runs");
     let text = format!(
@@ -215,11 +185,11 @@ fn example_sketch_builds_for_the_uno() {
 /// in flash: the linked program has no initialised RAM (`.data`), although it reads every
 /// table at a run-time index (without PROGMEM they would take 684 B of the Uno's 2 KB).
 #[test]
+#[cfg_attr(
+    not(has_avr),
+    ignore = "needs gcc-avr, avr-libc and binutils-avr (see README, Running the tests)"
+)]
 fn arduino_header_functions_fit_in_six_kilobytes() {
-    if let Err(why) = avr_gcc() {
-        arm_tests::skip_unless_required("ARMGEN_REQUIRE_AVR", &why);
-        return;
-    }
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let dir = std::env::temp_dir().join(format!("armgen-arduino-flash-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

@@ -1,16 +1,18 @@
 //! Cycle budgets of the paper's arm on the ATmega328P (issue 5), from simulation: runs the
-//! benchmark `bench/avr/sofyan3dof_cycles.c` with `../shared/tools/avr-cycles` (avr-gcc -Os,
-//! simavr) against the float header and fails when a function's largest cycle count over the
-//! sweep exceeds its budget. Cycle counts in simulation are deterministic, so this is a
-//! regression test, not a timing test.
+//! benchmark `bench/avr/sofyan3dof_cycles.c` with the project's `tools/avr-cycles` (avr-gcc
+//! -Os, simavr) against the float header and fails when a function's largest cycle count over
+//! the sweep exceeds its budget. Cycle counts in simulation are deterministic, so this is a
+//! regression test, not a timing test. The counter itself is calibrated against the
+//! ATmega328P datasheet's instruction timings first (`counter_matches_the_datasheet`).
 //!
 //! The budgets are the `"name <= N"` labels of the benchmark (one place for the numbers; the
 //! tool itself also fails the run on them); this test checks that every budget the issue
 //! names is there and met, and prints the table (`--nocapture`).
 //!
 //! Without the tools (avr-gcc, avr-libc, simavr's headers and library, libelf, pkg-config)
-//! the test prints why it skips and passes; with `ARMGEN_REQUIRE_AVR=1` (set by .ci/run,
-//! which installs them) it fails instead. It never installs anything itself.
+//! the tests are ignored, with the reason, in cargo's summary (tests/build.rs sets `has_avr`
+//! and `has_simavr`); with `ARMGEN_REQUIRE_AVR=1` (set by .ci/run, which installs them) a
+//! missing tool fails the build instead. Nothing here installs anything.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -25,37 +27,25 @@ const BUDGETED: &[&str] = &[
     "inverse_kinematics",
 ];
 
-/// What is missing to run avr-cycles (the script `tool` and what it needs), if anything.
-fn missing_tools(tool: &Path) -> Option<String> {
-    let runs = |cmd: &str, arg: &str| {
-        Command::new(cmd)
-            .arg(arg)
-            .output()
-            .is_ok_and(|o| o.status.success())
-    };
-    if !tool.exists() {
-        return Some(format!("{} is missing", tool.display()));
-    }
-    let mut missing = Vec::new();
-    if !runs("avr-gcc", "--version") {
-        missing.push("gcc-avr");
-    }
-    for (file, package) in [
-        ("/usr/lib/avr/include/avr/io.h", "avr-libc"),
-        ("/usr/include/simavr/sim_avr.h", "libsimavr-dev"),
-        ("/usr/include/libelf.h", "libelf-dev"),
-    ] {
-        if !Path::new(file).exists() {
-            missing.push(package);
-        }
-    }
-    if !runs("pkg-config", "--version") {
-        missing.push("pkg-config");
-    }
-    if !runs("perl", "-v") {
-        missing.push("perl");
-    }
-    (!missing.is_empty()).then(|| format!("missing {}", missing.join(", ")))
+/// Runs `tools/avr-cycles/avr-cycles` on a test program; (success, stdout + stderr).
+fn avr_cycles(test: &Path, cflags: &[String]) -> (bool, String) {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let cache = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("avr-cycles-cache");
+    let output = Command::new("bash")
+        .arg(root.join("tools/avr-cycles/avr-cycles"))
+        .args(["-O", "Os"])
+        .arg(test)
+        .arg("--")
+        .args(cflags)
+        .env("AVR_CYCLES_CACHE", &cache)
+        .output()
+        .expect("run avr-cycles");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    (output.status.success(), text)
 }
 
 /// The budgets in the benchmark's labels: `CYC_MEASURE("name <= N", ...)`.
@@ -94,17 +84,51 @@ fn rows(output: &str) -> BTreeMap<String, (u64, u64)> {
     out
 }
 
+/// The counter against the ATmega328P datasheet ("Instruction Set Summary"): the cycles of
+/// known instruction sequences, the exit status and the printed values
+/// (`tools/avr-cycles/tests/calibrate.c`, which returns 3 on purpose).
 #[test]
+#[cfg_attr(
+    not(all(has_avr, has_simavr)),
+    ignore = "needs gcc-avr, avr-libc, binutils-avr, libsimavr-dev, libelf-dev and pkg-config (see README, Running the tests)"
+)]
+fn counter_matches_the_datasheet() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let (ok, text) = avr_cycles(&root.join("tools/avr-cycles/tests/calibrate.c"), &[]);
+    assert!(
+        !ok,
+        "the calibration program returns 3, which must fail the run:\n{text}"
+    );
+    assert!(text.contains("\nexit 3\n"), "no exit status:\n{text}");
+    let measured = rows(&text);
+    // nop 1; rjmp 2; lds 2 + sts 2; call 4 + ret 4 (22-bit PC on the ATmega328P: 2 bytes
+    // pushed); mul 2 + clr 1.
+    for (label, cycles) in [
+        ("empty", 0),
+        ("nop", 1),
+        ("10 nop", 10),
+        ("rjmp", 2),
+        ("lds sts", 4),
+        ("call ret", 8),
+        ("mul clr", 3),
+    ] {
+        assert_eq!(
+            measured.get(label),
+            Some(&(cycles, cycles)),
+            "`{label}` should take {cycles} cycles:\n{text}"
+        );
+    }
+    let printed = printed(&text);
+    assert_eq!(printed["in"], vec![1.5f32, -2.25, 1e-3], "{text}");
+}
+
+#[test]
+#[cfg_attr(
+    not(all(has_avr, has_simavr)),
+    ignore = "needs gcc-avr, avr-libc, binutils-avr, libsimavr-dev, libelf-dev and pkg-config (see README, Running the tests)"
+)]
 fn cycle_budgets_on_the_atmega328p() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    let tool = root.join("../shared/tools/avr-cycles/avr-cycles.sh");
-    if let Some(why) = missing_tools(&tool) {
-        arm_tests::skip_unless_required(
-            "ARMGEN_REQUIRE_AVR",
-            &format!("avr-cycles cannot run: {why} (install gcc-avr avr-libc binutils-avr libsimavr-dev libelf-dev pkg-config)"),
-        );
-        return;
-    }
     let bench = root.join("bench/avr/sofyan3dof_cycles.c");
     let source = std::fs::read_to_string(&bench).expect("read the benchmark");
     let budgets = budgets(&source);
@@ -116,21 +140,7 @@ fn cycle_budgets_on_the_atmega328p() {
         );
     }
     let headers = Path::new(env!("OUT_DIR")).join("float");
-    let cache = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("avr-cycles-cache");
-    let output = Command::new("bash")
-        .arg(&tool)
-        .args(["-O", "Os"])
-        .arg(&bench)
-        .arg("--")
-        .arg(format!("-I{}", headers.display()))
-        .env("AVR_CYCLES_CACHE", &cache)
-        .output()
-        .expect("run avr-cycles");
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&output.stdout),
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let (ok, text) = avr_cycles(&bench, &[format!("-I{}", headers.display())]);
     println!("{text}");
     let measured = rows(&text);
     for (name, budget) in &budgets {
@@ -144,7 +154,7 @@ fn cycle_budgets_on_the_atmega328p() {
         println!("{name}: {min}..{max} cycles, budget {budget}: met");
     }
     assert!(
-        output.status.success(),
+        ok,
         "avr-cycles failed (build error, crash, a failed status or a budget):\n{text}"
     );
     // What the AVR read from its flash tables (PROGMEM, memcpy_P) is the Rust constants,
@@ -196,7 +206,7 @@ fn printed(output: &str) -> BTreeMap<String, Vec<f32>> {
 
 #[test]
 fn parses_the_tools_rows() {
-    let text = "== -Os ==\n  flash   9794 B of 32256 (Uno, 512 B bootloader)   static RAM   420 B of 2048\n  gravity                      4072..4256    cycles     266.0 us  stack  35 B  n=10  mean=4131.2\n  control tick after set_reference 3409..3556    cycles     222.2 us  stack   6 B  n=10  mean=3489.1\n  lqr_step                     11963         cycles     747.7 us  stack  37 B  n=1\n  total 1095495 cycles simulated, peak stack 163 B (SP min 0x085c)\n";
+    let text = "== -Os ==\n  flash   9794 B of 32256 (Uno, 512 B bootloader)   static RAM   420 B of 2048\n  gravity                                          4072..4256 cycles  266.0 us  n=10  mean=4131.2  budget 4500: met\n  control tick after set_reference                 3409..3556 cycles  222.2 us  n=10  mean=3489.1\n  lqr_step                                         11963 cycles  747.7 us  n=1  mean=11963.0\n  total 1095495 cycles simulated\nexit 0\n";
     let r = rows(text);
     assert_eq!(r.len(), 3, "{r:?}");
     assert_eq!(r["gravity"], (4072, 4256));

@@ -4,7 +4,8 @@
 //! `-fsanitize=address,undefined` (no out-of-bounds access, no undefined behaviour).
 //!
 //! gcc and g++ builds with the same warnings are in build.rs (the FFI wrappers). Without
-//! clang the clang part skips, unless `ARMGEN_REQUIRE_CLANG=1` (set by .ci/run).
+//! clang the clang test is ignored, with the reason, in cargo's summary (tests/build.rs sets
+//! `has_clang`); with `ARMGEN_REQUIRE_CLANG=1` (set by .ci/run) a missing clang fails the build.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -108,11 +109,8 @@ fn scratch(tag: &str) -> std::path::PathBuf {
 }
 
 #[test]
+#[cfg_attr(not(has_clang), ignore = "needs clang (see README, Running the tests)")]
 fn headers_compile_with_clang_warning_free_included_twice() {
-    if Command::new("clang").arg("--version").output().is_err() {
-        arm_tests::skip_unless_required("ARMGEN_REQUIRE_CLANG", "clang is not installed");
-        return;
-    }
     let dir = scratch("clang");
     for (name, precision, driver) in headers(&dir) {
         let (ok, text) = run(Command::new("clang")
