@@ -2,8 +2,8 @@
 //!
 //! A thin shim over arm-codegen, in the style of cxx and askama: parse the literal, read the
 //! file, call [`arm_codegen::model::Model::parse`] and [`arm_codegen::analyze`], and expand to
-//! the text that [`arm_codegen::emit::rust::emit`] produces with the default options. The
-//! macro and a `build.rs` that uses `arm_codegen::Build` therefore give the same items by
+//! the text that [`arm_codegen::emit::rust::emit`] produces. The macro and a `build.rs` that
+//! uses `arm_codegen::Build` with the same settings therefore give the same items by
 //! construction (arm-generated's `macro_matches_build` test checks it at runtime too). It never
 //! derives, simplifies or formats anything itself.
 //!
@@ -11,8 +11,16 @@
 //! // `../models/pendulum.ron` from this crate's Cargo.toml: the workspace's pendulum.
 //! arm_macros::arm_model!("../models/pendulum.ron");
 //!
-//! let m = pendulum::mass_matrix(&[0.3]);
-//! assert!((m[0][0] - 0.5 * 0.4 * 0.4).abs() < 1e-15); // M = m l²
+//! fn main() {
+//!     let (q, qd) = ([0.3], [1.5]);
+//!     // T = ½ q̇ᵀ M q̇ and G = ∂V/∂q, whatever the pendulum's mass and length.
+//!     let m = pendulum::mass_matrix(&q);
+//!     let t = pendulum::kinetic_energy(&q, &qd);
+//!     assert!((t - 0.5 * qd[0] * m[0][0] * qd[0]).abs() < 1e-12 * t.abs());
+//!     let h = 1e-6;
+//!     let dv = (pendulum::potential_energy(&[q[0] + h]) - pendulum::potential_energy(&[q[0] - h])) / (2.0 * h);
+//!     assert!((pendulum::gravity(&q)[0] - dv).abs() < 1e-6);
+//! }
 //! ```
 //!
 //! expands to `pub mod pendulum { <items> const _: &[u8] = include_bytes!("<abs path>"); }`,
@@ -20,6 +28,14 @@
 //! function per program (`mass_matrix`, ..., `end_effector_jacobian`).
 //!
 //! The module is named after the model's `name` field.
+//!
+//! # Settings
+//!
+//! After the path, `precision = f32` (default `f64`) and `libm = true` (default `false`)
+//! choose what `Build::precision` and `Build::libm` choose in a build script:
+//! `arm_model!("models/arm.ron", precision = f32, libm = true)` gives `f32` code that calls
+//! `libm` instead of `std`'s float methods, for a `#![no_std]` crate that depends on `libm`.
+//! A C header needs the CLI or `Build::c_header`: a macro expands to Rust only.
 //!
 //! # Paths
 //!
@@ -58,6 +74,7 @@ use std::path::{Path, PathBuf};
 
 use arm_codegen::emit::rust::{self, RustOptions};
 use arm_codegen::model::{Model, ModelError};
+use arm_codegen::Precision;
 use proc_macro2::{Span, TokenStream};
 use quote::{format_ident, quote};
 use syn::LitStr;
@@ -65,30 +82,89 @@ use syn::LitStr;
 /// Replaces `CARGO_MANIFEST_DIR` for relative paths when set; see the crate documentation.
 const MANIFEST_DIR_OVERRIDE: &str = "ARM_MODEL_MANIFEST_DIR";
 
-/// `arm_model!("models/x.ron")`: expands to `pub mod <model name> { ... }` holding the
-/// generated dynamics of the model. See the crate documentation.
+/// `arm_model!("models/x.ron")` or `arm_model!("models/x.ron", precision = f32, libm = true)`:
+/// expands to `pub mod <model name> { ... }` holding the generated dynamics of the model. See
+/// the crate documentation.
 #[proc_macro]
 pub fn arm_model(input: proc_macro::TokenStream) -> proc_macro::TokenStream {
-    let lit: LitStr = match syn::parse2(input.into()) {
-        Ok(lit) => lit,
-        Err(e) => {
-            let message = format!("{e}: `arm_model!` takes the path of a model file, e.g. `arm_model!(\"models/arm.ron\")`");
-            return syn::Error::new(e.span(), message).to_compile_error().into();
+    expand_input(input.into()).into()
+}
+
+/// The macro's arguments: the model path and the emitter's options.
+struct Args {
+    path: LitStr,
+    options: RustOptions,
+}
+
+const USAGE: &str = "`arm_model!` takes the path of a model file and optional settings, e.g. `arm_model!(\"models/arm.ron\")` or `arm_model!(\"models/arm.ron\", precision = f32, libm = true)`";
+
+impl syn::parse::Parse for Args {
+    fn parse(input: syn::parse::ParseStream<'_>) -> syn::Result<Self> {
+        let path: LitStr = input
+            .parse()
+            .map_err(|e| syn::Error::new(e.span(), format!("{e}: {USAGE}")))?;
+        let mut options = RustOptions::default();
+        let mut seen: Vec<String> = Vec::new();
+        while !input.is_empty() {
+            input.parse::<syn::Token![,]>()?;
+            if input.is_empty() {
+                break; // a trailing comma
+            }
+            let key: syn::Ident = input.parse()?;
+            input.parse::<syn::Token![=]>()?;
+            let name = key.to_string();
+            if seen.contains(&name) {
+                return Err(syn::Error::new(
+                    key.span(),
+                    format!("`{name}` is given twice"),
+                ));
+            }
+            match name.as_str() {
+                "precision" => {
+                    let value: syn::Ident = input.parse()?;
+                    options.precision = match value.to_string().as_str() {
+                        "f32" => Precision::F32,
+                        "f64" => Precision::F64,
+                        other => {
+                            return Err(syn::Error::new(
+                                value.span(),
+                                format!("`precision = {other}`: write `precision = f32` or `precision = f64`"),
+                            ))
+                        }
+                    };
+                }
+                "libm" => options.libm = input.parse::<syn::LitBool>()?.value,
+                other => {
+                    return Err(syn::Error::new(
+                        key.span(),
+                        format!("unknown setting `{other}`: {USAGE}"),
+                    ))
+                }
+            }
+            seen.push(name);
         }
+        Ok(Args { path, options })
+    }
+}
+
+/// The macro's expansion: the module, or the errors plus a stub module.
+fn expand_input(input: TokenStream) -> TokenStream {
+    let args: Args = match syn::parse2(input) {
+        Ok(args) => args,
+        Err(e) => return e.to_compile_error(),
     };
-    match expand(&lit) {
+    match expand(&args.path, &args.options) {
         Ok(tokens) => tokens,
         Err(error) => {
             let mut tokens = error.to_compile_error();
-            tokens.extend(stub::module(&lit));
+            tokens.extend(stub::module(&args.path));
             tokens
         }
     }
-    .into()
 }
 
 /// The module for the model the literal names, or the errors to report at the literal.
-fn expand(lit: &LitStr) -> syn::Result<TokenStream> {
+fn expand(lit: &LitStr, options: &RustOptions) -> syn::Result<TokenStream> {
     let written = lit.value();
     let (path, base) = resolve(lit, &written)?;
     let text = std::fs::read_to_string(&path).map_err(|e| {
@@ -107,7 +183,7 @@ fn expand(lit: &LitStr) -> syn::Result<TokenStream> {
     let model = Model::parse(&text, &written).map_err(|e| model_error(lit, &e))?;
     let name = model.name.clone();
     let analysis = arm_codegen::analyze(model);
-    let code = rust::emit(&analysis, &RustOptions::default());
+    let code = rust::emit(&analysis, options);
     // The emitter's text, not its tokens: what build.rs writes is exactly what is compiled here.
     let items: TokenStream = code.parse().map_err(|e| {
         syn::Error::new(lit.span(), format!("{written}: internal error: arm-codegen emitted Rust that does not parse ({e}); please report it"))
@@ -586,5 +662,127 @@ pub(crate) mod stub {
             assert_eq!(identifier("_"), "__");
             assert_eq!(identifier(""), "model");
         }
+    }
+}
+
+/// The macro's messages, through its expansion function (cheap: no compiler run). How rustc
+/// shows one of them at the literal is pinned by the trybuild case in `tests/ui/`.
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The messages of a failed expansion of `arm_model!(<input>)`, and the expansion.
+    fn messages(input: TokenStream) -> (Vec<String>, String) {
+        let expansion = expand_input(input.clone()).to_string();
+        let messages = match syn::parse2::<Args>(input) {
+            Err(e) => e.into_iter().map(|e| e.to_string()).collect(),
+            Ok(args) => match expand(&args.path, &args.options) {
+                Err(e) => e.into_iter().map(|e| e.to_string()).collect(),
+                Ok(_) => Vec::new(),
+            },
+        };
+        (messages, expansion)
+    }
+
+    #[test]
+    fn a_missing_file_names_the_path_written_and_tried() {
+        let (m, expansion) = messages(quote!("tests/ui/models/no_such_model.ron"));
+        assert_eq!(m.len(), 1, "{m:?}");
+        assert!(
+            m[0].starts_with("tests/ui/models/no_such_model.ron: cannot read the model file: "),
+            "{m:?}"
+        );
+        let tried = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/ui/models/no_such_model.ron");
+        assert!(
+            m[0].contains(&format!("looked for `{}`", tried.display())),
+            "{m:?}"
+        );
+        // The stub module stops secondary errors in code that uses the module.
+        assert!(expansion.contains("compile_error"), "{expansion}");
+        assert!(expansion.contains("pub mod no_such_model"), "{expansion}");
+    }
+
+    #[test]
+    fn the_argument_must_be_a_string_literal() {
+        let (m, expansion) = messages(quote!(models / arm));
+        assert_eq!(m.len(), 1);
+        assert!(
+            m[0].starts_with("expected string literal: `arm_model!` takes the path"),
+            "{m:?}"
+        );
+        assert!(
+            !expansion.contains("pub mod"),
+            "no stub without a name: {expansion}"
+        );
+    }
+
+    #[test]
+    fn a_syntax_error_quotes_file_line_and_column() {
+        let (m, _) = messages(quote!("tests/ui/models/missing_comma.ron"));
+        assert_eq!(m.len(), 1, "{m:?}");
+        // Line 8, column 19 of the file: just after `mass: 0.5`.
+        let text = std::fs::read_to_string("tests/ui/models/missing_comma.ron").unwrap();
+        let line = text.lines().nth(7).unwrap();
+        assert_eq!(
+            line.trim_end().len(),
+            18,
+            "the fixture's line 8 is `{line}`"
+        );
+        assert!(
+            m[0].starts_with("tests/ui/models/missing_comma.ron:8:19: expected `,`"),
+            "{m:?}"
+        );
+        assert!(
+            m[0].contains(line.trim()),
+            "the offending line is quoted: {m:?}"
+        );
+    }
+
+    #[test]
+    fn every_validation_problem_is_its_own_error_with_its_field_path() {
+        let (m, expansion) = messages(quote!("tests/ui/models/two_problems.ron"));
+        assert_eq!(m.len(), 2, "{m:?}");
+        assert!(
+            m[0].starts_with("tests/ui/models/two_problems.ron: links[1].mass: "),
+            "{m:?}"
+        );
+        assert!(
+            m[1].starts_with("tests/ui/models/two_problems.ron: joints[0].axis: "),
+            "{m:?}"
+        );
+        assert!(expansion.contains("pub mod two_problems"), "{expansion}");
+    }
+
+    #[test]
+    fn settings_choose_the_emitters_options() {
+        let path = "../models/pendulum.ron";
+        let text = std::fs::read_to_string(path).unwrap();
+        let analysis = arm_codegen::analyze(Model::parse(&text, path).unwrap());
+        for (input, options) in [
+            (quote!(#path), RustOptions::default()),
+            (
+                quote!(#path, precision = f32, libm = true,),
+                RustOptions {
+                    precision: Precision::F32,
+                    libm: true,
+                },
+            ),
+            (
+                quote!(#path, libm = false, precision = f64),
+                RustOptions::default(),
+            ),
+        ] {
+            let expansion = expand_input(input).to_string();
+            let items: TokenStream = rust::emit(&analysis, &options).parse().unwrap();
+            assert!(
+                expansion.contains(&items.to_string()),
+                "the expansion holds the emitter's text for {options:?}"
+            );
+        }
+        let error = |input: TokenStream| messages(input).0.join("\n");
+        assert!(error(quote!(#path, precision = f16)).contains("write `precision = f32`"));
+        assert!(error(quote!(#path, real = f32)).starts_with("unknown setting `real`"));
+        assert!(error(quote!(#path, libm = true, libm = true)).contains("given twice"));
+        assert!(error(quote!(#path, libm = 1)).contains("expected boolean literal"));
     }
 }

@@ -1,6 +1,9 @@
-//! UI tests of `arm_model!`: every kind of error, as rustc shows it, and one model that
-//! compiles and runs. Regenerate the `.stderr` files with `TRYBUILD=overwrite cargo test -p
-//! arm-macros --test ui`, then read them.
+//! The one UI test of `arm_model!`: how rustc shows a broken model (RON syntax error) at the
+//! literal, and that the stub module leaves no secondary errors in code that uses it. Every
+//! other message is tested through the macro's expansion function (unit tests in src/lib.rs),
+//! and a good model through `arm-generated`, which expands the macro for real — so trybuild
+//! builds its copy of the dependencies for one case only. Regenerate the `.stderr` file with
+//! `TRYBUILD=overwrite cargo test -p arm-macros --test ui`, then read it.
 
 #[test]
 fn ui() {
@@ -9,6 +12,5 @@ fn ui() {
     // `tests/ui/models/x.ron` means the same here as in a user's crate.
     std::env::set_var("ARM_MODEL_MANIFEST_DIR", env!("CARGO_MANIFEST_DIR"));
     let t = trybuild::TestCases::new();
-    t.pass("tests/ui/pass_*.rs");
-    t.compile_fail("tests/ui/fail_*.rs");
+    t.compile_fail("tests/ui/fail_syntax_error.rs");
 }

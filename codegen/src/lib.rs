@@ -35,6 +35,7 @@ pub mod program;
 pub mod report;
 
 pub use build::{Build, BuildError};
+pub use emit::Precision;
 use mechanics::Derivation;
 use model::Model;
 use program::FunctionSet;

@@ -13,3 +13,9 @@ include!(concat!(env!("OUT_DIR"), "/models.rs"));
 pub mod via_macro {
     arm_macros::arm_model!("../models/sofyan3dof.ron");
 }
+
+/// The pendulum expanded by `arm_model!` with a setting: `f32` code (what
+/// `Build::precision(Precision::F32)` gives a build script).
+pub mod via_macro_f32 {
+    arm_macros::arm_model!("../models/pendulum.ron", precision = f32);
+}

@@ -263,3 +263,20 @@ fn the_comparison_covers_every_item_build_rs_wrote() {
         "an item was added to or removed from the generated module: update this test"
     );
 }
+
+/// `precision = f32` through the macro gives f32 code that agrees with the f64 code of the
+/// same model to float rounding.
+#[test]
+fn the_macros_f32_setting_gives_f32_code() {
+    use arm_generated::via_macro_f32::pendulum as single;
+    for q in [-2.0f32, -0.3, 0.0, 0.7, 2.5] {
+        let g: [f32; 1] = single::gravity(&[q]);
+        let want = arm_generated::pendulum::gravity(&[f64::from(q)]);
+        assert!(
+            (f64::from(g[0]) - want[0]).abs() <= 1e-6 * want[0].abs().max(1.0),
+            "q = {q}: {} vs {}",
+            g[0],
+            want[0]
+        );
+    }
+}
