@@ -273,3 +273,31 @@ pub fn sofyan3dof_control_tables() -> [(&'static str, Vec<f64>); 5] {
         ),
     ]
 }
+
+/// Checks every `(snapshot name, description, text)` against its insta snapshot and fails once
+/// at the end, naming every snapshot that changed — so one run shows every diff (insta prints
+/// each and, outside CI, writes each `.snap.new` for `cargo insta review`), not only the first.
+/// A macro, so that the snapshots keep the calling test's name as their prefix.
+#[macro_export]
+macro_rules! assert_snapshots {
+    ($cases:expr) => {{
+        let mut changed: Vec<String> = Vec::new();
+        for (name, description, text) in $cases {
+            let (name, description, text): (String, String, String) = (name, description, text);
+            let check = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                insta::with_settings!({ description => description.clone(), omit_expression => true }, {
+                    insta::assert_snapshot!(name.clone(), text.clone());
+                });
+            }));
+            if check.is_err() {
+                changed.push(name);
+            }
+        }
+        assert!(
+            changed.is_empty(),
+            "{} snapshot(s) changed: {}. Review them with `cargo insta review` (or run `cargo insta test --workspace --review`), or accept all with `INSTA_UPDATE=always cargo test --workspace --no-fail-fast` and read `git diff`",
+            changed.len(),
+            changed.join(", ")
+        );
+    }};
+}

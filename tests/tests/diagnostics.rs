@@ -61,6 +61,7 @@ fn every_invalid_model_is_rejected_with_a_snapshotted_message() {
         "models/invalid/ has only {} files",
         files.len()
     );
+    let mut cases = Vec::new();
     for path in &files {
         let text = std::fs::read_to_string(path).expect("readable");
         let first = text.lines().next().unwrap_or("");
@@ -71,11 +72,10 @@ fn every_invalid_model_is_rejected_with_a_snapshotted_message() {
         );
         let message = load_err(path).to_string();
         assert!(message.starts_with("error: "), "{message}");
-        let name = file_name(path).trim_end_matches(".ron");
-        insta::with_settings!({ description => first.trim_start_matches("// "), omit_expression => true }, {
-            insta::assert_snapshot!(name, message);
-        });
+        let name = file_name(path).trim_end_matches(".ron").to_string();
+        cases.push((name, first.trim_start_matches("// ").to_string(), message));
     }
+    arm_tests::assert_snapshots!(cases);
 }
 
 #[test]

@@ -55,11 +55,10 @@ fn outputs(name: &str) -> Vec<(String, String)> {
 
 #[test]
 fn emitted_files_match_their_snapshots() {
-    for name in model_names() {
-        for (file, text) in outputs(&name) {
-            insta::assert_snapshot!(file, text);
-        }
-    }
+    arm_tests::assert_snapshots!(model_names()
+        .iter()
+        .flat_map(|name| outputs(name))
+        .map(|(file, text)| (file, String::new(), text)));
 }
 
 #[test]

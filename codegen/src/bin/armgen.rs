@@ -67,6 +67,9 @@ enum Command {
         /// C only: emit just these functions, comma-separated (e.g. for a microcontroller).
         #[arg(long)]
         functions: Option<String>,
+        /// Print the table of the generated functions (Rust and C signatures, units) instead.
+        #[arg(long, conflicts_with_all = ["rust", "c"])]
+        list: bool,
     },
     /// LQR design at an operating point: A, B, K, P, u*, closed-loop eigenvalues, residual.
     Lqr {
@@ -324,10 +327,15 @@ fn run(command: Command) -> Result<String, Failure> {
             real,
             libm,
             functions,
+            list,
         } => {
             let precision = arm_codegen::emit::Precision::parse(&real).ok_or_else(|| {
                 Failure::input(format!("error: --real: expected f32 or f64, got `{real}`"))
             })?;
+            if list {
+                let a = analyze(load(&model)?);
+                return Ok(arm_codegen::emit::function_table(&a));
+            }
             if rust.is_none() && c.is_none() {
                 return Err(Failure::input(
                     "error: nothing to emit: give --rust FILE and/or --c FILE",

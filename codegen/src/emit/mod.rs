@@ -9,6 +9,9 @@
 pub mod c;
 pub mod latex;
 pub mod rust;
+mod table;
+
+pub use table::function_table;
 
 use crate::program::{Op, OpCounts, Program, Temp};
 

@@ -1,0 +1,180 @@
+//! The table of every generated function of a model — its Rust and C signatures and what it
+//! computes, with units — read back from the emitters' own output, so it cannot disagree with
+//! the code (`armgen emit MODEL --list` prints it; README.md holds the paper arm's, and
+//! `tests/tests/readme.rs` checks that it is current).
+
+use std::fmt::Write as _;
+
+use syn::{ImplItem, Item};
+
+use super::c::{self, COptions};
+use super::rust::{self, RustOptions};
+use super::Precision;
+use crate::Analysis;
+
+/// A Rust item as one line: attributes and body dropped, whitespace collapsed.
+fn one_line(text: &str) -> String {
+    let joined = text.split_whitespace().collect::<Vec<_>>().join(" ");
+    joined
+        .replace("( ", "(")
+        .replace(", )", ")")
+        .trim_end_matches(" {}")
+        .trim_end_matches(';')
+        .trim_start_matches("pub ")
+        .to_string()
+}
+
+fn rust_signature(sig: &syn::Signature) -> String {
+    let item: syn::ItemFn = syn::parse_quote!(#sig {});
+    one_line(&prettyplease::unparse(&syn::File {
+        shebang: None,
+        attrs: Vec::new(),
+        items: vec![Item::Fn(item)],
+    }))
+}
+
+/// The first sentence of a doc text (up to ". " or the end).
+fn first_sentence(doc: &str) -> String {
+    let doc = doc.trim();
+    match doc.find(". ") {
+        Some(at) => doc[..=at].to_string(),
+        None => doc.to_string(),
+    }
+}
+
+/// (name, signature, doc) of every `static inline` function of a C header, in order.
+fn c_functions(header: &str, prefix: &str) -> Vec<(String, String, String)> {
+    let mut out = Vec::new();
+    let mut doc = String::new();
+    for line in header.lines() {
+        if let Some(text) = line.strip_prefix("/** ") {
+            doc = text.trim_end_matches("*/").trim().to_string();
+        } else if let Some(sig) = line.strip_prefix("static inline ") {
+            let sig = sig.trim_end_matches('{').trim().to_string();
+            let name = sig
+                .split('(')
+                .next()
+                .and_then(|s| s.split_whitespace().last())
+                .unwrap_or("")
+                .trim_start_matches('*');
+            let short = name
+                .strip_prefix(&format!("{prefix}_"))
+                .unwrap_or(name)
+                .to_string();
+            out.push((short, sig, std::mem::take(&mut doc)));
+        } else if !line.starts_with(' ') && !line.is_empty() {
+            doc.clear();
+        }
+    }
+    out
+}
+
+/// The Rust counterpart of a C function that is not a generated Rust function: the
+/// controller's tables are constants in Rust, and the cached reference is a method.
+fn rust_counterpart(c_name: &str) -> Option<&'static str> {
+    Some(match c_name {
+        "gain" => "const K",
+        "q_star" => "const Q_STAR",
+        "u_star" => "const U_STAR",
+        "gain_table" => "const GAIN_TABLE",
+        "gain_table_q" => "const GAIN_TABLE_Q",
+        "control_reference" => "Reference::control",
+        _ => return None,
+    })
+}
+
+/// The markdown table of every generated function of the model: Rust (f64) and C (float)
+/// signatures, and the first sentence of its documentation (what it computes, units).
+pub fn function_table(analysis: &Analysis) -> String {
+    let file: Option<syn::File> = syn::parse2(rust::items(analysis, &RustOptions::default())).ok();
+    let mut rust_fns: Vec<(String, String)> = Vec::new();
+    let mut consts: Vec<(String, String)> = Vec::new();
+    for item in file.map(|f| f.items).unwrap_or_default() {
+        match item {
+            Item::Fn(f) => rust_fns.push((f.sig.ident.to_string(), rust_signature(&f.sig))),
+            Item::Const(k) => {
+                let ty = &k.ty;
+                consts.push((
+                    k.ident.to_string(),
+                    one_line(&format!("const {}: {}", k.ident, quote::quote!(#ty))),
+                ));
+            }
+            Item::Impl(i) if i.trait_.is_none() => {
+                let owner = match &*i.self_ty {
+                    syn::Type::Path(p) => p
+                        .path
+                        .segments
+                        .last()
+                        .map(|s| s.ident.to_string())
+                        .unwrap_or_default(),
+                    _ => String::new(),
+                };
+                for m in i.items {
+                    if let ImplItem::Fn(m) = m {
+                        rust_fns.push((
+                            format!("{owner}::{}", m.sig.ident),
+                            rust_signature(&m.sig).replacen("fn ", &format!("fn {owner}::"), 1),
+                        ));
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    let header = c::emit(
+        analysis,
+        &COptions {
+            precision: Precision::F32,
+        },
+    );
+    let tidy = |s: &str| s.replace(" ;", ";");
+    let cell = |s: &str| s.replace('|', "\\|");
+    let mut out = String::from(
+        "| function | Rust (`f64`) | C (`float`) | computes |\n| --- | --- | --- | --- |\n",
+    );
+    for (name, c_sig, c_doc) in c_functions(&header, &analysis.model.name) {
+        // A program's documentation, else the header's one-line comment.
+        let doc = analysis
+            .functions
+            .programs
+            .iter()
+            .find(|p| p.name == name)
+            .map_or(c_doc, |p| p.doc.clone());
+        let rust = match rust_counterpart(&name) {
+            Some(konst) if konst.starts_with("const ") => consts
+                .iter()
+                .find(|(n, _)| n == &konst["const ".len()..])
+                .map(|(_, sig)| tidy(sig)),
+            Some(method) => rust_fns
+                .iter()
+                .find(|(n, _)| n == method)
+                .map(|(_, sig)| sig.clone()),
+            None => rust_fns
+                .iter()
+                .find(|(n, _)| n == &name)
+                .map(|(_, sig)| sig.clone()),
+        };
+        let rust = rust.map_or_else(|| "—".to_string(), |s| format!("`{}`", cell(&s)));
+        let _ = writeln!(
+            out,
+            "| `{name}` | {rust} | `{}` | {} |",
+            cell(&c_sig),
+            cell(&first_sentence(&doc))
+        );
+    }
+    // Generated Rust functions without a C counterpart (none today), so none goes unlisted.
+    let listed: Vec<String> = c_functions(&header, &analysis.model.name)
+        .into_iter()
+        .map(|(n, _, _)| n)
+        .collect();
+    for (name, sig) in &rust_fns {
+        let known = listed.iter().any(|n| n == name)
+            || listed
+                .iter()
+                .any(|n| rust_counterpart(n) == Some(name.as_str()));
+        if !known && !name.ends_with("::code") {
+            let _ = writeln!(out, "| `{name}` | `{}` | — | |", cell(sig));
+        }
+    }
+    out
+}
