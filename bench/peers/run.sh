@@ -65,7 +65,7 @@ t_start=$(date +%s)
 
 # 1. our header
 emit_worktree() {
-  (cd "$ROOT" && cargo run --release -q -p arm-codegen --bin armgen -- \
+  (cd "$ROOT" && cargo run --release -q -p arm-codegen --features cli --bin armgen -- \
      emit models/sofyan3dof.ron --c "$B/sofyan3dof.h" --real f64) >&2
 }
 emit_head() {  # committed codegen/ + models/ in a one-member workspace, own target dir
@@ -73,7 +73,7 @@ emit_head() {  # committed codegen/ + models/ in a one-member workspace, own tar
   rm -rf "$S"; mkdir -p "$S"
   git -C "$ROOT" archive HEAD codegen models Cargo.toml Cargo.lock | tar -x -C "$S"
   sed -i 's/^members = .*/members = ["codegen"]/' "$S/Cargo.toml"
-  (cd "$S" && CARGO_TARGET_DIR="$B/armgen-head-target" cargo run --release -q --offline -p arm-codegen \
+  (cd "$S" && CARGO_TARGET_DIR="$B/armgen-head-target" cargo run --release -q --offline -p arm-codegen --features cli \
      --bin armgen -- emit models/sofyan3dof.ron --c "$B/sofyan3dof.h" --real f64) >&2
 }
 rm -f "$B/sofyan3dof.h"

@@ -9,7 +9,7 @@ use arm_tests::{load_model, workspace_root};
 /// the header's functions fit the Uno's flash (the full header is tested in avr.rs).
 const FUNCTIONS: &str = "gravity,mass_coriolis_gravity,forward_dynamics,inverse_kinematics,forward_kinematics,control_feedforward,control_tick,control_step";
 const REGENERATE: &str = concat!(
-    "cargo run -p arm-codegen --bin armgen -- emit models/sofyan3dof.ron --c generated/c/sofyan3dof/sofyan3dof.h --real f32 --functions ",
+    "cargo run --release -p arm-codegen --features cli --bin armgen -- emit models/sofyan3dof.ron --c generated/c/sofyan3dof/sofyan3dof.h --real f32 --functions ",
     "gravity,mass_coriolis_gravity,forward_dynamics,inverse_kinematics,forward_kinematics,control_feedforward,control_tick,control_step"
 );
 

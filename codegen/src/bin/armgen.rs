@@ -338,7 +338,7 @@ fn run(command: Command) -> Result<String, Failure> {
             }
             if rust.is_none() && c.is_none() {
                 return Err(Failure::input(
-                    "error: nothing to emit: give --rust FILE and/or --c FILE",
+                    "error: nothing to emit: give --rust FILE and/or --c FILE, or --list",
                 ));
             }
             let a = analyze(load(&model)?);

@@ -1,9 +1,12 @@
 // Example sketch for the arm of Sofyan et al. (models/sofyan3dof.ron) on an Arduino Uno.
 //
-// sofyan3dof.h beside this file is generated (float, header-only C99):
-//   cargo run -p arm-codegen --bin armgen -- emit models/sofyan3dof.ron
-//       --c generated/c/sofyan3dof/sofyan3dof.h --real f32
-//       --functions gravity,mass_coriolis_gravity,forward_dynamics,inverse_kinematics,forward_kinematics,control_feedforward,control_tick,control_step
+// sofyan3dof.h beside this file is generated (float, header-only C99); regenerate it from
+// the root of the armgen checkout with (one shell command):
+/*
+    cargo run --release -p arm-codegen --features cli --bin armgen -- emit models/sofyan3dof.ron \
+        --c generated/c/sofyan3dof/sofyan3dof.h --real f32 \
+        --functions gravity,mass_coriolis_gravity,forward_dynamics,inverse_kinematics,forward_kinematics,control_feedforward,control_tick,control_step
+*/
 // Every 10 ms the sketch reads the joint angles, estimates the velocities, and applies the
 // LQR law baked into the header, u = G(q_ref) − K (x − x_ref), towards the operating point
 // of the design. G(q_ref) is computed once by set_reference(), so a control tick has no
