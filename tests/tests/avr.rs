@@ -81,7 +81,7 @@ fn avr_gcc_version() -> String {
 #[test]
 #[cfg_attr(
     not(has_avr),
-    ignore = "needs gcc-avr, avr-libc and binutils-avr (see README, Running the tests)"
+    ignore = "needs gcc-avr, avr-libc and binutils-avr (see README, Run the tests)"
 )]
 fn float_header_compiles_for_the_uno() {
     let version = avr_gcc_version();
@@ -134,7 +134,7 @@ fn float_header_compiles_for_the_uno() {
 #[test]
 #[cfg_attr(
     not(all(has_avr, has_arduino_core)),
-    ignore = "needs gcc-avr, avr-libc, binutils-avr and arduino-core-avr (see README, Running the tests)"
+    ignore = "needs gcc-avr, avr-libc, binutils-avr and arduino-core-avr (see README, Run the tests)"
 )]
 fn example_sketch_builds_for_the_uno() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -187,7 +187,7 @@ fn example_sketch_builds_for_the_uno() {
 #[test]
 #[cfg_attr(
     not(has_avr),
-    ignore = "needs gcc-avr, avr-libc and binutils-avr (see README, Running the tests)"
+    ignore = "needs gcc-avr, avr-libc and binutils-avr (see README, Run the tests)"
 )]
 fn arduino_header_functions_fit_in_six_kilobytes() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");

@@ -90,7 +90,7 @@ fn rows(output: &str) -> BTreeMap<String, (u64, u64)> {
 #[test]
 #[cfg_attr(
     not(all(has_avr, has_simavr)),
-    ignore = "needs gcc-avr, avr-libc, binutils-avr, libsimavr-dev, libelf-dev and pkg-config (see README, Running the tests)"
+    ignore = "needs gcc-avr, avr-libc, binutils-avr, libsimavr-dev, libelf-dev and pkg-config (see README, Run the tests)"
 )]
 fn counter_matches_the_datasheet() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -125,7 +125,7 @@ fn counter_matches_the_datasheet() {
 #[test]
 #[cfg_attr(
     not(all(has_avr, has_simavr)),
-    ignore = "needs gcc-avr, avr-libc, binutils-avr, libsimavr-dev, libelf-dev and pkg-config (see README, Running the tests)"
+    ignore = "needs gcc-avr, avr-libc, binutils-avr, libsimavr-dev, libelf-dev and pkg-config (see README, Run the tests)"
 )]
 fn cycle_budgets_on_the_atmega328p() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");

@@ -109,7 +109,7 @@ fn scratch(tag: &str) -> std::path::PathBuf {
 }
 
 #[test]
-#[cfg_attr(not(has_clang), ignore = "needs clang (see README, Running the tests)")]
+#[cfg_attr(not(has_clang), ignore = "needs clang (see README, Run the tests)")]
 fn headers_compile_with_clang_warning_free_included_twice() {
     let dir = scratch("clang");
     for (name, precision, driver) in headers(&dir) {
