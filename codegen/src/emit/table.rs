@@ -132,15 +132,16 @@ pub fn function_table(analysis: &Analysis) -> String {
     let mut out = String::from(
         "| function | Rust (`f64`) | C (`float`) | computes |\n| --- | --- | --- | --- |\n",
     );
-    for (name, c_sig, c_doc) in c_functions(&header, &analysis.model.name) {
+    let c_fns = c_functions(&header, &analysis.model.name);
+    for (name, c_sig, c_doc) in &c_fns {
         // A program's documentation, else the header's one-line comment.
         let doc = analysis
             .functions
             .programs
             .iter()
-            .find(|p| p.name == name)
-            .map_or(c_doc, |p| p.doc.clone());
-        let rust = match rust_counterpart(&name) {
+            .find(|p| &p.name == name)
+            .map_or(c_doc.clone(), |p| p.doc.clone());
+        let rust = match rust_counterpart(name) {
             Some(konst) if konst.starts_with("const ") => consts
                 .iter()
                 .find(|(n, _)| n == &konst["const ".len()..])
@@ -151,27 +152,22 @@ pub fn function_table(analysis: &Analysis) -> String {
                 .map(|(_, sig)| sig.clone()),
             None => rust_fns
                 .iter()
-                .find(|(n, _)| n == &name)
+                .find(|(n, _)| n == name)
                 .map(|(_, sig)| sig.clone()),
         };
         let rust = rust.map_or_else(|| "—".to_string(), |s| format!("`{}`", cell(&s)));
         let _ = writeln!(
             out,
             "| `{name}` | {rust} | `{}` | {} |",
-            cell(&c_sig),
+            cell(c_sig),
             cell(&first_sentence(&doc))
         );
     }
     // Generated Rust functions without a C counterpart (none today), so none goes unlisted.
-    let listed: Vec<String> = c_functions(&header, &analysis.model.name)
-        .into_iter()
-        .map(|(n, _, _)| n)
-        .collect();
     for (name, sig) in &rust_fns {
-        let known = listed.iter().any(|n| n == name)
-            || listed
-                .iter()
-                .any(|n| rust_counterpart(n) == Some(name.as_str()));
+        let known = c_fns
+            .iter()
+            .any(|(n, _, _)| n == name || rust_counterpart(n) == Some(name.as_str()));
         if !known && !name.ends_with("::code") {
             let _ = writeln!(out, "| `{name}` | `{}` | — | |", cell(sig));
         }
