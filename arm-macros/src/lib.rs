@@ -1,4 +1,5 @@
-//! `arm_model!("models/x.ron")`: the generated dynamics of a model, as a module.
+//! `arm_model!("models/x.ron")`: the generated dynamics of a model, as a module (a path ending
+//! in `.urdf` is imported from URDF, as everywhere a model path is accepted).
 //!
 //! A thin shim over arm-codegen, in the style of cxx and askama: parse the literal, read the
 //! file, call [`arm_codegen::model::Model::parse`] and [`arm_codegen::analyze`], and expand to
@@ -249,6 +250,26 @@ fn model_error(lit: &LitStr, error: &ModelError) -> syn::Error {
         let combined = problems
             .iter()
             .map(|p| at(format!("{path}: {}: {}", p.field, p.message)))
+            .reduce(|mut all, e| {
+                all.combine(e);
+                all
+            });
+        if let Some(errors) = combined {
+            return errors;
+        }
+    }
+    // A URDF file's problems each rendered on their own, with line, column and caret.
+    if let ModelError::Urdf { path, problems } = error {
+        let combined = problems
+            .iter()
+            .map(|p| {
+                let one = ModelError::Urdf {
+                    path: path.clone(),
+                    problems: vec![p.clone()],
+                }
+                .to_string();
+                at(one.strip_prefix("error: ").unwrap_or(&one).to_string())
+            })
             .reduce(|mut all, e| {
                 all.combine(e);
                 all
@@ -751,6 +772,21 @@ mod tests {
             "{m:?}"
         );
         assert!(expansion.contains("pub mod two_problems"), "{expansion}");
+    }
+
+    #[test]
+    fn a_urdf_file_expands_and_its_problems_are_located() {
+        let (m, expansion) = messages(quote!("tests/ui/models/pendulum.urdf"));
+        assert!(m.is_empty(), "{m:?}");
+        assert!(expansion.contains("pub mod urdf_pendulum"), "{expansion}");
+        assert!(expansion.contains("include_bytes"), "{expansion}");
+        let (m, _) = messages(quote!("../models/invalid/urdf/several_problems.urdf"));
+        assert_eq!(m.len(), 3, "one error per problem: {m:?}");
+        assert!(
+            m[0].starts_with("../models/invalid/urdf/several_problems.urdf:6:26: link `upper_arm`"),
+            "{m:?}"
+        );
+        assert!(m[2].contains("mimic joints are not supported"), "{m:?}");
     }
 
     #[test]

@@ -465,3 +465,136 @@ fn emit_rejects_unknown_functions() {
     );
     assert!(!out.exists(), "nothing is written on bad input");
 }
+
+/// The refused URDF files, relative to the workspace root, sorted.
+fn invalid_urdf_files() -> Vec<String> {
+    let dir = PathBuf::from(WORKSPACE).join("models/invalid/urdf");
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .expect("models/invalid/urdf exists")
+        .map(|e| {
+            e.expect("a directory entry")
+                .file_name()
+                .to_string_lossy()
+                .into_owned()
+        })
+        .filter(|name| name.ends_with(".urdf"))
+        .map(|name| format!("models/invalid/urdf/{name}"))
+        .collect();
+    files.sort();
+    assert!(!files.is_empty());
+    files
+}
+
+#[test]
+fn import_writes_a_ron_model_that_loads() {
+    let dir = std::env::temp_dir().join(format!("armgen-import-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (urdf, tool, dof, link) in [
+        ("models/ur5.urdf", None, 6, "wrist_3_link"),
+        ("models/panda.urdf", None, 7, "panda_link7"),
+        ("models/ur5.urdf", Some("forearm_link"), 6, "forearm_link"),
+    ] {
+        let out = dir.join("imported.ron");
+        let _ = std::fs::remove_file(&out);
+        let mut args = vec!["import", urdf, "--out", out.to_str().unwrap()];
+        if let Some(tool) = tool {
+            args.extend(["--tool", tool]);
+        }
+        let o = armgen(&args);
+        assert_eq!(o.status.code(), Some(0), "armgen {args:?}\n{}", stderr(&o));
+        assert!(o.stdout.is_empty(), "{}", stdout(&o));
+        assert!(
+            stderr(&o).starts_with(&format!("wrote {}", out.display())),
+            "{}",
+            stderr(&o)
+        );
+        let text = std::fs::read_to_string(&out).expect("the RON file is written");
+        assert!(
+            text.starts_with(&format!("// Imported from {urdf}")),
+            "{text}"
+        );
+        let m = arm_codegen::model::Model::load(&out).unwrap_or_else(|e| panic!("{e}\n{text}"));
+        assert_eq!(m.dof(), dof);
+        assert_eq!(m.links[m.end_effector.0].name, link);
+        // The written file checks like any model.
+        let o = armgen(&["check", out.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn import_of_a_refused_file_is_bad_input_located_in_the_file() {
+    let out = std::env::temp_dir().join(format!("armgen-import-bad-{}.ron", std::process::id()));
+    let message = assert_input_error(&[
+        "import",
+        "models/invalid/urdf/mimic_joint.urdf",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        message.starts_with("error: models/invalid/urdf/mimic_joint.urdf:31:5: joint `elbow`: mimic joints are not supported"),
+        "{message}"
+    );
+    assert!(
+        message.contains("<mimic joint=\"shoulder\""),
+        "the line is quoted: {message}"
+    );
+    let message = assert_input_error(&[
+        "import",
+        "models/ur5.urdf",
+        "--out",
+        out.to_str().unwrap(),
+        "--tool",
+        "gripper",
+    ]);
+    assert!(
+        message.contains("the tool link `gripper` is not a link of the robot"),
+        "{message}"
+    );
+    let message = assert_input_error(&[
+        "import",
+        "models/no_such.urdf",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        message.contains("models/no_such.urdf: cannot read"),
+        "{message}"
+    );
+    assert!(!out.exists(), "nothing is written on bad input");
+}
+
+#[test]
+fn every_refused_urdf_is_rejected_by_check_with_its_line_and_column() {
+    for model in invalid_urdf_files() {
+        let message = assert_input_error(&["check", &model]);
+        assert!(
+            message.starts_with(&format!("error: {model}:")),
+            "the message is located in the file: {message}"
+        );
+    }
+}
+
+#[test]
+fn check_notes_the_snapped_rotations_of_the_ur5() {
+    let o = armgen(&["check", "models/ur5.urdf"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let notes: Vec<&str> = stdout(&o)
+        .lines()
+        .filter(|l| l.starts_with("note: "))
+        .collect();
+    assert_eq!(
+        notes,
+        [
+            "note: joint `shoulder_lift_joint`: 2 rotation entries within 1e-9 of 0/±1 snapped (largest change 4.9e-12)",
+            "note: joint `wrist_1_joint`: 2 rotation entries within 1e-9 of 0/±1 snapped (largest change 4.9e-12)",
+        ]
+    );
+    // Exact quarter turns (the Panda's) and models without rotations have no notes.
+    for model in ["models/panda.urdf", "models/sofyan3dof.ron"] {
+        let o = armgen(&["check", model]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        assert!(!stdout(&o).contains("note:"), "{}", stdout(&o));
+    }
+}

@@ -3,7 +3,7 @@
 //! Exit status: 0 on success, 2 for bad input (model file, arguments, a state outside a
 //! function's domain), 1 for an internal error.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -18,7 +18,7 @@ use serde_json::{json, Value};
 #[command(
     name = "armgen",
     version,
-    about = "Verified robot-arm dynamics from a RON model"
+    about = "Verified robot-arm dynamics from a RON or URDF model"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -27,14 +27,25 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Import a URDF file as a RON model: fixed joints merged, unsupported features refused.
+    Import {
+        /// The URDF file.
+        urdf: PathBuf,
+        /// Where to write the RON model.
+        #[arg(long)]
+        out: PathBuf,
+        /// The link of the end effector (default: the deepest link; see README).
+        #[arg(long)]
+        tool: Option<String>,
+    },
     /// Validate a model and print a summary.
     Check {
-        /// The model file (RON).
+        /// The model file (RON, or URDF when it ends in .urdf).
         model: PathBuf,
     },
     /// Print the derived L, M, C·q̇ and G as readable formulas.
     Derive {
-        /// The model file (RON).
+        /// The model file (RON, or URDF when it ends in .urdf).
         model: PathBuf,
         /// Print the lowered straight-line programs instead.
         #[arg(long)]
@@ -42,7 +53,7 @@ enum Command {
     },
     /// Operation counts per function, and how long derivation took.
     Stats {
-        /// The model file (RON).
+        /// The model file (RON, or URDF when it ends in .urdf).
         model: PathBuf,
         /// One JSON object on stdout.
         #[arg(long)]
@@ -50,7 +61,7 @@ enum Command {
     },
     /// Write the generated Rust module and/or C header.
     Emit {
-        /// The model file (RON).
+        /// The model file (RON, or URDF when it ends in .urdf).
         model: PathBuf,
         /// Where to write the Rust items (for `include!`).
         #[arg(long)]
@@ -73,7 +84,7 @@ enum Command {
     },
     /// LQR design at an operating point: A, B, K, P, u*, closed-loop eigenvalues, residual.
     Lqr {
-        /// The model file (RON).
+        /// The model file (RON, or URDF when it ends in .urdf).
         model: PathBuf,
         /// Weight set (default: the model's default).
         #[arg(long)]
@@ -93,7 +104,7 @@ enum Command {
     },
     /// Inverse kinematics of a tool position.
     Ik {
-        /// The model file (RON).
+        /// The model file (RON, or URDF when it ends in .urdf).
         model: PathBuf,
         /// Target x,y,z (m).
         #[arg(long, allow_hyphen_values = true)]
@@ -104,7 +115,7 @@ enum Command {
     },
     /// Run one of the paper's experiments on the nonlinear model.
     Simulate {
-        /// The model file (RON).
+        /// The model file (RON, or URDF when it ends in .urdf).
         model: PathBuf,
         /// `step` (section 3.1) or `waypoints` (section 3.2).
         #[arg(long)]
@@ -135,7 +146,7 @@ enum Command {
     },
     /// End-effector position at a joint state.
     Fk {
-        /// The model file (RON).
+        /// The model file (RON, or URDF when it ends in .urdf).
         model: PathBuf,
         /// Joint positions, comma-separated (rad or m).
         #[arg(long, allow_hyphen_values = true)]
@@ -146,7 +157,7 @@ enum Command {
     },
     /// Evaluate M, C·q̇, G, energies (and inverse/forward dynamics) at a state.
     Eval {
-        /// The model file (RON).
+        /// The model file (RON, or URDF when it ends in .urdf).
         model: PathBuf,
         /// Joint positions, comma-separated.
         #[arg(long, allow_hyphen_values = true)]
@@ -241,6 +252,9 @@ fn run(command: Command) -> Result<String, Failure> {
             }
             let mass: f64 = m.links.iter().map(|l| l.mass).sum();
             out += &format!("  total mass {mass} kg, {} links\n", m.links.len());
+            for note in m.snapped_rotations() {
+                out += &format!("{note}\n");
+            }
             if let Some(c) = &m.controller {
                 let names: Vec<&str> = c.weights.iter().map(|w| w.name.as_str()).collect();
                 out += &format!(
@@ -254,6 +268,7 @@ fn run(command: Command) -> Result<String, Failure> {
             }
             Ok(out)
         }
+        Command::Import { urdf, out, tool } => import(&urdf, &out, tool.as_deref()),
         Command::Derive { model, program } => {
             let a = analyze(load(&model)?);
             Ok(if program {
@@ -506,6 +521,43 @@ fn run(command: Command) -> Result<String, Failure> {
             })
         }
     }
+}
+
+/// `armgen import`: reads and validates the URDF file, writes the RON model (atomically, only
+/// when it changed) and says on stderr what it wrote.
+fn import(urdf: &Path, out: &Path, tool: Option<&str>) -> Result<String, Failure> {
+    let shown = urdf.display().to_string();
+    let text = std::fs::read_to_string(urdf).map_err(|e| {
+        Failure::input(
+            arm_codegen::model::ModelError::Io {
+                path: shown.clone(),
+                message: e.to_string(),
+            }
+            .to_string(),
+        )
+    })?;
+    let imported = arm_codegen::model::urdf::import(&text, &shown, tool)
+        .map_err(|e| Failure::input(e.to_string()))?;
+    let ron = imported.to_ron();
+    let model = imported
+        .into_model()
+        .map_err(|e| Failure::input(e.to_string()))?;
+    arm_codegen::write_if_changed(out, &ron).map_err(|e| Failure {
+        message: format!("error: {}: {e}", out.display()),
+        status: 1,
+    })?;
+    eprintln!(
+        "wrote {}: {} ({} DOF, {} links, end effector on `{}`)",
+        out.display(),
+        model.name,
+        model.dof(),
+        model.links.len(),
+        model.links[model.end_effector.0].name
+    );
+    for note in model.snapped_rotations() {
+        eprintln!("{note}");
+    }
+    Ok(String::new())
 }
 
 /// The paper's arm, built in so that `armgen report` works from any directory.

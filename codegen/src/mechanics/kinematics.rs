@@ -117,7 +117,7 @@ fn identity(pool: &mut ExprPool) -> Mat3 {
     [[o, z, z], [z, o, z], [z, z, o]]
 }
 
-/// `R = Rz(yaw) · Ry(pitch) · Rx(roll)`, entries within 1e-12 of 0 or ±1 snapped, so that a
+/// `R = Rz(yaw) · Ry(pitch) · Rx(roll)`, entries within `ROTATION_SNAP` of 0/±1 snapped, so that a
 /// quarter turn written as 1.5707963267948966 gives exact zeros (and no dead terms).
 pub fn rpy_matrix(rpy: [f64; 3]) -> [[f64; 3]; 3] {
     let (sr, cr) = rpy[0].sin_cos();
@@ -133,7 +133,7 @@ pub fn rpy_matrix(rpy: [f64; 3]) -> [[f64; 3]; 3] {
 
 fn snap(v: f64) -> f64 {
     for target in [0.0, 1.0, -1.0] {
-        if (v - target).abs() < 1e-12 {
+        if (v - target).abs() < crate::model::ROTATION_SNAP {
             return target;
         }
     }

@@ -1,5 +1,6 @@
 //! Errors about model files, rendered for people: file, line and column for syntax errors
-//! (with the offending line and a caret), the field path for semantic ones.
+//! and for everything wrong in a URDF file (with the offending line and a caret), the field
+//! path for semantic problems of a RON file.
 
 use std::fmt::Write as _;
 
@@ -10,6 +11,19 @@ pub struct Problem {
     pub field: String,
     /// What is wrong and how to fix it; lowercase, no final period.
     pub message: String,
+}
+
+/// One problem of a URDF file, located at the element or attribute it is about.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct UrdfProblem {
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column, in characters.
+    pub column: usize,
+    /// What is wrong and how to fix it; lowercase, no final period.
+    pub message: String,
+    /// The text of the offending line.
+    pub source_line: String,
 }
 
 /// Why a model could not be loaded.
@@ -36,6 +50,15 @@ pub enum ModelError {
         message: String,
         /// The text of the offending line.
         source_line: String,
+    },
+    /// A URDF file that is not XML, not a robot armgen can import, or whose imported model
+    /// breaks a semantic rule; every problem found is listed, each at its element.
+    #[error("{}", render_urdf(.path, .problems))]
+    Urdf {
+        /// The path as given.
+        path: String,
+        /// All problems, in document order of the checks that found them (at least one).
+        problems: Vec<UrdfProblem>,
     },
     /// The file parsed but breaks semantic rules; every problem found is listed.
     #[error("{}", render_problems(.path, .problems))]
@@ -65,10 +88,11 @@ impl ModelError {
         }
     }
 
-    /// The RON line and column, for syntax errors.
+    /// The line and column: of a RON syntax error, or of the first problem of a URDF file.
     pub fn location(&self) -> Option<(usize, usize)> {
         match self {
             ModelError::Syntax { line, column, .. } => Some((*line, *column)),
+            ModelError::Urdf { problems, .. } => problems.first().map(|p| (p.line, p.column)),
             _ => None,
         }
     }
@@ -193,7 +217,7 @@ fn alternatives(what: &str, expected: &[&str]) -> String {
 }
 
 /// `; did you mean `mass`?` when one expected name is a small edit away from `found`.
-fn suggestion(found: &str, expected: &[&str]) -> String {
+pub(super) fn suggestion(found: &str, expected: &[&str]) -> String {
     expected
         .iter()
         .map(|e| (edit_distance(&found.to_lowercase(), &e.to_lowercase()), *e))
@@ -315,6 +339,21 @@ fn render_syntax(path: &str, line: usize, column: usize, message: &str, source: 
     out
 }
 
+/// Each problem like a syntax error, a blank line between them (each takes four lines).
+fn render_urdf(path: &str, problems: &[UrdfProblem]) -> String {
+    let mut out = String::new();
+    for (k, p) in problems.iter().enumerate() {
+        if k > 0 {
+            out += "\n\n";
+        }
+        out += &render_syntax(path, p.line, p.column, &p.message, &p.source_line);
+    }
+    if problems.len() > 1 {
+        let _ = write!(out, "\n\n{} problems in {path}", problems.len());
+    }
+    out
+}
+
 fn render_problems(path: &str, problems: &[Problem]) -> String {
     let mut out = String::new();
     for (k, p) in problems.iter().enumerate() {
@@ -329,7 +368,7 @@ fn render_problems(path: &str, problems: &[Problem]) -> String {
     out
 }
 
-fn lowercase_first(s: &str) -> String {
+pub(super) fn lowercase_first(s: &str) -> String {
     let mut chars = s.chars();
     match chars.next() {
         Some(c) => c.to_lowercase().chain(chars).collect(),

@@ -1,16 +1,64 @@
 //! Loading and validating model files: the only part of armgen that can fail on user input.
 //!
 //! [`Model::load`] reads a RON file, parses it ([`schema`]) and checks every semantic rule
-//! ([`validate`]), collecting all problems before it returns. A [`Model`] that exists is
-//! valid: everything downstream may rely on its invariants and never reports user errors.
+//! ([`validate`]), collecting all problems before it returns. A file whose name ends in
+//! `.urdf` is imported instead ([`urdf`]: fixed joints merged, unsupported features refused)
+//! and then validated by the same rules. A [`Model`] that exists is valid: everything
+//! downstream may rely on its invariants and never reports user errors. [`ron_writer`]
+//! writes a [`schema::ModelFile`] back as RON (`armgen import`).
 
 mod diagnostics;
+pub mod ron_writer;
+pub(crate) mod rotation;
 pub mod schema;
+pub mod urdf;
 mod validate;
 
+use std::fmt;
 use std::path::Path;
 
-pub use diagnostics::{ModelError, Problem};
+pub use diagnostics::{ModelError, Problem, UrdfProblem};
+
+/// Rotation-matrix entries of joint origins (and of URDF inertial and fixed-joint origins)
+/// that lie strictly within this distance of 0, 1 or −1 are replaced by it, so that a quarter
+/// turn written with a few digits (`1.57079632679`, 4.9e-12 off π/2) gives exact zeros: no
+/// dead terms in the derived expressions. 1e-9 rad is far below any mechanical tolerance and
+/// far above the error of angles printed with 9 or more significant digits.
+/// [`Model::snapped_rotations`] lists the entries of a model this changes.
+pub const ROTATION_SNAP: f64 = 1e-9;
+
+/// Changes smaller than this are rounding of an angle that is already the nearest `f64` to a
+/// multiple of π/2 (cos(π/2) = 6.1e-17 in floating point), not an approximation in the file:
+/// [`Model::snapped_rotations`] does not list them.
+const ROUNDING: f64 = 1e-15;
+
+/// The joint-origin rotation entries of one joint that [`ROTATION_SNAP`] changed by more than
+/// rounding (see [`Model::snapped_rotations`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SnappedRotation {
+    /// The joint's index.
+    pub joint: usize,
+    /// The joint's name.
+    pub name: String,
+    /// How many of the nine entries were snapped.
+    pub entries: usize,
+    /// The largest |snapped − computed| among them.
+    pub largest_change: f64,
+}
+
+/// `note: joint `x`: 2 rotation entries within 1e-9 of 0/±1 snapped (largest change 4.9e-12)`.
+impl fmt::Display for SnappedRotation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "note: joint `{}`: {} rotation {} within {ROTATION_SNAP:e} of 0/±1 snapped (largest change {:.1e})",
+            self.name,
+            self.entries,
+            if self.entries == 1 { "entry" } else { "entries" },
+            self.largest_change
+        )
+    }
+}
 pub use schema::{
     Controller, ControllerForm, ElbowBranch, IkKind, Inertia, InverseKinematics, JointKind,
     Waypoint,
@@ -86,6 +134,8 @@ pub struct JointSpec {
     pub armature: f64,
     /// Lower and upper position limits and effort limit (infinite when absent).
     pub limits: (f64, f64, f64),
+    /// Speed limit (rad/s or m/s), informational; infinite when absent.
+    pub velocity_limit: f64,
 }
 
 /// A validated controller section.
@@ -218,14 +268,47 @@ impl Model {
         Self::parse(&text, &shown)
     }
 
-    /// Parses and validates model text; `source` names it in messages.
+    /// Parses and validates model text; `source` names it in messages. A `source` ending in
+    /// `.urdf` (any case) is read as URDF ([`urdf`], end effector by its default rule),
+    /// anything else as RON.
     pub fn parse(text: &str, source: &str) -> Result<Model, ModelError> {
+        let is_urdf = Path::new(source)
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
+        if is_urdf {
+            return urdf::import(text, source, None)?.into_model();
+        }
         let options = ron::Options::default()
             .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
         let file: schema::ModelFile = options
             .from_str(text)
             .map_err(|e| ModelError::syntax(source, text, e))?;
         validate::validate(file, source)
+    }
+
+    /// The joints whose origin rotation has entries that [`ROTATION_SNAP`] moved onto 0 or
+    /// ±1 by more than floating-point rounding, in joint order: the file gives a quarter turn
+    /// (or a half turn) to only a few digits, and the kinematics uses the exact one.
+    pub fn snapped_rotations(&self) -> Vec<SnappedRotation> {
+        let mut out = Vec::new();
+        for (index, joint) in self.joints.iter().enumerate() {
+            let computed = rotation::rpy_matrix_unsnapped(joint.rpy);
+            let changes: Vec<f64> = computed
+                .iter()
+                .flatten()
+                .map(|&v| (rotation::snap(v) - v).abs())
+                .filter(|&d| d > ROUNDING)
+                .collect();
+            if !changes.is_empty() {
+                out.push(SnappedRotation {
+                    joint: index,
+                    name: joint.name.clone(),
+                    entries: changes.len(),
+                    largest_change: changes.iter().copied().fold(0.0, f64::max),
+                });
+            }
+        }
+        out
     }
 
     /// Degrees of freedom (the number of joints).

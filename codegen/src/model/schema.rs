@@ -92,7 +92,8 @@ pub struct Origin {
     pub rpy: [f64; 3],
 }
 
-/// Joint limits (informational for the simulation and the report).
+/// Joint limits (informational for the simulation and the report). An absent entry is
+/// unlimited (±∞).
 #[derive(Clone, Copy, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Limits {
@@ -105,6 +106,9 @@ pub struct Limits {
     /// Largest effort magnitude (N·m or N).
     #[serde(default = "infinity")]
     pub effort: f64,
+    /// Largest speed magnitude (rad/s or m/s); informational, kept from URDF `<limit velocity>`.
+    #[serde(default = "infinity")]
+    pub velocity: f64,
 }
 
 fn infinity() -> f64 {

@@ -238,10 +238,14 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
             &format!("joint `{}`: armature", j.name),
             j.armature,
         );
-        let limits = match j.limits {
-            None => (f64::NEG_INFINITY, f64::INFINITY, f64::INFINITY),
+        let (limits, velocity_limit) = match j.limits {
+            None => (
+                (f64::NEG_INFINITY, f64::INFINITY, f64::INFINITY),
+                f64::INFINITY,
+            ),
             Some(l) => {
-                if l.lower.is_nan() || l.upper.is_nan() || l.effort.is_nan() {
+                if l.lower.is_nan() || l.upper.is_nan() || l.effort.is_nan() || l.velocity.is_nan()
+                {
                     c.report(
                         format!("{at}.limits"),
                         format!("joint `{}`: limits must be numbers, got NaN", j.name),
@@ -264,7 +268,16 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
                         ),
                     );
                 }
-                (l.lower, l.upper, l.effort)
+                if l.velocity <= 0.0 {
+                    c.report(
+                        format!("{at}.limits.velocity"),
+                        format!(
+                            "joint `{}`: velocity limit must be positive, got {}",
+                            j.name, l.velocity
+                        ),
+                    );
+                }
+                ((l.lower, l.upper, l.effort), l.velocity)
             }
         };
         joints.push(JointSpec {
@@ -278,6 +291,7 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
             friction: j.friction,
             armature: j.armature,
             limits,
+            velocity_limit,
         });
     }
     for (&link, &joint) in &child_of {
@@ -407,29 +421,34 @@ fn check_inertia(c: &mut Checker, at: &str, link: &str, t: &schema::Inertia) -> 
     ) {
         return m;
     }
+    if let Some(problem) = inertia_problem(link, &m) {
+        c.report(at, problem);
+    }
+    m
+}
+
+/// Why the finite symmetric tensor `m` of link `link` is not the inertia of a rigid body about
+/// its centre of mass, if it is not: it must be positive semi-definite and its principal
+/// moments must satisfy the triangle inequality (1e-9 relative tolerance for both).
+pub(super) fn inertia_problem(link: &str, m: &[[f64; 3]; 3]) -> Option<String> {
     let eig = Matrix3::from_fn(|i, j| m[i][j]).symmetric_eigenvalues();
     let mut p = [eig[0], eig[1], eig[2]];
     p.sort_by(f64::total_cmp);
     let scale = p[2].abs().max(1e-300);
     let tol = 1e-9 * scale;
     if p[0] < -tol {
-        c.report(
-            at,
-            format!(
-                "link `{link}`: inertia tensor must be positive semi-definite, its principal moments are {}, {}, {}; check the signs of the moments and the size of the products",
-                p[0], p[1], p[2]
-            ),
-        );
+        Some(format!(
+            "link `{link}`: inertia tensor must be positive semi-definite, its principal moments are {}, {}, {}; check the signs of the moments and the size of the products",
+            p[0], p[1], p[2]
+        ))
     } else if p[0] + p[1] < p[2] - tol {
-        c.report(
-            at,
-            format!(
-                "link `{link}`: principal moments {}, {}, {} violate the triangle inequality (no rigid body has them): the two smaller must add up to at least the largest",
-                p[0], p[1], p[2]
-            ),
-        );
+        Some(format!(
+            "link `{link}`: principal moments {}, {}, {} violate the triangle inequality (no rigid body has them): the two smaller must add up to at least the largest",
+            p[0], p[1], p[2]
+        ))
+    } else {
+        None
     }
-    m
 }
 
 fn check_controller(
@@ -657,6 +676,25 @@ mod tests {
             end_effector: (link: "bob"),
         )"#;
         assert_eq!(problems(text), ["joints[0].child"]);
+    }
+
+    #[test]
+    fn a_velocity_limit_must_be_positive_and_defaults_to_none() {
+        let text = |limits: &str| {
+            format!(
+                r#"(name: "p", gravity: (0.0, -9.81, 0.0), links: [(name: "base"), (name: "bob", mass: 1.0)],
+                   joints: [(name: "pivot", parent: "base", child: "bob", axis: (0.0, 0.0, 1.0), limits: {limits})],
+                   end_effector: (link: "bob"))"#
+            )
+        };
+        assert_eq!(
+            problems(&text("(velocity: 0.0)")),
+            ["joints[0].limits.velocity"]
+        );
+        let m = Model::parse(&text("(effort: 2.0)"), "m.ron").unwrap();
+        assert_eq!(m.joints[0].velocity_limit, f64::INFINITY);
+        let m = Model::parse(&text("(velocity: 3.5)"), "m.ron").unwrap();
+        assert_eq!(m.joints[0].velocity_limit, 3.5);
     }
 
     #[test]
