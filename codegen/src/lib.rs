@@ -75,7 +75,12 @@ pub struct Analysis {
 /// Derives and lowers a validated model. Infallible: every input problem was caught by
 /// validation.
 pub fn analyze(model: Model) -> Analysis {
-    let mut derivation = mechanics::derive(&model);
+    analyze_with(model, mechanics::FormChoice::Auto)
+}
+
+/// [`analyze`] with the derivation forms chosen explicitly (see [`mechanics::FormChoice`]).
+pub fn analyze_with(model: Model, form: mechanics::FormChoice) -> Analysis {
+    let mut derivation = mechanics::derive_with(&model, form);
     let functions = program::build_functions(&model, &mut derivation);
     let mut analysis = Analysis {
         model,

@@ -76,6 +76,7 @@ fn write(pool: &ExprPool, out: &mut String, e: ExprId, precedence: u8) {
         Node::Cos(a) => {
             let _ = write!(out, "\\cos({})", angle(*a));
         }
+        Node::Share(x) => write(pool, out, *x, precedence),
         Node::Call(f, args) => {
             let name = match f {
                 Func::Sin => "\\sin",

@@ -73,6 +73,17 @@ impl ExprPool {
         self.intern(Node::Call(func, args.into()))
     }
 
+    /// `e` as one shared term ([`Node::Share`]) when it is a sum of several terms; other
+    /// nodes are returned as they are (nothing flattens them).
+    pub fn share(&mut self, e: ExprId) -> ExprId {
+        match self.node(e) {
+            Node::Sum { terms, constant } if terms.len() > 1 || constant.get() != 0.0 => {
+                self.intern(Node::Share(e))
+            }
+            _ => e,
+        }
+    }
+
     /// `constant + Σ coefficient · term`, flattened and canonicalised.
     pub fn linear_combination(
         &mut self,

@@ -62,6 +62,10 @@ impl ExprPool {
                 self.linear_combination(parts, 0.0)
             }
             Node::Call(func, args) => self.diff_call(func, &args, x),
+            Node::Share(inner) => {
+                let d = self.diff(inner, x);
+                self.share(d)
+            }
         }
     }
 
@@ -110,7 +114,12 @@ impl ExprPool {
     /// Replaces free variables by expressions (trig atoms of a substituted q_i become
     /// sin/cos calls of its replacement).
     pub fn substitute(&mut self, e: ExprId, map: &[(Symbol, ExprId)]) -> ExprId {
-        let order = self.reachable(&[e]);
+        self.substitute_many(&[e], map)[0]
+    }
+
+    /// [`ExprPool::substitute`] for many roots at once, sharing the work on common subgraphs.
+    pub fn substitute_many(&mut self, roots: &[ExprId], map: &[(Symbol, ExprId)]) -> Vec<ExprId> {
+        let order = self.reachable(roots);
         let mut done: Vec<Option<ExprId>> = vec![None; self.len()];
         let lookup = |s: Symbol| map.iter().find(|(k, _)| *k == s).map(|&(_, v)| v);
         for id in order {
@@ -147,6 +156,10 @@ impl ExprPool {
                         .collect();
                     self.product(f)
                 }
+                Node::Share(x) => {
+                    let inner = done[x.index()].expect("child first");
+                    self.share(inner)
+                }
                 Node::Call(func, args) => {
                     let a: Vec<ExprId> = args
                         .iter()
@@ -160,6 +173,9 @@ impl ExprPool {
             }
             done[id.index()] = Some(new);
         }
-        done[e.index()].expect("root substituted")
+        roots
+            .iter()
+            .map(|r| done[r.index()].expect("root substituted"))
+            .collect()
     }
 }

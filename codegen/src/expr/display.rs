@@ -47,6 +47,22 @@ pub(crate) fn angle_text(a: Angle) -> String {
 }
 
 impl ExprPool {
+    /// How many nodes the printed formulas of `roots` would have in all (a DAG prints as a
+    /// tree, so a recursive derivation's text can be exponentially larger than its pool);
+    /// saturates at `usize::MAX`.
+    pub fn printed_size(&self, roots: &[ExprId]) -> usize {
+        let order = self.reachable(roots);
+        let mut size = vec![0usize; self.len()];
+        for id in order {
+            let mut s = 1usize;
+            self.for_each_child(id, |c| s = s.saturating_add(size[c.index()]));
+            size[id.index()] = s;
+        }
+        roots
+            .iter()
+            .fold(0usize, |acc, r| acc.saturating_add(size[r.index()]))
+    }
+
     /// Prints an expression in infix form, e.g. `0.5*qd1^2 + 9.81*sin(q1)`.
     pub fn to_text(&self, e: ExprId) -> String {
         let mut out = String::new();
@@ -72,6 +88,7 @@ impl ExprPool {
             Node::Cos(a) => {
                 let _ = write!(out, "cos({})", angle_text(*a));
             }
+            Node::Share(x) => self.write(out, *x, precedence),
             Node::Call(f, args) => {
                 out.push_str(f.name());
                 out.push('(');

@@ -21,6 +21,7 @@ impl ExprPool {
                 Node::Product(factors) => factors
                     .iter()
                     .fold(1.0, |acc, &(b, e)| acc * values[b.index()].powi(e)),
+                Node::Share(x) => values[x.index()],
                 Node::Call(func, args) => {
                     let a = |k: usize| values[args[k].index()];
                     match func {

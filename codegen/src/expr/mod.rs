@@ -239,6 +239,10 @@ pub enum Node {
     Product(Box<[(ExprId, i32)]>),
     /// A library call.
     Call(Func, Box<[ExprId]>),
+    /// The value of a sum, kept as one term: sums and products do not flatten it, so a
+    /// quantity a recursive algorithm reuses (a link's velocity, a force) is computed once
+    /// and scaled afterwards, instead of having every coefficient distributed over its terms.
+    Share(ExprId),
 }
 
 /// The arena of expression nodes. See the module documentation.
@@ -281,6 +285,11 @@ impl ExprPool {
         id
     }
 
+    /// The id of a node if it exists already (never creates one).
+    pub fn find(&self, node: &Node) -> Option<ExprId> {
+        self.interned.get(node).copied()
+    }
+
     /// The constant value of a node, if it is a constant.
     pub fn as_const(&self, id: ExprId) -> Option<f64> {
         match self.node(id) {
@@ -318,6 +327,7 @@ impl ExprPool {
             Node::Sum { terms, .. } => terms.iter().for_each(|&(_, t)| f(t)),
             Node::Product(factors) => factors.iter().for_each(|&(b, _)| f(b)),
             Node::Call(_, args) => args.iter().for_each(|&a| f(a)),
+            Node::Share(x) => f(*x),
         }
     }
 

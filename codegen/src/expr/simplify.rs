@@ -28,31 +28,83 @@ const RELATIVE_DROP: f64 = 1e-14;
 ///
 /// Keep one normaliser per pool and reuse it: the memo is what keeps repeated
 /// normalisation of overlapping expressions cheap.
-#[derive(Default)]
 pub struct Normalizer {
     expanded: Vec<Option<Poly>>,
+    /// Monomials the normaliser may produce in total before it gives up.
+    budget: usize,
+    /// Monomials produced so far (memoised expansions and products).
+    produced: usize,
+    /// Set once `produced` passed `budget`: every later result is a meaningless zero.
+    exhausted: bool,
+}
+
+impl Default for Normalizer {
+    fn default() -> Self {
+        Self::with_budget(usize::MAX)
+    }
 }
 
 impl Normalizer {
-    /// A normaliser with an empty memo.
+    /// A normaliser with an empty memo and no budget.
     pub fn new() -> Self {
         Self::default()
     }
 
+    /// A normaliser that stops after producing `budget` monomials in total (expansion is
+    /// exponential in the nesting depth of products of sums; the budget turns running out
+    /// of memory into an answer). Check [`Normalizer::exhausted`] after use.
+    pub fn with_budget(budget: usize) -> Self {
+        Normalizer {
+            expanded: Vec::new(),
+            budget,
+            produced: 0,
+            exhausted: false,
+        }
+    }
+
+    /// Whether the budget ran out: results since then are zeros, not normal forms.
+    pub fn exhausted(&self) -> bool {
+        self.exhausted
+    }
+
+    /// Monomials produced so far.
+    pub fn produced(&self) -> usize {
+        self.produced
+    }
+
+    /// Counts `terms` new monomials against the budget; false once it is spent.
+    fn spend(&mut self, terms: usize) -> bool {
+        self.produced = self.produced.saturating_add(terms);
+        if self.produced > self.budget {
+            self.exhausted = true;
+        }
+        !self.exhausted
+    }
+
     /// The normal form of `e`, as a node of the same pool.
     pub fn normalize(&mut self, pool: &mut ExprPool, e: ExprId) -> ExprId {
+        if self.exhausted {
+            return pool.zero();
+        }
         let poly = self.expand(pool, e);
+        if self.exhausted {
+            return pool.zero();
+        }
         let poly = contract(pool, poly);
         rebuild(pool, &poly)
     }
 
     fn expand(&mut self, pool: &mut ExprPool, e: ExprId) -> Poly {
+        if self.exhausted {
+            return Poly::new();
+        }
         if let Some(Some(p)) = self.expanded.get(e.index()) {
             return p.clone();
         }
         let p = match pool.node(e).clone() {
             Node::Const(v) => constant_poly(v.get()),
             Node::Symbol(_) | Node::Sin(_) | Node::Cos(_) | Node::Call(..) => atom_poly(e),
+            Node::Share(x) => self.expand(pool, x),
             Node::Sum { terms, constant } => {
                 let mut acc = constant_poly(constant.get());
                 for &(c, t) in terms.iter() {
@@ -68,6 +120,9 @@ impl Normalizer {
                         let pb = self.expand(pool, base);
                         let mut pw = constant_poly(1.0);
                         for _ in 0..exp {
+                            if !self.spend(pw.len() * pb.len()) {
+                                return Poly::new();
+                            }
                             pw = multiply(pool, &pw, &pb);
                         }
                         pw
@@ -75,12 +130,18 @@ impl Normalizer {
                         let atom = pool.powi(base, exp);
                         atom_poly(atom)
                     };
+                    if !self.spend(acc.len() * pf.len()) {
+                        return Poly::new();
+                    }
                     acc = multiply(pool, &acc, &pf);
                 }
                 acc
             }
         };
         let p = clean(p);
+        if !self.spend(p.len()) {
+            return Poly::new();
+        }
         if self.expanded.len() <= e.index() {
             self.expanded.resize(e.index() + 1, None);
         }

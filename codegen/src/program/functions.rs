@@ -1,9 +1,10 @@
 //! The standard function set of a model, lowered: what every emitter prints.
 
 use super::lower::{factor_and_lower, FunctionSpec, GuardSpec, OutputSpec};
+use super::OpCounts;
 use super::Program;
 use crate::expr::{ExprId, ExprPool, SignalKind, Symbol};
-use crate::mechanics::Derivation;
+use crate::mechanics::{Derivation, Dynamics, Form};
 use crate::model::Model;
 
 /// A pivot of the LDLᵀ factorisation of M below this fraction of the joint's inertia at the
@@ -18,6 +19,19 @@ pub struct FunctionSet {
     pub dof: usize,
     /// The functions, in emission order.
     pub programs: Vec<Program>,
+    /// For each dynamics function, the forms it was lowered from and the one kept.
+    pub choices: Vec<FormChoiceRecord>,
+}
+
+/// How one function's form was chosen.
+#[derive(Clone, Debug)]
+pub struct FormChoiceRecord {
+    /// The function.
+    pub function: String,
+    /// Each form it was lowered from, with its operation counts.
+    pub candidates: Vec<(Form, OpCounts)>,
+    /// The form emitted: the lowest [`OpCounts::cost`], the Lagrangian form on a tie.
+    pub chosen: Form,
 }
 
 impl FunctionSet {
@@ -38,6 +52,9 @@ impl FunctionSet {
             .join("\n")
     }
 }
+
+/// A matrix of expressions as rows (or a list of columns).
+type Rows = Vec<Vec<ExprId>>;
 
 fn flat(m: &[Vec<ExprId>]) -> Vec<ExprId> {
     m.iter().flatten().copied().collect()
@@ -73,6 +90,37 @@ impl Ldlt {
             }
         }
         Ldlt { l, d }
+    }
+
+    /// M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹, symmetric: W = L⁻¹ by forward substitution, then
+    /// (M⁻¹)_ij = Σ_{k ≥ max(i, j)} W_ki W_kj / d_k, each entry computed once.
+    fn inverse(&self, pool: &mut ExprPool) -> Vec<Vec<ExprId>> {
+        let n = self.d.len();
+        let mut w = vec![vec![pool.zero(); n]; n];
+        for i in 0..n {
+            w[i][i] = pool.one();
+            for j in (0..i).rev() {
+                // W_ij = −Σ_{j ≤ k < i} L_ik W_kj
+                let terms: Vec<(f64, ExprId)> = (j..i)
+                    .map(|k| (-1.0, pool.mul(self.l[i][k], w[k][j])))
+                    .collect();
+                w[i][j] = pool.linear_combination(terms, 0.0);
+            }
+        }
+        let mut out = vec![vec![pool.zero(); n]; n];
+        for i in 0..n {
+            for j in i..n {
+                let terms: Vec<ExprId> = (j..n)
+                    .map(|k| {
+                        let ww = pool.mul(w[k][i], w[k][j]);
+                        pool.div(ww, self.d[k])
+                    })
+                    .collect();
+                out[i][j] = pool.sum(terms);
+                out[j][i] = out[i][j];
+            }
+        }
+        out
     }
 
     /// x with M x = b.
@@ -192,12 +240,10 @@ fn inverse_kinematics(pool: &mut ExprPool, g: &crate::model::YawPitchPitch) -> F
     }
 }
 
-/// Lowers the standard functions of a derived model.
-pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSet {
+/// The dynamics functions of one form, before lowering.
+fn dynamics_specs(model: &Model, pool: &mut ExprPool, dy: &Dynamics) -> Vec<FunctionSpec> {
     use SignalKind::{Qd, Qdd, Tau, Q};
     let n = model.dof();
-    let dy = derivation.dynamics.clone();
-    let pool = &mut derivation.pool;
     let mut specs = Vec::new();
     let spec =
         |name: &str, doc: &str, inputs: Vec<SignalKind>, outputs: Vec<OutputSpec>| FunctionSpec {
@@ -257,9 +303,7 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
         vec![Q, Qd],
         vec![OutputSpec::matrix("M", n, n, flat(&dy.mass_matrix)), OutputSpec::vector("c", dy.coriolis.clone()), OutputSpec::vector("g", dy.gravity.clone())],
     ));
-    let bias: Vec<ExprId> = (0..n)
-        .map(|i| pool.sum([dy.coriolis[i], dy.gravity[i], dy.friction[i]]))
-        .collect();
+    let bias = dy.nonlinear_effects.clone();
     specs.push(spec(
         "nonlinear_effects",
         "Nonlinear effects h(q, q̇) = C(q, q̇) q̇ + G(q) + friction (N·m or N), length N: the inverse dynamics at q̈ = 0.",
@@ -279,17 +323,7 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
     // Forward dynamics q̈ = M⁻¹ (τ − C q̇ − G − friction), guarded by the LDLᵀ pivots.
     let tau: Vec<ExprId> = (0..n).map(|i| pool.symbol(Symbol::tau(i))).collect();
     let rhs: Vec<ExprId> = (0..n)
-        .map(|i| {
-            pool.linear_combination(
-                [
-                    (1.0, tau[i]),
-                    (-1.0, dy.coriolis[i]),
-                    (-1.0, dy.gravity[i]),
-                    (-1.0, dy.friction[i]),
-                ],
-                0.0,
-            )
-        })
+        .map(|i| pool.linear_combination([(1.0, tau[i]), (-1.0, dy.nonlinear_effects[i])], 0.0))
         .collect();
     let ldlt = Ldlt::new(pool, &dy.mass_matrix);
     let qdd = ldlt.solve(pool, &rhs);
@@ -351,72 +385,91 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
     // Linearisation of ẋ = f(x, u) = [q̇; q̈(q, q̇, u)] at any (x, u):
     // ∂q̈/∂q_k = −M⁻¹ (∂M/∂q_k q̈ + ∂(Cq̇)/∂q_k + ∂G/∂q_k), which includes the ∂M⁻¹/∂q term;
     // ∂q̈/∂q̇_k = −M⁻¹ (∂(Cq̇)/∂q̇_k + b_k e_k); ∂q̈/∂u = M⁻¹. Every solve reuses one LDLᵀ.
+    // ∂τ_ID/∂q and ∂τ_ID/∂q̇ at q̈ = q̈(q, q̇, τ): one substitution for all entries.
+    let qdd_map: Vec<(Symbol, ExprId)> = (0..n).map(|i| (Symbol::qdd(i), qdd[i])).collect();
+    let jac_roots: Vec<ExprId> = dy
+        .inverse_dynamics_jacobian_q
+        .iter()
+        .chain(&dy.inverse_dynamics_jacobian_qd)
+        .flatten()
+        .copied()
+        .collect();
+    let at_qdd = pool.substitute_many(&jac_roots, &qdd_map);
+    let (id_dq, id_dqd) = at_qdd.split_at(n * n);
     let mut dqdd_dq = Vec::with_capacity(n);
     let mut dqdd_dqd = Vec::with_capacity(n);
     let mut minv = Vec::with_capacity(n);
     for k in 0..n {
-        let r: Vec<ExprId> = (0..n)
-            .map(|i| {
-                let dm_qdd = pool.dot(&dy.mass_matrix_derivatives[k][i], &qdd);
-                pool.linear_combination(
-                    [
-                        (-1.0, dm_qdd),
-                        (-1.0, dy.coriolis_jacobian_q[i][k]),
-                        (-1.0, dy.gravity_jacobian[i][k]),
-                    ],
-                    0.0,
-                )
-            })
-            .collect();
+        let r: Vec<ExprId> = (0..n).map(|i| pool.neg(id_dq[i * n + k])).collect();
         dqdd_dq.push(ldlt.solve(pool, &r));
-        let r: Vec<ExprId> = (0..n)
-            .map(|i| {
-                let b = if i == k {
-                    model.joints[k].friction
-                } else {
-                    0.0
-                };
-                pool.linear_combination([(-1.0, dy.coriolis_jacobian_qd[i][k])], -b)
-            })
-            .collect();
+        let r: Vec<ExprId> = (0..n).map(|i| pool.neg(id_dqd[i * n + k])).collect();
         dqdd_dqd.push(ldlt.solve(pool, &r));
         let e: Vec<ExprId> = (0..n)
             .map(|i| pool.constant(if i == k { 1.0 } else { 0.0 }))
             .collect();
         minv.push(ldlt.solve(pool, &e));
     }
-    let (dq_rows, dqd_rows, minv_rows) = (
-        columns_to_rows(&dqdd_dq),
-        columns_to_rows(&dqdd_dqd),
-        columns_to_rows(&minv),
-    );
-    let (zero, one) = (pool.zero(), pool.one());
-    let mut a = Vec::with_capacity(4 * n * n);
-    for i in 0..n {
-        for j in 0..2 * n {
-            a.push(if j == n + i { one } else { zero });
+    // Variants, all lowered; the cheapest under the cost model is kept (see
+    // `build_functions`): M⁻¹ by unit-vector solves (both triangles separately) or as the
+    // symmetric L⁻ᵀ D⁻¹ L⁻¹ (each entry once), and the 2N columns −M⁻¹ ∂τ/∂x by solves or
+    // by products with that M⁻¹. Past 8 joints only the symmetric, product form is built:
+    // lowering four variants of an O(N³) function would dominate the generation time.
+    let by_solves = columns_to_rows(&minv);
+    let symmetric = ldlt.inverse(pool);
+    let by_products =
+        |pool: &mut ExprPool, minv_rows: &[Vec<ExprId>], jac: &[ExprId]| -> Vec<Vec<ExprId>> {
+            (0..n)
+                .map(|k| {
+                    (0..n)
+                        .map(|i| {
+                            let terms: Vec<(f64, ExprId)> = (0..n)
+                                .map(|j| (-1.0, pool.mul(minv_rows[i][j], jac[j * n + k])))
+                                .collect();
+                            pool.linear_combination(terms, 0.0)
+                        })
+                        .collect()
+                })
+                .collect()
+        };
+    let mut variants: Vec<[Rows; 3]> = Vec::new();
+    if n <= 8 {
+        for minv_rows in [&by_solves, &symmetric] {
+            variants.push([dqdd_dq.clone(), dqdd_dqd.clone(), minv_rows.clone()]);
+            let pq = by_products(pool, minv_rows, id_dq);
+            let pqd = by_products(pool, minv_rows, id_dqd);
+            variants.push([pq, pqd, minv_rows.clone()]);
         }
+    } else {
+        let pq = by_products(pool, &symmetric, id_dq);
+        let pqd = by_products(pool, &symmetric, id_dqd);
+        variants.push([pq, pqd, symmetric.clone()]);
     }
-    for i in 0..n {
-        a.extend(dq_rows[i].iter().copied());
-        a.extend(dqd_rows[i].iter().copied());
-    }
-    let mut b = vec![zero; n * n];
-    for row in &minv_rows {
-        b.extend(row.iter().copied());
-    }
-    let mut lin = spec(
-        "linearize",
-        "Linearisation of ẋ = f(x, u), x = [q; q̇], u = τ, at any state and input: `A` = ∂f/∂x (2N×2N) and `B` = ∂f/∂u (2N×N), row-major. Includes the ∂M⁻¹/∂q·(u − C q̇ − G) term, so it is exact away from equilibria too. Fails (status 1) where M is singular.",
-        vec![Q, Qd, Tau],
-        vec![OutputSpec::matrix("A", 2 * n, 2 * n, a), OutputSpec::matrix("B", 2 * n, n, b)],
-    );
-    lin.guards = guards;
-    lin.fallible = true;
-    specs.push(lin);
-
-    if let (Some(_), Ok(g)) = (&model.ik, model.yaw_pitch_pitch()) {
-        specs.push(inverse_kinematics(pool, &g));
+    let (zero, one) = (pool.zero(), pool.one());
+    for [cols_q, cols_qd, minv_rows] in variants {
+        let (dq_rows, dqd_rows) = (columns_to_rows(&cols_q), columns_to_rows(&cols_qd));
+        let mut a = Vec::with_capacity(4 * n * n);
+        for i in 0..n {
+            for j in 0..2 * n {
+                a.push(if j == n + i { one } else { zero });
+            }
+        }
+        for i in 0..n {
+            a.extend(dq_rows[i].iter().copied());
+            a.extend(dqd_rows[i].iter().copied());
+        }
+        let mut b = vec![zero; n * n];
+        for row in &minv_rows {
+            b.extend(row.iter().copied());
+        }
+        let mut lin = spec(
+            "linearize",
+            "Linearisation of ẋ = f(x, u), x = [q; q̇], u = τ, at any state and input: `A` = ∂f/∂x (2N×2N) and `B` = ∂f/∂u (2N×N), row-major. Includes the ∂M⁻¹/∂q·(u − C q̇ − G) term, so it is exact away from equilibria too. Fails (status 1) where M is singular.",
+            vec![Q, Qd, Tau],
+            vec![OutputSpec::matrix("A", 2 * n, 2 * n, a), OutputSpec::matrix("B", 2 * n, n, b)],
+        );
+        lin.guards = guards.clone();
+        lin.fallible = true;
+        specs.push(lin);
     }
 
     specs.push(spec(
@@ -439,10 +492,70 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
             flat(&dy.end_effector_jacobian),
         )],
     ));
+    specs
+}
+
+/// Lowers the standard functions of a derived model: every dynamics function from each
+/// derived form, keeping per function the cheaper program under [`OpCounts::cost`].
+pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSet {
+    let n = model.dof();
+    let forms: Vec<Dynamics> = derivation.forms().cloned().collect();
+    let pool = &mut derivation.pool;
     let mut factorizer = super::optimize::Factorizer::new();
-    let programs = specs
-        .into_iter()
-        .map(|s| factor_and_lower(pool, &mut factorizer, s))
-        .collect();
-    FunctionSet { dof: n, programs }
+    let mut lowered: Vec<(Form, Vec<Program>)> = Vec::new();
+    for dy in &forms {
+        let specs = dynamics_specs(model, pool, dy);
+        // Variants of one function follow each other; keep the cheapest (the first on a tie).
+        let mut programs: Vec<Program> = Vec::new();
+        for s in specs {
+            let p = factor_and_lower(pool, &mut factorizer, s);
+            match programs.last_mut() {
+                Some(last) if last.name == p.name => {
+                    if p.op_counts().cost() < last.op_counts().cost() {
+                        *last = p;
+                    }
+                }
+                _ => programs.push(p),
+            }
+        }
+        lowered.push((dy.form, programs));
+    }
+    let (first_form, first) = lowered.remove(0);
+    let mut programs = Vec::with_capacity(first.len() + 1);
+    let mut choices = Vec::with_capacity(first.len());
+    for (k, p) in first.into_iter().enumerate() {
+        let mut candidates = vec![(first_form, p.op_counts())];
+        let mut best = (first_form, p);
+        for (form, others) in &lowered {
+            let other = &others[k];
+            debug_assert_eq!(other.name, best.1.name);
+            candidates.push((*form, other.op_counts()));
+            if other.op_counts().cost() < best.1.op_counts().cost() {
+                best = (*form, other.clone());
+            }
+        }
+        choices.push(FormChoiceRecord {
+            function: best.1.name.clone(),
+            candidates,
+            chosen: best.0,
+        });
+        programs.push(best.1);
+    }
+    // Inverse kinematics does not depend on the form; it goes before forward kinematics.
+    let fk_at = programs
+        .iter()
+        .position(|p| p.name == "forward_kinematics")
+        .unwrap_or(programs.len());
+    let mut specs = Vec::new();
+    if let (Some(_), Ok(g)) = (&model.ik, model.yaw_pitch_pitch()) {
+        specs.push(inverse_kinematics(pool, &g));
+    }
+    for (offset, s) in specs.into_iter().enumerate() {
+        programs.insert(fk_at + offset, factor_and_lower(pool, &mut factorizer, s));
+    }
+    FunctionSet {
+        dof: n,
+        programs,
+        choices,
+    }
 }

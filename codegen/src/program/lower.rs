@@ -125,6 +125,9 @@ struct Lowering<'p> {
     ops: Vec<Op>,
     numbering: HashMap<Op, Temp>,
     temps: Vec<Option<Temp>>,
+    /// Temporaries that are `−t` of another: a sum whose negation was lowered already is
+    /// one negation, and sums that use it subtract `t` instead (the negation then dies).
+    negation_of: HashMap<Temp, Temp>,
 }
 
 impl Lowering<'_> {
@@ -154,6 +157,10 @@ impl Lowering<'_> {
 
     /// `acc + c · t` (acc = None means "nothing yet").
     fn accumulate(&mut self, acc: Option<Temp>, c: f64, t: Temp) -> Temp {
+        let (c, t) = match self.negation_of.get(&t) {
+            Some(&twin) if acc.is_some() || c == -1.0 => (-c, twin),
+            _ => (c, t),
+        };
         match acc {
             None => {
                 if c == 1.0 {
@@ -235,12 +242,35 @@ impl Lowering<'_> {
         }
     }
 
+    /// The temporary of `−e` when that sum exists and was lowered already.
+    fn negated_twin(&self, id: ExprId) -> Option<Temp> {
+        let Node::Sum { terms, constant } = self.pool.node(id) else {
+            return None;
+        };
+        let negated = Node::Sum {
+            terms: terms
+                .iter()
+                .map(|&(c, t)| (Real::new(-c.get()), t))
+                .collect(),
+            constant: Real::new(-constant.get()),
+        };
+        let twin = self.pool.find(&negated)?;
+        self.temps[twin.index()]
+    }
+
     fn lower_node(&mut self, id: ExprId) -> Temp {
         match self.pool.node(id) {
             Node::Const(v) => self.emit(Op::Const(*v)),
             Node::Symbol(s) => self.emit(Op::Input(*s)),
             Node::Sin(a) => self.trig(*a, true),
             Node::Cos(a) => self.trig(*a, false),
+            Node::Sum { terms, constant } if terms.len() > 1 && self.negated_twin(id).is_some() => {
+                let twin = self.negated_twin(id).expect("checked");
+                let t = self.emit(Op::Neg(twin));
+                self.negation_of.insert(t, twin);
+                let _ = (terms, constant);
+                t
+            }
             Node::Sum { terms, constant } => {
                 // Terms whose coefficients share a magnitude are added first and scaled once:
                 // a·x − a·y + b·z → a·(x − y) + b·z. Groups keep the order of their first term.
@@ -337,6 +367,7 @@ impl Lowering<'_> {
                     (None, None) => unreachable!("a product has factors"),
                 }
             }
+            Node::Share(x) => self.temp(*x),
             Node::Call(f, args) => {
                 let a: Vec<Temp> = args.iter().map(|&x| self.temp(x)).collect();
                 self.emit(Op::Call(*f, a))
@@ -460,6 +491,7 @@ pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
         ops: Vec::new(),
         numbering: HashMap::new(),
         temps: vec![None; pool.len()],
+        negation_of: HashMap::new(),
     };
     for id in order {
         let t = l.lower_node(id);
@@ -488,7 +520,7 @@ pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
         })
         .collect();
     guards.sort_by_key(|g| g.value);
-    Program {
+    let mut program = Program {
         name: spec.name,
         doc: spec.doc,
         inputs: spec.inputs,
@@ -497,5 +529,66 @@ pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
         guards,
         fallible: spec.fallible,
         failure: spec.failure,
+    };
+    remove_dead_ops(&mut program);
+    program
+}
+
+/// The operands of an op.
+fn operands(op: &Op) -> Vec<Temp> {
+    match op {
+        Op::Input(_) | Op::Const(_) => Vec::new(),
+        Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) => vec![*a, *b],
+        Op::Neg(a) => vec![*a],
+        Op::Call(_, args) => args.clone(),
+    }
+}
+
+/// Drops ops no output or guard needs (e.g. a negation whose users subtract its operand
+/// instead) and renumbers the rest, keeping their order.
+fn remove_dead_ops(p: &mut Program) {
+    let mut live = vec![false; p.ops.len()];
+    let mut stack: Vec<Temp> = p
+        .outputs
+        .iter()
+        .flat_map(|o| o.values.iter().copied())
+        .chain(p.guards.iter().map(|g| g.value))
+        .collect();
+    while let Some(t) = stack.pop() {
+        if std::mem::replace(&mut live[t.0 as usize], true) {
+            continue;
+        }
+        stack.extend(operands(&p.ops[t.0 as usize]));
+    }
+    if live.iter().all(|&l| l) {
+        return;
+    }
+    let mut new_index = vec![Temp(u32::MAX); p.ops.len()];
+    let mut ops = Vec::with_capacity(p.ops.len());
+    let map = |t: &Temp, new_index: &[Temp]| new_index[t.0 as usize];
+    for (i, op) in std::mem::take(&mut p.ops).into_iter().enumerate() {
+        if !live[i] {
+            continue;
+        }
+        let renamed = match op {
+            Op::Input(_) | Op::Const(_) => op,
+            Op::Add(a, b) => Op::Add(map(&a, &new_index), map(&b, &new_index)),
+            Op::Sub(a, b) => Op::Sub(map(&a, &new_index), map(&b, &new_index)),
+            Op::Mul(a, b) => Op::Mul(map(&a, &new_index), map(&b, &new_index)),
+            Op::Div(a, b) => Op::Div(map(&a, &new_index), map(&b, &new_index)),
+            Op::Neg(a) => Op::Neg(map(&a, &new_index)),
+            Op::Call(f, args) => Op::Call(f, args.iter().map(|a| map(a, &new_index)).collect()),
+        };
+        new_index[i] = Temp(ops.len() as u32);
+        ops.push(renamed);
+    }
+    p.ops = ops;
+    for o in &mut p.outputs {
+        o.values
+            .iter_mut()
+            .for_each(|v| *v = new_index[v.0 as usize]);
+    }
+    for g in &mut p.guards {
+        g.value = new_index[g.value.0 as usize];
     }
 }

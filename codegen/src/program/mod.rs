@@ -17,8 +17,8 @@ use std::fmt::Write as _;
 
 use crate::expr::{Func, Real, SignalKind, Symbol};
 
-pub use functions::{build_functions, FunctionSet};
-pub use lower::{factor_and_lower, lower, FunctionSpec, GuardSpec, OutputSpec};
+pub use functions::{build_functions, FormChoiceRecord, FunctionSet};
+pub use lower::{factor_and_lower, lower, FunctionSpec, GuardSpec, OutputSpec, TRIG_COST};
 
 /// A temporary of a program, numbered in schedule order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -159,6 +159,10 @@ impl FailureKind {
     }
 }
 
+/// What a division or square root costs in [`OpCounts::cost`], in additions: 4 (the
+/// ratio of latencies on current x86 cores and of avr-libc's float routines, roughly).
+pub const DIV_COST: usize = 4;
+
 /// Operation counts of a program (constants and input reads are free).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct OpCounts {
@@ -182,6 +186,18 @@ impl OpCounts {
     /// Every counted operation.
     pub fn total(&self) -> usize {
         self.adds + self.muls + self.divs + self.negs + self.trig + self.sqrts + self.other_calls
+    }
+
+    /// The cost model that chooses between derivations: additions, multiplications and
+    /// negations cost 1, a division or square root [`DIV_COST`], a library call
+    /// [`lower::TRIG_COST`] (a sin or cos is a polynomial of a dozen multiplications on
+    /// hardware without a trig unit, e.g. the ATmega328P).
+    pub fn cost(&self) -> usize {
+        self.adds
+            + self.muls
+            + self.negs
+            + DIV_COST * (self.divs + self.sqrts)
+            + lower::TRIG_COST * (self.trig + self.other_calls)
     }
 }
 

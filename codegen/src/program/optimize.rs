@@ -30,6 +30,10 @@ impl Factorizer {
         }
         let out = match pool.node(e).clone() {
             Node::Const(_) | Node::Symbol(_) | Node::Sin(_) | Node::Cos(_) => e,
+            Node::Share(x) => {
+                let inner = self.factor(pool, x);
+                pool.share(inner)
+            }
             Node::Call(func, args) => {
                 let a: Vec<ExprId> = args.iter().map(|&x| self.factor(pool, x)).collect();
                 pool.call(func, &a)

@@ -257,43 +257,51 @@ pub fn report(
     // 2. Equations.
     progress("equations");
     let _ = writeln!(md, "\n## 2. Derived equations\n");
-    let _ = writeln!(md, "Derived symbolically from the model (M = Σ mᵢJᵥᵢᵀJᵥᵢ + JωᵢᵀRᵢIᵢRᵢᵀJωᵢ, G = ∂V/∂q, C from the Christoffel symbols of M), not typed in. Coefficients are rounded to six digits here; the emitted code keeps full precision.\n");
-    let _ = writeln!(
-        md,
-        "$$T = {}$$\n",
-        latex::expression(pool, d.kinetic_energy)
-    );
-    let _ = writeln!(
-        md,
-        "$$V = {}$$\n",
-        latex::expression(pool, d.potential_energy)
-    );
-    for i in 0..n {
-        for j in i..n {
+    if !super::formulas_printable(a) {
+        let _ = writeln!(
+            md,
+            "The expanded formulas of this model are too large to print; it is derived in the recursive form (operation counts per function, both forms where derived):\n\n```text\n{}```\n",
+            super::structure_text(a)
+        );
+    } else {
+        let _ = writeln!(md, "Derived symbolically from the model (M = Σ mᵢJᵥᵢᵀJᵥᵢ + JωᵢᵀRᵢIᵢRᵢᵀJωᵢ, G = ∂V/∂q, C from the Christoffel symbols of M), not typed in. Coefficients are rounded to six digits here; the emitted code keeps full precision.\n");
+        let _ = writeln!(
+            md,
+            "$$T = {}$$\n",
+            latex::expression(pool, d.kinetic_energy)
+        );
+        let _ = writeln!(
+            md,
+            "$$V = {}$$\n",
+            latex::expression(pool, d.potential_energy)
+        );
+        for i in 0..n {
+            for j in i..n {
+                let _ = writeln!(
+                    md,
+                    "$$M_{{{}{}}} = {}$$\n",
+                    i + 1,
+                    j + 1,
+                    latex::expression(pool, d.mass_matrix[i][j])
+                );
+            }
+        }
+        for i in 0..n {
             let _ = writeln!(
                 md,
-                "$$M_{{{}{}}} = {}$$\n",
+                "$$(C\\dot\\theta)_{{{}}} = {}$$\n",
                 i + 1,
-                j + 1,
-                latex::expression(pool, d.mass_matrix[i][j])
+                latex::expression(pool, d.coriolis[i])
             );
         }
-    }
-    for i in 0..n {
-        let _ = writeln!(
-            md,
-            "$$(C\\dot\\theta)_{{{}}} = {}$$\n",
-            i + 1,
-            latex::expression(pool, d.coriolis[i])
-        );
-    }
-    for i in 0..n {
-        let _ = writeln!(
-            md,
-            "$$G_{{{}}} = {}$$\n",
-            i + 1,
-            latex::expression(pool, d.gravity[i])
-        );
+        for i in 0..n {
+            let _ = writeln!(
+                md,
+                "$$G_{{{}}} = {}$$\n",
+                i + 1,
+                latex::expression(pool, d.gravity[i])
+            );
+        }
     }
     if let Some(text) = errata {
         let _ = writeln!(md, "## 3. Errata of the paper\n\n{}\n", text.trim());

@@ -1,0 +1,855 @@
+//! The recursive form of the equations of motion: recursive Newton–Euler (RNEA) for the
+//! inverse dynamics, C(q, q̇)q̇, G(q) and the nonlinear effects, and the composite-rigid-body
+//! algorithm (CRBA) for M(q), built in the expression pool without ever expanding.
+//!
+//! The expressions are DAGs whose size grows linearly with the joint count (M quadratically),
+//! where the expanded Lagrangian form grows about threefold per joint with general axes. The
+//! structure is exploited the way customised Newton–Euler generators do it:
+//!
+//! - **Joint frames with the axis on z.** Every link is described in a *working frame*, its
+//!   URDF frame turned by a constant rotation W so that its joint axis is +z. The transform
+//!   from parent to child is then `E · Rz(q)` with E constant (for the usual ±x/±y/±z axes and
+//!   quarter-turn origins, E is a signed permutation and costs nothing), and rotating a vector
+//!   by Rz(q) costs 4 multiplications and 2 additions.
+//! - **Constants folded**: E, the joint offsets, first moments m·c and inertias about the
+//!   link origin are numbers computed once; the pool folds exact zeros and ones, so a
+//!   zero offset or a diagonal inertia drops its terms.
+//! - **Symmetric inertia**: composite inertias are stored as their six distinct entries and
+//!   rotated about z with the closed form in sin², sin·cos (20 operations, not 54).
+//!
+//! Everything returned is an ordinary expression, so it goes through the same
+//! differentiation, lowering, CSE, interpreter and emitters as the Lagrangian form.
+
+use super::kinematics::{rpy_matrix, Kinematics};
+use super::Dynamics;
+use crate::expr::{ExprId, ExprPool, Symbol};
+use crate::model::{JointKind, Model};
+
+type V3 = [ExprId; 3];
+type M3 = [[f64; 3]; 3];
+
+/// One moving body in its working frame.
+struct Body {
+    /// Revolute or prismatic.
+    kind: JointKind,
+    /// The body of the parent link's joint, `None` for the base.
+    parent: Option<usize>,
+    /// Rotation from the parent's working frame to this joint's frame before the joint
+    /// moves (constant; the joint then turns about or slides along +z).
+    e: M3,
+    /// The joint origin in the parent's working frame (m).
+    p: [f64; 3],
+    /// Mass (kg).
+    mass: f64,
+    /// First moment m·c in the working frame (kg·m).
+    h: [f64; 3],
+    /// Inertia about the working frame's origin (kg·m²).
+    inertia: M3,
+}
+
+fn mat_mul(a: &M3, b: &M3) -> M3 {
+    let mut out = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            out[i][j] = (0..3).map(|k| a[i][k] * b[k][j]).sum();
+        }
+    }
+    out
+}
+
+fn transpose(a: &M3) -> M3 {
+    [0, 1, 2].map(|i| [a[0][i], a[1][i], a[2][i]])
+}
+
+fn mat_vec(a: &M3, v: [f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|i| (0..3).map(|k| a[i][k] * v[k]).sum())
+}
+
+use crate::model::rotation::snap;
+
+/// A rotation whose third column is the unit vector `a`: a signed permutation when `a` is a
+/// coordinate axis, otherwise a right-handed basis completed from the coordinate axis least
+/// aligned with `a`.
+fn axis_to_z(a: [f64; 3]) -> M3 {
+    let a = a.map(snap);
+    let columns = |c1: [f64; 3], c2: [f64; 3]| -> M3 { [0, 1, 2].map(|i| [c1[i], c2[i], a[i]]) };
+    let unit = |i: usize, sign: f64| {
+        let mut e = [0.0; 3];
+        e[i] = sign;
+        e
+    };
+    // (axis, first column, second column) for the six coordinate axes.
+    let table = [
+        (unit(2, 1.0), unit(0, 1.0), unit(1, 1.0)),
+        (unit(2, -1.0), unit(0, 1.0), unit(1, -1.0)),
+        (unit(0, 1.0), unit(1, 1.0), unit(2, 1.0)),
+        (unit(0, -1.0), unit(2, 1.0), unit(1, 1.0)),
+        (unit(1, 1.0), unit(2, 1.0), unit(0, 1.0)),
+        (unit(1, -1.0), unit(0, 1.0), unit(2, 1.0)),
+    ];
+    match table.iter().find(|(axis, _, _)| *axis == a) {
+        Some(&(_, c1, c2)) => columns(c1, c2),
+        _ => {
+            let k = (0..3)
+                .min_by(|&i, &j| a[i].abs().total_cmp(&a[j].abs()))
+                .expect("three entries");
+            let mut e = [0.0; 3];
+            e[k] = 1.0;
+            // c1 = normalise(e − (e·a) a), c2 = a × c1.
+            let d = a[k];
+            let mut c1 = [0, 1, 2].map(|i| e[i] - d * a[i]);
+            let norm = c1.iter().map(|v| v * v).sum::<f64>().sqrt();
+            c1 = c1.map(|v| v / norm);
+            let c2 = [
+                a[1] * c1[2] - a[2] * c1[1],
+                a[2] * c1[0] - a[0] * c1[2],
+                a[0] * c1[1] - a[1] * c1[0],
+            ];
+            columns(c1, c2)
+        }
+    }
+}
+
+/// The bodies of a model in working frames, indexed by joint.
+fn bodies(model: &Model) -> Vec<Body> {
+    let n = model.dof();
+    // Working-frame rotation of every link (W: working axes → link axes).
+    let mut work: Vec<M3> =
+        vec![[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]; model.links.len()];
+    for j in 0..n {
+        work[model.joints[j].child] = axis_to_z(model.joints[j].axis);
+    }
+    (0..n)
+        .map(|j| {
+            let joint = &model.joints[j];
+            let wp = work[joint.parent];
+            let wc = work[joint.child];
+            let fixed = rpy_matrix(joint.rpy);
+            let e = mat_mul(&mat_mul(&transpose(&wp), &fixed), &wc).map(|r| r.map(snap));
+            let p = mat_vec(&transpose(&wp), joint.xyz);
+            let link = &model.links[joint.child];
+            let com = mat_vec(&transpose(&wc), link.com);
+            let ic = mat_mul(&mat_mul(&transpose(&wc), &link.inertia), &wc);
+            let m = link.mass;
+            // Parallel-axis theorem: I_o = I_c + m (|c|² 1 − c cᵀ).
+            let c2: f64 = com.iter().map(|v| v * v).sum();
+            let mut inertia = ic;
+            for r in 0..3 {
+                for c in 0..3 {
+                    let delta = if r == c { c2 } else { 0.0 };
+                    inertia[r][c] += m * (delta - com[r] * com[c]);
+                }
+            }
+            Body {
+                kind: joint.kind,
+                parent: model.links[joint.parent].parent_joint,
+                e,
+                p,
+                mass: m,
+                h: com.map(|v| m * v),
+                inertia,
+            }
+        })
+        .collect()
+}
+
+/// Regroups the inertial parameters (Khalil and Kleinfinger's base parameters, in the
+/// working frames): the part of a body that a joint's motion cannot tell from its parent's is
+/// moved into the parent, which leaves the kinetic and potential energy, and so every
+/// equation of motion, exactly as they were, and sets parameters to zero.
+///
+/// - Revolute joint about z: the body (m, h, I about the joint origin) splits into
+///   K = (m, (0, 0, h_z), diag(I_yy, I_yy, 0)), which is invariant under rotations about z,
+///   and the rest. With ω = ω_p + q̇ z, K's kinetic energy
+///   ½ m v² + h_z v·(ω × z) + ½ I_yy (ω_x² + ω_y²) equals that of K fixed to the parent (the
+///   ω_z terms are what K leaves out), and its potential energy depends only on the joint
+///   origin and axis, which the parent carries. So K joins the parent (rotated by E, shifted
+///   from the joint origin to the parent's by the parallel-axis theorem) and the body keeps
+///   m = 0, h = (h_x, h_y, 0), I_yy = 0 and I_xx − I_yy.
+/// - Prismatic joint: the body does not turn relative to its parent, so its rotational
+///   inertia ½ ωᵀ I ω is that of a massless inertia fixed to the parent: I moves, m and h stay.
+///
+/// Tips first, so what a body receives moves on with it.
+fn regroup(bodies: &mut [Body], order: &[usize]) {
+    for &j in order.iter().rev() {
+        let Some(p) = bodies[j].parent else {
+            continue;
+        };
+        let (e, r) = (bodies[j].e, bodies[j].p);
+        let b = &mut bodies[j];
+        let (moved_mass, moved_h, moved_i) = match b.kind {
+            JointKind::Revolute => {
+                let yy = b.inertia[1][1];
+                let k_h = [0.0, 0.0, b.h[2]];
+                let k_i = [[yy, 0.0, 0.0], [0.0, yy, 0.0], [0.0, 0.0, 0.0]];
+                let m = b.mass;
+                b.mass = 0.0;
+                b.h[2] = 0.0;
+                b.inertia[0][0] -= yy;
+                b.inertia[1][1] = 0.0;
+                (m, k_h, k_i)
+            }
+            JointKind::Prismatic => {
+                let i = b.inertia;
+                b.inertia = [[0.0; 3]; 3];
+                (0.0, [0.0; 3], i)
+            }
+        };
+        // Into the parent's axes, then about the parent's origin (a pure inertia, with no
+        // mass and no first moment, needs no shift).
+        let h = mat_vec(&e, moved_h);
+        let mut i = mat_mul(&mat_mul(&e, &moved_i), &transpose(&e));
+        let rh: f64 = (0..3).map(|k| r[k] * h[k]).sum();
+        let rr: f64 = (0..3).map(|k| r[k] * r[k]).sum();
+        for a in 0..3 {
+            for c in 0..3 {
+                let delta = if a == c { 1.0 } else { 0.0 };
+                i[a][c] += moved_mass * (rr * delta - r[a] * r[c]) + 2.0 * rh * delta
+                    - h[a] * r[c]
+                    - r[a] * h[c];
+            }
+        }
+        let parent = &mut bodies[p];
+        parent.mass += moved_mass;
+        for k in 0..3 {
+            parent.h[k] += h[k] + moved_mass * r[k];
+            for c in 0..3 {
+                parent.inertia[k][c] += i[k][c];
+            }
+        }
+    }
+}
+
+/// Vector helpers over the pool.
+struct Ops<'p> {
+    pool: &'p mut ExprPool,
+}
+
+impl Ops<'_> {
+    /// Each component as one shared term (see [`crate::expr::Node::Share`]).
+    fn share(&mut self, v: V3) -> V3 {
+        v.map(|x| self.pool.share(x))
+    }
+
+    fn constant_vec(&mut self, v: [f64; 3]) -> V3 {
+        v.map(|x| self.pool.constant(x))
+    }
+
+    /// `m · v` for a constant matrix.
+    fn const_mat_vec(&mut self, m: &M3, v: &V3) -> V3 {
+        [0, 1, 2].map(|i| {
+            let terms: Vec<(f64, ExprId)> = (0..3).map(|k| (m[i][k], v[k])).collect();
+            self.pool.linear_combination(terms, 0.0)
+        })
+    }
+
+    /// `mᵀ · v` for a constant matrix.
+    fn const_mat_t_vec(&mut self, m: &M3, v: &V3) -> V3 {
+        self.const_mat_vec(&transpose(m), v)
+    }
+
+    fn add(&mut self, a: &V3, b: &V3) -> V3 {
+        [0, 1, 2].map(|i| self.pool.add(a[i], b[i]))
+    }
+
+    fn scale(&mut self, c: f64, a: &V3) -> V3 {
+        a.map(|x| self.pool.scale(c, x))
+    }
+
+    fn cross(&mut self, a: &V3, b: &V3) -> V3 {
+        let mut term = |i: usize, j: usize| {
+            let x = self.pool.mul(a[i], b[j]);
+            let y = self.pool.mul(a[j], b[i]);
+            self.pool.sub(x, y)
+        };
+        [term(1, 2), term(2, 0), term(0, 1)]
+    }
+
+    /// `a × b` for a constant `a`.
+    fn const_cross(&mut self, a: [f64; 3], b: &V3) -> V3 {
+        let mut term = |i: usize, j: usize| {
+            self.pool
+                .linear_combination([(a[i], b[j]), (-a[j], b[i])], 0.0)
+        };
+        [term(1, 2), term(2, 0), term(0, 1)]
+    }
+
+    /// Rz(q)ᵀ · v.
+    fn rz_t(&mut self, c: ExprId, s: ExprId, v: &V3) -> V3 {
+        let (cx, sy) = (self.pool.mul(c, v[0]), self.pool.mul(s, v[1]));
+        let (sx, cy) = (self.pool.mul(s, v[0]), self.pool.mul(c, v[1]));
+        [self.pool.add(cx, sy), self.pool.sub(cy, sx), v[2]]
+    }
+
+    /// Rz(q) · v.
+    fn rz(&mut self, c: ExprId, s: ExprId, v: &V3) -> V3 {
+        let (cx, sy) = (self.pool.mul(c, v[0]), self.pool.mul(s, v[1]));
+        let (sx, cy) = (self.pool.mul(s, v[0]), self.pool.mul(c, v[1]));
+        [self.pool.sub(cx, sy), self.pool.add(sx, cy), v[2]]
+    }
+}
+
+/// Products of angular-velocity components, and U = [ω̇]× + [ω]×[ω]×, so that
+/// ω̇ × r + ω × (ω × r) = U r (Khalil's formulation): one set of six products serves the
+/// centripetal terms of the children's origins, the first moments and ω × (I ω).
+struct Spin {
+    /// ω_a ω_b for (xx, yy, zz, xy, xz, yz).
+    p: [ExprId; 6],
+    /// U, row-major.
+    u: [[ExprId; 3]; 3],
+}
+
+impl Spin {
+    fn new(pool: &mut ExprPool, w: &V3, wd: &V3) -> Spin {
+        let p = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)].map(|(a, b)| pool.mul(w[a], w[b]));
+        let [xx, yy, zz, xy, xz, yz] = p;
+        let lc = |pool: &mut ExprPool, t: &[(f64, ExprId)]| {
+            pool.linear_combination(t.iter().copied(), 0.0)
+        };
+        let u = [
+            [
+                lc(pool, &[(-1.0, yy), (-1.0, zz)]),
+                lc(pool, &[(1.0, xy), (-1.0, wd[2])]),
+                lc(pool, &[(1.0, xz), (1.0, wd[1])]),
+            ],
+            [
+                lc(pool, &[(1.0, xy), (1.0, wd[2])]),
+                lc(pool, &[(-1.0, xx), (-1.0, zz)]),
+                lc(pool, &[(1.0, yz), (-1.0, wd[0])]),
+            ],
+            [
+                lc(pool, &[(1.0, xz), (-1.0, wd[1])]),
+                lc(pool, &[(1.0, yz), (1.0, wd[0])]),
+                lc(pool, &[(-1.0, xx), (-1.0, yy)]),
+            ],
+        ];
+        let u = u.map(|row| row.map(|x| pool.share(x)));
+        Spin { p, u }
+    }
+
+    /// U r for an expression vector r.
+    fn apply(&self, pool: &mut ExprPool, r: &V3) -> V3 {
+        [0, 1, 2].map(|i| {
+            let terms: Vec<ExprId> = (0..3).map(|k| pool.mul(self.u[i][k], r[k])).collect();
+            pool.sum(terms)
+        })
+    }
+
+    /// U h for a constant h.
+    fn apply_const(&self, pool: &mut ExprPool, h: [f64; 3]) -> V3 {
+        [0, 1, 2].map(|i| pool.linear_combination((0..3).map(|k| (h[k], self.u[i][k])), 0.0))
+    }
+
+    /// ω × (I ω) for a constant symmetric I, linear in the six products.
+    fn gyroscopic(&self, pool: &mut ExprPool, i: &M3) -> V3 {
+        let [xx, yy, zz, xy, xz, yz] = self.p;
+        let (ixx, iyy, izz, ixy, ixz, iyz) = (i[0][0], i[1][1], i[2][2], i[0][1], i[0][2], i[1][2]);
+        [
+            pool.linear_combination(
+                [
+                    (ixz, xy),
+                    (iyz, yy),
+                    (-iyz, zz),
+                    (izz - iyy, yz),
+                    (-ixy, xz),
+                ],
+                0.0,
+            ),
+            pool.linear_combination(
+                [
+                    (ixx - izz, xz),
+                    (ixy, yz),
+                    (ixz, zz),
+                    (-ixz, xx),
+                    (-iyz, xy),
+                ],
+                0.0,
+            ),
+            pool.linear_combination(
+                [
+                    (iyy - ixx, xy),
+                    (ixy, xx),
+                    (-ixy, yy),
+                    (iyz, xz),
+                    (-ixz, yz),
+                ],
+                0.0,
+            ),
+        ]
+    }
+}
+
+/// The joint's rotation parent → child, as (E, cos q, sin q); (E, 1, 0) for a prismatic joint.
+struct JointRotation {
+    e: M3,
+    c: ExprId,
+    s: ExprId,
+    revolute: bool,
+}
+
+impl JointRotation {
+    /// Child-frame coordinates of a parent-frame vector: Rz(q)ᵀ Eᵀ v.
+    fn to_child(&self, ops: &mut Ops<'_>, v: &V3) -> V3 {
+        let u = ops.const_mat_t_vec(&self.e, v);
+        let out = if self.revolute {
+            ops.rz_t(self.c, self.s, &u)
+        } else {
+            u
+        };
+        ops.share(out)
+    }
+
+    /// Parent-frame coordinates of a child-frame vector: E Rz(q) v.
+    fn to_parent(&self, ops: &mut Ops<'_>, v: &V3) -> V3 {
+        let u = if self.revolute {
+            ops.rz(self.c, self.s, v)
+        } else {
+            *v
+        };
+        let out = ops.const_mat_vec(&self.e, &u);
+        ops.share(out)
+    }
+}
+
+/// The recursive derivation's inputs that do not change between passes.
+struct Chain {
+    bodies: Vec<Body>,
+    rotations: Vec<JointRotation>,
+    /// Joint origin in the parent's working frame, with a prismatic parent-side offset
+    /// p + q·E e_z for prismatic joints (m).
+    origins: Vec<V3>,
+    children: Vec<Vec<usize>>,
+    /// Joints from the base outwards: every joint after its parent.
+    order: Vec<usize>,
+}
+
+impl Chain {
+    fn new(pool: &mut ExprPool, model: &Model) -> Chain {
+        let mut bodies = bodies(model);
+        let n = bodies.len();
+        let mut rotations = Vec::with_capacity(n);
+        let mut origins = Vec::with_capacity(n);
+        let mut children = vec![Vec::new(); n];
+        for (j, b) in bodies.iter().enumerate() {
+            if let Some(p) = b.parent {
+                children[p].push(j);
+            }
+            let revolute = b.kind == JointKind::Revolute;
+            let (c, s) = if revolute {
+                (pool.cos_q(j), pool.sin_q(j))
+            } else {
+                (pool.one(), pool.zero())
+            };
+            rotations.push(JointRotation {
+                e: b.e,
+                c,
+                s,
+                revolute,
+            });
+            let mut origin = b.p.map(|v| pool.constant(v));
+            if !revolute {
+                let q = pool.symbol(Symbol::q(j));
+                for (i, o) in origin.iter_mut().enumerate() {
+                    let shift = pool.scale(b.e[i][2], q);
+                    *o = pool.add(*o, shift);
+                }
+            }
+            origins.push(origin);
+        }
+        let mut order: Vec<usize> = (0..n).filter(|&j| bodies[j].parent.is_none()).collect();
+        let mut next = 0;
+        while next < order.len() {
+            order.extend(children[order[next]].iter().copied());
+            next += 1;
+        }
+        debug_assert_eq!(order.len(), n, "the joints form a tree");
+        regroup(&mut bodies, &order);
+        Chain {
+            bodies,
+            rotations,
+            origins,
+            children,
+            order,
+        }
+    }
+
+    /// Joint forces of the recursive Newton–Euler algorithm for joint velocities `qd`,
+    /// accelerations `qdd` and gravity `gravity` (exact zeros fold away, so G, C·q̇ and the
+    /// full inverse dynamics are passes of one routine).
+    fn rnea(
+        &self,
+        pool: &mut ExprPool,
+        qd: &[ExprId],
+        qdd: &[ExprId],
+        gravity: [f64; 3],
+    ) -> Vec<ExprId> {
+        let n = self.bodies.len();
+        let zero = pool.zero();
+        let mut ops = Ops { pool };
+        let z3 = [zero; 3];
+        let mut omega = vec![z3; n];
+        let mut omega_dot = vec![z3; n];
+        let mut accel = vec![z3; n];
+        let base_accel = ops.constant_vec(gravity.map(|g| -g));
+        let mut spins: Vec<Option<Spin>> = (0..n).map(|_| None).collect();
+        for &j in &self.order {
+            let (w_p, wd_p, a_p) = match self.bodies[j].parent {
+                Some(p) => (omega[p], omega_dot[p], accel[p]),
+                None => (z3, z3, base_accel),
+            };
+            let r = &self.origins[j];
+            // Acceleration of the joint origin, parent axes: a_p + U_p r.
+            let a_o = match self.bodies[j].parent {
+                Some(p) => {
+                    let ur = spins[p].as_ref().expect("parent first").apply(ops.pool, r);
+                    ops.add(&a_p, &ur)
+                }
+                None => a_p,
+            };
+            let rot = &self.rotations[j];
+            let w_in = rot.to_child(&mut ops, &w_p);
+            let wd_in = rot.to_child(&mut ops, &wd_p);
+            let a_in = rot.to_child(&mut ops, &a_o);
+            if rot.revolute {
+                // ω = Rᵀω_p + q̇ z; ω̇ = Rᵀω̇_p + q̈ z + (Rᵀω_p) × q̇ z.
+                omega[j] = [w_in[0], w_in[1], ops.pool.add(w_in[2], qd[j])];
+                let x = ops.pool.mul(w_in[1], qd[j]);
+                let y = ops.pool.mul(w_in[0], qd[j]);
+                omega_dot[j] = [
+                    ops.pool.add(wd_in[0], x),
+                    ops.pool.sub(wd_in[1], y),
+                    ops.pool.add(wd_in[2], qdd[j]),
+                ];
+                accel[j] = a_in;
+            } else {
+                // a = Rᵀ a_o + 2 ω × q̇ z + q̈ z, ω and ω̇ carried over.
+                omega[j] = w_in;
+                omega_dot[j] = wd_in;
+                let x = ops.pool.mul(w_in[1], qd[j]);
+                let y = ops.pool.mul(w_in[0], qd[j]);
+                accel[j] = [
+                    ops.pool.linear_combination([(1.0, a_in[0]), (2.0, x)], 0.0),
+                    ops.pool
+                        .linear_combination([(1.0, a_in[1]), (-2.0, y)], 0.0),
+                    ops.pool.add(a_in[2], qdd[j]),
+                ];
+            }
+            omega[j] = ops.share(omega[j]);
+            omega_dot[j] = ops.share(omega_dot[j]);
+            accel[j] = ops.share(accel[j]);
+            spins[j] = Some(Spin::new(ops.pool, &omega[j], &omega_dot[j]));
+        }
+        // Body wrenches about the working origin, then the backward pass.
+        let mut force = vec![z3; n];
+        let mut moment = vec![z3; n];
+        for j in 0..n {
+            let b = &self.bodies[j];
+            let spin = spins[j].as_ref().expect("every body visited");
+            let (wd, a) = (omega_dot[j], accel[j]);
+            // f = m a + U h
+            let ma = ops.scale(b.mass, &a);
+            let uh = spin.apply_const(ops.pool, b.h);
+            let f = ops.add(&ma, &uh);
+            force[j] = ops.share(f);
+            // n = I ω̇ + ω × (I ω) + h × a
+            let i_wd = ops.const_mat_vec(&b.inertia, &wd);
+            let gyro = spin.gyroscopic(ops.pool, &b.inertia);
+            let h_a = ops.const_cross(b.h, &a);
+            let s = ops.add(&i_wd, &gyro);
+            let m = ops.add(&s, &h_a);
+            moment[j] = ops.share(m);
+        }
+        let mut tau = vec![zero; n];
+        for &j in self.order.iter().rev() {
+            let (mut f, mut m) = (force[j], moment[j]);
+            for &c in &self.children[j] {
+                let fc = self.rotations[c].to_parent(&mut ops, &force[c]);
+                let mc = self.rotations[c].to_parent(&mut ops, &moment[c]);
+                let r_fc = ops.cross(&self.origins[c], &fc);
+                f = ops.add(&f, &fc);
+                let s = ops.add(&m, &mc);
+                m = ops.add(&s, &r_fc);
+            }
+            force[j] = ops.share(f);
+            moment[j] = ops.share(m);
+            tau[j] = match self.bodies[j].kind {
+                JointKind::Revolute => m[2],
+                JointKind::Prismatic => f[2],
+            };
+        }
+        tau
+    }
+
+    /// M(q) by the composite-rigid-body algorithm.
+    fn crba(&self, pool: &mut ExprPool, model: &Model) -> Vec<Vec<ExprId>> {
+        let n = self.bodies.len();
+        let zero = pool.zero();
+        let mut ops = Ops { pool };
+        // Composite body of each subtree, in its own working frame: mass, first moment,
+        // inertia about the origin (six entries: xx yy zz xy xz yz).
+        let mut mass: Vec<ExprId> = self
+            .bodies
+            .iter()
+            .map(|b| ops.pool.constant(b.mass))
+            .collect();
+        let mut first: Vec<V3> = self
+            .bodies
+            .iter()
+            .map(|b| b.h.map(|v| ops.pool.constant(v)))
+            .collect();
+        let mut inertia: Vec<[ExprId; 6]> = self
+            .bodies
+            .iter()
+            .map(|b| {
+                let i = &b.inertia;
+                [i[0][0], i[1][1], i[2][2], i[0][1], i[0][2], i[1][2]].map(|v| ops.pool.constant(v))
+            })
+            .collect();
+        for &j in self.order.iter().rev() {
+            let Some(p) = self.bodies[j].parent else {
+                continue;
+            };
+            let rot = &self.rotations[j];
+            // The child's composite in the parent's axes, about the child's origin.
+            let sym = if rot.revolute {
+                rotate_z_symmetric(ops.pool, &inertia[j], rot.c, rot.s)
+            } else {
+                inertia[j]
+            };
+            let sym = rotate_const_symmetric(ops.pool, &rot.e, &sym);
+            let h = rot.to_parent(&mut ops, &first[j]);
+            let m = mass[j];
+            let r = self.origins[j];
+            // Shift to the parent's origin: J − m[r]×² − [r]×[h]× − [h]×[r]×, with
+            // −[a]×[b]× − [b]×[a]× = 2(a·b)1 − a bᵀ − b aᵀ... written per entry.
+            let rr = [0, 1, 2].map(|i| ops.pool.mul(r[i], r[i]));
+            let rh = [0, 1, 2].map(|i| ops.pool.mul(r[i], h[i]));
+            let diag = |ops: &mut Ops<'_>, a: usize, b: usize| {
+                // m (r_a² + r_b²) + 2 (r_a h_a + r_b h_b)
+                let sq = ops.pool.add(rr[a], rr[b]);
+                let mr = ops.pool.mul(m, sq);
+                ops.pool
+                    .linear_combination([(1.0, mr), (2.0, rh[a]), (2.0, rh[b])], 0.0)
+            };
+            let off = |ops: &mut Ops<'_>, a: usize, b: usize| {
+                // −m r_a r_b − r_a h_b − r_b h_a
+                let rab = ops.pool.mul(r[a], r[b]);
+                let mr = ops.pool.mul(m, rab);
+                let x = ops.pool.mul(r[a], h[b]);
+                let y = ops.pool.mul(r[b], h[a]);
+                ops.pool
+                    .linear_combination([(-1.0, mr), (-1.0, x), (-1.0, y)], 0.0)
+            };
+            let shift = [
+                diag(&mut ops, 1, 2),
+                diag(&mut ops, 0, 2),
+                diag(&mut ops, 0, 1),
+                off(&mut ops, 0, 1),
+                off(&mut ops, 0, 2),
+                off(&mut ops, 1, 2),
+            ];
+            let moved: [ExprId; 6] = [0, 1, 2, 3, 4, 5].map(|k| ops.pool.add(sym[k], shift[k]));
+            inertia[p] = [0, 1, 2, 3, 4, 5].map(|k| {
+                let sum = ops.pool.add(inertia[p][k], moved[k]);
+                ops.pool.share(sum)
+            });
+            let mr = [0, 1, 2].map(|i| ops.pool.mul(m, r[i]));
+            let hp = ops.add(&h, &mr);
+            let fp = ops.add(&first[p], &hp);
+            first[p] = ops.share(fp);
+            mass[p] = ops.pool.add(mass[p], m);
+        }
+        let mut out = vec![vec![zero; n]; n];
+        for i in 0..n {
+            let full = full_symmetric(&inertia[i]);
+            // The wrench that a unit acceleration of joint i needs from the composite body:
+            // revolute: n = I z, f = z × h (= −h × z); prismatic: f = m z, n = h × z.
+            let (mut f, mut m) = match self.bodies[i].kind {
+                JointKind::Revolute => {
+                    let h = first[i];
+                    (
+                        [ops.pool.neg(h[1]), h[0], zero],
+                        [full[0][2], full[1][2], full[2][2]],
+                    )
+                }
+                JointKind::Prismatic => {
+                    let h = first[i];
+                    ([zero, zero, mass[i]], [h[1], ops.pool.neg(h[0]), zero])
+                }
+            };
+            let mut j = i;
+            loop {
+                out[j][i] = match self.bodies[j].kind {
+                    JointKind::Revolute => m[2],
+                    JointKind::Prismatic => f[2],
+                };
+                out[i][j] = out[j][i];
+                let Some(p) = self.bodies[j].parent else {
+                    break;
+                };
+                let rot = &self.rotations[j];
+                let fp = rot.to_parent(&mut ops, &f);
+                let mp = rot.to_parent(&mut ops, &m);
+                let r_f = ops.cross(&self.origins[j], &fp);
+                let sum = ops.add(&mp, &r_f);
+                m = ops.share(sum);
+                f = fp;
+                j = p;
+            }
+        }
+        // Entries of joints on different branches stay zero.
+        for (i, row) in out.iter_mut().enumerate() {
+            let arm = ops.pool.constant(model.joints[i].armature);
+            row[i] = ops.pool.add(row[i], arm);
+        }
+        out
+    }
+}
+
+fn full_symmetric(s: &[ExprId; 6]) -> [[ExprId; 3]; 3] {
+    [[s[0], s[3], s[4]], [s[3], s[1], s[5]], [s[4], s[5], s[2]]]
+}
+
+/// Rz I Rzᵀ of a symmetric I = (xx yy zz xy xz yz), in the closed form
+/// xx' = xx + s²(yy − xx) − 2cs·xy, yy' = yy − s²(yy − xx) + 2cs·xy,
+/// xy' = cs(xx − yy) + (1 − 2s²) xy, xz' = c xz − s yz, yz' = s xz + c yz, zz' = zz.
+fn rotate_z_symmetric(pool: &mut ExprPool, i: &[ExprId; 6], c: ExprId, s: ExprId) -> [ExprId; 6] {
+    let [xx, yy, zz, xy, xz, yz] = *i;
+    let s2 = pool.powi(s, 2);
+    let cs = pool.mul(c, s);
+    let diff = pool.sub(yy, xx);
+    let s2d = pool.mul(s2, diff);
+    let csxy = pool.mul(cs, xy);
+    let xx2 = pool.linear_combination([(1.0, xx), (1.0, s2d), (-2.0, csxy)], 0.0);
+    let yy2 = pool.linear_combination([(1.0, yy), (-1.0, s2d), (2.0, csxy)], 0.0);
+    let csd = pool.mul(cs, diff);
+    let k = pool.linear_combination([(-2.0, s2)], 1.0);
+    let kxy = pool.mul(k, xy);
+    let xy2 = pool.linear_combination([(-1.0, csd), (1.0, kxy)], 0.0);
+    let (cxz, syz) = (pool.mul(c, xz), pool.mul(s, yz));
+    let (sxz, cyz) = (pool.mul(s, xz), pool.mul(c, yz));
+    let xz2 = pool.sub(cxz, syz);
+    let yz2 = pool.add(sxz, cyz);
+    [xx2, yy2, zz, xy2, xz2, yz2]
+}
+
+/// E S Eᵀ of a symmetric S for a constant E (free for a signed permutation).
+fn rotate_const_symmetric(pool: &mut ExprPool, e: &M3, s: &[ExprId; 6]) -> [ExprId; 6] {
+    let full = full_symmetric(s);
+    let entry = |pool: &mut ExprPool, a: usize, b: usize| {
+        let mut terms = Vec::new();
+        for (k, row) in full.iter().enumerate() {
+            for (l, &v) in row.iter().enumerate() {
+                let c = e[a][k] * e[b][l];
+                if c != 0.0 {
+                    terms.push((c, v));
+                }
+            }
+        }
+        pool.linear_combination(terms, 0.0)
+    };
+    [
+        entry(pool, 0, 0),
+        entry(pool, 1, 1),
+        entry(pool, 2, 2),
+        entry(pool, 0, 1),
+        entry(pool, 0, 2),
+        entry(pool, 1, 2),
+    ]
+}
+
+/// The recursive form of a model's dynamics. `kinematics` gives the end effector and the
+/// potential energy (as unexpanded products of the joint rotations).
+pub fn derive(pool: &mut ExprPool, model: &Model, kin: &Kinematics) -> Dynamics {
+    let n = model.dof();
+    let chain = Chain::new(pool, model);
+    let zero = pool.zero();
+    let zeros = vec![zero; n];
+    let qd: Vec<ExprId> = (0..n).map(|k| pool.symbol(Symbol::qd(k))).collect();
+    let qdd: Vec<ExprId> = (0..n).map(|k| pool.symbol(Symbol::qdd(k))).collect();
+
+    let mass_matrix = chain.crba(pool, model);
+    let gravity = chain.rnea(pool, &zeros, &zeros, model.gravity);
+    let coriolis = chain.rnea(pool, &qd, &zeros, [0.0; 3]);
+    let friction: Vec<ExprId> = (0..n)
+        .map(|i| pool.scale(model.joints[i].friction, qd[i]))
+        .collect();
+    let bias = chain.rnea(pool, &qd, &zeros, model.gravity);
+    let nonlinear_effects: Vec<ExprId> = (0..n).map(|i| pool.add(bias[i], friction[i])).collect();
+    let rnea = chain.rnea(pool, &qd, &qdd, model.gravity);
+    let inverse_dynamics: Vec<ExprId> = (0..n).map(|i| pool.add(rnea[i], friction[i])).collect();
+
+    // C = ½ ∂(C q̇)/∂q̇: C q̇ is a quadratic form in q̇ whose coefficients are the Christoffel
+    // symbols, symmetric in their last two indices, so this is the Christoffel C exactly.
+    let coriolis_matrix: Vec<Vec<ExprId>> = (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|k| {
+                    let d = pool.diff(coriolis[i], Symbol::qd(k));
+                    pool.scale(0.5, d)
+                })
+                .collect()
+        })
+        .collect();
+
+    let mut t_terms = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            let qq = pool.mul(qd[i], qd[j]);
+            let t = pool.mul(mass_matrix[i][j], qq);
+            t_terms.push((0.5, t));
+        }
+    }
+    let kinetic_energy = pool.linear_combination(t_terms, 0.0);
+    let mut v_terms = Vec::new();
+    for (l, link) in model.links.iter().enumerate() {
+        if link.mass == 0.0 {
+            continue;
+        }
+        let com = kin.com_position(pool, model, l);
+        for (axis, &g) in model.gravity.iter().enumerate() {
+            v_terms.push((-link.mass * g, com[axis]));
+        }
+    }
+    let potential_energy = pool.linear_combination(v_terms, 0.0);
+    let lagrangian = pool.sub(kinetic_energy, potential_energy);
+
+    let (ee_link, point) = model.end_effector;
+    let end_effector = kin.link_frames[ee_link].transform_point(pool, point);
+    let jacobian =
+        |pool: &mut ExprPool, f: &[ExprId], by: fn(usize) -> Symbol| -> Vec<Vec<ExprId>> {
+            f.iter()
+                .map(|&fi| (0..n).map(|k| pool.diff(fi, by(k))).collect())
+                .collect()
+        };
+    let end_effector_jacobian = jacobian(pool, &end_effector, Symbol::q);
+    let gravity_jacobian = jacobian(pool, &gravity, Symbol::q);
+    let coriolis_jacobian_q = jacobian(pool, &coriolis, Symbol::q);
+    let coriolis_jacobian_qd: Vec<Vec<ExprId>> = coriolis_matrix
+        .iter()
+        .map(|row| row.iter().map(|&c| pool.scale(2.0, c)).collect())
+        .collect();
+    let inverse_dynamics_jacobian_q = jacobian(pool, &inverse_dynamics, Symbol::q);
+    let inverse_dynamics_jacobian_qd = jacobian(pool, &inverse_dynamics, Symbol::qd);
+    Dynamics {
+        form: super::Form::Recursive,
+        dof: n,
+        mass_matrix,
+        coriolis_matrix,
+        coriolis,
+        gravity,
+        friction,
+        nonlinear_effects,
+        kinetic_energy,
+        potential_energy,
+        lagrangian,
+        inverse_dynamics,
+        end_effector,
+        end_effector_jacobian,
+        gravity_jacobian,
+        coriolis_jacobian_q,
+        coriolis_jacobian_qd,
+        inverse_dynamics_jacobian_q,
+        inverse_dynamics_jacobian_qd,
+    }
+}

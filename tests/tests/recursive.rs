@@ -1,0 +1,425 @@
+//! The recursive derivation (RNEA, CRBA, LDLᵀ forward dynamics, linearisation by
+//! differentiating the recursive DAG) against independent truths: Pinocchio's numbers for the
+//! UR5 and the Franka Panda (fixtures written by tools/oracle/pinocchio_fixtures.py), a
+//! hand-derived cart-pole (a prismatic joint), central finite differences of the forward
+//! dynamics, and the Lagrangian form on every model where both exist.
+
+use arm_codegen::mechanics::{Form, FormChoice};
+use arm_codegen::model::Model;
+use arm_codegen::program::Inputs;
+use arm_codegen::{analyze_with, Analysis};
+use arm_tests::workspace_root;
+use serde_json::Value;
+
+fn load(file: &str) -> Model {
+    Model::load(workspace_root().join("models").join(file)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn run(a: &Analysis, name: &str, inputs: &Inputs<'_>) -> Vec<Vec<f64>> {
+    a.functions
+        .get(name)
+        .run(inputs)
+        .unwrap_or_else(|g| panic!("{name}: {g:?}"))
+}
+
+/// Seeded states: q, q̇, q̈, τ with entries in ±1.5, ±2, ±2, ±5.
+fn states(n: usize, count: usize) -> Vec<[Vec<f64>; 4]> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+    (0..count)
+        .map(|_| {
+            let mut v = |s: f64| (0..n).map(|_| rng.gen_range(-s..s)).collect::<Vec<_>>();
+            [v(1.5), v(2.0), v(2.0), v(5.0)]
+        })
+        .collect()
+}
+
+/// Every model file in models/ that the Lagrangian form derives within its budget.
+fn models_with_both_forms() -> Vec<&'static str> {
+    vec!["sofyan3dof.ron", "pendulum.ron", "planar2.ron", "ur5.urdf"]
+}
+
+#[test]
+fn lagrangian_and_recursive_forms_agree_on_every_model() {
+    for file in models_with_both_forms() {
+        let model = load(file);
+        let n = model.dof();
+        let lag = analyze_with(model.clone(), FormChoice::Only(Form::Lagrangian));
+        let rec = analyze_with(model, FormChoice::Only(Form::Recursive));
+        assert!(
+            lag.derivation.stopped.is_none(),
+            "{file}: Lagrangian form stopped"
+        );
+        assert_eq!(lag.derivation.dynamics.form, Form::Lagrangian);
+        assert_eq!(rec.derivation.dynamics.form, Form::Recursive);
+        for [q, qd, qdd, tau] in states(n, 6) {
+            let inputs = Inputs {
+                q: &q,
+                qd: &qd,
+                qdd: &qdd,
+                tau: &tau,
+                ..Default::default()
+            };
+            for p in &lag.functions.programs {
+                if p.name == "inverse_kinematics" {
+                    continue;
+                }
+                let (Ok(x), Ok(y)) = (p.run(&inputs), rec.functions.get(&p.name).run(&inputs))
+                else {
+                    panic!("{file}: {} failed a guard", p.name);
+                };
+                let scale = x.iter().flatten().fold(1.0_f64, |m, v| m.max(v.abs()));
+                for (a, b) in x.iter().flatten().zip(y.iter().flatten()) {
+                    assert!(
+                        (a - b).abs() <= 1e-12 * scale,
+                        "{file}: {} differs: {a} (Lagrangian) vs {b} (recursive)",
+                        p.name
+                    );
+                }
+            }
+        }
+    }
+}
+
+fn matrix(v: &Value) -> Vec<Vec<f64>> {
+    v.as_array().expect("matrix").iter().map(vector).collect()
+}
+
+fn vector(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .expect("vector")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect()
+}
+
+/// `got` equals `want` in the norm-wise relative sense: ‖got − want‖₂ ≤ rel · max(1, ‖want‖₂)
+/// (the usual relative error of a vector or matrix; entry-wise relative errors are
+/// meaningless for entries that are zero up to rounding).
+fn close(what: &str, got: &[f64], want: &[f64], rel: f64) {
+    assert_eq!(got.len(), want.len(), "{what}: length");
+    let norm = |v: &mut dyn Iterator<Item = f64>| v.map(|x| x * x).sum::<f64>().sqrt();
+    let scale = norm(&mut want.iter().copied()).max(1.0);
+    let error = norm(&mut got.iter().zip(want).map(|(g, w)| g - w));
+    assert!(
+        error <= rel * scale,
+        "{what}: armgen {got:?}, Pinocchio {want:?} (‖difference‖ {error:e}, allowed {:e})",
+        rel * scale
+    );
+}
+
+/// Pinocchio's M, nle, G, C·q̇, RNEA, ABA and the ABA derivatives at the fixtures' states,
+/// against every form armgen derives for the model.
+fn check_against_pinocchio(file: &str, fixture: &str) {
+    let text = std::fs::read_to_string(
+        workspace_root()
+            .join("tests/fixtures/pinocchio")
+            .join(fixture),
+    )
+    .expect("fixture");
+    let fx: Value = serde_json::from_str(&text).expect("fixture JSON");
+    let model = load(file);
+    let n = model.dof();
+    let names: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
+    let want: Vec<&str> = fx["joint_names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(names, want, "{file}: joint order");
+    let mut forms = vec![analyze_with(
+        model.clone(),
+        FormChoice::Only(Form::Recursive),
+    )];
+    let lag = analyze_with(model, FormChoice::Only(Form::Lagrangian));
+    if lag.derivation.dynamics.form == Form::Lagrangian {
+        forms.push(lag);
+    }
+    for a in &forms {
+        let form = a.derivation.dynamics.form.name();
+        for (s, st) in fx["states"].as_array().unwrap().iter().enumerate() {
+            let (q, qd, qdd, tau) = (
+                vector(&st["q"]),
+                vector(&st["qd"]),
+                vector(&st["qdd"]),
+                vector(&st["tau"]),
+            );
+            let inputs = Inputs {
+                q: &q,
+                qd: &qd,
+                qdd: &qdd,
+                tau: &tau,
+                ..Default::default()
+            };
+            let at = |what: &str| format!("{file} {form} state {s} {what}");
+            let flat = |m: Vec<Vec<f64>>| m.concat();
+            close(
+                &at("M"),
+                &run(a, "mass_matrix", &inputs)[0],
+                &flat(matrix(&st["M"])),
+                1e-10,
+            );
+            close(
+                &at("nle"),
+                &run(a, "nonlinear_effects", &inputs)[0],
+                &vector(&st["nle"]),
+                1e-10,
+            );
+            close(
+                &at("G"),
+                &run(a, "gravity", &inputs)[0],
+                &vector(&st["G"]),
+                1e-10,
+            );
+            close(
+                &at("C·q̇"),
+                &run(a, "coriolis", &inputs)[0],
+                &vector(&st["coriolis"]),
+                1e-10,
+            );
+            close(
+                &at("RNEA"),
+                &run(a, "inverse_dynamics", &inputs)[0],
+                &vector(&st["rnea"]),
+                1e-10,
+            );
+            close(
+                &at("ABA"),
+                &run(a, "forward_dynamics", &inputs)[0],
+                &vector(&st["aba"]),
+                1e-10,
+            );
+            close(
+                &at("tool position"),
+                &run(a, "forward_kinematics", &inputs)[0],
+                &vector(&st["fk_tool"]),
+                1e-10,
+            );
+            close(
+                &at("tool Jacobian"),
+                &run(a, "end_effector_jacobian", &inputs)[0],
+                &flat(matrix(&st["jacobian_tool"])),
+                1e-10,
+            );
+            // A = [[0, I], [∂q̈/∂q, ∂q̈/∂q̇]], B = [[0], [M⁻¹]].
+            let lin = run(a, "linearize", &inputs);
+            let (a_mat, b_mat) = (&lin[0], &lin[1]);
+            let lower_a = |col0: usize| -> Vec<f64> {
+                (0..n)
+                    .flat_map(|i| (0..n).map(move |k| (i, k)))
+                    .map(|(i, k)| a_mat[(n + i) * 2 * n + col0 + k])
+                    .collect()
+            };
+            close(
+                &at("∂q̈/∂q"),
+                &lower_a(0),
+                &flat(matrix(&st["daba_dq"])),
+                1e-10,
+            );
+            close(
+                &at("∂q̈/∂q̇"),
+                &lower_a(n),
+                &flat(matrix(&st["daba_dqd"])),
+                1e-10,
+            );
+            close(
+                &at("∂q̈/∂τ"),
+                &b_mat[n * n..],
+                &flat(matrix(&st["daba_dtau"])),
+                1e-10,
+            );
+        }
+    }
+}
+
+#[test]
+fn ur5_matches_pinocchio_in_both_forms() {
+    check_against_pinocchio("ur5.urdf", "ur5.json");
+}
+
+#[test]
+fn panda_matches_pinocchio() {
+    check_against_pinocchio("panda.urdf", "panda.json");
+}
+
+/// A cart of mass M on a rail along x (prismatic) carrying a pendulum of mass m at distance
+/// l, turning about z, gravity −y. With θ measured from the +x axis (the bob at
+/// (x + l cos θ, l sin θ)), Lagrange gives by hand:
+/// M(q) = [[M + m, −m l sin θ], [−m l sin θ, m l²]], C q̇ = [−m l cos θ θ̇², 0],
+/// G = [0, m g l cos θ].
+#[test]
+fn cart_pole_with_a_prismatic_joint_matches_its_closed_form() {
+    let (cart, bob, l, g) = (1.5, 0.4, 0.7, 9.81);
+    let text = format!(
+        r#"(
+        name: "cart_pole",
+        gravity: (0.0, -{g}, 0.0),
+        links: [(name: "rail"), (name: "cart", mass: {cart}), (name: "pole", mass: {bob}, com: ({l}, 0.0, 0.0))],
+        joints: [
+            (name: "slide", kind: Prismatic, parent: "rail", child: "cart", axis: (1.0, 0.0, 0.0)),
+            (name: "swing", parent: "cart", child: "pole", axis: (0.0, 0.0, 1.0)),
+        ],
+        end_effector: (link: "pole", point: ({l}, 0.0, 0.0)),
+    )"#
+    );
+    let model = Model::parse(&text, "cart_pole.ron").unwrap_or_else(|e| panic!("{e}"));
+    for form in [Form::Lagrangian, Form::Recursive] {
+        let a = analyze_with(model.clone(), FormChoice::Only(form));
+        assert_eq!(a.derivation.dynamics.form, form);
+        for [q, qd, qdd, _] in states(2, 5) {
+            let inputs = Inputs {
+                q: &q,
+                qd: &qd,
+                qdd: &qdd,
+                ..Default::default()
+            };
+            let (s, c) = q[1].sin_cos();
+            let m = [cart + bob, -bob * l * s, -bob * l * s, bob * l * l];
+            let cq = [-bob * l * c * qd[1] * qd[1], 0.0];
+            let gv = [0.0, bob * g * l * c];
+            let name = form.name();
+            close(
+                &format!("{name} M"),
+                &run(&a, "mass_matrix", &inputs)[0],
+                &m,
+                1e-13,
+            );
+            close(
+                &format!("{name} C·q̇"),
+                &run(&a, "coriolis", &inputs)[0],
+                &cq,
+                1e-13,
+            );
+            close(
+                &format!("{name} G"),
+                &run(&a, "gravity", &inputs)[0],
+                &gv,
+                1e-13,
+            );
+            let tau: Vec<f64> = (0..2)
+                .map(|i| m[2 * i] * qdd[0] + m[2 * i + 1] * qdd[1] + cq[i] + gv[i])
+                .collect();
+            close(
+                &format!("{name} ID"),
+                &run(&a, "inverse_dynamics", &inputs)[0],
+                &tau,
+                1e-13,
+            );
+        }
+    }
+}
+
+/// ∂q̈/∂x and ∂q̈/∂τ of `linearize` against central differences of `forward_dynamics`.
+fn linearize_matches_central_differences(file: &str) {
+    let model = load(file);
+    let n = model.dof();
+    let a = analyze_with(model, FormChoice::Auto);
+    let fd = |q: &[f64], qd: &[f64], tau: &[f64]| -> Vec<f64> {
+        run(
+            &a,
+            "forward_dynamics",
+            &Inputs {
+                q,
+                qd,
+                tau,
+                ..Default::default()
+            },
+        )[0]
+        .clone()
+    };
+    for [q, qd, _, tau] in states(n, 2) {
+        let lin = run(
+            &a,
+            "linearize",
+            &Inputs {
+                q: &q,
+                qd: &qd,
+                tau: &tau,
+                ..Default::default()
+            },
+        );
+        let h = 1e-6;
+        for k in 0..3 * n {
+            let shifted = |d: f64| {
+                let (mut q2, mut qd2, mut tau2) = (q.clone(), qd.clone(), tau.clone());
+                match k / n {
+                    0 => q2[k % n] += d,
+                    1 => qd2[k % n] += d,
+                    _ => tau2[k % n] += d,
+                }
+                fd(&q2, &qd2, &tau2)
+            };
+            let (plus, minus) = (shifted(h), shifted(-h));
+            let numeric: Vec<f64> = plus
+                .iter()
+                .zip(&minus)
+                .map(|(p, m)| (p - m) / (2.0 * h))
+                .collect();
+            let symbolic: Vec<f64> = (0..n)
+                .map(|i| {
+                    if k < 2 * n {
+                        lin[0][(n + i) * 2 * n + k]
+                    } else {
+                        lin[1][(n + i) * n + k - 2 * n]
+                    }
+                })
+                .collect();
+            let scale = numeric.iter().fold(1.0_f64, |m, v| m.max(v.abs()));
+            for (s, d) in symbolic.iter().zip(&numeric) {
+                assert!(
+                    (s - d).abs() <= 1e-6 * scale,
+                    "{file}: column {k}: symbolic {s} vs central difference {d}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn ur5_linearization_matches_central_differences() {
+    linearize_matches_central_differences("ur5.urdf");
+}
+
+#[test]
+fn panda_linearization_matches_central_differences() {
+    linearize_matches_central_differences("panda.urdf");
+}
+
+/// The per-function choice keeps the cheaper form and records both counts.
+#[test]
+fn each_function_takes_the_cheaper_form() {
+    let a = analyze_with(load("ur5.urdf"), FormChoice::Auto);
+    assert!(!a.functions.choices.is_empty());
+    for c in &a.functions.choices {
+        assert_eq!(c.candidates.len(), 2, "{}: both forms lowered", c.function);
+        let best = c
+            .candidates
+            .iter()
+            .min_by_key(|(_, o)| o.cost())
+            .expect("two candidates");
+        assert_eq!(
+            c.candidates
+                .iter()
+                .find(|(f, _)| *f == c.chosen)
+                .unwrap()
+                .1
+                .cost(),
+            best.1.cost(),
+            "{}",
+            c.function
+        );
+        assert_eq!(
+            a.functions.get(&c.function).op_counts(),
+            c.candidates.iter().find(|(f, _)| *f == c.chosen).unwrap().1
+        );
+    }
+    // A 7-joint arm with general axes stops the Lagrangian form at its budget.
+    let panda = analyze_with(load("panda.urdf"), FormChoice::Auto);
+    assert!(panda.derivation.stopped.is_some());
+    assert!(panda
+        .functions
+        .choices
+        .iter()
+        .all(|c| c.chosen == Form::Recursive));
+}
