@@ -5,7 +5,12 @@ fn main() {
     let path = std::env::args().nth(1).expect("usage: phases MODEL");
     let model = arm_codegen::model::Model::load(&path).unwrap_or_else(|e| panic!("{e}"));
     let t = std::time::Instant::now();
-    let mut d = derive_with(&model, FormChoice::Only(Form::Recursive));
+    let choice = if std::env::args().nth(2).as_deref() == Some("recursive") {
+        FormChoice::Only(Form::Recursive)
+    } else {
+        FormChoice::Auto
+    };
+    let mut d = derive_with(&model, choice);
     let derived = t.elapsed();
     let f = arm_codegen::program::build_functions(&model, &mut d);
     let lowered = t.elapsed() - derived;

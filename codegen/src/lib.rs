@@ -75,7 +75,8 @@ pub struct Analysis {
 /// Derives and lowers a validated model. Infallible: every input problem was caught by
 /// validation.
 pub fn analyze(model: Model) -> Analysis {
-    analyze_with(model, mechanics::FormChoice::Auto)
+    let form = model.derivation.into();
+    analyze_with(model, form)
 }
 
 /// [`analyze`] with the derivation forms chosen explicitly (see [`mechanics::FormChoice`]).

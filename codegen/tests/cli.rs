@@ -598,3 +598,47 @@ fn check_notes_the_snapped_rotations_of_the_ur5() {
         assert!(!stdout(&o).contains("note:"), "{}", stdout(&o));
     }
 }
+
+#[test]
+fn stats_shows_both_forms_and_form_forces_one() {
+    let v = json_of(&["stats", "models/ur5.urdf", "--json"]);
+    let forms = v["forms"].as_object().expect("forms");
+    let mass = &forms["mass_matrix"];
+    let (l, r) = (
+        mass["lagrangian"].as_u64().unwrap(),
+        mass["recursive"].as_u64().unwrap(),
+    );
+    assert_eq!(
+        mass["chosen"],
+        if l <= r { "lagrangian" } else { "recursive" }
+    );
+    assert!(forms.values().any(|f| f["chosen"] == "recursive"));
+    assert!(v["lagrangian_stopped"].is_null());
+    let forced = json_of(&["stats", "models/ur5.urdf", "--json", "--form", "recursive"]);
+    for (name, f) in forced["forms"].as_object().unwrap() {
+        assert_eq!(f["chosen"], "recursive", "{name}");
+        assert!(
+            f.get("lagrangian").is_none(),
+            "{name}: only one form derived"
+        );
+    }
+    let text = stdout(&armgen(&["stats", "models/panda.urdf"])).to_string();
+    assert!(text.contains("note: the Lagrangian form stopped"), "{text}");
+    let message = assert_input_error(&["stats", "models/ur5.urdf", "--form", "hamilton"]);
+    assert!(
+        message.contains("expected auto, lagrangian or recursive"),
+        "{message}"
+    );
+}
+
+#[test]
+fn derive_prints_the_structure_of_a_big_model() {
+    let o = armgen(&["derive", "models/panda.urdf"]);
+    assert!(o.status.success());
+    let text = stdout(&o);
+    assert!(text.contains("formulas not printed"), "{text}");
+    assert!(text.len() < 10_000, "{} bytes", text.len());
+    // The paper's arm keeps its formulas.
+    let small = armgen(&["derive", "models/sofyan3dof.ron"]);
+    assert!(stdout(&small).contains("M11 = "));
+}

@@ -423,3 +423,19 @@ fn each_function_takes_the_cheaper_form() {
         .iter()
         .all(|c| c.chosen == Form::Recursive));
 }
+
+/// A model file can force the recursive form (`derivation: Recursive`).
+#[test]
+fn a_model_file_forces_the_recursive_form() {
+    let text = std::fs::read_to_string(workspace_root().join("models/planar2.ron")).unwrap();
+    let forced = text.replacen("gravity:", "derivation: Recursive,\n    gravity:", 1);
+    let model = Model::parse(&forced, "planar2.ron").unwrap_or_else(|e| panic!("{e}"));
+    let a = arm_codegen::analyze(model);
+    assert_eq!(a.derivation.dynamics.form, Form::Recursive);
+    assert!(a.derivation.alternative.is_none());
+    assert!(a
+        .functions
+        .choices
+        .iter()
+        .all(|c| c.chosen == Form::Recursive));
+}

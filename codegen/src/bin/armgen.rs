@@ -50,6 +50,10 @@ enum Command {
         /// Print the lowered straight-line programs instead.
         #[arg(long)]
         program: bool,
+        /// Derivation: auto (the cheaper form per function; default), lagrangian or
+        /// recursive. Overrides the model's `derivation`.
+        #[arg(long)]
+        form: Option<String>,
     },
     /// Operation counts per function, and how long derivation took.
     Stats {
@@ -58,6 +62,10 @@ enum Command {
         /// One JSON object on stdout.
         #[arg(long)]
         json: bool,
+        /// Derivation: auto (the cheaper form per function; default), lagrangian or
+        /// recursive. Overrides the model's `derivation`.
+        #[arg(long)]
+        form: Option<String>,
     },
     /// Write the generated Rust module and/or C header.
     Emit {
@@ -69,6 +77,11 @@ enum Command {
         /// Where to write the C header.
         #[arg(long)]
         c: Option<PathBuf>,
+        /// Derivation: auto (the cheaper form per function; default), lagrangian or
+        /// recursive. Overrides the model's `derivation`.
+        #[arg(long)]
+        form: Option<String>,
+
         /// Floating-point type: f64 (default) or f32.
         #[arg(long, default_value = "f64")]
         real: String,
@@ -206,6 +219,24 @@ fn main() -> ExitCode {
     }
 }
 
+/// Loads a model and applies `--form`.
+fn load_with_form(path: &PathBuf, form: Option<&str>) -> Result<Model, Failure> {
+    let mut m = load(path)?;
+    if let Some(f) = form {
+        m.derivation = match f {
+            "auto" => arm_codegen::model::Derivation::Auto,
+            "lagrangian" => arm_codegen::model::Derivation::Lagrangian,
+            "recursive" => arm_codegen::model::Derivation::Recursive,
+            other => {
+                return Err(Failure::input(format!(
+                    "error: --form: expected auto, lagrangian or recursive, got `{other}`"
+                )))
+            }
+        };
+    }
+    Ok(m)
+}
+
 fn load(path: &PathBuf) -> Result<Model, Failure> {
     Model::load(path).map_err(|e| Failure::input(e.to_string()))
 }
@@ -269,18 +300,22 @@ fn run(command: Command) -> Result<String, Failure> {
             Ok(out)
         }
         Command::Import { urdf, out, tool } => import(&urdf, &out, tool.as_deref()),
-        Command::Derive { model, program } => {
-            let a = analyze(load(&model)?);
+        Command::Derive {
+            model,
+            program,
+            form,
+        } => {
+            let a = analyze(load_with_form(&model, form.as_deref())?);
             Ok(if program {
                 a.functions.to_text()
             } else {
                 report::derivation_text(&a)
             })
         }
-        Command::Stats { model, json } => {
-            let m = load(&model)?;
+        Command::Stats { model, json, form } => {
+            let m = load_with_form(&model, form.as_deref())?;
             let start = Instant::now();
-            let derivation = arm_codegen::mechanics::derive(&m);
+            let derivation = arm_codegen::mechanics::derive_with(&m, m.derivation.into());
             let derived = start.elapsed();
             drop(derivation);
             let start = Instant::now();
@@ -303,9 +338,18 @@ fn run(command: Command) -> Result<String, Failure> {
                                "trig": c.trig, "sqrt": c.sqrts, "other_calls": c.other_calls, "total": c.total()}),
                     );
                 }
+                let mut forms = serde_json::Map::new();
+                for c in &functions.choices {
+                    let mut o = serde_json::Map::new();
+                    for (form, counts) in &c.candidates {
+                        o.insert(form.name().into(), json!(counts.total()));
+                    }
+                    o.insert("chosen".into(), json!(c.chosen.name()));
+                    forms.insert(c.function.clone(), Value::Object(o));
+                }
                 let v = json!({"model": m.name, "derive_seconds": derived.as_secs_f64(),
                                "analyze_seconds": lowered.as_secs_f64(), "expression_nodes": derivation.pool.len(),
-                               "functions": f});
+                               "lagrangian_stopped": derivation.stopped, "functions": f, "forms": forms});
                 return Ok(format!("{v}\n"));
             }
             let mut out = format!(
@@ -333,6 +377,33 @@ fn run(command: Command) -> Result<String, Failure> {
                     c.total()
                 );
             }
+            out += &format!(
+                "\nderivation forms (total ops; the emitted one has the lower cost, sin/cos and calls weighing {}, div and sqrt {}):\n",
+                arm_codegen::program::TRIG_COST,
+                arm_codegen::program::DIV_COST
+            );
+            if let Some(why) = &derivation.stopped {
+                out += &format!("note: {why}\n");
+            }
+            out += &format!(
+                "{:<22}{:>12}{:>12}  emitted\n",
+                "function", "lagrangian", "recursive"
+            );
+            for c in &functions.choices {
+                let count = |form| {
+                    c.candidates
+                        .iter()
+                        .find(|(f, _)| *f == form)
+                        .map_or("-".to_string(), |(_, o)| o.total().to_string())
+                };
+                out += &format!(
+                    "{:<22}{:>12}{:>12}  {}\n",
+                    c.function,
+                    count(arm_codegen::mechanics::Form::Lagrangian),
+                    count(arm_codegen::mechanics::Form::Recursive),
+                    c.chosen.name()
+                );
+            }
             Ok(out)
         }
         Command::Emit {
@@ -343,12 +414,13 @@ fn run(command: Command) -> Result<String, Failure> {
             libm,
             functions,
             list,
+            form,
         } => {
             let precision = arm_codegen::emit::Precision::parse(&real).ok_or_else(|| {
                 Failure::input(format!("error: --real: expected f32 or f64, got `{real}`"))
             })?;
             if list {
-                let a = analyze(load(&model)?);
+                let a = analyze(load_with_form(&model, form.as_deref())?);
                 return Ok(arm_codegen::emit::function_table(&a));
             }
             if rust.is_none() && c.is_none() {
@@ -356,7 +428,7 @@ fn run(command: Command) -> Result<String, Failure> {
                     "error: nothing to emit: give --rust FILE and/or --c FILE, or --list",
                 ));
             }
-            let a = analyze(load(&model)?);
+            let a = analyze(load_with_form(&model, form.as_deref())?);
             let mut written = String::new();
             if let Some(Err(why)) = &a.control {
                 written += &format!(

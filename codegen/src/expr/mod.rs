@@ -18,7 +18,7 @@ mod display;
 mod eval;
 mod simplify;
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 pub(crate) use display::number as number_text;
 pub use display::Names;

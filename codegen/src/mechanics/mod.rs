@@ -49,12 +49,23 @@ pub enum FormChoice {
     Only(Form),
 }
 
+impl From<crate::model::Derivation> for FormChoice {
+    /// The forms a model's `derivation` field asks for.
+    fn from(d: crate::model::Derivation) -> Self {
+        match d {
+            crate::model::Derivation::Auto => FormChoice::Auto,
+            crate::model::Derivation::Lagrangian => FormChoice::Only(Form::Lagrangian),
+            crate::model::Derivation::Recursive => FormChoice::Only(Form::Recursive),
+        }
+    }
+}
+
 /// The Lagrangian form stops when its normaliser has produced (or multiplied out) this many
 /// monomials in total. The paper's arm needs about 900, the UR5 about 30 thousand (both
 /// measured with `cargo run --release -p arm-codegen --example forms`); a 7-joint arm with
 /// general axes (the Panda) would need tens of millions, seconds and hundreds of MB, where the
 /// recursive form takes milliseconds.
-pub const LAGRANGIAN_BUDGET: usize = 100_000;
+pub const LAGRANGIAN_BUDGET: usize = 60_000;
 
 /// The equations of motion of a model, as expressions in a pool.
 ///

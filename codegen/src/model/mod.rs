@@ -60,8 +60,8 @@ impl fmt::Display for SnappedRotation {
     }
 }
 pub use schema::{
-    Controller, ControllerForm, ElbowBranch, IkKind, Inertia, InverseKinematics, JointKind,
-    Waypoint,
+    Controller, ControllerForm, Derivation, ElbowBranch, IkKind, Inertia, InverseKinematics,
+    JointKind, Waypoint,
 };
 
 /// A validated model.
@@ -94,6 +94,8 @@ pub struct Model {
     pub ik: Option<InverseKinematics>,
     /// Waypoints for experiments.
     pub waypoints: Vec<Waypoint>,
+    /// Which derivation to emit.
+    pub derivation: Derivation,
 }
 
 /// A validated link.

@@ -37,6 +37,9 @@ pub fn to_ron_with_comment(file: &ModelFile, paragraphs: &[String]) -> String {
         let _ = writeln!(out, "    description: {},", string(&file.description));
     }
     let _ = writeln!(out, "    gravity: {},", triple(file.gravity));
+    if file.derivation != super::schema::Derivation::Auto {
+        let _ = writeln!(out, "    derivation: {:?},", file.derivation);
+    }
     out += "    links: [\n";
     for link in &file.links {
         out += &entry(&link_fields(link), "        ");

@@ -29,6 +29,24 @@ pub struct ModelFile {
     /// Cartesian targets (m) for the waypoint experiment.
     #[serde(default)]
     pub waypoints: Vec<Waypoint>,
+    /// How the equations of motion are derived (default `Auto`: the cheaper form per
+    /// function).
+    #[serde(default)]
+    pub derivation: Derivation,
+}
+
+/// Which derivation armgen emits.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+pub enum Derivation {
+    /// Both forms where the Lagrangian one stays within its budget; per function the one
+    /// with the lower cost.
+    #[default]
+    Auto,
+    /// The expanded Lagrangian form only (falls back to the recursive form, with a note in
+    /// `armgen stats`, when the expansion exceeds its budget).
+    Lagrangian,
+    /// The recursive Newton–Euler / composite-rigid-body form only.
+    Recursive,
 }
 
 /// A rigid body. A link without mass and inertia is a frame only.

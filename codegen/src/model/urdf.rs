@@ -1113,6 +1113,7 @@ impl Assembly<'_, '_, '_> {
             controller: None,
             ik: None,
             waypoints: Vec::new(),
+            derivation: Default::default(),
         };
         let mut notes = vec![format!(
             "Imported from {} (URDF robot `{}`) by `armgen import`; edit that file and import again rather than editing this one.",

@@ -392,6 +392,7 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
         controller: controller.flatten(),
         ik: file.ik,
         waypoints: file.waypoints,
+        derivation: file.derivation,
     };
     if model.ik.is_some() {
         if let Err(reason) = model.yaw_pitch_pitch() {

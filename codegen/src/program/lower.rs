@@ -1,6 +1,6 @@
 //! Lowering expression DAGs to a straight-line [`Program`], with value numbering.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 use super::optimize::Factorizer;
 use super::{Guard, Op, Output, Program, Shape, Side, Temp};
@@ -474,7 +474,7 @@ pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
         .collect();
     roots.extend(spec.guards.iter().map(|g| g.value));
     let order = pool.reachable(&roots);
-    let mut denominator_uses = HashMap::new();
+    let mut denominator_uses = HashMap::default();
     for &id in &order {
         if let Node::Product(factors) = pool.node(id) {
             let key = denominator_key(factors);
@@ -489,9 +489,9 @@ pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
         denominator_uses,
         direct_angles,
         ops: Vec::new(),
-        numbering: HashMap::new(),
+        numbering: HashMap::default(),
         temps: vec![None; pool.len()],
-        negation_of: HashMap::new(),
+        negation_of: HashMap::default(),
     };
     for id in order {
         let t = l.lower_node(id);

@@ -4,7 +4,9 @@
 //! occurs in most terms is pulled out (`a·c₂² + b·c₂·c₂₃ + d → c₂·(a·c₂ + b·c₂₃) + d`),
 //! recursively. Ties go to the smallest id, so the result is deterministic.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
+
+use rustc_hash::FxHashMap as HashMap;
 
 use crate::expr::{ExprId, ExprPool, Node};
 
