@@ -249,7 +249,10 @@ pub enum Node {
 #[derive(Default)]
 pub struct ExprPool {
     nodes: Vec<Node>,
-    interned: HashMap<Node, ExprId>,
+    /// Interning by the node's hash, so each node is stored once (in `nodes`): the first
+    /// node with a hash, and in `collisions` any later ones with the same hash.
+    interned: HashMap<u64, ExprId>,
+    collisions: HashMap<u64, Vec<ExprId>>,
     derivatives: HashMap<(ExprId, Symbol), ExprId>,
 }
 
@@ -274,20 +277,44 @@ impl ExprPool {
         self.nodes.is_empty()
     }
 
+    fn hash_of(node: &Node) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut h = rustc_hash::FxHasher::default();
+        node.hash(&mut h);
+        h.finish()
+    }
+
+    fn find_hashed(&self, node: &Node, hash: u64) -> Option<ExprId> {
+        let &first = self.interned.get(&hash)?;
+        if self.nodes[first.index()] == *node {
+            return Some(first);
+        }
+        self.collisions
+            .get(&hash)?
+            .iter()
+            .copied()
+            .find(|id| self.nodes[id.index()] == *node)
+    }
+
     /// Interns a node that is already in canonical form.
     fn intern(&mut self, node: Node) -> ExprId {
-        if let Some(&id) = self.interned.get(&node) {
+        let hash = Self::hash_of(&node);
+        if let Some(id) = self.find_hashed(&node, hash) {
             return id;
         }
         let id = ExprId(u32::try_from(self.nodes.len()).expect("expression pool overflow"));
-        self.nodes.push(node.clone());
-        self.interned.insert(node, id);
+        self.nodes.push(node);
+        if self.interned.contains_key(&hash) {
+            self.collisions.entry(hash).or_default().push(id);
+        } else {
+            self.interned.insert(hash, id);
+        }
         id
     }
 
     /// The id of a node if it exists already (never creates one).
     pub fn find(&self, node: &Node) -> Option<ExprId> {
-        self.interned.get(node).copied()
+        self.find_hashed(node, Self::hash_of(node))
     }
 
     /// The constant value of a node, if it is a constant.
