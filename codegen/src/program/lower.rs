@@ -124,10 +124,15 @@ struct Lowering<'p> {
     direct_angles: Vec<Angle>,
     ops: Vec<Op>,
     numbering: HashMap<Op, Temp>,
-    temps: Vec<Option<Temp>>,
-    /// Temporaries that are `−t` of another: a sum whose negation was lowered already is
-    /// one negation, and sums that use it subtract `t` instead (the negation then dies).
-    negation_of: HashMap<Temp, Temp>,
+    /// The lowered value of each node as (temporary, negated): a negation is not emitted
+    /// when the node is made; sums subtract the temporary, products carry the sign, and only
+    /// a consumer that needs the value itself (an output, a guard, a call) emits `−t`. So a
+    /// sum whose terms are all negative, or whose negation was lowered already, costs no
+    /// extra operation.
+    temps: Vec<Option<(Temp, bool)>>,
+    /// Whether negations are deferred (see `temps`); off, every node's value is its
+    /// temporary. `lower` tries both and keeps the cheaper program.
+    defer_negation: bool,
 }
 
 impl Lowering<'_> {
@@ -151,16 +156,20 @@ impl Lowering<'_> {
         self.emit(Op::Const(Real::new(v)))
     }
 
-    fn temp(&self, id: ExprId) -> Temp {
+    fn signed(&self, id: ExprId) -> (Temp, bool) {
         self.temps[id.index()].expect("children are lowered before parents")
+    }
+
+    /// The value of a node itself, with a negation emitted if it was deferred.
+    fn temp(&mut self, id: ExprId) -> Temp {
+        match self.signed(id) {
+            (t, false) => t,
+            (t, true) => self.emit(Op::Neg(t)),
+        }
     }
 
     /// `acc + c · t` (acc = None means "nothing yet").
     fn accumulate(&mut self, acc: Option<Temp>, c: f64, t: Temp) -> Temp {
-        let (c, t) = match self.negation_of.get(&t) {
-            Some(&twin) if acc.is_some() || c == -1.0 => (-c, twin),
-            _ => (c, t),
-        };
         match acc {
             None => {
                 if c == 1.0 {
@@ -242,8 +251,8 @@ impl Lowering<'_> {
         }
     }
 
-    /// The temporary of `−e` when that sum exists and was lowered already.
-    fn negated_twin(&self, id: ExprId) -> Option<Temp> {
+    /// The lowered value of `−e` when that sum exists and was lowered already.
+    fn negated_twin(&self, id: ExprId) -> Option<(Temp, bool)> {
         let Node::Sum { terms, constant } = self.pool.node(id) else {
             return None;
         };
@@ -258,25 +267,30 @@ impl Lowering<'_> {
         self.temps[twin.index()]
     }
 
-    fn lower_node(&mut self, id: ExprId) -> Temp {
+    fn lower_node(&mut self, id: ExprId) -> (Temp, bool) {
+        let plain = |t: Temp| (t, false);
         match self.pool.node(id) {
-            Node::Const(v) => self.emit(Op::Const(*v)),
-            Node::Symbol(s) => self.emit(Op::Input(*s)),
-            Node::Sin(a) => self.trig(*a, true),
-            Node::Cos(a) => self.trig(*a, false),
-            Node::Sum { terms, constant } if terms.len() > 1 && self.negated_twin(id).is_some() => {
-                let twin = self.negated_twin(id).expect("checked");
-                let t = self.emit(Op::Neg(twin));
-                self.negation_of.insert(t, twin);
-                let _ = (terms, constant);
-                t
+            Node::Const(v) => plain(self.emit(Op::Const(*v))),
+            Node::Symbol(s) => plain(self.emit(Op::Input(*s))),
+            Node::Sin(a) => plain(self.trig(*a, true)),
+            Node::Cos(a) => plain(self.trig(*a, false)),
+            Node::Sum { terms, .. } if terms.len() > 1 && self.negated_twin(id).is_some() => {
+                let (t, negated) = self.negated_twin(id).expect("checked");
+                if self.defer_negation {
+                    (t, !negated)
+                } else {
+                    plain(self.emit(Op::Neg(t)))
+                }
             }
             Node::Sum { terms, constant } => {
                 // Terms whose coefficients share a magnitude are added first and scaled once:
                 // a·x − a·y + b·z → a·(x − y) + b·z. Groups keep the order of their first term.
-                let mut groups: Vec<(f64, Vec<(f64, ExprId)>)> = Vec::new();
+                let mut groups: Vec<(f64, Vec<(f64, Temp)>)> = Vec::new();
                 for &(c, t) in terms.iter() {
-                    let (c, magnitude) = (c.get(), c.get().abs());
+                    let (tt, negated) = self.signed(t);
+                    let c = if negated { -c.get() } else { c.get() };
+                    let t = tt;
+                    let magnitude = c.abs();
                     match groups.iter_mut().find(|g| g.0 == magnitude) {
                         Some(g) => g.1.push((c / magnitude, t)),
                         None => groups.push((magnitude, vec![(c / magnitude, t)])),
@@ -285,7 +299,7 @@ impl Lowering<'_> {
                 let mut parts: Vec<(f64, Temp)> = Vec::new();
                 for (magnitude, members) in groups {
                     if members.len() == 1 || magnitude == 1.0 {
-                        parts.extend(members.iter().map(|&(s, t)| (s * magnitude, self.temp(t))));
+                        parts.extend(members.iter().map(|&(s, t)| (s * magnitude, t)));
                         continue;
                     }
                     // Σ ±t, then one multiplication (a leading minus folds into the sign).
@@ -300,15 +314,21 @@ impl Lowering<'_> {
                     }
                     let mut inner = None;
                     for (s, t) in order {
-                        let tt = self.temp(t);
-                        inner = Some(self.accumulate(inner, s, tt));
+                        inner = Some(self.accumulate(inner, s, t));
                     }
                     let inner = inner.expect("a group has members");
                     parts.push((if negate { -magnitude } else { magnitude }, inner));
                 }
                 // Start from a positive term when there is one, else from a positive constant
-                // (k − a·x, not −a·x + k): saves a negation.
+                // (k − a·x, not −a·x + k): saves a negation. With neither, lower −(sum) and
+                // defer the sign to the users.
                 let mut k = constant.get();
+                let negated =
+                    self.defer_negation && k <= 0.0 && parts.iter().all(|&(c, _)| c < 0.0);
+                if negated {
+                    k = -k;
+                    parts.iter_mut().for_each(|p| p.0 = -p.0);
+                }
                 let mut acc = None;
                 if let Some(i) = parts.iter().position(|&(c, _)| c > 0.0) {
                     let first = parts.remove(i);
@@ -321,7 +341,7 @@ impl Lowering<'_> {
                     acc = Some(self.accumulate(acc, c, tt));
                 }
                 let acc = acc.expect("a sum has terms");
-                if k > 0.0 {
+                let t = if k > 0.0 {
                     let kt = self.constant(k);
                     self.emit(Op::Add(acc, kt))
                 } else if k < 0.0 {
@@ -329,13 +349,17 @@ impl Lowering<'_> {
                     self.emit(Op::Sub(acc, kt))
                 } else {
                     acc
-                }
+                };
+                (t, negated)
             }
             Node::Product(factors) => {
                 let mut numerator = None;
                 let mut denominator = None;
+                let mut negated = false;
                 for &(b, e) in factors.iter() {
-                    let p = self.power(self.temp(b), e.unsigned_abs());
+                    let (t, neg) = self.signed(b);
+                    negated ^= neg && e % 2 != 0;
+                    let p = self.power(t, e.unsigned_abs());
                     let slot = if e > 0 {
                         &mut numerator
                     } else {
@@ -352,7 +376,7 @@ impl Lowering<'_> {
                     .copied()
                     .unwrap_or(0)
                     > 1;
-                match (numerator, denominator) {
+                let t = match (numerator, denominator) {
                     (Some(n), None) => n,
                     (Some(n), Some(d)) if shared => {
                         let one = self.constant(1.0);
@@ -365,12 +389,13 @@ impl Lowering<'_> {
                         self.emit(Op::Div(one, d))
                     }
                     (None, None) => unreachable!("a product has factors"),
-                }
+                };
+                (t, negated)
             }
-            Node::Share(x) => self.temp(*x),
+            Node::Share(x) => self.signed(*x),
             Node::Call(f, args) => {
                 let a: Vec<Temp> = args.iter().map(|&x| self.temp(x)).collect();
-                self.emit(Op::Call(*f, a))
+                plain(self.emit(Op::Call(*f, a)))
             }
         }
     }
@@ -465,8 +490,25 @@ pub fn factor_and_lower(
     lower(pool, spec)
 }
 
-/// Lowers a function's outputs and guards to one program.
+/// Lowers a function's outputs and guards to one program: with negations deferred to their
+/// users and, for programs small enough that lowering twice costs little, also without; the
+/// cheaper under [`super::OpCounts::cost`] is kept (the eager one on a tie).
 pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
+    /// Above this many operations only the deferred lowering is made.
+    const TRY_BOTH_BELOW: usize = 20_000;
+    let deferred = lower_with(pool, &spec, true);
+    if deferred.ops.len() >= TRY_BOTH_BELOW {
+        return deferred;
+    }
+    let eager = lower_with(pool, &spec, false);
+    if deferred.op_counts().cost() < eager.op_counts().cost() {
+        deferred
+    } else {
+        eager
+    }
+}
+
+fn lower_with(pool: &ExprPool, spec: &FunctionSpec, defer_negation: bool) -> Program {
     let mut roots: Vec<ExprId> = spec
         .outputs
         .iter()
@@ -491,7 +533,7 @@ pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
         ops: Vec::new(),
         numbering: HashMap::default(),
         temps: vec![None; pool.len()],
-        negation_of: HashMap::default(),
+        defer_negation,
     };
     for id in order {
         let t = l.lower_node(id);
@@ -521,9 +563,9 @@ pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
         .collect();
     guards.sort_by_key(|g| g.value);
     let mut program = Program {
-        name: spec.name,
-        doc: spec.doc,
-        inputs: spec.inputs,
+        name: spec.name.clone(),
+        doc: spec.doc.clone(),
+        inputs: spec.inputs.clone(),
         ops: l.ops,
         outputs,
         guards,
