@@ -304,10 +304,13 @@ impl ExprPool {
         }
         let id = ExprId(u32::try_from(self.nodes.len()).expect("expression pool overflow"));
         self.nodes.push(node);
-        if self.interned.contains_key(&hash) {
-            self.collisions.entry(hash).or_default().push(id);
-        } else {
-            self.interned.insert(hash, id);
+        match self.interned.entry(hash) {
+            std::collections::hash_map::Entry::Occupied(_) => {
+                self.collisions.entry(hash).or_default().push(id)
+            }
+            std::collections::hash_map::Entry::Vacant(slot) => {
+                slot.insert(id);
+            }
         }
         id
     }
