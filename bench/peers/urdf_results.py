@@ -19,7 +19,7 @@ def ops(model, tool, fn):
         j = json.load(open(os.path.join(build, f"opcount_armgen_{model}.json")))
         name = {"M": "mass_matrix", "G": "gravity", "Cqd": "coriolis", "nle": "nonlinear_effects",
                 "ID": "inverse_dynamics", "FD": "forward_dynamics", "FD_jac": "linearize"}[fn]
-        for k, v in j.items():
+        for k, v in j["functions"].items():
             if k.endswith("_" + name):
                 return v["total"]
         return None
@@ -29,7 +29,7 @@ def ops(model, tool, fn):
     out = subprocess.run(["python3", os.path.join(peers, "opcount.py"), files[0], "--json"],
                          capture_output=True, text=True).stdout
     try:
-        return sum(v["total"] for v in json.loads(out).values())
+        return json.loads(out)["total"]["total"]  # the whole generated file
     except Exception:
         return None
 
