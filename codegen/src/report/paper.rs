@@ -220,6 +220,15 @@ pub fn report(
         .controller
         .as_ref()
         .ok_or("the model has no controller section: nothing to design")?;
+    // Fail before any work: the waypoint experiment needs the closed-form IK.
+    if !a
+        .functions
+        .programs
+        .iter()
+        .any(|p| p.name == "inverse_kinematics")
+    {
+        return Err("the model declares no inverse kinematics (an `ik` section), which the report's waypoint experiment needs".into());
+    }
     let n = model.dof();
     let pool = &a.derivation.pool;
     let d = &a.derivation.dynamics;
