@@ -41,8 +41,17 @@ fn models_with_both_forms() -> Vec<&'static str> {
 
 #[test]
 fn lagrangian_and_recursive_forms_agree_on_every_model() {
-    for file in models_with_both_forms() {
-        let model = load(file);
+    // Each model as written, and with rotor inertia (armature) and friction on every joint.
+    let variants = models_with_both_forms().into_iter().flat_map(|file| {
+        let plain = load(file);
+        let mut geared = plain.clone();
+        for (i, j) in geared.joints.iter_mut().enumerate() {
+            j.armature += 0.01 * (i + 1) as f64;
+            j.friction += 0.02;
+        }
+        [(file, plain), (file, geared)]
+    });
+    for (file, model) in variants {
         let n = model.dof();
         let lag = analyze_with(model.clone(), FormChoice::Only(Form::Lagrangian));
         let rec = analyze_with(model, FormChoice::Only(Form::Recursive));
@@ -455,5 +464,121 @@ fn paper_arm_op_counts_do_not_regress() {
     ] {
         let now = a.functions.get(name).op_counts().total();
         assert!(now <= before, "{name}: {now} ops, {before} before");
+    }
+}
+
+/// The articulated-body forward dynamics against Pinocchio's ABA (the variant that the
+/// function set emits for long chains, where it is cheaper than the LDLᵀ of M).
+#[test]
+fn articulated_body_forward_dynamics_matches_pinocchio() {
+    for (file, fixture) in [("ur5.urdf", "ur5.json"), ("panda.urdf", "panda.json")] {
+        let text = std::fs::read_to_string(
+            workspace_root()
+                .join("tests/fixtures/pinocchio")
+                .join(fixture),
+        )
+        .unwrap();
+        let fx: Value = serde_json::from_str(&text).unwrap();
+        let a = analyze_with(load(file), FormChoice::Only(Form::Recursive));
+        let (qdd, pivots) = a
+            .derivation
+            .dynamics
+            .articulated
+            .clone()
+            .expect("recursive form");
+        for (s, st) in fx["states"].as_array().unwrap().iter().enumerate() {
+            let (q, qd, tau) = (vector(&st["q"]), vector(&st["qd"]), vector(&st["tau"]));
+            let env = |sym: arm_codegen::expr::Symbol| {
+                let i = sym.index as usize;
+                match sym.kind {
+                    arm_codegen::expr::SignalKind::Q => q[i],
+                    arm_codegen::expr::SignalKind::Qd => qd[i],
+                    arm_codegen::expr::SignalKind::Tau => tau[i],
+                    _ => 0.0,
+                }
+            };
+            let got = a.derivation.pool.eval_many(&qdd, &env);
+            let d = a.derivation.pool.eval_many(&pivots, &env);
+            assert!(
+                d.iter().all(|&x| x > 0.0),
+                "{file} state {s}: articulated inertias {d:?}"
+            );
+            close(
+                &format!("{file} state {s} ABA"),
+                &got,
+                &vector(&st["aba"]),
+                1e-10,
+            );
+        }
+    }
+}
+
+/// The articulated-body forward dynamics equals M⁻¹(τ − h) from the composite-rigid-body M
+/// and the Newton–Euler h (independent algorithms) on a 10-joint spatial chain with
+/// friction and on a cart-pole (a prismatic joint).
+#[test]
+fn articulated_bodies_equal_the_mass_matrix_solve_on_a_long_chain_and_a_cart_pole() {
+    let n = 10;
+    let mut links = String::from("(name: \"base\"),");
+    let mut joints = String::new();
+    for k in 1..=n {
+        links += &format!("(name: \"l{k}\", mass: 1.0, com: (0.1, 0.01, 0.02), inertia: (ixx: 0.004, iyy: 0.005, izz: 0.006, ixy: 0.0001, ixz: -0.0002, iyz: 0.0003)),");
+        let parent = if k == 1 {
+            "base".to_string()
+        } else {
+            format!("l{}", k - 1)
+        };
+        let axis = ["(0.0, 0.0, 1.0)", "(0.0, 1.0, 0.0)", "(1.0, 0.0, 0.0)"][(k - 1) % 3];
+        joints += &format!("(name: \"j{k}\", parent: \"{parent}\", child: \"l{k}\", origin: (xyz: (0.2, 0.0, 0.05), rpy: (0.3, 0.0, 0.0)), axis: {axis}, friction: 0.05),");
+    }
+    let text = format!("(name: \"chain\", gravity: (0.0, 0.0, -9.81), links: [{links}], joints: [{joints}], end_effector: (link: \"l{n}\"))");
+    let long = Model::parse(&text, "chain.ron").unwrap_or_else(|e| panic!("{e}"));
+    // A prismatic joint too: the cart-pole of `cart_pole_with_a_prismatic_joint_…`.
+    let cart_pole = Model::parse(
+        r#"(name: "cart_pole", gravity: (0.0, -9.81, 0.0),
+            links: [(name: "rail"), (name: "cart", mass: 1.5), (name: "pole", mass: 0.4, com: (0.7, 0.0, 0.0))],
+            joints: [(name: "slide", kind: Prismatic, parent: "rail", child: "cart", axis: (1.0, 0.0, 0.0), friction: 0.2),
+                     (name: "swing", parent: "cart", child: "pole", axis: (0.0, 0.0, 1.0))],
+            end_effector: (link: "pole"))"#,
+        "cart_pole.ron",
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    for model in [long, cart_pole] {
+        let n = model.dof();
+        let a = analyze_with(model, FormChoice::Only(Form::Recursive));
+        let (qdd, _) = a
+            .derivation
+            .dynamics
+            .articulated
+            .clone()
+            .expect("recursive form");
+        for [q, qd, _, tau] in states(n, 3) {
+            let inputs = Inputs {
+                q: &q,
+                qd: &qd,
+                tau: &tau,
+                ..Default::default()
+            };
+            let env = |sym: arm_codegen::expr::Symbol| {
+                let i = sym.index as usize;
+                match sym.kind {
+                    arm_codegen::expr::SignalKind::Q => q[i],
+                    arm_codegen::expr::SignalKind::Qd => qd[i],
+                    arm_codegen::expr::SignalKind::Tau => tau[i],
+                    _ => 0.0,
+                }
+            };
+            let got = a.derivation.pool.eval_many(&qdd, &env);
+            let m = nalgebra::DMatrix::from_row_slice(n, n, &run(&a, "mass_matrix", &inputs)[0]);
+            let h = nalgebra::DVector::from_vec(run(&a, "nonlinear_effects", &inputs)[0].clone());
+            let rhs = nalgebra::DVector::from_vec(tau.clone()) - h;
+            let want = m.cholesky().expect("M positive definite").solve(&rhs);
+            close(
+                &format!("{}: ABA vs M⁻¹(τ − h)", a.model.name),
+                &got,
+                want.as_slice(),
+                1e-11,
+            );
+        }
     }
 }

@@ -345,6 +345,14 @@ fn run(command: Command) -> Result<String, Failure> {
                         o.insert(form.name().into(), json!(counts.total()));
                     }
                     o.insert("chosen".into(), json!(c.chosen.name()));
+                    if !c.variants.is_empty() {
+                        let v: Vec<Value> = c
+                            .variants
+                            .iter()
+                            .map(|(form, label, counts)| json!({"form": form.name(), "variant": label, "total": counts.total()}))
+                            .collect();
+                        o.insert("variants".into(), Value::Array(v));
+                    }
                     forms.insert(c.function.clone(), Value::Object(o));
                 }
                 let v = json!({"model": m.name, "derive_seconds": derived.as_secs_f64(),
@@ -403,6 +411,24 @@ fn run(command: Command) -> Result<String, Failure> {
                     count(arm_codegen::mechanics::Form::Recursive),
                     c.chosen.name()
                 );
+            }
+            let with_variants: Vec<_> = functions
+                .choices
+                .iter()
+                .filter(|c| !c.variants.is_empty())
+                .collect();
+            if !with_variants.is_empty() {
+                out += "\nvariants within a form (the cheapest is the form's count above):\n";
+                for c in with_variants {
+                    for (form, label, counts) in &c.variants {
+                        out += &format!(
+                            "{:<22}{:>12}  {:<10}  {label}\n",
+                            c.function,
+                            counts.total(),
+                            form.name()
+                        );
+                    }
+                }
             }
             Ok(out)
         }

@@ -150,6 +150,7 @@ pub fn append_programs(a: &mut Analysis, c: &ControlConstants) {
         guards: Vec::new(),
         fallible: false,
         failure: FailureKind::SingularMassMatrix,
+        variant: String::new(),
     };
     let step = match c.law {
         Law::Feedforward => {

@@ -112,6 +112,10 @@ pub struct Dynamics {
     pub inverse_dynamics_jacobian_q: Vec<Vec<ExprId>>,
     /// ∂τ/∂q̇ of the inverse dynamics, friction included, `[row][column]`.
     pub inverse_dynamics_jacobian_qd: Vec<Vec<ExprId>>,
+    /// Recursive form only: forward dynamics by the articulated-body algorithm, as
+    /// (q̈(q, q̇, τ), the articulated inertias D_i about each joint axis, which must be
+    /// positive). The function set emits it or the LDLᵀ solve of M, whichever is cheaper.
+    pub articulated: Option<(Vec<ExprId>, Vec<ExprId>)>,
 }
 
 /// A model's derivation: the pool that owns every expression and the results.
@@ -423,5 +427,6 @@ fn derive_lagrangian(
         coriolis_jacobian_qd,
         inverse_dynamics_jacobian_q,
         inverse_dynamics_jacobian_qd,
+        articulated: None,
     })
 }

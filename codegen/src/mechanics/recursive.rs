@@ -483,6 +483,40 @@ impl Chain {
         qdd: &[ExprId],
         gravity: [f64; 3],
     ) -> Vec<ExprId> {
+        let (mut force, mut moment) = self.body_wrenches(pool, qd, qdd, gravity);
+        let n = self.bodies.len();
+        let zero = pool.zero();
+        let mut ops = Ops { pool };
+        let mut tau = vec![zero; n];
+        for &j in self.order.iter().rev() {
+            let (mut f, mut m) = (force[j], moment[j]);
+            for &c in &self.children[j] {
+                let fc = self.rotations[c].to_parent(&mut ops, &force[c]);
+                let mc = self.rotations[c].to_parent(&mut ops, &moment[c]);
+                let r_fc = ops.cross(&self.origins[c], &fc);
+                f = ops.add(&f, &fc);
+                let s = ops.add(&m, &mc);
+                m = ops.add(&s, &r_fc);
+            }
+            force[j] = ops.share(f);
+            moment[j] = ops.share(m);
+            tau[j] = match self.bodies[j].kind {
+                JointKind::Revolute => m[2],
+                JointKind::Prismatic => f[2],
+            };
+        }
+        tau
+    }
+
+    /// The forward pass of Newton–Euler: every body's own wrench (force, moment about its
+    /// origin, in its working frame) for the given motion, before the children's are added.
+    fn body_wrenches(
+        &self,
+        pool: &mut ExprPool,
+        qd: &[ExprId],
+        qdd: &[ExprId],
+        gravity: [f64; 3],
+    ) -> (Vec<V3>, Vec<V3>) {
         let n = self.bodies.len();
         let zero = pool.zero();
         let mut ops = Ops { pool };
@@ -559,25 +593,184 @@ impl Chain {
             let m = ops.add(&s, &h_a);
             moment[j] = ops.share(m);
         }
-        let mut tau = vec![zero; n];
-        for &j in self.order.iter().rev() {
-            let (mut f, mut m) = (force[j], moment[j]);
-            for &c in &self.children[j] {
-                let fc = self.rotations[c].to_parent(&mut ops, &force[c]);
-                let mc = self.rotations[c].to_parent(&mut ops, &moment[c]);
-                let r_fc = ops.cross(&self.origins[c], &fc);
-                f = ops.add(&f, &fc);
-                let s = ops.add(&m, &mc);
-                m = ops.add(&s, &r_fc);
+        (force, moment)
+    }
+
+    /// Forward dynamics by the articulated-body algorithm, linear in the joint count:
+    /// q̈ and the articulated inertias D_i = Sᵢᵀ IAᵢ Sᵢ about each joint axis (the pivots a
+    /// guard checks). Written for accelerations relative to the motion at q̈ = 0, so the
+    /// velocity-product and gravity terms are the Newton–Euler body wrenches of that motion:
+    /// F_i = IA_i δa_i + pA_i with IA, pA of the subtree, δa_i = X_i δa_p + S_i q̈_i.
+    fn aba(
+        &self,
+        pool: &mut ExprPool,
+        qd: &[ExprId],
+        tau: &[ExprId],
+        armature: &[f64],
+        gravity: [f64; 3],
+    ) -> (Vec<ExprId>, Vec<ExprId>) {
+        let n = self.bodies.len();
+        let zero = pool.zero();
+        let zeros = vec![zero; n];
+        let (force0, moment0) = self.body_wrenches(pool, qd, &zeros, gravity);
+        let mut ops = Ops { pool };
+        // Spatial articulated inertia [[A, B], [Bᵀ, C]] (angular, linear) and bias (n; f).
+        let c = |ops: &mut Ops<'_>, v: f64| ops.pool.constant(v);
+        let mut ia: Vec<[[ExprId; 6]; 6]> = Vec::with_capacity(n);
+        for b in &self.bodies {
+            let mut m6 = [[zero; 6]; 6];
+            for r in 0..3 {
+                for k in 0..3 {
+                    m6[r][k] = c(&mut ops, b.inertia[r][k]);
+                }
+                m6[3 + r][3 + r] = c(&mut ops, b.mass);
             }
-            force[j] = ops.share(f);
-            moment[j] = ops.share(m);
-            tau[j] = match self.bodies[j].kind {
-                JointKind::Revolute => m[2],
-                JointKind::Prismatic => f[2],
-            };
+            // H = [h]× couples: n = I α + h × a, f = m a − h × α.
+            let h = b.h;
+            let hx = [[0.0, -h[2], h[1]], [h[2], 0.0, -h[0]], [-h[1], h[0], 0.0]];
+            for r in 0..3 {
+                for k in 0..3 {
+                    m6[r][3 + k] = c(&mut ops, hx[r][k]);
+                    m6[3 + k][r] = m6[r][3 + k];
+                }
+            }
+            ia.push(m6);
         }
-        tau
+        let mut pa: Vec<[ExprId; 6]> = (0..n)
+            .map(|j| {
+                [
+                    moment0[j][0],
+                    moment0[j][1],
+                    moment0[j][2],
+                    force0[j][0],
+                    force0[j][1],
+                    force0[j][2],
+                ]
+            })
+            .collect();
+        let axis = |j: usize| match self.bodies[j].kind {
+            JointKind::Revolute => 2,
+            JointKind::Prismatic => 5,
+        };
+        let mut u_vec: Vec<[ExprId; 6]> = vec![[zero; 6]; n];
+        let mut d = vec![zero; n];
+        let mut u_scalar = vec![zero; n];
+        for &j in self.order.iter().rev() {
+            let k = axis(j);
+            let col: [ExprId; 6] = [0, 1, 2, 3, 4, 5].map(|r| ia[j][r][k]);
+            // The joint's own rotor inertia (armature) adds to the pivot: τ = Sᵀ F + a q̈.
+            d[j] = ops.pool.linear_combination([(1.0, col[k])], armature[j]);
+            d[j] = ops.pool.share(d[j]);
+            u_vec[j] = col;
+            u_scalar[j] = ops.pool.sub(tau[j], pa[j][k]);
+            u_scalar[j] = ops.pool.share(u_scalar[j]);
+            let Some(p) = self.bodies[j].parent else {
+                continue;
+            };
+            // Ia = IA − U Uᵀ / D, pa = pA + U u / D, in the child's frame.
+            let scaled: [ExprId; 6] = col.map(|x| {
+                let q = ops.pool.div(x, d[j]);
+                ops.pool.share(q)
+            });
+            let mut art = ia[j];
+            for r in 0..6 {
+                for k2 in r..6 {
+                    let t = ops.pool.mul(col[r], scaled[k2]);
+                    let e = ops.pool.sub(ia[j][r][k2], t);
+                    art[r][k2] = ops.pool.share(e);
+                    art[k2][r] = art[r][k2];
+                }
+            }
+            let bias: [ExprId; 6] = [0, 1, 2, 3, 4, 5].map(|r| {
+                let t = ops.pool.mul(scaled[r], u_scalar[j]);
+                let e = ops.pool.add(pa[j][r], t);
+                ops.pool.share(e)
+            });
+            // To the parent: rotate the blocks by R, then shift the reference point by r.
+            let rot = &self.rotations[j];
+            let block = |m: &[[ExprId; 6]; 6], r0: usize, c0: usize| -> [[ExprId; 3]; 3] {
+                [0, 1, 2].map(|r| [0, 1, 2].map(|k| m[r0 + r][c0 + k]))
+            };
+            let a_blk = rotate_matrix(&mut ops, rot, &block(&art, 0, 0));
+            let b_blk = rotate_matrix(&mut ops, rot, &block(&art, 0, 3));
+            let c_blk = rotate_matrix(&mut ops, rot, &block(&art, 3, 3));
+            let n_rot = rot.to_parent(&mut ops, &[bias[0], bias[1], bias[2]]);
+            let f_rot = rot.to_parent(&mut ops, &[bias[3], bias[4], bias[5]]);
+            let r = self.origins[j];
+            let neg = |ops: &mut Ops<'_>, x: ExprId| ops.pool.neg(x);
+            let rx: [[ExprId; 3]; 3] = [
+                [zero, neg(&mut ops, r[2]), r[1]],
+                [r[2], zero, neg(&mut ops, r[0])],
+                [neg(&mut ops, r[1]), r[0], zero],
+            ];
+            // A + R×Bᵀ − B R× − R× C R×,  B + R× C,  C.
+            let bt = transpose3(&b_blk);
+            let rx_bt = mat3_mul(&mut ops, &rx, &bt);
+            let b_rx = mat3_mul(&mut ops, &b_blk, &rx);
+            let rx_c = mat3_mul(&mut ops, &rx, &c_blk);
+            let rx_c_rx = mat3_mul(&mut ops, &rx_c, &rx);
+            for r2 in 0..3 {
+                for k2 in 0..3 {
+                    if k2 >= r2 {
+                        let e = ops.pool.linear_combination(
+                            [
+                                (1.0, a_blk[r2][k2]),
+                                (1.0, rx_bt[r2][k2]),
+                                (-1.0, b_rx[r2][k2]),
+                                (-1.0, rx_c_rx[r2][k2]),
+                            ],
+                            0.0,
+                        );
+                        let e = ops.pool.add(ia[p][r2][k2], e);
+                        ia[p][r2][k2] = ops.pool.share(e);
+                        ia[p][k2][r2] = ia[p][r2][k2];
+                        let e = ops.pool.add(ia[p][3 + r2][3 + k2], c_blk[r2][k2]);
+                        ia[p][3 + r2][3 + k2] = ops.pool.share(e);
+                        ia[p][3 + k2][3 + r2] = ia[p][3 + r2][3 + k2];
+                    }
+                    let e = ops
+                        .pool
+                        .sum([ia[p][r2][3 + k2], b_blk[r2][k2], rx_c[r2][k2]]);
+                    ia[p][r2][3 + k2] = ops.pool.share(e);
+                    ia[p][3 + k2][r2] = ia[p][r2][3 + k2];
+                }
+            }
+            // Bias: n + r × f, f.
+            let r_f = ops.cross(&r, &f_rot);
+            for i in 0..3 {
+                let e = ops.pool.sum([pa[p][i], n_rot[i], r_f[i]]);
+                pa[p][i] = ops.pool.share(e);
+                let e = ops.pool.add(pa[p][3 + i], f_rot[i]);
+                pa[p][3 + i] = ops.pool.share(e);
+            }
+        }
+        // Forward: δa_c = X δa_p + S q̈, q̈ = (u − Uᵀ X δa_p) / D.
+        let mut da: Vec<[ExprId; 6]> = vec![[zero; 6]; n];
+        let mut qdd = vec![zero; n];
+        for &j in &self.order {
+            let x_da: [ExprId; 6] = match self.bodies[j].parent {
+                None => [zero; 6],
+                Some(p) => {
+                    let alpha = [da[p][0], da[p][1], da[p][2]];
+                    let lin = [da[p][3], da[p][4], da[p][5]];
+                    let ar = ops.cross(&alpha, &self.origins[j]);
+                    let moved = ops.add(&lin, &ar);
+                    let rot = &self.rotations[j];
+                    let a2 = rot.to_child(&mut ops, &alpha);
+                    let l2 = rot.to_child(&mut ops, &moved);
+                    [a2[0], a2[1], a2[2], l2[0], l2[1], l2[2]]
+                }
+            };
+            let ux = ops.pool.dot(&u_vec[j], &x_da);
+            let num = ops.pool.sub(u_scalar[j], ux);
+            let q = ops.pool.div(num, d[j]);
+            qdd[j] = ops.pool.share(q);
+            let mut next = x_da;
+            let k = axis(j);
+            next[k] = ops.pool.add(next[k], qdd[j]);
+            da[j] = next.map(|x| ops.pool.share(x));
+        }
+        (qdd, d)
     }
 
     /// M(q) by the composite-rigid-body algorithm.
@@ -706,6 +899,30 @@ impl Chain {
     }
 }
 
+fn transpose3(m: &[[ExprId; 3]; 3]) -> [[ExprId; 3]; 3] {
+    [0, 1, 2].map(|i| [m[0][i], m[1][i], m[2][i]])
+}
+
+fn mat3_mul(ops: &mut Ops<'_>, a: &[[ExprId; 3]; 3], b: &[[ExprId; 3]; 3]) -> [[ExprId; 3]; 3] {
+    [0, 1, 2].map(|i| {
+        [0, 1, 2].map(|j| {
+            let col = [b[0][j], b[1][j], b[2][j]];
+            ops.pool.dot(&a[i], &col)
+        })
+    })
+}
+
+/// R M Rᵀ for the joint rotation R = E Rz(q) and any 3×3 M (child axes → parent axes).
+fn rotate_matrix(ops: &mut Ops<'_>, rot: &JointRotation, m: &[[ExprId; 3]; 3]) -> [[ExprId; 3]; 3] {
+    // Columns of M rotated (R M), then rows (… Rᵀ), each a vector rotation.
+    let cols: Vec<V3> = (0..3)
+        .map(|j| rot.to_parent(ops, &[m[0][j], m[1][j], m[2][j]]))
+        .collect();
+    let rm: [[ExprId; 3]; 3] = [0, 1, 2].map(|i| [cols[0][i], cols[1][i], cols[2][i]]);
+    let rows: Vec<V3> = (0..3).map(|i| rot.to_parent(ops, &rm[i])).collect();
+    [0, 1, 2].map(|i| rows[i])
+}
+
 fn full_symmetric(s: &[ExprId; 6]) -> [[ExprId; 3]; 3] {
     [[s[0], s[3], s[4]], [s[3], s[1], s[5]], [s[4], s[5], s[2]]]
 }
@@ -777,7 +994,22 @@ pub fn derive(pool: &mut ExprPool, model: &Model, kin: &Kinematics) -> Dynamics 
     let bias = chain.rnea(pool, &qd, &zeros, model.gravity);
     let nonlinear_effects: Vec<ExprId> = (0..n).map(|i| pool.add(bias[i], friction[i])).collect();
     let rnea = chain.rnea(pool, &qd, &qdd, model.gravity);
-    let inverse_dynamics: Vec<ExprId> = (0..n).map(|i| pool.add(rnea[i], friction[i])).collect();
+    // τ − friction drives the articulated bodies.
+    let tau_net: Vec<ExprId> = (0..n)
+        .map(|i| {
+            let t = pool.symbol(Symbol::tau(i));
+            pool.sub(t, friction[i])
+        })
+        .collect();
+    let armature: Vec<f64> = model.joints.iter().map(|j| j.armature).collect();
+    let articulated = chain.aba(pool, &qd, &tau_net, &armature, model.gravity);
+    // Rotor inertia reflected to the joint (armature) adds a_i q̈_i, as on M's diagonal.
+    let inverse_dynamics: Vec<ExprId> = (0..n)
+        .map(|i| {
+            let arm = pool.scale(model.joints[i].armature, qdd[i]);
+            pool.sum([rnea[i], friction[i], arm])
+        })
+        .collect();
 
     // C = ½ ∂(C q̇)/∂q̇: C q̇ is a quadratic form in q̇ whose coefficients are the Christoffel
     // symbols, symmetric in their last two indices, so this is the Christoffel C exactly.
@@ -851,5 +1083,6 @@ pub fn derive(pool: &mut ExprPool, model: &Model, kin: &Kinematics) -> Dynamics 
         coriolis_jacobian_qd,
         inverse_dynamics_jacobian_q,
         inverse_dynamics_jacobian_qd,
+        articulated: Some(articulated),
     }
 }

@@ -32,6 +32,10 @@ pub struct FormChoiceRecord {
     pub candidates: Vec<(Form, OpCounts)>,
     /// The form emitted: the lowest [`OpCounts::cost`], the Lagrangian form on a tie.
     pub chosen: Form,
+    /// Where a form has several ways to compute the function (forward dynamics by LDLᵀ or
+    /// by articulated bodies, the linearisation's M⁻¹ by solves or symmetric): each way
+    /// with its counts; the cheapest of a form is that form's candidate.
+    pub variants: Vec<(Form, String, OpCounts)>,
 }
 
 impl FunctionSet {
@@ -237,6 +241,7 @@ fn inverse_kinematics(pool: &mut ExprPool, g: &crate::model::YawPitchPitch) -> F
         ],
         fallible: true,
         failure: super::FailureKind::Unreachable,
+        variant: String::new(),
     }
 }
 
@@ -254,6 +259,7 @@ fn dynamics_specs(model: &Model, pool: &mut ExprPool, dy: &Dynamics) -> Vec<Func
             guards: Vec::new(),
             fallible: false,
             failure: super::FailureKind::SingularMassMatrix,
+            variant: String::new(),
         };
     specs.push(spec(
         "mass_matrix",
@@ -362,7 +368,38 @@ fn dynamics_specs(model: &Model, pool: &mut ExprPool, dy: &Dynamics) -> Vec<Func
     );
     fd.guards = guards.clone();
     fd.fallible = true;
+    fd.variant = "LDLT of M".into();
+    let fd_doc = fd.doc.clone();
     specs.push(fd);
+    if let Some((qdd_aba, pivots)) = &dy.articulated {
+        // The same function by the articulated-body algorithm; the cheaper is kept.
+        let mut aba = spec(
+            "forward_dynamics",
+            &fd_doc
+                .replace(
+                    "by an unrolled LDLᵀ solve",
+                    "by the articulated-body algorithm",
+                )
+                .replace(
+                    "a pivot of M is not positive",
+                    "an articulated inertia about a joint axis is not positive",
+                ),
+            vec![Q, Qd, Tau],
+            vec![OutputSpec::vector("forward_dynamics", qdd_aba.clone())],
+        );
+        aba.guards = pivots
+            .iter()
+            .enumerate()
+            .filter(|(_, &p)| pool.as_const(p).is_none())
+            .map(|(j, &p)| {
+                let scale = if diag[j] > 0.0 { diag[j] } else { fallback };
+                GuardSpec::above(p, SINGULAR_PIVOT_RATIO * scale, j + 1, format!("the articulated inertia about joint `{}` (pivot {}) is not positive: the mass matrix is singular here; add armature to the joint or avoid this configuration", model.joints[j].name, j + 1))
+            })
+            .collect();
+        aba.fallible = true;
+        aba.variant = "articulated bodies".into();
+        specs.push(aba);
+    }
 
     specs.push(spec(
         "gravity_jacobian",
@@ -431,21 +468,38 @@ fn dynamics_specs(model: &Model, pool: &mut ExprPool, dy: &Dynamics) -> Vec<Func
                 })
                 .collect()
         };
-    let mut variants: Vec<[Rows; 3]> = Vec::new();
+    let mut variants: Vec<(&str, [Rows; 3])> = Vec::new();
     if n <= 8 {
-        for minv_rows in [&by_solves, &symmetric] {
-            variants.push([dqdd_dq.clone(), dqdd_dqd.clone(), minv_rows.clone()]);
+        for (minv_rows, by_solve, by_product) in [
+            (
+                &by_solves,
+                "M⁻¹ by solves, columns by solves",
+                "M⁻¹ by solves, columns by products",
+            ),
+            (
+                &symmetric,
+                "symmetric M⁻¹, columns by solves",
+                "symmetric M⁻¹, columns by products",
+            ),
+        ] {
+            variants.push((
+                by_solve,
+                [dqdd_dq.clone(), dqdd_dqd.clone(), minv_rows.clone()],
+            ));
             let pq = by_products(pool, minv_rows, id_dq);
             let pqd = by_products(pool, minv_rows, id_dqd);
-            variants.push([pq, pqd, minv_rows.clone()]);
+            variants.push((by_product, [pq, pqd, minv_rows.clone()]));
         }
     } else {
         let pq = by_products(pool, &symmetric, id_dq);
         let pqd = by_products(pool, &symmetric, id_dqd);
-        variants.push([pq, pqd, symmetric.clone()]);
+        variants.push((
+            "symmetric M⁻¹, columns by products",
+            [pq, pqd, symmetric.clone()],
+        ));
     }
     let (zero, one) = (pool.zero(), pool.one());
-    for [cols_q, cols_qd, minv_rows] in variants {
+    for (label, [cols_q, cols_qd, minv_rows]) in variants {
         let (dq_rows, dqd_rows) = (columns_to_rows(&cols_q), columns_to_rows(&cols_qd));
         let mut a = Vec::with_capacity(4 * n * n);
         for i in 0..n {
@@ -468,6 +522,7 @@ fn dynamics_specs(model: &Model, pool: &mut ExprPool, dy: &Dynamics) -> Vec<Func
             vec![OutputSpec::matrix("A", 2 * n, 2 * n, a), OutputSpec::matrix("B", 2 * n, n, b)],
         );
         lin.guards = guards.clone();
+        lin.variant = label.into();
         lin.fallible = true;
         specs.push(lin);
     }
@@ -503,12 +558,17 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
     let pool = &mut derivation.pool;
     let mut factorizer = super::optimize::Factorizer::new();
     let mut lowered: Vec<(Form, Vec<Program>)> = Vec::new();
+    let mut variants: Vec<(String, Form, String, OpCounts)> = Vec::new();
     for dy in &forms {
         let specs = dynamics_specs(model, pool, dy);
         // Variants of one function follow each other; keep the cheapest (the first on a tie).
         let mut programs: Vec<Program> = Vec::new();
         for s in specs {
+            let label = s.variant.clone();
             let p = factor_and_lower(pool, &mut factorizer, s);
+            if !label.is_empty() {
+                variants.push((p.name.clone(), dy.form, label, p.op_counts()));
+            }
             match programs.last_mut() {
                 Some(last) if last.name == p.name => {
                     if p.op_counts().cost() < last.op_counts().cost() {
@@ -538,6 +598,11 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
             function: best.1.name.clone(),
             candidates,
             chosen: best.0,
+            variants: variants
+                .iter()
+                .filter(|v| v.0 == best.1.name)
+                .map(|v| (v.1, v.2.clone(), v.3))
+                .collect(),
         });
         programs.push(best.1);
     }

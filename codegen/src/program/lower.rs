@@ -112,6 +112,9 @@ pub struct FunctionSpec {
     pub fallible: bool,
     /// See [`Program::failure`].
     pub failure: super::FailureKind,
+    /// For one of several ways to compute the same function: which (e.g. `"ABA"`); empty
+    /// when there is only one.
+    pub variant: String,
 }
 
 struct Lowering<'p> {
