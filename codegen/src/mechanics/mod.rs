@@ -65,7 +65,7 @@ impl From<crate::model::Derivation> for FormChoice {
 /// measured with `cargo run --release -p arm-codegen --example forms`); a 7-joint arm with
 /// general axes (the Panda) would need tens of millions, seconds and hundreds of MB, where the
 /// recursive form takes milliseconds.
-pub const LAGRANGIAN_BUDGET: usize = 60_000;
+pub const LAGRANGIAN_BUDGET: usize = 45_000;
 
 /// The equations of motion of a model, as expressions in a pool.
 ///

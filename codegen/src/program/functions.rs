@@ -433,25 +433,21 @@ fn dynamics_specs(model: &Model, pool: &mut ExprPool, dy: &Dynamics) -> Vec<Func
         .collect();
     let at_qdd = pool.substitute_many(&jac_roots, &qdd_map);
     let (id_dq, id_dqd) = at_qdd.split_at(n * n);
+    // M⁻¹ as the symmetric L⁻ᵀ D⁻¹ L⁻¹, each entry once (unit-vector solves compute both
+    // triangles separately and were never cheaper on any model in models/). The 2N columns
+    // −M⁻¹ ∂τ/∂x come by solves or by products with that M⁻¹: both are lowered and the
+    // cheaper kept (see `build_functions`); past 8 joints only the products, since lowering
+    // two variants of an O(N³) function would dominate the generation time.
     let mut dqdd_dq = Vec::with_capacity(n);
     let mut dqdd_dqd = Vec::with_capacity(n);
-    let mut minv = Vec::with_capacity(n);
-    for k in 0..n {
-        let r: Vec<ExprId> = (0..n).map(|i| pool.neg(id_dq[i * n + k])).collect();
-        dqdd_dq.push(ldlt.solve(pool, &r));
-        let r: Vec<ExprId> = (0..n).map(|i| pool.neg(id_dqd[i * n + k])).collect();
-        dqdd_dqd.push(ldlt.solve(pool, &r));
-        let e: Vec<ExprId> = (0..n)
-            .map(|i| pool.constant(if i == k { 1.0 } else { 0.0 }))
-            .collect();
-        minv.push(ldlt.solve(pool, &e));
+    if n <= 8 {
+        for k in 0..n {
+            let r: Vec<ExprId> = (0..n).map(|i| pool.neg(id_dq[i * n + k])).collect();
+            dqdd_dq.push(ldlt.solve(pool, &r));
+            let r: Vec<ExprId> = (0..n).map(|i| pool.neg(id_dqd[i * n + k])).collect();
+            dqdd_dqd.push(ldlt.solve(pool, &r));
+        }
     }
-    // Variants, all lowered; the cheapest under the cost model is kept (see
-    // `build_functions`): M⁻¹ by unit-vector solves (both triangles separately) or as the
-    // symmetric L⁻ᵀ D⁻¹ L⁻¹ (each entry once), and the 2N columns −M⁻¹ ∂τ/∂x by solves or
-    // by products with that M⁻¹. Past 8 joints only the symmetric, product form is built:
-    // lowering four variants of an O(N³) function would dominate the generation time.
-    let by_solves = columns_to_rows(&minv);
     let symmetric = ldlt.inverse(pool);
     let by_products =
         |pool: &mut ExprPool, minv_rows: &[Vec<ExprId>], jac: &[ExprId]| -> Vec<Vec<ExprId>> {
@@ -470,34 +466,17 @@ fn dynamics_specs(model: &Model, pool: &mut ExprPool, dy: &Dynamics) -> Vec<Func
         };
     let mut variants: Vec<(&str, [Rows; 3])> = Vec::new();
     if n <= 8 {
-        for (minv_rows, by_solve, by_product) in [
-            (
-                &by_solves,
-                "M⁻¹ by solves, columns by solves",
-                "M⁻¹ by solves, columns by products",
-            ),
-            (
-                &symmetric,
-                "symmetric M⁻¹, columns by solves",
-                "symmetric M⁻¹, columns by products",
-            ),
-        ] {
-            variants.push((
-                by_solve,
-                [dqdd_dq.clone(), dqdd_dqd.clone(), minv_rows.clone()],
-            ));
-            let pq = by_products(pool, minv_rows, id_dq);
-            let pqd = by_products(pool, minv_rows, id_dqd);
-            variants.push((by_product, [pq, pqd, minv_rows.clone()]));
-        }
-    } else {
-        let pq = by_products(pool, &symmetric, id_dq);
-        let pqd = by_products(pool, &symmetric, id_dqd);
         variants.push((
-            "symmetric M⁻¹, columns by products",
-            [pq, pqd, symmetric.clone()],
+            "symmetric M⁻¹, columns by solves",
+            [dqdd_dq.clone(), dqdd_dqd.clone(), symmetric.clone()],
         ));
     }
+    let pq = by_products(pool, &symmetric, id_dq);
+    let pqd = by_products(pool, &symmetric, id_dqd);
+    variants.push((
+        "symmetric M⁻¹, columns by products",
+        [pq, pqd, symmetric.clone()],
+    ));
     let (zero, one) = (pool.zero(), pool.one());
     for (label, [cols_q, cols_qd, minv_rows]) in variants {
         let (dq_rows, dqd_rows) = (columns_to_rows(&cols_q), columns_to_rows(&cols_qd));

@@ -498,7 +498,7 @@ pub fn factor_and_lower(
 /// cheaper under [`super::OpCounts::cost`] is kept (the eager one on a tie).
 pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
     /// Above this many operations only the deferred lowering is made.
-    const TRY_BOTH_BELOW: usize = 20_000;
+    const TRY_BOTH_BELOW: usize = 2_000;
     let deferred = lower_with(pool, &spec, true);
     if deferred.ops.len() >= TRY_BOTH_BELOW {
         return deferred;
