@@ -544,7 +544,20 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
         let mut programs: Vec<Program> = Vec::new();
         for s in specs {
             let label = s.variant.clone();
-            let p = factor_and_lower(pool, &mut factorizer, s);
+            // Horner factoring pays on the expanded form; on the recursive DAG it can cost
+            // more than it saves, so there both are lowered (up to 12 joints: beyond, the
+            // programs are large and the factored lowering alone is kept) and the cheaper wins.
+            let p = if dy.form == Form::Recursive && n <= 12 {
+                let plain = super::lower::lower(pool, s.clone());
+                let factored = factor_and_lower(pool, &mut factorizer, s);
+                if plain.op_counts().cost() < factored.op_counts().cost() {
+                    plain
+                } else {
+                    factored
+                }
+            } else {
+                factor_and_lower(pool, &mut factorizer, s)
+            };
             if !label.is_empty() {
                 variants.push((p.name.clone(), dy.form, label, p.op_counts()));
             }

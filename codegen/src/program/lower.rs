@@ -8,6 +8,7 @@ use crate::expr::{Angle, ExprId, ExprPool, Func, Node, Real, SignalKind, Symbol}
 
 /// One named output before lowering: its type in emitted code, its size and its
 /// expressions, row-major.
+#[derive(Clone)]
 pub struct OutputSpec {
     /// Name, e.g. `mass_matrix`.
     pub name: String,
@@ -97,6 +98,7 @@ impl GuardSpec {
 }
 
 /// The outputs of one function before lowering.
+#[derive(Clone)]
 pub struct FunctionSpec {
     /// Function name.
     pub name: String,
@@ -498,7 +500,7 @@ pub fn factor_and_lower(
 /// cheaper under [`super::OpCounts::cost`] is kept (the eager one on a tie).
 pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
     /// Above this many operations only the deferred lowering is made.
-    const TRY_BOTH_BELOW: usize = 2_000;
+    const TRY_BOTH_BELOW: usize = 400;
     let deferred = lower_with(pool, &spec, true);
     if deferred.ops.len() >= TRY_BOTH_BELOW {
         return deferred;
