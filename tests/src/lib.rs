@@ -10,6 +10,21 @@ use nalgebra::{DMatrix, DVector};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
+/// Asserts `got` equals `want` in the norm-wise relative sense,
+/// ‖got − want‖₂ ≤ rel · max(1, ‖want‖₂): the usual relative error of a vector or matrix
+/// (entry-wise relative errors are meaningless for entries that are zero up to rounding).
+pub fn assert_close(what: &str, got: &[f64], want: &[f64], rel: f64) {
+    assert_eq!(got.len(), want.len(), "{what}: length");
+    let norm = |v: &mut dyn Iterator<Item = f64>| v.map(|x| x * x).sum::<f64>().sqrt();
+    let scale = norm(&mut want.iter().copied()).max(1.0);
+    let error = norm(&mut got.iter().zip(want).map(|(g, w)| g - w));
+    assert!(
+        error <= rel * scale,
+        "{what}: got {got:?}, want {want:?} (‖difference‖ {error:e}, allowed {:e})",
+        rel * scale
+    );
+}
+
 /// The workspace root (where `models/` lives).
 pub fn workspace_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")

@@ -4,11 +4,12 @@
 //! hand-derived cart-pole (a prismatic joint), central finite differences of the forward
 //! dynamics, and the Lagrangian form on every model where both exist.
 
+use arm_codegen::expr::{ExprId, SignalKind, Symbol};
 use arm_codegen::mechanics::{Form, FormChoice};
 use arm_codegen::model::Model;
 use arm_codegen::program::Inputs;
 use arm_codegen::{analyze_with, Analysis};
-use arm_tests::workspace_root;
+use arm_tests::{assert_close as close, workspace_root};
 use serde_json::Value;
 
 fn load(file: &str) -> Model {
@@ -90,31 +91,12 @@ fn lagrangian_and_recursive_forms_agree_on_every_model() {
     }
 }
 
-fn matrix(v: &Value) -> Vec<Vec<f64>> {
-    v.as_array().expect("matrix").iter().map(vector).collect()
-}
-
-fn vector(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .expect("vector")
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect()
-}
-
-/// `got` equals `want` in the norm-wise relative sense: ‖got − want‖₂ ≤ rel · max(1, ‖want‖₂)
-/// (the usual relative error of a vector or matrix; entry-wise relative errors are
-/// meaningless for entries that are zero up to rounding).
-fn close(what: &str, got: &[f64], want: &[f64], rel: f64) {
-    assert_eq!(got.len(), want.len(), "{what}: length");
-    let norm = |v: &mut dyn Iterator<Item = f64>| v.map(|x| x * x).sum::<f64>().sqrt();
-    let scale = norm(&mut want.iter().copied()).max(1.0);
-    let error = norm(&mut got.iter().zip(want).map(|(g, w)| g - w));
-    assert!(
-        error <= rel * scale,
-        "{what}: armgen {got:?}, Pinocchio {want:?} (‖difference‖ {error:e}, allowed {:e})",
-        rel * scale
-    );
+/// Every number of a JSON number, vector or matrix, row-major.
+fn numbers(v: &Value) -> Vec<f64> {
+    match v {
+        Value::Array(items) => items.iter().flat_map(numbers).collect(),
+        other => vec![other.as_f64().expect("a number")],
+    }
 }
 
 /// Pinocchio's M, nle, G, C·q̇, RNEA, ABA and the ABA derivatives at the fixtures' states,
@@ -149,10 +131,10 @@ fn check_against_pinocchio(file: &str, fixture: &str) {
         let form = a.derivation.dynamics.form.name();
         for (s, st) in fx["states"].as_array().unwrap().iter().enumerate() {
             let (q, qd, qdd, tau) = (
-                vector(&st["q"]),
-                vector(&st["qd"]),
-                vector(&st["qdd"]),
-                vector(&st["tau"]),
+                numbers(&st["q"]),
+                numbers(&st["qd"]),
+                numbers(&st["qdd"]),
+                numbers(&st["tau"]),
             );
             let inputs = Inputs {
                 q: &q,
@@ -161,83 +143,34 @@ fn check_against_pinocchio(file: &str, fixture: &str) {
                 tau: &tau,
                 ..Default::default()
             };
-            let at = |what: &str| format!("{file} {form} state {s} {what}");
-            let flat = |m: Vec<Vec<f64>>| m.concat();
-            close(
-                &at("M"),
-                &run(a, "mass_matrix", &inputs)[0],
-                &flat(matrix(&st["M"])),
-                1e-10,
-            );
-            close(
-                &at("nle"),
-                &run(a, "nonlinear_effects", &inputs)[0],
-                &vector(&st["nle"]),
-                1e-10,
-            );
-            close(
-                &at("G"),
-                &run(a, "gravity", &inputs)[0],
-                &vector(&st["G"]),
-                1e-10,
-            );
-            close(
-                &at("C·q̇"),
-                &run(a, "coriolis", &inputs)[0],
-                &vector(&st["coriolis"]),
-                1e-10,
-            );
-            close(
-                &at("RNEA"),
-                &run(a, "inverse_dynamics", &inputs)[0],
-                &vector(&st["rnea"]),
-                1e-10,
-            );
-            close(
-                &at("ABA"),
-                &run(a, "forward_dynamics", &inputs)[0],
-                &vector(&st["aba"]),
-                1e-10,
-            );
-            close(
-                &at("tool position"),
-                &run(a, "forward_kinematics", &inputs)[0],
-                &vector(&st["fk_tool"]),
-                1e-10,
-            );
-            close(
-                &at("tool Jacobian"),
-                &run(a, "end_effector_jacobian", &inputs)[0],
-                &flat(matrix(&st["jacobian_tool"])),
-                1e-10,
-            );
-            // A = [[0, I], [∂q̈/∂q, ∂q̈/∂q̇]], B = [[0], [M⁻¹]].
+            // A = [[0, I], [∂q̈/∂q, ∂q̈/∂q̇]], B = [[0], [M⁻¹]]: the lower blocks.
             let lin = run(a, "linearize", &inputs);
-            let (a_mat, b_mat) = (&lin[0], &lin[1]);
             let lower_a = |col0: usize| -> Vec<f64> {
-                (0..n)
-                    .flat_map(|i| (0..n).map(move |k| (i, k)))
-                    .map(|(i, k)| a_mat[(n + i) * 2 * n + col0 + k])
+                (0..n * n)
+                    .map(|e| lin[0][(n + e / n) * 2 * n + col0 + e % n])
                     .collect()
             };
-            close(
-                &at("∂q̈/∂q"),
-                &lower_a(0),
-                &flat(matrix(&st["daba_dq"])),
-                1e-10,
-            );
-            close(
-                &at("∂q̈/∂q̇"),
-                &lower_a(n),
-                &flat(matrix(&st["daba_dqd"])),
-                1e-10,
-            );
-            close(
-                &at("∂q̈/∂τ"),
-                &b_mat[n * n..],
-                &flat(matrix(&st["daba_dtau"])),
-                1e-10,
-            );
+            let ours = |name: &str| run(a, name, &inputs)[0].clone();
+            for (what, got, key) in [
+                ("M", ours("mass_matrix"), "M"),
+                ("nle", ours("nonlinear_effects"), "nle"),
+                ("G", ours("gravity"), "G"),
+                ("C·q̇", ours("coriolis"), "coriolis"),
+                ("RNEA", ours("inverse_dynamics"), "rnea"),
+                ("ABA", ours("forward_dynamics"), "aba"),
+                ("tool position", ours("forward_kinematics"), "fk_tool"),
+                (
+                    "tool Jacobian",
+                    ours("end_effector_jacobian"),
+                    "jacobian_tool",
+                ),
+                ("∂q̈/∂q", lower_a(0), "daba_dq"),
+                ("∂q̈/∂q̇", lower_a(n), "daba_dqd"),
+                ("∂q̈/∂τ", lin[1][n * n..].to_vec(), "daba_dtau"),
+            ] {
+                let at = format!("{file} {form} state {s} {what}");
+                close(&at, &got, &numbers(&st[key]), 1e-10);
+            }
         }
     }
 }
@@ -467,6 +400,19 @@ fn paper_arm_op_counts_do_not_regress() {
     }
 }
 
+/// Expressions of an analysis' pool at (q, q̇, τ).
+fn eval_at(a: &Analysis, exprs: &[ExprId], q: &[f64], qd: &[f64], tau: &[f64]) -> Vec<f64> {
+    a.derivation.pool.eval_many(exprs, &|sym: Symbol| {
+        let i = sym.index as usize;
+        match sym.kind {
+            SignalKind::Q => q[i],
+            SignalKind::Qd => qd[i],
+            SignalKind::Tau => tau[i],
+            _ => 0.0,
+        }
+    })
+}
+
 /// The articulated-body forward dynamics against Pinocchio's ABA (the variant that the
 /// function set emits for long chains, where it is cheaper than the LDLᵀ of M).
 #[test]
@@ -487,18 +433,9 @@ fn articulated_body_forward_dynamics_matches_pinocchio() {
             .clone()
             .expect("recursive form");
         for (s, st) in fx["states"].as_array().unwrap().iter().enumerate() {
-            let (q, qd, tau) = (vector(&st["q"]), vector(&st["qd"]), vector(&st["tau"]));
-            let env = |sym: arm_codegen::expr::Symbol| {
-                let i = sym.index as usize;
-                match sym.kind {
-                    arm_codegen::expr::SignalKind::Q => q[i],
-                    arm_codegen::expr::SignalKind::Qd => qd[i],
-                    arm_codegen::expr::SignalKind::Tau => tau[i],
-                    _ => 0.0,
-                }
-            };
-            let got = a.derivation.pool.eval_many(&qdd, &env);
-            let d = a.derivation.pool.eval_many(&pivots, &env);
+            let (q, qd, tau) = (numbers(&st["q"]), numbers(&st["qd"]), numbers(&st["tau"]));
+            let got = eval_at(&a, &qdd, &q, &qd, &tau);
+            let d = eval_at(&a, &pivots, &q, &qd, &tau);
             assert!(
                 d.iter().all(|&x| x > 0.0),
                 "{file} state {s}: articulated inertias {d:?}"
@@ -506,7 +443,7 @@ fn articulated_body_forward_dynamics_matches_pinocchio() {
             close(
                 &format!("{file} state {s} ABA"),
                 &got,
-                &vector(&st["aba"]),
+                &numbers(&st["aba"]),
                 1e-10,
             );
         }
@@ -559,16 +496,7 @@ fn articulated_bodies_equal_the_mass_matrix_solve_on_a_long_chain_and_a_cart_pol
                 tau: &tau,
                 ..Default::default()
             };
-            let env = |sym: arm_codegen::expr::Symbol| {
-                let i = sym.index as usize;
-                match sym.kind {
-                    arm_codegen::expr::SignalKind::Q => q[i],
-                    arm_codegen::expr::SignalKind::Qd => qd[i],
-                    arm_codegen::expr::SignalKind::Tau => tau[i],
-                    _ => 0.0,
-                }
-            };
-            let got = a.derivation.pool.eval_many(&qdd, &env);
+            let got = eval_at(&a, &qdd, &q, &qd, &tau);
             let m = nalgebra::DMatrix::from_row_slice(n, n, &run(&a, "mass_matrix", &inputs)[0]);
             let h = nalgebra::DVector::from_vec(run(&a, "nonlinear_effects", &inputs)[0].clone());
             let rhs = nalgebra::DVector::from_vec(tau.clone()) - h;

@@ -156,16 +156,8 @@ fn check(file: &str) {
             match program.run(&inputs) {
                 Ok(want) => {
                     assert_eq!(status, 0, "{file}: {name} failed in C only");
-                    let want: Vec<f64> = want.concat();
-                    assert_eq!(values.len(), want.len(), "{file}: {name} output size");
-                    let norm =
-                        |v: &mut dyn Iterator<Item = f64>| v.map(|x| x * x).sum::<f64>().sqrt();
-                    let scale = norm(&mut want.iter().copied()).max(1.0);
-                    let error = norm(&mut values.iter().zip(&want).map(|(a, b)| a - b));
-                    assert!(
-                        error <= 1e-12 * scale,
-                        "{file}: {name}: C differs from the interpreter by {error:e} (scale {scale})"
-                    );
+                    let what = format!("{file}: {name}, C against the interpreter");
+                    arm_tests::assert_close(&what, &values, &want.concat(), 1e-12);
                 }
                 Err(failure) => assert_ne!(status, 0, "{file}: {name}: C missed {failure:?}"),
             }

@@ -357,7 +357,8 @@ fn run(command: Command) -> Result<String, Failure> {
                 }
                 let v = json!({"model": m.name, "derive_seconds": derived.as_secs_f64(),
                                "analyze_seconds": lowered.as_secs_f64(), "expression_nodes": derivation.pool.len(),
-                               "lagrangian_stopped": derivation.stopped, "functions": f, "forms": forms});
+                               "lagrangian_stopped": derivation.stopped,
+                               "lagrangian_monomials": derivation.normalizer.produced(), "functions": f, "forms": forms});
                 return Ok(format!("{v}\n"));
             }
             let mut out = format!(

@@ -210,7 +210,7 @@ impl Printer {
         let s = Schedule::new(p);
         let real = self.real();
         let _ = writeln!(out, "/**");
-        for line in wrap(&p.doc, 92) {
+        for line in crate::text::wrap(&p.doc, 92) {
             let _ = writeln!(out, " * {line}");
         }
         if p.outputs.len() == 1 {
@@ -286,24 +286,6 @@ impl Printer {
         }
         let _ = writeln!(out, "}}\n");
     }
-}
-
-fn wrap(text: &str, width: usize) -> Vec<String> {
-    let mut lines = Vec::new();
-    let mut line = String::new();
-    for word in text.split_whitespace() {
-        if !line.is_empty() && line.chars().count() + 1 + word.chars().count() > width {
-            lines.push(std::mem::take(&mut line));
-        }
-        if !line.is_empty() {
-            line.push(' ');
-        }
-        line.push_str(word);
-    }
-    if !line.is_empty() {
-        lines.push(line);
-    }
-    lines
 }
 
 /// The C signature of one function of a model, for wrappers and documentation.

@@ -1,6 +1,7 @@
 //! Forward kinematics in the trig atoms: link poses as rotation matrices and positions.
 
 use crate::expr::{Angle, ExprId, ExprPool, Symbol};
+use crate::model::rotation::{rpy_matrix, snap};
 use crate::model::{JointKind, Model};
 
 /// A symbolic 3-vector.
@@ -115,29 +116,6 @@ impl Kinematics {
 fn identity(pool: &mut ExprPool) -> Mat3 {
     let (z, o) = (pool.zero(), pool.one());
     [[o, z, z], [z, o, z], [z, z, o]]
-}
-
-/// `R = Rz(yaw) · Ry(pitch) · Rx(roll)`, entries within `ROTATION_SNAP` of 0/±1 snapped, so that a
-/// quarter turn written as 1.5707963267948966 gives exact zeros (and no dead terms).
-pub fn rpy_matrix(rpy: [f64; 3]) -> [[f64; 3]; 3] {
-    let (sr, cr) = rpy[0].sin_cos();
-    let (sp, cp) = rpy[1].sin_cos();
-    let (sy, cy) = rpy[2].sin_cos();
-    let m = [
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ];
-    m.map(|row| row.map(snap))
-}
-
-fn snap(v: f64) -> f64 {
-    for target in [0.0, 1.0, -1.0] {
-        if (v - target).abs() < crate::model::ROTATION_SNAP {
-            return target;
-        }
-    }
-    v
 }
 
 fn constant_matrix(pool: &mut ExprPool, m: [[f64; 3]; 3]) -> Mat3 {

@@ -62,7 +62,7 @@ impl From<crate::model::Derivation> for FormChoice {
 
 /// The Lagrangian form stops when its normaliser has produced (or multiplied out) this many
 /// monomials in total. The paper's arm needs about 900, the UR5 about 30 thousand (both
-/// measured with `cargo run --release -p arm-codegen --example forms`); a 7-joint arm with
+/// measured with `armgen stats MODEL --json`, key `lagrangian_monomials`); a 7-joint arm with
 /// general axes (the Panda) would need tens of millions, seconds and hundreds of MB, where the
 /// recursive form takes milliseconds.
 pub const LAGRANGIAN_BUDGET: usize = 45_000;
@@ -186,6 +186,65 @@ pub fn derive_with(model: &Model, choice: FormChoice) -> Derivation {
     }
 }
 
+/// V(q) = −Σ mᵢ g·p_com,i (J), zero at the base's origin (not normalised).
+fn potential_energy(pool: &mut ExprPool, model: &Model, kin: &Kinematics) -> ExprId {
+    let mut terms = Vec::new();
+    for (l, link) in model.links.iter().enumerate() {
+        if link.mass == 0.0 {
+            continue;
+        }
+        let com = kin.com_position(pool, model, l);
+        for (axis, &g) in model.gravity.iter().enumerate() {
+            terms.push((-link.mass * g, com[axis]));
+        }
+    }
+    pool.linear_combination(terms, 0.0)
+}
+
+/// T = ½ q̇ᵀ M q̇ (J), not normalised.
+fn kinetic_energy(pool: &mut ExprPool, m: &[Vec<ExprId>], qd: &[ExprId]) -> ExprId {
+    let mut terms = Vec::new();
+    for (i, row) in m.iter().enumerate() {
+        for (j, &mij) in row.iter().enumerate() {
+            let qq = pool.mul(qd[i], qd[j]);
+            let t = pool.mul(mij, qq);
+            terms.push((0.5, t));
+        }
+    }
+    pool.linear_combination(terms, 0.0)
+}
+
+/// Viscous friction b_i q̇_i per joint.
+fn friction(pool: &mut ExprPool, model: &Model, qd: &[ExprId]) -> Vec<ExprId> {
+    model
+        .joints
+        .iter()
+        .zip(qd)
+        .map(|(j, &v)| pool.scale(j.friction, v))
+        .collect()
+}
+
+/// `[row][column]` = ∂f_row/∂x_column for x = `by(0)`, …, `by(n − 1)`, each entry passed
+/// through `finish` (the Lagrangian form normalises, the recursive one keeps the DAG).
+fn jacobian(
+    pool: &mut ExprPool,
+    f: &[ExprId],
+    n: usize,
+    by: fn(usize) -> Symbol,
+    finish: &mut dyn FnMut(&mut ExprPool, ExprId) -> ExprId,
+) -> Vec<Vec<ExprId>> {
+    f.iter()
+        .map(|&fi| {
+            (0..n)
+                .map(|k| {
+                    let d = pool.diff(fi, by(k));
+                    finish(pool, d)
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// The Lagrangian form, or `None` when the normaliser's budget ran out.
 fn derive_lagrangian(
     pool: &mut ExprPool,
@@ -251,17 +310,7 @@ fn derive_lagrangian(
     }
 
     // Potential energy and gravity.
-    let mut v_terms = Vec::new();
-    for (l, link) in model.links.iter().enumerate() {
-        if link.mass == 0.0 {
-            continue;
-        }
-        let com = kin.com_position(pool, model, l);
-        for (axis, &g) in model.gravity.iter().enumerate() {
-            v_terms.push((-link.mass * g, com[axis]));
-        }
-    }
-    let v = pool.linear_combination(v_terms, 0.0);
+    let v = potential_energy(pool, model, kin);
     let v = norm.normalize(pool, v);
     let gravity: Vec<ExprId> = (0..n)
         .map(|k| {
@@ -316,22 +365,12 @@ fn derive_lagrangian(
     }
 
     // Energies.
-    let mut t_terms = Vec::new();
-    for i in 0..n {
-        for j in 0..n {
-            let qq = pool.mul(qd[i], qd[j]);
-            let t = pool.mul(m[i][j], qq);
-            t_terms.push((0.5, t));
-        }
-    }
-    let t = pool.linear_combination(t_terms, 0.0);
+    let t = kinetic_energy(pool, &m, &qd);
     let kinetic_energy = norm.normalize(pool, t);
     let lagrangian = pool.sub(kinetic_energy, v);
 
     // Friction and inverse dynamics.
-    let friction: Vec<ExprId> = (0..n)
-        .map(|i| pool.scale(model.joints[i].friction, qd[i]))
-        .collect();
+    let friction = friction(pool, model, &qd);
     let qdd: Vec<ExprId> = (0..n).map(|k| pool.symbol(Symbol::qdd(k))).collect();
     let inverse_dynamics: Vec<ExprId> = (0..n)
         .map(|i| {
@@ -345,36 +384,11 @@ fn derive_lagrangian(
     let frame = kin.link_frames[ee_link].clone();
     let ee = frame.transform_point(pool, point);
     let end_effector = ee.map(|e| norm.normalize(pool, e));
-    let end_effector_jacobian: Vec<Vec<ExprId>> = (0..3)
-        .map(|a| {
-            (0..n)
-                .map(|k| {
-                    let d = pool.diff(end_effector[a], Symbol::q(k));
-                    norm.normalize(pool, d)
-                })
-                .collect()
-        })
-        .collect();
-
-    let jacobian = |pool: &mut ExprPool,
-                    norm: &mut Normalizer,
-                    f: &[ExprId],
-                    by: fn(usize) -> Symbol|
-     -> Vec<Vec<ExprId>> {
-        f.iter()
-            .map(|&fi| {
-                (0..n)
-                    .map(|k| {
-                        let d = pool.diff(fi, by(k));
-                        norm.normalize(pool, d)
-                    })
-                    .collect()
-            })
-            .collect()
-    };
-    let gravity_jacobian = jacobian(pool, norm, &gravity, Symbol::q);
-    let coriolis_jacobian_q = jacobian(pool, norm, &coriolis, Symbol::q);
-    let coriolis_jacobian_qd = jacobian(pool, norm, &coriolis, Symbol::qd);
+    let mut normalise = |pool: &mut ExprPool, d: ExprId| norm.normalize(pool, d);
+    let end_effector_jacobian = jacobian(pool, &end_effector, n, Symbol::q, &mut normalise);
+    let gravity_jacobian = jacobian(pool, &gravity, n, Symbol::q, &mut normalise);
+    let coriolis_jacobian_q = jacobian(pool, &coriolis, n, Symbol::q, &mut normalise);
+    let coriolis_jacobian_qd = jacobian(pool, &coriolis, n, Symbol::qd, &mut normalise);
     // ∂τ/∂q_k = ∂M/∂q_k q̈ + ∂(Cq̇)/∂q_k + ∂G/∂q_k; ∂τ/∂q̇_k = ∂(Cq̇)/∂q̇_k + b_k e_k.
     let inverse_dynamics_jacobian_q: Vec<Vec<ExprId>> = (0..n)
         .map(|i| {

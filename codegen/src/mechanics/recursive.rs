@@ -20,9 +20,10 @@
 //! Everything returned is an ordinary expression, so it goes through the same
 //! differentiation, lowering, CSE, interpreter and emitters as the Lagrangian form.
 
-use super::kinematics::{rpy_matrix, Kinematics};
+use super::kinematics::{self, Kinematics};
 use super::Dynamics;
 use crate::expr::{ExprId, ExprPool, Symbol};
+use crate::model::rotation::{mul as mat_mul, mul_vec as mat_vec, rpy_matrix, snap, transpose};
 use crate::model::{JointKind, Model};
 
 type V3 = [ExprId; 3];
@@ -46,26 +47,6 @@ struct Body {
     /// Inertia about the working frame's origin (kg·m²).
     inertia: M3,
 }
-
-fn mat_mul(a: &M3, b: &M3) -> M3 {
-    let mut out = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            out[i][j] = (0..3).map(|k| a[i][k] * b[k][j]).sum();
-        }
-    }
-    out
-}
-
-fn transpose(a: &M3) -> M3 {
-    [0, 1, 2].map(|i| [a[0][i], a[1][i], a[2][i]])
-}
-
-fn mat_vec(a: &M3, v: [f64; 3]) -> [f64; 3] {
-    [0, 1, 2].map(|i| (0..3).map(|k| a[i][k] * v[k]).sum())
-}
-
-use crate::model::rotation::snap;
 
 /// A rotation whose third column is the unit vector `a`: a signed permutation when `a` is a
 /// coordinate axis, otherwise a right-handed basis completed from the coordinate axis least
@@ -704,11 +685,11 @@ impl Chain {
                 [neg(&mut ops, r[1]), r[0], zero],
             ];
             // A + R×Bᵀ − B R× − R× C R×,  B + R× C,  C.
-            let bt = transpose3(&b_blk);
-            let rx_bt = mat3_mul(&mut ops, &rx, &bt);
-            let b_rx = mat3_mul(&mut ops, &b_blk, &rx);
-            let rx_c = mat3_mul(&mut ops, &rx, &c_blk);
-            let rx_c_rx = mat3_mul(&mut ops, &rx_c, &rx);
+            let bt = kinematics::transpose(&b_blk);
+            let rx_bt = kinematics::mat_mul(ops.pool, &rx, &bt);
+            let b_rx = kinematics::mat_mul(ops.pool, &b_blk, &rx);
+            let rx_c = kinematics::mat_mul(ops.pool, &rx, &c_blk);
+            let rx_c_rx = kinematics::mat_mul(ops.pool, &rx_c, &rx);
             for r2 in 0..3 {
                 for k2 in 0..3 {
                     if k2 >= r2 {
@@ -899,19 +880,6 @@ impl Chain {
     }
 }
 
-fn transpose3(m: &[[ExprId; 3]; 3]) -> [[ExprId; 3]; 3] {
-    [0, 1, 2].map(|i| [m[0][i], m[1][i], m[2][i]])
-}
-
-fn mat3_mul(ops: &mut Ops<'_>, a: &[[ExprId; 3]; 3], b: &[[ExprId; 3]; 3]) -> [[ExprId; 3]; 3] {
-    [0, 1, 2].map(|i| {
-        [0, 1, 2].map(|j| {
-            let col = [b[0][j], b[1][j], b[2][j]];
-            ops.pool.dot(&a[i], &col)
-        })
-    })
-}
-
 /// R M Rᵀ for the joint rotation R = E Rz(q) and any 3×3 M (child axes → parent axes).
 fn rotate_matrix(ops: &mut Ops<'_>, rot: &JointRotation, m: &[[ExprId; 3]; 3]) -> [[ExprId; 3]; 3] {
     // Columns of M rotated (R M), then rows (… Rᵀ), each a vector rotation.
@@ -988,9 +956,7 @@ pub fn derive(pool: &mut ExprPool, model: &Model, kin: &Kinematics) -> Dynamics 
     let mass_matrix = chain.crba(pool, model);
     let gravity = chain.rnea(pool, &zeros, &zeros, model.gravity);
     let coriolis = chain.rnea(pool, &qd, &zeros, [0.0; 3]);
-    let friction: Vec<ExprId> = (0..n)
-        .map(|i| pool.scale(model.joints[i].friction, qd[i]))
-        .collect();
+    let friction = super::friction(pool, model, &qd);
     let bias = chain.rnea(pool, &qd, &zeros, model.gravity);
     let nonlinear_effects: Vec<ExprId> = (0..n).map(|i| pool.add(bias[i], friction[i])).collect();
     let rnea = chain.rnea(pool, &qd, &qdd, model.gravity);
@@ -1024,36 +990,16 @@ pub fn derive(pool: &mut ExprPool, model: &Model, kin: &Kinematics) -> Dynamics 
         })
         .collect();
 
-    let mut t_terms = Vec::new();
-    for i in 0..n {
-        for j in 0..n {
-            let qq = pool.mul(qd[i], qd[j]);
-            let t = pool.mul(mass_matrix[i][j], qq);
-            t_terms.push((0.5, t));
-        }
-    }
-    let kinetic_energy = pool.linear_combination(t_terms, 0.0);
-    let mut v_terms = Vec::new();
-    for (l, link) in model.links.iter().enumerate() {
-        if link.mass == 0.0 {
-            continue;
-        }
-        let com = kin.com_position(pool, model, l);
-        for (axis, &g) in model.gravity.iter().enumerate() {
-            v_terms.push((-link.mass * g, com[axis]));
-        }
-    }
-    let potential_energy = pool.linear_combination(v_terms, 0.0);
+    let kinetic_energy = super::kinetic_energy(pool, &mass_matrix, &qd);
+    let potential_energy = super::potential_energy(pool, model, kin);
     let lagrangian = pool.sub(kinetic_energy, potential_energy);
 
     let (ee_link, point) = model.end_effector;
     let end_effector = kin.link_frames[ee_link].transform_point(pool, point);
-    let jacobian =
-        |pool: &mut ExprPool, f: &[ExprId], by: fn(usize) -> Symbol| -> Vec<Vec<ExprId>> {
-            f.iter()
-                .map(|&fi| (0..n).map(|k| pool.diff(fi, by(k))).collect())
-                .collect()
-        };
+    let mut keep = |_: &mut ExprPool, d: ExprId| d;
+    let mut jacobian = |pool: &mut ExprPool, f: &[ExprId], by: fn(usize) -> Symbol| {
+        super::jacobian(pool, f, n, by, &mut keep)
+    };
     let end_effector_jacobian = jacobian(pool, &end_effector, Symbol::q);
     let gravity_jacobian = jacobian(pool, &gravity, Symbol::q);
     let coriolis_jacobian_q = jacobian(pool, &coriolis, Symbol::q);

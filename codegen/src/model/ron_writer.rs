@@ -27,7 +27,11 @@ pub fn to_ron(file: &ModelFile) -> String {
 pub fn to_ron_with_comment(file: &ModelFile, paragraphs: &[String]) -> String {
     let mut out = String::new();
     for paragraph in paragraphs {
-        for line in wrap(paragraph, WIDTH - 3) {
+        let mut lines = crate::text::wrap(paragraph, WIDTH - 3);
+        if lines.is_empty() {
+            lines.push(String::new());
+        }
+        for line in lines {
             let _ = writeln!(out, "// {line}");
         }
     }
@@ -347,25 +351,6 @@ fn string(s: &str) -> String {
     }
     out.push('"');
     out
-}
-
-/// Words of `text` in lines of at most `width` characters (a longer word gets its own line).
-fn wrap(text: &str, width: usize) -> Vec<String> {
-    let mut lines = Vec::new();
-    let mut line = String::new();
-    for word in text.split_whitespace() {
-        if !line.is_empty() && line.chars().count() + 1 + word.chars().count() > width {
-            lines.push(std::mem::take(&mut line));
-        }
-        if !line.is_empty() {
-            line.push(' ');
-        }
-        line += word;
-    }
-    if !line.is_empty() || lines.is_empty() {
-        lines.push(line);
-    }
-    lines
 }
 
 #[cfg(test)]

@@ -350,16 +350,24 @@ fn dynamics_specs(model: &Model, pool: &mut ExprPool, dy: &Dynamics) -> Vec<Func
         .copied()
         .fold(0.0_f64, f64::max)
         .max(f64::MIN_POSITIVE);
-    let guards: Vec<GuardSpec> = ldlt
-        .d
-        .iter()
-        .enumerate()
-        .filter(|(_, &p)| pool.as_const(p).is_none())
-        .map(|(j, &p)| {
-            let scale = if diag[j] > 0.0 { diag[j] } else { fallback };
-            GuardSpec::above(p, SINGULAR_PIVOT_RATIO * scale, j + 1, format!("pivot {} of M(q) (joint `{}`) is not positive: the mass matrix is singular here; add armature to the joint or avoid this configuration", j + 1, model.joints[j].name))
-        })
-        .collect();
+    // A pivot below SINGULAR_PIVOT_RATIO of the joint's inertia at q = 0 means M is singular.
+    let pivot_guards = |pool: &ExprPool,
+                        pivots: &[ExprId],
+                        what: &dyn Fn(usize) -> String|
+     -> Vec<GuardSpec> {
+        pivots
+                .iter()
+                .enumerate()
+                .filter(|(_, &p)| pool.as_const(p).is_none())
+                .map(|(j, &p)| {
+                    let scale = if diag[j] > 0.0 { diag[j] } else { fallback };
+                    GuardSpec::above(p, SINGULAR_PIVOT_RATIO * scale, j + 1, format!("{} is not positive: the mass matrix is singular here; add armature to the joint or avoid this configuration", what(j)))
+                })
+                .collect()
+    };
+    let guards = pivot_guards(pool, &ldlt.d, &|j| {
+        format!("pivot {} of M(q) (joint `{}`)", j + 1, model.joints[j].name)
+    });
     let mut fd = spec(
         "forward_dynamics",
         "Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − friction) by an unrolled LDLᵀ solve, length N. Fails (status 1) when a pivot of M is not positive: M is singular there (e.g. a point-mass arm pointing straight up without armature).",
@@ -369,33 +377,21 @@ fn dynamics_specs(model: &Model, pool: &mut ExprPool, dy: &Dynamics) -> Vec<Func
     fd.guards = guards.clone();
     fd.fallible = true;
     fd.variant = "LDLT of M".into();
-    let fd_doc = fd.doc.clone();
     specs.push(fd);
     if let Some((qdd_aba, pivots)) = &dy.articulated {
         // The same function by the articulated-body algorithm; the cheaper is kept.
         let mut aba = spec(
             "forward_dynamics",
-            &fd_doc
-                .replace(
-                    "by an unrolled LDLᵀ solve",
-                    "by the articulated-body algorithm",
-                )
-                .replace(
-                    "a pivot of M is not positive",
-                    "an articulated inertia about a joint axis is not positive",
-                ),
-            vec![Q, Qd, Tau],
+            "Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − friction) by the articulated-body algorithm, length N. Fails (status 1) when an articulated inertia about a joint axis is not positive: M is singular there (e.g. a point-mass arm pointing straight up without armature).",            vec![Q, Qd, Tau],
             vec![OutputSpec::vector("forward_dynamics", qdd_aba.clone())],
         );
-        aba.guards = pivots
-            .iter()
-            .enumerate()
-            .filter(|(_, &p)| pool.as_const(p).is_none())
-            .map(|(j, &p)| {
-                let scale = if diag[j] > 0.0 { diag[j] } else { fallback };
-                GuardSpec::above(p, SINGULAR_PIVOT_RATIO * scale, j + 1, format!("the articulated inertia about joint `{}` (pivot {}) is not positive: the mass matrix is singular here; add armature to the joint or avoid this configuration", model.joints[j].name, j + 1))
-            })
-            .collect();
+        aba.guards = pivot_guards(pool, pivots, &|j| {
+            format!(
+                "the articulated inertia about joint `{}` (pivot {})",
+                model.joints[j].name,
+                j + 1
+            )
+        });
         aba.fallible = true;
         aba.variant = "articulated bodies".into();
         specs.push(aba);

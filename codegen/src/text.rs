@@ -1,0 +1,21 @@
+//! Plain-text helpers shared by the writers of generated files (C comments, RON headers).
+
+/// The words of `text` in lines of at most `width` characters (a longer word gets a line of
+/// its own); no lines for text without words.
+pub(crate) fn wrap(text: &str, width: usize) -> Vec<String> {
+    let mut lines = Vec::new();
+    let mut line = String::new();
+    for word in text.split_whitespace() {
+        if !line.is_empty() && line.chars().count() + 1 + word.chars().count() > width {
+            lines.push(std::mem::take(&mut line));
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(word);
+    }
+    if !line.is_empty() {
+        lines.push(line);
+    }
+    lines
+}
