@@ -91,7 +91,8 @@ impl ExprPool {
         constant: f64,
     ) -> ExprId {
         let mut constant = constant;
-        let mut flat: Vec<(f64, ExprId)> = Vec::new();
+        let mut flat = std::mem::take(&mut self.scratch_terms);
+        flat.clear();
         for (c, id) in terms {
             if c == 0.0 {
                 continue;
@@ -107,7 +108,8 @@ impl ExprPool {
         }
         // Stable sort by id, then merge equal terms in that order: deterministic.
         flat.sort_by_key(|&(_, id)| id);
-        let mut merged: Vec<(Real, ExprId)> = Vec::with_capacity(flat.len());
+        let mut merged = std::mem::take(&mut self.scratch_sum);
+        merged.clear();
         let mut i = 0;
         while i < flat.len() {
             let id = flat[i].1;
@@ -120,14 +122,14 @@ impl ExprPool {
                 merged.push((Real::new(c), id));
             }
         }
-        match merged.as_slice() {
+        let out = match merged.as_slice() {
             [] => self.constant(constant),
             [(c, id)] if c.get() == 1.0 && constant == 0.0 => *id,
-            _ => self.intern(Node::Sum {
-                terms: merged.into(),
-                constant: Real::new(constant),
-            }),
-        }
+            _ => self.intern_sum(&merged, Real::new(constant)),
+        };
+        self.scratch_terms = flat;
+        self.scratch_sum = merged;
+        out
     }
 
     /// `a + b`.
@@ -160,7 +162,8 @@ impl ExprPool {
     /// coefficient of a single-term sum.
     pub fn product(&mut self, factors: impl IntoIterator<Item = (ExprId, i32)>) -> ExprId {
         let mut coefficient = 1.0;
-        let mut flat: Vec<(ExprId, i32)> = Vec::new();
+        let mut flat = std::mem::take(&mut self.scratch_factors);
+        flat.clear();
         for (id, e) in factors {
             if e == 0 {
                 continue;
@@ -180,23 +183,32 @@ impl ExprPool {
             }
         }
         if coefficient == 0.0 {
+            self.scratch_factors = flat;
             return self.zero();
         }
+        // Sort by id and merge equal bases in place.
         flat.sort_by_key(|&(id, _)| id);
-        let mut merged: Vec<(ExprId, i32)> = Vec::with_capacity(flat.len());
-        for (id, e) in flat {
-            match merged.last_mut() {
-                Some((last, le)) if *last == id => *le += e,
-                _ => merged.push((id, e)),
+        let mut len = 0;
+        for i in 0..flat.len() {
+            if len > 0 && flat[len - 1].0 == flat[i].0 {
+                flat[len - 1].1 += flat[i].1;
+            } else {
+                flat[len] = flat[i];
+                len += 1;
             }
         }
-        merged.retain(|&(_, e)| e != 0);
-        let term = match merged.as_slice() {
-            [] => return self.constant(coefficient),
-            [(id, 1)] => *id,
-            _ => self.intern(Node::Product(merged.into())),
+        flat.truncate(len);
+        flat.retain(|&(_, e)| e != 0);
+        let term = match flat.as_slice() {
+            [] => None,
+            [(id, 1)] => Some(*id),
+            _ => Some(self.intern_product(&flat)),
         };
-        self.scale(coefficient, term)
+        self.scratch_factors = flat;
+        match term {
+            None => self.constant(coefficient),
+            Some(t) => self.scale(coefficient, t),
+        }
     }
 
     /// `a · b`.

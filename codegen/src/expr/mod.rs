@@ -254,6 +254,11 @@ pub struct ExprPool {
     interned: HashMap<u64, ExprId>,
     collisions: HashMap<u64, Vec<ExprId>>,
     derivatives: HashMap<(ExprId, Symbol), ExprId>,
+    /// Reused buffers of the sum and product constructors (see `build.rs`), so that building
+    /// a node that exists already allocates nothing.
+    pub(crate) scratch_terms: Vec<(f64, ExprId)>,
+    pub(crate) scratch_sum: Vec<(Real, ExprId)>,
+    pub(crate) scratch_factors: Vec<(ExprId, i32)>,
 }
 
 impl ExprPool {
@@ -279,9 +284,71 @@ impl ExprPool {
 
     fn hash_of(node: &Node) -> u64 {
         use std::hash::{Hash, Hasher};
+        match node {
+            Node::Sum { terms, constant } => Self::hash_sum(terms, *constant),
+            Node::Product(factors) => Self::hash_product(factors),
+            _ => {
+                let mut h = rustc_hash::FxHasher::default();
+                node.hash(&mut h);
+                h.finish()
+            }
+        }
+    }
+
+    fn hash_sum(terms: &[(Real, ExprId)], constant: Real) -> u64 {
+        use std::hash::{Hash, Hasher};
         let mut h = rustc_hash::FxHasher::default();
-        node.hash(&mut h);
+        h.write_u8(b's');
+        terms.hash(&mut h);
+        constant.hash(&mut h);
         h.finish()
+    }
+
+    fn hash_product(factors: &[(ExprId, i32)]) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut h = rustc_hash::FxHasher::default();
+        h.write_u8(b'p');
+        factors.hash(&mut h);
+        h.finish()
+    }
+
+    /// The ids with this hash.
+    fn with_hash(&self, hash: u64) -> impl Iterator<Item = ExprId> + '_ {
+        self.interned
+            .get(&hash)
+            .copied()
+            .into_iter()
+            .chain(self.collisions.get(&hash).into_iter().flatten().copied())
+    }
+
+    /// Interns the canonical sum `constant + Σ terms`, allocating only when it is new.
+    pub(crate) fn intern_sum(&mut self, terms: &[(Real, ExprId)], constant: Real) -> ExprId {
+        let hash = Self::hash_sum(terms, constant);
+        let found = self.with_hash(hash).find(|id| {
+            matches!(&self.nodes[id.index()], Node::Sum { terms: t, constant: k } if **t == *terms && *k == constant)
+        });
+        match found {
+            Some(id) => id,
+            None => self.insert(
+                Node::Sum {
+                    terms: terms.into(),
+                    constant,
+                },
+                hash,
+            ),
+        }
+    }
+
+    /// Interns the canonical product `Π factors`, allocating only when it is new.
+    pub(crate) fn intern_product(&mut self, factors: &[(ExprId, i32)]) -> ExprId {
+        let hash = Self::hash_product(factors);
+        let found = self
+            .with_hash(hash)
+            .find(|id| matches!(&self.nodes[id.index()], Node::Product(f) if **f == *factors));
+        match found {
+            Some(id) => id,
+            None => self.insert(Node::Product(factors.into()), hash),
+        }
     }
 
     fn find_hashed(&self, node: &Node, hash: u64) -> Option<ExprId> {
@@ -302,6 +369,11 @@ impl ExprPool {
         if let Some(id) = self.find_hashed(&node, hash) {
             return id;
         }
+        self.insert(node, hash)
+    }
+
+    /// Stores a node known not to be in the pool.
+    fn insert(&mut self, node: Node, hash: u64) -> ExprId {
         let id = ExprId(u32::try_from(self.nodes.len()).expect("expression pool overflow"));
         self.nodes.push(node);
         match self.interned.entry(hash) {

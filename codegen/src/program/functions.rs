@@ -432,11 +432,13 @@ fn dynamics_specs(model: &Model, pool: &mut ExprPool, dy: &Dynamics) -> Vec<Func
     // M⁻¹ as the symmetric L⁻ᵀ D⁻¹ L⁻¹, each entry once (unit-vector solves compute both
     // triangles separately and were never cheaper on any model in models/). The 2N columns
     // −M⁻¹ ∂τ/∂x come by solves or by products with that M⁻¹: both are lowered and the
-    // cheaper kept (see `build_functions`); past 8 joints only the products, since lowering
-    // two variants of an O(N³) function would dominate the generation time.
+    // cheaper kept (see `build_functions`); past SOLVES_UP_TO joints only the products: the
+    // solves won only on the 2- and 3-joint models in models/ (lost on the UR5 and the
+    // Panda), and lowering two variants of an O(N³) function dominates the generation time.
+    const SOLVES_UP_TO: usize = 4;
     let mut dqdd_dq = Vec::with_capacity(n);
     let mut dqdd_dqd = Vec::with_capacity(n);
-    if n <= 8 {
+    if n <= SOLVES_UP_TO {
         for k in 0..n {
             let r: Vec<ExprId> = (0..n).map(|i| pool.neg(id_dq[i * n + k])).collect();
             dqdd_dq.push(ldlt.solve(pool, &r));
@@ -461,7 +463,7 @@ fn dynamics_specs(model: &Model, pool: &mut ExprPool, dy: &Dynamics) -> Vec<Func
                 .collect()
         };
     let mut variants: Vec<(&str, [Rows; 3])> = Vec::new();
-    if n <= 8 {
+    if n <= SOLVES_UP_TO {
         variants.push((
             "symmetric M⁻¹, columns by solves",
             [dqdd_dq.clone(), dqdd_dqd.clone(), symmetric.clone()],

@@ -4,8 +4,6 @@
 //! occurs in most terms is pulled out (`a·c₂² + b·c₂·c₂₃ + d → c₂·(a·c₂ + b·c₂₃) + d`),
 //! recursively. Ties go to the smallest id, so the result is deterministic.
 
-use std::collections::BTreeMap;
-
 use rustc_hash::FxHashMap as HashMap;
 
 use crate::expr::{ExprId, ExprPool, Node};
@@ -71,40 +69,42 @@ fn build_term(pool: &mut ExprPool, t: &Term) -> (f64, ExprId) {
 }
 
 fn horner(pool: &mut ExprPool, terms: Vec<Term>, constant: f64) -> ExprId {
-    // How many terms each factor appears in (with a positive exponent).
-    let mut counts: BTreeMap<ExprId, usize> = BTreeMap::new();
-    for (_, factors) in &terms {
-        for &(b, x) in factors {
-            if x > 0 {
-                *counts.entry(b).or_insert(0) += 1;
+    // How many terms each factor appears in (with a positive exponent). The choice is a
+    // total order (most terms, then the smallest id), so the map's order does not matter.
+    let best = if terms.len() < 2 {
+        None
+    } else {
+        let mut counts: HashMap<ExprId, usize> = HashMap::default();
+        for (_, factors) in &terms {
+            for &(b, x) in factors {
+                if x > 0 {
+                    *counts.entry(b).or_insert(0) += 1;
+                }
             }
         }
-    }
-    let best = counts
-        .iter()
-        .filter(|(_, &n)| n >= 2)
-        .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)))
-        .map(|(&id, _)| id);
+        counts
+            .into_iter()
+            .filter(|&(_, n)| n >= 2)
+            .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
+            .map(|(id, _)| id)
+    };
     let Some(f) = best else {
         let built: Vec<(f64, ExprId)> = terms.iter().map(|t| build_term(pool, t)).collect();
         return pool.linear_combination(built, constant);
     };
     let (mut with, mut without) = (Vec::new(), Vec::new());
-    for (c, factors) in terms {
-        if factors.iter().any(|&(b, x)| b == f && x > 0) {
-            let reduced: Vec<(ExprId, i32)> = factors
-                .into_iter()
-                .filter_map(|(b, x)| {
-                    if b == f {
-                        (x > 1).then_some((b, x - 1))
-                    } else {
-                        Some((b, x))
-                    }
-                })
-                .collect();
-            with.push((c, reduced));
-        } else {
-            without.push((c, factors));
+    for (c, mut factors) in terms {
+        // Pull one f out of the term, in place.
+        match factors.iter().position(|&(b, x)| b == f && x > 0) {
+            Some(at) => {
+                if factors[at].1 > 1 {
+                    factors[at].1 -= 1;
+                } else {
+                    factors.remove(at);
+                }
+                with.push((c, factors));
+            }
+            None => without.push((c, factors)),
         }
     }
     let inner = horner(pool, with, 0.0);
