@@ -171,7 +171,7 @@ fn wrappers(
             "/* {} */",
             c::signature(
                 analysis,
-                analysis.functions.get(&f.name),
+                analysis.functions.get(&f.name).expect("listed function"),
                 &COptions { precision }
             )
         );
@@ -623,7 +623,7 @@ fn main() {
             let real = real(precision);
             write(
                 &out_dir.join(real).join(format!("{name}.h")),
-                &c::emit(&analysis, &COptions { precision }),
+                &c::emit(&analysis, &COptions { precision }).unwrap_or_else(|e| panic!("{e}")),
             );
             let c_file = out_dir.join(format!("wrappers_{name}_{real}.c"));
             write(&c_file, &wrappers(&analysis, &functions, precision, false));

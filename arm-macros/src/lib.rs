@@ -184,7 +184,9 @@ fn expand(lit: &LitStr, options: &RustOptions) -> syn::Result<TokenStream> {
     let model = Model::parse(&text, &written).map_err(|e| model_error(lit, &e))?;
     let name = model.name.clone();
     let analysis = arm_codegen::analyze(model);
-    let code = rust::emit(&analysis, options);
+    // A constant the precision cannot represent: an error at the literal, naming it.
+    let code = rust::emit(&analysis, options)
+        .map_err(|e| syn::Error::new(lit.span(), format!("{written}: {e}")))?;
     // The emitter's text, not its tokens: what build.rs writes is exactly what is compiled here.
     let items: TokenStream = code.parse().map_err(|e| {
         syn::Error::new(lit.span(), format!("{written}: internal error: arm-codegen emitted Rust that does not parse ({e}); please report it"))
@@ -375,7 +377,9 @@ pub(crate) mod stub {
 
     /// The stub's items: the real module of `analysis`, rewritten (see the module docs).
     fn items(name: &str, analysis: &Analysis) -> TokenStream {
-        let Ok(file) = syn::parse2::<syn::File>(rust::items(analysis, &RustOptions::default()))
+        let Some(file) = rust::items(analysis, &RustOptions::default())
+            .ok()
+            .and_then(|tokens| syn::parse2::<syn::File>(tokens).ok())
         else {
             return TokenStream::new();
         };
@@ -648,7 +652,7 @@ pub(crate) mod stub {
                     "the shape model lacks `{expected}`"
                 );
             }
-            let real = names(rust::items(&analysis, &RustOptions::default()));
+            let real = names(rust::items(&analysis, &RustOptions::default()).unwrap());
             let stub = names(items("x", &analysis));
             let missing: Vec<&String> = real.iter().filter(|n| !stub.contains(n)).collect();
             assert!(missing.is_empty(), "the stub lacks {missing:?}");
@@ -790,6 +794,26 @@ mod tests {
     }
 
     #[test]
+    fn a_constant_beyond_the_precision_is_an_error_at_the_literal() {
+        let path = "tests/ui/models/beyond_f32.ron";
+        let (m, expansion) = messages(quote!(#path, precision = f32));
+        assert_eq!(m.len(), 1, "{m:?}");
+        assert!(
+            m[0].starts_with("tests/ui/models/beyond_f32.ron: model `beyond_f32`: function `forward_dynamics` has the constant 6.2")
+                && m[0].ends_with("which float (f32) cannot represent; emit in double precision or rescale the model"),
+            "{m:?}"
+        );
+        assert!(expansion.contains("compile_error"), "{expansion}");
+        assert!(
+            expansion.contains("pub mod beyond_f32"),
+            "the stub: {expansion}"
+        );
+        // In double it expands.
+        let (m, _) = messages(quote!(#path));
+        assert!(m.is_empty(), "{m:?}");
+    }
+
+    #[test]
     fn settings_choose_the_emitters_options() {
         let path = "../models/pendulum.ron";
         let text = std::fs::read_to_string(path).unwrap();
@@ -809,7 +833,7 @@ mod tests {
             ),
         ] {
             let expansion = expand_input(input).to_string();
-            let items: TokenStream = rust::emit(&analysis, &options).parse().unwrap();
+            let items: TokenStream = rust::emit(&analysis, &options).unwrap().parse().unwrap();
             assert!(
                 expansion.contains(&items.to_string()),
                 "the expansion holds the emitter's text for {options:?}"

@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 
 use crate::emit::c::{self, COptions};
 use crate::emit::rust::{self, RustOptions};
-use crate::emit::Precision;
+use crate::emit::{EmitError, Precision};
 use crate::model::{Model, ModelError};
 use crate::{analyze, write_if_changed};
 
@@ -27,6 +27,13 @@ use crate::{analyze, write_if_changed};
 pub enum BuildError {
     /// A model file is missing or invalid.
     Model(ModelError),
+    /// A model's code cannot be emitted in the chosen precision (a constant out of range).
+    Emit {
+        /// The model file.
+        path: PathBuf,
+        /// The reason.
+        error: EmitError,
+    },
     /// Neither `out_dir` nor the `OUT_DIR` environment variable is set.
     NoOutDir,
     /// Writing an output failed.
@@ -42,6 +49,7 @@ impl fmt::Display for BuildError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             BuildError::Model(e) => write!(f, "{e}"),
+            BuildError::Emit { path, error } => write!(f, "error: {}: {error}", path.display()),
             BuildError::NoOutDir => write!(f, "error: no output directory: call `out_dir(..)` or run from a build script (OUT_DIR)"),
             BuildError::Io { path, message } => write!(f, "error: {}: {message}", path.display()),
         }
@@ -164,17 +172,61 @@ impl Build {
                 outputs.push(file);
                 Ok(())
             };
-            write(
-                out_dir.join(format!("{name}.rs")),
-                rust::emit(&analysis, &self.rust),
-            )?;
-            if let Some(options) = &self.c_header {
-                write(
-                    out_dir.join(format!("{name}.h")),
-                    c::emit(&analysis, options),
-                )?;
+            let emitted = |result: Result<String, EmitError>| {
+                result.map_err(|error| BuildError::Emit {
+                    path: path.clone(),
+                    error,
+                })
+            };
+            // Both texts first, so that a model that cannot be emitted writes nothing.
+            let rust_text = emitted(rust::emit(&analysis, &self.rust))?;
+            let c_text = match &self.c_header {
+                Some(options) => Some(emitted(c::emit(&analysis, options))?),
+                None => None,
+            };
+            write(out_dir.join(format!("{name}.rs")), rust_text)?;
+            if let Some(text) = c_text {
+                write(out_dir.join(format!("{name}.h")), text)?;
             }
         }
         Ok(outputs)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_constant_beyond_the_precision_is_an_error_and_nothing_is_written() {
+        // A 1e-40 kg bob: valid, and fine in double, but 1/M ≈ 6e40 is beyond f32.
+        let text = include_str!("../../models/pendulum.ron").replace("mass: 0.5", "mass: 1e-40");
+        let dir = std::env::temp_dir().join(format!("armgen-build-f32-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let model = dir.join("tiny.ron");
+        std::fs::write(&model, text).unwrap();
+        let build = || Build::new().model(&model).out_dir(&dir).quiet();
+        let error = build()
+            .precision(Precision::F32)
+            .compile()
+            .expect_err("f32 cannot hold the model's constants");
+        assert!(matches!(error, BuildError::Emit { .. }), "{error}");
+        let message = error.to_string();
+        assert!(
+            message.starts_with(&format!(
+                "error: {}: model `pendulum`: function `forward_dynamics` has the constant 6.2",
+                model.display()
+            )) && message.ends_with(
+                "which float (f32) cannot represent; emit in double precision or rescale the model"
+            ),
+            "{message}"
+        );
+        assert!(!dir.join("pendulum.rs").exists());
+        // A float header alone fails the same way; double Rust and a double header are fine.
+        assert!(build().c_header(Precision::F32).compile().is_err());
+        assert!(!dir.join("pendulum.rs").exists(), "both texts or neither");
+        let written = build().c_header(Precision::F64).compile().unwrap();
+        assert_eq!(written, [dir.join("pendulum.rs"), dir.join("pendulum.h")]);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -19,7 +19,7 @@
 //!     end_effector: (link: "bob", point: (0.5, 0.0, 0.0)),
 //! )"#;
 //! let analysis = analyze(arm_codegen::model::Model::parse(text, "pendulum.ron").unwrap());
-//! let m = analysis.functions.get("mass_matrix").run(&Inputs { q: &[0.3], ..Default::default() }).unwrap();
+//! let m = analysis.functions.get("mass_matrix").unwrap().run(&Inputs { q: &[0.3], ..Default::default() }).unwrap();
 //! assert!((m[0][0] - 2.0 * 0.5 * 0.5).abs() < 1e-15); // m l²
 //! ```
 #![warn(missing_docs)]
@@ -45,19 +45,58 @@ use program::FunctionSet;
 /// scripts do not touch timestamps needlessly). The text goes to a temporary file beside the
 /// target first and is renamed over it, so a reader never sees a half-written file.
 pub fn write_if_changed(path: &std::path::Path, text: &str) -> std::io::Result<bool> {
-    if std::fs::read(path).is_ok_and(|old| old == text.as_bytes()) {
-        return Ok(false);
+    let written = write_all_or_nothing(&[(path, text)]).map_err(|(_, e)| e)?;
+    Ok(written[0])
+}
+
+/// Writes a set of files all or nothing: each text goes to a temporary file beside its target
+/// (files that already hold their text are left alone); only when every temporary file is
+/// complete are they renamed over their targets. On any failure the temporary files are
+/// removed and no target has changed; the error names the path that failed. Returns, per
+/// file, whether it was written.
+pub fn write_all_or_nothing(
+    files: &[(&std::path::Path, &str)],
+) -> Result<Vec<bool>, (std::path::PathBuf, std::io::Error)> {
+    use std::path::PathBuf;
+    let mut pending: Vec<(PathBuf, &std::path::Path)> = Vec::new();
+    let mut written = Vec::with_capacity(files.len());
+    let cleanup = |pending: &[(PathBuf, &std::path::Path)]| {
+        for (tmp, _) in pending {
+            let _ = std::fs::remove_file(tmp);
+        }
+    };
+    for (path, text) in files {
+        if std::fs::read(path).is_ok_and(|old| old == text.as_bytes()) {
+            written.push(false);
+            continue;
+        }
+        if path.is_dir() {
+            cleanup(&pending);
+            return Err((
+                path.to_path_buf(),
+                std::io::Error::other("is a directory, not a file"),
+            ));
+        }
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
+        if let Err(e) = std::fs::write(&tmp, text) {
+            let _ = std::fs::remove_file(&tmp);
+            cleanup(&pending);
+            return Err((path.to_path_buf(), e));
+        }
+        pending.push((tmp, path));
+        written.push(true);
     }
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
-    std::fs::write(&tmp, text)?;
-    std::fs::rename(&tmp, path).inspect_err(|_| {
-        let _ = std::fs::remove_file(&tmp);
-    })?;
-    Ok(true)
+    for (k, (tmp, path)) in pending.iter().enumerate() {
+        if let Err(e) = std::fs::rename(tmp, path) {
+            cleanup(&pending[k..]);
+            return Err((path.to_path_buf(), e));
+        }
+    }
+    Ok(written)
 }
 
 /// A model with its derivation and lowered functions.

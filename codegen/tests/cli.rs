@@ -642,3 +642,42 @@ fn derive_prints_the_structure_of_a_big_model() {
     let small = armgen(&["derive", "models/sofyan3dof.ron"]);
     assert!(stdout(&small).contains("M11 = "));
 }
+
+#[test]
+fn a_constant_beyond_float_is_bad_input_naming_model_function_and_value() {
+    // A 1e-40 kg bob: valid, and fine in double, but 1/M ≈ 6e40 is beyond float.
+    let text =
+        std::fs::read_to_string(PathBuf::from(WORKSPACE).join("models/pendulum.ron")).unwrap();
+    let text = text.replace("mass: 0.5", "mass: 1e-40");
+    let dir = std::env::temp_dir().join(format!("armgen-beyond-f32-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let model = dir.join("pendulum.ron");
+    std::fs::write(&model, text).unwrap();
+    let (header, rust) = (dir.join("out.h"), dir.join("out.rs"));
+    for output in [
+        ["--c", header.to_str().unwrap()],
+        ["--rust", rust.to_str().unwrap()],
+    ] {
+        let mut args = vec!["emit", model.to_str().unwrap(), "--real", "f32"];
+        args.extend(output);
+        let message = assert_input_error(&args);
+        assert_eq!(message.lines().count(), 1, "one message: {message}");
+        assert!(
+            message.contains("model `pendulum`: function `forward_dynamics` has the constant 6.2")
+                && message.contains("which float (f32) cannot represent; emit in double precision or rescale the model"),
+            "{message}"
+        );
+    }
+    assert!(!header.exists() && !rust.exists(), "nothing is written");
+    let o = armgen(&[
+        "emit",
+        model.to_str().unwrap(),
+        "--c",
+        header.to_str().unwrap(),
+        "--rust",
+        rust.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!std::fs::read_to_string(&header).unwrap().contains("inf"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

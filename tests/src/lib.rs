@@ -64,6 +64,7 @@ impl Arm {
         self.analysis
             .functions
             .get(name)
+            .unwrap_or_else(|| panic!("no function {name}"))
             .run(inputs)
             .unwrap_or_else(|g| panic!("{name}: {g:?}"))[0]
             .clone()
@@ -183,6 +184,7 @@ impl Arm {
         self.analysis
             .functions
             .get("forward_dynamics")
+            .expect("every model has forward dynamics")
             .run(&Inputs {
                 q,
                 qd,
@@ -190,7 +192,7 @@ impl Arm {
                 ..Default::default()
             })
             .map(|o| DVector::from_vec(o[0].clone()))
-            .map_err(|g| g.meaning)
+            .map_err(|e| e.to_string())
     }
 
     /// End-effector position.

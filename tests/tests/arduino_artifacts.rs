@@ -24,7 +24,8 @@ fn checked_in_float_header_is_fresh() {
             precision: Precision::F32,
         },
         Some(&functions),
-    );
+    )
+    .unwrap();
     let path = workspace_root().join("generated/c/sofyan3dof/sofyan3dof.h");
     let have = std::fs::read_to_string(&path).unwrap_or_default();
     assert!(

@@ -132,7 +132,7 @@ fn every_model_is_compiled() {
             .collect();
         assert_eq!(names, programs, "{model}");
         for f in FUNCTIONS.iter().filter(|f| f.model == model) {
-            let p = arm.analysis.functions.get(f.name);
+            let p = arm.analysis.functions.get(f.name).unwrap();
             assert_eq!(f.fallible, p.fallible, "{model}::{}", f.name);
         }
     }
@@ -330,7 +330,7 @@ fn float_errors(model: &str, samples: usize, seed: u64) -> Vec<(&'static str, Fl
         for (f, e) in functions.iter().zip(&mut found) {
             let inputs = state.inputs(f);
             let (rust_status, rust) = rust_call(model, f.name, &inputs);
-            let bounds = float_error_bound(arm.analysis.functions.get(f.name), &inputs);
+            let bounds = float_error_bound(arm.analysis.functions.get(f.name).unwrap(), &inputs);
             for lang in LANGS {
                 let (status, c) = call(model, Precision::F32, lang, f.name, &inputs);
                 assert_eq!(

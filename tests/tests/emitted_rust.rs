@@ -218,7 +218,7 @@ fn emitted_rust_equals_the_interpreter() {
                 } else {
                     q.clone()
                 };
-                let interpreted = arm.analysis.functions.get(f).run(&inputs).ok();
+                let interpreted = arm.analysis.functions.get(f).unwrap().run(&inputs).ok();
                 let compiled = call(&q, &qd, &qdd, &tau);
                 let (Some(a), Some(b)) = (&interpreted, &compiled) else {
                     assert_eq!(

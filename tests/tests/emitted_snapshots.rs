@@ -20,7 +20,7 @@ fn outputs(name: &str) -> Vec<(String, String)> {
     vec![
         (
             format!("{name}.rs"),
-            rust::emit(&a, &RustOptions::default()),
+            rust::emit(&a, &RustOptions::default()).unwrap(),
         ),
         (
             format!("{name}_f32_libm.rs"),
@@ -30,7 +30,8 @@ fn outputs(name: &str) -> Vec<(String, String)> {
                     precision: Precision::F32,
                     libm: true,
                 },
-            ),
+            )
+            .unwrap(),
         ),
         (
             format!("{name}_double.h"),
@@ -39,7 +40,8 @@ fn outputs(name: &str) -> Vec<(String, String)> {
                 &COptions {
                     precision: Precision::F64,
                 },
-            ),
+            )
+            .unwrap(),
         ),
         (
             format!("{name}_float.h"),
@@ -48,7 +50,8 @@ fn outputs(name: &str) -> Vec<(String, String)> {
                 &COptions {
                     precision: Precision::F32,
                 },
-            ),
+            )
+            .unwrap(),
         ),
     ]
 }

@@ -33,7 +33,11 @@ fn headers(dir: &Path) -> Vec<(String, Precision, String)> {
         let analysis = arm_codegen::analyze(load_model(&name));
         for precision in [Precision::F32, Precision::F64] {
             let file = format!("{name}_{}.h", precision.rust_name());
-            std::fs::write(dir.join(&file), c::emit(&analysis, &COptions { precision })).unwrap();
+            std::fs::write(
+                dir.join(&file),
+                c::emit(&analysis, &COptions { precision }).unwrap(),
+            )
+            .unwrap();
             // A driver calling every function on pseudo-random inputs, 200 times.
             let real = if precision == Precision::F32 {
                 "float"

@@ -142,7 +142,7 @@ fn the_negative_elbow_branch_round_trips() {
     let mut model = load_model("sofyan3dof");
     model.ik.as_mut().unwrap().branch = arm_codegen::model::ElbowBranch::Negative;
     let a = arm_codegen::analyze(model);
-    let ik = a.functions.get("inverse_kinematics");
+    let ik = a.functions.get("inverse_kinematics").unwrap();
     for w in &a.model.waypoints {
         let q = ik
             .run(&Inputs {

@@ -70,3 +70,35 @@ fn every_cargo_run_is_release_and_nothing_points_outside() {
         "README points outside the repository"
     );
 }
+
+#[test]
+fn the_limits_and_counts_it_states_are_the_code_s() {
+    let readme = read("README.md");
+    let invalid = std::fs::read_dir(workspace_root().join("models/invalid"))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .is_ok_and(|e| e.path().extension().is_some_and(|x| x == "ron"))
+        })
+        .count();
+    assert!(
+        readme.contains(&format!("{invalid} model files in `models/invalid/`")),
+        "README's count of invalid model files is not {invalid}"
+    );
+    use arm_codegen::model::{
+        MAX_JOINTS, MAX_MAGNITUDE, MAX_SAMPLE_PERIOD, MAX_WAYPOINTS, MAX_WEIGHT, MAX_WEIGHT_SETS,
+    };
+    for row in [
+        format!("| joints | {MAX_JOINTS} (`MAX_JOINTS`"),
+        format!("magnitude ≤ {MAX_MAGNITUDE:e} in SI units (`MAX_MAGNITUDE`)"),
+        format!("magnitude ≤ {MAX_WEIGHT:e} (`MAX_WEIGHT`)"),
+        format!("| sample period | (0, {MAX_SAMPLE_PERIOD}] s"),
+        format!("| waypoints, weight sets | {MAX_WAYPOINTS}, {MAX_WEIGHT_SETS} "),
+        format!(
+            "the first {}, then a count",
+            arm_codegen::model::MAX_LISTED_PROBLEMS
+        ),
+    ] {
+        assert!(readme.contains(&row), "README does not say `{row}`");
+    }
+}

@@ -19,6 +19,7 @@ fn load(file: &str) -> Model {
 fn run(a: &Analysis, name: &str, inputs: &Inputs<'_>) -> Vec<Vec<f64>> {
     a.functions
         .get(name)
+        .unwrap_or_else(|| panic!("no function {name}"))
         .run(inputs)
         .unwrap_or_else(|g| panic!("{name}: {g:?}"))
 }
@@ -63,18 +64,22 @@ fn lagrangian_and_recursive_forms_agree_on_every_model() {
         assert_eq!(lag.derivation.dynamics.form, Form::Lagrangian);
         assert_eq!(rec.derivation.dynamics.form, Form::Recursive);
         for [q, qd, qdd, tau] in states(n, 6) {
+            let x: Vec<f64> = q.iter().chain(&qd).copied().collect();
             let inputs = Inputs {
                 q: &q,
                 qd: &qd,
                 qdd: &qdd,
                 tau: &tau,
+                x: &x,
+                x_ref: &x,
+                g_ref: &tau,
                 ..Default::default()
             };
             for p in &lag.functions.programs {
                 if p.name == "inverse_kinematics" {
                     continue;
                 }
-                let (Ok(x), Ok(y)) = (p.run(&inputs), rec.functions.get(&p.name).run(&inputs))
+                let (Ok(x), Ok(y)) = (p.run(&inputs), rec.functions.get(&p.name).unwrap().run(&inputs))
                 else {
                     panic!("{file}: {} failed a guard", p.name);
                 };
@@ -352,7 +357,7 @@ fn each_function_takes_the_cheaper_form() {
             c.function
         );
         assert_eq!(
-            a.functions.get(&c.function).op_counts(),
+            a.functions.get(&c.function).unwrap().op_counts(),
             c.candidates.iter().find(|(f, _)| *f == c.chosen).unwrap().1
         );
     }
@@ -395,7 +400,7 @@ fn paper_arm_op_counts_do_not_regress() {
         ("forward_dynamics", 79),
         ("linearize", 226),
     ] {
-        let now = a.functions.get(name).op_counts().total();
+        let now = a.functions.get(name).unwrap().op_counts().total();
         assert!(now <= before, "{name}: {now} ops, {before} before");
     }
 }

@@ -495,7 +495,7 @@ fn the_snapping_tolerance_notes_quarter_turns_written_with_few_digits() {
     // RON models too; and an angle 2.7e-8 off (7 digits) is beyond the tolerance.
     let ron = |angle: &str| {
         format!(
-            r#"(name: "p", gravity: (0.0, 0.0, -9.81), links: [(name: "a"), (name: "b", mass: 1.0)],
+            r#"(name: "p", gravity: (0.0, 0.0, -9.81), links: [(name: "a"), (name: "b", mass: 1.0, com: (0.1, 0.0, 0.0))],
                joints: [(name: "j", parent: "a", child: "b", origin: (rpy: ({angle}, 0.0, 0.0)), axis: (0.0, 0.0, 1.0))],
                end_effector: (link: "b"))"#
         )
@@ -525,6 +525,44 @@ fn every_urdf_in_models_loads() {
         }
     }
     assert_eq!(count, 2);
+}
+
+#[test]
+fn a_robot_name_becomes_a_lower_case_snake_case_model_name() {
+    let robot = |name: &str| {
+        format!(
+            r#"<robot name="{name}">
+  <link name="base"/>
+  <link name="bob"><inertial><origin xyz="0.4 0 0"/><mass value="0.5"/>
+    <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>
+  <joint name="pivot" type="continuous"><parent link="base"/><child link="bob"/><axis xyz="0 0 1"/></joint>
+</robot>
+"#
+        )
+    };
+    for (name, model) in [
+        ("ur5", "ur5"),
+        ("UR5e", "ur5e"),
+        ("arm-2", "arm_2"),
+        ("My Robot (v2)", "my_robot_v2"),
+        ("2dof", "model_2dof"),
+        ("", "model"),
+        // `pendulum_mass_coriolis` would meet `pendulum`'s C names.
+        ("pendulum_mass_coriolis", "pendulum_mass_coriolis_arm"),
+    ] {
+        let text = robot(name);
+        assert_eq!(parse(&text).name, model, "robot `{name}`");
+        let import = urdf::import(&text, "r.urdf", None).unwrap();
+        let noted = import.notes.iter().any(|n| {
+            n.starts_with(&format!(
+                "Model name: `{model}`, from the robot name `{name}`"
+            ))
+        });
+        assert_eq!(noted, name != model, "robot `{name}`: {:?}", import.notes);
+        // The written RON keeps the derived name.
+        let back = Model::parse(&import.to_ron(), "r.ron").unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(back.name, model);
+    }
 }
 
 #[test]

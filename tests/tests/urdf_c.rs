@@ -76,7 +76,8 @@ fn check(file: &str) {
         &COptions {
             precision: Precision::F64,
         },
-    );
+    )
+    .unwrap();
     std::fs::write(dir.join(format!("{}.h", a.model.name)), header).expect("write header");
     std::fs::write(dir.join("driver.c"), driver(&a)).expect("write driver");
     let exe = dir.join("driver");
@@ -152,7 +153,7 @@ fn check(file: &str) {
                 .parse()
                 .expect("status number");
             let values: Vec<f64> = words.map(|w| w.parse().expect("number")).collect();
-            let program = a.functions.get(name);
+            let program = a.functions.get(name).unwrap();
             match program.run(&inputs) {
                 Ok(want) => {
                     assert_eq!(status, 0, "{file}: {name} failed in C only");

@@ -197,26 +197,74 @@ struct Failure {
 }
 
 impl Failure {
+    /// Bad input: the model, the arguments, an output path, a target out of reach (status 2).
     fn input(message: impl Into<String>) -> Self {
         Failure {
             message: message.into(),
             status: 2,
         }
     }
+
+    /// An internal error, a bug in armgen (status 1).
+    fn internal(message: impl Into<String>) -> Self {
+        Failure {
+            message: message.into(),
+            status: 1,
+        }
+    }
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    match run(cli.command) {
+    use std::io::Write as _;
+    // A panic is a bug: one line on stderr and status 1 (never Rust's 101), whatever stderr is.
+    std::panic::set_hook(Box::new(|info| {
+        let _ = writeln!(
+            std::io::stderr(),
+            "internal error (a bug in armgen; please report it with the model): {info}"
+        );
+    }));
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // Usage errors exit 2, --help and --version 0 (clap's codes); a closed or full
+            // stream does not matter here.
+            let _ = e.print();
+            return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
+        }
+    };
+    let outcome = std::panic::catch_unwind(|| run(cli.command))
+        .unwrap_or_else(|_| Err(Failure::internal(String::new())));
+    match outcome {
         Ok(text) => {
-            print!("{text}");
-            ExitCode::SUCCESS
+            let mut stdout = std::io::stdout().lock();
+            match stdout.write_all(text.as_bytes()).and_then(|()| stdout.flush()) {
+                Ok(()) => ExitCode::SUCCESS,
+                // The reader went away (`armgen derive … | head`): nothing more to say.
+                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+                Err(e) => {
+                    let _ = writeln!(std::io::stderr(), "error: writing to stdout: {e}");
+                    ExitCode::from(2)
+                }
+            }
         }
         Err(f) => {
-            eprintln!("{}", f.message);
+            if !f.message.is_empty() {
+                let _ = writeln!(std::io::stderr(), "{}", f.message);
+            }
             ExitCode::from(f.status)
         }
     }
+}
+
+/// An output path that cannot be written: the user's to fix (status 2).
+fn output_error(path: &Path, e: &std::io::Error) -> Failure {
+    Failure::input(format!("error: {}: cannot write: {e}", path.display()))
+}
+
+/// Prints to stderr, ignoring a closed or full stream (progress and notes only).
+fn note(text: &str) {
+    use std::io::Write as _;
+    let _ = std::io::stderr().write_all(text.as_bytes());
 }
 
 /// Loads a model and applies `--form`.
@@ -355,10 +403,13 @@ fn run(command: Command) -> Result<String, Failure> {
                     }
                     forms.insert(c.function.clone(), Value::Object(o));
                 }
-                let v = json!({"model": m.name, "derive_seconds": derived.as_secs_f64(),
+                let mut v = json!({"model": m.name, "derive_seconds": derived.as_secs_f64(),
                                "analyze_seconds": lowered.as_secs_f64(), "expression_nodes": derivation.pool.len(),
-                               "lagrangian_stopped": derivation.stopped,
                                "lagrangian_monomials": derivation.normalizer.produced(), "functions": f, "forms": forms});
+                // Only when it stopped (no `null` in the output).
+                if let Some(stopped) = &derivation.stopped {
+                    v["lagrangian_stopped"] = json!(stopped);
+                }
                 return Ok(format!("{v}\n"));
             }
             let mut out = format!(
@@ -463,16 +514,14 @@ fn run(command: Command) -> Result<String, Failure> {
                     a.model.source
                 );
             }
+            let mut outputs: Vec<(PathBuf, String)> = Vec::new();
             if let Some(path) = rust {
                 let text = arm_codegen::emit::rust::emit(
                     &a,
                     &arm_codegen::emit::rust::RustOptions { precision, libm },
-                );
-                arm_codegen::write_if_changed(&path, &text).map_err(|e| Failure {
-                    message: format!("error: {}: {e}", path.display()),
-                    status: 1,
-                })?;
-                written += &format!("wrote {}\n", path.display());
+                )
+                .map_err(|e| Failure::input(format!("error: {}: {e}", a.model.source)))?;
+                outputs.push((path, text));
             }
             if let Some(path) = c {
                 let selection: Option<Vec<String>> =
@@ -492,14 +541,20 @@ fn run(command: Command) -> Result<String, Failure> {
                     &a,
                     &arm_codegen::emit::c::COptions { precision },
                     selection.as_deref(),
-                );
-                arm_codegen::write_if_changed(&path, &text).map_err(|e| Failure {
-                    message: format!("error: {}: {e}", path.display()),
-                    status: 1,
-                })?;
+                )
+                .map_err(|e| Failure::input(format!("error: {}: {e}", a.model.source)))?;
+                outputs.push((path, text));
+            }
+            // Both files or neither: a bad second path leaves the first untouched.
+            let files: Vec<(&Path, &str)> = outputs
+                .iter()
+                .map(|(p, t)| (p.as_path(), t.as_str()))
+                .collect();
+            arm_codegen::write_all_or_nothing(&files).map_err(|(p, e)| output_error(&p, &e))?;
+            for (path, _) in &outputs {
                 written += &format!("wrote {}\n", path.display());
             }
-            eprint!("{written}");
+            note(&written);
             Ok(String::new())
         }
         Command::Lqr {
@@ -514,7 +569,7 @@ fn run(command: Command) -> Result<String, Failure> {
             let a = analyze(load(&model)?);
             let p = vector("xyz", &xyz, 3)?;
             let q = arm_codegen::control::ik::solve(&a, [p[0], p[1], p[2]])
-                .map_err(|e| Failure::input(format!("error: {e}")))?;
+                .map_err(|e| Failure::input(format!("error: {}: --xyz: {e}", a.model.source)))?;
             Ok(if json {
                 format!("{}\n", json!({"q": q}))
             } else {
@@ -641,20 +696,17 @@ fn import(urdf: &Path, out: &Path, tool: Option<&str>) -> Result<String, Failure
     let model = imported
         .into_model()
         .map_err(|e| Failure::input(e.to_string()))?;
-    arm_codegen::write_if_changed(out, &ron).map_err(|e| Failure {
-        message: format!("error: {}: {e}", out.display()),
-        status: 1,
-    })?;
-    eprintln!(
-        "wrote {}: {} ({} DOF, {} links, end effector on `{}`)",
+    arm_codegen::write_if_changed(out, &ron).map_err(|e| output_error(out, &e))?;
+    note(&format!(
+        "wrote {}: {} ({} DOF, {} links, end effector on `{}`)\n",
         out.display(),
         model.name,
         model.dof(),
         model.links.len(),
         model.links[model.end_effector.0].name
-    );
-    for note in model.snapped_rotations() {
-        eprintln!("{note}");
+    ));
+    for n in model.snapped_rotations() {
+        note(&format!("{n}\n"));
     }
     Ok(String::new())
 }
@@ -751,12 +803,14 @@ fn lqr(
         .iter()
         .map(|l| [l.re, l.im])
         .collect();
-    let v = json!({
+    let mut v = json!({
         "law": law.label(), "weights": w.name, "at": q_star, "discrete": discrete,
-        "sample_period": if discrete { Some(ctl.sample_period) } else { None },
         "A": matrix_json(&am), "B": matrix_json(&bm), "K": matrix_json(&s.k), "P": matrix_json(&s.p),
         "u_star": d.model.u_star, "closed_loop_eigenvalues": eig, "residual": s.residual, "stabilising": s.stabilising,
     });
+    if discrete {
+        v["sample_period"] = json!(ctl.sample_period);
+    }
     Ok(if json {
         format!("{v}\n")
     } else {
@@ -796,7 +850,12 @@ fn simulate(
                 .model
                 .controller
                 .clone()
-                .ok_or_else(|| Failure::input("error: the model has no controller section"))?;
+                .ok_or_else(|| {
+                    Failure::input(format!(
+                        "error: {}: the model has no controller section (the step experiment needs one)",
+                        a.model.source
+                    ))
+                })?;
             let w = weight_set(&a.model, weights.as_deref(), ctl.default_weights)?;
             let (period, step, duration) = settings.step;
             let cfg = arm_codegen::control::simulate::SimConfig {
@@ -806,11 +865,26 @@ fn simulate(
                 torque_limits: None,
                 encoder_bits: None,
             };
-            let e = arm_codegen::control::experiments::step_test(&a, w, law, &cfg)
-                .map_err(|e| Failure::input(format!("error: {e}")))?;
-            let rows: Vec<Value> = e.metrics.iter().enumerate().map(|(j, m)| json!({
-                "joint": j + 1, "rise_time": m.rise_time, "settling_time": m.settling_time, "overshoot_percent": m.overshoot,
-                "steady_state_error": m.steady_state_error, "peak_torque": m.peak_torque, "effort": m.effort})).collect();
+            let e = arm_codegen::control::experiments::step_test(&a, w, law, &cfg).map_err(|e| {
+                Failure::input(format!(
+                    "error: {}: step experiment, weights `{}`: {e}",
+                    a.model.source, w.name
+                ))
+            })?;
+            // A response that never rises or settles within the run has no such time: the
+            // key is left out and `rises` / `settles` say so (no `null`, no NaN).
+            let rows: Vec<Value> = e.metrics.iter().enumerate().map(|(j, m)| {
+                let mut row = json!({
+                    "joint": j + 1, "rises": m.rise_time.is_some(), "settles": m.settling_time.is_some(), "overshoot_percent": m.overshoot,
+                    "steady_state_error": m.steady_state_error, "peak_torque": m.peak_torque, "effort": m.effort});
+                if let Some(t) = m.rise_time {
+                    row["rise_time"] = json!(t);
+                }
+                if let Some(t) = m.settling_time {
+                    row["settling_time"] = json!(t);
+                }
+                row
+            }).collect();
             if json {
                 return Ok(format!(
                     "{}\n",
@@ -818,17 +892,21 @@ fn simulate(
                 ));
             }
             let mut out = format!("step test, weights `{}`, {}\njoint  rise(s)  settle(s)  overshoot(%)  sse(rad)  peak(N·m)  effort\n", w.name, law.label());
+            let time = |t: Option<f64>| t.map_or_else(|| "—".to_string(), |t| format!("{t:.3}"));
             for (j, m) in e.metrics.iter().enumerate() {
                 out += &format!(
-                    "θ{}  {:>8.3} {:>10.3} {:>13.1} {:>9.4} {:>10.3} {:>7.4}\n",
+                    "θ{}  {:>8} {:>10} {:>13.1} {:>9.4} {:>10.3} {:>7.4}\n",
                     j + 1,
-                    m.rise_time,
-                    m.settling_time,
+                    time(m.rise_time),
+                    time(m.settling_time),
                     m.overshoot,
                     m.steady_state_error,
                     m.peak_torque,
                     m.effort
                 );
+            }
+            if e.metrics.iter().any(|m| m.rise_time.is_none() || m.settling_time.is_none()) {
+                out += &format!("—: not within the {duration} s run (the response never reaches 90 % of the step, or is still outside 2 % of it at the end)\n");
             }
             Ok(out)
         }
@@ -836,8 +914,12 @@ fn simulate(
             if weights.is_some() || law != parse_law(None, &a.model)? {
                 return Err(Failure::input("error: the waypoint experiment uses the model's waypoint weights and controller form; edit the model to change them"));
             }
-            let (nominal, dist) = run_waypoints(&a, &settings, &mut quiet)
-                .map_err(|e| Failure::input(format!("error: {e}")))?;
+            let (nominal, dist) = run_waypoints(&a, &settings, &mut quiet).map_err(|e| {
+                Failure::input(format!(
+                    "error: {}: waypoint experiment: {e}",
+                    a.model.source
+                ))
+            })?;
             let e = if disturbed { dist } else { nominal };
             let rows: Vec<Value> = e.rows.iter().map(|r| json!({"waypoint": r.name, "reference": r.reference, "reached": r.reached, "error": r.error()})).collect();
             if json {
@@ -874,6 +956,12 @@ fn simulate(
 
 fn report(model: Option<PathBuf>, out: PathBuf, quiet: bool) -> Result<String, Failure> {
     let start = Instant::now();
+    if out.exists() && !out.is_dir() {
+        return Err(Failure::input(format!(
+            "error: --out {}: is a file; the report is a directory of files",
+            out.display()
+        )));
+    }
     let (m, errata) = match &model {
         Some(path) => {
             let m = load(path)?;
@@ -907,36 +995,59 @@ fn report(model: Option<PathBuf>, out: PathBuf, quiet: bool) -> Result<String, F
         &Default::default(),
         &mut progress,
     )
-    .map_err(|e| Failure::input(format!("error: {e}")))?;
+    .map_err(|e| Failure::input(format!("error: {}: report: {e}", a.model.source)))?;
     bar.finish_and_clear();
-    std::fs::create_dir_all(&out).map_err(|e| Failure {
-        message: format!("error: {}: {e}", out.display()),
-        status: 1,
-    })?;
+    std::fs::create_dir_all(&out).map_err(|e| output_error(&out, &e))?;
+    let paths: Vec<PathBuf> = files.iter().map(|(name, _)| out.join(name)).collect();
+    let set: Vec<(&Path, &str)> = paths
+        .iter()
+        .zip(&files)
+        .map(|(p, (_, text))| (p.as_path(), text.as_str()))
+        .collect();
+    arm_codegen::write_all_or_nothing(&set).map_err(|(p, e)| output_error(&p, &e))?;
     let mut listing = String::new();
-    for (name, text) in &files {
-        let path = out.join(name);
-        arm_codegen::write_if_changed(&path, text).map_err(|e| Failure {
-            message: format!("error: {}: {e}", path.display()),
-            status: 1,
-        })?;
+    for path in &paths {
         listing += &format!("{}\n", path.display());
     }
     if !quiet {
-        eprintln!("report written in {:.1} s", start.elapsed().as_secs_f64());
+        note(&format!(
+            "report written in {:.1} s\n",
+            start.elapsed().as_secs_f64()
+        ));
     }
     Ok(listing)
 }
 
+/// Runs one function of the model; a guard that fails, or a result that overflows (inputs
+/// too large for the arithmetic, e.g. q̇ = 1e200), is an input error naming the inputs.
 fn run_program(a: &Analysis, name: &str, inputs: &Inputs<'_>) -> Result<Vec<Vec<f64>>, Failure> {
-    a.functions.get(name).run(inputs).map_err(|g| {
-        Failure::input(format!(
+    let program = a
+        .functions
+        .get(name)
+        .ok_or_else(|| Failure::internal(format!("error: the model has no function `{name}`")))?;
+    let out = program.run(inputs).map_err(|e| match e {
+        arm_codegen::program::RunError::Guard(g) => Failure::input(format!(
             "error: {name} at q = {:?}: {} (value {:e}, needs {} {:e})",
             inputs.q,
             g.meaning,
             g.value,
             g.side.operator(),
             g.threshold
-        ))
-    })
+        )),
+        // The flags are checked against the joint count first, so this is a bug.
+        other => Failure::internal(format!("error: {name}: {other}")),
+    })?;
+    if out.iter().flatten().any(|v| !v.is_finite()) {
+        let mut given = Vec::new();
+        for (flag, v) in [("q", inputs.q), ("qd", inputs.qd), ("qdd", inputs.qdd), ("tau", inputs.tau), ("xyz", inputs.point)] {
+            if !v.is_empty() {
+                given.push(format!("--{flag} {:?}", v));
+            }
+        }
+        return Err(Failure::input(format!(
+            "error: {name}: the result overflows (is not finite) at {}; the inputs are too large for double-precision arithmetic",
+            given.join(" ")
+        )));
+    }
+    Ok(out)
 }

@@ -72,8 +72,9 @@ fn run(analysis: &Analysis, name: &str, inputs: &Inputs<'_>) -> Result<Vec<Vec<f
     analysis
         .functions
         .get(name)
+        .ok_or_else(|| format!("the model has no function `{name}`"))?
         .run(inputs)
-        .map_err(|g| g.meaning)
+        .map_err(|e| e.to_string())
 }
 
 /// G(q).

@@ -146,6 +146,7 @@ pub fn append_programs(a: &mut Analysis, c: &ControlConstants) {
         name: name.into(),
         doc,
         inputs,
+        dof: n,
         outputs: vec![OutputSpec::vector(name, out)],
         guards: Vec::new(),
         fallible: false,

@@ -195,9 +195,21 @@ pub fn waypoint_joints(analysis: &Analysis) -> Result<Vec<Vec<f64>>, String> {
                 ..Default::default()
             })
             .map(|mut o| o.remove(0))
-            .map_err(|g| format!("waypoint `{}` at {:?}: {}", w.name, w.xyz, g.meaning))
+            .map_err(|e| format!("waypoint `{}` at {:?}: {e}", w.name, w.xyz))
         })
         .collect()
+}
+
+/// [`waypoint_joints`], refused below two waypoints: the experiment starts on the first and
+/// moves to each next one.
+fn experiment_targets(analysis: &Analysis) -> Result<Vec<Vec<f64>>, String> {
+    let n = analysis.model.waypoints.len();
+    if n < 2 {
+        return Err(format!(
+            "the waypoint experiment needs at least two waypoints (it starts on the first and moves to each next one); the model lists {n}"
+        ));
+    }
+    waypoint_joints(analysis)
 }
 
 /// The pick-and-place run: start at rest on waypoint 1; move to each next waypoint along a
@@ -214,7 +226,7 @@ pub fn waypoint_test(
     move_time: f64,
     hold_time: f64,
 ) -> Result<WaypointExperiment, String> {
-    let targets = waypoint_joints(analysis)?;
+    let targets = experiment_targets(analysis)?;
     let (q, r) = design::weights(weights);
     let mut schedule = Vec::new();
     for (i, qt) in targets.iter().enumerate() {
@@ -261,7 +273,7 @@ pub fn run_waypoints_with(
     move_time: f64,
     hold_time: f64,
 ) -> Result<WaypointExperiment, String> {
-    let targets = waypoint_joints(analysis)?;
+    let targets = experiment_targets(analysis)?;
     let segment = move_time + hold_time;
     let mut cfg = config.clone();
     cfg.duration = hold_time + (targets.len() - 1) as f64 * segment;
@@ -272,7 +284,7 @@ pub fn run_waypoints_with(
         &vec![0.0; targets[0].len()],
         &cfg,
     )?;
-    let fk = analysis.functions.get("forward_kinematics");
+    let fk = analysis.functions.get("forward_kinematics").expect("every model has forward kinematics");
     let mut rows = Vec::new();
     let mut measure_times = Vec::new();
     for (i, w) in analysis.model.waypoints.iter().enumerate() {

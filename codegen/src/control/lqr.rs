@@ -45,6 +45,30 @@ pub enum LqrError {
     /// Matrix sizes do not fit.
     #[error("matrix sizes do not fit: {0}")]
     Dimensions(String),
+    /// A or B has an entry that is not finite (the model overflows at the operating point).
+    #[error("the linearised model is not finite here (an entry of A or B is {0}): the operating point is outside the range the model can be evaluated in")]
+    NotFinite(f64),
+}
+
+/// The most QR sweeps of an eigenvalue computation: convergence takes a few per eigenvalue,
+/// so this only stops a matrix that cannot converge (nalgebra's default is unbounded).
+const EIGEN_SWEEPS: usize = 10_000;
+
+/// Eigenvalues of a real square matrix by a Schur decomposition with a capped iteration;
+/// `None` when an entry is not finite or the iteration does not converge.
+pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
+    if !m.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let schur = nalgebra::linalg::Schur::try_new(m.clone(), f64::EPSILON, EIGEN_SWEEPS)?;
+    Some(schur.complex_eigenvalues().iter().copied().collect())
+}
+
+fn check_finite(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<(), LqrError> {
+    match a.iter().chain(b.iter()).find(|v| !v.is_finite()) {
+        Some(&v) => Err(LqrError::NotFinite(v)),
+        None => Ok(()),
+    }
 }
 
 /// A solved regulator: u = −K x minimises ∫ xᵀQx + uᵀRu (or the discrete sum).
@@ -124,12 +148,8 @@ fn check_modes(
     unstable: impl Fn(Complex<f64>) -> bool,
 ) -> Result<(), LqrError> {
     let n = a.nrows();
-    for lambda in a
-        .complex_eigenvalues()
-        .iter()
-        .copied()
-        .filter(|&l| unstable(l))
-    {
+    let modes = eigenvalues(a).ok_or(LqrError::NoConvergence("eigenvalues of A"))?;
+    for lambda in modes.into_iter().filter(|&l| unstable(l)) {
         let shifted = to_complex(a) - DMatrix::<Complex<f64>>::identity(n, n) * lambda;
         let mut ctrl = DMatrix::<Complex<f64>>::zeros(n, n + b.ncols());
         ctrl.view_mut((0, 0), (n, n)).copy_from(&shifted);
@@ -214,10 +234,15 @@ fn sign(h: &DMatrix<f64>) -> Result<DMatrix<f64>, LqrError> {
     Err(LqrError::NoConvergence("sign function"))
 }
 
-fn closed_loop(a: &DMatrix<f64>, b: &DMatrix<f64>, k: &DMatrix<f64>) -> Vec<Complex<f64>> {
-    let mut e: Vec<Complex<f64>> = (a - b * k).complex_eigenvalues().iter().copied().collect();
+fn closed_loop(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+) -> Result<Vec<Complex<f64>>, LqrError> {
+    let mut e = eigenvalues(&(a - b * k))
+        .ok_or(LqrError::NoConvergence("closed-loop eigenvalues"))?;
     e.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
-    e
+    Ok(e)
 }
 
 /// Continuous-time LQR: P solves AᵀP + PA − PBR⁻¹BᵀP + Q = 0, K = R⁻¹BᵀP.
@@ -228,6 +253,7 @@ pub fn care(
     r: &DMatrix<f64>,
 ) -> Result<LqrSolution, LqrError> {
     check_sizes(a, b, q, r)?;
+    check_finite(a, b)?;
     check_weights(q, r)?;
     let n = a.nrows();
     check_modes(a, b, &sqrt_factor(q), |l| l.re >= -1e-12 * (1.0 + l.norm()))?;
@@ -240,8 +266,8 @@ pub fn care(
     h.view_mut((0, n), (n, n)).copy_from(&(-&g));
     h.view_mut((n, 0), (n, n)).copy_from(&(-q));
     h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
-    let boundary = h
-        .complex_eigenvalues()
+    let boundary = eigenvalues(&h)
+        .ok_or(LqrError::NoConvergence("eigenvalues of the Hamiltonian"))?
         .iter()
         .map(|l| l.re.abs() / (1.0 + l.norm()))
         .fold(f64::INFINITY, f64::min);
@@ -288,7 +314,7 @@ pub fn care(
         }
     }
     let k = &r_inv * b.transpose() * &p;
-    let eig = closed_loop(a, b, &k);
+    let eig = closed_loop(a, b, &k)?;
     let stabilising = eig.iter().all(|l| l.re < 0.0);
     Ok(LqrSolution {
         k,
@@ -305,6 +331,14 @@ pub fn discretize(a: &DMatrix<f64>, b: &DMatrix<f64>, period: f64) -> (DMatrix<f
     let mut big = DMatrix::<f64>::zeros(n + m, n + m);
     big.view_mut((0, 0), (n, n)).copy_from(&(a * period));
     big.view_mut((0, n), (n, m)).copy_from(&(b * period));
+    if !big.iter().all(|v| v.is_finite()) {
+        // No exponential of a non-finite matrix (its scaling would not end); `dare` then
+        // reports the model as not finite.
+        return (
+            DMatrix::from_element(n, n, f64::NAN),
+            DMatrix::from_element(n, m, f64::NAN),
+        );
+    }
     let e = big.exp();
     (
         e.view((0, 0), (n, n)).into_owned(),
@@ -340,6 +374,7 @@ pub fn dare(
     r: &DMatrix<f64>,
 ) -> Result<LqrSolution, LqrError> {
     check_sizes(a, b, q, r)?;
+    check_finite(a, b)?;
     check_weights(q, r)?;
     let n = a.nrows();
     check_modes(a, b, &sqrt_factor(q), |l| l.norm() >= 1.0 - 1e-12)?;
@@ -380,7 +415,7 @@ pub fn dare(
         * &p
         * a;
     let residual = dare_residual(a, b, q, r, &p);
-    let eig = closed_loop(a, b, &k);
+    let eig = closed_loop(a, b, &k)?;
     let stabilising = eig.iter().all(|l| l.norm() < 1.0);
     Ok(LqrSolution {
         k,

@@ -83,7 +83,7 @@ pub fn simulate(
     config: &SimConfig,
 ) -> Result<Trajectory, String> {
     let n = plant.model.dof();
-    let fd = plant.functions.get("forward_dynamics");
+    let fd = plant.functions.get("forward_dynamics").expect("every model has forward dynamics");
     let scratch = std::cell::RefCell::new(Vec::with_capacity(fd.ops.len()));
     let accel = |q: &[f64], qd: &[f64], u: &[f64]| -> Result<Vec<f64>, String> {
         let mut out = vec![0.0; q.len()];
@@ -97,7 +97,7 @@ pub fn simulate(
             &mut scratch.borrow_mut(),
             &mut out,
         )
-        .map_err(|g| g.meaning)?;
+        .map_err(|e| e.to_string())?;
         Ok(out)
     };
     let substeps = ((config.period / config.step).round() as usize).max(1);
@@ -205,10 +205,11 @@ pub fn with_mass_error(model: &Model, factor: f64) -> Model {
 /// Step-response metrics of one joint.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepMetrics {
-    /// 10 %–90 % rise time (s); NaN when the response never gets there.
-    pub rise_time: f64,
-    /// Time after which the error stays within 2 % of the step (s); NaN if it never does.
-    pub settling_time: f64,
+    /// 10 %–90 % rise time (s); `None` when the response never gets to 90 % in the run.
+    pub rise_time: Option<f64>,
+    /// Time after which the error stays within 2 % of the step (s); `None` if it is still
+    /// outside at the end of the run.
+    pub settling_time: Option<f64>,
     /// Peak overshoot beyond the target, in % of the step.
     pub overshoot: f64,
     /// |target − final value| (rad).
@@ -227,15 +228,18 @@ pub fn step_metrics(tr: &Trajectory, j: usize, start: f64, target: f64) -> StepM
         tr.t.iter()
             .zip(&tr.q)
             .find(|(_, q)| frac(q[j]) >= level)
-            .map_or(f64::NAN, |(t, _)| *t)
+            .map(|(t, _)| *t)
     };
-    let rise_time = cross(0.9) - cross(0.1);
+    let rise_time = match (cross(0.1), cross(0.9)) {
+        (Some(a), Some(b)) => Some(b - a),
+        _ => None,
+    };
     let band = 0.02 * size.abs();
     let last_out = tr.q.iter().rposition(|q| (q[j] - target).abs() > band);
     let settling_time = match last_out {
-        None => 0.0,
-        Some(k) if k + 1 < tr.t.len() => tr.t[k + 1],
-        Some(_) => f64::NAN,
+        None => Some(0.0),
+        Some(k) if k + 1 < tr.t.len() => Some(tr.t[k + 1]),
+        Some(_) => None,
     };
     let peak =
         tr.q.iter()

@@ -1,8 +1,12 @@
 //! The C back end: one header-only C99 file per model.
 //!
-//! Style (cbindgen-like): an include guard `ARM_<MODEL>_H`, `extern "C"` under
+//! Style (cbindgen-like): an include guard `<MODEL>_ARMGEN_H`, `extern "C"` under
 //! `__cplusplus`, `static inline` functions prefixed with the model name, arrays in and out
-//! (row-major), no allocation, no recursion, no VLAs. The real type is `float` (literals with
+//! (row-major), no allocation, no recursion, no VLAs. Every file-scope name is
+//! `<model>_<entry>` or `<MODEL>_<ENTRY>` with the entry from [`super::C_NAMES`], so the
+//! headers of any two valid models can be included in one translation unit. User text (the
+//! description, joint, weight and waypoint names, the source path) reaches only comments,
+//! through [`super::c_comment_text`]. The real type is `float` (literals with
 //! `f`, `sinf`/`cosf`) or `double`, chosen at generation. Functions that can fail (a singular
 //! mass matrix, a target out of reach) return `int`: 0 on success, otherwise a status code
 //! (the failing pivot of M, counted from 1, or the reason an IK target is unreachable), and
@@ -10,7 +14,10 @@
 
 use std::fmt::Write as _;
 
-use super::{describe_counts, generated_from, Operand, Precision, Schedule};
+use super::{
+    c_comment_text, describe_counts, generated_from, EmitError, Operand, Precision, RangeCheck,
+    Schedule,
+};
 use crate::expr::Func;
 use crate::program::{signal_name, Op, Program, Temp};
 use crate::Analysis;
@@ -24,10 +31,34 @@ pub struct COptions {
 
 struct Printer {
     options: COptions,
+    /// The model name: the prefix of functions and types.
     prefix: String,
+    /// The model name upper-cased: the prefix of macros.
+    upper: String,
+    range: RangeCheck,
 }
 
 impl Printer {
+    fn new(model: &str, options: COptions) -> Self {
+        Printer {
+            options,
+            prefix: model.to_string(),
+            upper: model.to_ascii_uppercase(),
+            range: RangeCheck::new(model, options.precision),
+        }
+    }
+
+    /// The file-scope name of an entry of [`super::C_NAMES`]: `<model>_<entry>` for a function or
+    /// type, `<MODEL>_<ENTRY>` for a macro. (Every name a header declares goes through here;
+    /// `tests::every_file_scope_name_is_an_entry_of_c_names` checks the entries.)
+    fn name(&self, entry: &str) -> String {
+        if entry.starts_with(|c: char| c.is_ascii_uppercase()) {
+            format!("{}_{entry}", self.upper)
+        } else {
+            format!("{}_{entry}", self.prefix)
+        }
+    }
+
     fn real(&self) -> &'static str {
         match self.options.precision {
             Precision::F32 => "float",
@@ -35,7 +66,10 @@ impl Printer {
         }
     }
 
+    /// A literal of the real type; a value the type cannot represent is recorded in
+    /// `range` (and printed as 0, a text `emit` then discards).
     fn literal(&self, v: f64) -> String {
+        let v = self.range.check(v);
         let s = match self.options.precision {
             Precision::F32 => format!("{:?}", v as f32),
             Precision::F64 => format!("{v:?}"),
@@ -79,7 +113,6 @@ impl Printer {
         &self,
         c: &crate::control::emitted::ControlConstants,
         n: usize,
-        upper: &str,
         out: &mut String,
     ) {
         // Tables live in function-local statics behind inline accessors that copy them out:
@@ -87,12 +120,12 @@ impl Printer {
         // once, and on the AVR the tables stay in flash (`{UPPER}_TABLE` is PROGMEM there,
         // copied with memcpy_P) instead of taking the Uno's 2 KB of RAM.
         let real = self.real();
-        let m = &self.prefix;
+        let (table_attribute, copy_table) = (self.name("TABLE"), self.name("COPY_TABLE"));
         let flat = |v: &mut dyn Iterator<Item = f64>| {
             v.map(|x| self.literal(x)).collect::<Vec<_>>().join(", ")
         };
-        // `{m}_{name}([int i, ]real dest[len])`: copies `len` entries into `dest`, entry i of
-        // the table when `indexed`.
+        // `{model}_{name}([int i, ]real dest[len])`: copies `len` entries into `dest`, entry i
+        // of the table when `indexed`.
         let table = |out: &mut String,
                      doc: &str,
                      name: &str,
@@ -105,20 +138,22 @@ impl Printer {
             } else {
                 ("", "table".to_string())
             };
-            let _ = writeln!(out, "/** {doc} */");
+            let _ = writeln!(out, "/** {} */", c_comment_text(doc));
             let _ = writeln!(
                 out,
-                "static inline void {m}_{name}({index}{real} {dest}[{len}]) {{"
+                "static inline void {}({index}{real} {dest}[{len}]) {{",
+                self.name(name)
             );
+            self.range.at(format!("function `{name}`"));
             let _ = writeln!(
                 out,
-                "    static const {real} table[{}] {upper}_TABLE = {{{}}};",
+                "    static const {real} table[{}] {table_attribute} = {{{}}};",
                 values.len(),
                 flat(&mut values.into_iter())
             );
             let _ = writeln!(
                 out,
-                "    {upper}_COPY_TABLE({dest}, {source}, sizeof({real}) * {len});\n}}\n"
+                "    {copy_table}({dest}, {source}, sizeof({real}) * {len});\n}}\n"
             );
         };
         let rows = 2 * n;
@@ -154,7 +189,14 @@ impl Printer {
             false,
             c.u_star.to_vec(),
         );
-        let _ = writeln!(out, "/** Control period (s) the gains are designed for. */\n#define {upper}_SAMPLE_PERIOD {}\n", self.literal(c.period));
+        let period = self.name("SAMPLE_PERIOD");
+        self.range.at(format!("macro `{period}`"));
+        let _ = writeln!(
+            out,
+            "/** Control period (s) the gains are designed for. */\n#define {period} {}\n",
+            self.literal(c.period)
+        );
+        let size = self.name("GAIN_TABLE_SIZE");
         if !c.table.is_empty() {
             let e = c.table.len();
             let names = c
@@ -163,10 +205,16 @@ impl Printer {
                 .map(|t| t.0.as_str())
                 .collect::<Vec<_>>()
                 .join(", ");
-            let _ = writeln!(out, "/** Entries of the gain table: the waypoints {names}. */\n#define {upper}_GAIN_TABLE_SIZE {e}\n");
+            let _ = writeln!(
+                out,
+                "/** Entries of the gain table: the waypoints {}. */\n#define {size} {e}\n",
+                c_comment_text(&names)
+            );
             table(
                 out,
-                &format!("Copies the joint targets (rad) of gain-table entry i (0 ≤ i < {upper}_GAIN_TABLE_SIZE) into q."),
+                &format!(
+                    "Copies the joint targets (rad) of gain-table entry i (0 ≤ i < {size}) into q."
+                ),
                 "gain_table_q",
                 "q",
                 n,
@@ -203,14 +251,15 @@ impl Printer {
             params.push(format!("{real} {name}[{}]", o.rows * o.cols));
         }
         let ret = if p.fallible { "int" } else { "void" };
-        format!("{ret} {}_{}({})", self.prefix, p.name, params.join(", "))
+        format!("{ret} {}({})", self.name(&p.name), params.join(", "))
     }
 
     fn function(&self, p: &Program, n: usize, out: &mut String) {
         let s = Schedule::new(p);
         let real = self.real();
+        self.range.at(format!("function `{}`", p.name));
         let _ = writeln!(out, "/**");
-        for line in crate::text::wrap(&p.doc, 92) {
+        for line in crate::text::wrap(&c_comment_text(&p.doc), 92) {
             let _ = writeln!(out, " * {line}");
         }
         if p.outputs.len() == 1 {
@@ -290,51 +339,56 @@ impl Printer {
 
 /// The C signature of one function of a model, for wrappers and documentation.
 pub fn signature(analysis: &Analysis, program: &Program, options: &COptions) -> String {
-    let printer = Printer {
-        options: *options,
-        prefix: analysis.model.name.clone(),
-    };
-    printer.signature(program, analysis.model.dof())
+    Printer::new(&analysis.model.name, *options).signature(program, analysis.model.dof())
 }
 
-/// The whole header. Deterministic: the same model text gives the same bytes.
-pub fn emit(analysis: &Analysis, options: &COptions) -> String {
+/// The whole header. Deterministic: the same model text gives the same bytes. Fails when a
+/// constant is not finite in the chosen precision.
+pub fn emit(analysis: &Analysis, options: &COptions) -> Result<String, EmitError> {
     emit_functions(analysis, options, None)
 }
 
 /// A header with only the named functions (and the control constants, and `set_reference`
 /// when both `control_feedforward` and `control_tick` are among them) — for a microcontroller
 /// whose flash holds what the firmware uses. `None` means every function. Names must exist
-/// (`Program::name`); the CLI checks them.
+/// (`Program::name`); the CLI checks them. Fails when a constant of the header is not finite
+/// in the chosen precision.
 pub fn emit_functions(
     analysis: &Analysis,
     options: &COptions,
     functions: Option<&[String]>,
-) -> String {
+) -> Result<String, EmitError> {
+    let (text, error) = render(analysis, options, functions);
+    error.map_or(Ok(text), Err)
+}
+
+/// The header and the first constant it could not print (then the text has 0 in its place):
+/// for [`emit_functions`], and for the function table, which reads only signatures and docs.
+pub(crate) fn render(
+    analysis: &Analysis,
+    options: &COptions,
+    functions: Option<&[String]>,
+) -> (String, Option<EmitError>) {
     let wanted = |name: &str| functions.is_none_or(|f| f.iter().any(|x| x == name));
     let model = &analysis.model;
-    let printer = Printer {
-        options: *options,
-        prefix: model.name.clone(),
-    };
+    let printer = Printer::new(&model.name, *options);
     let n = model.dof();
-    let upper = model.name.to_uppercase();
-    let guard = format!("ARM_{upper}_H");
+    let guard = printer.name("ARMGEN_H");
     let mut out = String::new();
     let _ = writeln!(
         out,
         "/* @generated by arm-codegen from {}. Do not edit. */",
-        generated_from(&model.source)
+        c_comment_text(&generated_from(&model.source))
     );
     let _ = writeln!(out, "/*");
     let _ = writeln!(
         out,
         " * {}: {}",
-        model.name,
+        c_comment_text(&model.name),
         if model.description.is_empty() {
-            "robot-arm dynamics"
+            "robot-arm dynamics".to_string()
         } else {
-            &model.description
+            c_comment_text(&model.description)
         }
     );
     let _ = writeln!(
@@ -342,12 +396,14 @@ pub fn emit_functions(
         " * Real type: {}. Arrays are row-major; q, qd, qdd and tau have {} entries (joints: {}).",
         printer.real(),
         n,
-        model
-            .joints
-            .iter()
-            .map(|j| j.name.as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
+        c_comment_text(
+            &model
+                .joints
+                .iter()
+                .map(|j| j.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
     );
     let _ = writeln!(
         out,
@@ -364,19 +420,25 @@ pub fn emit_functions(
 /* Tables: in flash on the AVR (PROGMEM, copied out with memcpy_P), plain constants elsewhere. */
 #if defined(__AVR__)
 #include <avr/pgmspace.h>
-#define {upper}_TABLE PROGMEM
-#define {upper}_COPY_TABLE memcpy_P
+#define {table} PROGMEM
+#define {copy} memcpy_P
 #else
-#define {upper}_TABLE
-#define {upper}_COPY_TABLE memcpy
-#endif"
+#define {table}
+#define {copy} memcpy
+#endif",
+            table = printer.name("TABLE"),
+            copy = printer.name("COPY_TABLE"),
         );
     }
     let _ = writeln!(out);
     let _ = writeln!(out, "#ifdef __cplusplus\nextern \"C\" {{\n#endif\n");
-    let _ = writeln!(out, "/** Degrees of freedom. */\n#define {upper}_DOF {n}\n");
+    let _ = writeln!(
+        out,
+        "/** Degrees of freedom. */\n#define {} {n}\n",
+        printer.name("DOF")
+    );
     if let Some(Ok(c)) = &analysis.control {
-        printer.control_constants(c, n, &upper, &mut out);
+        printer.control_constants(c, n, &mut out);
     }
     for p in analysis
         .functions
@@ -392,7 +454,15 @@ pub fn emit_functions(
             && wanted("control_tick")
         {
             let real = printer.real();
-            let m = &model.name;
+            let reference = printer.name("reference");
+            let (set, control) = (
+                printer.name("set_reference"),
+                printer.name("control_reference"),
+            );
+            let (feedforward, tick) = (
+                printer.name("control_feedforward"),
+                printer.name("control_tick"),
+            );
             let _ = writeln!(
                 out,
                 "/** A reference x_ref = [q_ref; q̇_ref] with its feedforward G(q_ref) cached. */"
@@ -402,14 +472,14 @@ pub fn emit_functions(
                 "typedef struct {{
     {real} x_ref[{}];
     {real} g_ref[{n}];
-}} {m}_reference;
+}} {reference};
 ",
                 2 * n
             );
             let _ = writeln!(out, "/** Sets a reference and caches G(q_ref): the only trigonometry of the controller. */");
             let _ = writeln!(
                 out,
-                "static inline void {m}_set_reference({m}_reference *r, const {real} x_ref[{}]) {{",
+                "static inline void {set}({reference} *r, const {real} x_ref[{}]) {{",
                 2 * n
             );
             let _ = writeln!(
@@ -420,15 +490,15 @@ pub fn emit_functions(
             );
             let _ = writeln!(
                 out,
-                "    {m}_control_feedforward(x_ref, r->g_ref);
+                "    {feedforward}(x_ref, r->g_ref);
 }}
 "
             );
             let _ = writeln!(out, "/** One control tick for the measured x = [q; q̇]: u = G(q_ref) − K (x − x_ref), no trigonometry. */");
-            let _ = writeln!(out, "static inline void {m}_control_reference(const {m}_reference *r, const {real} x[{}], {real} u[{n}]) {{", 2 * n);
+            let _ = writeln!(out, "static inline void {control}(const {reference} *r, const {real} x[{}], {real} u[{n}]) {{", 2 * n);
             let _ = writeln!(
                 out,
-                "    {m}_control_tick(x, r->x_ref, r->g_ref, u);
+                "    {tick}(x, r->x_ref, r->g_ref, u);
 }}
 "
             );
@@ -436,5 +506,240 @@ pub fn emit_functions(
     }
     let _ = writeln!(out, "#ifdef __cplusplus\n}} /* extern \"C\" */\n#endif\n");
     let _ = writeln!(out, "#endif /* {guard} */");
-    out
+    (out, printer.range.into_error())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::emit::rust::{self, RustOptions};
+    use crate::emit::C_NAMES;
+    use crate::model::Model;
+
+    const SOFYAN: &str = include_str!("../../../models/sofyan3dof.ron");
+    const PENDULUM: &str = include_str!("../../../models/pendulum.ron");
+
+    fn analysis(text: &str) -> Analysis {
+        crate::analyze(Model::parse(text, "models/x.ron").unwrap_or_else(|e| panic!("{e}")))
+    }
+
+    fn options(precision: Precision) -> COptions {
+        COptions { precision }
+    }
+
+    /// The names a header declares at file scope, from its lines; panics on a line at file
+    /// scope this does not understand, so that no declaration goes unchecked.
+    fn declared(header: &str) -> Vec<String> {
+        let ident = |s: &str| -> String {
+            s.chars()
+                .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+                .collect()
+        };
+        let mut names = Vec::new();
+        let mut in_comment = false;
+        let mut in_struct = false;
+        for line in header.lines() {
+            if in_comment {
+                in_comment = !line.contains("*/");
+                continue;
+            }
+            if line.starts_with("/*") {
+                in_comment = !line.contains("*/");
+                continue;
+            }
+            if line.is_empty() || line.starts_with(' ') || line == "}" {
+                continue;
+            }
+            if in_struct {
+                if let Some(rest) = line.strip_prefix("} ") {
+                    names.push(ident(rest));
+                    in_struct = false;
+                    continue;
+                }
+            }
+            if let Some(rest) = line
+                .strip_prefix("#define ")
+                .or_else(|| line.strip_prefix("#ifndef "))
+            {
+                names.push(ident(rest));
+            } else if let Some(sig) = line.strip_prefix("static inline ") {
+                let before = sig.split('(').next().unwrap_or("");
+                names.push(before.split_whitespace().last().unwrap_or("").to_string());
+            } else if line == "typedef struct {" {
+                in_struct = true;
+            } else {
+                let known = [
+                    "#include <",
+                    "#if defined(__AVR__)",
+                    "#else",
+                    "#endif",
+                    "#ifdef __cplusplus",
+                    "extern \"C\" {",
+                    "} /* extern \"C\" */",
+                ];
+                assert!(
+                    known.iter().any(|k| line.starts_with(k)),
+                    "a file-scope line the test does not know: {line:?}"
+                );
+            }
+        }
+        names
+    }
+
+    #[test]
+    fn every_file_scope_name_is_an_entry_of_c_names() {
+        let gravity_compensated = SOFYAN.replace("form: Feedforward", "form: GravityCompensation");
+        for text in [SOFYAN, gravity_compensated.as_str(), PENDULUM] {
+            let a = analysis(text);
+            let model = &a.model.name;
+            for precision in [Precision::F32, Precision::F64] {
+                let header = emit(&a, &options(precision)).unwrap();
+                let names = declared(&header);
+                assert!(names.len() > 10, "{names:?}");
+                for name in names {
+                    let entry = name
+                        .strip_prefix(&format!("{model}_"))
+                        .or_else(|| name.strip_prefix(&format!("{}_", model.to_uppercase())))
+                        .unwrap_or_else(|| panic!("`{name}` does not start with the model name"));
+                    assert!(
+                        C_NAMES.contains(&entry),
+                        "`{name}`: `{entry}` is not in emit::C_NAMES"
+                    );
+                }
+            }
+        }
+    }
+
+    /// Replaces the first constant of a function with `value`.
+    fn set_constant(a: &mut Analysis, function: &str, value: f64) {
+        let p = a
+            .functions
+            .programs
+            .iter_mut()
+            .find(|p| p.name == function)
+            .unwrap();
+        let op = p
+            .ops
+            .iter_mut()
+            .find(|op| matches!(op, Op::Const(_)))
+            .expect("a constant");
+        *op = Op::Const(crate::expr::Real::new(value));
+    }
+
+    #[test]
+    fn a_constant_beyond_the_precision_is_an_error_not_inf() {
+        let mut a = analysis(PENDULUM);
+        set_constant(&mut a, "gravity", 1e300);
+        let message = "model `pendulum`: function `gravity` has the constant 1e300, which float (f32) cannot represent; emit in double precision or rescale the model";
+        let error = emit(&a, &options(Precision::F32)).unwrap_err();
+        assert_eq!(error.to_string(), message);
+        let rust_f32 = RustOptions {
+            precision: Precision::F32,
+            libm: false,
+        };
+        assert_eq!(rust::emit(&a, &rust_f32).unwrap_err().to_string(), message);
+        assert!(rust::items(&a, &rust_f32).is_err());
+        // A selection without the function has no such constant.
+        let others = vec!["mass_matrix".to_string()];
+        assert!(emit_functions(&a, &options(Precision::F32), Some(&others)).is_ok());
+        // Double holds it.
+        let header = emit(&a, &options(Precision::F64)).unwrap();
+        assert!(header.contains("1e300") && !header.contains("inf"));
+        assert!(rust::emit(&a, &RustOptions::default()).is_ok());
+        set_constant(&mut a, "gravity", f64::INFINITY);
+        assert!(emit(&a, &options(Precision::F64))
+            .unwrap_err()
+            .to_string()
+            .contains("has the constant inf, which double (f64) cannot represent"));
+        // The function table still lists every function.
+        assert!(crate::emit::function_table(&a).contains("`gravity`"));
+    }
+
+    #[test]
+    fn the_control_constants_are_checked_too() {
+        let mut a = analysis(SOFYAN);
+        if let Some(Ok(c)) = &mut a.control {
+            c.period = 1e39;
+        }
+        let error = emit(&a, &options(Precision::F32)).unwrap_err().to_string();
+        assert!(
+            error.contains("macro `SOFYAN3DOF_SAMPLE_PERIOD` has the constant 1e39"),
+            "{error}"
+        );
+        let rust_f32 = RustOptions {
+            precision: Precision::F32,
+            libm: true,
+        };
+        let error = rust::emit(&a, &rust_f32).unwrap_err().to_string();
+        assert!(
+            error.contains("constant `SAMPLE_PERIOD` has the constant 1e39"),
+            "{error}"
+        );
+    }
+
+    /// A model whose every user string tries to break out of its comment.
+    fn hostile() -> Analysis {
+        let text = SOFYAN
+            .replace("\"initial\"", "\"initial */ #error weights\\n\"")
+            .replace("\"waypoints\"", "\"way\\npoints */\"")
+            .replace("\"2 pick\"", "\"2 */ pick\\n#error\"")
+            .replace("\"shoulder\"", "\"shoulder */\\n#error joint\"");
+        let mut model = Model::parse(&text, "models/x.ron").unwrap_or_else(|e| panic!("{e}"));
+        model.source = "models/a */\n#error path\r\n.ron".to_string();
+        model.description = "ends */\n#error description\r\n/* \u{202e}??/".to_string();
+        crate::analyze(model)
+    }
+
+    #[test]
+    fn user_text_stays_inside_its_comments() {
+        let a = hostile();
+        for precision in [Precision::F32, Precision::F64] {
+            let header = emit(&a, &options(precision)).unwrap();
+            assert!(!header.contains('\r') && !header.contains('\u{202e}'));
+            for line in header.lines() {
+                assert!(!line.trim_start().starts_with("#error"), "{line}");
+            }
+            // Comment delimiters alternate, opening first: none ends a comment early.
+            let mut open = false;
+            for (at, _) in header.match_indices(['/', '*']) {
+                match header.get(at..at + 2) {
+                    Some("/*") => {
+                        assert!(!open, "`/*` in a comment at {}", &header[at..]);
+                        open = true;
+                    }
+                    Some("*/") if open => open = false,
+                    Some("*/") => panic!("`*/` outside a comment at {}", &header[at..]),
+                    _ => {}
+                }
+            }
+            assert!(!open);
+            // declared() understands every line: nothing leaked to file scope.
+            assert!(declared(&header).len() > 20);
+        }
+        for libm in [false, true] {
+            let options = RustOptions {
+                precision: Precision::F32,
+                libm,
+            };
+            let text = rust::emit(&a, &options).unwrap();
+            assert!(text.starts_with(
+                "// @generated by arm-codegen from models/a */\\n#error path\\r\\n.ron. Do not edit.\n"
+            ));
+            assert!(!text.contains('\r') && !text.contains('\u{202e}'));
+            let file = syn::parse_file(&text).expect("the emitted Rust parses");
+            assert!(text.lines().all(|l| !l.trim_start().starts_with("#error")));
+            // The names are string constants, escaped, so they survive exactly.
+            let names = file
+                .items
+                .iter()
+                .find_map(|item| match item {
+                    syn::Item::Const(c) if c.ident == "GAIN_TABLE_NAMES" => {
+                        Some(quote::quote!(#c).to_string())
+                    }
+                    _ => None,
+                })
+                .unwrap();
+            assert!(names.contains(r#""2 */ pick\n#error""#), "{names}");
+        }
+    }
 }

@@ -44,6 +44,288 @@ impl Precision {
     }
 }
 
+/// Why a model's code cannot be emitted in the chosen precision.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EmitError {
+    /// A constant of the generated code is not finite in the chosen precision: beyond
+    /// ±3.4e38 for `f32`, or a derived constant that overflowed `f64`. Printing it would give
+    /// `inf` (C) or no literal at all (Rust), so nothing is emitted.
+    Unrepresentable {
+        /// The model's name.
+        model: String,
+        /// Where the constant is, e.g. "function `mass_matrix`" or "constant `GRAVITY`".
+        item: String,
+        /// The constant, in f64.
+        value: f64,
+        /// The precision that cannot represent it.
+        precision: Precision,
+    },
+}
+
+impl std::fmt::Display for EmitError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            EmitError::Unrepresentable {
+                model,
+                item,
+                value,
+                precision,
+            } => {
+                let (real, fix) = match precision {
+                    Precision::F32 => (
+                        "float (f32)",
+                        "emit in double precision or rescale the model",
+                    ),
+                    Precision::F64 => ("double (f64)", "rescale the model"),
+                };
+                write!(
+                    f,
+                    "model `{model}`: {item} has the constant {value:?}, which {real} cannot represent; {fix}"
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for EmitError {}
+
+/// True when `value` prints as a finite literal of `precision`.
+pub(crate) fn representable(value: f64, precision: Precision) -> bool {
+    match precision {
+        Precision::F32 => (value as f32).is_finite(),
+        Precision::F64 => value.is_finite(),
+    }
+}
+
+/// The first constant an emitter could not print, and where the emitter is, for the error.
+/// Printers record into it instead of failing mid-expression, so their code stays a plain
+/// walk over the programs; `emit` then returns the first error (deterministically: printing
+/// order is fixed).
+#[derive(Default)]
+pub(crate) struct RangeCheck {
+    model: String,
+    precision: Precision,
+    item: std::cell::RefCell<String>,
+    first: std::cell::RefCell<Option<EmitError>>,
+}
+
+impl RangeCheck {
+    pub fn new(model: &str, precision: Precision) -> Self {
+        RangeCheck {
+            model: model.to_string(),
+            precision,
+            ..Default::default()
+        }
+    }
+
+    /// Names the item whose constants are printed next, e.g. "function `gravity`".
+    pub fn at(&self, item: impl Into<String>) {
+        *self.item.borrow_mut() = item.into();
+    }
+
+    /// `value` when it is representable; otherwise records the error (the first one only)
+    /// and gives 0, so that printing can go on to the end.
+    pub fn check(&self, value: f64) -> f64 {
+        if representable(value, self.precision) {
+            return value;
+        }
+        let mut first = self.first.borrow_mut();
+        if first.is_none() {
+            *first = Some(EmitError::Unrepresentable {
+                model: self.model.clone(),
+                item: self.item.borrow().clone(),
+                value,
+                precision: self.precision,
+            });
+        }
+        0.0
+    }
+
+    /// The first error recorded, if any.
+    pub fn into_error(self) -> Option<EmitError> {
+        self.first.into_inner()
+    }
+}
+
+/// The suffix of every identifier an emitted C header declares at file scope, spelled as
+/// emitted: a lower-case entry `s` is the function or type `<name>_s`, an upper-case entry `S`
+/// the macro `<NAME>_S` (the include guard too). There is no other file-scope name in a
+/// header (its test checks every declaration against this list), so all of a header's names
+/// begin with `<name>_` or `<NAME>_`.
+///
+/// Model names are lower-case snake case ([`name_problem`]), so upper-casing is injective and
+/// a function or type (which has a lower-case letter) never equals a macro (which has none).
+/// Two models `a` and `b` then declare the same name only if `a_s == b_t` for entries `s`, `t`
+/// of the same case: with `a` the shorter, `b = a_w` and `s = w_t`. So a name ending in `_w`,
+/// where `w_t` and `t` are both entries, is rejected, and every other pair of models can
+/// share a translation unit. (That is `_mass_coriolis`, `_control`, `_set` and `_copy`
+/// today: `mass_coriolis_gravity`/`gravity`, `control_reference`/`reference`,
+/// `set_reference`/`reference`, `COPY_TABLE`/`TABLE`.)
+///
+/// Function parameters and locals (`q`, `x_ref`, `g_ref`, `t0`, `table`, `i`, `M`, ...) are
+/// not file-scope names; none is `<name>_<entry>`.
+pub(crate) const C_NAMES: &[&str] = &[
+    // The include guard and the macros.
+    "ARMGEN_H",
+    "DOF",
+    "TABLE",
+    "COPY_TABLE",
+    "SAMPLE_PERIOD",
+    "GAIN_TABLE_SIZE",
+    // The controller's table accessors and the cached reference (this module's c.rs).
+    "gain",
+    "q_star",
+    "u_star",
+    "gain_table_q",
+    "gain_table",
+    "reference",
+    "set_reference",
+    "control_reference",
+    // One function per program: `program::functions` and `control::emitted`.
+    "mass_matrix",
+    "coriolis",
+    "coriolis_matrix",
+    "gravity",
+    "kinetic_energy",
+    "potential_energy",
+    "lagrangian",
+    "mass_coriolis_gravity",
+    "nonlinear_effects",
+    "inverse_dynamics",
+    "forward_dynamics",
+    "gravity_jacobian",
+    "coriolis_jacobians",
+    "linearize",
+    "inverse_kinematics",
+    "forward_kinematics",
+    "end_effector_jacobian",
+    "control_feedforward",
+    "control_tick",
+    "control_step",
+];
+
+/// True for lower-case snake case: `[a-z][a-z0-9_]*` without `__` and not ending in `_`.
+fn is_snake_case(name: &str) -> bool {
+    name.starts_with(|c: char| c.is_ascii_lowercase())
+        && name
+            .chars()
+            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+        && !name.contains("__")
+        && !name.ends_with('_')
+}
+
+/// The ending `_w` of `name` that could make its C names collide with those of the model
+/// `name` without it, with the two entries of [`C_NAMES`] that would meet: (w, s, t) with
+/// `s = w_t`.
+fn colliding_ending(name: &str) -> Option<(&'static str, &'static str, &'static str)> {
+    for &s in C_NAMES {
+        for (at, _) in s.match_indices('_') {
+            let (w, t) = (&s[..at], &s[at + 1..]);
+            if C_NAMES.contains(&t)
+                && name.len() > w.len() + 1
+                && name.ends_with(&format!("_{}", w.to_ascii_lowercase()))
+            {
+                return Some((&s[..at], s, &s[at + 1..]));
+            }
+        }
+    }
+    None
+}
+
+/// A valid model name close to `name`, for suggestions and for names derived from elsewhere
+/// (a URDF robot): lower-cased, every other character `_`, repeated and outer `_` dropped,
+/// `model_` before a leading digit, `_arm` after an ending that would collide.
+pub(crate) fn model_name_like(name: &str) -> String {
+    let mut out = String::new();
+    for c in name.chars().flat_map(char::to_lowercase) {
+        let c = if c.is_ascii_lowercase() || c.is_ascii_digit() {
+            c
+        } else {
+            '_'
+        };
+        if !(c == '_' && (out.is_empty() || out.ends_with('_'))) {
+            out.push(c);
+        }
+    }
+    while out.ends_with('_') {
+        out.pop();
+    }
+    if out.is_empty() {
+        out = "model".to_string();
+    } else if out.starts_with(|c: char| c.is_ascii_digit()) {
+        out = format!("model_{out}");
+    }
+    if colliding_ending(&out).is_some() {
+        out.push_str("_arm");
+    }
+    out
+}
+
+/// What is wrong with a model name, if anything (for `validate`, field `name`): it must be
+/// lower-case snake case, and it must not end in a way that makes the C header of another
+/// model declare one of its names (see [`C_NAMES`]).
+pub(crate) fn name_problem(name: &str) -> Option<String> {
+    if !is_snake_case(name) {
+        return Some(format!(
+            "model name `{}` must be lower-case snake case (`a`-`z`, digits and single `_`, starting with a letter, not ending in `_`), such as `{}`: it prefixes every name of the emitted C header",
+            comment_text(name),
+            model_name_like(name)
+        ));
+    }
+    let (w, s, t) = colliding_ending(name)?;
+    let base = &name[..name.len() - w.len() - 1];
+    // `ours` is also `{base}_{s}`: the name of that entry in the other header.
+    let ours = if s.starts_with(|c: char| c.is_ascii_uppercase()) {
+        format!("{}_{t}", name.to_ascii_uppercase())
+    } else {
+        format!("{name}_{t}")
+    };
+    Some(format!(
+        "model name `{name}` ends in `_{}`, so its C header would declare `{ours}`, which the header of a model `{base}` declares too (its `{s}`), and the two could not be included together; rename it, e.g. `{}`",
+        w.to_ascii_lowercase(),
+        model_name_like(name)
+    ))
+}
+
+/// `text` on one line for a comment or message: line breaks, tabs and other control
+/// characters, and the invisible characters that reorder text (bidirectional controls, which
+/// rustc and gcc refuse in comments) are written as escapes (`\n`, `\r`, `\t`,
+/// `\u{202e}`).
+pub(crate) fn comment_text(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '\n' => out.push_str("\\n"),
+            '\r' => out.push_str("\\r"),
+            '\t' => out.push_str("\\t"),
+            c if c.is_control()
+                || matches!(c, '\u{061c}' | '\u{200e}' | '\u{200f}' | '\u{2028}' | '\u{2029}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}' | '\u{feff}') =>
+            {
+                out.push_str(&format!("\\u{{{:04x}}}", u32::from(c)));
+            }
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// `text` for the inside of a C block comment: [`comment_text`], with `*/` and `/*` broken
+/// by a space (one would end the comment, the other trips `-Wcomment`) and trigraphs (`??/`
+/// and the like, which C99 replaces even in comments) broken by a space too.
+pub(crate) fn c_comment_text(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in comment_text(text).chars() {
+        let last = out.chars().last();
+        let splits = matches!((last, c), (Some('*'), '/') | (Some('/'), '*'))
+            || (out.ends_with("??") && "=/'()!<>-".contains(c));
+        if splits {
+            out.push(' ');
+        }
+        out.push(c);
+    }
+    out
+}
+
 /// The first line of every generated file names the model by the path it was loaded from,
 /// with leading `./` and `../` removed, so the same model gives the same text whether a
 /// build script in a sub-crate (`../models/x.ron`) or the CLI (`models/x.ron`) loads it.
@@ -135,5 +417,192 @@ impl<'p> Schedule<'p> {
         self.operand
             .iter()
             .any(|o| matches!(o, Operand::Input(v, _) if *v == vector))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every file-scope name of a model's header: `<name>_<entry>` / `<NAME>_<ENTRY>`.
+    fn c_names_of(name: &str) -> impl Iterator<Item = String> + '_ {
+        C_NAMES.iter().map(move |e| {
+            if e.starts_with(|c: char| c.is_ascii_uppercase()) {
+                format!("{}_{e}", name.to_ascii_uppercase())
+            } else {
+                format!("{name}_{e}")
+            }
+        })
+    }
+
+    #[test]
+    fn the_models_names_and_plain_names_are_accepted() {
+        for name in [
+            "pendulum",
+            "planar2",
+            "sofyan3dof",
+            "ur5",
+            "panda",
+            "arm",
+            "arm_x",
+            "x",
+            "a1_b2",
+            "high_gain",
+            "pendulum_mass",
+            "pendulum_mass_matrix",
+            "armgen",
+            "table",
+        ] {
+            assert_eq!(name_problem(name), None, "{name}");
+        }
+    }
+
+    #[test]
+    fn names_that_are_not_lower_case_snake_case_are_rejected_with_a_valid_suggestion() {
+        for (name, suggestion) in [
+            ("Arm", "arm"),
+            ("ARM", "arm"),
+            ("_arm", "arm"),
+            ("arm_", "arm"),
+            ("arm__x", "arm_x"),
+            ("2link", "model_2link"),
+            ("planar-2 arm", "planar_2_arm"),
+            ("", "model"),
+            ("ärm", "rm"),
+            ("UR5e-Control", "ur5e_control_arm"),
+        ] {
+            let message = name_problem(name).unwrap_or_else(|| panic!("`{name}` accepted"));
+            assert!(
+                message.contains("must be lower-case snake case")
+                    && message.contains(&format!("such as `{suggestion}`")),
+                "{name}: {message}"
+            );
+            assert_eq!(name_problem(suggestion), None, "{suggestion}");
+        }
+        let message = name_problem("a\n*/b").unwrap();
+        assert!(
+            message.starts_with("model name `a\\n*/b` must"),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn names_whose_c_names_could_meet_another_models_are_rejected() {
+        let message = name_problem("pendulum_mass_coriolis").unwrap();
+        assert_eq!(
+            message,
+            "model name `pendulum_mass_coriolis` ends in `_mass_coriolis`, so its C header would declare `pendulum_mass_coriolis_gravity`, which the header of a model `pendulum` declares too (its `mass_coriolis_gravity`), and the two could not be included together; rename it, e.g. `pendulum_mass_coriolis_arm`"
+        );
+        for (name, declared) in [
+            ("x_control", "x_control_reference"),
+            ("x_set", "x_set_reference"),
+            ("arm_copy", "ARM_COPY_TABLE"),
+        ] {
+            let message = name_problem(name).unwrap_or_else(|| panic!("`{name}` accepted"));
+            assert!(
+                message.contains(&format!("would declare `{declared}`")),
+                "{name}: {message}"
+            );
+            assert_eq!(name_problem(&model_name_like(name)), None, "{name}");
+        }
+        // The ending alone is a name like any other.
+        assert_eq!(name_problem("control"), None);
+    }
+
+    #[test]
+    fn the_entries_are_distinct_snake_case_of_one_case_each() {
+        for (i, e) in C_NAMES.iter().enumerate() {
+            let lower = e.to_ascii_lowercase();
+            assert!(is_snake_case(&lower), "{e}");
+            assert!(*e == lower || *e == e.to_ascii_uppercase(), "{e}");
+            assert!(!C_NAMES[..i].contains(e), "{e} twice");
+        }
+    }
+
+    /// Every pair of accepted names made of up to three words from the entries (and a few
+    /// others) declares disjoint sets of C names: the rule is sufficient, exhaustively over
+    /// the names most likely to collide.
+    #[test]
+    fn accepted_names_never_declare_the_same_c_name() {
+        let mut words: Vec<String> = C_NAMES
+            .iter()
+            .flat_map(|e| e.split('_'))
+            .map(str::to_ascii_lowercase)
+            .chain(["x", "arm", "pendulum"].map(String::from))
+            .collect();
+        words.sort();
+        words.dedup();
+        let mut names: Vec<String> = words.clone();
+        for a in &words {
+            for b in &words {
+                names.push(format!("{a}_{b}"));
+                for c in &words {
+                    names.push(format!("{a}_{b}_{c}"));
+                }
+            }
+        }
+        let mut owner: std::collections::HashMap<String, usize> = Default::default();
+        let mut accepted = 0;
+        for (i, name) in names.iter().enumerate() {
+            if name_problem(name).is_some() {
+                continue;
+            }
+            accepted += 1;
+            for c_name in c_names_of(name) {
+                if let Some(&j) = owner.get(&c_name) {
+                    panic!("`{}` and `{name}` both declare `{c_name}`", names[j]);
+                }
+                owner.insert(c_name, i);
+            }
+        }
+        assert!(accepted > names.len() / 2, "{accepted} of {}", names.len());
+    }
+
+    #[test]
+    fn suggestions_are_accepted() {
+        for name in [
+            "pendulum_mass_coriolis",
+            "a_set",
+            "My Robot (v2)!",
+            "__",
+            "9",
+            "x_control_copy",
+        ] {
+            let like = model_name_like(name);
+            assert_eq!(name_problem(&like), None, "{name} -> {like}");
+        }
+    }
+
+    #[test]
+    fn comment_text_stays_on_its_line_and_in_its_comment() {
+        assert_eq!(comment_text("a\nb\r\tc"), "a\\nb\\r\\tc");
+        assert_eq!(comment_text("x\u{0}\u{202e}y"), "x\\u{0000}\\u{202e}y");
+        assert_eq!(comment_text("θ · ∂"), "θ · ∂");
+        assert_eq!(c_comment_text("*/ #error /* x"), "* / #error / * x");
+        assert_eq!(c_comment_text("a*/*/b"), "a* / * /b");
+        assert_eq!(c_comment_text("why??/"), "why?? /");
+        assert_eq!(c_comment_text("ok?? fine"), "ok?? fine");
+    }
+
+    #[test]
+    fn the_error_names_the_model_the_function_and_the_value() {
+        let check = RangeCheck::new("x", Precision::F32);
+        check.at("function `mass_matrix`");
+        assert_eq!(check.check(3.0e38), 3.0e38);
+        assert_eq!(check.check(1e300), 0.0);
+        check.at("function `gravity`");
+        assert_eq!(check.check(f64::INFINITY), 0.0);
+        assert_eq!(
+            check.into_error().unwrap().to_string(),
+            "model `x`: function `mass_matrix` has the constant 1e300, which float (f32) cannot represent; emit in double precision or rescale the model"
+        );
+        let check = RangeCheck::new("x", Precision::F64);
+        assert_eq!(check.check(1e300), 1e300);
+        check.at("constant `K`");
+        check.check(f64::NEG_INFINITY);
+        assert_eq!(
+            check.into_error().unwrap().to_string(),
+            "model `x`: constant `K` has the constant -inf, which double (f64) cannot represent; rescale the model"
+        );
     }
 }

@@ -4,11 +4,18 @@
 //! be `include!`d into a module or expanded by `arm_model!`. It has no dependencies: math
 //! goes through `f64::sin` and friends, or `libm::sin` with [`RustOptions::libm`] for
 //! `#![no_std]` crates.
+//!
+//! User text reaches the output in string literals (`MODEL`, `JOINT_NAMES`,
+//! `GAIN_TABLE_NAMES`: escaped by `quote`), in doc comments and in the `@generated` line (both
+//! through [`super::comment_text`], so a line break cannot end a comment early).
 
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 
-use super::{describe_counts, generated_from, Operand, Precision, Schedule};
+use super::{
+    comment_text, describe_counts, generated_from, EmitError, Operand, Precision, RangeCheck,
+    Schedule,
+};
 use crate::expr::Func;
 use crate::program::{FailureKind, Op, Program, Shape, Side, Temp};
 use crate::Analysis;
@@ -25,6 +32,7 @@ pub struct RustOptions {
 
 struct Printer {
     options: RustOptions,
+    range: RangeCheck,
 }
 
 impl Printer {
@@ -35,7 +43,10 @@ impl Printer {
         }
     }
 
+    /// A literal of the real type; a value the type cannot represent (which
+    /// `Literal::f32_unsuffixed` would panic on) is recorded in `range` and printed as 0.
     fn literal(&self, v: f64) -> TokenStream {
+        let v = self.range.check(v);
         let lit = match self.options.precision {
             Precision::F32 => Literal::f32_unsuffixed((v as f32).abs()),
             Precision::F64 => Literal::f64_unsuffixed(v.abs()),
@@ -106,12 +117,17 @@ impl Printer {
             Literal::usize_unsuffixed(n),
             Literal::usize_unsuffixed(2 * n),
         );
+        self.range.at("constant `K`");
         let k = self.matrix(&c.gain);
+        self.range.at("constant `Q_STAR`");
         let q_star: Vec<TokenStream> = c.q_star.iter().map(|&v| self.literal(v)).collect();
+        self.range.at("constant `U_STAR`");
         let u_star: Vec<TokenStream> = c.u_star.iter().map(|&v| self.literal(v)).collect();
+        self.range.at("constant `SAMPLE_PERIOD`");
         let period = self.literal(c.period);
-        let k_doc = format!(" LQR gain K (N×2N, N·m per rad and per rad/s): discrete-time, weights `{}`, T = {} s, at q* ({}).", c.weights, c.period, c.law.label());
+        let k_doc = comment_text(&format!(" LQR gain K (N×2N, N·m per rad and per rad/s): discrete-time, weights `{}`, T = {} s, at q* ({}).", c.weights, c.period, c.law.label()));
         let entries = Literal::usize_unsuffixed(c.table.len());
+        self.range.at("constant `GAIN_TABLE_Q`");
         let table_q: Vec<TokenStream> = c
             .table
             .iter()
@@ -120,9 +136,10 @@ impl Printer {
                 quote!([#(#v),*])
             })
             .collect();
+        self.range.at("constant `GAIN_TABLE`");
         let table_k: Vec<TokenStream> = c.table.iter().map(|(_, _, k)| self.matrix(k)).collect();
         let table_names: Vec<&str> = c.table.iter().map(|(name, _, _)| name.as_str()).collect();
-        let table_doc = format!(" Gain table for gain scheduling: the gain designed at each waypoint's joint target (weights `{}`), same order as `GAIN_TABLE_Q`.", c.table_weights);
+        let table_doc = comment_text(&format!(" Gain table for gain scheduling: the gain designed at each waypoint's joint target (weights `{}`), same order as `GAIN_TABLE_Q`.", c.table_weights));
         let table = (!c.table.is_empty()).then(|| quote! {
             /// Waypoint names of the gain table.
             pub const GAIN_TABLE_NAMES: [&str; #entries] = [#(#table_names),*];
@@ -181,8 +198,9 @@ impl Printer {
     fn function(&self, p: &Program, n: usize) -> TokenStream {
         let s = Schedule::new(p);
         let real = self.real();
+        self.range.at(format!("function `{}`", p.name));
         let name = format_ident!("{}", p.name);
-        let doc = format!(" {}", p.doc);
+        let doc = comment_text(&format!(" {}", p.doc));
         let counts = format!(" {}", describe_counts(&p.op_counts()));
         let params: Vec<TokenStream> = p
             .inputs
@@ -314,20 +332,36 @@ impl Printer {
 }
 
 /// The items of the generated module, as tokens (what `arm_model!` expands to, inside a
-/// module).
-pub fn items(analysis: &Analysis, options: &RustOptions) -> TokenStream {
-    let printer = Printer { options: *options };
+/// module). Fails when a constant is not finite in the chosen precision.
+pub fn items(analysis: &Analysis, options: &RustOptions) -> Result<TokenStream, EmitError> {
+    let (tokens, error) = render(analysis, options);
+    error.map_or(Ok(tokens), Err)
+}
+
+/// The items and the first constant they could not print (then the tokens have 0 in its
+/// place): for [`items`], and for the function table, which reads only signatures and docs.
+pub(crate) fn render(
+    analysis: &Analysis,
+    options: &RustOptions,
+) -> (TokenStream, Option<EmitError>) {
     let model = &analysis.model;
+    let printer = Printer {
+        options: *options,
+        range: RangeCheck::new(&model.name, options.precision),
+    };
     let n = model.dof();
     let real = printer.real();
     let dof = Literal::usize_unsuffixed(n);
     let names: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
+    printer.range.at("constant `GRAVITY`");
     let gravity: Vec<TokenStream> = model.gravity.iter().map(|&g| printer.literal(g)).collect();
+    printer.range.at("constant `FRICTION`");
     let friction: Vec<TokenStream> = model
         .joints
         .iter()
         .map(|j| printer.literal(j.friction))
         .collect();
+    printer.range.at("constant `ARMATURE`");
     let armature: Vec<TokenStream> = model
         .joints
         .iter()
@@ -366,7 +400,7 @@ pub fn items(analysis: &Analysis, options: &RustOptions) -> TokenStream {
         Some(Ok(c)) => printer.control_items(c, n),
         _ => TokenStream::new(),
     };
-    quote! {
+    let tokens = quote! {
         /// The model's name.
         pub const MODEL: &str = #model_name;
         /// Degrees of freedom N: the length of q, q̇, q̈ and τ.
@@ -403,17 +437,19 @@ pub fn items(analysis: &Analysis, options: &RustOptions) -> TokenStream {
         #control
 
         #(#functions)*
-    }
+    };
+    (tokens, printer.range.into_error())
 }
 
 /// The whole generated file: the `@generated` line, then the items, formatted by
-/// prettyplease. Deterministic: the same model text gives the same bytes.
-pub fn emit(analysis: &Analysis, options: &RustOptions) -> String {
-    let tokens = items(analysis, options);
+/// prettyplease. Deterministic: the same model text gives the same bytes. Fails when a
+/// constant is not finite in the chosen precision.
+pub fn emit(analysis: &Analysis, options: &RustOptions) -> Result<String, EmitError> {
+    let tokens = items(analysis, options)?;
     let file: syn::File = syn::parse2(tokens).expect("the Rust emitter produces valid items");
-    format!(
+    Ok(format!(
         "// @generated by arm-codegen from {}. Do not edit.\n{}",
-        generated_from(&analysis.model.source),
+        comment_text(&generated_from(&analysis.model.source)),
         prettyplease::unparse(&file)
-    )
+    ))
 }

@@ -86,7 +86,9 @@ fn rust_counterpart(c_name: &str) -> Option<&'static str> {
 /// The markdown table of every generated function of the model: Rust (f64) and C (float)
 /// signatures, and the first sentence of its documentation (what it computes, units).
 pub fn function_table(analysis: &Analysis) -> String {
-    let file: Option<syn::File> = syn::parse2(rust::items(analysis, &RustOptions::default())).ok();
+    // Rendered even when a constant is out of range: the table shows signatures and docs.
+    let file: Option<syn::File> =
+        syn::parse2(rust::render(analysis, &RustOptions::default()).0).ok();
     let mut rust_fns: Vec<(String, String)> = Vec::new();
     let mut consts: Vec<(String, String)> = Vec::new();
     for item in file.map(|f| f.items).unwrap_or_default() {
@@ -121,14 +123,17 @@ pub fn function_table(analysis: &Analysis) -> String {
             _ => {}
         }
     }
-    let header = c::emit(
+    let header = c::render(
         analysis,
         &COptions {
             precision: Precision::F32,
         },
-    );
+        None,
+    )
+    .0;
     let tidy = |s: &str| s.replace(" ;", ";");
-    let cell = |s: &str| s.replace('|', "\\|");
+    // One table row per function: user text in the docs (weight names) stays on its line.
+    let cell = |s: &str| super::comment_text(s).replace('|', "\\|");
     let mut out = String::from(
         "| function | Rust (`f64`) | C (`float`) | computes |\n| --- | --- | --- | --- |\n",
     );

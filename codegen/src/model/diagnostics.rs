@@ -88,6 +88,30 @@ impl ModelError {
         }
     }
 
+    /// A file that is not UTF-8 text, located at its first invalid byte.
+    pub(crate) fn not_utf8(path: &str, e: std::string::FromUtf8Error) -> Self {
+        let at = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let valid = std::str::from_utf8(&bytes[..at]).unwrap_or_default();
+        let line = valid.matches('\n').count() + 1;
+        let start = valid.rfind('\n').map_or(0, |k| k + 1);
+        let column = valid[start..].chars().count() + 1;
+        let rest = &bytes[start..];
+        let end = rest.iter().position(|&b| b == b'\n').unwrap_or(rest.len());
+        ModelError::Syntax {
+            path: path.to_string(),
+            line,
+            column,
+            message: format!(
+                "the file is not UTF-8 text (byte 0x{:02X} here); save it as UTF-8",
+                bytes[at]
+            ),
+            source_line: String::from_utf8_lossy(&rest[..end])
+                .trim_end_matches('\r')
+                .to_string(),
+        }
+    }
+
     /// The line and column: of a RON syntax error, or of the first problem of a URDF file.
     pub fn location(&self) -> Option<(usize, usize)> {
         match self {
@@ -340,30 +364,46 @@ fn render_syntax(path: &str, line: usize, column: usize, message: &str, source: 
 }
 
 /// Each problem like a syntax error, a blank line between them (each takes four lines).
+/// The most problems a message lists; the rest are counted (a generated file with 20 000 bad
+/// joints gets a screenful, not megabytes).
+pub const MAX_LISTED_PROBLEMS: usize = 20;
+
+/// "N problems in FILE", with how many are not shown.
+fn problem_count(path: &str, total: usize) -> String {
+    if total > MAX_LISTED_PROBLEMS {
+        format!(
+            "{total} problems in {path} (the first {MAX_LISTED_PROBLEMS} shown, {} more not)",
+            total - MAX_LISTED_PROBLEMS
+        )
+    } else {
+        format!("{total} problems in {path}")
+    }
+}
+
 fn render_urdf(path: &str, problems: &[UrdfProblem]) -> String {
     let mut out = String::new();
-    for (k, p) in problems.iter().enumerate() {
+    for (k, p) in problems.iter().take(MAX_LISTED_PROBLEMS).enumerate() {
         if k > 0 {
             out += "\n\n";
         }
         out += &render_syntax(path, p.line, p.column, &p.message, &p.source_line);
     }
     if problems.len() > 1 {
-        let _ = write!(out, "\n\n{} problems in {path}", problems.len());
+        let _ = write!(out, "\n\n{}", problem_count(path, problems.len()));
     }
     out
 }
 
 fn render_problems(path: &str, problems: &[Problem]) -> String {
     let mut out = String::new();
-    for (k, p) in problems.iter().enumerate() {
+    for (k, p) in problems.iter().take(MAX_LISTED_PROBLEMS).enumerate() {
         if k > 0 {
             out.push('\n');
         }
         let _ = write!(out, "error: {path}: {}: {}", p.field, p.message);
     }
     if problems.len() > 1 {
-        let _ = write!(out, "\n{} problems in {path}", problems.len());
+        let _ = write!(out, "\n{}", problem_count(path, problems.len()));
     }
     out
 }

@@ -8,6 +8,7 @@
 //! writes a [`schema::ModelFile`] back as RON (`armgen import`).
 
 mod diagnostics;
+mod mass_check;
 pub mod ron_writer;
 pub(crate) mod rotation;
 pub mod schema;
@@ -17,7 +18,7 @@ mod validate;
 use std::fmt;
 use std::path::Path;
 
-pub use diagnostics::{ModelError, Problem, UrdfProblem};
+pub use diagnostics::{ModelError, Problem, UrdfProblem, MAX_LISTED_PROBLEMS};
 
 /// Rotation-matrix entries of joint origins (and of URDF inertial and fixed-joint origins)
 /// that lie strictly within this distance of 0, 1 or −1 are replaced by it, so that a quarter
@@ -26,6 +27,27 @@ pub use diagnostics::{ModelError, Problem, UrdfProblem};
 /// far above the error of angles printed with 9 or more significant digits.
 /// [`Model::snapped_rotations`] lists the entries of a model this changes.
 pub const ROTATION_SNAP: f64 = 1e-9;
+
+/// The largest magnitude of a model constant in SI units (m, kg, kg·m², m/s², N·m·s/rad,
+/// N·m, rad): far beyond any robot arm, and small enough that the derived constants (products
+/// of a few of them) stay finite in `f32`.
+pub const MAX_MAGNITUDE: f64 = 1e6;
+
+/// The largest magnitude of an entry of a controller weight matrix Q or R.
+pub const MAX_WEIGHT: f64 = 1e9;
+
+/// The longest control period (s).
+pub const MAX_SAMPLE_PERIOD: f64 = 10.0;
+
+/// The most joints a model may have. Generation grows with the cube of the joint count (the
+/// linearisation's M⁻¹ products): a 48-joint spatial chain takes about 3.5 s and 0.6 GB.
+pub const MAX_JOINTS: usize = 48;
+
+/// The most waypoints a model may list.
+pub const MAX_WAYPOINTS: usize = 1000;
+
+/// The most controller weight sets a model may list.
+pub const MAX_WEIGHT_SETS: usize = 100;
 
 /// Changes smaller than this are rounding of an angle that is already the nearest `f64` to a
 /// multiple of π/2 (cos(π/2) = 6.1e-17 in floating point), not an approximation in the file:
@@ -263,10 +285,11 @@ impl Model {
     pub fn load(path: impl AsRef<Path>) -> Result<Model, ModelError> {
         let path = path.as_ref();
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+        let bytes = std::fs::read(path).map_err(|e| ModelError::Io {
             path: shown.clone(),
             message: e.to_string(),
         })?;
+        let text = String::from_utf8(bytes).map_err(|e| ModelError::not_utf8(&shown, e))?;
         Self::parse(&text, &shown)
     }
 
@@ -274,6 +297,8 @@ impl Model {
     /// `.urdf` (any case) is read as URDF ([`urdf`], end effector by its default rule),
     /// anything else as RON.
     pub fn parse(text: &str, source: &str) -> Result<Model, ModelError> {
+        // A byte-order mark some editors write is not part of the text.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let is_urdf = Path::new(source)
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));

@@ -118,7 +118,7 @@ mod tests {
     /// turn is the identity).
     fn mechanics_rotation(rpy: [f64; 3]) -> Matrix {
         let text = format!(
-            r#"(name: "m", gravity: (0.0, 0.0, -9.81), links: [(name: "a"), (name: "b", mass: 1.0)],
+            r#"(name: "m", gravity: (0.0, 0.0, -9.81), links: [(name: "a"), (name: "b", mass: 1.0, com: (0.1, 0.2, 0.3))],
                joints: [(name: "j", parent: "a", child: "b", origin: (rpy: ({:?}, {:?}, {:?})), axis: (0.0, 0.0, 1.0))],
                end_effector: (link: "b"))"#,
             rpy[0], rpy[1], rpy[2]

@@ -1099,8 +1099,11 @@ impl Assembly<'_, '_, '_> {
             joints.push(self.joint(j));
         }
         let (end_effector, tool_note) = self.end_effector(tool)?;
+        // A model name is lower-case snake case (it prefixes the C names): `UR5e` becomes
+        // `ur5e`, `arm-2` `arm_2`.
+        let name = crate::emit::model_name_like(&robot.name);
         let file = ModelFile {
-            name: robot.name.clone(),
+            name: name.clone(),
             description: format!(
                 "imported from the URDF robot `{}` ({})",
                 robot.name,
@@ -1119,6 +1122,12 @@ impl Assembly<'_, '_, '_> {
             "Imported from {} (URDF robot `{}`) by `armgen import`; edit that file and import again rather than editing this one.",
             self.source, robot.name
         )];
+        if name != robot.name {
+            notes.push(format!(
+                "Model name: `{name}`, from the robot name `{}` (model names are lower-case snake case, and keep the C names of two models apart).",
+                crate::emit::comment_text(&robot.name)
+            ));
+        }
         notes.extend(self.merge_notes());
         notes.extend(self.dropped_notes());
         notes.push(format!(

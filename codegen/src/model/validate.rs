@@ -24,18 +24,35 @@ impl Checker {
     /// "link `bob`: centre of mass".
     fn finite(&mut self, field: &str, what: &str, values: &[f64]) -> bool {
         if let Some(v) = values.iter().find(|v| !v.is_finite()) {
-            self.report(field, format!("{what} must be finite, got {v}"));
+            self.report(field, format!("{what} must be finite, got {v:?}"));
             false
         } else {
             true
         }
     }
 
+    /// [`Checker::finite`], and every magnitude at most `limit` (see [`super::MAX_MAGNITUDE`]).
+    fn within(&mut self, field: &str, what: &str, values: &[f64], limit: f64) -> bool {
+        if !self.finite(field, what, values) {
+            return false;
+        }
+        if let Some(v) = values.iter().find(|v| v.abs() > limit) {
+            self.report(
+                field,
+                format!("{what} must be at most {limit:e} in magnitude (armgen's limit for model constants, in SI units), got {v:?}"),
+            );
+            return false;
+        }
+        true
+    }
+
     fn non_negative(&mut self, field: &str, what: &str, v: f64) {
         if !v.is_finite() {
-            self.report(field, format!("{what} must be a finite number, got {v}"));
+            self.report(field, format!("{what} must be a finite number, got {v:?}"));
         } else if v < 0.0 {
-            self.report(field, format!("{what} must be non-negative, got {v}"));
+            self.report(field, format!("{what} must be non-negative, got {v:?}"));
+        } else {
+            self.within(field, what, &[v], super::MAX_MAGNITUDE);
         }
     }
 
@@ -68,33 +85,17 @@ impl Checker {
     }
 }
 
-fn is_identifier(s: &str) -> bool {
-    let mut chars = s.chars();
-    matches!(chars.next(), Some(c) if c.is_ascii_alphabetic() || c == '_')
-        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
-}
-
-/// `name` made into an identifier, for suggestions: other characters become `_`.
-fn identifier_like(name: &str) -> String {
-    let body: String = name
-        .chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-        .collect();
-    if body.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_') {
-        body
-    } else {
-        format!("model_{body}")
-    }
-}
-
 fn listing(names: &BTreeMap<String, usize>) -> String {
     let mut by_index: Vec<(&usize, &String)> = names.iter().map(|(n, i)| (i, n)).collect();
     by_index.sort();
-    by_index
-        .into_iter()
-        .map(|(_, n)| n.as_str())
-        .collect::<Vec<_>>()
-        .join(", ")
+    /// More names than this are counted, not listed.
+    const SHOWN: usize = 12;
+    let shown: Vec<&str> = by_index.iter().take(SHOWN).map(|(_, n)| n.as_str()).collect();
+    let mut out = shown.join(", ");
+    if by_index.len() > SHOWN {
+        out += &format!(" and {} more", by_index.len() - SHOWN);
+    }
+    out
 }
 
 pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelError> {
@@ -102,17 +103,11 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
         problems: Vec::new(),
     };
 
-    if !is_identifier(&file.name) {
-        c.report(
-            "name",
-            format!(
-                "model name `{}` must be an identifier (letters, digits, `_`, not starting with a digit), such as `{}`: it prefixes the emitted C functions",
-                file.name,
-                identifier_like(&file.name)
-            ),
-        );
+    // The rule lives with the C emitter, whose names it keeps apart (`emit::C_NAMES`).
+    if let Some(problem) = crate::emit::name_problem(&file.name) {
+        c.report("name", problem);
     }
-    c.finite("gravity", "gravity", &file.gravity);
+    c.within("gravity", "gravity", &file.gravity, super::MAX_MAGNITUDE);
 
     // Links. The tree checks below only make sense when every link name is unique and every
     // joint names existing, distinct links; otherwise they would repeat the same mistake.
@@ -127,10 +122,11 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
             &format!("link `{}`: mass", l.name),
             l.mass,
         );
-        c.finite(
+        c.within(
             &format!("{at}.com"),
             &format!("link `{}`: centre of mass", l.name),
             &l.com,
+            super::MAX_MAGNITUDE,
         );
         let inertia = match &l.inertia {
             None => [[0.0; 3]; 3],
@@ -154,6 +150,26 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
     );
     if file.joints.is_empty() {
         c.report("joints", "a model needs at least one joint");
+    }
+    if file.joints.len() > super::MAX_JOINTS {
+        c.report(
+            "joints",
+            format!(
+                "{} joints is more than armgen's limit of {} (generation time and memory grow with the cube of the joint count)",
+                file.joints.len(),
+                super::MAX_JOINTS
+            ),
+        );
+    }
+    if file.waypoints.len() > super::MAX_WAYPOINTS {
+        c.report(
+            "waypoints",
+            format!(
+                "{} waypoints is more than armgen's limit of {}",
+                file.waypoints.len(),
+                super::MAX_WAYPOINTS
+            ),
+        );
     }
     let mut joints = Vec::with_capacity(file.joints.len());
     let mut child_of: BTreeMap<usize, usize> = BTreeMap::new();
@@ -199,15 +215,17 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
         if c.problems.len() > resolved_before {
             links_resolved = false;
         }
-        c.finite(
+        c.within(
             &format!("{at}.origin.xyz"),
             &format!("joint `{}`: origin translation", j.name),
             &j.origin.xyz,
+            super::MAX_MAGNITUDE,
         );
-        c.finite(
+        c.within(
             &format!("{at}.origin.rpy"),
             &format!("joint `{}`: origin rotation", j.name),
             &j.origin.rpy,
+            super::MAX_MAGNITUDE,
         );
         let mut axis = j.axis;
         if c.finite(
@@ -215,7 +233,14 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
             &format!("joint `{}`: axis", j.name),
             &j.axis,
         ) {
-            let norm = j.axis.iter().map(|a| a * a).sum::<f64>().sqrt();
+            // Scaled by the largest component first, so that (0, 0, 1e200) does not overflow
+            // its norm (and 1e-200 does not underflow it).
+            let largest = j.axis.iter().fold(0.0_f64, |m, a| m.max(a.abs()));
+            let norm = if largest > 0.0 {
+                largest * j.axis.iter().map(|a| (a / largest).powi(2)).sum::<f64>().sqrt()
+            } else {
+                0.0
+            };
             if norm < 1e-9 {
                 c.report(
                     format!("{at}.axis"),
@@ -225,7 +250,7 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
                     ),
                 );
             } else {
-                axis = j.axis.map(|a| a / norm);
+                axis = j.axis.map(|a| (a / largest) / (norm / largest));
             }
         }
         c.non_negative(
@@ -258,6 +283,14 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
                             j.name, l.lower, l.upper
                         ),
                     );
+                }
+                for (what, v) in [("lower limit", l.lower), ("upper limit", l.upper), ("effort limit", l.effort), ("velocity limit", l.velocity)] {
+                    if v.is_finite() && v.abs() > super::MAX_MAGNITUDE {
+                        c.report(
+                            format!("{at}.limits"),
+                            format!("joint `{}`: {what} must be at most {:e} in magnitude (armgen's limit for model constants), got {v:?}; leave the limits out for none", j.name, super::MAX_MAGNITUDE),
+                        );
+                    }
                 }
                 if l.effort <= 0.0 {
                     c.report(
@@ -340,10 +373,11 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
             0
         }
     };
-    c.finite(
+    c.within(
         "end_effector.point",
         "end-effector point",
         &file.end_effector.point,
+        super::MAX_MAGNITUDE,
     );
 
     let dof = file.joints.len();
@@ -367,10 +401,11 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
         file.waypoints.iter().map(|w| w.name.as_str()),
     );
     for (i, w) in file.waypoints.iter().enumerate() {
-        c.finite(
+        c.within(
             &format!("waypoints[{i}].xyz"),
             &format!("waypoint `{}`", w.name),
             &w.xyz,
+            super::MAX_MAGNITUDE,
         );
     }
 
@@ -394,6 +429,35 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
         waypoints: file.waypoints,
         derivation: file.derivation,
     };
+    if let Some(s) = super::mass_check::singular_joint(&model) {
+        let name = |j: usize| format!("`{}`", model.joints[j].name);
+        let (joint, message) = match s {
+            super::mass_check::Singular::NoMass { joint } => {
+                let what = match model.joints[joint].kind {
+                    JointKind::Revolute => "every link it moves has its mass on the joint's axis, or none",
+                    JointKind::Prismatic => "the links it moves have no mass",
+                };
+                (joint, format!(
+                    "joint {} moves no mass: {what}, so the mass matrix M(q) is singular in every configuration; give a link beyond the joint mass away from its axis, or give the joint an `armature`",
+                    name(joint)
+                ))
+            }
+            super::mass_check::Singular::Dependent { joint, with } => {
+                let others: Vec<String> = with.iter().map(|&k| name(k)).collect();
+                (joint, format!(
+                    "joint {} moves the arm exactly as {} {} (their axes coincide), so the mass matrix M(q) is singular in every configuration; remove one of them, or give the joint an `armature`",
+                    name(joint),
+                    if others.is_empty() { "the joints before it".to_string() } else { others.join(" and ") },
+                    if others.len() == 1 { "does" } else { "do" }
+                ))
+            }
+        };
+        c.report(format!("joints[{joint}]"), message);
+        return Err(ModelError::Invalid {
+            path: source.to_string(),
+            problems: c.problems,
+        });
+    }
     if model.ik.is_some() {
         if let Err(reason) = model.yaw_pitch_pitch() {
             c.report(
@@ -415,10 +479,11 @@ fn check_inertia(c: &mut Checker, at: &str, link: &str, t: &schema::Inertia) -> 
         [t.ixy, t.iyy, t.iyz],
         [t.ixz, t.iyz, t.izz],
     ];
-    if !c.finite(
+    if !c.within(
         at,
         &format!("link `{link}`: inertia"),
         &[t.ixx, t.iyy, t.izz, t.ixy, t.ixz, t.iyz],
+        super::MAX_MAGNITUDE,
     ) {
         return m;
     }
@@ -465,13 +530,27 @@ fn check_controller(
             format!("operating point has {} entries, the model has {dof} joints; give one position per joint", q.len()),
         );
     }
-    c.finite("controller.operating_point.q", "operating point", q);
-    if !(ctl.sample_period.is_finite() && ctl.sample_period > 0.0) {
+    c.within("controller.operating_point.q", "operating point", q, super::MAX_MAGNITUDE);
+    if !(ctl.sample_period.is_finite()
+        && ctl.sample_period > 0.0
+        && ctl.sample_period <= super::MAX_SAMPLE_PERIOD)
+    {
         c.report(
             "controller.sample_period",
             format!(
-                "sample period must be a positive number of seconds, got {}",
+                "sample period must be a positive number of seconds, at most {:?}, got {:?}",
+                super::MAX_SAMPLE_PERIOD,
                 ctl.sample_period
+            ),
+        );
+    }
+    if ctl.weights.len() > super::MAX_WEIGHT_SETS {
+        c.report(
+            "controller.weights",
+            format!(
+                "{} weight sets is more than armgen's limit of {}",
+                ctl.weights.len(),
+                super::MAX_WEIGHT_SETS
             ),
         );
     }
@@ -529,7 +608,7 @@ fn check_controller(
             );
         }
         for row in k {
-            c.finite("controller.reference_gain", "reference gain", row);
+            c.within("controller.reference_gain", "reference gain", row, super::MAX_MAGNITUDE);
         }
     }
     (c.problems.len() == before).then(|| ControllerSpec {
@@ -584,7 +663,7 @@ fn weight_matrix(
         }
     };
     let flat: Vec<f64> = m.iter().flatten().copied().collect();
-    if !c.finite(at, &format!("weight set `{set}`: {what}"), &flat) {
+    if !c.within(at, &format!("weight set `{set}`: {what}"), &flat, super::MAX_WEIGHT) {
         return m;
     }
     let scale = flat.iter().fold(0.0_f64, |a, v| a.max(v.abs())).max(1e-300);
@@ -683,7 +762,7 @@ mod tests {
     fn a_velocity_limit_must_be_positive_and_defaults_to_none() {
         let text = |limits: &str| {
             format!(
-                r#"(name: "p", gravity: (0.0, -9.81, 0.0), links: [(name: "base"), (name: "bob", mass: 1.0)],
+                r#"(name: "p", gravity: (0.0, -9.81, 0.0), links: [(name: "base"), (name: "bob", mass: 1.0, com: (0.3, 0.0, 0.0))],
                    joints: [(name: "pivot", parent: "base", child: "bob", axis: (0.0, 0.0, 1.0), limits: {limits})],
                    end_effector: (link: "bob"))"#
             )

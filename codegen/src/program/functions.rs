@@ -39,12 +39,10 @@ pub struct FormChoiceRecord {
 }
 
 impl FunctionSet {
-    /// The function with a name.
-    pub fn get(&self, name: &str) -> &Program {
-        self.programs
-            .iter()
-            .find(|p| p.name == name)
-            .unwrap_or_else(|| panic!("no function `{name}`"))
+    /// The function with a name, if the model has it (every model has the dynamics
+    /// functions; `inverse_kinematics` and the controller's only when declared).
+    pub fn get(&self, name: &str) -> Option<&Program> {
+        self.programs.iter().find(|p| p.name == name)
     }
 
     /// A listing of every program (deterministic).
@@ -160,6 +158,12 @@ fn columns_to_rows(cols: &[Vec<ExprId>]) -> Vec<Vec<ExprId>> {
         .collect()
 }
 
+/// The status code of inverse kinematics for a target beyond the reach of the arm.
+pub const IK_BEYOND_REACH: usize = 1;
+/// The status code of inverse kinematics for a target closer to the shoulder than the arm
+/// can fold.
+pub const IK_TOO_CLOSE: usize = 2;
+
 /// Below this, 1 ∓ cos(elbow) counts as zero: the target is on the boundary of the workspace,
 /// where the elbow angle is not differentiable and the arm is singular.
 pub const IK_BOUNDARY: f64 = 1e-12;
@@ -234,10 +238,11 @@ fn inverse_kinematics(pool: &mut ExprPool, g: &crate::model::YawPitchPitch) -> F
             g.inner_reach()
         ),
         inputs: vec![SignalKind::Point],
+        dof: 3,
         outputs: vec![OutputSpec::vector("inverse_kinematics", q)],
         guards: vec![
-            GuardSpec::below(d, 1.0 - IK_BOUNDARY, 1, format!("the target is beyond the reach of the arm ({} m from the shoulder)", g.reach())),
-            GuardSpec::above(d, -1.0 + IK_BOUNDARY, 2, format!("the target is closer to the shoulder than the arm can fold ({} m)", g.inner_reach())),
+            GuardSpec::below(d, 1.0 - IK_BOUNDARY, IK_BEYOND_REACH, format!("the target is beyond the reach of the arm ({} m from the shoulder)", g.reach())),
+            GuardSpec::above(d, -1.0 + IK_BOUNDARY, IK_TOO_CLOSE, format!("the target is closer to the shoulder than the arm can fold ({} m)", g.inner_reach())),
         ],
         fallible: true,
         failure: super::FailureKind::Unreachable,
@@ -255,6 +260,7 @@ fn dynamics_specs(model: &Model, pool: &mut ExprPool, dy: &Dynamics) -> Vec<Func
             name: name.into(),
             doc: doc.into(),
             inputs,
+            dof: n,
             outputs,
             guards: Vec::new(),
             fallible: false,

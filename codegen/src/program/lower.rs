@@ -106,6 +106,8 @@ pub struct FunctionSpec {
     pub doc: String,
     /// Input vectors, in signature order.
     pub inputs: Vec<SignalKind>,
+    /// The model's joint count, which sets the inputs' lengths ([`SignalKind::len`]).
+    pub dof: usize,
     /// The outputs.
     pub outputs: Vec<OutputSpec>,
     /// The conditions under which the outputs mean something.
@@ -571,6 +573,7 @@ fn lower_with(pool: &ExprPool, spec: &FunctionSpec, defer_negation: bool) -> Pro
         name: spec.name.clone(),
         doc: spec.doc.clone(),
         inputs: spec.inputs.clone(),
+        dof: spec.dof,
         ops: l.ops,
         outputs,
         guards,

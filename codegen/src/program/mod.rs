@@ -17,7 +17,10 @@ use std::fmt::Write as _;
 
 use crate::expr::{Func, Real, SignalKind, Symbol};
 
-pub use functions::{build_functions, FormChoiceRecord, FunctionSet};
+pub use functions::{
+    build_functions, FormChoiceRecord, FunctionSet, IK_BEYOND_REACH, IK_TOO_CLOSE,
+    SINGULAR_PIVOT_RATIO,
+};
 pub use lower::{factor_and_lower, lower, FunctionSpec, GuardSpec, OutputSpec, TRIG_COST};
 
 /// A temporary of a program, numbered in schedule order.
@@ -126,6 +129,8 @@ pub struct Program {
     pub doc: String,
     /// The input vectors it reads, in signature order.
     pub inputs: Vec<SignalKind>,
+    /// The model's joint count: input `k` has [`SignalKind::len`]`(dof)` entries.
+    pub dof: usize,
     /// The schedule.
     pub ops: Vec<Op>,
     /// Named outputs.
@@ -204,6 +209,10 @@ impl OpCounts {
 /// A guard failed: the inputs are outside the function's domain.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GuardFailure {
+    /// The guard's status code (the emitted C function returns it): the failing pivot of M,
+    /// from 1, or [`IK_BEYOND_REACH`] /
+    /// `IK_TOO_CLOSE` for inverse kinematics.
+    pub code: usize,
     /// The guard's meaning.
     pub meaning: String,
     /// The value found.
@@ -214,7 +223,39 @@ pub struct GuardFailure {
     pub threshold: f64,
 }
 
-/// Values for a program's inputs. Missing vectors read as zeros.
+/// Why [`Program::run`] gave no outputs.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RunError {
+    /// An input vector the function reads has the wrong length.
+    Input {
+        /// The input, as in the emitted signature (`q`, `qd`, …).
+        signal: &'static str,
+        /// The length the function needs.
+        expected: usize,
+        /// The length given.
+        got: usize,
+    },
+    /// A guard failed: the inputs are outside the function's domain.
+    Guard(GuardFailure),
+}
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunError::Input {
+                signal,
+                expected,
+                got,
+            } => write!(f, "input `{signal}` has {got} values, the function needs {expected}"),
+            RunError::Guard(g) => f.write_str(&g.meaning),
+        }
+    }
+}
+
+impl std::error::Error for RunError {}
+
+/// Values for a program's inputs: every vector the function reads must have its length
+/// ([`SignalKind::len`]); the others may be left empty.
 #[derive(Clone, Debug, Default)]
 pub struct Inputs<'a> {
     /// Joint positions.
@@ -236,8 +277,8 @@ pub struct Inputs<'a> {
 }
 
 impl Inputs<'_> {
-    fn get(&self, s: Symbol) -> f64 {
-        let v = match s.kind {
+    fn vector(&self, kind: SignalKind) -> &[f64] {
+        match kind {
             SignalKind::Q => self.q,
             SignalKind::Qd => self.qd,
             SignalKind::Qdd => self.qdd,
@@ -246,14 +287,18 @@ impl Inputs<'_> {
             SignalKind::State => self.x,
             SignalKind::Reference => self.x_ref,
             SignalKind::Feedforward => self.g_ref,
-        };
-        v.get(s.index as usize).copied().unwrap_or(0.0)
+        }
+    }
+
+    /// An input element; the lengths were checked before the program runs.
+    fn get(&self, s: Symbol) -> f64 {
+        self.vector(s.kind)[s.index as usize]
     }
 }
 
 impl Program {
     /// Runs the program: every output, in order, or the first failed guard.
-    pub fn run(&self, inputs: &Inputs<'_>) -> Result<Vec<Vec<f64>>, GuardFailure> {
+    pub fn run(&self, inputs: &Inputs<'_>) -> Result<Vec<Vec<f64>>, RunError> {
         let mut t = Vec::with_capacity(self.ops.len());
         self.run_with(inputs, &mut t)?;
         Ok(self
@@ -270,7 +315,7 @@ impl Program {
         inputs: &Inputs<'_>,
         scratch: &mut Vec<f64>,
         out: &mut [f64],
-    ) -> Result<(), GuardFailure> {
+    ) -> Result<(), RunError> {
         self.run_with(inputs, scratch)?;
         for (o, x) in out.iter_mut().zip(&self.outputs[0].values) {
             *o = scratch[x.0 as usize];
@@ -278,7 +323,17 @@ impl Program {
         Ok(())
     }
 
-    fn run_with(&self, inputs: &Inputs<'_>, t: &mut Vec<f64>) -> Result<(), GuardFailure> {
+    fn run_with(&self, inputs: &Inputs<'_>, t: &mut Vec<f64>) -> Result<(), RunError> {
+        for &kind in &self.inputs {
+            let (expected, got) = (kind.len(self.dof), inputs.vector(kind).len());
+            if got != expected {
+                return Err(RunError::Input {
+                    signal: signal_name(kind),
+                    expected,
+                    got,
+                });
+            }
+        }
         t.clear();
         let mut guards = self.guards.iter().peekable();
         for (i, op) in self.ops.iter().enumerate() {
@@ -306,12 +361,13 @@ impl Program {
             // written so that NaN fails too.
             while let Some(g) = guards.next_if(|g| g.value.0 as usize == i) {
                 if !g.side.holds(v, g.threshold) {
-                    return Err(GuardFailure {
+                    return Err(RunError::Guard(GuardFailure {
+                        code: g.code,
                         meaning: g.meaning.clone(),
                         value: v,
                         side: g.side,
                         threshold: g.threshold,
-                    });
+                    }));
                 }
             }
         }

@@ -59,11 +59,11 @@ fn vector(v: &[f64]) -> String {
     )
 }
 
-fn seconds(v: f64) -> String {
-    if v.is_nan() {
-        "—".into()
-    } else {
-        format!("{v:.3}")
+/// A time of a step response, "—" when the response never gets there in the run.
+fn seconds(v: Option<f64>) -> String {
+    match v {
+        None => "—".into(),
+        Some(v) => format!("{v:.3}"),
     }
 }
 
@@ -152,7 +152,7 @@ pub fn run_waypoints(
 }
 
 fn tool_path(a: &Analysis, e: &WaypointExperiment) -> Vec<[f64; 3]> {
-    let fk = a.functions.get("forward_kinematics");
+    let fk = a.functions.get("forward_kinematics").expect("every model has forward kinematics");
     e.trajectory
         .q
         .iter()
@@ -332,13 +332,14 @@ pub fn report(
     let accel_zero = a
         .functions
         .get("forward_dynamics")
+        .expect("every model has forward dynamics")
         .run(&Inputs {
             q: q_star,
             qd: &zero,
             tau: &zero,
             ..Default::default()
         })
-        .map_err(|g| g.meaning)?
+        .map_err(|e| e.to_string())?
         .remove(0);
     let _ = writeln!(md, "## 4. Operating point and linearisation\n");
     let _ = writeln!(md, "x* = (q*, 0) with q* = {}. The holding input is u* = G(q*) = {} N·m, and f(x*, u*) = 0: the largest |q̈| there is {:.1e} rad/s² (rounding).\n", vector(q_star), vector(&ff.u_star), ff.drift);
@@ -466,7 +467,10 @@ pub fn report(
                 continue;
             };
             for j in 0..n {
-                let (r0, r1) = (base.metrics[j].rise_time, e.metrics[j].rise_time);
+                let (r0, r1) = (
+                    base.metrics[j].rise_time.unwrap_or(f64::NAN),
+                    e.metrics[j].rise_time.unwrap_or(f64::NAN),
+                );
                 let (t0, t1) = (base.metrics[j].peak_torque, e.metrics[j].peak_torque);
                 let rise_ok = if more { r1 < r0 } else { r1 > r0 };
                 let torque_ok = if more { t1 > t0 } else { t1 < t0 };
@@ -488,8 +492,8 @@ pub fn report(
                     md,
                     "| {label} | θ{} | {} → {} | {rv} | {:.4} → {:.4} | {tv} |",
                     j + 1,
-                    seconds(r0),
-                    seconds(r1),
+                    seconds(base.metrics[j].rise_time),
+                    seconds(e.metrics[j].rise_time),
                     t0,
                     t1
                 );

@@ -4,8 +4,8 @@
  * Real type: float. Arrays are row-major; q, qd, qdd and tau have 3 entries (joints: yaw, shoulder, elbow).
  * SI units: m, kg, s, rad, N·m. Header-only C99; no allocation, no recursion, no VLAs.
  */
-#ifndef ARM_SOFYAN3DOF_H
-#define ARM_SOFYAN3DOF_H
+#ifndef SOFYAN3DOF_ARMGEN_H
+#define SOFYAN3DOF_ARMGEN_H
 
 #include <math.h>
 #include <string.h>
@@ -455,4 +455,4 @@ static inline void sofyan3dof_control_reference(const sofyan3dof_reference *r, c
 } /* extern "C" */
 #endif
 
-#endif /* ARM_SOFYAN3DOF_H */
+#endif /* SOFYAN3DOF_ARMGEN_H */
