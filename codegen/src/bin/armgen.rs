@@ -126,6 +126,27 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Search diagonal Q and R that meet a spec, judged by the nonlinear step and waypoint
+    /// experiments (see README, Tuning).
+    Tune {
+        /// The model file (RON, or URDF when it ends in .urdf); it needs a controller section.
+        model: PathBuf,
+        /// The spec (RON): rise/settling time, overshoot, peak torque bounds, waypoint error.
+        #[arg(long)]
+        spec: PathBuf,
+        /// Start from this weight set instead of Bryson's rule.
+        #[arg(long)]
+        from: Option<String>,
+        /// Name of the new weight set (default `tuned`).
+        #[arg(long, default_value = "tuned")]
+        name: String,
+        /// Write a copy of the model (a RON file) with the new weight set added, comments kept.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// One JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// Run one of the paper's experiments on the nonlinear model.
     Simulate {
         /// The model file (RON, or URDF when it ends in .urdf).
@@ -588,6 +609,14 @@ fn run(command: Command) -> Result<String, Failure> {
             json,
         } => simulate(model, &experiment, weights, law, disturbed, json),
         Command::Report { model, out, quiet } => report(model, out, quiet),
+        Command::Tune {
+            model,
+            spec,
+            from,
+            name,
+            out,
+            json,
+        } => tune(&model, &spec, from.as_deref(), &name, out.as_deref(), json),
         Command::Fk { model, q, json } => {
             let a = analyze(load(&model)?);
             let q = vector("q", &q, a.model.dof())?;
@@ -728,6 +757,129 @@ fn parse_law(law: Option<String>, model: &Model) -> Result<Law, Failure> {
             "error: --law: expected feedforward, gravity-compensation or paper, got `{other}`"
         ))),
     }
+}
+
+fn tune(
+    model_path: &Path,
+    spec_path: &Path,
+    from: Option<&str>,
+    name: &str,
+    out: Option<&Path>,
+    json: bool,
+) -> Result<String, Failure> {
+    use arm_codegen::control::tune;
+    let model = load(&model_path.to_path_buf())?;
+    let spec_text = std::fs::read_to_string(spec_path).map_err(|e| {
+        Failure::input(format!("error: {}: cannot read the spec: {e}", spec_path.display()))
+    })?;
+    let plan = tune::load_spec(&spec_text, &spec_path.display().to_string(), &model)
+        .map_err(|e| Failure::input(e.to_string()))?;
+    let ctl = model.controller.as_ref().expect("the plan checked the controller");
+    let start = match from {
+        None => None,
+        Some(n) => Some(weight_set(&model, Some(n), ctl.default_weights)?.clone()),
+    };
+    if ctl.weights.iter().any(|w| w.name == name) && out.is_some() {
+        return Err(Failure::input(format!(
+            "error: --name: the model already has a weight set `{name}`; choose another name"
+        )));
+    }
+    let a = analyze(model);
+    let started = Instant::now();
+    let mut progress = |line: &str| note(&format!("tune: {line}\n"));
+    let result = tune::tune(&a, &plan, start.as_ref(), name, &mut progress)
+        .map_err(|e| Failure::input(format!("error: --from: {e}")))?;
+    let best = &result.best;
+    let seconds = started.elapsed().as_secs_f64();
+    note(&format!(
+        "tune: {} evaluations in {seconds:.1} s\n",
+        result.evaluations
+    ));
+    let mut text = format!(
+        "weight set `{name}` ({} evaluations; start: {}):\n  Q = diag({})\n  R = diag({})\n",
+        result.evaluations,
+        from.map_or("Bryson's rule".to_string(), |f| format!("`{f}`")),
+        (0..best.weights.q.len()).map(|i| format!("{:.4e}", best.weights.q[i][i])).collect::<Vec<_>>().join(", "),
+        (0..best.weights.r.len()).map(|i| format!("{:.4e}", best.weights.r[i][i])).collect::<Vec<_>>().join(", "),
+    );
+    text += &format!("{:<34} {:>10} {:>10} {:>10}  result\n", "item", "limit", "start", "tuned");
+    for (m, s) in best.measured.iter().zip(&result.start.measured) {
+        text += &format!(
+            "{:<34} {:>10.4} {:>10} {:>10}  {}\n",
+            m.item.label,
+            m.item.limit,
+            tune::value_text(s.value),
+            tune::value_text(m.value),
+            if m.met() { "met" } else { "NOT MET" }
+        );
+    }
+    let rows = tune::tradeoff(&a, &plan, &best.weights);
+    text += &format!(
+        "\ntrade-off of `{name}`: R scaled by ρ (each joint steps in its own run)\n{}",
+        tune::tradeoff_table(&rows)
+    );
+    let json_value = json!({
+        "name": name,
+        "met": best.met(),
+        "evaluations": result.evaluations,
+        "q_diagonal": (0..best.weights.q.len()).map(|i| best.weights.q[i][i]).collect::<Vec<_>>(),
+        "r_diagonal": (0..best.weights.r.len()).map(|i| best.weights.r[i][i]).collect::<Vec<_>>(),
+        "items": best.measured.iter().map(|m| {
+            let mut o = json!({"item": m.item.label, "limit": m.item.limit, "met": m.met()});
+            if let Some(v) = m.value {
+                o["measured"] = json!(v);
+            }
+            o
+        }).collect::<Vec<_>>(),
+    });
+    if !best.met() {
+        let (missed, tight) = tune::conflict(best);
+        let list = |v: &[&tune::Measured]| {
+            v.iter()
+                .map(|m| format!("{} = {} (≤ {})", m.item.label, tune::value_text(m.value), m.item.limit))
+                .collect::<Vec<_>>()
+                .join("; ")
+        };
+        let mut message = format!(
+            "error: {}: the spec cannot be met by diagonal weights (best trade-off found after {} evaluations): not met: {}",
+            spec_path.display(),
+            result.evaluations,
+            list(&missed)
+        );
+        if !tight.is_empty() {
+            message += &format!("; they conflict with the items held at their bound: {}", list(&tight));
+        }
+        message += &format!("\n{text}");
+        return Err(Failure::input(message));
+    }
+    if let Some(out) = out {
+        let original = std::fs::read_to_string(model_path).map_err(|e| {
+            Failure::input(format!("error: {}: cannot read: {e}", model_path.display()))
+        })?;
+        let comment = format!(
+            "Tuned by `armgen tune --spec {}` (armgen's own, not the paper's): every item of the spec met",
+            spec_path.display()
+        );
+        let with = tune::add_weight_set(&original, &best.weights, &comment)
+            .map_err(|e| Failure::input(format!("error: {}: {e}", model_path.display())))?;
+        // The copy must load, with the new set.
+        let check = Model::parse(&with, &out.display().to_string()).map_err(|e| {
+            Failure::internal(format!("error: the tuned copy does not load: {e}"))
+        })?;
+        if !check
+            .controller
+            .is_some_and(|c| c.weights.iter().any(|w| w.name == name))
+        {
+            return Err(Failure::internal("error: the tuned copy lost its weight set".to_string()));
+        }
+        arm_codegen::write_if_changed(out, &with).map_err(|e| output_error(out, &e))?;
+        note(&format!("wrote {} with weight set `{name}`\n", out.display()));
+    }
+    Ok(if json {
+        format!("{json_value}\n")
+    } else {
+        text
+    })
 }
 
 fn weight_set<'m>(

@@ -102,19 +102,7 @@ pub fn step_test(
     let (mut metrics, mut runs, mut starts, mut targets) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for j in 0..n {
-        let mut start = ctl.operating_q.clone();
-        start[j] = 0.0;
-        let mut target = ctl.operating_q.clone();
-        target[j] = std::f64::consts::FRAC_PI_2;
-        let tgt = target.clone();
-        let mut control = LqrControl {
-            model: analysis,
-            law,
-            schedule: vec![(ctl.operating_q.clone(), d.gain().clone())],
-            reference: Box::new(move |_| (tgt.clone(), vec![0.0; n])),
-        };
-        let run = simulate(analysis, &mut control, &start, &vec![0.0; n], config)
-            .map_err(|e| format!("step of joint {}: {e}", j + 1))?;
+        let (run, start, target) = step_run(analysis, law, d.gain(), config, j)?;
         metrics.push(step_metrics(&run, j, start[j], target[j]));
         runs.push(run);
         starts.push(start);
@@ -129,6 +117,37 @@ pub fn step_test(
         starts,
         targets,
     })
+}
+
+/// The step run of joint `j` (from 0 to 90°, the others at q*) under a designed gain:
+/// (trajectory, start, target).
+pub fn step_run(
+    analysis: &Analysis,
+    law: Law,
+    gain: &DMatrix<f64>,
+    config: &SimConfig,
+    j: usize,
+) -> Result<(super::simulate::Trajectory, Vec<f64>, Vec<f64>), String> {
+    let n = analysis.model.dof();
+    let ctl = analysis
+        .model
+        .controller
+        .as_ref()
+        .ok_or("the model has no controller section")?;
+    let mut start = ctl.operating_q.clone();
+    start[j] = 0.0;
+    let mut target = ctl.operating_q.clone();
+    target[j] = std::f64::consts::FRAC_PI_2;
+    let tgt = target.clone();
+    let mut control = LqrControl {
+        model: analysis,
+        law,
+        schedule: vec![(ctl.operating_q.clone(), gain.clone())],
+        reference: Box::new(move |_| (tgt.clone(), vec![0.0; n])),
+    };
+    let run = simulate(analysis, &mut control, &start, &vec![0.0; n], config)
+        .map_err(|e| format!("step of joint {}: {e}", j + 1))?;
+    Ok((run, start, target))
 }
 
 /// One row of the Table 4 analogue.

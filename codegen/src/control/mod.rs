@@ -10,3 +10,4 @@ pub mod experiments;
 pub mod ik;
 pub mod lqr;
 pub mod simulate;
+pub mod tune;

@@ -1,0 +1,179 @@
+//! `armgen tune` (issue 12): the search meets a spec the paper's `initial` set misses, and the
+//! written model is re-simulated here with the experiments themselves (not through `tune`) to
+//! check every item of the spec; an impossible spec exits 2 naming the conflict; the same spec
+//! gives the same weights.
+
+use std::process::Command;
+
+use arm_codegen::control::design::Law;
+use arm_codegen::control::experiments::{step_test, waypoint_test};
+use arm_codegen::control::simulate::{with_payload, SimConfig};
+use arm_codegen::model::Model;
+
+const WORKSPACE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+
+fn armgen(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_armgen"))
+        .args(args)
+        .current_dir(WORKSPACE)
+        .output()
+        .expect("armgen runs")
+}
+
+/// The spec of models/specs/sofyan3dof_waypoints.ron, checked independently: each joint's
+/// step (0 → 90°, the others at q*) at the model's 100 Hz with 1 ms RK4 steps, and the
+/// waypoint test with a 50 g payload, 12-bit encoders and ±1.5 N·m.
+fn failed_items(model: &Model, set: &str) -> Vec<String> {
+    let a = arm_codegen::analyze(model.clone());
+    let ctl = model.controller.as_ref().unwrap();
+    let w = ctl.weights.iter().find(|w| w.name == set).unwrap();
+    let law = Law::from(ctl.form);
+    let mut failed = Vec::new();
+    let cfg = SimConfig {
+        step: 1e-3,
+        period: ctl.sample_period,
+        duration: 5.0,
+        torque_limits: None,
+        encoder_bits: None,
+    };
+    match step_test(&a, w, law, &cfg) {
+        Err(e) => failed.push(format!("step test: {e}")),
+        Ok(e) => {
+            for (j, m) in e.metrics.iter().enumerate() {
+                if !m.rise_time.is_some_and(|t| t <= 0.5) {
+                    failed.push(format!("rise θ{}: {:?}", j + 1, m.rise_time));
+                }
+                if !(m.overshoot <= 5.0) {
+                    failed.push(format!("overshoot θ{}: {}", j + 1, m.overshoot));
+                }
+                if !(m.peak_torque <= 10.0) {
+                    failed.push(format!("peak torque θ{}: {}", j + 1, m.peak_torque));
+                }
+            }
+        }
+    }
+    let plant = arm_codegen::analyze(with_payload(model, 0.05));
+    let mut cfg = SimConfig::new(0.0);
+    cfg.period = ctl.sample_period;
+    cfg.encoder_bits = Some(12);
+    cfg.torque_limits = Some(vec![1.5; 3]);
+    match waypoint_test(&a, &plant, w, law, &cfg, 1.5, 1.5) {
+        Err(e) => failed.push(format!("waypoint test: {e}")),
+        Ok(e) => {
+            let worst = e
+                .rows
+                .iter()
+                .flat_map(|r| r.error())
+                .fold(0.0_f64, f64::max);
+            if !(worst <= 0.01) {
+                failed.push(format!("waypoint error {worst}"));
+            }
+        }
+    }
+    failed
+}
+
+#[test]
+fn tune_meets_a_spec_the_paper_s_initial_set_misses_and_the_written_model_checks_out() {
+    let dir = std::env::temp_dir().join(format!("armgen-tune-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("tuned.ron");
+    let o = armgen(&[
+        "tune",
+        "models/sofyan3dof.ron",
+        "--spec",
+        "models/specs/sofyan3dof_waypoints.ron",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    // The copy keeps the original's comments and labels the new set as armgen's own.
+    assert!(text.contains("// The 3-DOF yaw–pitch–pitch arm of Sofyan et al."));
+    assert!(text.contains("Tuned by `armgen tune"));
+    let tuned = Model::parse(&text, "tuned.ron").unwrap();
+    let paper = Model::load(format!("{WORKSPACE}/models/sofyan3dof.ron")).unwrap();
+    assert!(
+        failed_items(&tuned, "tuned").is_empty(),
+        "{:?}",
+        failed_items(&tuned, "tuned")
+    );
+    let initial = failed_items(&paper, "initial");
+    assert!(
+        !initial.is_empty(),
+        "the paper's initial set already meets the spec"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_same_spec_gives_the_same_weights() {
+    let run = || {
+        let o = armgen(&[
+            "tune",
+            "models/sofyan3dof.ron",
+            "--spec",
+            "models/specs/sofyan3dof_waypoints.ron",
+            "--json",
+        ]);
+        assert_eq!(o.status.code(), Some(0));
+        o.stdout
+    };
+    assert_eq!(run(), run());
+}
+
+#[test]
+fn an_impossible_spec_exits_2_naming_the_conflict() {
+    let o = armgen(&[
+        "tune",
+        "models/sofyan3dof.ron",
+        "--spec",
+        "models/specs/sofyan3dof_impossible.ron",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("cannot be met") && err.contains("not met:"),
+        "{err}"
+    );
+    assert!(
+        err.contains("waypoint error") || err.contains("peak torque"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_bad_spec_is_located() {
+    let dir = std::env::temp_dir().join(format!("armgen-tune-spec-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec = dir.join("bad.ron");
+    std::fs::write(
+        &spec,
+        "(all_joints: (rise_time: -1.0), waypoint_eror: 0.01)",
+    )
+    .unwrap();
+    let o = armgen(&[
+        "tune",
+        "models/sofyan3dof.ron",
+        "--spec",
+        spec.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("bad.ron:1:"), "{err}");
+    std::fs::write(&spec, "(all_joints: (rise_time: -1.0))").unwrap();
+    let o = armgen(&[
+        "tune",
+        "models/sofyan3dof.ron",
+        "--spec",
+        spec.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("bad.ron: all_joints.rise_time: must be a positive number"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
