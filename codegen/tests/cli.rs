@@ -387,7 +387,9 @@ fn report_writes_every_promised_file() {
     // five paper weight sets × three joints in the step table, three laws × three joints
     for w in ["initial", "q_up", "q_down", "r_up", "r_down"] {
         assert_eq!(count(&format!("| {w} | θ")), 3, "step rows of `{w}`");
-        assert!(md.contains(&format!("![step response, weights {w}](step_{w}.svg)")));
+    }
+    for j in 1..=3 {
+        assert!(md.contains(&format!("](step_joint{j}.svg)")), "step plot of joint {j}");
     }
     // the waypoint tables: 7 rows nominal and 7 disturbed
     assert_eq!(
@@ -411,7 +413,10 @@ fn report_writes_every_promised_file() {
             svgs += 1;
         }
     }
-    assert_eq!(svgs, 6, "five step plots and the waypoint plot");
+    assert_eq!(
+        svgs, 5,
+        "a step plot per joint, the waypoint path and the waypoint errors"
+    );
     let _ = std::fs::remove_dir_all(&out);
 }
 

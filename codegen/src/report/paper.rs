@@ -449,10 +449,11 @@ pub fn report(
         }
     }
     let _ = writeln!(md, "\nThe paper's law (no gravity term) leaves a steady-state error wherever gravity loads a joint: LQR without the holding input cannot reach the reference. The gravity-compensated law has no gravity stiffness to work with and, with these weights, gets a soft elbow.\n");
-    for e in &steps.by_weights {
-        let name = format!("step_{}.svg", e.weights);
-        files.push((name.clone(), plots::step_plot(e)?));
-        let _ = writeln!(md, "![step response, weights {}]({name})\n", e.weights);
+    let sets: Vec<&StepExperiment> = steps.by_weights.iter().collect();
+    for (j, joint) in model.joints.iter().enumerate() {
+        let name = format!("step_joint{}.svg", j + 1);
+        files.push((name.clone(), plots::step_comparison(&sets, j)?));
+        let _ = writeln!(md, "![step of θ{} ({}), every weight set]({name})\n\n*θ{} ({}) steps in its own run while the other joints hold at q\\*; one trace per weight set, the dashed line is the step target.*\n", j + 1, joint.name, j + 1, joint.name);
     }
 
     // 7. Table 2's claims.
@@ -543,7 +544,13 @@ pub fn report(
         "waypoints.svg".into(),
         plots::waypoint_plot(&nominal, &paths)?,
     ));
-    let _ = writeln!(md, "![waypoint path](waypoints.svg)");
+    let _ = writeln!(md, "![waypoint path](waypoints.svg)\n");
+    let runs = [("nominal", &nominal), ("disturbed", &disturbed)];
+    files.push((
+        "waypoint_errors.svg".into(),
+        plots::waypoint_errors(&runs, 0.01)?,
+    ));
+    let _ = writeln!(md, "![waypoint error per axis, nominal and disturbed, against the 1 cm requirement](waypoint_errors.svg)");
     files.insert(0, ("report.md".into(), md));
     Ok(files)
 }
