@@ -389,7 +389,10 @@ fn report_writes_every_promised_file() {
         assert_eq!(count(&format!("| {w} | θ")), 3, "step rows of `{w}`");
     }
     for j in 1..=3 {
-        assert!(md.contains(&format!("](step_joint{j}.svg)")), "step plot of joint {j}");
+        assert!(
+            md.contains(&format!("](step_joint{j}.svg)")),
+            "step plot of joint {j}"
+        );
     }
     // the waypoint tables: 7 rows nominal and 7 disturbed
     assert_eq!(

@@ -79,8 +79,10 @@ fn lagrangian_and_recursive_forms_agree_on_every_model() {
                 if p.name == "inverse_kinematics" {
                     continue;
                 }
-                let (Ok(x), Ok(y)) = (p.run(&inputs), rec.functions.get(&p.name).unwrap().run(&inputs))
-                else {
+                let (Ok(x), Ok(y)) = (
+                    p.run(&inputs),
+                    rec.functions.get(&p.name).unwrap().run(&inputs),
+                ) else {
                     panic!("{file}: {} failed a guard", p.name);
                 };
                 let scale = x.iter().flatten().fold(1.0_f64, |m, v| m.max(v.abs()));

@@ -258,7 +258,10 @@ fn main() -> ExitCode {
     match outcome {
         Ok(text) => {
             let mut stdout = std::io::stdout().lock();
-            match stdout.write_all(text.as_bytes()).and_then(|()| stdout.flush()) {
+            match stdout
+                .write_all(text.as_bytes())
+                .and_then(|()| stdout.flush())
+            {
                 Ok(()) => ExitCode::SUCCESS,
                 // The reader went away (`armgen derive … | head`): nothing more to say.
                 Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
@@ -770,11 +773,17 @@ fn tune(
     use arm_codegen::control::tune;
     let model = load(&model_path.to_path_buf())?;
     let spec_text = std::fs::read_to_string(spec_path).map_err(|e| {
-        Failure::input(format!("error: {}: cannot read the spec: {e}", spec_path.display()))
+        Failure::input(format!(
+            "error: {}: cannot read the spec: {e}",
+            spec_path.display()
+        ))
     })?;
     let plan = tune::load_spec(&spec_text, &spec_path.display().to_string(), &model)
         .map_err(|e| Failure::input(e.to_string()))?;
-    let ctl = model.controller.as_ref().expect("the plan checked the controller");
+    let ctl = model
+        .controller
+        .as_ref()
+        .expect("the plan checked the controller");
     let start = match from {
         None => None,
         Some(n) => Some(weight_set(&model, Some(n), ctl.default_weights)?.clone()),
@@ -799,10 +808,19 @@ fn tune(
         "weight set `{name}` ({} evaluations; start: {}):\n  Q = diag({})\n  R = diag({})\n",
         result.evaluations,
         from.map_or("Bryson's rule".to_string(), |f| format!("`{f}`")),
-        (0..best.weights.q.len()).map(|i| format!("{:.4e}", best.weights.q[i][i])).collect::<Vec<_>>().join(", "),
-        (0..best.weights.r.len()).map(|i| format!("{:.4e}", best.weights.r[i][i])).collect::<Vec<_>>().join(", "),
+        (0..best.weights.q.len())
+            .map(|i| format!("{:.4e}", best.weights.q[i][i]))
+            .collect::<Vec<_>>()
+            .join(", "),
+        (0..best.weights.r.len())
+            .map(|i| format!("{:.4e}", best.weights.r[i][i]))
+            .collect::<Vec<_>>()
+            .join(", "),
     );
-    text += &format!("{:<34} {:>10} {:>10} {:>10}  result\n", "item", "limit", "start", "tuned");
+    text += &format!(
+        "{:<34} {:>10} {:>10} {:>10}  result\n",
+        "item", "limit", "start", "tuned"
+    );
     for (m, s) in best.measured.iter().zip(&result.start.measured) {
         text += &format!(
             "{:<34} {:>10.4} {:>10} {:>10}  {}\n",
@@ -836,7 +854,14 @@ fn tune(
         let (missed, tight) = tune::conflict(best);
         let list = |v: &[&tune::Measured]| {
             v.iter()
-                .map(|m| format!("{} = {} (≤ {})", m.item.label, tune::value_text(m.value), m.item.limit))
+                .map(|m| {
+                    format!(
+                        "{} = {} (≤ {})",
+                        m.item.label,
+                        tune::value_text(m.value),
+                        m.item.limit
+                    )
+                })
                 .collect::<Vec<_>>()
                 .join("; ")
         };
@@ -847,7 +872,10 @@ fn tune(
             list(&missed)
         );
         if !tight.is_empty() {
-            message += &format!("; they conflict with the items held at their bound: {}", list(&tight));
+            message += &format!(
+                "; they conflict with the items held at their bound: {}",
+                list(&tight)
+            );
         }
         message += &format!("\n{text}");
         return Err(Failure::input(message));
@@ -863,17 +891,21 @@ fn tune(
         let with = tune::add_weight_set(&original, &best.weights, &comment)
             .map_err(|e| Failure::input(format!("error: {}: {e}", model_path.display())))?;
         // The copy must load, with the new set.
-        let check = Model::parse(&with, &out.display().to_string()).map_err(|e| {
-            Failure::internal(format!("error: the tuned copy does not load: {e}"))
-        })?;
+        let check = Model::parse(&with, &out.display().to_string())
+            .map_err(|e| Failure::internal(format!("error: the tuned copy does not load: {e}")))?;
         if !check
             .controller
             .is_some_and(|c| c.weights.iter().any(|w| w.name == name))
         {
-            return Err(Failure::internal("error: the tuned copy lost its weight set".to_string()));
+            return Err(Failure::internal(
+                "error: the tuned copy lost its weight set".to_string(),
+            ));
         }
         arm_codegen::write_if_changed(out, &with).map_err(|e| output_error(out, &e))?;
-        note(&format!("wrote {} with weight set `{name}`\n", out.display()));
+        note(&format!(
+            "wrote {} with weight set `{name}`\n",
+            out.display()
+        ));
     }
     Ok(if json {
         format!("{json_value}\n")
@@ -1017,12 +1049,13 @@ fn simulate(
                 torque_limits: None,
                 encoder_bits: None,
             };
-            let e = arm_codegen::control::experiments::step_test(&a, w, law, &cfg).map_err(|e| {
-                Failure::input(format!(
-                    "error: {}: step experiment, weights `{}`: {e}",
-                    a.model.source, w.name
-                ))
-            })?;
+            let e =
+                arm_codegen::control::experiments::step_test(&a, w, law, &cfg).map_err(|e| {
+                    Failure::input(format!(
+                        "error: {}: step experiment, weights `{}`: {e}",
+                        a.model.source, w.name
+                    ))
+                })?;
             // A response that never rises or settles within the run has no such time: the
             // key is left out and `rises` / `settles` say so (no `null`, no NaN).
             let rows: Vec<Value> = e.metrics.iter().enumerate().map(|(j, m)| {
@@ -1057,7 +1090,10 @@ fn simulate(
                     m.effort
                 );
             }
-            if e.metrics.iter().any(|m| m.rise_time.is_none() || m.settling_time.is_none()) {
+            if e.metrics
+                .iter()
+                .any(|m| m.rise_time.is_none() || m.settling_time.is_none())
+            {
                 out += &format!("—: not within the {duration} s run (the response never reaches 90 % of the step, or is still outside 2 % of it at the end)\n");
             }
             Ok(out)
@@ -1191,7 +1227,13 @@ fn run_program(a: &Analysis, name: &str, inputs: &Inputs<'_>) -> Result<Vec<Vec<
     })?;
     if out.iter().flatten().any(|v| !v.is_finite()) {
         let mut given = Vec::new();
-        for (flag, v) in [("q", inputs.q), ("qd", inputs.qd), ("qdd", inputs.qdd), ("tau", inputs.tau), ("xyz", inputs.point)] {
+        for (flag, v) in [
+            ("q", inputs.q),
+            ("qd", inputs.qd),
+            ("qdd", inputs.qdd),
+            ("tau", inputs.tau),
+            ("xyz", inputs.point),
+        ] {
             if !v.is_empty() {
                 given.push(format!("--{flag} {:?}", v));
             }

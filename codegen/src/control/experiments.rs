@@ -263,6 +263,32 @@ pub fn waypoint_test(
     run_waypoints_with(analysis, plant, &mut control, config, move_time, hold_time)
 }
 
+/// [`waypoint_test`] with one fixed gain at every waypoint (e.g. a gain printed in a paper,
+/// whose weights are not known).
+pub fn waypoint_test_with_gain(
+    analysis: &Analysis,
+    plant: &Analysis,
+    gain: &DMatrix<f64>,
+    law: Law,
+    config: &SimConfig,
+    move_time: f64,
+    hold_time: f64,
+) -> Result<WaypointExperiment, String> {
+    let targets = experiment_targets(analysis)?;
+    let schedule = targets
+        .iter()
+        .map(|qt| (qt.clone(), gain.clone()))
+        .collect();
+    let reference = waypoint_reference(&targets, move_time, hold_time);
+    let mut control = LqrControl {
+        model: analysis,
+        law,
+        schedule,
+        reference,
+    };
+    run_waypoints_with(analysis, plant, &mut control, config, move_time, hold_time)
+}
+
 /// The waypoint run's reference: at rest on waypoint 1 for `hold_time`, then a minimum-jerk
 /// move of `move_time` to each next waypoint followed by a hold.
 pub fn waypoint_reference(
@@ -303,7 +329,10 @@ pub fn run_waypoints_with(
         &vec![0.0; targets[0].len()],
         &cfg,
     )?;
-    let fk = analysis.functions.get("forward_kinematics").expect("every model has forward kinematics");
+    let fk = analysis
+        .functions
+        .get("forward_kinematics")
+        .expect("every model has forward kinematics");
     let mut rows = Vec::new();
     let mut measure_times = Vec::new();
     for (i, w) in analysis.model.waypoints.iter().enumerate() {

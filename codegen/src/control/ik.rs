@@ -102,8 +102,14 @@ const ITERATIONS: usize = 500;
 /// the position error is below 1e-10 m (at most [`ITERATIONS`] iterations).
 pub fn numeric(a: &Analysis, target: [f64; 3], start: &[f64]) -> Result<Vec<f64>, IkError> {
     let n = a.model.dof();
-    let fk = a.functions.get("forward_kinematics").expect("every model has forward kinematics");
-    let jac = a.functions.get("end_effector_jacobian").expect("every model has an end-effector Jacobian");
+    let fk = a
+        .functions
+        .get("forward_kinematics")
+        .expect("every model has forward kinematics");
+    let jac = a
+        .functions
+        .get("end_effector_jacobian")
+        .expect("every model has an end-effector Jacobian");
     let mut q = start.to_vec();
     let lambda2 = 1e-4;
     let mut err_norm = f64::INFINITY;

@@ -239,8 +239,8 @@ fn closed_loop(
     b: &DMatrix<f64>,
     k: &DMatrix<f64>,
 ) -> Result<Vec<Complex<f64>>, LqrError> {
-    let mut e = eigenvalues(&(a - b * k))
-        .ok_or(LqrError::NoConvergence("closed-loop eigenvalues"))?;
+    let mut e =
+        eigenvalues(&(a - b * k)).ok_or(LqrError::NoConvergence("closed-loop eigenvalues"))?;
     e.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
     Ok(e)
 }

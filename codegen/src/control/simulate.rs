@@ -83,7 +83,10 @@ pub fn simulate(
     config: &SimConfig,
 ) -> Result<Trajectory, String> {
     let n = plant.model.dof();
-    let fd = plant.functions.get("forward_dynamics").expect("every model has forward dynamics");
+    let fd = plant
+        .functions
+        .get("forward_dynamics")
+        .expect("every model has forward dynamics");
     let scratch = std::cell::RefCell::new(Vec::with_capacity(fd.ops.len()));
     let accel = |q: &[f64], qd: &[f64], u: &[f64]| -> Result<Vec<f64>, String> {
         let mut out = vec![0.0; q.len()];

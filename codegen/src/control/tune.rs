@@ -342,6 +342,7 @@ impl LogWeights {
             name: name.into(),
             q: diag((0..2 * n).map(v).collect()),
             r: diag((2 * n..3 * n).map(v).collect()),
+            source: "armgen tune".into(),
         }
     }
 }
@@ -697,11 +698,7 @@ pub type TradeoffRow = (f64, Vec<(Option<f64>, f64, f64)>);
 
 /// The trade-off of a weight set as R is scaled by ρ over a decade each way: per ρ, per joint,
 /// (rise time, peak torque, ∫τ² dt) of the step test.
-pub fn tradeoff(
-    a: &Analysis,
-    plan: &Plan,
-    w: &NamedWeights,
-) -> Vec<TradeoffRow> {
+pub fn tradeoff(a: &Analysis, plan: &Plan, w: &NamedWeights) -> Vec<TradeoffRow> {
     let cfg = SimConfig {
         step: (plan.period / 10.0).min(1e-3),
         period: plan.period,

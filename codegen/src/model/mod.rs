@@ -120,6 +120,77 @@ pub struct Model {
     pub derivation: Derivation,
 }
 
+/// The comment lines just above each `(name: "…"` entry of the controller's `weights` list,
+/// by name, joined with spaces (`//` removed).
+fn weight_comments(text: &str) -> std::collections::BTreeMap<String, String> {
+    let mut out = std::collections::BTreeMap::new();
+    let Some(start) = text.find("controller:") else {
+        return out;
+    };
+    // The line that opens the list (not `default_weights:` or `waypoint_weights:`).
+    let mut offset = start;
+    let mut list = None;
+    for line in text[start..].split_inclusive('\n') {
+        if line.trim_start().starts_with("weights:") {
+            list = Some(offset + (line.len() - line.trim_start().len()));
+            break;
+        }
+        offset += line.len();
+    }
+    let Some(list) = list else {
+        return out;
+    };
+    // The comment above `weights:` speaks for the sets without their own.
+    let line_start = text[..list].rfind('\n').map_or(0, |k| k + 1);
+    let above: Vec<&str> = text[..line_start]
+        .lines()
+        .rev()
+        .map_while(|l| l.trim().strip_prefix("//").map(str::trim))
+        .collect::<Vec<_>>()
+        .into_iter()
+        .rev()
+        .collect();
+    let header = above.join(" ");
+    let mut comment: Vec<&str> = Vec::new();
+    let mut depth = 0i32;
+    let mut opened = false;
+    for line in text[list..].lines() {
+        let t = line.trim();
+        if let Some(c) = t.strip_prefix("//") {
+            comment.push(c.trim());
+            continue;
+        }
+        if let Some(rest) = t.strip_prefix("(name:") {
+            let name = rest.trim_start().trim_start_matches('"');
+            if let Some(end) = name.find('"') {
+                let own = comment.join(" ");
+                out.insert(
+                    name[..end].to_string(),
+                    if own.is_empty() { header.clone() } else { own },
+                );
+            }
+        }
+        comment.clear();
+        // The list ends where its brackets close (strings and comments hold none here that
+        // matter: names are identifiers-like and comments were skipped above).
+        let code = t.split("//").next().unwrap_or("");
+        for ch in code.chars() {
+            match ch {
+                '[' => {
+                    depth += 1;
+                    opened = true;
+                }
+                ']' => depth -= 1,
+                _ => {}
+            }
+        }
+        if opened && depth <= 0 {
+            break;
+        }
+    }
+    out
+}
+
 /// A validated link.
 #[derive(Clone, Debug)]
 pub struct LinkSpec {
@@ -190,6 +261,9 @@ pub struct NamedWeights {
     pub q: Vec<Vec<f64>>,
     /// Input weight, N × N.
     pub r: Vec<Vec<f64>>,
+    /// Where the set comes from, in the model file's words: the comment lines just above it
+    /// in the `weights` list (empty when there are none).
+    pub source: String,
 }
 
 /// The geometry of a yaw–pitch–pitch arm, read off its joints (see
@@ -310,7 +384,14 @@ impl Model {
         let file: schema::ModelFile = options
             .from_str(text)
             .map_err(|e| ModelError::syntax(source, text, e))?;
-        validate::validate(file, source)
+        let mut model = validate::validate(file, source)?;
+        if let Some(ctl) = &mut model.controller {
+            let comments = weight_comments(text);
+            for w in &mut ctl.weights {
+                w.source = comments.get(&w.name).cloned().unwrap_or_default();
+            }
+        }
+        Ok(model)
     }
 
     /// The joints whose origin rotation has entries that [`ROTATION_SNAP`] moved onto 0 or

@@ -90,7 +90,11 @@ fn listing(names: &BTreeMap<String, usize>) -> String {
     by_index.sort();
     /// More names than this are counted, not listed.
     const SHOWN: usize = 12;
-    let shown: Vec<&str> = by_index.iter().take(SHOWN).map(|(_, n)| n.as_str()).collect();
+    let shown: Vec<&str> = by_index
+        .iter()
+        .take(SHOWN)
+        .map(|(_, n)| n.as_str())
+        .collect();
     let mut out = shown.join(", ");
     if by_index.len() > SHOWN {
         out += &format!(" and {} more", by_index.len() - SHOWN);
@@ -237,7 +241,12 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
             // its norm (and 1e-200 does not underflow it).
             let largest = j.axis.iter().fold(0.0_f64, |m, a| m.max(a.abs()));
             let norm = if largest > 0.0 {
-                largest * j.axis.iter().map(|a| (a / largest).powi(2)).sum::<f64>().sqrt()
+                largest
+                    * j.axis
+                        .iter()
+                        .map(|a| (a / largest).powi(2))
+                        .sum::<f64>()
+                        .sqrt()
             } else {
                 0.0
             };
@@ -284,7 +293,12 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
                         ),
                     );
                 }
-                for (what, v) in [("lower limit", l.lower), ("upper limit", l.upper), ("effort limit", l.effort), ("velocity limit", l.velocity)] {
+                for (what, v) in [
+                    ("lower limit", l.lower),
+                    ("upper limit", l.upper),
+                    ("effort limit", l.effort),
+                    ("velocity limit", l.velocity),
+                ] {
                     if v.is_finite() && v.abs() > super::MAX_MAGNITUDE {
                         c.report(
                             format!("{at}.limits"),
@@ -434,7 +448,9 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
         let (joint, message) = match s {
             super::mass_check::Singular::NoMass { joint } => {
                 let what = match model.joints[joint].kind {
-                    JointKind::Revolute => "every link it moves has its mass on the joint's axis, or none",
+                    JointKind::Revolute => {
+                        "every link it moves has its mass on the joint's axis, or none"
+                    }
                     JointKind::Prismatic => "the links it moves have no mass",
                 };
                 (joint, format!(
@@ -530,7 +546,12 @@ fn check_controller(
             format!("operating point has {} entries, the model has {dof} joints; give one position per joint", q.len()),
         );
     }
-    c.within("controller.operating_point.q", "operating point", q, super::MAX_MAGNITUDE);
+    c.within(
+        "controller.operating_point.q",
+        "operating point",
+        q,
+        super::MAX_MAGNITUDE,
+    );
     if !(ctl.sample_period.is_finite()
         && ctl.sample_period > 0.0
         && ctl.sample_period <= super::MAX_SAMPLE_PERIOD)
@@ -598,6 +619,7 @@ fn check_controller(
             name: w.name.clone(),
             q,
             r,
+            source: String::new(),
         });
     }
     if let Some(k) = &ctl.reference_gain {
@@ -608,7 +630,12 @@ fn check_controller(
             );
         }
         for row in k {
-            c.within("controller.reference_gain", "reference gain", row, super::MAX_MAGNITUDE);
+            c.within(
+                "controller.reference_gain",
+                "reference gain",
+                row,
+                super::MAX_MAGNITUDE,
+            );
         }
     }
     (c.problems.len() == before).then(|| ControllerSpec {
@@ -663,7 +690,12 @@ fn weight_matrix(
         }
     };
     let flat: Vec<f64> = m.iter().flatten().copied().collect();
-    if !c.within(at, &format!("weight set `{set}`: {what}"), &flat, super::MAX_WEIGHT) {
+    if !c.within(
+        at,
+        &format!("weight set `{set}`: {what}"),
+        &flat,
+        super::MAX_WEIGHT,
+    ) {
         return m;
     }
     let scale = flat.iter().fold(0.0_f64, |a, v| a.max(v.abs())).max(1e-300);

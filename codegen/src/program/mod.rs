@@ -246,7 +246,10 @@ impl std::fmt::Display for RunError {
                 signal,
                 expected,
                 got,
-            } => write!(f, "input `{signal}` has {got} values, the function needs {expected}"),
+            } => write!(
+                f,
+                "input `{signal}` has {got} values, the function needs {expected}"
+            ),
             RunError::Guard(g) => f.write_str(&g.meaning),
         }
     }

@@ -37,11 +37,17 @@ impl Default for ReportSettings {
     }
 }
 
+/// A value rounded to `digits` decimals, with a negative zero made positive (no "-0.00000").
+fn rounded(v: f64, digits: i32) -> f64 {
+    let scale = 10f64.powi(digits);
+    (v * scale).round() / scale + 0.0
+}
+
 fn matrix(m: &DMatrix<f64>) -> String {
     let mut out = String::from("```text\n");
     for i in 0..m.nrows() {
         let row: Vec<String> = (0..m.ncols())
-            .map(|j| format!("{:>11.5}", m[(i, j)] + 0.0))
+            .map(|j| format!("{:>11.5}", rounded(m[(i, j)], 5)))
             .collect();
         let _ = writeln!(out, "{}", row.join(" "));
     }
@@ -53,7 +59,7 @@ fn vector(v: &[f64]) -> String {
     format!(
         "({})",
         v.iter()
-            .map(|x| format!("{:.5}", x + 0.0))
+            .map(|x| format!("{:.5}", rounded(*x, 5)))
             .collect::<Vec<_>>()
             .join(", ")
     )
@@ -152,7 +158,10 @@ pub fn run_waypoints(
 }
 
 fn tool_path(a: &Analysis, e: &WaypointExperiment) -> Vec<[f64; 3]> {
-    let fk = a.functions.get("forward_kinematics").expect("every model has forward kinematics");
+    let fk = a
+        .functions
+        .get("forward_kinematics")
+        .expect("every model has forward kinematics");
     e.trajectory
         .q
         .iter()
@@ -198,6 +207,31 @@ fn waypoint_table(out: &mut String, e: &WaypointExperiment) -> f64 {
     }
     worst
 }
+
+/// Where a weight set comes from: a short class read from the model file's comment above it,
+/// and the comment itself.
+pub fn source_label(w: &crate::model::NamedWeights) -> String {
+    let c = w.source.to_lowercase();
+    let class = if c.contains("armgen tune") {
+        "tuned by `armgen tune`"
+    } else if c.contains("ours") || c.contains("armgen") {
+        "armgen's own, not the paper's"
+    } else if c.contains("unreadable") || c.contains("damaged") || c.contains("reading") {
+        "the paper's, as read from damaged text"
+    } else if c.is_empty() {
+        "not stated in the model file"
+    } else {
+        "the source the model file names"
+    };
+    if w.source.is_empty() {
+        format!("source: {class}")
+    } else {
+        format!("source: {class} (model file: “{}”)", w.source)
+    }
+}
+
+/// A change within this share of the value counts as no change (Table 2's claims).
+pub const CLAIM_BAND: f64 = 0.01;
 
 /// Table 2's claims against one weight change: (label, set name, "faster/more torque" expected).
 const CLAIMS: [(&str, &str, bool); 4] = [
@@ -344,12 +378,17 @@ pub fn report(
     let _ = writeln!(md, "## 4. Operating point and linearisation\n");
     let _ = writeln!(md, "x* = (q*, 0) with q* = {}. The holding input is u* = G(q*) = {} N·m, and f(x*, u*) = 0: the largest |q̈| there is {:.1e} rad/s² (rounding).\n", vector(q_star), vector(&ff.u_star), ff.drift);
     let _ = writeln!(md, "With the paper's u* = 0 instead, q̈(x*, 0) = {} rad/s²: the arm falls, so x* is not an equilibrium and ẋ = Ax + Bu is not the linearisation there. The consistent designs below use u* = G(q*).\n", vector(&accel_zero));
-    let _ = writeln!(md, "Feedforward design model (u = G(q_ref) − K(x − x_ref)), A = ∂f/∂x at (x*, u*), with the gravity gradient −M⁻¹∂G/∂q:\n\n{}", matrix(&ff.a));
-    let _ = writeln!(md, "B = ∂f/∂u = [0; M⁻¹(q*)]:\n\n{}", matrix(&ff.b));
+    let _ = writeln!(md, "Feedforward design model (u = G(q_ref) − K(x − x_ref)), A = ∂f/∂x at (x*, u*), with the gravity gradient −M⁻¹∂G/∂q; rows q̇ then q̈, columns q then q̇ (upper right dimensionless, lower left 1/s², lower right 1/s):\n\n{}", matrix(&ff.a));
+    let _ = writeln!(
+        md,
+        "B = ∂f/∂u = [0; M⁻¹(q*)] (lower block rad/(N·m·s²)):\n\n{}",
+        matrix(&ff.b)
+    );
     let _ = writeln!(md, "Gravity-compensated design model (u = G(q) − K(x − x_ref)): the same B, and A without the gravity term:\n\n{}", matrix(&gc.a));
 
     // 5. Gains.
     progress("LQR gains");
+    let mut printed_stable: Option<(bool, f64)> = None;
     let _ = writeln!(md, "## 5. LQR gains\n");
     let _ = writeln!(md, "Continuous-time K from the CARE (sign function + Newton–Kleinman), discrete-time K from the DARE on the exact zero-order-hold discretisation at T = {} s (what the {} Hz controller applies). Residuals are relative (Frobenius).\n", ctl.sample_period, (1.0 / ctl.sample_period).round());
     for w in &ctl.weights {
@@ -358,10 +397,11 @@ pub fn report(
         let rd: Vec<f64> = (0..n).map(|i| r[(i, i)]).collect();
         let _ = writeln!(
             md,
-            "### Weights `{}`: Q = diag{}, R = diag{}\n",
+            "### Weights `{}`: Q = diag{}, R = diag{}\n\n{}.\n",
             w.name,
             vector(&qd),
-            vector(&rd)
+            vector(&rd),
+            source_label(w)
         );
         for law in [Law::Feedforward, Law::GravityCompensation] {
             let dsg = design::design(a, law, q_star, &q, &r, Some(ctl.sample_period))
@@ -379,10 +419,10 @@ pub fn report(
                     }
                 })
                 .collect();
-            let _ = writeln!(md, "{}: continuous K (residual {:.1e}, closed-loop eigenvalues {}; stabilising: {}):\n\n{}", law.label(), dsg.continuous.residual, eig.join(", "), dsg.continuous.stabilising, matrix(&dsg.continuous.k));
+            let _ = writeln!(md, "{}: continuous K (residual {:.1e}, closed-loop eigenvalues {} 1/s; stabilising: {}); columns q (N·m/rad) then q̇ (N·m·s/rad):\n\n{}", law.label(), dsg.continuous.residual, eig.join(", "), dsg.continuous.stabilising, matrix(&dsg.continuous.k));
             let _ = writeln!(
                 md,
-                "discrete K at T = {} s (residual {:.1e}, spectral radius {:.4}):\n\n{}",
+                "discrete K at T = {} s (residual {:.1e}, spectral radius {:.4}; same units):\n\n{}",
                 ctl.sample_period,
                 disc.residual,
                 disc.closed_loop_eigenvalues
@@ -393,16 +433,68 @@ pub fn report(
             );
         }
     }
+    // The gain printed in a source: its closed loop under each law, and (below) its runs.
+    let mut printed: Option<DMatrix<f64>> = None;
     if let Some(k) = &ctl.reference_gain {
         let kp = DMatrix::from_fn(n, 2 * n, |i, j| k[i][j]);
         let _ = writeln!(
             md,
-            "### The gain printed in the paper (section 3.2)\n\n{}",
+            "### The gain printed in the source (section 3.2)\n\nColumns q (N·m/rad) then q̇ (N·m·s/rad):\n\n{}",
             matrix(&kp)
         );
         let m11 = ff.b[(n, 0)].recip();
         let (k1, k4) = (kp[(0, 0)], kp[(0, n)]);
-        let _ = writeln!(md, "Its Q and R are not given. Its yaw row is that of a continuous LQR of the yaw axis alone (a double integrator with inertia M11(q*) = {:.5} kg·m²), for which K = [√(Q11/R11), √(Q44/R11 + 2·M11·√(Q11/R11))]: the printed values fit Q11/R11 = {:.4} and Q44/R11 = {:.4}. No weight set of section 3.1 gives these ratios (their Q11/R11 are 0.12–0.29).\n", m11, k1 * k1, k4 * k4 - 2.0 * m11 * k1);
+        let ratios: Vec<f64> = ctl.weights.iter().map(|w| w.q[0][0] / w.r[0][0]).collect();
+        let (lo, hi) = ratios
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        let fit = k1 * k1;
+        let inside = ratios.iter().any(|&r| (r - fit).abs() <= 0.05 * fit);
+        let _ = writeln!(md, "Its Q and R are not given. Its first row is that of a continuous LQR of joint 1 alone (a double integrator with inertia M11(q*) = {:.5} kg·m²), for which K = [√(Q11/R11), √(Q44/R11 + 2·M11·√(Q11/R11))]: the printed values fit Q11/R11 = {:.4} and Q44/R11 = {:.4}. The model's weight sets have Q11/R11 from {:.4} to {:.4}: {}.\n", m11, fit, k4 * k4 - 2.0 * m11 * k1, lo, hi, if inside { "one of them is within 5 % of the fit" } else { "none of them is within 5 % of the fit" });
+        let _ = writeln!(md, "| law | closed-loop eigenvalues of A − BK (1/s) | stable (continuous) | spectral radius at T = {} s | stable (discrete) |\n|---|---|---|---:|---|", ctl.sample_period);
+        for law in [
+            Law::Feedforward,
+            Law::GravityCompensation,
+            Law::PaperZeroInput,
+        ] {
+            let Ok(dm) = design::design_model(a, law, q_star) else {
+                continue;
+            };
+            let eig = crate::control::lqr::eigenvalues(&(&dm.a - &dm.b * &kp)).unwrap_or_default();
+            let (ad, bd) = crate::control::lqr::discretize(&dm.a, &dm.b, ctl.sample_period);
+            let radius = crate::control::lqr::eigenvalues(&(&ad - &bd * &kp))
+                .unwrap_or_default()
+                .iter()
+                .map(|l| l.norm())
+                .fold(0.0, f64::max);
+            let text: Vec<String> = eig
+                .iter()
+                .map(|l| {
+                    if l.im.abs() < 1e-9 {
+                        format!("{:.3}", rounded(l.re, 3))
+                    } else {
+                        format!("{:.3}{:+.3}i", rounded(l.re, 3), rounded(l.im, 3))
+                    }
+                })
+                .collect();
+            let stable = !eig.is_empty() && eig.iter().all(|l| l.re < 0.0);
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {:.4} | {} |",
+                law.label(),
+                text.join(", "),
+                if stable { "yes" } else { "no" },
+                radius,
+                if radius < 1.0 { "yes" } else { "no" }
+            );
+            if law == Law::from(ctl.form) {
+                printed_stable = Some((stable, radius));
+            }
+        }
+        let _ = writeln!(md);
+        printed = Some(kp);
     }
 
     // 6. Step test.
@@ -410,7 +502,7 @@ pub fn report(
     let (period, step, duration) = settings.step;
     let _ = writeln!(md, "## 6. Step test (section 3.1)\n");
     let _ = writeln!(md, "Each joint in turn steps from 0 to 90° from rest while the others sit at q*, on the nonlinear model (RK4, {} s steps), for {} s, with the gain designed at q* and the controller at {} s (zero-order hold). A joint at a time: with all three at once, the point-mass arm passes through configurations with M11 → 0 (forearm vertical over the shoulder), where no controller without armature is defined. The stretched arm (θ3 = 0) has a nearly singular M (its lower-right 2×2 has determinant ~1e-6), so the controller runs faster than the arm's 100 Hz here; section 8 uses 100 Hz away from that configuration. Rise time 10–90 %, settling to within 2 % of the step, overshoot in % of the step, steady-state error at the end, peak |τ| and ∫τ² dt of the stepping joint.\n", step, duration, period);
-    let _ = writeln!(md, "| weights | joint | rise (s) | settling (s) | overshoot (%) | steady-state error (rad) | peak torque (N·m) | effort ∫τ²dt |\n|---|---|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(md, "| weights | joint | rise (s) | settling (s) | overshoot (%) | steady-state error (rad) | peak torque (N·m) | effort ∫τ²dt (N²·m²·s) |\n|---|---|---:|---:|---:|---:|---:|---:|");
     for e in &steps.by_weights {
         for (j, m) in e.metrics.iter().enumerate() {
             let _ = writeln!(
@@ -456,52 +548,143 @@ pub fn report(
         let _ = writeln!(md, "![step of θ{} ({}), every weight set]({name})\n\n*θ{} ({}) steps in its own run while the other joints hold at q\\*; one trace per weight set, the dashed line is the step target.*\n", j + 1, joint.name, j + 1, joint.name);
     }
 
-    // 7. Table 2's claims.
-    let _ = writeln!(md, "## 7. Table 2's claims, checked\n");
-    let _ = writeln!(md, "Table 2 says more Q gives a faster rise and more torque, more R a slower rise and less torque. Against the `initial` set, per joint:\n");
-    let _ = writeln!(md, "| change | joint | rise: initial → changed (s) | faster as claimed? | peak torque: initial → changed (N·m) | torque as claimed? |\n|---|---|---|---|---|---|");
+    // The printed gain's step runs.
+    let mut verdict: Vec<(String, &'static str, String)> = Vec::new();
+    if let Some(kp) = &printed {
+        let law = Law::from(ctl.form);
+        let cfg = SimConfig {
+            step,
+            period,
+            duration,
+            torque_limits: None,
+            encoder_bits: None,
+        };
+        let _ = writeln!(md, "The gain printed in the source, applied as given ({}), each joint stepping in its own run as above:\n", law.label());
+        let _ = writeln!(md, "| joint | rise (s) | settling (s) | overshoot (%) | steady-state error (rad) | peak torque (N·m) |\n|---|---:|---:|---:|---:|---:|");
+        for j in 0..n {
+            match experiments::step_run(a, law, kp, &cfg, j) {
+                Ok((run, start, target)) => {
+                    let m = crate::control::simulate::step_metrics(&run, j, start[j], target[j]);
+                    let _ = writeln!(
+                        md,
+                        "| θ{} | {} | {} | {:.1} | {:.4} | {:.3} |",
+                        j + 1,
+                        seconds(m.rise_time),
+                        seconds(m.settling_time),
+                        m.overshoot,
+                        m.steady_state_error,
+                        m.peak_torque
+                    );
+                }
+                Err(e) => {
+                    let _ = writeln!(md, "| θ{} | {e} | | | | |", j + 1);
+                }
+            }
+        }
+        let _ = writeln!(md);
+    }
+
+    // 7. Table 2's claims, when the model has the sets they compare.
     let base = steps.by_weights.iter().find(|e| e.weights == "initial");
-    let mut failures = 0;
-    if let Some(base) = base {
-        for (label, set, more) in CLAIMS {
-            let Some(e) = steps.by_weights.iter().find(|e| e.weights == set) else {
-                continue;
-            };
+    let claims: Vec<(&str, &StepExperiment, bool)> = CLAIMS
+        .iter()
+        .filter_map(|&(label, set, more)| {
+            steps
+                .by_weights
+                .iter()
+                .find(|e| e.weights == set)
+                .map(|e| (label, e, more))
+        })
+        .collect();
+    if let (Some(base), false) = (base, claims.is_empty()) {
+        let _ = writeln!(md, "## 7. Table 2's claims, checked\n");
+        let _ = writeln!(md, "Table 2 says more Q gives a faster rise and more torque, more R a slower rise and less torque. Against the `initial` set, per joint; a change within ±{} % of the `initial` value counts as no change (neither holds nor fails):\n", CLAIM_BAND * 100.0);
+        let _ = writeln!(md, "| change | joint | rise: initial → changed (s) | faster as claimed? | peak torque: initial → changed (N·m) | torque as claimed? |\n|---|---|---|---|---|---|");
+        let (mut holds, mut fails, mut within, mut untestable) = (0, 0, 0, 0);
+        for &(label, e, more) in &claims {
             for j in 0..n {
-                let (r0, r1) = (
-                    base.metrics[j].rise_time.unwrap_or(f64::NAN),
-                    e.metrics[j].rise_time.unwrap_or(f64::NAN),
-                );
-                let (t0, t1) = (base.metrics[j].peak_torque, e.metrics[j].peak_torque);
-                let rise_ok = if more { r1 < r0 } else { r1 > r0 };
-                let torque_ok = if more { t1 > t0 } else { t1 < t0 };
-                let verdict = |ok: bool, a: f64, b: f64| {
-                    if a.is_nan() || b.is_nan() {
-                        "no rise".to_string()
-                    } else if (a - b).abs() < 1e-9 {
-                        "unchanged".into()
-                    } else if ok {
-                        "holds".into()
-                    } else {
-                        "fails".into()
+                // `more`: the change should speed the rise and raise the torque.
+                let judge = |a: Option<f64>, b: Option<f64>, should_rise: bool| -> &'static str {
+                    match (a, b) {
+                        (Some(a), Some(b)) => {
+                            if (b - a).abs() <= CLAIM_BAND * a.abs() {
+                                "within band"
+                            } else if (b > a) == should_rise {
+                                "holds"
+                            } else {
+                                "fails"
+                            }
+                        }
+                        _ => "cannot be tested (no rise)",
                     }
                 };
-                let rv = verdict(rise_ok, r0, r1);
-                let tv = verdict(torque_ok, t0, t1);
-                failures += usize::from(rv != "holds") + usize::from(tv != "holds");
+                let (r0, r1) = (base.metrics[j].rise_time, e.metrics[j].rise_time);
+                let (t0, t1) = (base.metrics[j].peak_torque, e.metrics[j].peak_torque);
+                let rv = judge(r0, r1, !more);
+                let tv = judge(Some(t0), Some(t1), more);
+                for v in [rv, tv] {
+                    match v {
+                        "holds" => holds += 1,
+                        "fails" => fails += 1,
+                        "within band" => within += 1,
+                        _ => untestable += 1,
+                    }
+                }
                 let _ = writeln!(
                     md,
                     "| {label} | θ{} | {} → {} | {rv} | {:.4} → {:.4} | {tv} |",
                     j + 1,
-                    seconds(base.metrics[j].rise_time),
-                    seconds(e.metrics[j].rise_time),
+                    seconds(r0),
+                    seconds(r1),
                     t0,
                     t1
                 );
             }
         }
+        let total = claims.len() * n * 2;
+        let _ = writeln!(md, "\nOf the {total} per-joint claims: {holds} hold, {fails} fail, {within} change by less than ±{} %, {untestable} cannot be tested.\n", CLAIM_BAND * 100.0);
+        // How each changed set differs from `initial`, computed from the weights.
+        let wset = |name: &str| ctl.weights.iter().find(|w| w.name == name);
+        if let Some(w0) = wset("initial") {
+            let _ = writeln!(md, "The changed sets scale the diagonal unevenly (per entry, changed / initial):\n\n| set | Q position entries | Q velocity entries | R entries |\n|---|---|---|---|");
+            for &(_, e, _) in &claims {
+                if let Some(w) = wset(&e.weights) {
+                    let ratio = |a: &[Vec<f64>], b: &[Vec<f64>], range: std::ops::Range<usize>| {
+                        range
+                            .map(|i| format!("{:.3}", b[i][i] / a[i][i]))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    };
+                    let _ = writeln!(
+                        md,
+                        "| `{}` | {} | {} | {} |",
+                        w.name,
+                        ratio(&w0.q, &w.q, 0..n),
+                        ratio(&w0.q, &w.q, n..2 * n),
+                        ratio(&w0.r, &w.r, 0..n)
+                    );
+                }
+            }
+            let _ = writeln!(md, "\nThe peak torque of a step is set by the position gain times the initial error, so it follows √(Q_pos/R), not Q or R alone; and raising the velocity weights more than the position weights adds damping, which can slow the rise. What LQR does guarantee — scaling all of R up (or Q down) never increases the control energy and never decreases the state cost, from a fixed initial state of the linear loop — is asserted in the test suite.\n");
+        }
+        verdict.push((
+            "Table 2: more Q → faster rise and more torque, more R → slower and less".into(),
+            if fails == 0 && untestable == 0 { "holds" } else { "fails" },
+            format!("{holds} of {total} per-joint claims hold, {fails} fail, {within} within ±{} %, {untestable} untestable (section 7)", CLAIM_BAND * 100.0),
+        ));
+        let max_overshoot = steps
+            .by_weights
+            .iter()
+            .flat_map(|e| e.metrics.iter().map(|m| m.overshoot))
+            .fold(0.0_f64, f64::max);
+        if max_overshoot < 0.1 {
+            verdict.push((
+                "Table 2: overshoot rises with Q and falls with R".into(),
+                "cannot be tested",
+                format!("no step run of any weight set overshoots (largest {max_overshoot:.3} %)"),
+            ));
+        }
     }
-    let _ = writeln!(md, "\n{failures} of the {} per-joint claims do not hold as stated. The printed weight sets change the diagonal unevenly: `q_up` raises the velocity weights by 50 % but the position weights by 25 %, which adds damping and can slow the rise; `r_up` raises R11 by 30 % but R22, R33 by 4 %; and the peak torque of a step is set by the position gain times the initial error, so it follows √(Q_pos/R), not Q or R alone. θ2 is slow in every set for one reason: its velocity weight equals its position weight (Q22 = Q55), and for a heavily velocity-weighted double integrator the slow closed-loop pole sits near −√(Q22/Q55) = −1 rad/s whatever R is — the −0.97 that every set shares in section 5. What LQR does guarantee — scaling all of R up (or Q down) never increases the control energy and never decreases the state cost, from a fixed initial state of the linear loop — is asserted in the test suite.\n", CLAIMS.len() * n * 2);
 
     // 8. Waypoints.
     let (nominal, disturbed) = run_waypoints(a, settings, progress)?;
@@ -534,8 +717,8 @@ pub fn report(
     let worst_nominal = waypoint_table(&mut md, &nominal);
     let _ = writeln!(md, "\nDisturbed: an unmodelled {} g payload at the tool, {}-bit encoders (velocities by differencing), torque limits ±{} N·m:\n", payload * 1000.0, bits, limit);
     let worst_disturbed = waypoint_table(&mut md, &disturbed);
-    let verdict = |w: f64| if w <= 0.01 { "meets" } else { "misses" };
-    let _ = writeln!(md, "\nLargest error on any axis: {:.3} cm nominal, {:.3} cm disturbed — {} / {} the paper's requirement of ≤ 1 cm on every axis (the paper measured up to 1.2 cm on z).\n", worst_nominal * 100.0, worst_disturbed * 100.0, verdict(worst_nominal), verdict(worst_disturbed));
+    let meets = |w: f64| if w <= 0.01 { "meets" } else { "misses" };
+    let _ = writeln!(md, "\nLargest error on any axis: {:.3} cm nominal, {:.3} cm disturbed — {} / {} the paper's requirement of ≤ 1 cm on every axis.\n", worst_nominal * 100.0, worst_disturbed * 100.0, meets(worst_nominal), meets(worst_disturbed));
     let paths = [
         ("nominal", tool_path(a, &nominal)),
         ("disturbed", tool_path(a, &disturbed)),
@@ -551,6 +734,88 @@ pub fn report(
         plots::waypoint_errors(&runs, 0.01)?,
     ));
     let _ = writeln!(md, "![waypoint error per axis, nominal and disturbed, against the 1 cm requirement](waypoint_errors.svg)");
+    verdict.insert(
+        0,
+        (
+            "x* = (0, 0, 90°) is an equilibrium with the paper's u* = 0".into(),
+            if accel_zero.iter().all(|v| v.abs() < 1e-9) {
+                "holds"
+            } else {
+                "fails"
+            },
+            format!(
+                "q̈(x*, 0) = {} rad/s²; with u* = G(q*) the drift is {:.1e} (section 4)",
+                vector(&accel_zero),
+                ff.drift
+            ),
+        ),
+    );
+    let cm = |w: f64| format!("{:.3} cm", w * 100.0);
+    verdict.push((
+        "every axis within 1 cm at the waypoints (Table 4)".into(),
+        if worst_nominal <= 0.01 && worst_disturbed <= 0.01 { "holds" } else { "fails" },
+        format!(
+            "largest error {} nominal, {} disturbed ({} g payload, {}-bit encoders, ±{} N·m), weights `{}` ({}) (section 8)",
+            cm(worst_nominal),
+            cm(worst_disturbed),
+            payload * 1000.0,
+            bits,
+            limit,
+            ctl.weights[ctl.waypoint_weights].name,
+            source_label(&ctl.weights[ctl.waypoint_weights])
+        ),
+    ));
+    if let Some(kp) = &printed {
+        let law = Law::from(ctl.form);
+        let mut cfg = SimConfig::new(0.0);
+        cfg.period = ctl.sample_period;
+        let nominal_printed =
+            experiments::waypoint_test_with_gain(a, a, kp, law, &cfg, move_time, hold_time);
+        let plant = analyze(with_payload(model, payload));
+        cfg.encoder_bits = Some(bits);
+        cfg.torque_limits = Some(vec![limit; n]);
+        let disturbed_printed =
+            experiments::waypoint_test_with_gain(a, &plant, kp, law, &cfg, move_time, hold_time);
+        let worst = |e: &Result<WaypointExperiment, String>| {
+            e.as_ref().ok().map(|e| {
+                e.rows
+                    .iter()
+                    .flat_map(|r| r.error())
+                    .fold(0.0_f64, f64::max)
+            })
+        };
+        let (wn, wd) = (worst(&nominal_printed), worst(&disturbed_printed));
+        let text = |w: Option<f64>| w.map_or_else(|| "the run fails".to_string(), cm);
+        let _ = writeln!(md, "\nThe gain printed in the source, applied as given at every waypoint ({}): largest error {} nominal, {} disturbed.\n", law.label(), text(wn), text(wd));
+        let (stable, radius) = printed_stable.unwrap_or((false, f64::NAN));
+        verdict.push((
+            "the printed gain holds the arm and meets 1 cm at the waypoints".into(),
+            if stable && radius < 1.0 && wn.is_some_and(|w| w <= 0.01) && wd.is_some_and(|w| w <= 0.01) {
+                "holds"
+            } else {
+                "fails"
+            },
+            format!(
+                "closed loop under {}: {} (continuous), spectral radius {:.4} at T = {} s; waypoint error {} nominal, {} disturbed (sections 5 and 8)",
+                law.label(),
+                if stable { "stable" } else { "unstable" },
+                radius,
+                ctl.sample_period,
+                text(wn),
+                text(wd)
+            ),
+        ));
+    }
+    let mut top = String::from("## Verdict\n\nEach line a claim of the source, what decides it (computed for this model by this run), and where the report shows it.\n\n| claim | verdict | deciding numbers |\n|---|---|---|\n");
+    for (claim, v, why) in &verdict {
+        let _ = writeln!(top, "| {claim} | **{v}** | {why} |");
+    }
+    if errata.is_some() {
+        let _ = writeln!(top, "| the paper's equations | see section 3 | the errata of the derivation, each checked by the test suite (`tests/tests/paper.rs`) |");
+    }
+    top.push('\n');
+    let at = md.find("## 1. Model").unwrap_or(md.len());
+    md.insert_str(at, &top);
     files.insert(0, ("report.md".into(), md));
     Ok(files)
 }
