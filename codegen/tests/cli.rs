@@ -417,8 +417,8 @@ fn report_writes_every_promised_file() {
         }
     }
     assert_eq!(
-        svgs, 5,
-        "a step plot per joint, the waypoint path and the waypoint errors"
+        svgs, 6,
+        "a step plot per joint, the waypoint path, the waypoint errors and the tuned set's trade-off"
     );
     let _ = std::fs::remove_dir_all(&out);
 }

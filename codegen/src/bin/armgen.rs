@@ -177,6 +177,10 @@ enum Command {
         /// No progress on stderr.
         #[arg(long)]
         quiet: bool,
+        /// Tune a weight set to this spec and show it beside the model's (default for the
+        /// built-in paper's arm: models/specs/sofyan3dof_waypoints.ron).
+        #[arg(long)]
+        spec: Option<PathBuf>,
     },
     /// End-effector position at a joint state.
     Fk {
@@ -611,7 +615,12 @@ fn run(command: Command) -> Result<String, Failure> {
             disturbed,
             json,
         } => simulate(model, &experiment, weights, law, disturbed, json),
-        Command::Report { model, out, quiet } => report(model, out, quiet),
+        Command::Report {
+            model,
+            out,
+            quiet,
+            spec,
+        } => report(model, out, quiet, spec),
         Command::Tune {
             model,
             spec,
@@ -746,6 +755,7 @@ fn import(urdf: &Path, out: &Path, tool: Option<&str>) -> Result<String, Failure
 /// The paper's arm, built in so that `armgen report` works from any directory.
 const PAPER_MODEL: &str = include_str!("../../../models/sofyan3dof.ron");
 const PAPER_ERRATA: &str = include_str!("../../../models/sofyan3dof.errata.md");
+const PAPER_SPEC: &str = include_str!("../../../models/specs/sofyan3dof_waypoints.ron");
 
 fn parse_law(law: Option<String>, model: &Model) -> Result<Law, Failure> {
     match law.as_deref() {
@@ -1142,7 +1152,12 @@ fn simulate(
     }
 }
 
-fn report(model: Option<PathBuf>, out: PathBuf, quiet: bool) -> Result<String, Failure> {
+fn report(
+    model: Option<PathBuf>,
+    out: PathBuf,
+    quiet: bool,
+    spec: Option<PathBuf>,
+) -> Result<String, Failure> {
     let start = Instant::now();
     if out.exists() && !out.is_dir() {
         return Err(Failure::input(format!(
@@ -1177,13 +1192,26 @@ fn report(model: Option<PathBuf>, out: PathBuf, quiet: bool) -> Result<String, F
     bar.set_message("deriving");
     let a = analyze(m);
     let mut progress = |step: &str| bar.set_message(step.to_string());
-    let files = arm_codegen::report::paper::report(
-        &a,
-        errata.as_deref(),
-        &Default::default(),
-        &mut progress,
-    )
-    .map_err(|e| Failure::input(format!("error: {}: report: {e}", a.model.source)))?;
+    // The tuning spec: --spec, or for the built-in paper's arm its built-in spec.
+    let spec_text = match (&spec, &model) {
+        (Some(p), _) => Some((
+            p.display().to_string(),
+            std::fs::read_to_string(p).map_err(|e| {
+                Failure::input(format!("error: --spec {}: cannot read: {e}", p.display()))
+            })?,
+        )),
+        (None, None) => Some((
+            "models/specs/sofyan3dof_waypoints.ron".to_string(),
+            PAPER_SPEC.to_string(),
+        )),
+        (None, Some(_)) => None,
+    };
+    let settings = arm_codegen::report::paper::ReportSettings {
+        spec: spec_text,
+        ..Default::default()
+    };
+    let files = arm_codegen::report::paper::report(&a, errata.as_deref(), &settings, &mut progress)
+        .map_err(|e| Failure::input(format!("error: {}: report: {e}", a.model.source)))?;
     bar.finish_and_clear();
     std::fs::create_dir_all(&out).map_err(|e| output_error(&out, &e))?;
     let paths: Vec<PathBuf> = files.iter().map(|(name, _)| out.join(name)).collect();

@@ -25,6 +25,9 @@ pub struct ReportSettings {
     pub waypoint_timing: (f64, f64),
     /// Disturbance case: payload (kg), encoder bits, torque limit (N·m).
     pub disturbance: (f64, u32, f64),
+    /// A tuning spec (its path as shown, and its text): when given, the report tunes a weight
+    /// set to it (`armgen tune`) and shows it beside the model's sets.
+    pub spec: Option<(String, String)>,
 }
 
 impl Default for ReportSettings {
@@ -33,6 +36,7 @@ impl Default for ReportSettings {
             step: (1e-4, 1e-4, 10.0),
             waypoint_timing: (1.5, 1.5),
             disturbance: (0.05, 12, 1.5),
+            spec: None,
         }
     }
 }
@@ -498,7 +502,34 @@ pub fn report(
     }
 
     // 6. Step test.
-    let steps = run_steps(a, settings, progress)?;
+    let mut steps = run_steps(a, settings, progress)?;
+    // A set tuned to the spec, run beside the model's.
+    let tuned = match &settings.spec {
+        None => None,
+        Some((path, text)) => {
+            progress("tuning to the spec");
+            let plan =
+                crate::control::tune::load_spec(text, path, model).map_err(|e| e.to_string())?;
+            let t = crate::control::tune::tune(a, &plan, None, "tuned", &mut |_| {})?;
+            let initial =
+                crate::control::tune::evaluate(a, &plan, &ctl.weights[ctl.default_weights]);
+            let (sp, st, sd) = settings.step;
+            let cfg = SimConfig {
+                step: st,
+                period: sp,
+                duration: sd,
+                torque_limits: None,
+                encoder_bits: None,
+            };
+            steps.by_weights.push(experiments::step_test(
+                a,
+                &t.best.weights,
+                Law::from(ctl.form),
+                &cfg,
+            )?);
+            Some((path.clone(), plan, t, initial))
+        }
+    };
     let (period, step, duration) = settings.step;
     let _ = writeln!(md, "## 6. Step test (section 3.1)\n");
     let _ = writeln!(md, "Each joint in turn steps from 0 to 90° from rest while the others sit at q*, on the nonlinear model (RK4, {} s steps), for {} s, with the gain designed at q* and the controller at {} s (zero-order hold). A joint at a time: with all three at once, the point-mass arm passes through configurations with M11 → 0 (forearm vertical over the shoulder), where no controller without armature is defined. The stretched arm (θ3 = 0) has a nearly singular M (its lower-right 2×2 has determinant ~1e-6), so the controller runs faster than the arm's 100 Hz here; section 8 uses 100 Hz away from that configuration. Rise time 10–90 %, settling to within 2 % of the step, overshoot in % of the step, steady-state error at the end, peak |τ| and ∫τ² dt of the stepping joint.\n", step, duration, period);
@@ -672,9 +703,9 @@ pub fn report(
             if fails == 0 && untestable == 0 { "holds" } else { "fails" },
             format!("{holds} of {total} per-joint claims hold, {fails} fail, {within} within ±{} %, {untestable} untestable (section 7)", CLAIM_BAND * 100.0),
         ));
-        let max_overshoot = steps
-            .by_weights
-            .iter()
+        // The paper's sets only (not a tuned one).
+        let max_overshoot = std::iter::once(base)
+            .chain(claims.iter().map(|c| c.1))
             .flat_map(|e| e.metrics.iter().map(|m| m.overshoot))
             .fold(0.0_f64, f64::max);
         if max_overshoot < 0.1 {
@@ -785,7 +816,7 @@ pub fn report(
             })
         };
         let (wn, wd) = (worst(&nominal_printed), worst(&disturbed_printed));
-        let text = |w: Option<f64>| w.map_or_else(|| "the run fails".to_string(), cm);
+        let text = |w: Option<f64>| w.map_or_else(|| "none (the run fails)".to_string(), cm);
         let _ = writeln!(md, "\nThe gain printed in the source, applied as given at every waypoint ({}): largest error {} nominal, {} disturbed.\n", law.label(), text(wn), text(wd));
         let (stable, radius) = printed_stable.unwrap_or((false, f64::NAN));
         verdict.push((
@@ -804,6 +835,46 @@ pub fn report(
                 text(wn),
                 text(wd)
             ),
+        ));
+    }
+    if let Some((path, plan, t, initial)) = &tuned {
+        let w = &t.best.weights;
+        let diag = |m: &Vec<Vec<f64>>| vector(&(0..m.len()).map(|i| m[i][i]).collect::<Vec<_>>());
+        let _ = writeln!(md, "## 9. A weight set tuned to a spec (`armgen tune`)\n");
+        let _ = writeln!(md, "The spec `{}` states what the weights are for; `armgen tune` searched diagonal Q and R from Bryson's rule ({} experiment evaluations), judged by the nonlinear step test at the controller's period and the waypoint test in the spec's disturbance scenario. The set `tuned` ({}; armgen's own, not the paper's): Q = diag{}, R = diag{}. It is drawn with the model's sets in the step plots of section 6.\n", path, t.evaluations, if t.best.met() { "every item met" } else { "not every item met" }, diag(&w.q), diag(&w.r));
+        let default = &ctl.weights[ctl.default_weights].name;
+        let _ = writeln!(
+            md,
+            "| item | bound | `{default}` | `tuned` |\n|---|---:|---:|---:|"
+        );
+        for (m0, m1) in initial.measured.iter().zip(&t.best.measured) {
+            let mark = |m: &crate::control::tune::Measured| {
+                format!(
+                    "{} {}",
+                    crate::control::tune::value_text(m.value),
+                    if m.met() { "✓" } else { "✗" }
+                )
+            };
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} |",
+                m1.item.label,
+                m1.item.limit,
+                mark(m0),
+                mark(m1)
+            );
+        }
+        let rows = crate::control::tune::tradeoff(a, plan, w);
+        let _ = writeln!(md, "\nThe trade-off of `tuned` as R is scaled by ρ over a decade each way (the step test at the controller's period):\n\n{}", crate::control::tune::tradeoff_table(&rows));
+        files.push((
+            "tradeoff_tuned.svg".into(),
+            plots::tradeoff_plot(&rows, "tuned")?,
+        ));
+        let _ = writeln!(md, "![trade-off of the tuned set](tradeoff_tuned.svg)\n");
+        verdict.push((
+            "Q and R can only be tuned by trial and error".into(),
+            if t.best.met() { "fails" } else { "holds" },
+            format!("`armgen tune` met {} of {} items of `{}` in {} evaluations, where `{default}` meets {} (section 9)", t.best.measured.iter().filter(|m| m.met()).count(), t.best.measured.len(), path, t.evaluations, initial.measured.iter().filter(|m| m.met()).count()),
         ));
     }
     let mut top = String::from("## Verdict\n\nEach line a claim of the source, what decides it (computed for this model by this run), and where the report shows it.\n\n| claim | verdict | deciding numbers |\n|---|---|---|\n");

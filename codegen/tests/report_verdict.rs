@@ -1,0 +1,120 @@
+//! The report's verdict (issue 12): first in the report, one line per claim with holds /
+//! fails / cannot be tested and its numbers; the Table 2 counts recomputed here from the step
+//! simulations with the stated band; every weight set labelled with its source; the tuned set
+//! beside the paper's.
+
+use arm_codegen::model::Model;
+use arm_codegen::report::paper::{report, run_steps, ReportSettings, CLAIM_BAND};
+
+const PAPER: &str = include_str!("../../models/sofyan3dof.ron");
+const SPEC: &str = include_str!("../../models/specs/sofyan3dof_waypoints.ron");
+
+#[test]
+fn the_verdict_comes_first_and_its_table_2_counts_follow_from_the_simulations() {
+    let a = arm_codegen::analyze(Model::parse(PAPER, "models/sofyan3dof.ron").unwrap());
+    let settings = ReportSettings {
+        spec: Some(("models/specs/sofyan3dof_waypoints.ron".into(), SPEC.into())),
+        ..Default::default()
+    };
+    let files = report(&a, None, &settings, &mut |_| {}).unwrap();
+    let md = &files[0].1;
+    let verdict = md.find("## Verdict").expect("a verdict section");
+    assert!(
+        verdict < md.find("## 1. Model").unwrap(),
+        "the verdict is first"
+    );
+    let lines: Vec<&str> = md[verdict..md.find("## 1. Model").unwrap()]
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| claim"))
+        .collect();
+    assert!(lines.len() >= 5, "{lines:?}");
+    for l in &lines {
+        assert!(
+            [
+                "**holds**",
+                "**fails**",
+                "**cannot be tested**",
+                "see section 3"
+            ]
+            .iter()
+            .any(|v| l.contains(v)),
+            "{l}"
+        );
+    }
+    // Table 2, recomputed: per claim set and joint, rise and peak torque against `initial`,
+    // a change within the band neither holding nor failing.
+    let steps = run_steps(&a, &ReportSettings::default(), &mut |_| {}).unwrap();
+    let by = |name: &str| steps.by_weights.iter().find(|e| e.weights == name).unwrap();
+    let base = by("initial");
+    let (mut holds, mut fails, mut within) = (0, 0, 0);
+    for (set, more) in [
+        ("q_up", true),
+        ("q_down", false),
+        ("r_up", false),
+        ("r_down", true),
+    ] {
+        let e = by(set);
+        for j in 0..3 {
+            let pairs = [
+                (
+                    base.metrics[j].rise_time.unwrap(),
+                    e.metrics[j].rise_time.unwrap(),
+                    !more,
+                ),
+                (base.metrics[j].peak_torque, e.metrics[j].peak_torque, more),
+            ];
+            for (a0, a1, should_rise) in pairs {
+                if (a1 - a0).abs() <= CLAIM_BAND * a0.abs() {
+                    within += 1;
+                } else if (a1 > a0) == should_rise {
+                    holds += 1;
+                } else {
+                    fails += 1;
+                }
+            }
+        }
+    }
+    let expected = format!(
+        "Of the 24 per-joint claims: {holds} hold, {fails} fail, {within} change by less than ±1 %, 0 cannot be tested."
+    );
+    assert!(
+        md.contains(&expected),
+        "the report does not say: {expected}"
+    );
+    assert!(md.contains(&format!(
+        "{holds} of 24 per-joint claims hold, {fails} fail"
+    )));
+    // No overshoot in the paper's sets: the overshoot claims cannot be tested.
+    assert!(
+        md.contains("| Table 2: overshoot rises with Q and falls with R | **cannot be tested** |")
+    );
+    // Every weight set carries its source; the tuned one is there.
+    for w in &a.model.controller.as_ref().unwrap().weights {
+        let heading = format!("### Weights `{}`:", w.name);
+        let at = md
+            .find(&heading)
+            .unwrap_or_else(|| panic!("no section for {}", w.name));
+        // The paragraph right after the heading.
+        let after: String = md[at..].chars().take(1200).collect();
+        let para = after.split("\n\n").nth(1).unwrap_or("");
+        assert!(
+            para.starts_with("source: "),
+            "{} has no source label: {para}",
+            w.name
+        );
+    }
+    assert!(
+        md.contains("source: armgen's own, not the paper's (model file: “Ours, not the paper's")
+    );
+    assert!(md.contains(
+        "source: the paper's, as read from damaged text (model file: “First entry unreadable"
+    ));
+    assert!(md.contains("## 9. A weight set tuned to a spec"));
+    assert!(
+        md.contains("| tuned | θ1 |"),
+        "the tuned set's step rows beside the paper's"
+    );
+    assert!(files.iter().any(|(n, _)| n == "tradeoff_tuned.svg"));
+    // No negative zeros in matrices.
+    assert!(!md.contains("-0.00000"));
+}
