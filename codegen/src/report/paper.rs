@@ -532,7 +532,32 @@ pub fn report(
     };
     let (period, step, duration) = settings.step;
     let _ = writeln!(md, "## 6. Step test (section 3.1)\n");
-    let _ = writeln!(md, "Each joint in turn steps from 0 to 90° from rest while the others sit at q*, on the nonlinear model (RK4, {} s steps), for {} s, with the gain designed at q* and the controller at {} s (zero-order hold). A joint at a time: with all three at once, the point-mass arm passes through configurations with M11 → 0 (forearm vertical over the shoulder), where no controller without armature is defined. The stretched arm (θ3 = 0) has a nearly singular M (its lower-right 2×2 has determinant ~1e-6), so the controller runs faster than the arm's 100 Hz here; section 8 uses 100 Hz away from that configuration. Rise time 10–90 %, settling to within 2 % of the step, overshoot in % of the step, steady-state error at the end, peak |τ| and ∫τ² dt of the stepping joint.\n", step, duration, period);
+    // How well conditioned M is where each step starts (computed, for the text below).
+    let conditioning: Vec<String> = (0..n)
+        .map(|j| {
+            let mut q0 = q_star.clone();
+            q0[j] = 0.0;
+            let m = a
+                .functions
+                .get("mass_matrix")
+                .expect("every model has a mass matrix")
+                .run(&Inputs {
+                    q: &q0,
+                    ..Default::default()
+                })
+                .map(|o| DMatrix::from_row_slice(n, n, &o[0]))
+                .ok();
+            let cond = m
+                .map(|m| m.symmetric_eigenvalues())
+                .map(|e| e.max() / e.min().max(f64::MIN_POSITIVE));
+            format!(
+                "θ{}: {}",
+                j + 1,
+                cond.map_or("—".to_string(), |c| format!("{c:.3e}"))
+            )
+        })
+        .collect();
+    let _ = writeln!(md, "Each joint in turn steps from 0 to 90° from rest while the others sit at q*, on the nonlinear model (RK4, {} s steps), for {} s, with the gain designed at q* and the controller at {} s (zero-order hold). A joint at a time, as the paper does. The condition number of M where each step starts is {} (a large one means fast modes, which is why this test runs the controller faster than the model's {} s period; section 8 uses that period). Rise time 10–90 %, settling to within 2 % of the step, overshoot in % of the step, steady-state error at the end, peak |τ| and ∫τ² dt of the stepping joint.\n", step, duration, period, conditioning.join(", "), ctl.sample_period);
     let _ = writeln!(md, "| weights | joint | rise (s) | settling (s) | overshoot (%) | steady-state error (rad) | peak torque (N·m) | effort ∫τ²dt (N²·m²·s) |\n|---|---|---:|---:|---:|---:|---:|---:|");
     for e in &steps.by_weights {
         for (j, m) in e.metrics.iter().enumerate() {
@@ -571,7 +596,7 @@ pub fn report(
             );
         }
     }
-    let _ = writeln!(md, "\nThe paper's law (no gravity term) leaves a steady-state error wherever gravity loads a joint: LQR without the holding input cannot reach the reference. The gravity-compensated law has no gravity stiffness to work with and, with these weights, gets a soft elbow.\n");
+    let _ = writeln!(md, "\nThe paper's law has no gravity term: where gravity loads a joint its steady-state error above is not zero, since LQR without the holding input cannot reach the reference.\n");
     let sets: Vec<&StepExperiment> = steps.by_weights.iter().collect();
     for (j, joint) in model.joints.iter().enumerate() {
         let name = format!("step_joint{}.svg", j + 1);
