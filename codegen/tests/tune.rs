@@ -86,9 +86,19 @@ fn tune_meets_a_spec_the_paper_s_initial_set_misses_and_the_written_model_checks
         "models/specs/sofyan3dof_waypoints.ron",
         "--out",
         out.to_str().unwrap(),
+        "--plot",
+        dir.join("tradeoff.svg").to_str().unwrap(),
     ]);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(0), "{stderr}");
+    // The trade-off as a table on stdout and as a plot.
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("| ρ (R × ρ) |") && stdout.matches("\n| ").count() >= 9,
+        "{stdout}"
+    );
+    let svg = std::fs::read_to_string(dir.join("tradeoff.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("peak |τ| (N·m)"));
     let text = std::fs::read_to_string(&out).unwrap();
     // The copy keeps the original's comments and labels the new set as armgen's own.
     assert!(text.contains("// The 3-DOF yaw–pitch–pitch arm of Sofyan et al."));

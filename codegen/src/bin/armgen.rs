@@ -143,6 +143,9 @@ enum Command {
         /// Write a copy of the model (a RON file) with the new weight set added, comments kept.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Write the trade-off plot (rise time against peak torque as R is scaled) as SVG.
+        #[arg(long)]
+        plot: Option<PathBuf>,
         /// One JSON object on stdout.
         #[arg(long)]
         json: bool,
@@ -627,8 +630,16 @@ fn run(command: Command) -> Result<String, Failure> {
             from,
             name,
             out,
+            plot,
             json,
-        } => tune(&model, &spec, from.as_deref(), &name, out.as_deref(), json),
+        } => tune(
+            &model,
+            &spec,
+            from.as_deref(),
+            &name,
+            (out.as_deref(), plot.as_deref()),
+            json,
+        ),
         Command::Fk { model, q, json } => {
             let a = analyze(load(&model)?);
             let q = vector("q", &q, a.model.dof())?;
@@ -777,7 +788,7 @@ fn tune(
     spec_path: &Path,
     from: Option<&str>,
     name: &str,
-    out: Option<&Path>,
+    (out, plot): (Option<&Path>, Option<&Path>),
     json: bool,
 ) -> Result<String, Failure> {
     use arm_codegen::control::tune;
@@ -842,6 +853,12 @@ fn tune(
         );
     }
     let rows = tune::tradeoff(&a, &plan, &best.weights);
+    if let Some(plot) = plot {
+        let svg = arm_codegen::report::plots::tradeoff_plot(&rows, name)
+            .map_err(|e| Failure::internal(format!("error: the trade-off plot: {e}")))?;
+        arm_codegen::write_if_changed(plot, &svg).map_err(|e| output_error(plot, &e))?;
+        note(&format!("wrote {}\n", plot.display()));
+    }
     text += &format!(
         "\ntrade-off of `{name}`: R scaled by ρ (each joint steps in its own run)\n{}",
         tune::tradeoff_table(&rows)
