@@ -16,7 +16,8 @@ fn the_verdict_comes_first_and_its_table_2_counts_follow_from_the_simulations() 
         spec: Some(("models/specs/sofyan3dof_waypoints.ron".into(), SPEC.into())),
         ..Default::default()
     };
-    let files = report(&a, None, &settings, &mut |_| {}).unwrap();
+    let errata = include_str!("../../models/sofyan3dof.errata.md");
+    let files = report(&a, Some(errata), &settings, &mut |_| {}).unwrap();
     let md = &files[0].1;
     let verdict = md.find("## Verdict").expect("a verdict section");
     assert!(
@@ -115,6 +116,36 @@ fn the_verdict_comes_first_and_its_table_2_counts_follow_from_the_simulations() 
         "the tuned set's step rows beside the paper's"
     );
     assert!(files.iter().any(|(n, _)| n == "tradeoff_tuned.svg"));
+    // The errata decided by numbers: the printed M and G agree with the derived ones, the
+    // printed C·q̇ and eq. 12 do not, and agree once the errata are applied.
+    let row = |claim: &str| {
+        lines
+            .iter()
+            .find(|l| l.starts_with(&format!("| {claim} |")))
+            .unwrap_or_else(|| panic!("no verdict row for {claim}"))
+            .to_string()
+    };
+    assert!(row("M(θ) and G(θ) as printed (section 2.5)").contains("**holds**"));
+    let c = row("C(θ, θ̇)·θ̇ as printed (section 2.5)");
+    assert!(
+        c.contains("**fails**") && c.contains("with erratum E4"),
+        "{c}"
+    );
+    let l = row("the Lagrangian of eq. 12 as printed");
+    assert!(
+        l.contains("**fails**") && l.contains("with errata E1 and E2"),
+        "{l}"
+    );
+    // After the errata, every difference is at rounding level.
+    for text in [&c, &l] {
+        let tail = &text[text.find("with err").unwrap()..];
+        for v in tail
+            .split(|ch: char| ch == ' ' || ch == ',' || ch == ':' || ch == '(')
+            .filter(|w| w.contains('e') && w.parse::<f64>().is_ok())
+        {
+            assert!(v.parse::<f64>().unwrap() < 1e-12, "{text}");
+        }
+    }
     // No negative zeros in matrices.
     assert!(!md.contains("-0.00000"));
 }

@@ -2,6 +2,7 @@
 
 pub mod paper;
 pub mod plots;
+pub mod printed;
 
 use std::fmt::Write as _;
 

@@ -806,6 +806,77 @@ pub fn report(
             ),
         ),
     );
+    // The errata, decided by the printed equations against the derived ones.
+    if let (Some(_), Some(pp)) = (errata, super::printed::Params::of(model)) {
+        let run = |name: &str, q: &[f64], qd: &[f64]| -> Vec<f64> {
+            a.functions
+                .get(name)
+                .and_then(|p| {
+                    p.run(&Inputs {
+                        q,
+                        qd,
+                        ..Default::default()
+                    })
+                    .ok()
+                })
+                .map(|mut o| o.remove(0))
+                .unwrap_or_default()
+        };
+        // Largest |printed − derived| over the states, relative to the largest |derived|.
+        type Printed<'p> = &'p dyn Fn(&[f64], &[f64]) -> Vec<f64>;
+        let compare = |printed: Printed<'_>, name: &str| -> f64 {
+            let (mut diff, mut scale) = (0.0_f64, f64::MIN_POSITIVE);
+            for (t, v) in super::printed::states() {
+                let d = run(name, &t, &v);
+                for (x, y) in printed(&t, &v).iter().zip(&d) {
+                    diff = diff.max((x - y).abs());
+                    scale = scale.max(y.abs());
+                }
+            }
+            diff / scale
+        };
+        let m = compare(&|t, _| pp.mass_matrix(t), "mass_matrix");
+        let g = compare(&|t, _| pp.gravity(t), "gravity");
+        // Per row of C·q̇, relative to the largest entry of the derived vector.
+        let c_rows = |corrected: bool| -> [f64; 3] {
+            let mut out = [0.0; 3];
+            for (row, o) in out.iter_mut().enumerate() {
+                let (mut diff, mut scale) = (0.0_f64, f64::MIN_POSITIVE);
+                for (t, v) in super::printed::states() {
+                    let d = run("coriolis", &t, &v);
+                    diff = diff.max((pp.coriolis(&t, &v, corrected)[row] - d[row]).abs());
+                    scale = scale.max(d.iter().fold(0.0_f64, |m, x| m.max(x.abs())));
+                }
+                *o = diff / scale;
+            }
+            out
+        };
+        let (printed_c, corrected_c) = (c_rows(false), c_rows(true));
+        let l = |corrected: bool| {
+            compare(
+                &move |t, v| vec![pp.lagrangian(t, v, corrected)],
+                "lagrangian",
+            )
+        };
+        let (printed_l, corrected_l) = (l(false), l(true));
+        let tol = 1e-12;
+        let verdict_of = |x: f64| if x <= tol { "holds" } else { "fails" };
+        verdict.push((
+            "M(θ) and G(θ) as printed (section 2.5)".into(),
+            verdict_of(m.max(g)),
+            format!("largest relative difference from the derived ones at 8 seeded states: M {m:.1e}, G {g:.1e}"),
+        ));
+        verdict.push((
+            "C(θ, θ̇)·θ̇ as printed (section 2.5)".into(),
+            verdict_of(printed_c.iter().fold(0.0, |a: f64, &b| a.max(b))),
+            format!("relative difference from the derived C·q̇ per row: {:.1e}, {:.1e}, {:.1e}; with erratum E4 (sin(2θ2 + θ3) in c11): {:.1e}, {:.1e}, {:.1e} (section 3)", printed_c[0], printed_c[1], printed_c[2], corrected_c[0], corrected_c[1], corrected_c[2]),
+        ));
+        verdict.push((
+            "the Lagrangian of eq. 12 as printed".into(),
+            verdict_of(printed_l),
+            format!("relative difference from the derived L: {printed_l:.1e}; with errata E1 and E2: {corrected_l:.1e} (section 3)"),
+        ));
+    }
     let cm = |w: f64| format!("{:.3} cm", w * 100.0);
     verdict.push((
         "every axis within 1 cm at the waypoints (Table 4)".into(),
@@ -907,7 +978,7 @@ pub fn report(
         let _ = writeln!(top, "| {claim} | **{v}** | {why} |");
     }
     if errata.is_some() {
-        let _ = writeln!(top, "| the paper's equations | see section 3 | the errata of the derivation, each checked by the test suite (`tests/tests/paper.rs`) |");
+        let _ = writeln!(top, "| eq. 14 writes ∂L/∂θ̇ for ∂L/∂θ (erratum E3) | **fails** | a typesetting error with no number to compute: the derivation above uses ∂L/∂θ (section 3) |");
     }
     top.push('\n');
     let at = md.find("## 1. Model").unwrap_or(md.len());
