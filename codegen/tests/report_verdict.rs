@@ -140,7 +140,7 @@ fn the_verdict_comes_first_and_its_table_2_counts_follow_from_the_simulations() 
     for text in [&c, &l] {
         let tail = &text[text.find("with err").unwrap()..];
         for v in tail
-            .split(|ch: char| ch == ' ' || ch == ',' || ch == ':' || ch == '(')
+            .split([' ', ',', ':', '('])
             .filter(|w| w.contains('e') && w.parse::<f64>().is_ok())
         {
             assert!(v.parse::<f64>().unwrap() < 1e-12, "{text}");
