@@ -168,6 +168,16 @@ impl WaypointRow {
     }
 }
 
+impl WaypointExperiment {
+    /// The largest error on any axis at any waypoint (m).
+    pub fn worst_error(&self) -> f64 {
+        self.rows
+            .iter()
+            .flat_map(WaypointRow::error)
+            .fold(0.0_f64, f64::max)
+    }
+}
+
 /// The waypoint run.
 #[derive(Clone, Debug)]
 pub struct WaypointExperiment {
@@ -253,14 +263,15 @@ pub fn waypoint_test(
             .map_err(|e| format!("waypoint {}: {e}", i + 1))?;
         schedule.push((qt.clone(), d.gain().clone()));
     }
-    let reference = waypoint_reference(&targets, move_time, hold_time);
-    let mut control = LqrControl {
-        model: analysis,
-        law,
+    run_scheduled(
+        analysis,
+        plant,
+        &targets,
         schedule,
-        reference,
-    };
-    run_waypoints_with(analysis, plant, &mut control, config, move_time, hold_time)
+        law,
+        config,
+        (move_time, hold_time),
+    )
 }
 
 /// [`waypoint_test`] with one fixed gain at every waypoint (e.g. a gain printed in a paper,
@@ -279,14 +290,41 @@ pub fn waypoint_test_with_gain(
         .iter()
         .map(|qt| (qt.clone(), gain.clone()))
         .collect();
-    let reference = waypoint_reference(&targets, move_time, hold_time);
+    run_scheduled(
+        analysis,
+        plant,
+        &targets,
+        schedule,
+        law,
+        config,
+        (move_time, hold_time),
+    )
+}
+
+/// The waypoint run under LQR control with a gain per operating point (the nearest applied).
+fn run_scheduled(
+    analysis: &Analysis,
+    plant: &Analysis,
+    targets: &[Vec<f64>],
+    schedule: Vec<(Vec<f64>, DMatrix<f64>)>,
+    law: Law,
+    config: &SimConfig,
+    (move_time, hold_time): (f64, f64),
+) -> Result<WaypointExperiment, String> {
     let mut control = LqrControl {
         model: analysis,
         law,
         schedule,
-        reference,
+        reference: waypoint_reference(targets, move_time, hold_time),
     };
-    run_waypoints_with(analysis, plant, &mut control, config, move_time, hold_time)
+    run_waypoints_to(
+        analysis,
+        plant,
+        &mut control,
+        config,
+        targets.to_vec(),
+        (move_time, hold_time),
+    )
 }
 
 /// The waypoint run's reference: at rest on waypoint 1 for `hold_time`, then a minimum-jerk
@@ -319,6 +357,25 @@ pub fn run_waypoints_with(
     hold_time: f64,
 ) -> Result<WaypointExperiment, String> {
     let targets = experiment_targets(analysis)?;
+    run_waypoints_to(
+        analysis,
+        plant,
+        control,
+        config,
+        targets,
+        (move_time, hold_time),
+    )
+}
+
+/// [`run_waypoints_with`] for joint targets already solved.
+fn run_waypoints_to(
+    analysis: &Analysis,
+    plant: &Analysis,
+    control: &mut dyn super::simulate::Control,
+    config: &SimConfig,
+    targets: Vec<Vec<f64>>,
+    (move_time, hold_time): (f64, f64),
+) -> Result<WaypointExperiment, String> {
     let segment = move_time + hold_time;
     let mut cfg = config.clone();
     cfg.duration = hold_time + (targets.len() - 1) as f64 * segment;

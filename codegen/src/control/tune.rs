@@ -161,6 +161,20 @@ pub struct Plan {
     max_evaluations: usize,
 }
 
+impl Plan {
+    /// The step test's settings: the plan's control period, RK4 steps of a tenth of it (at
+    /// most 1 ms), the plan's duration, exact sensors and no limits.
+    fn step_config(&self) -> SimConfig {
+        SimConfig {
+            step: (self.period / 10.0).min(1e-3),
+            period: self.period,
+            duration: self.duration,
+            torque_limits: None,
+            encoder_bits: None,
+        }
+    }
+}
+
 /// Reads and validates a spec for `model`: RON syntax errors with line:column, semantic ones
 /// with the field path (the same messages as model files).
 pub fn load_spec(text: &str, source: &str, model: &Model) -> Result<Plan, ModelError> {
@@ -374,13 +388,7 @@ pub fn evaluate(a: &Analysis, plan: &Plan, weights: &NamedWeights) -> Evaluation
     let mut values: Vec<Option<f64>> = vec![None; plan.items.len()];
     let wants_steps = plan.items.iter().any(|i| i.kind != Kind::WaypointError);
     if wants_steps {
-        let cfg = SimConfig {
-            step: (plan.period / 10.0).min(1e-3),
-            period: plan.period,
-            duration: plan.duration,
-            torque_limits: None,
-            encoder_bits: None,
-        };
+        let cfg = plan.step_config();
         // Each joint's run on its own: one that fails (the design, or the simulation leaving
         // the arm's domain) leaves only that joint's items unmeasured.
         let ctl = a
@@ -418,19 +426,12 @@ pub fn evaluate(a: &Analysis, plan: &Plan, weights: &NamedWeights) -> Evaluation
         let d = &plan.disturbance;
         let plant_model = with_mass_error(&with_payload(&a.model, d.payload), 1.0 + d.mass_error);
         let plant = crate::analyze(plant_model);
-        let mut cfg = SimConfig::new(0.0);
-        cfg.period = plan.period;
-        cfg.step = (plan.period / 10.0).min(1e-3);
+        let mut cfg = plan.step_config();
         cfg.encoder_bits = d.encoder_bits;
         cfg.torque_limits = d.torque_limit.map(|l| vec![l; n]);
         values[k] = waypoint_test(a, &plant, weights, plan.law, &cfg, 1.5, 1.5)
             .ok()
-            .map(|e| {
-                e.rows
-                    .iter()
-                    .flat_map(|r| r.error())
-                    .fold(0.0_f64, f64::max)
-            })
+            .map(|e| e.worst_error())
             .filter(|v| v.is_finite());
     }
     let measured: Vec<Measured> = plan
@@ -699,13 +700,7 @@ pub type TradeoffRow = (f64, Vec<(Option<f64>, f64, f64)>);
 /// The trade-off of a weight set as R is scaled by ρ over a decade each way: per ρ, per joint,
 /// (rise time, peak torque, ∫τ² dt) of the step test.
 pub fn tradeoff(a: &Analysis, plan: &Plan, w: &NamedWeights) -> Vec<TradeoffRow> {
-    let cfg = SimConfig {
-        step: (plan.period / 10.0).min(1e-3),
-        period: plan.period,
-        duration: plan.duration,
-        torque_limits: None,
-        encoder_bits: None,
-    };
+    let cfg = plan.step_config();
     (-4..=4)
         .filter_map(|k| {
             let rho = 10f64.powf(f64::from(k) / 4.0);

@@ -903,14 +903,8 @@ pub fn report(
         cfg.torque_limits = Some(vec![limit; n]);
         let disturbed_printed =
             experiments::waypoint_test_with_gain(a, &plant, kp, law, &cfg, move_time, hold_time);
-        let worst = |e: &Result<WaypointExperiment, String>| {
-            e.as_ref().ok().map(|e| {
-                e.rows
-                    .iter()
-                    .flat_map(|r| r.error())
-                    .fold(0.0_f64, f64::max)
-            })
-        };
+        let worst =
+            |e: &Result<WaypointExperiment, String>| e.as_ref().ok().map(|e| e.worst_error());
         let (wn, wd) = (worst(&nominal_printed), worst(&disturbed_printed));
         let text = |w: Option<f64>| w.map_or_else(|| "none (the run fails)".to_string(), cm);
         let _ = writeln!(md, "\nThe gain printed in the source, applied as given at every waypoint ({}): largest error {} nominal, {} disturbed.\n", law.label(), text(wn), text(wd));
