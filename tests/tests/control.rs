@@ -248,6 +248,7 @@ fn nonlinear_loop_shows_the_same_trade_off() {
             duration: 40.0,
             torque_limits: None,
             encoder_bits: None,
+            differenced_velocity: false,
         };
         let start = [target[0] + 0.3, target[1] - 0.2, target[2] + 0.25];
         let run = simulate(&arm.analysis, &mut control, &start, &[0.0; 3], &cfg).unwrap();
@@ -327,6 +328,7 @@ fn waypoint_test_meets_one_centimetre_nominally_and_disturbed() {
         Law::PaperZeroInput,
         &SimConfig {
             encoder_bits: None,
+            differenced_velocity: false,
             torque_limits: None,
             ..cfg.clone()
         },

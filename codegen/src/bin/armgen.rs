@@ -1075,6 +1075,7 @@ fn simulate(
                 duration,
                 torque_limits: None,
                 encoder_bits: None,
+                differenced_velocity: false,
             };
             let e =
                 arm_codegen::control::experiments::step_test(&a, w, law, &cfg).map_err(|e| {

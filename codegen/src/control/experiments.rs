@@ -128,6 +128,18 @@ pub fn step_run(
     config: &SimConfig,
     j: usize,
 ) -> Result<(super::simulate::Trajectory, Vec<f64>, Vec<f64>), String> {
+    step_run_on(analysis, analysis, law, gain, config, j)
+}
+
+/// [`step_run`] with a plant that differs from the controller's model (e.g. a payload).
+pub fn step_run_on(
+    analysis: &Analysis,
+    plant: &Analysis,
+    law: Law,
+    gain: &DMatrix<f64>,
+    config: &SimConfig,
+    j: usize,
+) -> Result<(super::simulate::Trajectory, Vec<f64>, Vec<f64>), String> {
     let n = analysis.model.dof();
     let ctl = analysis
         .model
@@ -145,7 +157,7 @@ pub fn step_run(
         schedule: vec![(ctl.operating_q.clone(), gain.clone())],
         reference: Box::new(move |_| (tgt.clone(), vec![0.0; n])),
     };
-    let run = simulate(analysis, &mut control, &start, &vec![0.0; n], config)
+    let run = simulate(plant, &mut control, &start, &vec![0.0; n], config)
         .map_err(|e| format!("step of joint {}: {e}", j + 1))?;
     Ok((run, start, target))
 }
@@ -367,25 +379,14 @@ pub fn run_waypoints_with(
     )
 }
 
-/// [`run_waypoints_with`] for joint targets already solved.
-fn run_waypoints_to(
+/// The waypoint rows of a run that tracked [`waypoint_reference`]: the tool position at the
+/// end of each waypoint's hold (the last sample at or before it), and those sample times.
+pub fn waypoint_rows(
     analysis: &Analysis,
-    plant: &Analysis,
-    control: &mut dyn super::simulate::Control,
-    config: &SimConfig,
-    targets: Vec<Vec<f64>>,
+    trajectory: &Trajectory,
     (move_time, hold_time): (f64, f64),
-) -> Result<WaypointExperiment, String> {
+) -> (Vec<WaypointRow>, Vec<f64>) {
     let segment = move_time + hold_time;
-    let mut cfg = config.clone();
-    cfg.duration = hold_time + (targets.len() - 1) as f64 * segment;
-    let trajectory = simulate(
-        plant,
-        control,
-        &targets[0],
-        &vec![0.0; targets[0].len()],
-        &cfg,
-    )?;
     let fk = analysis
         .functions
         .get("forward_kinematics")
@@ -413,6 +414,29 @@ fn run_waypoints_to(
         });
         measure_times.push(trajectory.t[k]);
     }
+    (rows, measure_times)
+}
+
+/// [`run_waypoints_with`] for joint targets already solved.
+fn run_waypoints_to(
+    analysis: &Analysis,
+    plant: &Analysis,
+    control: &mut dyn super::simulate::Control,
+    config: &SimConfig,
+    targets: Vec<Vec<f64>>,
+    (move_time, hold_time): (f64, f64),
+) -> Result<WaypointExperiment, String> {
+    let segment = move_time + hold_time;
+    let mut cfg = config.clone();
+    cfg.duration = hold_time + (targets.len() - 1) as f64 * segment;
+    let trajectory = simulate(
+        plant,
+        control,
+        &targets[0],
+        &vec![0.0; targets[0].len()],
+        &cfg,
+    )?;
+    let (rows, measure_times) = waypoint_rows(analysis, &trajectory, (move_time, hold_time));
     Ok(WaypointExperiment {
         rows,
         trajectory,

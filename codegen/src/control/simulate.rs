@@ -23,6 +23,9 @@ pub struct SimConfig {
     pub torque_limits: Option<Vec<f64>>,
     /// Encoder resolution in bits per revolution, when positions are quantised.
     pub encoder_bits: Option<u32>,
+    /// Velocities estimated by differencing the measured positions, as a sketch does (always
+    /// so when the positions are quantised); exact velocities otherwise.
+    pub differenced_velocity: bool,
 }
 
 impl SimConfig {
@@ -34,6 +37,7 @@ impl SimConfig {
             duration,
             torque_limits: None,
             encoder_bits: None,
+            differenced_velocity: false,
         }
     }
 }
@@ -69,9 +73,79 @@ pub trait Control {
     fn control(&mut self, m: &Measurement<'_>) -> (Vec<f64>, Vec<f64>);
 }
 
-fn quantise(q: f64, bits: u32) -> f64 {
+/// An encoder reading of `q` (rad) at `bits` bits per revolution (at most 30).
+pub fn quantise(q: f64, bits: u32) -> f64 {
     let lsb = std::f64::consts::TAU / f64::from(1u32 << bits.min(30));
     (q / lsb).round() * lsb
+}
+
+/// The arm's state (q, q̇) under a held input, advanced by classical RK4.
+pub struct Plant<'a> {
+    fd: &'a crate::program::Program,
+    scratch: Vec<f64>,
+    /// Joint positions.
+    pub q: Vec<f64>,
+    /// Joint velocities.
+    pub qd: Vec<f64>,
+}
+
+impl<'a> Plant<'a> {
+    /// The plant of `analysis` (its forward dynamics) at rest or moving at (q0, q̇0).
+    pub fn new(analysis: &'a Analysis, q0: &[f64], qd0: &[f64]) -> Self {
+        let fd = analysis
+            .functions
+            .get("forward_dynamics")
+            .expect("every model has forward dynamics");
+        Plant {
+            fd,
+            scratch: Vec::with_capacity(fd.ops.len()),
+            q: q0.to_vec(),
+            qd: qd0.to_vec(),
+        }
+    }
+
+    fn accel(&mut self, q: &[f64], qd: &[f64], u: &[f64]) -> Result<Vec<f64>, String> {
+        let mut out = vec![0.0; q.len()];
+        self.fd
+            .run_first(
+                &Inputs {
+                    q,
+                    qd,
+                    tau: u,
+                    ..Default::default()
+                },
+                &mut self.scratch,
+                &mut out,
+            )
+            .map_err(|e| e.to_string())?;
+        Ok(out)
+    }
+
+    /// Advances the state by `duration` (s) under the input `u` held constant, in `substeps`
+    /// equal RK4 steps. Fails if the plant reaches a singular mass matrix.
+    pub fn advance(&mut self, u: &[f64], duration: f64, substeps: usize) -> Result<(), String> {
+        let n = self.q.len();
+        let h = duration / substeps as f64;
+        let add = |x: &[f64], d: &[f64], s: f64| -> Vec<f64> {
+            x.iter().zip(d).map(|(a, b)| a + s * b).collect()
+        };
+        for _ in 0..substeps {
+            let (q, qd) = (self.q.clone(), self.qd.clone());
+            let k1v = self.accel(&q, &qd, u)?;
+            let k1q = qd.clone();
+            let (q2, v2) = (add(&q, &k1q, h / 2.0), add(&qd, &k1v, h / 2.0));
+            let k2v = self.accel(&q2, &v2, u)?;
+            let (q3, v3) = (add(&q, &v2, h / 2.0), add(&qd, &k2v, h / 2.0));
+            let k3v = self.accel(&q3, &v3, u)?;
+            let (q4, v4) = (add(&q, &v3, h), add(&qd, &k3v, h));
+            let k4v = self.accel(&q4, &v4, u)?;
+            for i in 0..n {
+                self.q[i] += h / 6.0 * (k1q[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
+                self.qd[i] += h / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Runs the closed loop from (q0, q̇0). Fails if the plant reaches a singular mass matrix.
@@ -83,38 +157,21 @@ pub fn simulate(
     config: &SimConfig,
 ) -> Result<Trajectory, String> {
     let n = plant.model.dof();
-    let fd = plant
-        .functions
-        .get("forward_dynamics")
-        .expect("every model has forward dynamics");
-    let scratch = std::cell::RefCell::new(Vec::with_capacity(fd.ops.len()));
-    let accel = |q: &[f64], qd: &[f64], u: &[f64]| -> Result<Vec<f64>, String> {
-        let mut out = vec![0.0; q.len()];
-        fd.run_first(
-            &Inputs {
-                q,
-                qd,
-                tau: u,
-                ..Default::default()
-            },
-            &mut scratch.borrow_mut(),
-            &mut out,
-        )
-        .map_err(|e| e.to_string())?;
-        Ok(out)
-    };
+    let mut arm = Plant::new(plant, q0, qd0);
     let substeps = ((config.period / config.step).round() as usize).max(1);
-    let h = config.period / substeps as f64;
     let ticks = (config.duration / config.period).round() as usize;
-    let (mut q, mut qd) = (q0.to_vec(), qd0.to_vec());
     let mut previous_measured: Option<Vec<f64>> = None;
     let mut out = Trajectory::default();
     for tick in 0..=ticks {
         let t = tick as f64 * config.period;
-        let (qm, qdm) = match config.encoder_bits {
-            None => (q.clone(), qd.clone()),
-            Some(bits) => {
-                let qm: Vec<f64> = q.iter().map(|&v| quantise(v, bits)).collect();
+        let (q, qd) = (&arm.q, &arm.qd);
+        let (qm, qdm) = match (config.encoder_bits, config.differenced_velocity) {
+            (None, false) => (q.clone(), qd.clone()),
+            (bits, _) => {
+                let qm: Vec<f64> = match bits {
+                    Some(bits) => q.iter().map(|&v| quantise(v, bits)).collect(),
+                    None => q.clone(),
+                };
                 let qdm = match &previous_measured {
                     Some(prev) => qm
                         .iter()
@@ -138,30 +195,15 @@ pub fn simulate(
             }
         }
         out.t.push(t);
-        out.q.push(q.clone());
-        out.qd.push(qd.clone());
+        out.q.push(arm.q.clone());
+        out.qd.push(arm.qd.clone());
         out.u.push(u.clone());
         out.q_ref.push(q_ref);
         if tick == ticks {
             break;
         }
-        for _ in 0..substeps {
-            let add = |x: &[f64], d: &[f64], s: f64| -> Vec<f64> {
-                x.iter().zip(d).map(|(a, b)| a + s * b).collect()
-            };
-            let k1v = accel(&q, &qd, &u).map_err(|e| format!("at t = {t:.3} s: {e}"))?;
-            let k1q = qd.clone();
-            let (q2, v2) = (add(&q, &k1q, h / 2.0), add(&qd, &k1v, h / 2.0));
-            let k2v = accel(&q2, &v2, &u).map_err(|e| format!("at t = {t:.3} s: {e}"))?;
-            let (q3, v3) = (add(&q, &v2, h / 2.0), add(&qd, &k2v, h / 2.0));
-            let k3v = accel(&q3, &v3, &u).map_err(|e| format!("at t = {t:.3} s: {e}"))?;
-            let (q4, v4) = (add(&q, &v3, h), add(&qd, &k3v, h));
-            let k4v = accel(&q4, &v4, &u).map_err(|e| format!("at t = {t:.3} s: {e}"))?;
-            for i in 0..n {
-                q[i] += h / 6.0 * (k1q[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
-                qd[i] += h / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);
-            }
-        }
+        arm.advance(&u, config.period, substeps)
+            .map_err(|e| format!("at t = {t:.3} s: {e}"))?;
     }
     Ok(out)
 }

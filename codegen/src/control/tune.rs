@@ -171,6 +171,7 @@ impl Plan {
             duration: self.duration,
             torque_limits: None,
             encoder_bits: None,
+            differenced_velocity: false,
         }
     }
 }

@@ -105,6 +105,7 @@ pub fn run_steps(
         duration,
         torque_limits: None,
         encoder_bits: None,
+        differenced_velocity: false,
     };
     let mut by_weights = Vec::new();
     // The waypoint weights are for small moves along a trajectory, not for 90° steps.
@@ -520,6 +521,7 @@ pub fn report(
                 duration: sd,
                 torque_limits: None,
                 encoder_bits: None,
+                differenced_velocity: false,
             };
             steps.by_weights.push(experiments::step_test(
                 a,
@@ -614,6 +616,7 @@ pub fn report(
             duration,
             torque_limits: None,
             encoder_bits: None,
+            differenced_velocity: false,
         };
         let _ = writeln!(md, "The gain printed in the source, applied as given ({}), each joint stepping in its own run as above:\n", law.label());
         let _ = writeln!(md, "| joint | rise (s) | settling (s) | overshoot (%) | steady-state error (rad) | peak torque (N·m) |\n|---|---:|---:|---:|---:|---:|");

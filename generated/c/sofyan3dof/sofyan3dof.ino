@@ -1,4 +1,5 @@
-// Example sketch for the arm of Sofyan et al. (models/sofyan3dof.ron) on an Arduino Uno.
+// Example sketch for the arm of Sofyan et al. (models/sofyan3dof.ron) on an Arduino Uno: the
+// pick-and-place waypoint task of the paper, under the LQR gains armgen designed.
 //
 // sofyan3dof.h beside this file is generated (float, header-only C99); regenerate it from
 // the root of the armgen checkout with (one shell command):
@@ -7,16 +8,26 @@
         --c generated/c/sofyan3dof/sofyan3dof.h --real f32 \
         --functions gravity,mass_coriolis_gravity,forward_dynamics,inverse_kinematics,forward_kinematics,control_feedforward,control_tick,control_step
 */
-// Every 10 ms the sketch reads the joint angles, estimates the velocities, and applies the
-// LQR law baked into the header, u = G(q_ref) − K (x − x_ref), towards the operating point
-// of the design. G(q_ref) is computed once by set_reference(), so a control tick has no
-// trigonometry. The hardware I/O sits behind read_joint_angles() and write_torques():
-// replace their bodies with your sensors and drivers.
+// armgen_loop.h beside it is the control loop (setup() and loop(): a Timer1 interrupt every
+// 10 ms, the waypoint reference, velocity by differencing, u = G(q_ref) − K (x − x_ref) with
+// the gain-table gain nearest to q_ref). The hardware I/O is read_joint_angles() and
+// write_torques() below: replace their bodies with your sensors and drivers.
+//
+// Before flashing, `armgen-hil models/sofyan3dof.ron --experiment waypoints` builds this very
+// sketch with the simulator's I/O in place of the two functions below (ARMGEN_HIL) and runs
+// it in simavr against the simulated arm (README, Firmware in the loop).
 
 #include "sofyan3dof.h"
 
-static const unsigned long PERIOD_US = 10000UL;  // the period the gain is designed for
+#define ARMGEN_ARM sofyan3dof
+#define ARMGEN_DOF SOFYAN3DOF_DOF
+#define ARMGEN_SAMPLE_PERIOD SOFYAN3DOF_SAMPLE_PERIOD
+#define ARMGEN_GAIN_TABLE_SIZE SOFYAN3DOF_GAIN_TABLE_SIZE
+#include "armgen_loop.h"
 
+#ifdef ARMGEN_HIL
+#include "armgen_hil_io.h"  // armgen-hil's I/O: a mailbox in RAM the simulator reads and writes
+#else
 // Joint angles (rad) from three potentiometers on A0..A2: 0..1023 over -150..150 degrees.
 static void read_joint_angles(float q[SOFYAN3DOF_DOF]) {
   const float counts_to_rad = 5.235988f / 1023.0f;  // 300 degrees of travel
@@ -25,9 +36,10 @@ static void read_joint_angles(float q[SOFYAN3DOF_DOF]) {
   }
 }
 
-// Joint torques (N·m) to three PWM motor drivers on pins 9..11: ±0.5 N·m full scale.
+// Joint torques (N·m) to three PWM motor drivers on pins 3, 5 and 6 (Timer1, behind pins 9
+// and 10, keeps the control period): ±0.5 N·m full scale.
 static void write_torques(const float tau[SOFYAN3DOF_DOF]) {
-  static const int pins[SOFYAN3DOF_DOF] = {9, 10, 11};
+  static const int pins[SOFYAN3DOF_DOF] = {3, 5, 6};
   for (int i = 0; i < SOFYAN3DOF_DOF; ++i) {
     float duty = 127.5f + 255.0f * tau[i];
     if (duty < 0.0f) duty = 0.0f;
@@ -35,32 +47,4 @@ static void write_torques(const float tau[SOFYAN3DOF_DOF]) {
     analogWrite(pins[i], (int)duty);
   }
 }
-
-static sofyan3dof_reference reference;
-static float previous_q[SOFYAN3DOF_DOF];
-
-void setup() {
-  Serial.begin(115200);
-  // Hold the operating point of the design: q* with zero velocity.
-  float x_ref[2 * SOFYAN3DOF_DOF];
-  sofyan3dof_q_star(x_ref);  // copied from flash (PROGMEM) into x_ref[0..DOF)
-  for (int i = 0; i < SOFYAN3DOF_DOF; ++i) x_ref[SOFYAN3DOF_DOF + i] = 0.0f;
-  sofyan3dof_set_reference(&reference, x_ref);
-  read_joint_angles(previous_q);
-}
-
-void loop() {
-  static unsigned long next = 0;
-  if ((long)(micros() - next) < 0) return;
-  next += PERIOD_US;
-
-  float x[2 * SOFYAN3DOF_DOF];
-  float tau[SOFYAN3DOF_DOF];
-  read_joint_angles(x);
-  for (int i = 0; i < SOFYAN3DOF_DOF; ++i) {
-    x[SOFYAN3DOF_DOF + i] = (x[i] - previous_q[i]) / SOFYAN3DOF_SAMPLE_PERIOD;  // velocity by differencing
-    previous_q[i] = x[i];
-  }
-  sofyan3dof_control_reference(&reference, x, tau);
-  write_torques(tau);
-}
+#endif

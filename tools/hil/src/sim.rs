@@ -1,0 +1,402 @@
+//! The firmware in simavr and the arm on the host, in lockstep on simulated AVR time.
+//!
+//! Time 0 is the entry of the firmware's first Timer1 interrupt; tick k starts at cycle
+//! c0 + k·P (P the period in cycles, 160 000 for 10 ms at 16 MHz; the timer is exact, and
+//! every tick interrupt is checked to come within P/4 of this clock). The plant (the double-precision model)
+//! is advanced by RK4 to every event the firmware causes, in sub-steps of at most
+//! `LoopConfig::step`:
+//!
+//! - doorbell 1 (sample): the plant's angles at that cycle, quantised when encoders are
+//!   modelled, are written into the firmware's `armgen_hil_q` before its next instruction;
+//! - doorbell 4 (torques out): `armgen_hil_tau` is read, clamped to the torque limits and
+//!   held (zero-order hold) from that cycle on, so the firmware's computing time is a real
+//!   delay, as on the board;
+//! - doorbells 2 and 3 bracket the control computation (its cycles are recorded).
+//!
+//! The plant is held at rest until the first torques arrive (the arm released by the
+//! controller). A tick whose torques are not out before the next tick starts is a deadline
+//! miss.
+
+use std::path::Path;
+use std::time::Instant;
+
+use arm_codegen::control::simulate::{quantise, Plant, Trajectory};
+use arm_codegen::Analysis;
+
+use crate::firmware::Firmware;
+use crate::Error;
+
+/// The ATmega328P's clock on the Uno.
+pub const F_CPU: f64 = 16e6;
+
+#[cfg(has_simavr)]
+#[allow(unsafe_code)]
+mod ffi {
+    use std::ffi::{c_char, c_int, c_void};
+    extern "C" {
+        pub fn hil_open(elf: *const c_char) -> *mut c_void;
+        pub fn hil_close(h: *mut c_void);
+        pub fn hil_run(h: *mut c_void, until: u64) -> c_int;
+        pub fn hil_next_event(
+            h: *mut c_void,
+            kind: *mut c_int,
+            value: *mut u32,
+            cycle: *mut u64,
+        ) -> c_int;
+        pub fn hil_cycle(h: *const c_void) -> u64;
+        pub fn hil_pc(h: *const c_void) -> u32;
+        pub fn hil_write(h: *mut c_void, addr: u32, bytes: *const u8, n: u32) -> c_int;
+        pub fn hil_read(h: *const c_void, addr: u32, bytes: *mut u8, n: u32) -> c_int;
+    }
+}
+
+/// What the firmware did, as simavr reported it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Event {
+    /// A write of this value to the doorbell.
+    Doorbell(u8),
+    /// The TIMER1_COMPA interrupt service routine was entered.
+    Tick,
+}
+
+/// One simulated ATmega328P running a firmware.
+pub struct Avr {
+    #[cfg(has_simavr)]
+    handle: *mut std::ffi::c_void,
+}
+
+#[cfg(has_simavr)]
+#[allow(unsafe_code)]
+impl Avr {
+    /// Loads the ELF into a fresh ATmega328P at 16 MHz.
+    pub fn open(elf: &Path) -> Result<Avr, Error> {
+        let path = std::ffi::CString::new(elf.to_string_lossy().as_bytes())
+            .map_err(|_| Error::input("armgen-hil: the ELF's path contains a NUL byte"))?;
+        // SAFETY: a valid NUL-terminated path; the handle is owned by the Avr (freed in Drop).
+        let handle = unsafe { ffi::hil_open(path.as_ptr()) };
+        if handle.is_null() {
+            return Err(Error::input(format!(
+                "armgen-hil: simavr cannot load {}",
+                elf.display()
+            )));
+        }
+        Ok(Avr { handle })
+    }
+
+    /// Runs until an event is pending or the cycle count reaches `until`.
+    pub fn run(&mut self, until: u64) -> Result<(), Error> {
+        // SAFETY: the handle is live for the Avr's lifetime.
+        let rc = unsafe { ffi::hil_run(self.handle, until) };
+        match rc {
+            0 => Ok(()),
+            1 => Err(Error::divergence(format!(
+                "the firmware crashed at pc 0x{:04x}, cycle {}",
+                // SAFETY: as above.
+                unsafe { ffi::hil_pc(self.handle) },
+                self.cycle()
+            ))),
+            2 => Err(Error::divergence(format!(
+                "the firmware stopped (sleep with interrupts off) at cycle {}",
+                self.cycle()
+            ))),
+            _ => Err(Error::internal("armgen-hil: simavr's event queue overflowed")),
+        }
+    }
+
+    /// The oldest pending event, with its cycle.
+    pub fn next_event(&mut self) -> Option<(Event, u64)> {
+        let (mut kind, mut value, mut cycle) = (0, 0u32, 0u64);
+        // SAFETY: the handle is live; the out-pointers point to locals.
+        let got = unsafe { ffi::hil_next_event(self.handle, &mut kind, &mut value, &mut cycle) };
+        (got == 1).then(|| {
+            let e = if kind == 1 {
+                Event::Doorbell(value as u8)
+            } else {
+                Event::Tick
+            };
+            (e, cycle)
+        })
+    }
+
+    /// The current cycle.
+    pub fn cycle(&self) -> u64 {
+        // SAFETY: the handle is live.
+        unsafe { ffi::hil_cycle(self.handle) }
+    }
+
+    /// Writes floats (the AVR's float is IEEE 754 binary32, little endian) at `addr`.
+    pub fn write_f32(&mut self, addr: u32, values: &[f32]) -> Result<(), Error> {
+        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+        // SAFETY: the handle is live; the shim checks the range against the chip's memory.
+        let rc = unsafe { ffi::hil_write(self.handle, addr, bytes.as_ptr(), bytes.len() as u32) };
+        if rc != 0 {
+            return Err(Error::internal(format!(
+                "armgen-hil: address 0x{addr:04x} is outside the chip's RAM"
+            )));
+        }
+        Ok(())
+    }
+
+    /// Reads `n` bytes at `addr`.
+    pub fn read(&self, addr: u32, n: usize) -> Result<Vec<u8>, Error> {
+        let mut bytes = vec![0u8; n];
+        // SAFETY: the handle is live; the buffer holds n bytes; the shim checks the range.
+        let rc = unsafe { ffi::hil_read(self.handle, addr, bytes.as_mut_ptr(), n as u32) };
+        if rc != 0 {
+            return Err(Error::internal(format!(
+                "armgen-hil: address 0x{addr:04x} is outside the chip's RAM"
+            )));
+        }
+        Ok(bytes)
+    }
+}
+
+#[cfg(has_simavr)]
+#[allow(unsafe_code)]
+impl Drop for Avr {
+    fn drop(&mut self) {
+        // SAFETY: the handle was returned by hil_open and is freed once.
+        unsafe { ffi::hil_close(self.handle) }
+    }
+}
+
+#[cfg(not(has_simavr))]
+impl Avr {
+    /// Without libsimavr at build time there is no simulator.
+    pub fn open(_elf: &Path) -> Result<Avr, Error> {
+        Err(Error::input(
+            "armgen-hil was built without simavr: apt-get install libsimavr-dev libelf-dev pkg-config, then rebuild it",
+        ))
+    }
+    fn run(&mut self, _until: u64) -> Result<(), Error> {
+        unreachable!()
+    }
+    fn next_event(&mut self) -> Option<(Event, u64)> {
+        unreachable!()
+    }
+    fn cycle(&self) -> u64 {
+        unreachable!()
+    }
+    fn write_f32(&mut self, _addr: u32, _values: &[f32]) -> Result<(), Error> {
+        unreachable!()
+    }
+    fn read(&self, _addr: u32, _n: usize) -> Result<Vec<u8>, Error> {
+        unreachable!()
+    }
+}
+
+/// The experiment's loop settings.
+#[derive(Clone, Debug)]
+pub struct LoopConfig {
+    /// The control period the firmware must keep (s).
+    pub period: f64,
+    /// The largest RK4 step of the plant (s).
+    pub step: f64,
+    /// Ticks after tick 0 (the run lasts ticks · period).
+    pub ticks: usize,
+    /// Encoder resolution (bits per revolution), when modelled.
+    pub encoder_bits: Option<u32>,
+    /// Actuator limits |u_i| ≤ l_i (N·m), when modelled.
+    pub torque_limits: Option<Vec<f64>>,
+}
+
+/// A run with the firmware in the loop.
+#[derive(Clone, Debug)]
+pub struct HilRun {
+    /// The plant sampled at the start of every tick, and the torques each tick put out.
+    pub trajectory: Trajectory,
+    /// Cycles of the control computation (doorbell 2 to 3), per tick.
+    pub control_cycles: Vec<u64>,
+    /// Cycles from the tick's interrupt to its torques out, per tick that finished in time.
+    pub tick_cycles: Vec<u64>,
+    /// Ticks whose torques were not out before the next tick started.
+    pub deadline_misses: usize,
+    /// The firmware's own count of overruns (`armgen_overruns`).
+    pub firmware_overruns: u16,
+    /// Simulated time (s) and the wall time it took (s).
+    pub simulated_seconds: f64,
+    /// Wall time of the run (s).
+    pub wall_seconds: f64,
+}
+
+/// Runs the firmware against the plant from rest at `q0` for `config.ticks` periods.
+pub fn run_in_loop(
+    firmware: &Firmware,
+    plant: &Analysis,
+    q0: &[f64],
+    config: &LoopConfig,
+) -> Result<HilRun, Error> {
+    let started = Instant::now();
+    let n = q0.len();
+    let mut avr = Avr::open(&firmware.elf)?;
+    let mut arm = Plant::new(plant, q0, &vec![0.0; n]);
+    let period = (config.period * F_CPU).round() as u64;
+    let measured = |q: &[f64]| -> Vec<f32> {
+        q.iter()
+            .map(|&v| match config.encoder_bits {
+                Some(b) => quantise(v, b) as f32,
+                None => v as f32,
+            })
+            .collect()
+    };
+
+    // Until the first tick: answer the setup's sample (the arm at rest at q0).
+    let startup_limit = (2.0 * F_CPU) as u64;
+    let c0 = loop {
+        avr.run(startup_limit)?;
+        let mut first = None;
+        while let Some((e, c)) = avr.next_event() {
+            if std::env::var_os("ARMGEN_HIL_DEBUG").is_some() {
+                eprintln!("startup event {e:?} at {c}");
+            }
+            match e {
+                Event::Doorbell(1) => avr.write_f32(firmware.q_address, &measured(q0))?,
+                Event::Tick => {
+                    first = Some(c);
+                    break;
+                }
+                _ => {}
+            }
+        }
+        if let Some(c) = first {
+            break c;
+        }
+        if avr.cycle() >= startup_limit {
+            return Err(Error::divergence(
+                "the firmware started no tick within 2 s (no TIMER1_COMPA interrupt): does the sketch include armgen_loop.h?",
+            ));
+        }
+    };
+
+    let mut out = HilRun {
+        trajectory: Trajectory::default(),
+        control_cycles: Vec::new(),
+        tick_cycles: Vec::new(),
+        deadline_misses: 0,
+        firmware_overruns: 0,
+        simulated_seconds: config.ticks as f64 * config.period,
+        wall_seconds: 0.0,
+    };
+    let mut held = vec![0.0; n];
+    let mut released = false;
+    let mut plant_cycle = c0;
+    let mut k = 0usize;
+    let mut pending: Option<u64> = Some(c0);
+    let mut control_start: Option<u64> = None;
+    let record = |out: &mut HilRun, arm: &Plant<'_>, held: &[f64], k: usize| {
+        let tr = &mut out.trajectory;
+        tr.t.push(k as f64 * config.period);
+        tr.q.push(arm.q.clone());
+        tr.qd.push(arm.qd.clone());
+        tr.u.push(held.to_vec());
+        tr.q_ref.push(Vec::new());
+    };
+    record(&mut out, &arm, &held, 0);
+
+    // Advances the plant from `plant_cycle` to `to` under the held torques.
+    let advance = |arm: &mut Plant<'_>,
+                   plant_cycle: &mut u64,
+                   held: &[f64],
+                   released: bool,
+                   to: u64|
+     -> Result<(), Error> {
+        if to > *plant_cycle && released {
+            let dt = (to - *plant_cycle) as f64 / F_CPU;
+            let substeps = ((dt / config.step).ceil() as usize).max(1);
+            arm.advance(held, dt, substeps).map_err(|e| {
+                Error::divergence(format!(
+                    "at t = {:.4} s the plant failed: {e}",
+                    (*plant_cycle - c0) as f64 / F_CPU
+                ))
+            })?;
+        }
+        *plant_cycle = (*plant_cycle).max(to);
+        Ok(())
+    };
+
+    'run: loop {
+        let boundary = c0 + (k as u64 + 1) * period;
+        avr.run(boundary)?;
+        // Events first, each after every tick boundary before it.
+        while let Some((e, c)) = avr.next_event() {
+            while c >= c0 + (k as u64 + 1) * period {
+                let b = c0 + (k as u64 + 1) * period;
+                advance(&mut arm, &mut plant_cycle, &held, released, b)?;
+                k += 1;
+                if pending.is_some() {
+                    out.deadline_misses += 1;
+                }
+                record(&mut out, &arm, &held, k);
+                if k == config.ticks {
+                    break 'run;
+                }
+                pending = Some(b);
+            }
+            advance(&mut arm, &mut plant_cycle, &held, released, c)?;
+            if std::env::var_os("ARMGEN_HIL_DEBUG").is_some() && k < 3 {
+                eprintln!("event {e:?} at {c} (tick {k}, {} into it)", c - (c0 + k as u64 * period));
+            }
+            match e {
+                Event::Tick => {
+                    let expected = c0 + k as u64 * period;
+                    if c.abs_diff(expected) > period / 4 {
+                        return Err(Error::divergence(format!(
+                            "the firmware's tick came at {:.4} ms into period {k}, not at its start: its Timer1 does not run at the model's sample period of {} s",
+                            (c as f64 - expected as f64) / F_CPU * 1e3,
+                            config.period
+                        )));
+                    }
+                }
+                Event::Doorbell(1) => avr.write_f32(firmware.q_address, &measured(&arm.q))?,
+                Event::Doorbell(2) => control_start = Some(c),
+                Event::Doorbell(3) => {
+                    if let Some(s) = control_start.take() {
+                        out.control_cycles.push(c - s);
+                    }
+                }
+                Event::Doorbell(4) => {
+                    let bytes = avr.read(firmware.tau_address, 4 * n)?;
+                    for (i, h) in held.iter_mut().enumerate() {
+                        let v = f64::from(f32::from_le_bytes(
+                            bytes[4 * i..4 * i + 4].try_into().expect("4 bytes"),
+                        ));
+                        if !v.is_finite() {
+                            return Err(Error::divergence(format!(
+                                "the firmware put out a non-finite torque {v} for joint {} at t = {:.4} s",
+                                i + 1,
+                                (c - c0) as f64 / F_CPU
+                            )));
+                        }
+                        let l = config
+                            .torque_limits
+                            .as_ref()
+                            .map_or(f64::INFINITY, |l| l[i]);
+                        *h = v.clamp(-l, l);
+                    }
+                    released = true;
+                    if let Some(s) = pending.take() {
+                        out.tick_cycles.push(c - s);
+                        *out.trajectory.u.last_mut().expect("a sample") = held.clone();
+                    }
+                }
+                Event::Doorbell(_) => {}
+            }
+        }
+        if avr.cycle() >= boundary && plant_cycle < boundary {
+            advance(&mut arm, &mut plant_cycle, &held, released, boundary)?;
+            k += 1;
+            if pending.is_some() {
+                out.deadline_misses += 1;
+            }
+            record(&mut out, &arm, &held, k);
+            if k == config.ticks {
+                break;
+            }
+            pending = Some(boundary);
+        }
+    }
+    let bytes = avr.read(firmware.overruns_address, 2)?;
+    out.firmware_overruns = u16::from_le_bytes([bytes[0], bytes[1]]);
+    out.wall_seconds = started.elapsed().as_secs_f64();
+    Ok(out)
+}
