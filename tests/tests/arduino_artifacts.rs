@@ -36,27 +36,28 @@ fn checked_in_float_header_is_fresh() {
 
 #[test]
 fn example_sketch_uses_the_header() {
-    let sketch =
-        std::fs::read_to_string(workspace_root().join("generated/c/sofyan3dof/sofyan3dof.ino"))
-            .expect("sketch exists");
+    let dir = workspace_root().join("generated/c/sofyan3dof");
+    let sketch = std::fs::read_to_string(dir.join("sofyan3dof.ino")).expect("sketch exists");
     assert!(sketch.contains("#include \"sofyan3dof.h\""));
-    let header =
-        std::fs::read_to_string(workspace_root().join("generated/c/sofyan3dof/sofyan3dof.h"))
-            .expect("header exists");
-    // Every `sofyan3dof_…(` the sketch calls is defined by the header.
+    assert!(sketch.contains("#define ARMGEN_ARM sofyan3dof"));
+    assert!(sketch.contains("#include \"armgen_loop.h\""));
+    let looped = std::fs::read_to_string(dir.join("armgen_loop.h")).expect("loop exists");
+    let header = std::fs::read_to_string(dir.join("sofyan3dof.h")).expect("header exists");
+    // Every `ARMGEN_FN(…)` the loop calls is defined by the header as `sofyan3dof_…`.
     let mut calls = 0;
-    for (at, _) in sketch.match_indices("sofyan3dof_") {
-        let name: String = sketch[at..]
-            .chars()
-            .take_while(|c| c.is_alphanumeric() || *c == '_')
-            .collect();
-        if sketch[at + name.len()..].starts_with('(') {
-            assert!(
-                header.contains(&format!(" {name}(")) || header.contains(&format!("*{name}(")),
-                "the sketch calls `{name}`, which the header does not define"
-            );
-            calls += 1;
+    for (at, _) in looped.match_indices("ARMGEN_FN(") {
+        let rest = &looped[at + "ARMGEN_FN(".len()..];
+        let name = &rest[..rest.find(')').expect("a closing parenthesis")];
+        if name == "f" {
+            continue; // the macro's definition
         }
+        let defined = header.contains(&format!(" sofyan3dof_{name}("))
+            || header.contains(&format!("}} sofyan3dof_{name};"));
+        assert!(
+            defined,
+            "armgen_loop.h uses `sofyan3dof_{name}`, which the header does not define"
+        );
+        calls += 1;
     }
-    assert!(calls >= 3, "the sketch should use the generated controller");
+    assert!(calls >= 6, "the loop should use the generated controller");
 }

@@ -5,8 +5,28 @@
 
 use std::process::Command;
 
+fn on_path(tool: &str) -> bool {
+    Command::new(tool)
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
 fn main() {
     println!("cargo::rustc-check-cfg=cfg(has_simavr)");
+    println!("cargo::rustc-check-cfg=cfg(has_avr_toolchain)");
+    // The tests also need what the runner uses at run time: avr-gcc, avr-g++, binutils-avr
+    // and Debian's Arduino core.
+    let toolchain = ["avr-gcc", "avr-g++", "avr-size", "avr-nm", "avr-gcc-ar"]
+        .iter()
+        .all(|t| on_path(t))
+        && std::path::Path::new("/usr/share/arduino/hardware/arduino/avr/cores/arduino/Arduino.h")
+            .exists();
+    if toolchain {
+        println!("cargo:rustc-cfg=has_avr_toolchain");
+    } else if std::env::var_os("ARMGEN_REQUIRE_AVR").is_some() {
+        panic!("ARMGEN_REQUIRE_AVR is set and the AVR toolchain or the Arduino core is missing: apt-get install gcc-avr avr-libc binutils-avr arduino-core-avr");
+    }
     println!("cargo:rerun-if-changed=src/simavr_shim.c");
     println!("cargo:rerun-if-env-changed=ARMGEN_REQUIRE_AVR");
     let flags = Command::new("pkg-config")

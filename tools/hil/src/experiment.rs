@@ -110,8 +110,8 @@ pub struct Outcome {
     pub runs: Vec<Pair>,
     /// Waypoint rows, firmware and host (waypoint test).
     pub rows: Vec<(WaypointRow, WaypointRow)>,
-    /// Step metrics per joint, firmware and host (step test).
-    pub steps: Vec<(StepMetrics, StepMetrics)>,
+    /// Step metrics of the joints whose runs completed: (joint, firmware, host).
+    pub steps: Vec<(usize, StepMetrics, StepMetrics)>,
     /// Flash and RAM of the firmware (B).
     pub flash_bytes: u64,
     /// Static RAM (B).
@@ -191,8 +191,7 @@ impl Outcome {
                 v["joints"] = self
                     .steps
                     .iter()
-                    .enumerate()
-                    .map(|(j, (f, h))| json!({"joint": j + 1, "firmware": metrics_json(f), "host": metrics_json(h)}))
+                    .map(|(j, f, h)| json!({"joint": j + 1, "firmware": metrics_json(f), "host": metrics_json(h)}))
                     .collect();
             }
         }
@@ -229,7 +228,7 @@ impl Outcome {
                     self.weights
                 );
                 let time = |t: Option<f64>| t.map_or_else(|| "—".to_string(), |t| format!("{t:.3}"));
-                for (j, (f, h)) in self.steps.iter().enumerate() {
+                for (j, f, h) in &self.steps {
                     let _ = writeln!(
                         out,
                         "θ{}  {:>7} [{:>7}] {:>7} [{:>7}] {:>5.1} [{:>5.1}] {:>8.5} [{:>8.5}] {:>6.3} [{:>6.3}]",
@@ -281,11 +280,13 @@ impl Outcome {
             self.flash_bytes, self.ram_bytes
         );
         let sim: f64 = self.runs.iter().map(|r| r.firmware.simulated_seconds).sum();
-        let _ = writeln!(
-            out,
-            "simulated {sim:.1} s at {:.1}× real time",
-            self.speed()
-        );
+        if sim > 0.0 {
+            let _ = writeln!(
+                out,
+                "simulated {sim:.1} s at {:.1}× real time",
+                self.speed()
+            );
+        }
         if self.failed.is_empty() {
             out.push_str("verdict: passed\n");
         } else {
@@ -490,6 +491,9 @@ pub fn run(path: &Path, opts: &Options) -> Result<(Outcome, Analysis), Error> {
                 hold_time,
             };
             let (run, fw) = build_and_run(&a, plant, program, opts, &targets[0], &loop_cfg(duration), "waypoints")?;
+            if let Some(d) = &run.diverged {
+                outcome.failed.push(d.clone());
+            }
             let (rows, _) = experiments::waypoint_rows(&a, &run.trajectory, WAYPOINT_TIMING);
             outcome.flash_bytes = fw.flash_bytes;
             outcome.ram_bytes = fw.ram_bytes;
@@ -516,9 +520,21 @@ pub fn run(path: &Path, opts: &Options) -> Result<(Outcome, Analysis), Error> {
             let mut cfg = host_cfg.clone();
             cfg.duration = STEP_DURATION;
             for j in 0..n {
-                let (host, start, target) = experiments::step_run_on(&a, plant, law, d.gain(), &cfg, j)
-                    .map_err(|e| input(format!("step experiment: {e}")))?;
-                let (run, fw) = build_and_run(
+                // A run that fails (the arm driven into a configuration the model cannot
+                // integrate) is a finding about the experiment, not an input error: it is
+                // reported and the other joints still run.
+                let host = experiments::step_run_on(&a, plant, law, d.gain(), &cfg, j);
+                let (host, start, target) = match host {
+                    Ok(h) => h,
+                    Err(e) => {
+                        outcome.failed.push(format!(
+                            "joint {}: the host simulation fails ({e})",
+                            j + 1
+                        ));
+                        continue;
+                    }
+                };
+                let run = build_and_run(
                     &a,
                     plant,
                     Program::Step { joint: j },
@@ -526,9 +542,22 @@ pub fn run(path: &Path, opts: &Options) -> Result<(Outcome, Analysis), Error> {
                     &start,
                     &loop_cfg(STEP_DURATION),
                     &format!("step{}", j + 1),
-                )?;
+                );
+                let (run, fw) = match run {
+                    Ok(r) => r,
+                    Err(e) if e.status == 3 => {
+                        outcome
+                            .failed
+                            .push(format!("joint {}: {}", j + 1, e.message.trim_start_matches("armgen-hil: ")));
+                        continue;
+                    }
+                    Err(e) => return Err(e),
+                };
                 outcome.flash_bytes = outcome.flash_bytes.max(fw.flash_bytes);
                 outcome.ram_bytes = outcome.ram_bytes.max(fw.ram_bytes);
+                if let Some(d) = &run.diverged {
+                    outcome.failed.push(format!("joint {}: {d}", j + 1));
+                }
                 let fm = step_metrics(&run.trajectory, j, start[j], target[j]);
                 let hm = step_metrics(&host, j, start[j], target[j]);
                 if fm.settling_time.is_none() {
@@ -536,7 +565,7 @@ pub fn run(path: &Path, opts: &Options) -> Result<(Outcome, Analysis), Error> {
                         .failed
                         .push(format!("joint {} does not settle within {STEP_DURATION} s", j + 1));
                 }
-                outcome.steps.push((fm, hm));
+                outcome.steps.push((j, fm, hm));
                 outcome.runs.push(Pair {
                     gap: gap(&a, &run.trajectory, &host),
                     firmware: run,

@@ -207,13 +207,17 @@ pub struct HilRun {
     pub trajectory: Trajectory,
     /// Cycles of the control computation (doorbell 2 to 3), per tick.
     pub control_cycles: Vec<u64>,
-    /// Cycles from the tick's interrupt to its torques out, per tick that finished in time.
+    /// Cycles from the tick's interrupt (the start of the period in which it sampled the
+    /// angles) to its torques out, per tick.
     pub tick_cycles: Vec<u64>,
     /// Ticks whose torques were not out before the next tick started.
     pub deadline_misses: usize,
     /// The firmware's own count of overruns (`armgen_overruns`).
     pub firmware_overruns: u16,
-    /// Simulated time (s) and the wall time it took (s).
+    /// Where the plant could not go on (e.g. a singular mass matrix): the run stops there
+    /// and its figures cover the ticks before.
+    pub diverged: Option<String>,
+    /// Simulated time (s).
     pub simulated_seconds: f64,
     /// Wall time of the run (s).
     pub wall_seconds: f64,
@@ -246,9 +250,6 @@ pub fn run_in_loop(
         avr.run(startup_limit)?;
         let mut first = None;
         while let Some((e, c)) = avr.next_event() {
-            if std::env::var_os("ARMGEN_HIL_DEBUG").is_some() {
-                eprintln!("startup event {e:?} at {c}");
-            }
             match e {
                 Event::Doorbell(1) => avr.write_f32(firmware.q_address, &measured(q0))?,
                 Event::Tick => {
@@ -274,7 +275,8 @@ pub fn run_in_loop(
         tick_cycles: Vec::new(),
         deadline_misses: 0,
         firmware_overruns: 0,
-        simulated_seconds: config.ticks as f64 * config.period,
+        diverged: None,
+        simulated_seconds: 0.0,
         wall_seconds: 0.0,
     };
     let mut held = vec![0.0; n];
@@ -283,6 +285,7 @@ pub fn run_in_loop(
     let mut k = 0usize;
     let mut pending: Option<u64> = Some(c0);
     let mut control_start: Option<u64> = None;
+    let mut sample_period: Option<usize> = None;
     let record = |out: &mut HilRun, arm: &Plant<'_>, held: &[f64], k: usize| {
         let tr = &mut out.trajectory;
         tr.t.push(k as f64 * config.period);
@@ -314,6 +317,7 @@ pub fn run_in_loop(
         Ok(())
     };
 
+    let result = (|| -> Result<(), Error> {
     'run: loop {
         let boundary = c0 + (k as u64 + 1) * period;
         avr.run(boundary)?;
@@ -333,21 +337,26 @@ pub fn run_in_loop(
                 pending = Some(b);
             }
             advance(&mut arm, &mut plant_cycle, &held, released, c)?;
-            if std::env::var_os("ARMGEN_HIL_DEBUG").is_some() && k < 3 {
-                eprintln!("event {e:?} at {c} (tick {k}, {} into it)", c - (c0 + k as u64 * period));
-            }
             match e {
                 Event::Tick => {
-                    let expected = c0 + k as u64 * period;
+                    // The interrupt's latency differs from tick to tick by a few cycles (from
+                    // sleep or from running code): compare with the nearest tick start.
+                    let nearest = ((c - c0) as f64 / period as f64).round() as u64;
+                    let expected = c0 + nearest * period;
                     if c.abs_diff(expected) > period / 4 {
                         return Err(Error::divergence(format!(
-                            "the firmware's tick came at {:.4} ms into period {k}, not at its start: its Timer1 does not run at the model's sample period of {} s",
-                            (c as f64 - expected as f64) / F_CPU * 1e3,
+                            "the firmware's tick came {:.4} ms after the start of period {}: its Timer1 does not run at the model's sample period of {} s",
+                            (c - (c0 + (c - c0) / period * period)) as f64 / F_CPU * 1e3,
+                            (c - c0) / period,
                             config.period
                         )));
                     }
                 }
-                Event::Doorbell(1) => avr.write_f32(firmware.q_address, &measured(&arm.q))?,
+                Event::Doorbell(1) => {
+                    // The tick that samples now started at this period's interrupt.
+                    sample_period = Some(k);
+                    avr.write_f32(firmware.q_address, &measured(&arm.q))?
+                }
                 Event::Doorbell(2) => control_start = Some(c),
                 Event::Doorbell(3) => {
                     if let Some(s) = control_start.take() {
@@ -374,9 +383,10 @@ pub fn run_in_loop(
                         *h = v.clamp(-l, l);
                     }
                     released = true;
-                    if let Some(s) = pending.take() {
-                        out.tick_cycles.push(c - s);
-                        *out.trajectory.u.last_mut().expect("a sample") = held.clone();
+                    pending = None;
+                    if let Some(m) = sample_period.take() {
+                        out.tick_cycles.push(c - (c0 + m as u64 * period));
+                        out.trajectory.u[m] = held.clone();
                     }
                 }
                 Event::Doorbell(_) => {}
@@ -395,6 +405,15 @@ pub fn run_in_loop(
             pending = Some(boundary);
         }
     }
+    Ok(())
+    })();
+    match result {
+        Err(e) if e.message.contains("the plant failed") => {
+            out.diverged = Some(e.message.trim_start_matches("armgen-hil: ").to_string());
+        }
+        other => other?,
+    }
+    out.simulated_seconds = k as f64 * config.period;
     let bytes = avr.read(firmware.overruns_address, 2)?;
     out.firmware_overruns = u16::from_le_bytes([bytes[0], bytes[1]]);
     out.wall_seconds = started.elapsed().as_secs_f64();

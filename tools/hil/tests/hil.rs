@@ -1,0 +1,348 @@
+//! Firmware in the loop: the Arduino sketch, built for the ATmega328P and run in simavr
+//! against the simulated arm, meets the paper's waypoint requirement (1 cm per axis) nominal
+//! and disturbed with no deadline miss, follows the host simulation of the same experiment
+//! to within 1 mm; a broken firmware is caught; the cycles per tick agree with the AVR
+//! benchmark's per-call counts; the build uses the Makefile's flags.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use armgen_hil::experiment::{self, Kind, Options, HOST_TOLERANCE, WAYPOINT_TOLERANCE};
+use armgen_hil::firmware;
+use armgen_hil::sim::F_CPU;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn model() -> PathBuf {
+    root().join("models/sofyan3dof.ron")
+}
+
+fn options(kind: Kind, disturbed: bool) -> Options {
+    Options {
+        kind,
+        weights: None,
+        disturbed,
+        sketch: None,
+        keep: None,
+    }
+}
+
+fn scratch(label: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("armgen-hil-test-{}-{label}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A copy of the example sketch folder with `edit` applied to its control loop.
+fn broken_sketch(label: &str, edit: impl Fn(&str) -> String) -> PathBuf {
+    let dir = scratch(label).join("sofyan3dof");
+    std::fs::create_dir_all(&dir).unwrap();
+    let src = root().join("generated/c/sofyan3dof");
+    for f in ["sofyan3dof.ino", "sofyan3dof.h"] {
+        std::fs::copy(src.join(f), dir.join(f)).unwrap();
+    }
+    let looped = std::fs::read_to_string(src.join("armgen_loop.h")).unwrap();
+    let edited = edit(&looped);
+    assert_ne!(edited, looped, "the edit must change the loop");
+    std::fs::write(dir.join("armgen_loop.h"), edited).unwrap();
+    dir
+}
+
+#[test]
+#[cfg_attr(
+    not(all(has_simavr, has_avr_toolchain)),
+    ignore = "needs libsimavr-dev, libelf-dev, pkg-config, gcc-avr, avr-libc, binutils-avr and arduino-core-avr"
+)]
+fn waypoints_with_the_firmware_in_the_loop_meet_one_centimetre() {
+    for disturbed in [false, true] {
+        let (o, _) = experiment::run(&model(), &options(Kind::Waypoints, disturbed)).unwrap();
+        println!("{}", o.text());
+        assert_eq!(o.rows.len(), 7);
+        for (f, _) in &o.rows {
+            for (axis, e) in f.error().iter().enumerate() {
+                assert!(
+                    *e <= WAYPOINT_TOLERANCE,
+                    "disturbed {disturbed}: waypoint {} axis {axis}: {e} m",
+                    f.name
+                );
+            }
+        }
+        assert_eq!(o.deadline_misses(), 0, "disturbed {disturbed}");
+        assert_eq!(o.runs[0].firmware.firmware_overruns, 0);
+        // Every tick ran: 1950 periods of 10 ms, each with its torques out in time.
+        let run = &o.runs[0].firmware;
+        assert_eq!(run.trajectory.t.len(), 1951);
+        assert_eq!(run.tick_cycles.len(), 1950);
+        assert!(
+            o.gap() <= HOST_TOLERANCE,
+            "disturbed {disturbed}: the firmware's path is {} mm from the host's",
+            o.gap() * 1e3
+        );
+        // A tick is a real share of the period, and well inside it.
+        let c = o.cycles_per_tick();
+        assert!(c.min > 1000 && (c.max as f64) < 0.5 * 0.01 * F_CPU, "{c:?}");
+        assert!(o.failed.is_empty(), "{:?}", o.failed);
+        assert!(o.flash_bytes < 32256 && o.ram_bytes < 2048);
+    }
+}
+
+/// A sign flipped in the feedback (u = G + K e) drives the arm away: the runner reports the
+/// divergence from the host run and the missed waypoints, and exits 3.
+#[test]
+#[cfg_attr(
+    not(all(has_simavr, has_avr_toolchain)),
+    ignore = "needs libsimavr-dev, libelf-dev, pkg-config, gcc-avr, avr-libc, binutils-avr and arduino-core-avr"
+)]
+fn a_flipped_gain_sign_is_caught() {
+    let sketch = broken_sketch("flipped", |s| {
+        s.replace("u[i] = g_ref[i] - feedback;", "u[i] = g_ref[i] + feedback;")
+    });
+    let mut opts = options(Kind::Waypoints, false);
+    opts.sketch = Some(sketch.clone());
+    match experiment::run(&model(), &opts) {
+        Ok((o, _)) => {
+            println!("{}", o.text());
+            assert!(o.gap() > 0.01, "gap {}", o.gap());
+            assert!(o.failed.iter().any(|f| f.contains("departs from the host")));
+            assert!(o.failed.iter().any(|f| f.contains("missed by")));
+        }
+        // Or the arm was driven where the model cannot go on (a singular M): also caught.
+        Err(e) => assert_eq!(e.status, 3, "{}", e.message),
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_armgen-hil"))
+        .arg(model())
+        .args(["--experiment", "waypoints", "--sketch"])
+        .arg(&sketch)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(3), "{out:?}");
+    let _ = std::fs::remove_dir_all(sketch.parent().unwrap());
+}
+
+/// A tick that takes longer than the period (a 12 ms busy wait in the loop) misses its
+/// deadlines: the runner counts them, the firmware's own overrun counter agrees, exit 3.
+#[test]
+#[cfg_attr(
+    not(all(has_simavr, has_avr_toolchain)),
+    ignore = "needs libsimavr-dev, libelf-dev, pkg-config, gcc-avr, avr-libc, binutils-avr and arduino-core-avr"
+)]
+fn an_overrunning_tick_is_caught() {
+    let sketch = broken_sketch("overrun", |s| {
+        s.replace(
+            "  armgen_control(x, u);\n",
+            "  armgen_control(x, u);\n  _delay_ms(12);\n",
+        )
+        .replace(
+            "#include <stdint.h>\n",
+            "#include <stdint.h>\n#include <util/delay.h>\n",
+        )
+    });
+    let mut opts = options(Kind::Step, false);
+    opts.sketch = Some(sketch.clone());
+    let (o, _) = experiment::run(&model(), &opts).unwrap();
+    println!("{}", o.text());
+    let run = &o.runs[0].firmware;
+    assert!(
+        run.deadline_misses > 10,
+        "{} deadline misses",
+        run.deadline_misses
+    );
+    assert!(run.firmware_overruns > 0);
+    assert!(o.failed.iter().any(|f| f.contains("deadline misses")));
+    // The delay shows in the cycles per tick: more than the period.
+    assert!(o.cycles_per_tick().min as f64 > 0.01 * F_CPU);
+    let _ = std::fs::remove_dir_all(sketch.parent().unwrap());
+}
+
+fn avr_cycles_row(text: &str, label: &str) -> (u64, u64) {
+    let line = text
+        .lines()
+        .find(|l| l.trim_start().starts_with(label))
+        .unwrap_or_else(|| panic!("no `{label}` row:\n{text}"));
+    let counts = line[line.find(label).unwrap() + label.len()..]
+        .split_whitespace()
+        .next()
+        .unwrap();
+    let (a, b) = counts.split_once("..").unwrap_or((counts, counts));
+    (a.parse().unwrap(), b.parse().unwrap())
+}
+
+/// The step program's control computation is the header's control tick (measured per call
+/// by the AVR benchmark, bench/avr/sofyan3dof_cycles.c through tools/avr-cycles) plus the
+/// velocity differencing of the loop; the tick adds the mailbox I/O and the wake-up, which
+/// are reported separately. Step of joint 1 under the model's default weights: the firmware
+/// and the host run agree (same rise and settling times, within 1 mm).
+#[test]
+#[cfg_attr(
+    not(all(has_simavr, has_avr_toolchain)),
+    ignore = "needs libsimavr-dev, libelf-dev, pkg-config, gcc-avr, avr-libc, binutils-avr and arduino-core-avr"
+)]
+fn tick_cycles_agree_with_the_avr_benchmark() {
+    let (o, a) = experiment::run(&model(), &options(Kind::Step, false)).unwrap();
+    println!("{}", o.text());
+    let (joint, f, h) = &o.steps[0];
+    assert_eq!(*joint, 0);
+    assert_eq!(f.rise_time, h.rise_time);
+    assert_eq!(f.settling_time, h.settling_time);
+    assert!(o.runs[0].gap <= HOST_TOLERANCE, "gap {}", o.runs[0].gap);
+
+    let dir = scratch("bench");
+    let header = arm_codegen::emit::c::emit(
+        &a,
+        &arm_codegen::emit::c::COptions {
+            precision: arm_codegen::emit::Precision::F32,
+        },
+    )
+    .unwrap();
+    std::fs::write(dir.join("sofyan3dof.h"), header).unwrap();
+    let out = Command::new("bash")
+        .arg(root().join("tools/avr-cycles/avr-cycles"))
+        .args(["-O", "Os"])
+        .arg(root().join("bench/avr/sofyan3dof_cycles.c"))
+        .arg("--")
+        .arg(format!("-I{}", dir.display()))
+        .env("AVR_CYCLES_CACHE", dir.join("cache"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    let (bench_min, bench_max) = avr_cycles_row(&text, "control tick after set_reference");
+    let control = o.runs[0].firmware.control_cycles.clone();
+    let spread = experiment::Spread::of(&control);
+    println!(
+        "benchmark control tick {bench_min}..{bench_max}; in the loop: control {spread:?}, tick {:?}",
+        o.cycles_per_tick()
+    );
+    // Float operations take a data-dependent number of cycles (the benchmark's ten inputs
+    // span 3 409..3 556), so the medians are compared: the loop's computation is the control
+    // tick plus the differencing of three velocities (three float subtractions and
+    // multiplications and the copies, under 1 500 cycles).
+    assert!(
+        spread.median >= bench_min && spread.median <= bench_max + 1500,
+        "{spread:?} vs {bench_min}..{bench_max}"
+    );
+    // The I/O and wake-up around it: a few hundred cycles.
+    let io = o.cycles_per_tick().median - spread.median;
+    assert!(io > 0 && io < 1000, "I/O and scheduling {io} cycles");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The runner compiles the sketch with tools/arduino-build/Makefile's flags.
+#[test]
+fn makefile_flags_agree() {
+    let make = std::fs::read_to_string(root().join("tools/arduino-build/Makefile")).unwrap();
+    let var = |name: &str| -> Vec<String> {
+        let line = make
+            .lines()
+            .find(|l| l.starts_with(name) && l[name.len()..].trim_start().starts_with(":="))
+            .unwrap_or_else(|| panic!("no {name} in the Makefile"));
+        let mut words: Vec<String> = line.split_once(":=").unwrap().1.split_whitespace().map(String::from).collect();
+        // Continuation lines.
+        if words.last().is_some_and(|w| w == "\\") {
+            words.pop();
+            let rest = make.lines().skip_while(|l| *l != line).nth(1).unwrap();
+            words.extend(rest.split_whitespace().map(String::from));
+        }
+        words
+    };
+    let own = |f: &[&str]| f.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let mut target = var("TARGET");
+    target[0] = target[0].replace("$(MCU)", "atmega328p");
+    assert_eq!(target, own(firmware::TARGET));
+    assert_eq!(var("C_FLAGS"), own(firmware::C_FLAGS));
+    let mut cxx = var("CXX_FLAGS");
+    let fix = var("CXX_FIX");
+    let at = cxx.iter().position(|w| w == "$(CXX_FIX)").expect("CXX_FIX in CXX_FLAGS");
+    cxx.splice(at..=at, fix);
+    assert_eq!(cxx, own(firmware::CXX_FLAGS));
+    let mut ld = var("LD_FLAGS");
+    for w in &mut ld {
+        if w == "-mmcu=$(MCU)" {
+            *w = "-mmcu=atmega328p".into();
+        }
+    }
+    assert_eq!(ld, own(firmware::LD_FLAGS));
+}
+
+/// For the paper's arm the runner builds the shipped sketch byte for byte (the loop's calls
+/// into the header are checked by tests/tests/arduino_artifacts.rs).
+#[test]
+fn the_runner_builds_the_shipped_sketch() {
+    let dir = root().join("generated/c/sofyan3dof");
+    let shipped = std::fs::read_to_string(dir.join("sofyan3dof.ino")).unwrap();
+    assert_eq!(firmware::sketch_for("sofyan3dof"), shipped);
+    assert_eq!(firmware::LOOP, std::fs::read_to_string(dir.join("armgen_loop.h")).unwrap());
+}
+
+/// Bad input: one clear message and exit 2.
+#[test]
+fn bad_input_exits_2() {
+    let run = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_armgen-hil"))
+            .args(args)
+            .output()
+            .unwrap();
+        (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let m = model();
+    let m = m.to_str().unwrap();
+    let (code, err) = run(&[m, "--experiment", "jump"]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("expected step or waypoints"), "{err}");
+    let (code, err) = run(&[m, "--experiment", "waypoints", "--weights", "initial"]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("--weights is for the step test"), "{err}");
+    let (code, err) = run(&[m, "--experiment", "step", "--weights", "nope"]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("weight set `nope` is not defined"), "{err}");
+    let (code, err) = run(&["/nonexistent/arm.ron"]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("/nonexistent/arm.ron"), "{err}");
+    let pendulum = root().join("models/pendulum.ron");
+    let (code, err) = run(&[pendulum.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{err}");
+}
+
+/// `--json` gives one object with the figures; `--trace` writes one row per tick.
+#[test]
+#[cfg_attr(
+    not(all(has_simavr, has_avr_toolchain)),
+    ignore = "needs libsimavr-dev, libelf-dev, pkg-config, gcc-avr, avr-libc, binutils-avr and arduino-core-avr"
+)]
+fn json_and_trace() {
+    let dir = scratch("json");
+    let trace = dir.join("run.csv");
+    let out = Command::new(env!("CARGO_BIN_EXE_armgen-hil"))
+        .arg(model())
+        .args(["--experiment", "waypoints", "--json", "--trace"])
+        .arg(&trace)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "cycles_per_tick",
+        "deadline_misses",
+        "flash_bytes",
+        "ram_bytes",
+        "rows",
+        "cpu_load",
+        "host_gap",
+        "speed",
+    ] {
+        assert!(v.get(key).is_some(), "no `{key}` in {v}");
+    }
+    for k in ["min", "median", "max"] {
+        assert!(v["cycles_per_tick"][k].as_u64().unwrap() > 0);
+    }
+    assert_eq!(v["deadline_misses"], 0);
+    let csv = std::fs::read_to_string(&trace).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 1 + 1951);
+    assert!(lines[0].starts_with("run,t,q1,q2,q3,qd1"));
+    assert!(!csv.contains("NaN") && !csv.contains("inf"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
