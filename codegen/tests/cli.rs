@@ -367,9 +367,26 @@ fn simulate_runs_both_experiments() {
 fn report_writes_every_promised_file() {
     let out = std::env::temp_dir().join(format!("armgen-report-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let o = armgen(&["report", "--out", out.to_str().unwrap(), "--quiet"]);
+    // The firmware-in-the-loop section comes from `armgen-hil MODEL --report` (tools/hil,
+    // tested there): here a stand-in that echoes its arguments shows the wiring.
+    std::fs::create_dir_all(&out).unwrap();
+    let fake = out.join("fake-armgen-hil");
+    std::fs::write(&fake, "#!/bin/sh\necho \"stand-in section for $(basename \"$1\") $2\"\n").unwrap();
+    use std::os::unix::fs::PermissionsExt as _;
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_armgen"))
+        .args(["report", "--out", out.to_str().unwrap(), "--quiet"])
+        .env("ARMGEN_HIL", &fake)
+        .current_dir(WORKSPACE)
+        .output()
+        .expect("armgen runs");
     assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::remove_file(&fake).unwrap();
     let md = std::fs::read_to_string(out.join("report.md")).expect("report.md");
+    assert!(
+        md.contains("## 10. Firmware in the loop (`armgen-hil`)\n\nstand-in section for sofyan3dof.ron --report"),
+        "the firmware section"
+    );
     for section in [
         "## 2. Derived equations",
         "## 3. Errata of the paper",

@@ -1224,8 +1224,10 @@ fn report(
         )),
         (None, Some(_)) => None,
     };
+    progress("firmware in the loop");
     let settings = arm_codegen::report::paper::ReportSettings {
         spec: spec_text,
+        firmware: firmware_section(model.as_deref()),
         ..Default::default()
     };
     let files = arm_codegen::report::paper::report(&a, errata.as_deref(), &settings, &mut progress)
@@ -1250,6 +1252,52 @@ fn report(
         ));
     }
     Ok(listing)
+}
+
+/// The report's firmware-in-the-loop section: `armgen-hil MODEL --report`, the runner found
+/// as $ARMGEN_HIL, beside this executable, or on PATH; Err says why there is none.
+fn firmware_section(model: Option<&Path>) -> Result<String, String> {
+    let name = format!("armgen-hil{}", std::env::consts::EXE_SUFFIX);
+    let beside = std::env::current_exe()
+        .ok()
+        .and_then(|e| e.parent().map(|d| d.join(&name)));
+    let on_path = std::env::var_os("PATH").and_then(|p| {
+        std::env::split_paths(&p)
+            .map(|d| d.join(&name))
+            .find(|c| c.is_file())
+    });
+    let exe = std::env::var_os("ARMGEN_HIL")
+        .map(PathBuf::from)
+        .or(beside.filter(|b| b.is_file()))
+        .or(on_path)
+        .ok_or("`armgen-hil` was not found ($ARMGEN_HIL, beside armgen, or on PATH)")?;
+    // The built-in paper's arm goes to the runner as a file.
+    let scratch = std::env::temp_dir().join(format!("armgen-report-{}", std::process::id()));
+    let path = match model {
+        Some(p) => p.to_path_buf(),
+        None => {
+            std::fs::create_dir_all(&scratch).map_err(|e| format!("{}: {e}", scratch.display()))?;
+            let p = scratch.join("sofyan3dof.ron");
+            std::fs::write(&p, PAPER_MODEL).map_err(|e| format!("{}: {e}", p.display()))?;
+            p
+        }
+    };
+    let out = std::process::Command::new(&exe)
+        .arg(&path)
+        .arg("--report")
+        .output();
+    let _ = std::fs::remove_dir_all(&scratch);
+    let out = out.map_err(|e| format!("{} cannot be run ({e})", exe.display()))?;
+    if out.status.success() {
+        Ok(String::from_utf8_lossy(&out.stdout).into_owned())
+    } else {
+        let err = String::from_utf8_lossy(&out.stderr);
+        Err(format!(
+            "{} failed: {}",
+            exe.display(),
+            err.lines().next().unwrap_or("no message")
+        ))
+    }
 }
 
 /// Runs one function of the model; a guard that fails, or a result that overflows (inputs

@@ -28,6 +28,9 @@ pub struct ReportSettings {
     /// A tuning spec (its path as shown, and its text): when given, the report tunes a weight
     /// set to it (`armgen tune`) and shows it beside the model's sets.
     pub spec: Option<(String, String)>,
+    /// The firmware-in-the-loop section (markdown from `armgen-hil MODEL --report`), or why
+    /// it was not run.
+    pub firmware: Result<String, String>,
 }
 
 impl Default for ReportSettings {
@@ -37,6 +40,7 @@ impl Default for ReportSettings {
             waypoint_timing: (1.5, 1.5),
             disturbance: (0.05, 12, 1.5),
             spec: None,
+            firmware: Err("not requested".into()),
         }
     }
 }
@@ -969,6 +973,15 @@ pub fn report(
             if t.best.met() { "fails" } else { "holds" },
             format!("`armgen tune` met {} of {} items of `{}` in {} evaluations, where `{default}` meets {} (section 9)", t.best.measured.iter().filter(|m| m.met()).count(), t.best.measured.len(), path, t.evaluations, initial.measured.iter().filter(|m| m.met()).count()),
         ));
+    }
+    let section = if tuned.is_some() { 10 } else { 9 };
+    match &settings.firmware {
+        Ok(text) => {
+            let _ = writeln!(md, "## {section}. Firmware in the loop (`armgen-hil`)\n\n{text}");
+        }
+        Err(why) => {
+            let _ = writeln!(md, "## {section}. Firmware in the loop\n\nNot run: {why}. `armgen-hil` (tools/hil; README, Firmware in the loop) runs the Arduino sketch in simavr against the simulated arm.\n");
+        }
     }
     let mut top = String::from("## Verdict\n\nEach line a claim of the source, what decides it (computed for this model by this run), and where the report shows it.\n\n| claim | verdict | deciding numbers |\n|---|---|---|\n");
     for (claim, v, why) in &verdict {

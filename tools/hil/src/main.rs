@@ -43,6 +43,10 @@ struct Cli {
     /// Keep the firmware builds (sources, ELF) in this folder.
     #[arg(long)]
     keep: Option<PathBuf>,
+    /// Print the report's section instead (markdown: the waypoint test nominal and
+    /// disturbed and the step test, firmware beside host, CPU load); `armgen report` runs this.
+    #[arg(long, conflicts_with_all = ["json", "trace", "sketch", "weights", "disturbed"])]
+    report: bool,
 }
 
 fn main() {
@@ -74,6 +78,12 @@ fn run(cli: &Cli) -> Result<i32, Error> {
                 t.display()
             )));
         }
+    }
+    if cli.report {
+        let md = experiment::report_section(&cli.model, cli.keep.as_deref())?;
+        let mut out = std::io::stdout().lock();
+        let _ = out.write_all(md.as_bytes()).and_then(|()| out.flush());
+        return Ok(0);
     }
     let opts = Options {
         kind,

@@ -346,3 +346,21 @@ fn json_and_trace() {
     assert!(!csv.contains("NaN") && !csv.contains("inf"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The report's section (`armgen-hil MODEL --report`, which `armgen report` embeds): both
+/// waypoint runs and the step test, firmware beside host, the CPU load; deterministic.
+#[test]
+#[cfg_attr(
+    not(all(has_simavr, has_avr_toolchain)),
+    ignore = "needs libsimavr-dev, libelf-dev, pkg-config, gcc-avr, avr-libc, binutils-avr and arduino-core-avr"
+)]
+fn report_section() {
+    let md = experiment::report_section(&model(), None).unwrap();
+    println!("{md}");
+    assert_eq!(md.matches("| 5 place |").count(), 1);
+    assert!(md.contains("| θ1 |"));
+    assert!(md.contains("| waypoints, nominal |") && md.contains("| waypoints, disturbed |"));
+    assert!(md.contains("meets every waypoint within 1 cm, nominal and disturbed, with no deadline miss"));
+    assert!(!md.contains("NaN") && !md.contains("-0.000"));
+    assert_eq!(md, experiment::report_section(&model(), None).unwrap(), "deterministic");
+}
