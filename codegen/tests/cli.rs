@@ -371,7 +371,11 @@ fn report_writes_every_promised_file() {
     // tested there): here a stand-in that echoes its arguments shows the wiring.
     std::fs::create_dir_all(&out).unwrap();
     let fake = out.join("fake-armgen-hil");
-    std::fs::write(&fake, "#!/bin/sh\necho \"stand-in section for $(basename \"$1\") $2\"\n").unwrap();
+    std::fs::write(
+        &fake,
+        "#!/bin/sh\necho \"stand-in section for $(basename \"$1\") $2\"\n",
+    )
+    .unwrap();
     use std::os::unix::fs::PermissionsExt as _;
     std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_armgen"))

@@ -35,6 +35,7 @@ fn failed_items(model: &Model, set: &str) -> Vec<String> {
         duration: 5.0,
         torque_limits: None,
         encoder_bits: None,
+        differenced_velocity: false,
     };
     match step_test(&a, w, law, &cfg) {
         Err(e) => failed.push(format!("step test: {e}")),

@@ -47,7 +47,10 @@ fn main() {
         return;
     };
     let mut build = cc::Build::new();
-    build.file("src/simavr_shim.c").warnings(true).flag_if_supported("-std=gnu99");
+    build
+        .file("src/simavr_shim.c")
+        .warnings(true)
+        .flag_if_supported("-std=gnu99");
     for f in flags.split_whitespace() {
         if let Some(dir) = f.strip_prefix("-I") {
             build.include(dir);

@@ -977,7 +977,10 @@ pub fn report(
     let section = if tuned.is_some() { 10 } else { 9 };
     match &settings.firmware {
         Ok(text) => {
-            let _ = writeln!(md, "## {section}. Firmware in the loop (`armgen-hil`)\n\n{text}");
+            let _ = writeln!(
+                md,
+                "## {section}. Firmware in the loop (`armgen-hil`)\n\n{text}"
+            );
         }
         Err(why) => {
             let _ = writeln!(md, "## {section}. Firmware in the loop\n\nNot run: {why}. `armgen-hil` (tools/hil; README, Firmware in the loop) runs the Arduino sketch in simavr against the simulated arm.\n");

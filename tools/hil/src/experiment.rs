@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 
 use arm_codegen::control::design::{self, Law};
 use arm_codegen::control::experiments::{self, WaypointRow};
-use arm_codegen::control::simulate::{step_metrics, with_payload, SimConfig, StepMetrics, Trajectory};
+use arm_codegen::control::simulate::{
+    step_metrics, with_payload, SimConfig, StepMetrics, Trajectory,
+};
 use arm_codegen::model::{ControllerForm, Model};
 use arm_codegen::program::Inputs;
 use arm_codegen::{analyze, Analysis};
@@ -124,7 +126,10 @@ pub struct Outcome {
 
 impl Outcome {
     fn all(&self, f: impl Fn(&HilRun) -> &Vec<u64>) -> Vec<u64> {
-        self.runs.iter().flat_map(|r| f(&r.firmware).clone()).collect()
+        self.runs
+            .iter()
+            .flat_map(|r| f(&r.firmware).clone())
+            .collect()
     }
     /// Cycles per tick, from the tick's interrupt to its torques out.
     pub fn cycles_per_tick(&self) -> Spread {
@@ -227,7 +232,8 @@ impl Outcome {
                     "step test, weights `{}`, {how}, firmware in the loop (host simulation in brackets)\njoint  rise(s)          settle(s)        overshoot(%)   sse(rad)            peak(N·m)",
                     self.weights
                 );
-                let time = |t: Option<f64>| t.map_or_else(|| "—".to_string(), |t| format!("{t:.3}"));
+                let time =
+                    |t: Option<f64>| t.map_or_else(|| "—".to_string(), |t| format!("{t:.3}"));
                 for (j, f, h) in &self.steps {
                     let _ = writeln!(
                         out,
@@ -309,10 +315,19 @@ impl Outcome {
             let (f, h) = (&pair.firmware.trajectory, &pair.host);
             for k in 0..f.t.len().min(h.t.len()) {
                 let _ = write!(out, "{},{}", r + 1, f.t[k]);
-                for v in f.q[k].iter().chain(&f.qd[k]).chain(&f.u[k]).chain(&h.q[k]).chain(&h.u[k]) {
+                for v in f.q[k]
+                    .iter()
+                    .chain(&f.qd[k])
+                    .chain(&f.u[k])
+                    .chain(&h.q[k])
+                    .chain(&h.u[k])
+                {
                     let _ = write!(out, ",{v}");
                 }
-                for v in tool(analysis, &f.q[k]).iter().chain(&tool(analysis, &h.q[k])) {
+                for v in tool(analysis, &f.q[k])
+                    .iter()
+                    .chain(&tool(analysis, &h.q[k]))
+                {
                     let _ = write!(out, ",{v}");
                 }
                 out.push('\n');
@@ -482,15 +497,24 @@ pub fn run(path: &Path, opts: &Options) -> Result<(Outcome, Analysis), Error> {
             }
             let (move_time, hold_time) = WAYPOINT_TIMING;
             let w = &ctl.weights[ctl.waypoint_weights];
-            let host = experiments::waypoint_test(&a, plant, w, law, &host_cfg, move_time, hold_time)
-                .map_err(|e| input(format!("waypoint experiment: {e}")))?;
+            let host =
+                experiments::waypoint_test(&a, plant, w, law, &host_cfg, move_time, hold_time)
+                    .map_err(|e| input(format!("waypoint experiment: {e}")))?;
             let targets = &host.joint_targets;
             let duration = hold_time + (targets.len() - 1) as f64 * (move_time + hold_time);
             let program = Program::Waypoints {
                 move_time,
                 hold_time,
             };
-            let (run, fw) = build_and_run(&a, plant, program, opts, &targets[0], &loop_cfg(duration), "waypoints")?;
+            let (run, fw) = build_and_run(
+                &a,
+                plant,
+                program,
+                opts,
+                &targets[0],
+                &loop_cfg(duration),
+                "waypoints",
+            )?;
             if let Some(d) = &run.diverged {
                 outcome.failed.push(d.clone());
             }
@@ -527,10 +551,9 @@ pub fn run(path: &Path, opts: &Options) -> Result<(Outcome, Analysis), Error> {
                 let (host, start, target) = match host {
                     Ok(h) => h,
                     Err(e) => {
-                        outcome.failed.push(format!(
-                            "joint {}: the host simulation fails ({e})",
-                            j + 1
-                        ));
+                        outcome
+                            .failed
+                            .push(format!("joint {}: the host simulation fails ({e})", j + 1));
                         continue;
                     }
                 };
@@ -546,9 +569,11 @@ pub fn run(path: &Path, opts: &Options) -> Result<(Outcome, Analysis), Error> {
                 let (run, fw) = match run {
                     Ok(r) => r,
                     Err(e) if e.status == 3 => {
-                        outcome
-                            .failed
-                            .push(format!("joint {}: {}", j + 1, e.message.trim_start_matches("armgen-hil: ")));
+                        outcome.failed.push(format!(
+                            "joint {}: {}",
+                            j + 1,
+                            e.message.trim_start_matches("armgen-hil: ")
+                        ));
                         continue;
                     }
                     Err(e) => return Err(e),
@@ -561,9 +586,10 @@ pub fn run(path: &Path, opts: &Options) -> Result<(Outcome, Analysis), Error> {
                 let fm = step_metrics(&run.trajectory, j, start[j], target[j]);
                 let hm = step_metrics(&host, j, start[j], target[j]);
                 if fm.settling_time.is_none() {
-                    outcome
-                        .failed
-                        .push(format!("joint {} does not settle within {STEP_DURATION} s", j + 1));
+                    outcome.failed.push(format!(
+                        "joint {} does not settle within {STEP_DURATION} s",
+                        j + 1
+                    ));
                 }
                 outcome.steps.push((j, fm, hm));
                 outcome.runs.push(Pair {
@@ -652,7 +678,11 @@ pub fn report_section(path: &Path, keep: Option<&Path>) -> Result<String, Error>
         );
     }
     if !step.failed.is_empty() {
-        let _ = writeln!(md, "\nNot met in the step test: {}.", step.failed.join("; "));
+        let _ = writeln!(
+            md,
+            "\nNot met in the step test: {}.",
+            step.failed.join("; ")
+        );
     }
     let _ = writeln!(md, "\nCPU per tick (from the tick's interrupt to its torques out), share of the {period_ms} ms period:\n\n| run | median | max | control computation (median cycles) | I/O and scheduling (cycles) | deadline misses |\n|---|---|---|---|---|---|");
     for (label, o) in [

@@ -113,9 +113,7 @@ fn run(command: &mut Command, what: &str) -> Result<String, Error> {
         String::from_utf8_lossy(&out.stderr)
     );
     if !out.status.success() {
-        return Err(Error::input(format!(
-            "armgen-hil: {what} failed:\n{text}"
-        )));
+        return Err(Error::input(format!("armgen-hil: {what} failed:\n{text}")));
     }
     Ok(String::from_utf8_lossy(&out.stdout).into_owned())
 }
@@ -214,8 +212,16 @@ fn core_archive(cache: &Path) -> Result<PathBuf, Error> {
                 c
             }
         };
-        c.args(TARGET).args(&includes).arg(source).arg("-o").arg(object);
-        run(&mut c, &format!("compiling the Arduino core's {}", source.display())).map(|_| ())
+        c.args(TARGET)
+            .args(&includes)
+            .arg(source)
+            .arg("-o")
+            .arg(object);
+        run(
+            &mut c,
+            &format!("compiling the Arduino core's {}", source.display()),
+        )
+        .map(|_| ())
     };
     // Two compilers at a time (the machine's cores); the core has about 20 files.
     let pairs: Vec<(&PathBuf, &PathBuf)> = sources.iter().zip(&objects).collect();
@@ -282,7 +288,8 @@ pub fn build(
     work: &Path,
 ) -> Result<Firmware, Error> {
     let name = &analysis.model.name;
-    let err = |p: &Path, e: std::io::Error| Error::input(format!("armgen-hil: {}: {e}", p.display()));
+    let err =
+        |p: &Path, e: std::io::Error| Error::input(format!("armgen-hil: {}: {e}", p.display()));
     std::fs::create_dir_all(work).map_err(|e| err(work, e))?;
     let write = |file: &str, text: &str| -> Result<(), Error> {
         let p = work.join(file);

@@ -95,9 +95,8 @@ fn run(cli: &Cli) -> Result<i32, Error> {
     let (outcome, analysis) = experiment::run(&cli.model, &opts)?;
     if let Some(t) = &cli.trace {
         let csv = outcome.trace_csv(&analysis);
-        arm_codegen::write_all_or_nothing(&[(t.as_path(), csv.as_str())]).map_err(|(p, e)| {
-            Error::input(format!("error: --trace {}: {e}", p.display()))
-        })?;
+        arm_codegen::write_all_or_nothing(&[(t.as_path(), csv.as_str())])
+            .map_err(|(p, e)| Error::input(format!("error: --trace {}: {e}", p.display())))?;
     }
     let text = if cli.json {
         format!("{}\n", outcome.json())

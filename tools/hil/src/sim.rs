@@ -99,7 +99,9 @@ impl Avr {
                 "the firmware stopped (sleep with interrupts off) at cycle {}",
                 self.cycle()
             ))),
-            _ => Err(Error::internal("armgen-hil: simavr's event queue overflowed")),
+            _ => Err(Error::internal(
+                "armgen-hil: simavr's event queue overflowed",
+            )),
         }
     }
 
@@ -318,94 +320,94 @@ pub fn run_in_loop(
     };
 
     let result = (|| -> Result<(), Error> {
-    'run: loop {
-        let boundary = c0 + (k as u64 + 1) * period;
-        avr.run(boundary)?;
-        // Events first, each after every tick boundary before it.
-        while let Some((e, c)) = avr.next_event() {
-            while c >= c0 + (k as u64 + 1) * period {
-                let b = c0 + (k as u64 + 1) * period;
-                advance(&mut arm, &mut plant_cycle, &held, released, b)?;
+        'run: loop {
+            let boundary = c0 + (k as u64 + 1) * period;
+            avr.run(boundary)?;
+            // Events first, each after every tick boundary before it.
+            while let Some((e, c)) = avr.next_event() {
+                while c >= c0 + (k as u64 + 1) * period {
+                    let b = c0 + (k as u64 + 1) * period;
+                    advance(&mut arm, &mut plant_cycle, &held, released, b)?;
+                    k += 1;
+                    if pending.is_some() {
+                        out.deadline_misses += 1;
+                    }
+                    record(&mut out, &arm, &held, k);
+                    if k == config.ticks {
+                        break 'run;
+                    }
+                    pending = Some(b);
+                }
+                advance(&mut arm, &mut plant_cycle, &held, released, c)?;
+                match e {
+                    Event::Tick => {
+                        // The interrupt's latency differs from tick to tick by a few cycles (from
+                        // sleep or from running code): compare with the nearest tick start.
+                        let nearest = ((c - c0) as f64 / period as f64).round() as u64;
+                        let expected = c0 + nearest * period;
+                        if c.abs_diff(expected) > period / 4 {
+                            return Err(Error::divergence(format!(
+                            "the firmware's tick came {:.4} ms after the start of period {}: its Timer1 does not run at the model's sample period of {} s",
+                            (c - (c0 + (c - c0) / period * period)) as f64 / F_CPU * 1e3,
+                            (c - c0) / period,
+                            config.period
+                        )));
+                        }
+                    }
+                    Event::Doorbell(1) => {
+                        // The tick that samples now started at this period's interrupt.
+                        sample_period = Some(k);
+                        avr.write_f32(firmware.q_address, &measured(&arm.q))?
+                    }
+                    Event::Doorbell(2) => control_start = Some(c),
+                    Event::Doorbell(3) => {
+                        if let Some(s) = control_start.take() {
+                            out.control_cycles.push(c - s);
+                        }
+                    }
+                    Event::Doorbell(4) => {
+                        let bytes = avr.read(firmware.tau_address, 4 * n)?;
+                        for (i, h) in held.iter_mut().enumerate() {
+                            let v = f64::from(f32::from_le_bytes(
+                                bytes[4 * i..4 * i + 4].try_into().expect("4 bytes"),
+                            ));
+                            if !v.is_finite() {
+                                return Err(Error::divergence(format!(
+                                "the firmware put out a non-finite torque {v} for joint {} at t = {:.4} s",
+                                i + 1,
+                                (c - c0) as f64 / F_CPU
+                            )));
+                            }
+                            let l = config
+                                .torque_limits
+                                .as_ref()
+                                .map_or(f64::INFINITY, |l| l[i]);
+                            *h = v.clamp(-l, l);
+                        }
+                        released = true;
+                        pending = None;
+                        if let Some(m) = sample_period.take() {
+                            out.tick_cycles.push(c - (c0 + m as u64 * period));
+                            out.trajectory.u[m] = held.clone();
+                        }
+                    }
+                    Event::Doorbell(_) => {}
+                }
+            }
+            if avr.cycle() >= boundary && plant_cycle < boundary {
+                advance(&mut arm, &mut plant_cycle, &held, released, boundary)?;
                 k += 1;
                 if pending.is_some() {
                     out.deadline_misses += 1;
                 }
                 record(&mut out, &arm, &held, k);
                 if k == config.ticks {
-                    break 'run;
+                    break;
                 }
-                pending = Some(b);
-            }
-            advance(&mut arm, &mut plant_cycle, &held, released, c)?;
-            match e {
-                Event::Tick => {
-                    // The interrupt's latency differs from tick to tick by a few cycles (from
-                    // sleep or from running code): compare with the nearest tick start.
-                    let nearest = ((c - c0) as f64 / period as f64).round() as u64;
-                    let expected = c0 + nearest * period;
-                    if c.abs_diff(expected) > period / 4 {
-                        return Err(Error::divergence(format!(
-                            "the firmware's tick came {:.4} ms after the start of period {}: its Timer1 does not run at the model's sample period of {} s",
-                            (c - (c0 + (c - c0) / period * period)) as f64 / F_CPU * 1e3,
-                            (c - c0) / period,
-                            config.period
-                        )));
-                    }
-                }
-                Event::Doorbell(1) => {
-                    // The tick that samples now started at this period's interrupt.
-                    sample_period = Some(k);
-                    avr.write_f32(firmware.q_address, &measured(&arm.q))?
-                }
-                Event::Doorbell(2) => control_start = Some(c),
-                Event::Doorbell(3) => {
-                    if let Some(s) = control_start.take() {
-                        out.control_cycles.push(c - s);
-                    }
-                }
-                Event::Doorbell(4) => {
-                    let bytes = avr.read(firmware.tau_address, 4 * n)?;
-                    for (i, h) in held.iter_mut().enumerate() {
-                        let v = f64::from(f32::from_le_bytes(
-                            bytes[4 * i..4 * i + 4].try_into().expect("4 bytes"),
-                        ));
-                        if !v.is_finite() {
-                            return Err(Error::divergence(format!(
-                                "the firmware put out a non-finite torque {v} for joint {} at t = {:.4} s",
-                                i + 1,
-                                (c - c0) as f64 / F_CPU
-                            )));
-                        }
-                        let l = config
-                            .torque_limits
-                            .as_ref()
-                            .map_or(f64::INFINITY, |l| l[i]);
-                        *h = v.clamp(-l, l);
-                    }
-                    released = true;
-                    pending = None;
-                    if let Some(m) = sample_period.take() {
-                        out.tick_cycles.push(c - (c0 + m as u64 * period));
-                        out.trajectory.u[m] = held.clone();
-                    }
-                }
-                Event::Doorbell(_) => {}
+                pending = Some(boundary);
             }
         }
-        if avr.cycle() >= boundary && plant_cycle < boundary {
-            advance(&mut arm, &mut plant_cycle, &held, released, boundary)?;
-            k += 1;
-            if pending.is_some() {
-                out.deadline_misses += 1;
-            }
-            record(&mut out, &arm, &held, k);
-            if k == config.ticks {
-                break;
-            }
-            pending = Some(boundary);
-        }
-    }
-    Ok(())
+        Ok(())
     })();
     match result {
         Err(e) if e.message.contains("the plant failed") => {

@@ -208,7 +208,11 @@ fn tick_cycles_agree_with_the_avr_benchmark() {
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout).into_owned();
-    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let (bench_min, bench_max) = avr_cycles_row(&text, "control tick after set_reference");
     let control = o.runs[0].firmware.control_cycles.clone();
     let spread = experiment::Spread::of(&control);
@@ -239,7 +243,13 @@ fn makefile_flags_agree() {
             .lines()
             .find(|l| l.starts_with(name) && l[name.len()..].trim_start().starts_with(":="))
             .unwrap_or_else(|| panic!("no {name} in the Makefile"));
-        let mut words: Vec<String> = line.split_once(":=").unwrap().1.split_whitespace().map(String::from).collect();
+        let mut words: Vec<String> = line
+            .split_once(":=")
+            .unwrap()
+            .1
+            .split_whitespace()
+            .map(String::from)
+            .collect();
         // Continuation lines.
         if words.last().is_some_and(|w| w == "\\") {
             words.pop();
@@ -255,7 +265,10 @@ fn makefile_flags_agree() {
     assert_eq!(var("C_FLAGS"), own(firmware::C_FLAGS));
     let mut cxx = var("CXX_FLAGS");
     let fix = var("CXX_FIX");
-    let at = cxx.iter().position(|w| w == "$(CXX_FIX)").expect("CXX_FIX in CXX_FLAGS");
+    let at = cxx
+        .iter()
+        .position(|w| w == "$(CXX_FIX)")
+        .expect("CXX_FIX in CXX_FLAGS");
     cxx.splice(at..=at, fix);
     assert_eq!(cxx, own(firmware::CXX_FLAGS));
     let mut ld = var("LD_FLAGS");
@@ -274,7 +287,10 @@ fn the_runner_builds_the_shipped_sketch() {
     let dir = root().join("generated/c/sofyan3dof");
     let shipped = std::fs::read_to_string(dir.join("sofyan3dof.ino")).unwrap();
     assert_eq!(firmware::sketch_for("sofyan3dof"), shipped);
-    assert_eq!(firmware::LOOP, std::fs::read_to_string(dir.join("armgen_loop.h")).unwrap());
+    assert_eq!(
+        firmware::LOOP,
+        std::fs::read_to_string(dir.join("armgen_loop.h")).unwrap()
+    );
 }
 
 /// Bad input: one clear message and exit 2.
@@ -285,7 +301,10 @@ fn bad_input_exits_2() {
             .args(args)
             .output()
             .unwrap();
-        (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
     };
     let m = model();
     let m = m.to_str().unwrap();
@@ -360,7 +379,13 @@ fn report_section() {
     assert_eq!(md.matches("| 5 place |").count(), 1);
     assert!(md.contains("| θ1 |"));
     assert!(md.contains("| waypoints, nominal |") && md.contains("| waypoints, disturbed |"));
-    assert!(md.contains("meets every waypoint within 1 cm, nominal and disturbed, with no deadline miss"));
+    assert!(md.contains(
+        "meets every waypoint within 1 cm, nominal and disturbed, with no deadline miss"
+    ));
     assert!(!md.contains("NaN") && !md.contains("-0.000"));
-    assert_eq!(md, experiment::report_section(&model(), None).unwrap(), "deterministic");
+    assert_eq!(
+        md,
+        experiment::report_section(&model(), None).unwrap(),
+        "deterministic"
+    );
 }
