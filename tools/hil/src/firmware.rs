@@ -183,7 +183,12 @@ fn core_archive(cache: &Path) -> Result<PathBuf, Error> {
     }
     // Built in a private folder, then renamed into place: concurrent runs never see half an
     // archive (the loser of a race keeps the winner's).
-    let tmp = cache.join(format!("core-{key:016x}.tmp{}", std::process::id()));
+    static BUILDS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let tmp = cache.join(format!(
+        "core-{key:016x}.tmp{}-{}",
+        std::process::id(),
+        BUILDS.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+    ));
     std::fs::create_dir_all(&tmp)
         .map_err(|e| Error::input(format!("armgen-hil: {}: {e}", tmp.display())))?;
     let includes = [
