@@ -954,13 +954,10 @@ fn weight_set<'m>(
     })?;
     match name {
         None => Ok(&ctl.weights[default]),
-        Some(n) => ctl.weights.iter().find(|w| w.name == n).ok_or_else(|| {
-            let names: Vec<&str> = ctl.weights.iter().map(|w| w.name.as_str()).collect();
-            Failure::input(format!(
-                "error: --weights: weight set `{n}` is not defined (weight sets are: {})",
-                names.join(", ")
-            ))
-        }),
+        Some(n) => ctl
+            .weight_index(n)
+            .map(|i| &ctl.weights[i])
+            .map_err(|e| Failure::input(format!("error: --weights: {e}"))),
     }
 }
 
@@ -1086,18 +1083,16 @@ fn simulate(
                 })?;
             // A response that never rises or settles within the run has no such time: the
             // key is left out and `rises` / `settles` say so (no `null`, no NaN).
-            let rows: Vec<Value> = e.metrics.iter().enumerate().map(|(j, m)| {
-                let mut row = json!({
-                    "joint": j + 1, "rises": m.rise_time.is_some(), "settles": m.settling_time.is_some(), "overshoot_percent": m.overshoot,
-                    "steady_state_error": m.steady_state_error, "peak_torque": m.peak_torque, "effort": m.effort});
-                if let Some(t) = m.rise_time {
-                    row["rise_time"] = json!(t);
-                }
-                if let Some(t) = m.settling_time {
-                    row["settling_time"] = json!(t);
-                }
-                row
-            }).collect();
+            let rows: Vec<Value> = e
+                .metrics
+                .iter()
+                .enumerate()
+                .map(|(j, m)| {
+                    let mut row = json!(m);
+                    row["joint"] = json!(j + 1);
+                    row
+                })
+                .collect();
             if json {
                 return Ok(format!(
                     "{}\n",

@@ -91,6 +91,21 @@ pub fn gravity(analysis: &Analysis, q: &[f64]) -> Vec<f64> {
     .remove(0)
 }
 
+/// The end-effector position FK(q) (m).
+pub fn tool_position(analysis: &Analysis, q: &[f64]) -> [f64; 3] {
+    let p = run(
+        analysis,
+        "forward_kinematics",
+        &Inputs {
+            q,
+            ..Default::default()
+        },
+    )
+    .expect("forward kinematics has no guards")
+    .remove(0);
+    [p[0], p[1], p[2]]
+}
+
 /// The linearisation (A, B) of ẋ = f(x, u) at any state and input, from the emitted
 /// `linearize` program.
 pub fn linearize(

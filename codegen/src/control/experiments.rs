@@ -387,10 +387,6 @@ pub fn waypoint_rows(
     (move_time, hold_time): (f64, f64),
 ) -> (Vec<WaypointRow>, Vec<f64>) {
     let segment = move_time + hold_time;
-    let fk = analysis
-        .functions
-        .get("forward_kinematics")
-        .expect("every model has forward kinematics");
     let mut rows = Vec::new();
     let mut measure_times = Vec::new();
     for (i, w) in analysis.model.waypoints.iter().enumerate() {
@@ -400,17 +396,10 @@ pub fn waypoint_rows(
             .iter()
             .rposition(|&t| t <= t_end + 1e-9)
             .unwrap_or(0);
-        let p = fk
-            .run(&Inputs {
-                q: &trajectory.q[k],
-                ..Default::default()
-            })
-            .expect("no guards")
-            .remove(0);
         rows.push(WaypointRow {
             name: w.name.clone(),
             reference: w.xyz,
-            reached: [p[0], p[1], p[2]],
+            reached: design::tool_position(analysis, &trajectory.q[k]),
         });
         measure_times.push(trajectory.t[k]);
     }

@@ -265,6 +265,32 @@ pub struct StepMetrics {
     pub effort: f64,
 }
 
+/// As JSON (`armgen simulate --json`, `armgen-hil --json`): `rises` and `settles` say whether
+/// the times exist, and a time that does not is left out (no `null`); the overshoot is
+/// `overshoot_percent`.
+impl serde::Serialize for StepMetrics {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct as _;
+        let mut st = s.serialize_struct("StepMetrics", 8)?;
+        st.serialize_field("rises", &self.rise_time.is_some())?;
+        st.serialize_field("settles", &self.settling_time.is_some())?;
+        for (key, time) in [
+            ("rise_time", self.rise_time),
+            ("settling_time", self.settling_time),
+        ] {
+            match time {
+                Some(t) => st.serialize_field(key, &t)?,
+                None => st.skip_field(key)?,
+            }
+        }
+        st.serialize_field("overshoot_percent", &self.overshoot)?;
+        st.serialize_field("steady_state_error", &self.steady_state_error)?;
+        st.serialize_field("peak_torque", &self.peak_torque)?;
+        st.serialize_field("effort", &self.effort)?;
+        st.end()
+    }
+}
+
 /// Metrics of joint `j` for a step from `start` to `target`.
 pub fn step_metrics(tr: &Trajectory, j: usize, start: f64, target: f64) -> StepMetrics {
     let size = target - start;

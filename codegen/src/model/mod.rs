@@ -252,6 +252,22 @@ pub struct ControllerSpec {
     pub reference_gain: Option<Vec<Vec<f64>>>,
 }
 
+impl ControllerSpec {
+    /// The index of the weight set `name` in `weights`; the error names the sets there are.
+    pub fn weight_index(&self, name: &str) -> Result<usize, String> {
+        self.weights
+            .iter()
+            .position(|w| w.name == name)
+            .ok_or_else(|| {
+                let names: Vec<&str> = self.weights.iter().map(|w| w.name.as_str()).collect();
+                format!(
+                    "weight set `{name}` is not defined (weight sets are: {})",
+                    names.join(", ")
+                )
+            })
+    }
+}
+
 /// One weight set, expanded.
 #[derive(Clone, Debug)]
 pub struct NamedWeights {

@@ -167,24 +167,11 @@ pub fn run_waypoints(
 }
 
 fn tool_path(a: &Analysis, e: &WaypointExperiment) -> Vec<[f64; 3]> {
-    let fk = a
-        .functions
-        .get("forward_kinematics")
-        .expect("every model has forward kinematics");
     e.trajectory
         .q
         .iter()
         .step_by(2)
-        .map(|q| {
-            let p = fk
-                .run(&Inputs {
-                    q,
-                    ..Default::default()
-                })
-                .expect("no guards")
-                .remove(0);
-            [p[0], p[1], p[2]]
-        })
+        .map(|q| crate::control::design::tool_position(a, q))
         .collect()
 }
 

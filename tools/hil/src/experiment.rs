@@ -11,7 +11,6 @@ use arm_codegen::control::simulate::{
     step_metrics, with_payload, SimConfig, StepMetrics, Trajectory,
 };
 use arm_codegen::model::{ControllerForm, Model};
-use arm_codegen::program::Inputs;
 use arm_codegen::{analyze, Analysis};
 use serde_json::{json, Value};
 
@@ -196,7 +195,7 @@ impl Outcome {
                 v["joints"] = self
                     .steps
                     .iter()
-                    .map(|(j, f, h)| json!({"joint": j + 1, "firmware": metrics_json(f), "host": metrics_json(h)}))
+                    .map(|(j, f, h)| json!({"joint": j + 1, "firmware": f, "host": h}))
                     .collect();
             }
         }
@@ -324,9 +323,9 @@ impl Outcome {
                 {
                     let _ = write!(out, ",{v}");
                 }
-                for v in tool(analysis, &f.q[k])
+                for v in design::tool_position(analysis, &f.q[k])
                     .iter()
-                    .chain(&tool(analysis, &h.q[k]))
+                    .chain(&design::tool_position(analysis, &h.q[k]))
                 {
                     let _ = write!(out, ",{v}");
                 }
@@ -337,39 +336,14 @@ impl Outcome {
     }
 }
 
-fn metrics_json(m: &StepMetrics) -> Value {
-    let mut row = json!({
-        "rises": m.rise_time.is_some(), "settles": m.settling_time.is_some(),
-        "overshoot_percent": m.overshoot, "steady_state_error": m.steady_state_error,
-        "peak_torque": m.peak_torque, "effort": m.effort});
-    if let Some(t) = m.rise_time {
-        row["rise_time"] = json!(t);
-    }
-    if let Some(t) = m.settling_time {
-        row["settling_time"] = json!(t);
-    }
-    row
-}
-
-fn tool(analysis: &Analysis, q: &[f64]) -> [f64; 3] {
-    let p = analysis
-        .functions
-        .get("forward_kinematics")
-        .expect("every model has forward kinematics")
-        .run(&Inputs {
-            q,
-            ..Default::default()
-        })
-        .expect("no guards")
-        .remove(0);
-    [p[0], p[1], p[2]]
-}
-
 fn gap(analysis: &Analysis, a: &Trajectory, b: &Trajectory) -> f64 {
     a.q.iter()
         .zip(&b.q)
         .map(|(qa, qb)| {
-            let (pa, pb) = (tool(analysis, qa), tool(analysis, qb));
+            let (pa, pb) = (
+                design::tool_position(analysis, qa),
+                design::tool_position(analysis, qb),
+            );
             (0..3).map(|i| (pa[i] - pb[i]).powi(2)).sum::<f64>().sqrt()
         })
         .fold(0.0, f64::max)
@@ -433,15 +407,10 @@ pub fn load(path: &Path, weights: Option<&str>) -> Result<(Analysis, String), Er
         )));
     }
     if let Some(w) = weights {
-        let names: Vec<String> = ctl.weights.iter().map(|w| w.name.clone()).collect();
-        let i = names.iter().position(|n| n == w).ok_or_else(|| {
-            Error::input(format!(
-                "error: --weights: weight set `{w}` is not defined (weight sets are: {})",
-                names.join(", ")
-            ))
-        })?;
         // The header's gain K is that of the default set: make it the chosen one.
-        ctl.default_weights = i;
+        ctl.default_weights = ctl
+            .weight_index(w)
+            .map_err(|e| Error::input(format!("error: --weights: {e}")))?;
     }
     let name = ctl.weights[ctl.default_weights].name.clone();
     Ok((analyze(model), name))

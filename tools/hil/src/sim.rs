@@ -235,17 +235,8 @@ pub fn run_in_loop(
     let started = Instant::now();
     let n = q0.len();
     let mut avr = Avr::open(&firmware.elf)?;
-    let mut arm = Plant::new(plant, q0, &vec![0.0; n]);
+    let arm = Plant::new(plant, q0, &vec![0.0; n]);
     let period = (config.period * F_CPU).round() as u64;
-    let measured = |q: &[f64]| -> Vec<f32> {
-        q.iter()
-            .map(|&v| match config.encoder_bits {
-                Some(b) => quantise(v, b) as f32,
-                None => v as f32,
-            })
-            .collect()
-    };
-
     // Until the first tick: answer the setup's sample (the arm at rest at q0).
     let startup_limit = (2.0 * F_CPU) as u64;
     let c0 = loop {
@@ -253,7 +244,9 @@ pub fn run_in_loop(
         let mut first = None;
         while let Some((e, c)) = avr.next_event() {
             match e {
-                Event::Doorbell(1) => avr.write_f32(firmware.q_address, &measured(q0))?,
+                Event::Doorbell(1) => {
+                    avr.write_f32(firmware.q_address, &measured(q0, config.encoder_bits))?
+                }
                 Event::Tick => {
                     first = Some(c);
                     break;
@@ -271,7 +264,7 @@ pub fn run_in_loop(
         }
     };
 
-    let mut out = HilRun {
+    let out = HilRun {
         trajectory: Trajectory::default(),
         control_cycles: Vec::new(),
         tick_cycles: Vec::new(),
@@ -281,143 +274,193 @@ pub fn run_in_loop(
         simulated_seconds: 0.0,
         wall_seconds: 0.0,
     };
-    let mut held = vec![0.0; n];
-    let mut released = false;
-    let mut plant_cycle = c0;
-    let mut k = 0usize;
-    let mut pending: Option<u64> = Some(c0);
-    let mut control_start: Option<u64> = None;
-    let mut sample_period: Option<usize> = None;
-    let record = |out: &mut HilRun, arm: &Plant<'_>, held: &[f64], k: usize| {
-        let tr = &mut out.trajectory;
-        tr.t.push(k as f64 * config.period);
-        tr.q.push(arm.q.clone());
-        tr.qd.push(arm.qd.clone());
-        tr.u.push(held.to_vec());
-        tr.q_ref.push(Vec::new());
+    let mut ls = Lockstep {
+        config,
+        c0,
+        period,
+        arm,
+        plant_cycle: c0,
+        held: vec![0.0; n],
+        released: false,
+        k: 0,
+        pending: Some(c0),
+        control_start: None,
+        sample_period: None,
+        out,
     };
-    record(&mut out, &arm, &held, 0);
-
-    // Advances the plant from `plant_cycle` to `to` under the held torques.
-    let advance = |arm: &mut Plant<'_>,
-                   plant_cycle: &mut u64,
-                   held: &[f64],
-                   released: bool,
-                   to: u64|
-     -> Result<(), Error> {
-        if to > *plant_cycle && released {
-            let dt = (to - *plant_cycle) as f64 / F_CPU;
-            let substeps = ((dt / config.step).ceil() as usize).max(1);
-            arm.advance(held, dt, substeps).map_err(|e| {
-                Error::divergence(format!(
-                    "at t = {:.4} s the plant failed: {e}",
-                    (*plant_cycle - c0) as f64 / F_CPU
-                ))
-            })?;
-        }
-        *plant_cycle = (*plant_cycle).max(to);
-        Ok(())
-    };
-
-    let result = (|| -> Result<(), Error> {
-        'run: loop {
-            let boundary = c0 + (k as u64 + 1) * period;
-            avr.run(boundary)?;
-            // Events first, each after every tick boundary before it.
-            while let Some((e, c)) = avr.next_event() {
-                while c >= c0 + (k as u64 + 1) * period {
-                    let b = c0 + (k as u64 + 1) * period;
-                    advance(&mut arm, &mut plant_cycle, &held, released, b)?;
-                    k += 1;
-                    if pending.is_some() {
-                        out.deadline_misses += 1;
-                    }
-                    record(&mut out, &arm, &held, k);
-                    if k == config.ticks {
-                        break 'run;
-                    }
-                    pending = Some(b);
-                }
-                advance(&mut arm, &mut plant_cycle, &held, released, c)?;
-                match e {
-                    Event::Tick => {
-                        // The interrupt's latency differs from tick to tick by a few cycles (from
-                        // sleep or from running code): compare with the nearest tick start.
-                        let nearest = ((c - c0) as f64 / period as f64).round() as u64;
-                        let expected = c0 + nearest * period;
-                        if c.abs_diff(expected) > period / 4 {
-                            return Err(Error::divergence(format!(
-                            "the firmware's tick came {:.4} ms after the start of period {}: its Timer1 does not run at the model's sample period of {} s",
-                            (c - (c0 + (c - c0) / period * period)) as f64 / F_CPU * 1e3,
-                            (c - c0) / period,
-                            config.period
-                        )));
-                        }
-                    }
-                    Event::Doorbell(1) => {
-                        // The tick that samples now started at this period's interrupt.
-                        sample_period = Some(k);
-                        avr.write_f32(firmware.q_address, &measured(&arm.q))?
-                    }
-                    Event::Doorbell(2) => control_start = Some(c),
-                    Event::Doorbell(3) => {
-                        if let Some(s) = control_start.take() {
-                            out.control_cycles.push(c - s);
-                        }
-                    }
-                    Event::Doorbell(4) => {
-                        let bytes = avr.read(firmware.tau_address, 4 * n)?;
-                        for (i, h) in held.iter_mut().enumerate() {
-                            let v = f64::from(f32::from_le_bytes(
-                                bytes[4 * i..4 * i + 4].try_into().expect("4 bytes"),
-                            ));
-                            if !v.is_finite() {
-                                return Err(Error::divergence(format!(
-                                "the firmware put out a non-finite torque {v} for joint {} at t = {:.4} s",
-                                i + 1,
-                                (c - c0) as f64 / F_CPU
-                            )));
-                            }
-                            let l = config
-                                .torque_limits
-                                .as_ref()
-                                .map_or(f64::INFINITY, |l| l[i]);
-                            *h = v.clamp(-l, l);
-                        }
-                        released = true;
-                        pending = None;
-                        if let Some(m) = sample_period.take() {
-                            out.tick_cycles.push(c - (c0 + m as u64 * period));
-                            out.trajectory.u[m] = held.clone();
-                        }
-                    }
-                    Event::Doorbell(_) => {}
-                }
+    ls.record();
+    'run: loop {
+        avr.run(ls.next_boundary())?;
+        let event = avr.next_event();
+        // Every tick boundary up to the event (or, without one, up to the clock) first.
+        let upto = event.map_or(avr.cycle(), |(_, c)| c);
+        while ls.next_boundary() <= upto {
+            if let Err(d) = ls.advance(ls.next_boundary()) {
+                ls.out.diverged = Some(d);
+                break 'run;
             }
-            if avr.cycle() >= boundary && plant_cycle < boundary {
-                advance(&mut arm, &mut plant_cycle, &held, released, boundary)?;
-                k += 1;
-                if pending.is_some() {
-                    out.deadline_misses += 1;
-                }
-                record(&mut out, &arm, &held, k);
-                if k == config.ticks {
-                    break;
-                }
-                pending = Some(boundary);
+            if ls.cross_boundary() {
+                break 'run;
             }
         }
-        Ok(())
-    })();
-    match result {
-        Err(e) if e.message.contains("the plant failed") => {
-            out.diverged = Some(e.message.trim_start_matches("armgen-hil: ").to_string());
+        if let Some((e, c)) = event {
+            if let Err(d) = ls.advance(c) {
+                ls.out.diverged = Some(d);
+                break 'run;
+            }
+            ls.handle(&mut avr, firmware, e, c)?;
         }
-        other => other?,
     }
-    out.simulated_seconds = k as f64 * config.period;
+    let mut out = ls.out;
+    out.simulated_seconds = ls.k as f64 * config.period;
     let bytes = avr.read(firmware.overruns_address, 2)?;
     out.firmware_overruns = u16::from_le_bytes([bytes[0], bytes[1]]);
     out.wall_seconds = started.elapsed().as_secs_f64();
     Ok(out)
+}
+
+/// The state of a run between events.
+struct Lockstep<'a> {
+    config: &'a LoopConfig,
+    /// Cycle of the first tick, and the period in cycles.
+    c0: u64,
+    period: u64,
+    arm: Plant<'a>,
+    /// The cycle the plant's state is at.
+    plant_cycle: u64,
+    /// The torques applied (zero-order hold), and whether any have come yet.
+    held: Vec<f64>,
+    released: bool,
+    /// The current tick.
+    k: usize,
+    /// The start of the current tick while its torques are not out.
+    pending: Option<u64>,
+    control_start: Option<u64>,
+    /// The tick in which the firmware last sampled, until its torques are out.
+    sample_period: Option<usize>,
+    out: HilRun,
+}
+
+impl Lockstep<'_> {
+    fn next_boundary(&self) -> u64 {
+        self.c0 + (self.k as u64 + 1) * self.period
+    }
+
+    fn record(&mut self) {
+        let tr = &mut self.out.trajectory;
+        tr.t.push(self.k as f64 * self.config.period);
+        tr.q.push(self.arm.q.clone());
+        tr.qd.push(self.arm.qd.clone());
+        tr.u.push(self.held.clone());
+        tr.q_ref.push(Vec::new());
+    }
+
+    /// Advances the plant to cycle `to` under the held torques; Err says where it failed.
+    fn advance(&mut self, to: u64) -> Result<(), String> {
+        if to > self.plant_cycle && self.released {
+            let dt = (to - self.plant_cycle) as f64 / F_CPU;
+            let substeps = ((dt / self.config.step).ceil() as usize).max(1);
+            self.arm.advance(&self.held, dt, substeps).map_err(|e| {
+                format!(
+                    "at t = {:.4} s the plant failed: {e}",
+                    (self.plant_cycle - self.c0) as f64 / F_CPU
+                )
+            })?;
+        }
+        self.plant_cycle = self.plant_cycle.max(to);
+        Ok(())
+    }
+
+    /// The next tick starts (the plant is at its boundary): a miss if the last one's torques
+    /// are not out; the sample. True when the run is complete.
+    fn cross_boundary(&mut self) -> bool {
+        let b = self.next_boundary();
+        self.k += 1;
+        if self.pending.is_some() {
+            self.out.deadline_misses += 1;
+        }
+        self.record();
+        if self.k == self.config.ticks {
+            return true;
+        }
+        self.pending = Some(b);
+        false
+    }
+
+    /// One event of the firmware at cycle `c` (the plant already there).
+    fn handle(
+        &mut self,
+        avr: &mut Avr,
+        firmware: &Firmware,
+        e: Event,
+        c: u64,
+    ) -> Result<(), Error> {
+        let (c0, period, n) = (self.c0, self.period, self.held.len());
+        match e {
+            Event::Tick => {
+                // The interrupt's latency differs from tick to tick by a few cycles (from
+                // sleep or from running code): compare with the nearest tick start.
+                let nearest = ((c - c0) as f64 / period as f64).round() as u64;
+                if c.abs_diff(c0 + nearest * period) > period / 4 {
+                    return Err(Error::divergence(format!(
+                        "the firmware's tick came {:.4} ms after the start of period {}: its Timer1 does not run at the model's sample period of {} s",
+                        ((c - c0) % period) as f64 / F_CPU * 1e3,
+                        (c - c0) / period,
+                        self.config.period
+                    )));
+                }
+            }
+            Event::Doorbell(1) => {
+                // The tick that samples now started at this period's interrupt.
+                self.sample_period = Some(self.k);
+                let q = measured(&self.arm.q, self.config.encoder_bits);
+                avr.write_f32(firmware.q_address, &q)?;
+            }
+            Event::Doorbell(2) => self.control_start = Some(c),
+            Event::Doorbell(3) => {
+                if let Some(s) = self.control_start.take() {
+                    self.out.control_cycles.push(c - s);
+                }
+            }
+            Event::Doorbell(4) => {
+                let bytes = avr.read(firmware.tau_address, 4 * n)?;
+                for (i, h) in self.held.iter_mut().enumerate() {
+                    let v = f64::from(f32::from_le_bytes(
+                        bytes[4 * i..4 * i + 4].try_into().expect("4 bytes"),
+                    ));
+                    if !v.is_finite() {
+                        return Err(Error::divergence(format!(
+                            "the firmware put out a non-finite torque {v} for joint {} at t = {:.4} s",
+                            i + 1,
+                            (c - c0) as f64 / F_CPU
+                        )));
+                    }
+                    let l = self
+                        .config
+                        .torque_limits
+                        .as_ref()
+                        .map_or(f64::INFINITY, |l| l[i]);
+                    *h = v.clamp(-l, l);
+                }
+                self.released = true;
+                self.pending = None;
+                if let Some(m) = self.sample_period.take() {
+                    self.out.tick_cycles.push(c - (c0 + m as u64 * period));
+                    self.out.trajectory.u[m] = self.held.clone();
+                }
+            }
+            Event::Doorbell(_) => {}
+        }
+        Ok(())
+    }
+}
+
+/// The angles the firmware reads: quantised when encoders are modelled.
+fn measured(q: &[f64], encoder_bits: Option<u32>) -> Vec<f32> {
+    q.iter()
+        .map(|&v| match encoder_bits {
+            Some(b) => quantise(v, b) as f32,
+            None => v as f32,
+        })
+        .collect()
 }

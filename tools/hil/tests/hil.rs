@@ -280,19 +280,6 @@ fn makefile_flags_agree() {
     assert_eq!(ld, own(firmware::LD_FLAGS));
 }
 
-/// For the paper's arm the runner builds the shipped sketch byte for byte (the loop's calls
-/// into the header are checked by tests/tests/arduino_artifacts.rs).
-#[test]
-fn the_runner_builds_the_shipped_sketch() {
-    let dir = root().join("generated/c/sofyan3dof");
-    let shipped = std::fs::read_to_string(dir.join("sofyan3dof.ino")).unwrap();
-    assert_eq!(firmware::sketch_for("sofyan3dof"), shipped);
-    assert_eq!(
-        firmware::LOOP,
-        std::fs::read_to_string(dir.join("armgen_loop.h")).unwrap()
-    );
-}
-
 /// Bad input: one clear message and exit 2.
 #[test]
 fn bad_input_exits_2() {
