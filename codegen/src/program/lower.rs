@@ -126,6 +126,9 @@ struct Lowering<'p> {
     /// How many products of the function divide by each denominator: shared denominators
     /// are inverted once and multiplied (one division instead of many).
     denominator_uses: HashMap<Vec<(ExprId, i32)>, usize>,
+    /// In how many products of the function each pair of factors occurs together (see
+    /// [`Lowering::multiply_out`]).
+    pair_counts: HashMap<(Factor, Factor), usize>,
     /// Angle sums computed by one library call on q_a + q_b (the others come from the
     /// addition theorems); chosen by [`choose_direct_angles`].
     direct_angles: Vec<Angle>,
@@ -274,6 +277,39 @@ impl Lowering<'_> {
         self.temps[twin.index()]
     }
 
+    /// The product of `tokens`, multiplied pairwise: first a pair whose product the program
+    /// has already, then the pair that occurs together in the most products of the function
+    /// ([`Lowering::pair_counts`]), the earliest pair on a tie. So `l_ik · l_jk · d_k⁻¹`
+    /// reuses `l_jk · d_k⁻¹` wherever that was computed, one multiplication instead of two.
+    fn multiply_out(&mut self, mut tokens: Vec<(Temp, Factor)>) -> Temp {
+        while tokens.len() > 1 {
+            let mut best = (0usize, 0usize, 1usize);
+            let mut found = false;
+            for i in 0..tokens.len() {
+                for j in i + 1..tokens.len() {
+                    let (a, b) = (tokens[i].0.min(tokens[j].0), tokens[i].0.max(tokens[j].0));
+                    let score = if self.numbering.contains_key(&Op::Mul(a, b)) {
+                        usize::MAX
+                    } else {
+                        pair_key(&tokens[i].1, &tokens[j].1)
+                            .and_then(|k| self.pair_counts.get(&k).copied())
+                            .unwrap_or(0)
+                    };
+                    if !found || score > best.0 {
+                        best = (score, i, j);
+                        found = true;
+                    }
+                }
+            }
+            let (_, i, j) = best;
+            let (tj, _) = tokens.remove(j);
+            let (ti, _) = tokens.remove(i);
+            let t = self.emit(Op::Mul(ti, tj));
+            tokens.push((t, Factor::Computed));
+        }
+        tokens.pop().expect("a product has factors").0
+    }
+
     fn lower_node(&mut self, id: ExprId) -> (Temp, bool) {
         let plain = |t: Temp| (t, false);
         match self.pool.node(id) {
@@ -360,42 +396,40 @@ impl Lowering<'_> {
                 (t, negated)
             }
             Node::Product(factors) => {
-                let mut numerator = None;
+                let mut tokens: Vec<(Temp, Factor)> = Vec::new();
                 let mut denominator = None;
                 let mut negated = false;
                 for &(b, e) in factors.iter() {
                     let (t, neg) = self.signed(b);
                     negated ^= neg && e % 2 != 0;
                     let p = self.power(t, e.unsigned_abs());
-                    let slot = if e > 0 {
-                        &mut numerator
+                    if e > 0 {
+                        tokens.push((p, Factor::Power(b, e)));
                     } else {
-                        &mut denominator
-                    };
-                    *slot = Some(match *slot {
-                        None => p,
-                        Some(acc) => self.emit(Op::Mul(acc, p)),
-                    });
+                        denominator = Some(match denominator {
+                            None => p,
+                            Some(acc) => self.emit(Op::Mul(acc, p)),
+                        });
+                    }
                 }
-                let shared = self
-                    .denominator_uses
-                    .get(&denominator_key(factors))
-                    .copied()
-                    .unwrap_or(0)
-                    > 1;
-                let t = match (numerator, denominator) {
-                    (Some(n), None) => n,
-                    (Some(n), Some(d)) if shared => {
+                let key = denominator_key(factors);
+                let shared = self.denominator_uses.get(&key).copied().unwrap_or(0) > 1;
+                let t = match denominator {
+                    None => self.multiply_out(tokens),
+                    Some(d) if shared => {
                         let one = self.constant(1.0);
                         let r = self.emit(Op::Div(one, d));
-                        self.emit(Op::Mul(n, r))
+                        tokens.push((r, Factor::Reciprocal(key)));
+                        self.multiply_out(tokens)
                     }
-                    (Some(n), Some(d)) => self.emit(Op::Div(n, d)),
-                    (None, Some(d)) => {
+                    Some(d) if tokens.is_empty() => {
                         let one = self.constant(1.0);
                         self.emit(Op::Div(one, d))
                     }
-                    (None, None) => unreachable!("a product has factors"),
+                    Some(d) => {
+                        let n = self.multiply_out(tokens);
+                        self.emit(Op::Div(n, d))
+                    }
                 };
                 (t, negated)
             }
@@ -473,6 +507,44 @@ fn choose_direct_angles(pool: &ExprPool, order: &[ExprId]) -> Vec<Angle> {
     direct
 }
 
+/// A factor of a product as lowering multiplies it out: a base to a positive power, the
+/// reciprocal of a shared denominator, or a partial product already computed.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+enum Factor {
+    Power(ExprId, i32),
+    Reciprocal(Vec<(ExprId, i32)>),
+    Computed,
+}
+
+/// The pair as a key of [`Lowering::pair_counts`] (ordered), or None for a partial product.
+fn pair_key(a: &Factor, b: &Factor) -> Option<(Factor, Factor)> {
+    if *a == Factor::Computed || *b == Factor::Computed {
+        return None;
+    }
+    Some(if a <= b {
+        (a.clone(), b.clone())
+    } else {
+        (b.clone(), a.clone())
+    })
+}
+
+/// The factors of a product node as [`Lowering::multiply_out`] sees them.
+fn product_factors(
+    factors: &[(ExprId, i32)],
+    denominator_uses: &HashMap<Vec<(ExprId, i32)>, usize>,
+) -> Vec<Factor> {
+    let mut out: Vec<Factor> = factors
+        .iter()
+        .filter(|f| f.1 > 0)
+        .map(|&(b, e)| Factor::Power(b, e))
+        .collect();
+    let key = denominator_key(factors);
+    if !key.is_empty() && denominator_uses.get(&key).copied().unwrap_or(0) > 1 {
+        out.push(Factor::Reciprocal(key));
+    }
+    out
+}
+
 fn denominator_key(factors: &[(ExprId, i32)]) -> Vec<(ExprId, i32)> {
     factors.iter().filter(|f| f.1 < 0).copied().collect()
 }
@@ -532,10 +604,27 @@ fn lower_with(pool: &ExprPool, spec: &FunctionSpec, defer_negation: bool) -> Pro
             }
         }
     }
+    let mut pair_counts: HashMap<(Factor, Factor), usize> = HashMap::default();
+    for &id in &order {
+        if let Node::Product(factors) = pool.node(id) {
+            let fs = product_factors(factors, &denominator_uses);
+            if fs.len() < 3 {
+                continue;
+            }
+            for i in 0..fs.len() {
+                for j in i + 1..fs.len() {
+                    if let Some(k) = pair_key(&fs[i], &fs[j]) {
+                        *pair_counts.entry(k).or_insert(0) += 1;
+                    }
+                }
+            }
+        }
+    }
     let direct_angles = choose_direct_angles(pool, &order);
     let mut l = Lowering {
         pool,
         denominator_uses,
+        pair_counts,
         direct_angles,
         ops: Vec::new(),
         numbering: HashMap::default(),

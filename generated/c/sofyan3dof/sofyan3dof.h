@@ -87,7 +87,7 @@ static inline void sofyan3dof_gravity(const float q[3], float out[3]) {
  * Output `M`: 3×3, row-major.
  * Output `c`: 3×1, row-major.
  * Output `g`: 3×1, row-major.
- * Operation counts: 17 add/sub, 38 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt, 0 other calls (59 in all).
+ * Operation counts: 17 add/sub, 37 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt, 0 other calls (58 in all).
  */
 static inline void sofyan3dof_mass_coriolis_gravity(const float q[3], const float qd[3], float M[9], float c[3], float g[3]) {
     const float t0 = sinf(q[1]);
@@ -145,10 +145,9 @@ static inline void sofyan3dof_mass_coriolis_gravity(const float q[3], const floa
     const float t52 = t2 * qd[2];
     const float t53 = t51 * t52;
     const float t54 = t48 + t53;
-    const float t55 = t6 * t47;
-    const float t56 = t44 * t55;
-    const float t57 = t19 * 0.00450918f;
-    const float t58 = t56 + t57;
+    const float t55 = t45 * t47;
+    const float t56 = t19 * 0.00450918f;
+    const float t57 = t55 + t56;
     M[0] = t25;
     M[1] = 0.0f;
     M[2] = 0.0f;
@@ -160,7 +159,7 @@ static inline void sofyan3dof_mass_coriolis_gravity(const float q[3], const floa
     M[8] = 0.0032045238f;
     c[0] = t38;
     c[1] = t54;
-    c[2] = t58;
+    c[2] = t57;
     g[0] = 0.0f;
     g[1] = t17;
     g[2] = t16;
@@ -172,7 +171,7 @@ static inline void sofyan3dof_mass_coriolis_gravity(const float q[3], const floa
  * point-mass arm pointing straight up without armature).
  * Output `out`: 3×1, row-major.
  * Returns 0 on success; otherwise the failing pivot of M (from 1), outputs untouched.
- * Operation counts: 25 add/sub, 45 mul, 4 div, 0 neg, 4 sin/cos, 0 sqrt, 0 other calls (78 in all).
+ * Operation counts: 25 add/sub, 44 mul, 4 div, 0 neg, 4 sin/cos, 0 sqrt, 0 other calls (77 in all).
  */
 static inline int sofyan3dof_forward_dynamics(const float q[3], const float qd[3], const float tau[3], float out[3]) {
     const float t0 = sinf(q[1]);
@@ -241,24 +240,23 @@ static inline int sofyan3dof_forward_dynamics(const float q[3], const float qd[3
     const float t60 = t58 - t59;
     const float t61 = t60 - t51;
     const float t62 = t56 + t61;
-    const float t63 = t6 * t50;
-    const float t64 = t32 * t63;
-    const float t65 = t14 * t62;
-    const float t66 = t18 * t65;
-    const float t67 = tau[2] - t59;
-    const float t68 = t16 * 0.00450918f;
-    const float t69 = t67 - t68;
-    const float t70 = t69 - t64;
-    const float t71 = t70 - t66;
-    const float t72 = t18 * t62;
-    const float t73 = t12 * t20;
-    const float t74 = t14 * t71;
-    const float t75 = t74 / t73;
-    const float t76 = t72 - t75;
-    const float t77 = t71 / t20;
+    const float t63 = t33 * t50;
+    const float t64 = t14 * t62;
+    const float t65 = t18 * t64;
+    const float t66 = tau[2] - t59;
+    const float t67 = t16 * 0.00450918f;
+    const float t68 = t66 - t67;
+    const float t69 = t68 - t63;
+    const float t70 = t69 - t65;
+    const float t71 = t18 * t62;
+    const float t72 = t12 * t20;
+    const float t73 = t14 * t70;
+    const float t74 = t73 / t72;
+    const float t75 = t71 - t74;
+    const float t76 = t70 / t20;
     out[0] = t49;
-    out[1] = t76;
-    out[2] = t77;
+    out[1] = t75;
+    out[2] = t76;
     return 0;
 }
 
