@@ -55,7 +55,10 @@ fn a_computed_pair_is_reused() {
         }
     }
     for (g, w) in got.iter().zip(&want) {
-        assert!((g - w).abs() <= 1e-15 * w.abs().max(1.0), "{got:?} vs {want:?}");
+        assert!(
+            (g - w).abs() <= 1e-15 * w.abs().max(1.0),
+            "{got:?} vs {want:?}"
+        );
     }
 }
 
@@ -73,4 +76,102 @@ fn the_most_shared_pair_goes_first() {
     // q3 · sin q3 once, then three products: 4 (left to right in id order it would be 6
     // whenever q_i sorts before q3).
     assert_eq!(p.op_counts().muls, 4, "{}", p.to_text());
+}
+
+/// `a·x + b + a·y` spread over two sum nodes (the inner one shared, so the pool keeps it
+/// apart): the program's sum tree is flattened and `a` pulled out, one multiplication.
+#[test]
+fn a_common_factor_across_nested_sums_is_pulled_out() {
+    let mut pool = ExprPool::new();
+    let q: Vec<_> = (0..4).map(|k| pool.symbol(Symbol::q(k))).collect();
+    let a = pool.sin_q(0);
+    let ax = pool.mul(a, q[1]);
+    let inner = pool.add(ax, q[3]);
+    let inner = pool.share(inner);
+    let ay = pool.mul(a, q[2]);
+    let e = pool.add(inner, ay);
+    let p = lower(&pool, spec(vec![e]));
+    let c = p.op_counts();
+    assert_eq!((c.muls, c.adds), (1, 2), "{}", p.to_text());
+    let x = [0.4, 1.5, -2.0, 0.25];
+    let got = p
+        .run(&Inputs {
+            q: &x,
+            ..Default::default()
+        })
+        .unwrap()[0][0];
+    let want = x[0].sin() * x[1] + x[3] + x[0].sin() * x[2];
+    assert!((got - want).abs() <= 1e-15, "{got} vs {want}");
+}
+
+/// In every function of every model in models/, no sum of the program has a factor common
+/// to two of its product terms that could be pulled out, and no number multiplies a product
+/// that already has a number (both cost a multiplication the rewrite saves).
+#[test]
+fn no_program_of_the_models_keeps_a_foldable_factor() {
+    use arm_codegen::program::{Op, Temp};
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models");
+    for name in [
+        "pendulum.ron",
+        "planar2.ron",
+        "sofyan3dof.ron",
+        "ur5.urdf",
+        "panda.urdf",
+    ] {
+        let model = arm_codegen::model::Model::load(dir.join(name)).unwrap();
+        let a = arm_codegen::analyze(model);
+        for p in &a.functions.programs {
+            let mut uses = vec![0usize; p.ops.len()];
+            let operands = |op: &Op| -> Vec<Temp> {
+                match op {
+                    Op::Add(x, y) | Op::Sub(x, y) | Op::Mul(x, y) | Op::Div(x, y) => vec![*x, *y],
+                    Op::Neg(x) => vec![*x],
+                    Op::Call(_, args) => args.clone(),
+                    _ => Vec::new(),
+                }
+            };
+            for op in &p.ops {
+                for t in operands(op) {
+                    uses[t.0 as usize] += 1;
+                }
+            }
+            for o in &p.outputs {
+                for t in &o.values {
+                    uses[t.0 as usize] += 1;
+                }
+            }
+            let is_const = |t: Temp| matches!(p.ops[t.0 as usize], Op::Const(_));
+            for op in &p.ops {
+                if let Op::Mul(x, y) = op {
+                    let (k, other) = if is_const(*x) { (*x, *y) } else { (*y, *x) };
+                    if !is_const(k) || uses[other.0 as usize] != 1 {
+                        continue;
+                    }
+                    if let Op::Mul(u, v) = p.ops[other.0 as usize] {
+                        assert!(
+                            !(is_const(u) || is_const(v)),
+                            "{name} {}: a number times a product with a number",
+                            p.name
+                        );
+                    }
+                }
+                // a·x ± a·y with both products used only here.
+                if let Op::Add(x, y) | Op::Sub(x, y) = op {
+                    let factors = |t: Temp| match p.ops[t.0 as usize] {
+                        Op::Mul(u, v) if uses[t.0 as usize] == 1 => Some([u, v]),
+                        _ => None,
+                    };
+                    if let (Some(f), Some(g)) = (factors(*x), factors(*y)) {
+                        assert!(
+                            !f.iter().any(|u| g.contains(u)),
+                            "{name} {}: a common factor left in a sum: {op:?} = {:?} and {:?}",
+                            p.name,
+                            p.ops[x.0 as usize],
+                            p.ops[y.0 as usize]
+                        );
+                    }
+                }
+            }
+        }
+    }
 }

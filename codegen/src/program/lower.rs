@@ -670,11 +670,19 @@ fn lower_with(pool: &ExprPool, spec: &FunctionSpec, defer_negation: bool) -> Pro
         failure: spec.failure,
     };
     remove_dead_ops(&mut program);
+    // A rewrite can make two temporaries equal (value numbering merges them) and so expose
+    // another common factor: repeat while anything changes, a few times at most.
+    for _ in 0..4 {
+        if !super::factor::factor_sums(&mut program) {
+            break;
+        }
+        remove_dead_ops(&mut program);
+    }
     program
 }
 
 /// The operands of an op.
-fn operands(op: &Op) -> Vec<Temp> {
+pub(super) fn operands(op: &Op) -> Vec<Temp> {
     match op {
         Op::Input(_) | Op::Const(_) => Vec::new(),
         Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) => vec![*a, *b],

@@ -87,7 +87,7 @@ static inline void sofyan3dof_gravity(const float q[3], float out[3]) {
  * Output `M`: 3×3, row-major.
  * Output `c`: 3×1, row-major.
  * Output `g`: 3×1, row-major.
- * Operation counts: 17 add/sub, 37 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt, 0 other calls (58 in all).
+ * Operation counts: 17 add/sub, 36 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt, 0 other calls (57 in all).
  */
 static inline void sofyan3dof_mass_coriolis_gravity(const float q[3], const float qd[3], float M[9], float c[3], float g[3]) {
     const float t0 = sinf(q[1]);
@@ -117,37 +117,36 @@ static inline void sofyan3dof_mass_coriolis_gravity(const float q[3], const floa
     const float t24 = t10 * 0.0032045238f;
     const float t25 = t23 + t24;
     const float t26 = qd[1] + qd[2];
-    const float t27 = t26 * (-0.00901836f);
-    const float t28 = t1 * t27;
-    const float t29 = t26 * (-0.0064090476f);
-    const float t30 = t9 * t29;
-    const float t31 = t28 + t30;
-    const float t32 = t6 * t31;
-    const float t33 = t1 * (-0.013275f);
-    const float t34 = t33 - t21;
-    const float t35 = t0 * qd[1];
-    const float t36 = t34 * t35;
-    const float t37 = t32 + t36;
-    const float t38 = qd[0] * t37;
-    const float t39 = t9 * 0.00450918f;
-    const float t40 = t20 + t39;
-    const float t41 = t0 * t40;
-    const float t42 = t1 * 0.00450918f;
-    const float t43 = t9 * 0.0032045238f;
-    const float t44 = t42 + t43;
-    const float t45 = t6 * t44;
-    const float t46 = t41 + t45;
-    const float t47 = qd[0] * qd[0];
-    const float t48 = t46 * t47;
-    const float t49 = qd[1] * (-0.00901836f);
-    const float t50 = 0.00450918f * qd[2];
-    const float t51 = t49 - t50;
-    const float t52 = t2 * qd[2];
-    const float t53 = t51 * t52;
-    const float t54 = t48 + t53;
-    const float t55 = t45 * t47;
-    const float t56 = t19 * 0.00450918f;
-    const float t57 = t55 + t56;
+    const float t27 = t1 * (-0.00901836f);
+    const float t28 = t9 * (-0.0064090476f);
+    const float t29 = t27 + t28;
+    const float t30 = t26 * t29;
+    const float t31 = t6 * t30;
+    const float t32 = t1 * (-0.013275f);
+    const float t33 = t32 - t21;
+    const float t34 = t0 * qd[1];
+    const float t35 = t33 * t34;
+    const float t36 = t31 + t35;
+    const float t37 = qd[0] * t36;
+    const float t38 = t9 * 0.00450918f;
+    const float t39 = t20 + t38;
+    const float t40 = t0 * t39;
+    const float t41 = t1 * 0.00450918f;
+    const float t42 = t9 * 0.0032045238f;
+    const float t43 = t41 + t42;
+    const float t44 = t6 * t43;
+    const float t45 = t40 + t44;
+    const float t46 = qd[0] * qd[0];
+    const float t47 = t45 * t46;
+    const float t48 = qd[1] * (-0.00901836f);
+    const float t49 = 0.00450918f * qd[2];
+    const float t50 = t48 - t49;
+    const float t51 = t2 * qd[2];
+    const float t52 = t50 * t51;
+    const float t53 = t47 + t52;
+    const float t54 = t44 * t46;
+    const float t55 = t19 * 0.00450918f;
+    const float t56 = t54 + t55;
     M[0] = t25;
     M[1] = 0.0f;
     M[2] = 0.0f;
@@ -157,9 +156,9 @@ static inline void sofyan3dof_mass_coriolis_gravity(const float q[3], const floa
     M[6] = 0.0f;
     M[7] = t14;
     M[8] = 0.0032045238f;
-    c[0] = t38;
-    c[1] = t54;
-    c[2] = t57;
+    c[0] = t37;
+    c[1] = t53;
+    c[2] = t56;
     g[0] = 0.0f;
     g[1] = t17;
     g[2] = t16;
@@ -171,7 +170,7 @@ static inline void sofyan3dof_mass_coriolis_gravity(const float q[3], const floa
  * point-mass arm pointing straight up without armature).
  * Output `out`: 3×1, row-major.
  * Returns 0 on success; otherwise the failing pivot of M (from 1), outputs untouched.
- * Operation counts: 25 add/sub, 44 mul, 4 div, 0 neg, 4 sin/cos, 0 sqrt, 0 other calls (77 in all).
+ * Operation counts: 25 add/sub, 43 mul, 4 div, 0 neg, 4 sin/cos, 0 sqrt, 0 other calls (76 in all).
  */
 static inline int sofyan3dof_forward_dynamics(const float q[3], const float qd[3], const float tau[3], float out[3]) {
     const float t0 = sinf(q[1]);
@@ -213,50 +212,49 @@ static inline int sofyan3dof_forward_dynamics(const float q[3], const float qd[3
     const float t33 = t6 * t32;
     const float t34 = t29 + t33;
     const float t35 = qd[1] + qd[2];
-    const float t36 = 0.00901836f * t35;
-    const float t37 = t1 * t36;
-    const float t38 = t35 * 0.0064090476f;
-    const float t39 = t9 * t38;
-    const float t40 = t37 + t39;
-    const float t41 = t6 * t40;
-    const float t42 = t1 * 0.013275f;
-    const float t43 = t22 + t42;
-    const float t44 = t0 * qd[1];
-    const float t45 = t43 * t44;
-    const float t46 = t41 + t45;
-    const float t47 = qd[0] * t46;
-    const float t48 = tau[0] + t47;
-    const float t49 = t48 / t26;
-    const float t50 = qd[0] * qd[0];
-    const float t51 = t34 * t50;
-    const float t52 = 0.00901836f * qd[1];
-    const float t53 = 0.00450918f * qd[2];
-    const float t54 = t52 + t53;
-    const float t55 = t2 * qd[2];
-    const float t56 = t54 * t55;
-    const float t57 = t1 * 0.453222f;
-    const float t58 = tau[1] - t57;
-    const float t59 = t9 * 0.29490036f;
-    const float t60 = t58 - t59;
-    const float t61 = t60 - t51;
-    const float t62 = t56 + t61;
-    const float t63 = t33 * t50;
-    const float t64 = t14 * t62;
-    const float t65 = t18 * t64;
-    const float t66 = tau[2] - t59;
-    const float t67 = t16 * 0.00450918f;
-    const float t68 = t66 - t67;
-    const float t69 = t68 - t63;
-    const float t70 = t69 - t65;
-    const float t71 = t18 * t62;
-    const float t72 = t12 * t20;
-    const float t73 = t14 * t70;
-    const float t74 = t73 / t72;
-    const float t75 = t71 - t74;
-    const float t76 = t70 / t20;
-    out[0] = t49;
-    out[1] = t75;
-    out[2] = t76;
+    const float t36 = t1 * 0.00901836f;
+    const float t37 = t9 * 0.0064090476f;
+    const float t38 = t36 + t37;
+    const float t39 = t35 * t38;
+    const float t40 = t6 * t39;
+    const float t41 = t1 * 0.013275f;
+    const float t42 = t22 + t41;
+    const float t43 = t0 * qd[1];
+    const float t44 = t42 * t43;
+    const float t45 = t40 + t44;
+    const float t46 = qd[0] * t45;
+    const float t47 = tau[0] + t46;
+    const float t48 = t47 / t26;
+    const float t49 = qd[0] * qd[0];
+    const float t50 = t34 * t49;
+    const float t51 = 0.00901836f * qd[1];
+    const float t52 = 0.00450918f * qd[2];
+    const float t53 = t51 + t52;
+    const float t54 = t2 * qd[2];
+    const float t55 = t53 * t54;
+    const float t56 = t1 * 0.453222f;
+    const float t57 = tau[1] - t56;
+    const float t58 = t9 * 0.29490036f;
+    const float t59 = t57 - t58;
+    const float t60 = t59 - t50;
+    const float t61 = t55 + t60;
+    const float t62 = t33 * t49;
+    const float t63 = t14 * t61;
+    const float t64 = t18 * t63;
+    const float t65 = tau[2] - t58;
+    const float t66 = t16 * 0.00450918f;
+    const float t67 = t65 - t66;
+    const float t68 = t67 - t62;
+    const float t69 = t68 - t64;
+    const float t70 = t18 * t61;
+    const float t71 = t12 * t20;
+    const float t72 = t14 * t69;
+    const float t73 = t72 / t71;
+    const float t74 = t70 - t73;
+    const float t75 = t69 / t20;
+    out[0] = t48;
+    out[1] = t74;
+    out[2] = t75;
     return 0;
 }
 

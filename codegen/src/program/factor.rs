@@ -1,0 +1,407 @@
+//! Common factors of a lowered program's sums, pulled out where that saves multiplications.
+//!
+//! Lowering sees one expression node at a time, so a sum spread over several nodes (a term
+//! that is itself a sum used nowhere else) keeps `a·x + b + a·y` where `a·(x + y) + b` is one
+//! multiplication cheaper, and a product spread over several nodes keeps `c₁·(c₂·x)` where
+//! `(c₁c₂)·x` is one cheaper. [`factor_sums`] works on the straight-line program instead: it
+//! flattens every tree of additions whose inner nodes are used once, and the products of its
+//! terms whose inner multiplications are used once, then rebuilds the tree in greedy Horner
+//! form (the factor in most terms first, the earliest temporary on a tie) with the numeric
+//! factors of each product multiplied together, and keeps the rebuilt tree only when it has
+//! fewer operations. Deterministic; values change only by rounding (reassociation).
+
+use rustc_hash::FxHashMap as HashMap;
+
+use super::{Op, Program, Temp};
+use crate::expr::Real;
+
+/// A rebuilt tree: an existing temporary, a product, or a signed sum.
+enum Tree {
+    Leaf(Temp),
+    /// A term left as it was: its temporary and the multiplications it took.
+    Kept(Temp, usize),
+    Product(Vec<Tree>),
+    Sum(Vec<(bool, Tree)>),
+}
+
+/// A term of a flattened sum: its sign (true: subtracted), its factors, and the temporary
+/// it was (to reuse when it is not changed).
+struct Term {
+    negative: bool,
+    factors: Vec<Temp>,
+    original: Temp,
+    /// The multiplications of `original`'s product tree.
+    muls: usize,
+}
+
+struct Analysis<'a> {
+    ops: &'a [Op],
+    uses: Vec<u32>,
+}
+
+impl Analysis<'_> {
+    fn single(&self, t: Temp) -> bool {
+        self.uses[t.0 as usize] == 1
+    }
+
+    /// Signed leaves of the addition tree at `t` (inner nodes used once), and how many
+    /// additions, subtractions and negations the tree has.
+    fn sum_leaves(
+        &self,
+        t: Temp,
+        negative: bool,
+        root: bool,
+        out: &mut Vec<(bool, Temp)>,
+    ) -> usize {
+        if root || self.single(t) {
+            match self.ops[t.0 as usize] {
+                Op::Add(a, b) => {
+                    return 1
+                        + self.sum_leaves(a, negative, false, out)
+                        + self.sum_leaves(b, negative, false, out)
+                }
+                Op::Sub(a, b) => {
+                    return 1
+                        + self.sum_leaves(a, negative, false, out)
+                        + self.sum_leaves(b, !negative, false, out)
+                }
+                Op::Neg(a) => return 1 + self.sum_leaves(a, !negative, false, out),
+                _ => {}
+            }
+        }
+        out.push((negative, t));
+        0
+    }
+
+    /// Factors of the multiplication tree at `t` (inner nodes used once) and its number of
+    /// multiplications.
+    fn product_factors(&self, t: Temp, root: bool, out: &mut Vec<Temp>) -> usize {
+        if root || self.single(t) {
+            if let Op::Mul(a, b) = self.ops[t.0 as usize] {
+                return 1
+                    + self.product_factors(a, false, out)
+                    + self.product_factors(b, false, out);
+            }
+        }
+        out.push(t);
+        0
+    }
+
+    fn constant(&self, t: Temp) -> Option<f64> {
+        match self.ops[t.0 as usize] {
+            Op::Const(c) => Some(c.get()),
+            _ => None,
+        }
+    }
+
+    /// The factors with their numbers multiplied into one (first), when there are several.
+    fn fold_constants(&self, factors: &[Temp], constants: &mut Vec<f64>) -> Option<Vec<Temp>> {
+        let numbers: Vec<f64> = factors.iter().filter_map(|&f| self.constant(f)).collect();
+        if numbers.len() < 2 {
+            return None;
+        }
+        let value: f64 = numbers.iter().product();
+        if !value.is_finite() || value == 0.0 {
+            return None;
+        }
+        constants.push(value);
+        // A constant not in the program yet: marked by an index past the ops, resolved when
+        // the tree is emitted.
+        let marker = Temp((self.ops.len() + constants.len() - 1) as u32);
+        let mut out = vec![marker];
+        out.extend(
+            factors
+                .iter()
+                .copied()
+                .filter(|&f| self.constant(f).is_none()),
+        );
+        Some(out)
+    }
+}
+
+/// Operations of a tree (each product of k factors k − 1, each sum of k terms k − 1, plus
+/// one negation when every term of the root sum is subtracted).
+fn cost(tree: &Tree) -> (usize, bool) {
+    match tree {
+        Tree::Leaf(_) => (0, false),
+        Tree::Kept(_, muls) => (*muls, false),
+        Tree::Product(fs) => {
+            let mut n = fs.len() - 1;
+            let mut negated = false;
+            for f in fs {
+                let (c, neg) = cost(f);
+                n += c;
+                negated ^= neg;
+            }
+            (n, negated)
+        }
+        Tree::Sum(terms) => {
+            let mut n = terms.len() - 1;
+            let mut any_positive = false;
+            for (negative, t) in terms {
+                let (c, neg) = cost(t);
+                n += c;
+                any_positive |= *negative == neg;
+            }
+            (n, !any_positive)
+        }
+    }
+}
+
+/// Greedy Horner form of a sum of terms.
+fn horner(terms: Vec<Term>, out: &mut Vec<(bool, Tree)>) {
+    let mut counts: HashMap<Temp, usize> = HashMap::default();
+    for t in &terms {
+        if t.factors.len() < 2 {
+            continue;
+        }
+        let mut seen: Vec<Temp> = t.factors.clone();
+        seen.sort();
+        seen.dedup();
+        for f in seen {
+            *counts.entry(f).or_insert(0) += 1;
+        }
+    }
+    let best = counts
+        .into_iter()
+        .filter(|&(_, n)| n >= 2)
+        .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
+        .map(|(f, _)| f);
+    let Some(f) = best else {
+        for t in terms {
+            out.push((t.negative, product_tree(t)));
+        }
+        return;
+    };
+    let (mut with, mut without) = (Vec::new(), Vec::new());
+    for mut t in terms {
+        match t.factors.iter().position(|&x| x == f) {
+            Some(at) if t.factors.len() >= 2 => {
+                t.factors.remove(at);
+                t.original = Temp(u32::MAX);
+                with.push(t);
+            }
+            _ => without.push(t),
+        }
+    }
+    let mut inner = Vec::new();
+    horner(with, &mut inner);
+    out.push((false, Tree::Product(vec![Tree::Leaf(f), Tree::Sum(inner)])));
+    horner(without, out);
+}
+
+fn product_tree(t: Term) -> Tree {
+    if t.original != Temp(u32::MAX) {
+        return Tree::Kept(t.original, t.muls);
+    }
+    match t.factors.as_slice() {
+        [one] => Tree::Leaf(*one),
+        _ => Tree::Product(t.factors.into_iter().map(Tree::Leaf).collect()),
+    }
+}
+
+struct Builder {
+    ops: Vec<Op>,
+    numbering: HashMap<Op, Temp>,
+    map: Vec<Temp>,
+    /// Constants made by folding (see [`Analysis::fold_constants`]), by marker.
+    folded: Vec<f64>,
+    first_marker: usize,
+}
+
+impl Builder {
+    fn emit(&mut self, op: Op) -> Temp {
+        let op = match op {
+            Op::Add(a, b) if b < a => Op::Add(b, a),
+            Op::Mul(a, b) if b < a => Op::Mul(b, a),
+            other => other,
+        };
+        if let Some(&t) = self.numbering.get(&op) {
+            return t;
+        }
+        let t = Temp(self.ops.len() as u32);
+        self.ops.push(op.clone());
+        self.numbering.insert(op, t);
+        t
+    }
+
+    fn leaf(&mut self, t: Temp) -> Temp {
+        let i = t.0 as usize;
+        if i >= self.first_marker {
+            let v = self.folded[i - self.first_marker];
+            self.emit(Op::Const(Real::new(v)))
+        } else {
+            self.map[i]
+        }
+    }
+
+    /// The tree's value, or its negation with `true`.
+    fn build(&mut self, tree: &Tree) -> (Temp, bool) {
+        match tree {
+            Tree::Leaf(t) | Tree::Kept(t, _) => (self.leaf(*t), false),
+            Tree::Product(fs) => {
+                let mut negated = false;
+                let mut acc: Option<Temp> = None;
+                for f in fs {
+                    let (t, neg) = self.build(f);
+                    negated ^= neg;
+                    acc = Some(match acc {
+                        None => t,
+                        Some(a) => self.emit(Op::Mul(a, t)),
+                    });
+                }
+                (acc.expect("a product has factors"), negated)
+            }
+            Tree::Sum(terms) => {
+                let built: Vec<(bool, Temp)> = terms
+                    .iter()
+                    .map(|(negative, t)| {
+                        let (x, neg) = self.build(t);
+                        (*negative != neg, x)
+                    })
+                    .collect();
+                let negated = built.iter().all(|b| b.0);
+                let mut acc: Option<Temp> = None;
+                let start = built.iter().position(|b| b.0 == negated).expect("terms");
+                let order = std::iter::once(built[start]).chain(
+                    built
+                        .iter()
+                        .enumerate()
+                        .filter(|&(i, _)| i != start)
+                        .map(|(_, b)| *b),
+                );
+                for (negative, x) in order {
+                    let subtract = negative != negated;
+                    acc = Some(match acc {
+                        None => x,
+                        Some(a) if subtract => self.emit(Op::Sub(a, x)),
+                        Some(a) => self.emit(Op::Add(a, x)),
+                    });
+                }
+                (acc.expect("a sum has terms"), negated)
+            }
+        }
+    }
+}
+
+/// See the module documentation. Returns whether anything changed.
+pub fn factor_sums(p: &mut Program) -> bool {
+    let n = p.ops.len();
+    let mut uses = vec![0u32; n];
+    for op in &p.ops {
+        for t in super::lower::operands(op) {
+            uses[t.0 as usize] += 1;
+        }
+    }
+    for t in p
+        .outputs
+        .iter()
+        .flat_map(|o| o.values.iter())
+        .chain(p.guards.iter().map(|g| &g.value))
+    {
+        uses[t.0 as usize] += 1;
+    }
+    let a = Analysis { ops: &p.ops, uses };
+    // The single user of each temporary used once.
+    let mut user = vec![usize::MAX; n];
+    for (i, op) in p.ops.iter().enumerate() {
+        for t in super::lower::operands(op) {
+            user[t.0 as usize] = i;
+        }
+    }
+    let absorbed = |t: usize, parent_kinds: fn(&Op) -> bool| {
+        a.uses[t] == 1 && user[t] != usize::MAX && parent_kinds(&p.ops[user[t]])
+    };
+    let is_sum = |op: &Op| matches!(op, Op::Add(..) | Op::Sub(..) | Op::Neg(..));
+    let is_mul = |op: &Op| matches!(op, Op::Mul(..));
+    let mut constants: Vec<f64> = Vec::new();
+    let mut rewrites: HashMap<usize, Tree> = HashMap::default();
+    for i in 0..n {
+        match p.ops[i] {
+            Op::Add(..) | Op::Sub(..) | Op::Neg(..) if !absorbed(i, is_sum) => {
+                let mut leaves = Vec::new();
+                let mut old = a.sum_leaves(Temp(i as u32), false, true, &mut leaves);
+                let mut terms = Vec::with_capacity(leaves.len());
+                for (negative, t) in leaves {
+                    let mut factors = Vec::new();
+                    let muls = if a.single(t) {
+                        a.product_factors(t, true, &mut factors)
+                    } else {
+                        factors.push(t);
+                        0
+                    };
+                    old += muls;
+                    let mut original = t;
+                    if let Some(f) = a.fold_constants(&factors, &mut constants) {
+                        factors = f;
+                        original = Temp(u32::MAX);
+                    }
+                    terms.push(Term {
+                        negative,
+                        factors,
+                        original,
+                        muls,
+                    });
+                }
+                let mut out = Vec::new();
+                horner(terms, &mut out);
+                let tree = Tree::Sum(out);
+                let (new, negated) = cost(&tree);
+                let new = new + usize::from(negated);
+                if new < old {
+                    rewrites.insert(i, tree);
+                }
+            }
+            Op::Mul(..) if !absorbed(i, is_mul) => {
+                let mut factors = Vec::new();
+                let old = a.product_factors(Temp(i as u32), true, &mut factors);
+                if let Some(f) = a.fold_constants(&factors, &mut constants) {
+                    if f.len() - 1 < old {
+                        rewrites.insert(i, Tree::Product(f.into_iter().map(Tree::Leaf).collect()));
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    if rewrites.is_empty() {
+        return false;
+    }
+    let mut b = Builder {
+        ops: Vec::with_capacity(n),
+        numbering: HashMap::default(),
+        map: vec![Temp(u32::MAX); n],
+        folded: constants,
+        first_marker: n,
+    };
+    for i in 0..n {
+        let t = match rewrites.get(&i) {
+            Some(tree) => match b.build(tree) {
+                (t, false) => t,
+                (t, true) => b.emit(Op::Neg(t)),
+            },
+            None => {
+                let m = |t: &Temp| b.map[t.0 as usize];
+                let op = match &p.ops[i] {
+                    Op::Input(_) | Op::Const(_) => p.ops[i].clone(),
+                    Op::Add(x, y) => Op::Add(m(x), m(y)),
+                    Op::Sub(x, y) => Op::Sub(m(x), m(y)),
+                    Op::Mul(x, y) => Op::Mul(m(x), m(y)),
+                    Op::Div(x, y) => Op::Div(m(x), m(y)),
+                    Op::Neg(x) => Op::Neg(m(x)),
+                    Op::Call(f, args) => Op::Call(*f, args.iter().map(m).collect()),
+                };
+                b.emit(op)
+            }
+        };
+        b.map[i] = t;
+    }
+    p.ops = b.ops;
+    for o in &mut p.outputs {
+        o.values.iter_mut().for_each(|v| *v = b.map[v.0 as usize]);
+    }
+    for g in &mut p.guards {
+        g.value = b.map[g.value.0 as usize];
+    }
+    true
+}
