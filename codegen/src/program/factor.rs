@@ -12,6 +12,7 @@
 
 use rustc_hash::FxHashMap as HashMap;
 
+use super::lower::for_each_operand;
 use super::{Op, Program, Temp};
 use crate::expr::Real;
 
@@ -216,13 +217,15 @@ impl Builder {
             Op::Mul(a, b) if b < a => Op::Mul(b, a),
             other => other,
         };
-        if let Some(&t) = self.numbering.get(&op) {
-            return t;
+        let next = Temp(self.ops.len() as u32);
+        match self.numbering.entry(op) {
+            std::collections::hash_map::Entry::Occupied(e) => *e.get(),
+            std::collections::hash_map::Entry::Vacant(e) => {
+                self.ops.push(e.key().clone());
+                e.insert(next);
+                next
+            }
         }
-        let t = Temp(self.ops.len() as u32);
-        self.ops.push(op.clone());
-        self.numbering.insert(op, t);
-        t
     }
 
     fn leaf(&mut self, t: Temp) -> Temp {
@@ -289,9 +292,7 @@ pub fn factor_sums(p: &mut Program) -> bool {
     let n = p.ops.len();
     let mut uses = vec![0u32; n];
     for op in &p.ops {
-        for t in super::lower::operands(op) {
-            uses[t.0 as usize] += 1;
-        }
+        for_each_operand(op, |t| uses[t.0 as usize] += 1);
     }
     for t in p
         .outputs
@@ -305,9 +306,7 @@ pub fn factor_sums(p: &mut Program) -> bool {
     // The single user of each temporary used once.
     let mut user = vec![usize::MAX; n];
     for (i, op) in p.ops.iter().enumerate() {
-        for t in super::lower::operands(op) {
-            user[t.0 as usize] = i;
-        }
+        for_each_operand(op, |t| user[t.0 as usize] = i);
     }
     let absorbed = |t: usize, parent_kinds: fn(&Op) -> bool| {
         a.uses[t] == 1 && user[t] != usize::MAX && parent_kinds(&p.ops[user[t]])
@@ -352,7 +351,9 @@ pub fn factor_sums(p: &mut Program) -> bool {
                     rewrites.insert(i, tree);
                 }
             }
-            Op::Mul(..) if !absorbed(i, is_mul) => {
+            Op::Mul(x, y)
+                if !absorbed(i, is_mul) && (a.constant(x).is_some() || a.constant(y).is_some()) =>
+            {
                 let mut factors = Vec::new();
                 let old = a.product_factors(Temp(i as u32), true, &mut factors);
                 if let Some(f) = a.fold_constants(&factors, &mut constants) {
@@ -369,7 +370,7 @@ pub fn factor_sums(p: &mut Program) -> bool {
     }
     let mut b = Builder {
         ops: Vec::with_capacity(n),
-        numbering: HashMap::default(),
+        numbering: HashMap::with_capacity_and_hasher(n, Default::default()),
         map: vec![Temp(u32::MAX); n],
         folded: constants,
         first_marker: n,

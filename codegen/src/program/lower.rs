@@ -670,9 +670,18 @@ fn lower_with(pool: &ExprPool, spec: &FunctionSpec, defer_negation: bool) -> Pro
         failure: spec.failure,
     };
     remove_dead_ops(&mut program);
-    // A rewrite can make two temporaries equal (value numbering merges them) and so expose
-    // another common factor: repeat while anything changes, a few times at most.
-    for _ in 0..4 {
+    // A rewrite can leave a product used once that was shared (its other user rewritten) or
+    // make two temporaries equal, exposing more: repeat while anything changes, up to four
+    // rounds. Not for programs of over FACTOR_SUMS_UP_TO operations (chains of over a dozen
+    // joints): there a round costs about a tenth of a second and saved 0.3 % (the 30-joint
+    // chain's linearize: 360 660 -> 359 660 ops).
+    const FACTOR_SUMS_UP_TO: usize = 50_000;
+    let rounds = if program.ops.len() > FACTOR_SUMS_UP_TO {
+        0
+    } else {
+        4
+    };
+    for _ in 0..rounds {
         if !super::factor::factor_sums(&mut program) {
             break;
         }
@@ -681,13 +690,16 @@ fn lower_with(pool: &ExprPool, spec: &FunctionSpec, defer_negation: bool) -> Pro
     program
 }
 
-/// The operands of an op.
-pub(super) fn operands(op: &Op) -> Vec<Temp> {
+/// Calls `f` with each operand of an op, in order.
+pub(super) fn for_each_operand(op: &Op, mut f: impl FnMut(Temp)) {
     match op {
-        Op::Input(_) | Op::Const(_) => Vec::new(),
-        Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) => vec![*a, *b],
-        Op::Neg(a) => vec![*a],
-        Op::Call(_, args) => args.clone(),
+        Op::Input(_) | Op::Const(_) => {}
+        Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) => {
+            f(*a);
+            f(*b);
+        }
+        Op::Neg(a) => f(*a),
+        Op::Call(_, args) => args.iter().copied().for_each(f),
     }
 }
 
@@ -705,7 +717,7 @@ fn remove_dead_ops(p: &mut Program) {
         if std::mem::replace(&mut live[t.0 as usize], true) {
             continue;
         }
-        stack.extend(operands(&p.ops[t.0 as usize]));
+        for_each_operand(&p.ops[t.0 as usize], |x| stack.push(x));
     }
     if live.iter().all(|&l| l) {
         return;
