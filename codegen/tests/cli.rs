@@ -150,6 +150,23 @@ fn eval_json_has_the_dynamics_at_the_state() {
         .is_finite());
 }
 
+/// At rest C·q̇ is exactly zero, and prints as 0.0: the sign a program's additions leave on
+/// a zero (here −0.0 from the first entry) is not shown.
+#[test]
+fn eval_prints_no_negative_zero() {
+    let o = armgen(&[
+        "eval",
+        "models/sofyan3dof.ron",
+        "--q",
+        "0,0,1.5707963267948966",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains(r#""coriolis":[0.0,0.0,0.0]"#), "{text}");
+    assert!(!text.contains("-0.0"), "{text}");
+}
+
 #[test]
 fn eval_adds_inverse_dynamics_with_qdd_and_forward_dynamics_with_tau() {
     let out = eval_json(&["--q", "0,0,1", "--qdd", "0.1,0.2,0.3"]);

@@ -1332,5 +1332,10 @@ fn run_program(a: &Analysis, name: &str, inputs: &Inputs<'_>) -> Result<Vec<Vec<
             given.join(" ")
         )));
     }
-    Ok(out)
+    // A zero's sign depends on the order of the program's additions, not on the model:
+    // printed as 0.0, never -0.0.
+    Ok(out
+        .into_iter()
+        .map(|v| v.into_iter().map(|x| x + 0.0).collect())
+        .collect())
 }
