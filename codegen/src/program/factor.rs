@@ -102,7 +102,9 @@ impl Analysis<'_> {
             return None;
         }
         let value: f64 = numbers.iter().product();
-        if !value.is_finite() || value == 0.0 {
+        // Only where the product is a normal number in single precision too, so that a
+        // header emitted as float gets the same literal range as before (1e±30 leaves room).
+        if !(1e-30..=1e30).contains(&value.abs()) {
             return None;
         }
         constants.push(value);
