@@ -138,6 +138,22 @@ impl Outcome {
     pub fn control_cycles(&self) -> Spread {
         Spread::of(&self.all(|r| &r.control_cycles))
     }
+    /// Cycles around the control computation (sampling, torques out, wake-up), tick by tick:
+    /// each tick's cycles less its control computation's.
+    pub fn io_cycles(&self) -> Spread {
+        let io: Vec<u64> = self
+            .runs
+            .iter()
+            .flat_map(|r| {
+                let f = &r.firmware;
+                f.tick_cycles
+                    .iter()
+                    .zip(&f.control_cycles)
+                    .map(|(&tick, &control)| tick.saturating_sub(control))
+            })
+            .collect();
+        Spread::of(&io)
+    }
     /// Deadline misses over all runs.
     pub fn deadline_misses(&self) -> usize {
         self.runs.iter().map(|r| r.firmware.deadline_misses).sum()
@@ -272,11 +288,11 @@ impl Outcome {
         );
         let _ = writeln!(
             out,
-            "control computation: min {} median {} max {} cycles; I/O and scheduling: {} cycles (medians)",
+            "control computation: min {} median {} max {} cycles; I/O and scheduling: {} cycles (median per tick)",
             k.min,
             k.median,
             k.max,
-            c.median.saturating_sub(k.median)
+            self.io_cycles().median
         );
         let _ = writeln!(out, "deadline_misses: {}", self.deadline_misses());
         let _ = writeln!(
@@ -669,7 +685,7 @@ pub fn report_section(path: &Path, keep: Option<&Path>) -> Result<String, Error>
             max * 100.0,
             c.max,
             k.median,
-            c.median.saturating_sub(k.median),
+            o.io_cycles().median,
             o.deadline_misses()
         );
     }

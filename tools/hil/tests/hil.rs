@@ -228,9 +228,18 @@ fn tick_cycles_agree_with_the_avr_benchmark() {
         spread.median >= bench_min && spread.median <= bench_max + 1500,
         "{spread:?} vs {bench_min}..{bench_max}"
     );
-    // The I/O and wake-up around it: a few hundred cycles.
-    let io = o.cycles_per_tick().median - spread.median;
-    assert!(io > 0 && io < 1000, "I/O and scheduling {io} cycles");
+    // The I/O and wake-up around it, tick by tick of the same run: a few hundred cycles.
+    for r in &o.runs {
+        assert_eq!(
+            r.firmware.tick_cycles.len(),
+            r.firmware.control_cycles.len()
+        );
+    }
+    let io = o.io_cycles();
+    assert!(
+        io.min > 0 && io.max < 1000,
+        "I/O and scheduling {io:?} cycles"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
