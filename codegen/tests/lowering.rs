@@ -175,3 +175,39 @@ fn no_program_of_the_models_keeps_a_foldable_factor() {
         }
     }
 }
+
+/// A sum of eight terms is added pairwise, not as a chain: three additions deep instead of
+/// seven, with the same seven additions.
+#[test]
+fn a_long_sum_is_added_pairwise() {
+    use arm_codegen::program::Op;
+    let mut pool = ExprPool::new();
+    let mut terms: Vec<_> = (0..4).map(|k| pool.cos_q(k)).collect();
+    terms.extend((0..4).map(|k| pool.sin_q(k)));
+    let e = pool.sum(terms.iter().copied());
+    let p = lower(&pool, spec(vec![e]));
+    let mut depth = vec![0usize; p.ops.len()];
+    for (i, op) in p.ops.iter().enumerate() {
+        depth[i] = match *op {
+            Op::Add(a, b) | Op::Sub(a, b) => 1 + depth[a.0 as usize].max(depth[b.0 as usize]),
+            _ => 0,
+        };
+    }
+    let out = p.outputs[0].values[0].0 as usize;
+    assert_eq!(p.op_counts().adds, 7, "{}", p.to_text());
+    assert!(
+        depth[out] <= 3,
+        "additions {} deep:\n{}",
+        depth[out],
+        p.to_text()
+    );
+    let x = [0.3, -0.7, 1.9, 2.4];
+    let got = p
+        .run(&Inputs {
+            q: &x,
+            ..Default::default()
+        })
+        .unwrap()[0][0];
+    let want: f64 = (0..4).map(|k| x[k].cos() + x[k].sin()).sum();
+    assert!((got - want).abs() <= 1e-14, "{got} vs {want}");
+}

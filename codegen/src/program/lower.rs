@@ -682,10 +682,13 @@ fn lower_with(pool: &ExprPool, spec: &FunctionSpec, defer_negation: bool) -> Pro
         4
     };
     for _ in 0..rounds {
-        if !super::factor::factor_sums(&mut program) {
+        let Some(saved) = super::factor::factor_sums(&mut program) else {
+            break;
+        };
+        remove_dead_ops(&mut program);
+        if !saved {
             break;
         }
-        remove_dead_ops(&mut program);
     }
     program
 }
