@@ -3,7 +3,7 @@
 //! are of the program's multiplications; values against plain f64 arithmetic.
 
 use arm_codegen::expr::{ExprPool, SignalKind, Symbol};
-use arm_codegen::program::{lower, FailureKind, FunctionSpec, Inputs, OutputSpec};
+use arm_codegen::program::{lower, refine, FailureKind, FunctionSpec, Inputs, OutputSpec};
 
 fn spec(outputs: Vec<arm_codegen::expr::ExprId>) -> FunctionSpec {
     FunctionSpec {
@@ -90,7 +90,8 @@ fn a_common_factor_across_nested_sums_is_pulled_out() {
     let inner = pool.share(inner);
     let ay = pool.mul(a, q[2]);
     let e = pool.add(inner, ay);
-    let p = lower(&pool, spec(vec![e]));
+    let mut p = lower(&pool, spec(vec![e]));
+    refine(&mut p);
     let c = p.op_counts();
     assert_eq!((c.muls, c.adds), (1, 2), "{}", p.to_text());
     let x = [0.4, 1.5, -2.0, 0.25];
@@ -185,7 +186,8 @@ fn a_long_sum_is_added_pairwise() {
     let mut terms: Vec<_> = (0..4).map(|k| pool.cos_q(k)).collect();
     terms.extend((0..4).map(|k| pool.sin_q(k)));
     let e = pool.sum(terms.iter().copied());
-    let p = lower(&pool, spec(vec![e]));
+    let mut p = lower(&pool, spec(vec![e]));
+    refine(&mut p);
     let mut depth = vec![0usize; p.ops.len()];
     for (i, op) in p.ops.iter().enumerate() {
         depth[i] = match *op {

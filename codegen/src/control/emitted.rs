@@ -194,7 +194,8 @@ pub fn append_programs(a: &mut Analysis, c: &ControlConstants) {
     ));
     let mut factorizer = crate::program::optimize::Factorizer::new();
     for s in specs {
-        let p = factor_and_lower(pool, &mut factorizer, s);
+        let mut p = factor_and_lower(pool, &mut factorizer, s);
+        crate::program::refine(&mut p);
         a.functions.programs.push(p);
     }
 }

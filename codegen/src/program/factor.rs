@@ -156,16 +156,20 @@ fn cost(tree: &Tree) -> (usize, bool) {
 
 /// Greedy Horner form of a sum of terms.
 fn horner(terms: Vec<Term>, out: &mut Vec<(bool, Tree)>) {
-    let mut counts: HashMap<Temp, usize> = HashMap::default();
+    // Factors and the number of terms each occurs in (sums are short: a list beats a map).
+    let mut counts: Vec<(Temp, usize)> = Vec::new();
     for t in &terms {
         if t.factors.len() < 2 {
             continue;
         }
-        let mut seen: Vec<Temp> = t.factors.clone();
-        seen.sort();
-        seen.dedup();
-        for f in seen {
-            *counts.entry(f).or_insert(0) += 1;
+        for (k, &f) in t.factors.iter().enumerate() {
+            if t.factors[..k].contains(&f) {
+                continue;
+            }
+            match counts.iter_mut().find(|c| c.0 == f) {
+                Some(c) => c.1 += 1,
+                None => counts.push((f, 1)),
+            }
         }
     }
     let best = counts
@@ -351,13 +355,23 @@ pub fn factor_sums(p: &mut Program) -> Option<bool> {
     let mut constants: Vec<f64> = Vec::new();
     let mut rewrites: HashMap<usize, Tree> = HashMap::default();
     let mut saved = false;
+    let mut leaves: Vec<(bool, Temp)> = Vec::new();
     for i in 0..n {
         match p.ops[i] {
             Op::Add(..) | Op::Sub(..) | Op::Neg(..) if !absorbed(i, is_sum) => {
-                let mut leaves = Vec::new();
+                leaves.clear();
                 let mut old = a.sum_leaves(Temp(i as u32), false, true, &mut leaves);
+                // Two terms: nothing to balance, and a factor to pull out only when both are
+                // products used here alone.
+                let is_product =
+                    |t: Temp| a.single(t) && matches!(p.ops[t.0 as usize], Op::Mul(..));
+                if leaves.len() < 2
+                    || (leaves.len() == 2 && !(is_product(leaves[0].1) && is_product(leaves[1].1)))
+                {
+                    continue;
+                }
                 let mut terms = Vec::with_capacity(leaves.len());
-                for (negative, t) in leaves {
+                for &(negative, t) in &leaves {
                     let mut factors = Vec::new();
                     let muls = if a.single(t) {
                         a.product_factors(t, true, &mut factors)

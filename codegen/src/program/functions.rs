@@ -533,6 +533,18 @@ fn dynamics_specs(model: &Model, pool: &mut ExprPool, dy: &Dynamics) -> Vec<Func
     specs
 }
 
+/// Two lowerings of one function whose costs are within 5 % of each other get the final
+/// pass ([`super::lower::refine`]) before they are compared, so the pass cannot reverse the
+/// choice; others keep their counts (the pass saves a few per cent at most). A program
+/// refined already is refined again at no gain but no harm.
+fn refine_if_close(a: &mut Program, b: &mut Program) {
+    let (ca, cb) = (a.op_counts().cost(), b.op_counts().cost());
+    if ca.max(cb) * 100 <= ca.min(cb) * 105 {
+        super::lower::refine(a);
+        super::lower::refine(b);
+    }
+}
+
 /// Lowers the standard functions of a derived model: every dynamics function from each
 /// derived form, keeping per function the cheaper program under [`OpCounts::cost`].
 pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSet {
@@ -552,8 +564,9 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
             // more than it saves, so there both are lowered (up to 12 joints: beyond, the
             // programs are large and the factored lowering alone is kept) and the cheaper wins.
             let p = if dy.form == Form::Recursive && n <= 12 {
-                let plain = super::lower::lower(pool, s.clone());
-                let factored = factor_and_lower(pool, &mut factorizer, s);
+                let mut plain = super::lower::lower(pool, s.clone());
+                let mut factored = factor_and_lower(pool, &mut factorizer, s);
+                refine_if_close(&mut plain, &mut factored);
                 if plain.op_counts().cost() < factored.op_counts().cost() {
                     plain
                 } else {
@@ -582,23 +595,44 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
     for (k, p) in first.into_iter().enumerate() {
         let mut candidates = vec![(first_form, p.op_counts())];
         let mut best = (first_form, p);
-        for (form, others) in &lowered {
-            let other = &others[k];
+        for (form, others) in &mut lowered {
+            let other = &mut others[k];
             debug_assert_eq!(other.name, best.1.name);
+            refine_if_close(&mut best.1, other);
+            candidates[0].1 = if best.0 == first_form {
+                best.1.op_counts()
+            } else {
+                candidates[0].1
+            };
             candidates.push((*form, other.op_counts()));
             if other.op_counts().cost() < best.1.op_counts().cost() {
                 best = (*form, other.clone());
             }
         }
+        // The final pass, on the chosen program only; its counts replace the chosen form's
+        // (and its variant's), so the record shows what is emitted.
+        let before = best.1.op_counts();
+        super::lower::refine(&mut best.1);
+        let after = best.1.op_counts();
+        for c in candidates.iter_mut().filter(|c| c.0 == best.0) {
+            c.1 = after;
+        }
+        let mut variants_of: Vec<(Form, String, OpCounts)> = variants
+            .iter()
+            .filter(|v| v.0 == best.1.name)
+            .map(|v| (v.1, v.2.clone(), v.3))
+            .collect();
+        if let Some(v) = variants_of
+            .iter_mut()
+            .find(|v| v.0 == best.0 && v.2 == before)
+        {
+            v.2 = after;
+        }
         choices.push(FormChoiceRecord {
             function: best.1.name.clone(),
             candidates,
             chosen: best.0,
-            variants: variants
-                .iter()
-                .filter(|v| v.0 == best.1.name)
-                .map(|v| (v.1, v.2.clone(), v.3))
-                .collect(),
+            variants: variants_of,
         });
         programs.push(best.1);
     }
@@ -612,7 +646,9 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
         specs.push(inverse_kinematics(pool, &g));
     }
     for (offset, s) in specs.into_iter().enumerate() {
-        programs.insert(fk_at + offset, factor_and_lower(pool, &mut factorizer, s));
+        let mut p = factor_and_lower(pool, &mut factorizer, s);
+        super::lower::refine(&mut p);
+        programs.insert(fk_at + offset, p);
     }
     FunctionSet {
         dof: n,

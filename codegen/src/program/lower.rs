@@ -670,27 +670,33 @@ fn lower_with(pool: &ExprPool, spec: &FunctionSpec, defer_negation: bool) -> Pro
         failure: spec.failure,
     };
     remove_dead_ops(&mut program);
-    // A rewrite can leave a product used once that was shared (its other user rewritten) or
-    // make two temporaries equal, exposing more: repeat while anything changes, up to four
-    // rounds. Not for programs of over FACTOR_SUMS_UP_TO operations (chains of over a dozen
-    // joints): there a round costs about a tenth of a second and saved 0.3 % (the 30-joint
-    // chain's linearize: 360 660 -> 359 660 ops).
-    const FACTOR_SUMS_UP_TO: usize = 50_000;
-    let rounds = if program.ops.len() > FACTOR_SUMS_UP_TO {
-        0
-    } else {
-        4
-    };
-    for _ in 0..rounds {
-        let Some(saved) = super::factor::factor_sums(&mut program) else {
+    program
+}
+
+/// The final pass over a chosen program ([`super::factor::factor_sums`]): common factors of
+/// its sums pulled out and its sums added pairwise. Run once per emitted function, after
+/// the forms and variants were compared (it changes counts by a few per cent at most, and
+/// running it on every candidate cost a quarter of the UR5's generation time).
+///
+/// A rewrite can leave a product used once that was shared (its other user rewritten) or
+/// make two temporaries equal, exposing more: repeated while anything is saved, up to four
+/// rounds. Not for programs of over `REFINE_UP_TO` operations (chains of over a dozen
+/// joints): there a round costs about a tenth of a second and saved 0.3 % (the 30-joint
+/// chain's linearize: 360 660 -> 359 660 ops).
+pub fn refine(program: &mut Program) {
+    const REFINE_UP_TO: usize = 50_000;
+    if program.ops.len() > REFINE_UP_TO {
+        return;
+    }
+    for _ in 0..4 {
+        let Some(saved) = super::factor::factor_sums(program) else {
             break;
         };
-        remove_dead_ops(&mut program);
+        remove_dead_ops(program);
         if !saved {
             break;
         }
     }
-    program
 }
 
 /// Calls `f` with each operand of an op, in order.

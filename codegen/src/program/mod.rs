@@ -22,7 +22,7 @@ pub use functions::{
     build_functions, FormChoiceRecord, FunctionSet, IK_BEYOND_REACH, IK_TOO_CLOSE,
     SINGULAR_PIVOT_RATIO,
 };
-pub use lower::{factor_and_lower, lower, FunctionSpec, GuardSpec, OutputSpec, TRIG_COST};
+pub use lower::{factor_and_lower, lower, refine, FunctionSpec, GuardSpec, OutputSpec, TRIG_COST};
 
 /// A temporary of a program, numbered in schedule order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
