@@ -29,11 +29,11 @@ enum Tree {
 }
 
 /// A term of a flattened sum: its sign (true: subtracted), its factors, and the temporary
-/// it was (to reuse when it is not changed).
+/// it was (to reuse while its factors are unchanged).
 struct Term {
     negative: bool,
     factors: Vec<Temp>,
-    original: Temp,
+    original: Option<Temp>,
     /// The multiplications of `original`'s product tree.
     muls: usize,
 }
@@ -188,7 +188,7 @@ fn horner(terms: Vec<Term>, out: &mut Vec<(bool, Tree)>) {
         match t.factors.iter().position(|&x| x == f) {
             Some(at) if t.factors.len() >= 2 => {
                 t.factors.remove(at);
-                t.original = Temp(u32::MAX);
+                t.original = None;
                 with.push(t);
             }
             _ => without.push(t),
@@ -201,8 +201,8 @@ fn horner(terms: Vec<Term>, out: &mut Vec<(bool, Tree)>) {
 }
 
 fn product_tree(t: Term) -> Tree {
-    if t.original != Temp(u32::MAX) {
-        return Tree::Kept(t.original, t.muls);
+    if let Some(original) = t.original {
+        return Tree::Kept(original, t.muls);
     }
     match t.factors.as_slice() {
         [one] => Tree::Leaf(*one),
@@ -380,10 +380,10 @@ pub fn factor_sums(p: &mut Program) -> Option<bool> {
                         0
                     };
                     old += muls;
-                    let mut original = t;
+                    let mut original = Some(t);
                     if let Some(f) = a.fold_constants(&factors, &mut constants) {
                         factors = f;
-                        original = Temp(u32::MAX);
+                        original = None;
                     }
                     terms.push(Term {
                         negative,

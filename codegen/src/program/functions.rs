@@ -533,15 +533,51 @@ fn dynamics_specs(model: &Model, pool: &mut ExprPool, dy: &Dynamics) -> Vec<Func
     specs
 }
 
+/// One lowering of a function on its way to being emitted: whether it has had the final
+/// pass ([`super::lower::refine`]) and which entry of the variant list records it.
+struct Lowered {
+    program: Program,
+    refined: bool,
+    variant: Option<usize>,
+}
+
+/// Variants of one function within a form: function name, form, label, op counts.
+type Variants = Vec<(String, Form, String, OpCounts)>;
+
+impl Lowered {
+    fn new(program: Program) -> Self {
+        Lowered {
+            program,
+            refined: false,
+            variant: None,
+        }
+    }
+
+    fn cost(&self) -> usize {
+        self.program.op_counts().cost()
+    }
+
+    /// The final pass, once; the variant's record follows the new counts.
+    fn refine(&mut self, variants: &mut Variants) {
+        if self.refined {
+            return;
+        }
+        super::lower::refine(&mut self.program);
+        self.refined = true;
+        if let Some(i) = self.variant {
+            variants[i].3 = self.program.op_counts();
+        }
+    }
+}
+
 /// Two lowerings of one function whose costs are within 5 % of each other get the final
-/// pass ([`super::lower::refine`]) before they are compared, so the pass cannot reverse the
-/// choice; others keep their counts (the pass saves a few per cent at most). A program
-/// refined already is refined again at no gain but no harm.
-fn refine_if_close(a: &mut Program, b: &mut Program) {
-    let (ca, cb) = (a.op_counts().cost(), b.op_counts().cost());
+/// pass before they are compared, so the pass cannot reverse the choice; others keep their
+/// counts (the pass saves a few per cent at most) and only the one chosen gets it.
+fn refine_if_close(a: &mut Lowered, b: &mut Lowered, variants: &mut Variants) {
+    let (ca, cb) = (a.cost(), b.cost());
     if ca.max(cb) * 100 <= ca.min(cb) * 105 {
-        super::lower::refine(a);
-        super::lower::refine(b);
+        a.refine(variants);
+        b.refine(variants);
     }
 }
 
@@ -552,89 +588,91 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
     let forms: Vec<Dynamics> = derivation.forms().cloned().collect();
     let pool = &mut derivation.pool;
     let mut factorizer = super::optimize::Factorizer::new();
-    let mut lowered: Vec<(Form, Vec<Program>)> = Vec::new();
-    let mut variants: Vec<(String, Form, String, OpCounts)> = Vec::new();
+    let mut lowered: Vec<(Form, Vec<Lowered>)> = Vec::new();
+    let mut variants: Variants = Vec::new();
     for dy in &forms {
         let specs = dynamics_specs(model, pool, dy);
         // Variants of one function follow each other; keep the cheapest (the first on a tie).
-        let mut programs: Vec<Program> = Vec::new();
+        let mut programs: Vec<Lowered> = Vec::new();
         for s in specs {
             let label = s.variant.clone();
             // Horner factoring pays on the expanded form; on the recursive DAG it can cost
             // more than it saves, so there both are lowered (up to 12 joints: beyond, the
             // programs are large and the factored lowering alone is kept) and the cheaper wins.
-            let p = if dy.form == Form::Recursive && n <= 12 {
-                let mut plain = super::lower::lower(pool, s.clone());
-                let mut factored = factor_and_lower(pool, &mut factorizer, s);
-                refine_if_close(&mut plain, &mut factored);
-                if plain.op_counts().cost() < factored.op_counts().cost() {
+            let mut l = if dy.form == Form::Recursive && n <= 12 {
+                let mut plain = Lowered::new(super::lower::lower(pool, s.clone()));
+                let mut factored = Lowered::new(factor_and_lower(pool, &mut factorizer, s));
+                refine_if_close(&mut plain, &mut factored, &mut variants);
+                if plain.cost() < factored.cost() {
                     plain
                 } else {
                     factored
                 }
             } else {
-                factor_and_lower(pool, &mut factorizer, s)
+                Lowered::new(factor_and_lower(pool, &mut factorizer, s))
             };
             if !label.is_empty() {
-                variants.push((p.name.clone(), dy.form, label, p.op_counts()));
+                l.variant = Some(variants.len());
+                variants.push((
+                    l.program.name.clone(),
+                    dy.form,
+                    label,
+                    l.program.op_counts(),
+                ));
             }
             match programs.last_mut() {
-                Some(last) if last.name == p.name => {
-                    if p.op_counts().cost() < last.op_counts().cost() {
-                        *last = p;
+                Some(last) if last.program.name == l.program.name => {
+                    if l.cost() < last.cost() {
+                        *last = l;
                     }
                 }
-                _ => programs.push(p),
+                _ => programs.push(l),
             }
         }
         lowered.push((dy.form, programs));
     }
-    let (first_form, first) = lowered.remove(0);
-    let mut programs = Vec::with_capacity(first.len() + 1);
-    let mut choices = Vec::with_capacity(first.len());
-    for (k, p) in first.into_iter().enumerate() {
-        let mut candidates = vec![(first_form, p.op_counts())];
-        let mut best = (first_form, p);
-        for (form, others) in &mut lowered {
-            let other = &mut others[k];
-            debug_assert_eq!(other.name, best.1.name);
-            refine_if_close(&mut best.1, other);
-            candidates[0].1 = if best.0 == first_form {
-                best.1.op_counts()
-            } else {
-                candidates[0].1
-            };
-            candidates.push((*form, other.op_counts()));
-            if other.op_counts().cost() < best.1.op_counts().cost() {
-                best = (*form, other.clone());
-            }
-        }
-        // The final pass, on the chosen program only; its counts replace the chosen form's
-        // (and its variant's), so the record shows what is emitted.
-        let before = best.1.op_counts();
-        super::lower::refine(&mut best.1);
-        let after = best.1.op_counts();
-        for c in candidates.iter_mut().filter(|c| c.0 == best.0) {
-            c.1 = after;
-        }
-        let mut variants_of: Vec<(Form, String, OpCounts)> = variants
-            .iter()
-            .filter(|v| v.0 == best.1.name)
-            .map(|v| (v.1, v.2.clone(), v.3))
-            .collect();
-        if let Some(v) = variants_of
+    let mut per_form: Vec<(Form, std::vec::IntoIter<Lowered>)> = lowered
+        .into_iter()
+        .map(|(form, programs)| (form, programs.into_iter()))
+        .collect();
+    let count = per_form.first().map_or(0, |f| f.1.len());
+    let mut programs = Vec::with_capacity(count + 1);
+    let mut choices = Vec::with_capacity(count);
+    for _ in 0..count {
+        // The same function from each form, in form order.
+        let mut cands: Vec<(Form, Lowered)> = per_form
             .iter_mut()
-            .find(|v| v.0 == best.0 && v.2 == before)
-        {
-            v.2 = after;
+            .map(|(form, it)| (*form, it.next().expect("every form has every function")))
+            .collect();
+        debug_assert!(cands
+            .iter()
+            .all(|c| c.1.program.name == cands[0].1.program.name));
+        if let [(_, a), (_, b)] = &mut cands[..] {
+            refine_if_close(a, b, &mut variants);
         }
+        // The cheapest (the first form on a tie) gets the final pass, and the record shows
+        // what is emitted.
+        let at = (0..cands.len())
+            .min_by_key(|&i| cands[i].1.cost())
+            .expect("at least one form");
+        cands[at].1.refine(&mut variants);
+        let candidates: Vec<(Form, OpCounts)> = cands
+            .iter()
+            .map(|(form, l)| (*form, l.program.op_counts()))
+            .collect();
+        let (chosen, best) = cands.swap_remove(at);
+        let name = best.program.name.clone();
         choices.push(FormChoiceRecord {
-            function: best.1.name.clone(),
+            variants: variants
+                .iter()
+                .filter(|v| v.0 == name)
+                .map(|v| (v.1, v.2.clone(), v.3))
+                .collect(),
+            function: name,
             candidates,
-            chosen: best.0,
-            variants: variants_of,
+            chosen,
         });
-        programs.push(best.1);
+        programs.push(best.program);
     }
     // Inverse kinematics does not depend on the form; it goes before forward kinematics.
     let fk_at = programs

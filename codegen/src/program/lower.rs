@@ -283,21 +283,22 @@ impl Lowering<'_> {
     /// reuses `l_jk · d_k⁻¹` wherever that was computed, one multiplication instead of two.
     fn multiply_out(&mut self, mut tokens: Vec<(Temp, Factor)>) -> Temp {
         while tokens.len() > 1 {
-            let mut best = (0usize, 0usize, 1usize);
-            let mut found = false;
+            let score = |i: usize, j: usize| {
+                let (a, b) = (tokens[i].0.min(tokens[j].0), tokens[i].0.max(tokens[j].0));
+                if self.numbering.contains_key(&Op::Mul(a, b)) {
+                    usize::MAX
+                } else {
+                    pair_key(&tokens[i].1, &tokens[j].1)
+                        .and_then(|k| self.pair_counts.get(&k).copied())
+                        .unwrap_or(0)
+                }
+            };
+            let mut best = (score(0, 1), 0, 1);
             for i in 0..tokens.len() {
                 for j in i + 1..tokens.len() {
-                    let (a, b) = (tokens[i].0.min(tokens[j].0), tokens[i].0.max(tokens[j].0));
-                    let score = if self.numbering.contains_key(&Op::Mul(a, b)) {
-                        usize::MAX
-                    } else {
-                        pair_key(&tokens[i].1, &tokens[j].1)
-                            .and_then(|k| self.pair_counts.get(&k).copied())
-                            .unwrap_or(0)
-                    };
-                    if !found || score > best.0 {
-                        best = (score, i, j);
-                        found = true;
+                    let s = score(i, j);
+                    if s > best.0 {
+                        best = (s, i, j);
                     }
                 }
             }
@@ -529,7 +530,7 @@ fn pair_key(a: &Factor, b: &Factor) -> Option<(Factor, Factor)> {
 }
 
 /// The factors of a product node as [`Lowering::multiply_out`] sees them.
-fn product_factors(
+fn product_tokens(
     factors: &[(ExprId, i32)],
     denominator_uses: &HashMap<Vec<(ExprId, i32)>, usize>,
 ) -> Vec<Factor> {
@@ -607,7 +608,7 @@ fn lower_with(pool: &ExprPool, spec: &FunctionSpec, defer_negation: bool) -> Pro
     let mut pair_counts: HashMap<(Factor, Factor), usize> = HashMap::default();
     for &id in &order {
         if let Node::Product(factors) = pool.node(id) {
-            let fs = product_factors(factors, &denominator_uses);
+            let fs = product_tokens(factors, &denominator_uses);
             if fs.len() < 3 {
                 continue;
             }
