@@ -142,10 +142,11 @@ fn every_model_is_compiled() {
 ///
 /// Tolerance: 1e-12 of the output's scale (its largest entry at that state). Both languages
 /// run the same operations in the same order in IEEE double, with no FMA contraction (x86-64
-/// without `-mfma` has none; `-std=c99` turns it off anyway), and call the same libm for sin
-/// and cos, so they agree to the bit (measured: the largest difference is 0). 1e-12 leaves
-/// room for a libm whose sin differs by an ulp, and is far below what a real divergence (a
-/// wrong literal, a swapped operand, a missed statement) does to an output.
+/// without `-mfma` has none; `-std=c99` turns it off anyway); the Rust calls libm for sin and
+/// cos, the C takes most of them from the header's `sincos` kernel, within 2 ulp of libm
+/// (`c_trig.rs`). 1e-12 leaves room for those ulps as the program carries them, and is far
+/// below what a real divergence (a wrong literal, a swapped operand, a missed statement, a
+/// kernel lane read for the wrong angle) does to an output.
 ///
 /// The scale, not each entry, is the unit: an entry that cancels to nearly zero (M₁₂ at
 /// special angles) carries the rounding of the terms it came from, which are of the size of

@@ -12,6 +12,7 @@
 //! (the failing pivot of M, counted from 1, or the reason an IK target is unreachable), and
 //! then leave their outputs untouched.
 
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
 use super::{
@@ -19,7 +20,7 @@ use super::{
     Schedule,
 };
 use crate::expr::Func;
-use crate::program::{signal_name, Op, Program, Temp};
+use crate::program::{signal_name, Op, OpCounts, Program, Temp};
 use crate::Analysis;
 
 /// Options of the C back end.
@@ -27,6 +28,60 @@ use crate::Analysis;
 pub struct COptions {
     /// `double` (default) or `float`.
     pub precision: Precision,
+}
+
+/// The sines and cosines a function takes from the header's `sincos` kernel: those of the
+/// entries `lo .. lo + len` of one input vector (in double precision only).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct TrigKernel {
+    signal: &'static str,
+    lo: usize,
+    len: usize,
+}
+
+/// The kernel is used when sin and cos are at least this share (in percent) of a function's
+/// cost under [`OpCounts::cost`]. Measured on the Panda (`bench/peers/run_urdf.sh`,
+/// 2026-12-16): `linearize`, where they are 2 %, ran 10 % slower with the kernel (gcc
+/// addressed its 3 KB stack frame with longer instructions), the UR5's `linearize` (4 %)
+/// 8 % faster, and M, C·q̇, ID and FD (10–30 %) 20–35 % faster.
+const TRIG_KERNEL_SHARE: usize = 3;
+
+/// Which input vector's sines and cosines a function takes from the kernel, if any: double
+/// precision, at least two distinct entries of one vector (the one with most; the first by
+/// name on a tie), and trigonometry at least [`TRIG_KERNEL_SHARE`] percent of the cost.
+fn trig_kernel(s: &Schedule<'_>, counts: &OpCounts, precision: Precision) -> Option<TrigKernel> {
+    if precision != Precision::F64 {
+        return None;
+    }
+    if 100 * crate::program::TRIG_COST * counts.trig < TRIG_KERNEL_SHARE * counts.cost() {
+        return None;
+    }
+    let mut entries: BTreeMap<&'static str, BTreeSet<usize>> = BTreeMap::new();
+    for (_, _, op) in s.statements() {
+        if let Op::Call(Func::Sin | Func::Cos, args) = op {
+            if let [a] = args.as_slice() {
+                if let Operand::Input(v, i) = s.operand(*a) {
+                    entries.entry(v).or_default().insert(i);
+                }
+            }
+        }
+    }
+    let (signal, set) =
+        entries
+            .into_iter()
+            .fold(
+                None::<(&'static str, BTreeSet<usize>)>,
+                |best, (v, set)| match best {
+                    Some(b) if b.1.len() >= set.len() => Some(b),
+                    _ => Some((v, set)),
+                },
+            )?;
+    let (lo, hi) = (*set.first()?, *set.last()?);
+    (set.len() >= 2).then_some(TrigKernel {
+        signal,
+        lo,
+        len: hi - lo + 1,
+    })
 }
 
 struct Printer {
@@ -107,6 +162,74 @@ impl Printer {
             ""
         };
         format!("{}{}", func.name(), suffix)
+    }
+
+    /// The `sincos` kernel, for functions that take their sines and cosines from it
+    /// ([`trig_kernel`]): a branch-free loop over the angles, which gcc and clang vectorise, in
+    /// place of one libm call per angle. libm's `sin` and `cos` where the kernel's arithmetic
+    /// does not hold: |x| > 1e5, inf and NaN, `-ffast-math` (which would fold the rounding
+    /// constant away), excess precision (x87) and a `double` that is not binary64 (the AVR).
+    fn sincos_kernel(&self, out: &mut String) {
+        let name = self.name("sincos");
+        let signature =
+            format!("static inline void {name}(const double *x, int n, double *s, double *c)");
+        let _ = write!(
+            out,
+            "/**
+ * s[i] = sin(x[i]) and c[i] = cos(x[i]) for i < n, for the functions below. For |x| <= 1e5:
+ * x = k pi/2 + r with pi/2 in four parts (the products k times a part are exact), and
+ * fdlibm's minimax polynomials for sin and cos on [-pi/4, pi/4] (Sun Microsystems, 1993);
+ * within 2 ulp of glibc (tests/tests/c_trig.rs). Otherwise libm: for |x| > 1e5, inf and
+ * NaN, where this arithmetic does not hold (-ffast-math, double evaluated in long double, a
+ * double that is not IEEE binary64), and with ARMGEN_LIBM_TRIG defined (then the results
+ * equal the emitted Rust's to the bit).
+ */
+#if defined(ARMGEN_LIBM_TRIG) || defined(__FAST_MATH__) || FLT_EVAL_METHOD == 2 || FLT_EVAL_METHOD < 0 || DBL_MANT_DIG != 53
+{signature} {{
+    int i;
+    for (i = 0; i < n; ++i) {{
+        s[i] = sin(x[i]);
+        c[i] = cos(x[i]);
+    }}
+}}
+#else
+{signature} {{
+    int i;
+    long long large = 0; /* long long like the lanes' quadrants: the loop vectorises whole */
+    for (i = 0; i < n; ++i) {{
+        const long long small = fabs(x[i]) <= 1e5;
+        const double a = small ? x[i] : 0.0;
+        const double k = (a * 0.636619772367581382433 + 6755399441055744.0) - 6755399441055744.0;
+        const long long quadrant = (long long)k;
+        const double r = (((a - k * 1.57079632673412561417) - k * 6.07710050630396597660e-11)
+                          - k * 2.02226624871116645580e-21) - k * 8.47842766036889956997e-32;
+        const double z = r * r;
+        const double sine = r + r * z * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03
+            + z * (-1.98412698298579493134e-04 + z * (2.75573137070700676789e-06
+            + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)))));
+        const double h = 0.5 * z;
+        const double w = 1.0 - h;
+        const double cosine = w + (((1.0 - w) - h) + z * z * (4.16666666666666019037e-02
+            + z * (-1.38888888888741095749e-03 + z * (2.48015872894767294178e-05
+            + z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09
+            + z * -1.13596475577881948265e-11))))));
+        const double sa = (quadrant & 1) ? cosine : sine;
+        const double ca = (quadrant & 1) ? sine : cosine;
+        s[i] = (quadrant & 2) ? -sa : sa;
+        c[i] = ((quadrant + 1) & 2) ? -ca : ca;
+        large |= !small;
+    }}
+    if (large) {{
+        for (i = 0; i < n; ++i) {{
+            s[i] = sin(x[i]);
+            c[i] = cos(x[i]);
+        }}
+    }}
+}}
+#endif
+
+"
+        );
     }
 
     fn control_constants(
@@ -297,10 +420,36 @@ impl Printer {
                 let _ = writeln!(out, "    (void){v};");
             }
         }
+        let kernel = trig_kernel(&s, &p.op_counts(), self.options.precision);
+        if let Some(TrigKernel { signal: v, lo, len }) = kernel {
+            let from = if lo == 0 {
+                v.to_string()
+            } else {
+                format!("{v} + {lo}")
+            };
+            let _ = writeln!(out, "    {real} sin_{v}[{len}], cos_{v}[{len}];");
+            let _ = writeln!(
+                out,
+                "    {}({from}, {len}, sin_{v}, cos_{v});",
+                self.name("sincos")
+            );
+        }
         let mut guards = p.guards.iter().peekable();
         for (i, k, op) in s.statements() {
             let o = |x: &Temp| self.operand(&s, *x);
-            let value = match op {
+            let from_kernel = match (kernel, op) {
+                (Some(kernel), Op::Call(f @ (Func::Sin | Func::Cos), args)) => match args[..] {
+                    [a] => match s.operand(a) {
+                        Operand::Input(v, i) if v == kernel.signal => {
+                            Some(format!("{}_{v}[{}]", f.name(), i - kernel.lo))
+                        }
+                        _ => None,
+                    },
+                    _ => None,
+                },
+                _ => None,
+            };
+            let value = from_kernel.unwrap_or_else(|| match op {
                 Op::Add(a, b) => format!("{} + {}", o(a), o(b)),
                 Op::Sub(a, b) => format!("{} - {}", o(a), o(b)),
                 Op::Mul(a, b) => format!("{} * {}", o(a), o(b)),
@@ -311,7 +460,7 @@ impl Printer {
                     format!("{}({})", self.call(*f), a.join(", "))
                 }
                 Op::Input(_) | Op::Const(_) => unreachable!("inlined"),
-            };
+            });
             let _ = writeln!(out, "    const {real} t{k} = {value};");
             while let Some(g) = guards.next_if(|g| g.value.0 as usize == i) {
                 let _ = writeln!(
@@ -412,6 +561,15 @@ pub(crate) fn render(
     let _ = writeln!(out, " */");
     let _ = writeln!(out, "#ifndef {guard}\n#define {guard}\n");
     let _ = writeln!(out, "#include <math.h>");
+    let uses_kernel = analysis
+        .functions
+        .programs
+        .iter()
+        .filter(|p| wanted(&p.name))
+        .any(|p| trig_kernel(&Schedule::new(p), &p.op_counts(), options.precision).is_some());
+    if uses_kernel {
+        let _ = writeln!(out, "#include <float.h>");
+    }
     if matches!(&analysis.control, Some(Ok(_))) {
         let _ = writeln!(
             out,
@@ -439,6 +597,9 @@ pub(crate) fn render(
     );
     if let Some(Ok(c)) = &analysis.control {
         printer.control_constants(c, n, &mut out);
+    }
+    if uses_kernel {
+        printer.sincos_kernel(&mut out);
     }
     for p in analysis
         .functions
@@ -571,6 +732,7 @@ mod tests {
                 let known = [
                     "#include <",
                     "#if defined(__AVR__)",
+                    "#if defined(ARMGEN_LIBM_TRIG)",
                     "#else",
                     "#endif",
                     "#ifdef __cplusplus",

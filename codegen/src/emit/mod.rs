@@ -181,6 +181,8 @@ pub(crate) const C_NAMES: &[&str] = &[
     "reference",
     "set_reference",
     "control_reference",
+    // The sin and cos kernel of double-precision headers (c.rs).
+    "sincos",
     // One function per program: `program::functions` and `control::emitted`.
     "mass_matrix",
     "coriolis",
