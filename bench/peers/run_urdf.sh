@@ -8,7 +8,7 @@
 #   3. check_agreement.py on ur5 and panda_arm (ours included: it globs bench_*_<model>)
 #   4. ROUNDS round-robin passes: per function, armgen, casadi and pinocchio-casadi in turn
 #      (--only FN), so the figures compared were taken within seconds of each other
-#   5. opcount.py on every generated file; bench/peers/urdf_results.py prints the tables
+#   5. opcount.py on every generated file (armgen's kernel sines and cosines as calls); bench/peers/urdf_results.py prints the tables
 # Usage: bash bench/peers/run_urdf.sh          (benchmarks may use ../shared; tests may not)
 # Knobs: PEERS_BUILD (default /tmp/armpeers-build), ROUNDS (default 5), PEER_STAGES (default
 #   "setup gen build"; "" reuses what is built), BENCH_PREFIX (e.g. "taskset -c 1").
@@ -41,7 +41,11 @@ for pair in ur5:ur5 panda_arm:panda; do
   cp "$HERE/urdf_adapter.c" "$B/armgen_${m}_adapter.c"
   CFLAGS="-O3 -march=native -I$B -DARM_HEADER=\"$file.h\" -DARM_PREFIX=$file -DARM_DOF=${upper}_DOF -DARM_PEER_MODEL=\"$m\"" \
     bash "$PEERS/harness/build_bench.sh" "$B/bench_armgen_$m" "$B/armgen_${m}_adapter.c"
-  python3 "$PEERS/opcount.py" "$B/$file.h" --json > "$B/opcount_armgen_$m.json"
+  # Ops: a sine or cosine read from the header's sincos kernel counts as the call it replaces
+  # (and its call's pointer offset, `q + 1`, is no operation).
+  sed -E -e 's/= (sin|cos)_([a-z]+)\[[0-9]+\];/= \1(\2[0]);/' \
+    -e 's/_sincos\(([a-z]+) \+ [0-9]+,/_sincos(\1,/' "$B/$file.h" > "$B/${file}_ops.h"
+  python3 "$PEERS/opcount.py" "$B/${file}_ops.h" --json > "$B/opcount_armgen_$m.json"
 done
 
 log "check_agreement.py --models ur5,panda_arm"

@@ -3,7 +3,9 @@
 //! are of the program's multiplications; values against plain f64 arithmetic.
 
 use arm_codegen::expr::{ExprPool, SignalKind, Symbol};
-use arm_codegen::program::{lower, refine, FailureKind, FunctionSpec, Inputs, OutputSpec};
+use arm_codegen::program::{
+    lower, refine, schedule, FailureKind, FunctionSpec, Inputs, Op, OutputSpec, Program, Temp,
+};
 
 fn spec(outputs: Vec<arm_codegen::expr::ExprId>) -> FunctionSpec {
     FunctionSpec {
@@ -212,4 +214,162 @@ fn a_long_sum_is_added_pairwise() {
         .unwrap()[0][0];
     let want: f64 = (0..4).map(|k| x[k].cos() + x[k].sin()).sum();
     assert!((got - want).abs() <= 1e-14, "{got} vs {want}");
+}
+
+/// The most values a program's order keeps live at once: a value is live from its op to its
+/// last use (outputs to the end, where the emitters write them).
+fn most_live(p: &Program) -> usize {
+    let n = p.ops.len();
+    let mut last = vec![0usize; n];
+    for (i, op) in p.ops.iter().enumerate() {
+        let mut touch = |t: usize| last[t] = last[t].max(i);
+        match op {
+            Op::Input(_) | Op::Const(_) => {}
+            Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) => {
+                touch(a.0 as usize);
+                touch(b.0 as usize);
+            }
+            Op::Neg(a) => touch(a.0 as usize),
+            Op::Call(_, args) => args.iter().for_each(|a| touch(a.0 as usize)),
+        }
+    }
+    for o in &p.outputs {
+        for v in &o.values {
+            last[v.0 as usize] = n;
+        }
+    }
+    let mut live = 0usize;
+    let mut most = 0;
+    let mut ending = vec![0usize; n + 1];
+    for i in 0..n {
+        if !matches!(p.ops[i], Op::Input(_) | Op::Const(_)) {
+            live += 1;
+            ending[last[i].max(i)] += 1;
+        }
+        most = most.max(live);
+        live -= ending[i];
+    }
+    most
+}
+
+/// A valid order that is as bad as can be: level by level (every op after all ops of smaller
+/// depth), as a lowering that meets nodes breadth first would give.
+fn by_level(p: &Program) -> Program {
+    let operands = |op: &Op| -> Vec<usize> {
+        match op {
+            Op::Input(_) | Op::Const(_) => vec![],
+            Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) => {
+                vec![a.0 as usize, b.0 as usize]
+            }
+            Op::Neg(a) => vec![a.0 as usize],
+            Op::Call(_, args) => args.iter().map(|a| a.0 as usize).collect(),
+        }
+    };
+    let mut depth = vec![0usize; p.ops.len()];
+    for (i, op) in p.ops.iter().enumerate() {
+        depth[i] = operands(op)
+            .iter()
+            .map(|&t| depth[t] + 1)
+            .max()
+            .unwrap_or(0);
+    }
+    let mut order: Vec<usize> = (0..p.ops.len()).collect();
+    order.sort_by_key(|&i| depth[i]);
+    let mut new = vec![0u32; p.ops.len()];
+    for (k, &i) in order.iter().enumerate() {
+        new[i] = k as u32;
+    }
+    let m = |t: &Temp| Temp(new[t.0 as usize]);
+    let mut q = p.clone();
+    q.ops = order
+        .iter()
+        .map(|&i| match &p.ops[i] {
+            op @ (Op::Input(_) | Op::Const(_)) => op.clone(),
+            Op::Add(a, b) => Op::Add(m(a), m(b)),
+            Op::Sub(a, b) => Op::Sub(m(a), m(b)),
+            Op::Mul(a, b) => Op::Mul(m(a), m(b)),
+            Op::Div(a, b) => Op::Div(m(a), m(b)),
+            Op::Neg(a) => Op::Neg(m(a)),
+            Op::Call(f, args) => Op::Call(*f, args.iter().map(m).collect()),
+        })
+        .collect();
+    for o in &mut q.outputs {
+        o.values.iter_mut().for_each(|v| *v = m(v));
+    }
+    for g in &mut q.guards {
+        g.value = m(&g.value);
+    }
+    q
+}
+
+/// Σ_k (q_k + q̇_k)·(q_k · q̇_k) put in level order, which computes all sixteen factors before
+/// any product. Scheduled, each product follows its two factors and the running sum: at most
+/// four values live, and the same bits.
+#[test]
+fn scheduling_computes_values_next_to_their_users() {
+    let mut pool = ExprPool::new();
+    let n = 8;
+    let q: Vec<_> = (0..n).map(|k| pool.symbol(Symbol::q(k))).collect();
+    let qd: Vec<_> = (0..n).map(|k| pool.symbol(Symbol::qd(k))).collect();
+    let sums: Vec<_> = (0..n).map(|k| pool.add(q[k], qd[k])).collect();
+    let prods: Vec<_> = (0..n).map(|k| pool.mul(q[k], qd[k])).collect();
+    let terms: Vec<_> = (0..n).map(|k| pool.mul(sums[k], prods[k])).collect();
+    let total = pool.sum(terms);
+    let mut f = spec(vec![total]);
+    f.inputs = vec![SignalKind::Q, SignalKind::Qd];
+    f.dof = n;
+    let mut p = by_level(&lower(&pool, f));
+    let x: Vec<f64> = (0..n).map(|k| 0.37 * k as f64 - 1.1).collect();
+    let v: Vec<f64> = (0..n).map(|k| 1.3 - 0.29 * k as f64).collect();
+    let inputs = Inputs {
+        q: &x,
+        qd: &v,
+        ..Default::default()
+    };
+    let before = p.run(&inputs).unwrap();
+    let live_before = most_live(&p);
+    let ops_before = p.op_counts();
+    schedule(&mut p);
+    assert!(
+        live_before >= 2 * n,
+        "lowering's order: {live_before} live\n{}",
+        p.to_text()
+    );
+    assert!(
+        most_live(&p) <= 4,
+        "{} live after scheduling:\n{}",
+        most_live(&p),
+        p.to_text()
+    );
+    assert_eq!(p.op_counts(), ops_before);
+    let after = p.run(&inputs).unwrap();
+    let bits = |r: &Vec<Vec<f64>>| r.concat().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&before), bits(&after));
+}
+
+/// On the models' programs (scheduled by `analyze`): the guards are sorted by temporary, which
+/// is how the emitters and the interpreter check them (each right after its value), and
+/// scheduling again changes nothing. A consistency check of the pass; the numbers are
+/// checked everywhere else.
+#[test]
+fn the_models_programs_are_scheduled() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models");
+    for file in ["panda.urdf", "ur5.urdf", "sofyan3dof.ron"] {
+        let model = arm_codegen::model::Model::load(root.join(file)).unwrap();
+        let a = arm_codegen::analyze(model);
+        for p in &a.functions.programs {
+            assert!(
+                p.guards.windows(2).all(|w| w[0].value <= w[1].value),
+                "{file}: {}: guards out of order",
+                p.name
+            );
+            let mut again = p.clone();
+            schedule(&mut again);
+            assert_eq!(
+                again.ops, p.ops,
+                "{file}: {}: scheduling twice changes it",
+                p.name
+            );
+        }
+    }
 }

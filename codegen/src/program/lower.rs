@@ -684,20 +684,23 @@ fn lower_with(pool: &ExprPool, spec: &FunctionSpec, defer_negation: bool) -> Pro
 /// rounds. Not for programs of over `REFINE_UP_TO` operations (chains of over a dozen
 /// joints): there a round costs about a tenth of a second and saved 0.3 % (the 30-joint
 /// chain's linearize: 360 660 -> 359 660 ops).
+///
+/// Then the statements are put in the order that keeps few values live
+/// ([`super::schedule::schedule`]), for every program.
 pub fn refine(program: &mut Program) {
     const REFINE_UP_TO: usize = 50_000;
-    if program.ops.len() > REFINE_UP_TO {
-        return;
-    }
-    for _ in 0..4 {
-        let Some(saved) = super::factor::factor_sums(program) else {
-            break;
-        };
-        remove_dead_ops(program);
-        if !saved {
-            break;
+    if program.ops.len() <= REFINE_UP_TO {
+        for _ in 0..4 {
+            let Some(saved) = super::factor::factor_sums(program) else {
+                break;
+            };
+            remove_dead_ops(program);
+            if !saved {
+                break;
+            }
         }
     }
+    super::schedule::schedule(program);
 }
 
 /// Calls `f` with each operand of an op, in order.

@@ -13,6 +13,8 @@ mod factor;
 mod functions;
 mod lower;
 pub mod optimize;
+mod schedule;
+pub use schedule::schedule;
 
 use std::fmt::Write as _;
 
