@@ -5,7 +5,8 @@
 //! arguments: uniform in ±3.5, ±50 and ±1e5, tiny ones, the doubles next to k·π/2 for
 //! k < 63 662 (where the reduction cancels most), subnormals, and the special values ±0, ±inf,
 //! NaN and |x| > 1e5 (which go to libm). It prints the largest error in ulp of libm's result,
-//! how many results differ from libm's at all, and the special values' results.
+//! how many results differ from libm's at all, the special values' results, and how many
+//! lanes changed when another lane of their batch went beyond 1e5 (none may).
 //!
 //! Compiled three ways: `-std=c99 -O0 -ffp-contract=off` (scalar, no FMA), `-std=c99 -O3`
 //! (vectorised by gcc) and `-O3 -ffast-math` (the kernel must take libm's path there: fast
@@ -83,6 +84,21 @@ int main(void) {
     }
     printf("samples %ld\nworst_ulp %.3f\nworst_at %.17g\ndiffering %ld\n", samples, worst, worst_at,
            differing);
+    /* A lane beyond 1e5 goes to libm alone: the other lanes keep their results. */
+    {
+        long coupled = 0;
+        double s2[8], c2[8];
+        for (b = 0; b < 1000; ++b) {
+            for (i = 0; i < 8; ++i) x[i] = 6.0 * uniform() - 3.0;
+            planar2_sincos(x, 8, s, c);
+            x[3] = 3e5;
+            planar2_sincos(x, 8, s2, c2);
+            for (i = 0; i < 8; ++i) {
+                coupled += i != 3 && (s[i] != s2[i] || c[i] != c2[i]);
+            }
+        }
+        printf("coupled %ld\n", coupled);
+    }
     planar2_sincos(special, 8, s, c);
     for (i = 0; i < 8; ++i) {
         printf("special %d %a %a %a %a\n", i, s[i], c[i], sin(special[i]), cos(special[i]));
@@ -204,6 +220,10 @@ fn the_kernel_is_within_two_ulp_of_libm() {
             "{flags:?}: the results are libm's: {keys:?}"
         );
         check_special(&special, tag);
+        assert_eq!(
+            keys["coupled"], "0",
+            "{flags:?}: a large lane changed the others"
+        );
     }
 }
 

@@ -176,8 +176,9 @@ impl Printer {
         let _ = write!(
             out,
             "/**
- * s[i] = sin(x[i]) and c[i] = cos(x[i]) for i < n, for the functions below. For |x| <= 1e5:
- * x = k pi/2 + r with pi/2 in four parts (the products k times a part are exact), and
+ * s[i] = sin(x[i]) and c[i] = cos(x[i]) for i < n, for the functions below; each result
+ * depends on x[i] alone. For |x| <= 1e5, x = k pi/2 + r with pi/2 in four parts (the
+ * products k times a part are exact), and
  * fdlibm's minimax polynomials for sin and cos on [-pi/4, pi/4] (Sun Microsystems, 1993);
  * within 2 ulp of glibc (tests/tests/c_trig.rs). Otherwise libm: for |x| > 1e5, inf and
  * NaN, where this arithmetic does not hold (-ffast-math, double evaluated in long double, a
@@ -204,9 +205,11 @@ impl Printer {
         const double r = (((a - k * 1.57079632673412561417) - k * 6.07710050630396597660e-11)
                           - k * 2.02226624871116645580e-21) - k * 8.47842766036889956997e-32;
         const double z = r * r;
-        const double sine = r + r * z * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03
-            + z * (-1.98412698298579493134e-04 + z * (2.75573137070700676789e-06
-            + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)))));
+        /* copysign: sin(-0) is -0 (r + r z p would round -0 + +0 to +0) */
+        const double sine = copysign(r + r * z * (-1.66666666666666324348e-01
+            + z * (8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04
+            + z * (2.75573137070700676789e-06 + z * (-2.50507602534068634195e-08
+            + z * 1.58969099521155010221e-10))))), r);
         const double h = 0.5 * z;
         const double w = 1.0 - h;
         const double cosine = w + (((1.0 - w) - h) + z * z * (4.16666666666666019037e-02
@@ -221,8 +224,10 @@ impl Printer {
     }}
     if (large) {{
         for (i = 0; i < n; ++i) {{
-            s[i] = sin(x[i]);
-            c[i] = cos(x[i]);
+            if (!(fabs(x[i]) <= 1e5)) {{
+                s[i] = sin(x[i]);
+                c[i] = cos(x[i]);
+            }}
         }}
     }}
 }}
