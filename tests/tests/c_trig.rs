@@ -8,8 +8,10 @@
 //! how many results differ from libm's at all, the special values' results, and how many
 //! lanes changed when another lane of their batch went beyond 1e5 (none may).
 //!
-//! Compiled three ways: `-std=c99 -O0 -ffp-contract=off` (scalar, no FMA), `-std=c99 -O3`
-//! (vectorised by gcc) and `-O3 -ffast-math` (the kernel must take libm's path there: fast
+//! Compiled four ways: `-std=c99 -O0 -ffp-contract=off` (scalar, no FMA), `-std=c99 -O3`
+//! (gcc 12 vectorises the loop only for targets with AVX-512, for its double → 64-bit integer
+//! conversions: scalar here), clang `-std=c99 -O3` (vectorised for any x86-64 target; the test
+//! checks clang's remark) and `-O3 -ffast-math` (the kernel must take libm's path there: fast
 //! math would fold its rounding constant away).
 
 use std::collections::BTreeMap;
@@ -40,13 +42,17 @@ static double ulps(double got, double want) {
     return fabs(got - want) / unit;
 }
 
+/* The batch size, not a constant to the compiler: the kernel stays a loop (a constant 8
+   lets a compiler unroll it and vectorise, or not, the unrolled copy instead). */
+static volatile int lanes = 8;
+
 static double worst = 0.0, worst_at = 0.0;
 static long samples = 0, differing = 0;
 
 static void batch(const double x[8]) {
     double s[8], c[8];
     int i;
-    planar2_sincos(x, 8, s, c);
+    planar2_sincos(x, lanes, s, c);
     for (i = 0; i < 8; ++i) {
         const double es = ulps(s[i], sin(x[i])), ec = ulps(c[i], cos(x[i]));
         const double e = es > ec ? es : ec;
@@ -109,7 +115,11 @@ int main(void) {
 
 /// Compiles the driver with `flags` and returns its `key value` lines and the special values'
 /// lines (index → [sin, cos, libm sin, libm cos] as printed by `%a`).
-fn run(flags: &[&str], tag: &str) -> (BTreeMap<String, String>, Vec<[String; 4]>) {
+fn run(
+    cc: &str,
+    flags: &[&str],
+    tag: &str,
+) -> (BTreeMap<String, String>, Vec<[String; 4]>, String) {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("c_trig_{tag}"));
     std::fs::create_dir_all(&dir).expect("temporary directory");
     let analysis = arm_codegen::analyze(load_model("planar2"));
@@ -127,7 +137,7 @@ fn run(flags: &[&str], tag: &str) -> (BTreeMap<String, String>, Vec<[String; 4]>
     std::fs::write(dir.join("planar2.h"), header).unwrap();
     std::fs::write(dir.join("driver.c"), DRIVER).unwrap();
     let exe = dir.join("driver");
-    let out = Command::new(env!("ARMTEST_CC"))
+    let out = Command::new(cc)
         .args(flags)
         .args(["-Wall", "-Wextra", "-Werror"])
         .arg("-I")
@@ -138,11 +148,8 @@ fn run(flags: &[&str], tag: &str) -> (BTreeMap<String, String>, Vec<[String; 4]>
         .arg("-lm")
         .output()
         .expect("run the C compiler");
-    assert!(
-        out.status.success(),
-        "{flags:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let remarks = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{flags:?}: {remarks}");
     let out = Command::new(&exe).output().expect("run the driver");
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
@@ -161,7 +168,28 @@ fn run(flags: &[&str], tag: &str) -> (BTreeMap<String, String>, Vec<[String; 4]>
         }
     }
     assert_eq!(keys["samples"], "3200000");
-    (keys, special)
+    (keys, special, remarks)
+}
+
+/// The accuracy, the kernel's own arithmetic, the special values and the lanes' independence.
+fn check_kernel(keys: &BTreeMap<String, String>, special: &[[String; 4]], what: &str) {
+    let worst = number(keys, "worst_ulp");
+    assert!(
+        worst <= 2.0,
+        "{what}: {worst} ulp from libm at x = {}",
+        keys["worst_at"]
+    );
+    // The kernel's own arithmetic ran (a kernel that fell back to libm everywhere would
+    // pass the bound trivially): a polynomial that is not libm's differs somewhere.
+    assert!(
+        number(keys, "differing") > 1000.0,
+        "{what}: the results are libm's: {keys:?}"
+    );
+    check_special(special, what);
+    assert_eq!(
+        keys["coupled"], "0",
+        "{what}: a large lane changed the others"
+    );
 }
 
 fn number(keys: &BTreeMap<String, String>, key: &str) -> f64 {
@@ -204,32 +232,33 @@ fn check_special(special: &[[String; 4]], flags: &str) {
 fn the_kernel_is_within_two_ulp_of_libm() {
     for (flags, tag) in [
         (&["-std=c99", "-O0", "-ffp-contract=off"][..], "scalar"),
-        (&["-std=c99", "-O3"][..], "vectorised"),
+        (&["-std=c99", "-O3"][..], "optimised"),
     ] {
-        let (keys, special) = run(flags, tag);
-        let worst = number(&keys, "worst_ulp");
-        assert!(
-            worst <= 2.0,
-            "{flags:?}: {worst} ulp from libm at x = {}",
-            keys["worst_at"]
-        );
-        // The kernel's own arithmetic ran (a kernel that fell back to libm everywhere would
-        // pass the bound trivially): a polynomial that is not libm's differs somewhere.
-        assert!(
-            number(&keys, "differing") > 1000.0,
-            "{flags:?}: the results are libm's: {keys:?}"
-        );
-        check_special(&special, tag);
-        assert_eq!(
-            keys["coupled"], "0",
-            "{flags:?}: a large lane changed the others"
-        );
+        let (keys, special, _) = run(env!("ARMTEST_CC"), flags, tag);
+        check_kernel(&keys, &special, tag);
     }
 }
 
 #[test]
+#[cfg_attr(not(has_clang), ignore = "needs clang (see README, Run the tests)")]
+fn the_vectorised_kernel_is_within_two_ulp_of_libm() {
+    let (keys, special, remarks) = run(
+        "clang",
+        &["-std=c99", "-O3", "-Rpass=loop-vectorize"],
+        "clang_vectorised",
+    );
+    assert!(
+        remarks
+            .lines()
+            .any(|l| l.contains("planar2.h") && l.contains("vectorized loop")),
+        "clang did not vectorise the kernel's loop:\n{remarks}"
+    );
+    check_kernel(&keys, &special, "clang -O3, vectorised");
+}
+
+#[test]
 fn under_fast_math_the_kernel_is_libm() {
-    let (keys, special) = run(&["-O3", "-ffast-math"], "fast_math");
+    let (keys, special, _) = run(env!("ARMTEST_CC"), &["-O3", "-ffast-math"], "fast_math");
     // Under -ffast-math, `(a·2/π + 1.5·2⁵²) − 1.5·2⁵²` may fold to a·2/π, and the reduction
     // would go wrong by up to π/4; libm's path (which gcc may vectorise with glibc's libmvec,
     // within 4 ulp) keeps every result close.

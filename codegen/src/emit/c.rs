@@ -157,8 +157,10 @@ impl Printer {
     }
 
     /// The `sincos` kernel, for functions that take their sines and cosines from it
-    /// ([`trig_kernel`]): a branch-free loop over the angles, which gcc and clang vectorise, in
-    /// place of one libm call per angle. libm's `sin` and `cos` where the kernel's arithmetic
+    /// ([`trig_kernel`]): a branch-free loop over the angles, in place of one libm call per
+    /// angle. clang vectorises it for any x86-64 target, gcc 12 only with AVX-512 (for the
+    /// double → 64-bit integer conversion of the quadrant); scalar, six angles took 45 ns
+    /// against libm's 61–69 (README, Generated code). libm's `sin` and `cos` where the kernel's arithmetic
     /// does not hold: |x| > 1e5, inf and NaN, `-ffast-math` (which would fold the rounding
     /// constant away), excess precision (x87) and a `double` that is not binary64 (the AVR).
     fn sincos_kernel(&self, out: &mut String) {
