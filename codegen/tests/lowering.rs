@@ -222,16 +222,7 @@ fn most_live(p: &Program) -> usize {
     let n = p.ops.len();
     let mut last = vec![0usize; n];
     for (i, op) in p.ops.iter().enumerate() {
-        let mut touch = |t: usize| last[t] = last[t].max(i);
-        match op {
-            Op::Input(_) | Op::Const(_) => {}
-            Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) => {
-                touch(a.0 as usize);
-                touch(b.0 as usize);
-            }
-            Op::Neg(a) => touch(a.0 as usize),
-            Op::Call(_, args) => args.iter().for_each(|a| touch(a.0 as usize)),
-        }
+        op.for_each_operand(|t| last[t.0 as usize] = last[t.0 as usize].max(i));
     }
     for o in &p.outputs {
         for v in &o.values {
@@ -255,23 +246,9 @@ fn most_live(p: &Program) -> usize {
 /// A valid order that is as bad as can be: level by level (every op after all ops of smaller
 /// depth), as a lowering that meets nodes breadth first would give.
 fn by_level(p: &Program) -> Program {
-    let operands = |op: &Op| -> Vec<usize> {
-        match op {
-            Op::Input(_) | Op::Const(_) => vec![],
-            Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) => {
-                vec![a.0 as usize, b.0 as usize]
-            }
-            Op::Neg(a) => vec![a.0 as usize],
-            Op::Call(_, args) => args.iter().map(|a| a.0 as usize).collect(),
-        }
-    };
     let mut depth = vec![0usize; p.ops.len()];
     for (i, op) in p.ops.iter().enumerate() {
-        depth[i] = operands(op)
-            .iter()
-            .map(|&t| depth[t] + 1)
-            .max()
-            .unwrap_or(0);
+        op.for_each_operand(|t| depth[i] = depth[i].max(depth[t.0 as usize] + 1));
     }
     let mut order: Vec<usize> = (0..p.ops.len()).collect();
     order.sort_by_key(|&i| depth[i]);
@@ -279,25 +256,14 @@ fn by_level(p: &Program) -> Program {
     for (k, &i) in order.iter().enumerate() {
         new[i] = k as u32;
     }
-    let m = |t: &Temp| Temp(new[t.0 as usize]);
+    let m = |t: Temp| Temp(new[t.0 as usize]);
     let mut q = p.clone();
-    q.ops = order
-        .iter()
-        .map(|&i| match &p.ops[i] {
-            op @ (Op::Input(_) | Op::Const(_)) => op.clone(),
-            Op::Add(a, b) => Op::Add(m(a), m(b)),
-            Op::Sub(a, b) => Op::Sub(m(a), m(b)),
-            Op::Mul(a, b) => Op::Mul(m(a), m(b)),
-            Op::Div(a, b) => Op::Div(m(a), m(b)),
-            Op::Neg(a) => Op::Neg(m(a)),
-            Op::Call(f, args) => Op::Call(*f, args.iter().map(m).collect()),
-        })
-        .collect();
+    q.ops = order.iter().map(|&i| p.ops[i].map_operands(m)).collect();
     for o in &mut q.outputs {
-        o.values.iter_mut().for_each(|v| *v = m(v));
+        o.values.iter_mut().for_each(|v| *v = m(*v));
     }
     for g in &mut q.guards {
-        g.value = m(&g.value);
+        g.value = m(g.value);
     }
     q
 }

@@ -20,7 +20,7 @@ use super::{
     Schedule,
 };
 use crate::expr::Func;
-use crate::program::{signal_name, Op, OpCounts, Program, Temp};
+use crate::program::{signal_name, Op, Program, Temp};
 use crate::Analysis;
 
 /// Options of the C back end.
@@ -40,31 +40,37 @@ struct TrigKernel {
 }
 
 /// The kernel is used when sin and cos are at least this share (in percent) of a function's
-/// cost under [`OpCounts::cost`]. Measured on the Panda (`bench/peers/run_urdf.sh`,
+/// cost under [`crate::program::OpCounts::cost`]. Measured on the Panda (`bench/peers/run_urdf.sh`,
 /// 2026-12-16): `linearize`, where they are 2 %, ran 10 % slower with the kernel (gcc
 /// addressed its 3 KB stack frame with longer instructions), the UR5's `linearize` (4 %)
 /// 8 % faster, and M, C·q̇, ID and FD (10–30 %) 20–35 % faster.
 const TRIG_KERNEL_SHARE: usize = 3;
 
+/// `(sin or cos, vector, entry)` when `op` is the sine or cosine of an input entry.
+fn trig_of_input(p: &Program, op: &Op) -> Option<(Func, &'static str, usize)> {
+    let Op::Call(f @ (Func::Sin | Func::Cos), args) = op else {
+        return None;
+    };
+    let [a] = args[..] else { return None };
+    match &p.ops[a.0 as usize] {
+        Op::Input(x) => Some((*f, signal_name(x.kind), x.index as usize)),
+        _ => None,
+    }
+}
+
 /// Which input vector's sines and cosines a function takes from the kernel, if any: double
 /// precision, at least two distinct entries of one vector (the one with most; the first by
 /// name on a tie), and trigonometry at least [`TRIG_KERNEL_SHARE`] percent of the cost.
-fn trig_kernel(s: &Schedule<'_>, counts: &OpCounts, precision: Precision) -> Option<TrigKernel> {
-    if precision != Precision::F64 {
-        return None;
-    }
-    if 100 * crate::program::TRIG_COST * counts.trig < TRIG_KERNEL_SHARE * counts.cost() {
+fn trig_kernel(p: &Program, precision: Precision) -> Option<TrigKernel> {
+    let counts = p.op_counts();
+    if precision != Precision::F64
+        || 100 * crate::program::TRIG_COST * counts.trig < TRIG_KERNEL_SHARE * counts.cost()
+    {
         return None;
     }
     let mut entries: BTreeMap<&'static str, BTreeSet<usize>> = BTreeMap::new();
-    for (_, _, op) in s.statements() {
-        if let Op::Call(Func::Sin | Func::Cos, args) = op {
-            if let [a] = args.as_slice() {
-                if let Operand::Input(v, i) = s.operand(*a) {
-                    entries.entry(v).or_default().insert(i);
-                }
-            }
-        }
+    for (_, v, i) in p.ops.iter().filter_map(|op| trig_of_input(p, op)) {
+        entries.entry(v).or_default().insert(i);
     }
     // The most entries; on a tie the first by name (max_by_key keeps the last maximum).
     let (signal, set) = entries.into_iter().rev().max_by_key(|(_, set)| set.len())?;
@@ -74,6 +80,14 @@ fn trig_kernel(s: &Schedule<'_>, counts: &OpCounts, precision: Precision) -> Opt
         lo,
         len: hi - lo + 1,
     })
+}
+
+impl TrigKernel {
+    /// `sin_q[j]` or `cos_q[j]` when `op` is a sine or cosine this kernel computes.
+    fn read(&self, p: &Program, op: &Op) -> Option<String> {
+        let (f, v, i) = trig_of_input(p, op)?;
+        (v == self.signal).then(|| format!("{}_{v}[{}]", f.name(), i - self.lo))
+    }
 }
 
 struct Printer {
@@ -375,7 +389,8 @@ impl Printer {
         format!("{ret} {}({})", self.name(&p.name), params.join(", "))
     }
 
-    fn function(&self, p: &Program, n: usize, out: &mut String) {
+    /// One function; its sines and cosines from the header's kernel where `kernel` says.
+    fn function(&self, p: &Program, kernel: Option<TrigKernel>, n: usize, out: &mut String) {
         let s = Schedule::new(p);
         let real = self.real();
         self.range.at(format!("function `{}`", p.name));
@@ -418,7 +433,6 @@ impl Printer {
                 let _ = writeln!(out, "    (void){v};");
             }
         }
-        let kernel = trig_kernel(&s, &p.op_counts(), self.options.precision);
         if let Some(TrigKernel { signal: v, lo, len }) = kernel {
             let from = if lo == 0 {
                 v.to_string()
@@ -435,18 +449,7 @@ impl Printer {
         let mut guards = p.guards.iter().peekable();
         for (i, k, op) in s.statements() {
             let o = |x: &Temp| self.operand(&s, *x);
-            let from_kernel = match (kernel, op) {
-                (Some(kernel), Op::Call(f @ (Func::Sin | Func::Cos), args)) => match args[..] {
-                    [a] => match s.operand(a) {
-                        Operand::Input(v, i) if v == kernel.signal => {
-                            Some(format!("{}_{v}[{}]", f.name(), i - kernel.lo))
-                        }
-                        _ => None,
-                    },
-                    _ => None,
-                },
-                _ => None,
-            };
+            let from_kernel = kernel.and_then(|k| k.read(p, op));
             let value = from_kernel.unwrap_or_else(|| match op {
                 Op::Add(a, b) => format!("{} + {}", o(a), o(b)),
                 Op::Sub(a, b) => format!("{} - {}", o(a), o(b)),
@@ -559,12 +562,14 @@ pub(crate) fn render(
     let _ = writeln!(out, " */");
     let _ = writeln!(out, "#ifndef {guard}\n#define {guard}\n");
     let _ = writeln!(out, "#include <math.h>");
-    let uses_kernel = analysis
+    let programs: Vec<(&Program, Option<TrigKernel>)> = analysis
         .functions
         .programs
         .iter()
         .filter(|p| wanted(&p.name))
-        .any(|p| trig_kernel(&Schedule::new(p), &p.op_counts(), options.precision).is_some());
+        .map(|p| (p, trig_kernel(p, options.precision)))
+        .collect();
+    let uses_kernel = programs.iter().any(|(_, k)| k.is_some());
     if uses_kernel {
         let _ = writeln!(out, "#include <float.h>");
     }
@@ -599,13 +604,8 @@ pub(crate) fn render(
     if uses_kernel {
         printer.sincos_kernel(&mut out);
     }
-    for p in analysis
-        .functions
-        .programs
-        .iter()
-        .filter(|p| wanted(&p.name))
-    {
-        printer.function(p, n, &mut out);
+    for (p, kernel) in programs {
+        printer.function(p, kernel, n, &mut out);
     }
     if let Some(Ok(c)) = &analysis.control {
         if c.law == crate::control::design::Law::Feedforward

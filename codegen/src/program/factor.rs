@@ -15,7 +15,6 @@
 
 use rustc_hash::FxHashMap as HashMap;
 
-use super::lower::for_each_operand;
 use super::{Op, Program, Temp};
 use crate::expr::Real;
 
@@ -233,7 +232,8 @@ impl Builder {
             std::collections::hash_map::Entry::Occupied(e) => *e.get(),
             std::collections::hash_map::Entry::Vacant(e) => {
                 let mut d = 0;
-                for_each_operand(e.key(), |t| d = d.max(self.depth[t.0 as usize]));
+                e.key()
+                    .for_each_operand(|t| d = d.max(self.depth[t.0 as usize]));
                 self.depth.push(d + latency(e.key()));
                 self.ops.push(e.key().clone());
                 e.insert(next);
@@ -331,7 +331,7 @@ pub fn factor_sums(p: &mut Program) -> Option<bool> {
     let n = p.ops.len();
     let mut uses = vec![0u32; n];
     for op in &p.ops {
-        for_each_operand(op, |t| uses[t.0 as usize] += 1);
+        op.for_each_operand(|t| uses[t.0 as usize] += 1);
     }
     for t in p
         .outputs
@@ -345,7 +345,7 @@ pub fn factor_sums(p: &mut Program) -> Option<bool> {
     // The single user of each temporary used once.
     let mut user = vec![usize::MAX; n];
     for (i, op) in p.ops.iter().enumerate() {
-        for_each_operand(op, |t| user[t.0 as usize] = i);
+        op.for_each_operand(|t| user[t.0 as usize] = i);
     }
     let absorbed = |t: usize, parent_kinds: fn(&Op) -> bool| {
         a.uses[t] == 1 && user[t] != usize::MAX && parent_kinds(&p.ops[user[t]])
@@ -439,27 +439,12 @@ pub fn factor_sums(p: &mut Program) -> Option<bool> {
                 (t, true) => b.emit(Op::Neg(t)),
             },
             None => {
-                let m = |t: &Temp| b.map[t.0 as usize];
-                let op = match &p.ops[i] {
-                    Op::Input(_) | Op::Const(_) => p.ops[i].clone(),
-                    Op::Add(x, y) => Op::Add(m(x), m(y)),
-                    Op::Sub(x, y) => Op::Sub(m(x), m(y)),
-                    Op::Mul(x, y) => Op::Mul(m(x), m(y)),
-                    Op::Div(x, y) => Op::Div(m(x), m(y)),
-                    Op::Neg(x) => Op::Neg(m(x)),
-                    Op::Call(f, args) => Op::Call(*f, args.iter().map(m).collect()),
-                };
+                let op = p.ops[i].map_operands(|t| b.map[t.0 as usize]);
                 b.emit(op)
             }
         };
         b.map[i] = t;
     }
-    p.ops = b.ops;
-    for o in &mut p.outputs {
-        o.values.iter_mut().for_each(|v| *v = b.map[v.0 as usize]);
-    }
-    for g in &mut p.guards {
-        g.value = b.map[g.value.0 as usize];
-    }
+    p.renumber(b.ops, &b.map);
     Some(saved)
 }

@@ -703,19 +703,6 @@ pub fn refine(program: &mut Program) {
     super::schedule::schedule(program);
 }
 
-/// Calls `f` with each operand of an op, in order.
-pub(super) fn for_each_operand(op: &Op, mut f: impl FnMut(Temp)) {
-    match op {
-        Op::Input(_) | Op::Const(_) => {}
-        Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) => {
-            f(*a);
-            f(*b);
-        }
-        Op::Neg(a) => f(*a),
-        Op::Call(_, args) => args.iter().copied().for_each(f),
-    }
-}
-
 /// Drops ops no output or guard needs (e.g. a negation whose users subtract its operand
 /// instead) and renumbers the rest, keeping their order.
 fn remove_dead_ops(p: &mut Program) {
@@ -730,37 +717,18 @@ fn remove_dead_ops(p: &mut Program) {
         if std::mem::replace(&mut live[t.0 as usize], true) {
             continue;
         }
-        for_each_operand(&p.ops[t.0 as usize], |x| stack.push(x));
+        p.ops[t.0 as usize].for_each_operand(|x| stack.push(x));
     }
     if live.iter().all(|&l| l) {
         return;
     }
     let mut new_index = vec![Temp(u32::MAX); p.ops.len()];
     let mut ops = Vec::with_capacity(p.ops.len());
-    let map = |t: &Temp, new_index: &[Temp]| new_index[t.0 as usize];
-    for (i, op) in std::mem::take(&mut p.ops).into_iter().enumerate() {
-        if !live[i] {
-            continue;
+    for (i, op) in p.ops.iter().enumerate() {
+        if live[i] {
+            new_index[i] = Temp(ops.len() as u32);
+            ops.push(op.map_operands(|t| new_index[t.0 as usize]));
         }
-        let renamed = match op {
-            Op::Input(_) | Op::Const(_) => op,
-            Op::Add(a, b) => Op::Add(map(&a, &new_index), map(&b, &new_index)),
-            Op::Sub(a, b) => Op::Sub(map(&a, &new_index), map(&b, &new_index)),
-            Op::Mul(a, b) => Op::Mul(map(&a, &new_index), map(&b, &new_index)),
-            Op::Div(a, b) => Op::Div(map(&a, &new_index), map(&b, &new_index)),
-            Op::Neg(a) => Op::Neg(map(&a, &new_index)),
-            Op::Call(f, args) => Op::Call(f, args.iter().map(|a| map(a, &new_index)).collect()),
-        };
-        new_index[i] = Temp(ops.len() as u32);
-        ops.push(renamed);
     }
-    p.ops = ops;
-    for o in &mut p.outputs {
-        o.values
-            .iter_mut()
-            .for_each(|v| *v = new_index[v.0 as usize]);
-    }
-    for g in &mut p.guards {
-        g.value = new_index[g.value.0 as usize];
-    }
+    p.renumber(ops, &new_index);
 }

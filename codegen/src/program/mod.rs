@@ -51,6 +51,34 @@ pub enum Op {
     Call(Func, Vec<Temp>),
 }
 
+impl Op {
+    /// Calls `f` with each operand, in order.
+    pub fn for_each_operand(&self, mut f: impl FnMut(Temp)) {
+        match self {
+            Op::Input(_) | Op::Const(_) => {}
+            Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) => {
+                f(*a);
+                f(*b);
+            }
+            Op::Neg(a) => f(*a),
+            Op::Call(_, args) => args.iter().copied().for_each(f),
+        }
+    }
+
+    /// The same op with each operand `t` replaced by `f(t)`.
+    pub fn map_operands(&self, mut f: impl FnMut(Temp) -> Temp) -> Op {
+        match self {
+            Op::Input(_) | Op::Const(_) => self.clone(),
+            Op::Add(a, b) => Op::Add(f(*a), f(*b)),
+            Op::Sub(a, b) => Op::Sub(f(*a), f(*b)),
+            Op::Mul(a, b) => Op::Mul(f(*a), f(*b)),
+            Op::Div(a, b) => Op::Div(f(*a), f(*b)),
+            Op::Neg(a) => Op::Neg(f(*a)),
+            Op::Call(func, args) => Op::Call(*func, args.iter().map(|a| f(*a)).collect()),
+        }
+    }
+}
+
 /// How an output is typed in emitted code.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Shape {
@@ -303,6 +331,18 @@ impl Inputs<'_> {
 }
 
 impl Program {
+    /// Puts `ops` in place of the program's ops, where old temporary `t` is now `new[t]`:
+    /// the outputs and guards follow (for the passes that drop or reorder ops).
+    pub(super) fn renumber(&mut self, ops: Vec<Op>, new: &[Temp]) {
+        self.ops = ops;
+        for o in &mut self.outputs {
+            o.values.iter_mut().for_each(|v| *v = new[v.0 as usize]);
+        }
+        for g in &mut self.guards {
+            g.value = new[g.value.0 as usize];
+        }
+    }
+
     /// Runs the program: every output, in order, or the first failed guard.
     pub fn run(&self, inputs: &Inputs<'_>) -> Result<Vec<Vec<f64>>, RunError> {
         let mut t = Vec::with_capacity(self.ops.len());

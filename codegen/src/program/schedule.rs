@@ -9,8 +9,7 @@
 //! that function (`bench/peers/run_urdf.sh`, 2026-12-16). The ops are the same and each
 //! computes what it computed, so the results are bit for bit those of the old order.
 
-use super::lower::for_each_operand;
-use super::{Op, Program, Temp};
+use super::{Program, Temp};
 
 /// Reorders `program`'s ops: the guards' values first, in the guards' order (so a failing
 /// guard is found before anything else is computed, as before), then each output entry's, in
@@ -23,7 +22,7 @@ pub fn schedule(program: &mut Program) {
     let mut size = vec![0u64; n];
     for (i, op) in program.ops.iter().enumerate() {
         let mut s = 1u64;
-        for_each_operand(op, |t| s = s.saturating_add(size[t.0 as usize]));
+        op.for_each_operand(|t| s = s.saturating_add(size[t.0 as usize]));
         size[i] = s;
     }
     let roots: Vec<Temp> = program
@@ -54,7 +53,7 @@ pub fn schedule(program: &mut Program) {
             }
             stack.push((i, true));
             let mut operands: Vec<usize> = Vec::new();
-            for_each_operand(&program.ops[i], |t| {
+            program.ops[i].for_each_operand(|t| {
                 let t = t.0 as usize;
                 if new_index[t] == u32::MAX && !operands.contains(&t) {
                     operands.push(t);
@@ -68,29 +67,12 @@ pub fn schedule(program: &mut Program) {
     if order.iter().enumerate().all(|(k, &i)| k == i) && order.len() == n {
         return;
     }
-    let map = |t: Temp| Temp(new_index[t.0 as usize]);
-    let mut old: Vec<Option<Op>> = std::mem::take(&mut program.ops)
-        .into_iter()
-        .map(Some)
-        .collect();
-    program.ops = order
+    let new_index: Vec<Temp> = new_index.into_iter().map(Temp).collect();
+    let ops = order
         .iter()
-        .map(|&i| match old[i].take().expect("each op once") {
-            op @ (Op::Input(_) | Op::Const(_)) => op,
-            Op::Add(a, b) => Op::Add(map(a), map(b)),
-            Op::Sub(a, b) => Op::Sub(map(a), map(b)),
-            Op::Mul(a, b) => Op::Mul(map(a), map(b)),
-            Op::Div(a, b) => Op::Div(map(a), map(b)),
-            Op::Neg(a) => Op::Neg(map(a)),
-            Op::Call(f, args) => Op::Call(f, args.into_iter().map(map).collect()),
-        })
+        .map(|&i| program.ops[i].map_operands(|t| new_index[t.0 as usize]))
         .collect();
-    for o in &mut program.outputs {
-        o.values.iter_mut().for_each(|v| *v = map(*v));
-    }
-    for g in &mut program.guards {
-        g.value = map(g.value);
-    }
+    program.renumber(ops, &new_index);
     // A guard whose value another guard's value needs was before it already (operands come
     // first in any order), so this keeps the order guards are checked in.
     program.guards.sort_by_key(|g| g.value);
