@@ -33,6 +33,7 @@ pub mod model;
 pub mod program;
 #[cfg(feature = "report")]
 pub mod report;
+mod names;
 mod text;
 
 pub use build::{Build, BuildError};

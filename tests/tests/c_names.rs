@@ -1,5 +1,5 @@
 //! The C headers of many models in one translation unit. Every name a header declares at
-//! file scope is `<model>_<entry>` or `<MODEL>_<ENTRY>` (entries: `emit::C_NAMES`), and
+//! file scope is `<model>_<entry>` or `<MODEL>_<ENTRY>` (entries: `names::C_NAMES` in arm-codegen), and
 //! validation rejects the model names whose names could meet another model's, so any set of
 //! valid models compiles together, as C99 and as C++11 with `-Wall -Wextra -Werror`. The
 //! names chosen here are the likeliest to collide: prefixes of each other (`arm`, `arm_x`,

@@ -3,7 +3,7 @@
 //! Style (cbindgen-like): an include guard `<MODEL>_ARMGEN_H`, `extern "C"` under
 //! `__cplusplus`, `static inline` functions prefixed with the model name, arrays in and out
 //! (row-major), no allocation, no recursion, no VLAs. Every file-scope name is
-//! `<model>_<entry>` or `<MODEL>_<ENTRY>` with the entry from [`super::C_NAMES`], so the
+//! `<model>_<entry>` or `<MODEL>_<ENTRY>` with the entry from [`crate::names::C_NAMES`], so the
 //! headers of any two valid models can be included in one translation unit. User text (the
 //! description, joint, weight and waypoint names, the source path) reaches only comments,
 //! through [`super::c_comment_text`]. The real type is `float` (literals with
@@ -109,7 +109,7 @@ impl Printer {
         }
     }
 
-    /// The file-scope name of an entry of [`super::C_NAMES`]: `<model>_<entry>` for a function or
+    /// The file-scope name of an entry of [`crate::names::C_NAMES`]: `<model>_<entry>` for a function or
     /// type, `<MODEL>_<ENTRY>` for a macro. (Every name a header declares goes through here;
     /// `tests::every_file_scope_name_is_an_entry_of_c_names` checks the entries.)
     fn name(&self, entry: &str) -> String {
@@ -672,7 +672,7 @@ pub(crate) fn render(
 mod tests {
     use super::*;
     use crate::emit::rust::{self, RustOptions};
-    use crate::emit::C_NAMES;
+    use crate::names::C_NAMES;
     use crate::model::Model;
 
     const SOFYAN: &str = include_str!("../../../models/sofyan3dof.ron");
@@ -763,7 +763,7 @@ mod tests {
                         .unwrap_or_else(|| panic!("`{name}` does not start with the model name"));
                     assert!(
                         C_NAMES.contains(&entry),
-                        "`{name}`: `{entry}` is not in emit::C_NAMES"
+                        "`{name}`: `{entry}` is not in names::C_NAMES"
                     );
                 }
             }

@@ -15,8 +15,8 @@ use super::{JointKind, Model};
 
 /// A pivot of M below this share of the joint's own inertia M_jj (or, where that is zero, of
 /// the largest diagonal entry) counts as zero: the runtime guard of the emitted forward
-/// dynamics uses the same ratio ([`crate::program::SINGULAR_PIVOT_RATIO`]).
-const RATIO: f64 = crate::program::SINGULAR_PIVOT_RATIO;
+/// dynamics uses the same ratio ([`super::SINGULAR_PIVOT_RATIO`], which `program` applies to its guards).
+const RATIO: f64 = super::SINGULAR_PIVOT_RATIO;
 
 /// Why joint `joint` makes M singular everywhere.
 #[derive(Debug, Clone, PartialEq)]

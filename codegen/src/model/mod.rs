@@ -43,6 +43,13 @@ pub const MAX_SAMPLE_PERIOD: f64 = 10.0;
 /// linearisation's M⁻¹ products): a 48-joint spatial chain takes about 3.5 s and 0.6 GB.
 pub const MAX_JOINTS: usize = 48;
 
+/// A pivot of the LDLᵀ factorisation of M below this fraction of the joint's inertia at the
+/// zero configuration means M is singular there (for the paper's point-mass arm pointing
+/// straight up, M11 is 1e-35 against 1e-2 at q = 0). Validation refuses a joint whose pivot is
+/// this small at every configuration it tries (`mass_check`); the emitted forward dynamics
+/// guards each pivot with it (`program`).
+pub const SINGULAR_PIVOT_RATIO: f64 = 1e-10;
+
 /// The most waypoints a model may list.
 pub const MAX_WAYPOINTS: usize = 1000;
 

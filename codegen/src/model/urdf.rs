@@ -1101,7 +1101,7 @@ impl Assembly<'_, '_, '_> {
         let (end_effector, tool_note) = self.end_effector(tool)?;
         // A model name is lower-case snake case (it prefixes the C names): `UR5e` becomes
         // `ur5e`, `arm-2` `arm_2`.
-        let name = crate::emit::model_name_like(&robot.name);
+        let name = crate::names::model_name_like(&robot.name);
         let file = ModelFile {
             name: name.clone(),
             description: format!(
@@ -1125,7 +1125,7 @@ impl Assembly<'_, '_, '_> {
         if name != robot.name {
             notes.push(format!(
                 "Model name: `{name}`, from the robot name `{}` (model names are lower-case snake case, and keep the C names of two models apart).",
-                crate::emit::comment_text(&robot.name)
+                crate::names::comment_text(&robot.name)
             ));
         }
         notes.extend(self.merge_notes());

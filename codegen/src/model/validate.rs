@@ -107,8 +107,8 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
         problems: Vec::new(),
     };
 
-    // The rule lives with the C emitter, whose names it keeps apart (`emit::C_NAMES`).
-    if let Some(problem) = crate::emit::name_problem(&file.name) {
+    // The rule keeps the names of two models' C headers apart (`names::C_NAMES`).
+    if let Some(problem) = crate::names::name_problem(&file.name) {
         c.report("name", problem);
     }
     c.within("gravity", "gravity", &file.gravity, super::MAX_MAGNITUDE);

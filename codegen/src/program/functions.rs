@@ -7,10 +7,7 @@ use crate::expr::{ExprId, ExprPool, SignalKind, Symbol};
 use crate::mechanics::{Derivation, Dynamics, Form};
 use crate::model::Model;
 
-/// A pivot of the LDLᵀ factorisation of M below this fraction of the joint's inertia at the
-/// zero configuration means M is singular there (for the paper's point-mass arm pointing
-/// straight up, M11 is 1e-35 against 1e-2 at q = 0).
-pub const SINGULAR_PIVOT_RATIO: f64 = 1e-10;
+pub use crate::model::SINGULAR_PIVOT_RATIO;
 
 /// Every lowered function of a model, in a fixed order.
 #[derive(Clone, Debug)]
