@@ -30,10 +30,10 @@ pub mod emit;
 pub mod expr;
 pub mod mechanics;
 pub mod model;
+mod names;
 pub mod program;
 #[cfg(feature = "report")]
 pub mod report;
-mod names;
 mod text;
 
 pub use build::{Build, BuildError};

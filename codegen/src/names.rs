@@ -187,3 +187,167 @@ pub(crate) fn c_comment_text(text: &str) -> String {
     out
 }
 
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every file-scope name of a model's header: `<name>_<entry>` / `<NAME>_<ENTRY>`.
+    fn c_names_of(name: &str) -> impl Iterator<Item = String> + '_ {
+        C_NAMES.iter().map(move |e| {
+            if e.starts_with(|c: char| c.is_ascii_uppercase()) {
+                format!("{}_{e}", name.to_ascii_uppercase())
+            } else {
+                format!("{name}_{e}")
+            }
+        })
+    }
+
+    #[test]
+    fn the_models_names_and_plain_names_are_accepted() {
+        for name in [
+            "pendulum",
+            "planar2",
+            "sofyan3dof",
+            "ur5",
+            "panda",
+            "arm",
+            "arm_x",
+            "x",
+            "a1_b2",
+            "high_gain",
+            "pendulum_mass",
+            "pendulum_mass_matrix",
+            "armgen",
+            "table",
+        ] {
+            assert_eq!(name_problem(name), None, "{name}");
+        }
+    }
+
+    #[test]
+    fn names_that_are_not_lower_case_snake_case_are_rejected_with_a_valid_suggestion() {
+        for (name, suggestion) in [
+            ("Arm", "arm"),
+            ("ARM", "arm"),
+            ("_arm", "arm"),
+            ("arm_", "arm"),
+            ("arm__x", "arm_x"),
+            ("2link", "model_2link"),
+            ("planar-2 arm", "planar_2_arm"),
+            ("", "model"),
+            ("ärm", "rm"),
+            ("UR5e-Control", "ur5e_control_arm"),
+        ] {
+            let message = name_problem(name).unwrap_or_else(|| panic!("`{name}` accepted"));
+            assert!(
+                message.contains("must be lower-case snake case")
+                    && message.contains(&format!("such as `{suggestion}`")),
+                "{name}: {message}"
+            );
+            assert_eq!(name_problem(suggestion), None, "{suggestion}");
+        }
+        let message = name_problem("a\n*/b").unwrap();
+        assert!(
+            message.starts_with("model name `a\\n*/b` must"),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn names_whose_c_names_could_meet_another_models_are_rejected() {
+        let message = name_problem("pendulum_mass_coriolis").unwrap();
+        assert_eq!(
+            message,
+            "model name `pendulum_mass_coriolis` ends in `_mass_coriolis`, so its C header would declare `pendulum_mass_coriolis_gravity`, which the header of a model `pendulum` declares too (its `mass_coriolis_gravity`), and the two could not be included together; rename it, e.g. `pendulum_mass_coriolis_arm`"
+        );
+        for (name, declared) in [
+            ("x_control", "x_control_reference"),
+            ("x_set", "x_set_reference"),
+            ("arm_copy", "ARM_COPY_TABLE"),
+        ] {
+            let message = name_problem(name).unwrap_or_else(|| panic!("`{name}` accepted"));
+            assert!(
+                message.contains(&format!("would declare `{declared}`")),
+                "{name}: {message}"
+            );
+            assert_eq!(name_problem(&model_name_like(name)), None, "{name}");
+        }
+        // The ending alone is a name like any other.
+        assert_eq!(name_problem("control"), None);
+    }
+
+    #[test]
+    fn the_entries_are_distinct_snake_case_of_one_case_each() {
+        for (i, e) in C_NAMES.iter().enumerate() {
+            let lower = e.to_ascii_lowercase();
+            assert!(is_snake_case(&lower), "{e}");
+            assert!(*e == lower || *e == e.to_ascii_uppercase(), "{e}");
+            assert!(!C_NAMES[..i].contains(e), "{e} twice");
+        }
+    }
+
+    /// Every pair of accepted names made of up to three words from the entries (and a few
+    /// others) declares disjoint sets of C names: the rule is sufficient, exhaustively over
+    /// the names most likely to collide.
+    #[test]
+    fn accepted_names_never_declare_the_same_c_name() {
+        let mut words: Vec<String> = C_NAMES
+            .iter()
+            .flat_map(|e| e.split('_'))
+            .map(str::to_ascii_lowercase)
+            .chain(["x", "arm", "pendulum"].map(String::from))
+            .collect();
+        words.sort();
+        words.dedup();
+        let mut names: Vec<String> = words.clone();
+        for a in &words {
+            for b in &words {
+                names.push(format!("{a}_{b}"));
+                for c in &words {
+                    names.push(format!("{a}_{b}_{c}"));
+                }
+            }
+        }
+        let mut owner: std::collections::HashMap<String, usize> = Default::default();
+        let mut accepted = 0;
+        for (i, name) in names.iter().enumerate() {
+            if name_problem(name).is_some() {
+                continue;
+            }
+            accepted += 1;
+            for c_name in c_names_of(name) {
+                if let Some(&j) = owner.get(&c_name) {
+                    panic!("`{}` and `{name}` both declare `{c_name}`", names[j]);
+                }
+                owner.insert(c_name, i);
+            }
+        }
+        assert!(accepted > names.len() / 2, "{accepted} of {}", names.len());
+    }
+
+    #[test]
+    fn suggestions_are_accepted() {
+        for name in [
+            "pendulum_mass_coriolis",
+            "a_set",
+            "My Robot (v2)!",
+            "__",
+            "9",
+            "x_control_copy",
+        ] {
+            let like = model_name_like(name);
+            assert_eq!(name_problem(&like), None, "{name} -> {like}");
+        }
+    }
+
+    #[test]
+    fn comment_text_stays_on_its_line_and_in_its_comment() {
+        assert_eq!(comment_text("a\nb\r\tc"), "a\\nb\\r\\tc");
+        assert_eq!(comment_text("x\u{0}\u{202e}y"), "x\\u{0000}\\u{202e}y");
+        assert_eq!(comment_text("θ · ∂"), "θ · ∂");
+        assert_eq!(c_comment_text("*/ #error /* x"), "* / #error / * x");
+        assert_eq!(c_comment_text("a*/*/b"), "a* / * /b");
+        assert_eq!(c_comment_text("why??/"), "why?? /");
+        assert_eq!(c_comment_text("ok?? fine"), "ok?? fine");
+    }
+}

@@ -672,8 +672,8 @@ pub(crate) fn render(
 mod tests {
     use super::*;
     use crate::emit::rust::{self, RustOptions};
-    use crate::names::C_NAMES;
     use crate::model::Model;
+    use crate::names::C_NAMES;
 
     const SOFYAN: &str = include_str!("../../../models/sofyan3dof.ron");
     const PENDULUM: &str = include_str!("../../../models/pendulum.ron");
