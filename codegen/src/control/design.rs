@@ -17,7 +17,7 @@ use nalgebra::DMatrix;
 use super::lqr::{self, LqrError, LqrSolution};
 use crate::model::{ControllerForm, NamedWeights};
 use crate::program::Inputs;
-use crate::Analysis;
+use crate::program::Lowered;
 
 /// Which control law a design is for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -68,7 +68,7 @@ pub struct DesignModel {
 
 /// Runs a function of the analysis; the state is regular by contract of the callers
 /// (operating points are checked by [`design_model`]).
-fn run(analysis: &Analysis, name: &str, inputs: &Inputs<'_>) -> Result<Vec<Vec<f64>>, String> {
+fn run(analysis: &Lowered, name: &str, inputs: &Inputs<'_>) -> Result<Vec<Vec<f64>>, String> {
     analysis
         .functions
         .get(name)
@@ -78,7 +78,7 @@ fn run(analysis: &Analysis, name: &str, inputs: &Inputs<'_>) -> Result<Vec<Vec<f
 }
 
 /// G(q).
-pub fn gravity(analysis: &Analysis, q: &[f64]) -> Vec<f64> {
+pub fn gravity(analysis: &Lowered, q: &[f64]) -> Vec<f64> {
     run(
         analysis,
         "gravity",
@@ -92,7 +92,7 @@ pub fn gravity(analysis: &Analysis, q: &[f64]) -> Vec<f64> {
 }
 
 /// The end-effector position FK(q) (m).
-pub fn tool_position(analysis: &Analysis, q: &[f64]) -> [f64; 3] {
+pub fn tool_position(analysis: &Lowered, q: &[f64]) -> [f64; 3] {
     let p = run(
         analysis,
         "forward_kinematics",
@@ -109,7 +109,7 @@ pub fn tool_position(analysis: &Analysis, q: &[f64]) -> [f64; 3] {
 /// The linearisation (A, B) of ẋ = f(x, u) at any state and input, from the emitted
 /// `linearize` program.
 pub fn linearize(
-    analysis: &Analysis,
+    analysis: &Lowered,
     q: &[f64],
     qd: &[f64],
     u: &[f64],
@@ -132,7 +132,7 @@ pub fn linearize(
 }
 
 /// The design model of a control law at q* (q̇* = 0).
-pub fn design_model(analysis: &Analysis, law: Law, q: &[f64]) -> Result<DesignModel, String> {
+pub fn design_model(analysis: &Lowered, law: Law, q: &[f64]) -> Result<DesignModel, String> {
     let n = analysis.model.dof();
     let zero = vec![0.0; n];
     let g = gravity(analysis, q);
@@ -215,7 +215,7 @@ impl Design {
 /// Designs the LQR of a law at q* for weights (Q, R); with a period, also the discrete-time
 /// regulator on the exact ZOH discretisation.
 pub fn design(
-    analysis: &Analysis,
+    analysis: &Lowered,
     law: Law,
     q_star: &[f64],
     q: &DMatrix<f64>,

@@ -12,9 +12,10 @@
 use nalgebra::DMatrix;
 
 use super::design::{self, Law};
-use crate::expr::{ExprId, SignalKind, Symbol};
-use crate::program::{factor_and_lower, FailureKind, FunctionSpec, OutputSpec};
-use crate::Analysis;
+use crate::expr::{ExprId, ExprPool, SignalKind, Symbol};
+use crate::mechanics::Derivation;
+use crate::program::Lowered;
+use crate::program::{FailureKind, FunctionSpec, OutputSpec};
 
 /// Gains smaller than this fraction of the largest are rounding residue of exact zeros (the
 /// decoupled yaw row of the paper's arm) and are not multiplied.
@@ -48,7 +49,7 @@ fn snap(k: &DMatrix<f64>) -> DMatrix<f64> {
 }
 
 /// Designs the constants of a model's controller section (None without one).
-pub fn design_constants(a: &Analysis) -> Option<Result<ControlConstants, String>> {
+pub fn design_constants(a: &Lowered) -> Option<Result<ControlConstants, String>> {
     let ctl = a.model.controller.as_ref()?;
     let law = Law::from(ctl.form);
     let run = || -> Result<ControlConstants, String> {
@@ -92,46 +93,23 @@ pub fn design_constants(a: &Analysis) -> Option<Result<ControlConstants, String>
     Some(run())
 }
 
-/// Appends the control programs to the analysis' function set.
-pub fn append_programs(a: &mut Analysis, c: &ControlConstants) {
-    let n = a.model.dof();
-    let pool = &mut a.derivation.pool;
-    let gravity = a.derivation.dynamics.gravity.clone();
-    let x: Vec<ExprId> = (0..2 * n)
-        .map(|i| {
-            pool.symbol(Symbol {
-                kind: SignalKind::State,
-                index: i as u16,
-            })
-        })
-        .collect();
-    let xr: Vec<ExprId> = (0..2 * n)
-        .map(|i| {
-            pool.symbol(Symbol {
-                kind: SignalKind::Reference,
-                index: i as u16,
-            })
-        })
-        .collect();
-    // −K(x − x_ref), skipping zero gains.
-    let feedback = |pool: &mut crate::expr::ExprPool, extra: &[ExprId]| -> Vec<ExprId> {
-        (0..n)
-            .map(|i| {
-                let mut terms = vec![(1.0, extra[i])];
-                for j in 0..2 * n {
-                    let k = c.gain[(i, j)];
-                    if k != 0.0 {
-                        let e = pool.sub(x[j], xr[j]);
-                        terms.push((-k, e));
-                    }
-                }
-                pool.linear_combination(terms, 0.0)
-            })
-            .collect()
-    };
-    let at = |pool: &mut crate::expr::ExprPool, vars: &[ExprId]| -> Vec<ExprId> {
-        let map: Vec<(Symbol, ExprId)> = (0..n).map(|i| (Symbol::q(i), vars[i])).collect();
-        gravity.iter().map(|&g| pool.substitute(g, &map)).collect()
+/// The function specs of the control laws (`control_feedforward` and `control_tick` for the
+/// feedforward form, then `control_step`), built in the derivation's pool from its gravity
+/// vector and the designed gain; `program` lowers them.
+pub fn function_specs(
+    derivation: &mut Derivation,
+    n: usize,
+    c: &ControlConstants,
+) -> Vec<FunctionSpec> {
+    let gravity = derivation.dynamics.gravity.clone();
+    let pool = &mut derivation.pool;
+    let x = signals(pool, SignalKind::State, 2 * n);
+    let xr = signals(pool, SignalKind::Reference, 2 * n);
+    let law = Feedback {
+        gain: &c.gain,
+        x: &x,
+        xr: &xr,
+        gravity: &gravity,
     };
     let doc_law = match c.law {
         Law::Feedforward => "u = G(q_ref) − K (x − x_ref)",
@@ -142,7 +120,65 @@ pub fn append_programs(a: &mut Analysis, c: &ControlConstants) {
         c.weights, c.period, c.q_star
     );
     let mut specs = Vec::new();
-    let spec = |name: &str, doc: String, inputs: Vec<SignalKind>, out: Vec<ExprId>| FunctionSpec {
+    let step = match c.law {
+        Law::Feedforward => {
+            let g_ref = law.gravity_at(pool, &xr);
+            specs.push(spec(
+                n,
+                "control_feedforward",
+                "The feedforward term G(q_ref) (N·m) of the reference x_ref = [q_ref; q̇_ref]: compute once per reference and pass to `control_tick`.".into(),
+                vec![SignalKind::Reference],
+                g_ref.clone(),
+            ));
+            let cached = signals(pool, SignalKind::Feedforward, n);
+            let tick = law.apply(pool, &cached);
+            specs.push(spec(
+                n,
+                "control_tick",
+                format!("One control tick with the feedforward cached: {doc_law}, g_ref = G(q_ref) from `control_feedforward`; no trigonometry. x = [q; q̇] measured, u in N·m. {gain_doc}"),
+                vec![SignalKind::State, SignalKind::Reference, SignalKind::Feedforward],
+                tick,
+            ));
+            law.apply(pool, &g_ref)
+        }
+        _ => {
+            let g_now = law.gravity_at(pool, &x);
+            law.apply(pool, &g_now)
+        }
+    };
+    specs.push(spec(
+        n,
+        "control_step",
+        format!(
+            "The control law {doc_law} (N·m), x = [q; q̇] measured, x_ref the reference. {gain_doc}"
+        ),
+        vec![SignalKind::State, SignalKind::Reference],
+        step,
+    ));
+    specs
+}
+
+/// The symbols `kind[0..len]`.
+fn signals(pool: &mut ExprPool, kind: SignalKind, len: usize) -> Vec<ExprId> {
+    (0..len)
+        .map(|i| {
+            pool.symbol(Symbol {
+                kind,
+                index: i as u16,
+            })
+        })
+        .collect()
+}
+
+/// A vector-valued control-law spec without guards.
+fn spec(
+    n: usize,
+    name: &str,
+    doc: String,
+    inputs: Vec<SignalKind>,
+    out: Vec<ExprId>,
+) -> FunctionSpec {
+    FunctionSpec {
         name: name.into(),
         doc,
         inputs,
@@ -152,50 +188,43 @@ pub fn append_programs(a: &mut Analysis, c: &ControlConstants) {
         fallible: false,
         failure: FailureKind::SingularMassMatrix,
         variant: String::new(),
-    };
-    let step = match c.law {
-        Law::Feedforward => {
-            let g_ref = at(pool, &xr);
-            specs.push(spec(
-                "control_feedforward",
-                "The feedforward term G(q_ref) (N·m) of the reference x_ref = [q_ref; q̇_ref]: compute once per reference and pass to `control_tick`.".into(),
-                vec![SignalKind::Reference],
-                g_ref.clone(),
-            ));
-            let cached: Vec<ExprId> = (0..n)
-                .map(|i| {
-                    pool.symbol(Symbol {
-                        kind: SignalKind::Feedforward,
-                        index: i as u16,
-                    })
-                })
-                .collect();
-            let tick = feedback(pool, &cached);
-            specs.push(spec(
-                "control_tick",
-                format!("One control tick with the feedforward cached: {doc_law}, g_ref = G(q_ref) from `control_feedforward`; no trigonometry. x = [q; q̇] measured, u in N·m. {gain_doc}"),
-                vec![SignalKind::State, SignalKind::Reference, SignalKind::Feedforward],
-                tick,
-            ));
-            feedback(pool, &g_ref)
-        }
-        _ => {
-            let g_now = at(pool, &x);
-            feedback(pool, &g_now)
-        }
-    };
-    specs.push(spec(
-        "control_step",
-        format!(
-            "The control law {doc_law} (N·m), x = [q; q̇] measured, x_ref the reference. {gain_doc}"
-        ),
-        vec![SignalKind::State, SignalKind::Reference],
-        step,
-    ));
-    let mut factorizer = crate::program::optimize::Factorizer::new();
-    for s in specs {
-        let mut p = factor_and_lower(pool, &mut factorizer, s);
-        crate::program::refine(&mut p);
-        a.functions.programs.push(p);
+    }
+}
+
+/// The pieces of the law u = g − K(x − x_ref).
+struct Feedback<'a> {
+    gain: &'a DMatrix<f64>,
+    x: &'a [ExprId],
+    xr: &'a [ExprId],
+    gravity: &'a [ExprId],
+}
+
+impl Feedback<'_> {
+    /// `extra − K(x − x_ref)`, skipping zero gains.
+    fn apply(&self, pool: &mut ExprPool, extra: &[ExprId]) -> Vec<ExprId> {
+        (0..extra.len())
+            .map(|i| {
+                let mut terms = vec![(1.0, extra[i])];
+                for j in 0..self.x.len() {
+                    let k = self.gain[(i, j)];
+                    if k != 0.0 {
+                        let e = pool.sub(self.x[j], self.xr[j]);
+                        terms.push((-k, e));
+                    }
+                }
+                pool.linear_combination(terms, 0.0)
+            })
+            .collect()
+    }
+
+    /// G with q replaced by the first N entries of `vars`.
+    fn gravity_at(&self, pool: &mut ExprPool, vars: &[ExprId]) -> Vec<ExprId> {
+        let map: Vec<(Symbol, ExprId)> = (0..self.gravity.len())
+            .map(|i| (Symbol::q(i), vars[i]))
+            .collect();
+        self.gravity
+            .iter()
+            .map(|&g| pool.substitute(g, &map))
+            .collect()
     }
 }

@@ -10,7 +10,7 @@ use super::simulate::{
 };
 use crate::model::NamedWeights;
 use crate::program::Inputs;
-use crate::Analysis;
+use crate::program::Lowered;
 
 /// A reference trajectory: (q_ref, q̇_ref) at a time.
 pub type ReferenceFn<'a> = Box<dyn Fn(f64) -> (Vec<f64>, Vec<f64>) + 'a>;
@@ -18,7 +18,7 @@ pub type ReferenceFn<'a> = Box<dyn Fn(f64) -> (Vec<f64>, Vec<f64>) + 'a>;
 /// An LQR law with a (possibly time-varying) reference and a gain schedule.
 pub struct LqrControl<'a> {
     /// The controller's model (for G): the nominal model, whatever the plant is.
-    pub model: &'a Analysis,
+    pub model: &'a Lowered,
     /// The law.
     pub law: Law,
     /// Gain schedule: (operating point q, gain designed there). Each tick applies the gain
@@ -85,7 +85,7 @@ pub struct StepExperiment {
 /// at once drives the point-mass arm of the paper through configurations where M11 → 0 —
 /// forearm vertical above the shoulder — where no controller without armature is defined.)
 pub fn step_test(
-    analysis: &Analysis,
+    analysis: &Lowered,
     weights: &NamedWeights,
     law: Law,
     config: &SimConfig,
@@ -122,7 +122,7 @@ pub fn step_test(
 /// The step run of joint `j` (from 0 to 90°, the others at q*) under a designed gain:
 /// (trajectory, start, target).
 pub fn step_run(
-    analysis: &Analysis,
+    analysis: &Lowered,
     law: Law,
     gain: &DMatrix<f64>,
     config: &SimConfig,
@@ -133,8 +133,8 @@ pub fn step_run(
 
 /// [`step_run`] with a plant that differs from the controller's model (e.g. a payload).
 pub fn step_run_on(
-    analysis: &Analysis,
-    plant: &Analysis,
+    analysis: &Lowered,
+    plant: &Lowered,
     law: Law,
     gain: &DMatrix<f64>,
     config: &SimConfig,
@@ -219,7 +219,7 @@ fn quintic(a: &[f64], b: &[f64], t: f64, duration: f64) -> (Vec<f64>, Vec<f64>) 
 }
 
 /// Joint targets for the model's waypoints by its inverse kinematics.
-pub fn waypoint_joints(analysis: &Analysis) -> Result<Vec<Vec<f64>>, String> {
+pub fn waypoint_joints(analysis: &Lowered) -> Result<Vec<Vec<f64>>, String> {
     let ik = analysis
         .functions
         .programs
@@ -243,7 +243,7 @@ pub fn waypoint_joints(analysis: &Analysis) -> Result<Vec<Vec<f64>>, String> {
 
 /// [`waypoint_joints`], refused below two waypoints: the experiment starts on the first and
 /// moves to each next one.
-fn experiment_targets(analysis: &Analysis) -> Result<Vec<Vec<f64>>, String> {
+fn experiment_targets(analysis: &Lowered) -> Result<Vec<Vec<f64>>, String> {
     let n = analysis.model.waypoints.len();
     if n < 2 {
         return Err(format!(
@@ -259,8 +259,8 @@ fn experiment_targets(analysis: &Analysis) -> Result<Vec<Vec<f64>>, String> {
 /// scheduled by the nearest one to the reference (see [`LqrControl::schedule`]). `plant` may
 /// differ from `analysis` (payload, errors).
 pub fn waypoint_test(
-    analysis: &Analysis,
-    plant: &Analysis,
+    analysis: &Lowered,
+    plant: &Lowered,
     weights: &NamedWeights,
     law: Law,
     config: &SimConfig,
@@ -289,8 +289,8 @@ pub fn waypoint_test(
 /// [`waypoint_test`] with one fixed gain at every waypoint (e.g. a gain printed in a paper,
 /// whose weights are not known).
 pub fn waypoint_test_with_gain(
-    analysis: &Analysis,
-    plant: &Analysis,
+    analysis: &Lowered,
+    plant: &Lowered,
     gain: &DMatrix<f64>,
     law: Law,
     config: &SimConfig,
@@ -315,8 +315,8 @@ pub fn waypoint_test_with_gain(
 
 /// The waypoint run under LQR control with a gain per operating point (the nearest applied).
 fn run_scheduled(
-    analysis: &Analysis,
-    plant: &Analysis,
+    analysis: &Lowered,
+    plant: &Lowered,
     targets: &[Vec<f64>],
     schedule: Vec<(Vec<f64>, DMatrix<f64>)>,
     law: Law,
@@ -361,8 +361,8 @@ pub fn waypoint_reference(
 /// Runs the waypoint experiment with any controller (e.g. the emitted float C one), which
 /// must track [`waypoint_reference`] with the same timing, and measures the rows.
 pub fn run_waypoints_with(
-    analysis: &Analysis,
-    plant: &Analysis,
+    analysis: &Lowered,
+    plant: &Lowered,
     control: &mut dyn super::simulate::Control,
     config: &SimConfig,
     move_time: f64,
@@ -382,7 +382,7 @@ pub fn run_waypoints_with(
 /// The waypoint rows of a run that tracked [`waypoint_reference`]: the tool position at the
 /// end of each waypoint's hold (the last sample at or before it), and those sample times.
 pub fn waypoint_rows(
-    analysis: &Analysis,
+    analysis: &Lowered,
     trajectory: &Trajectory,
     (move_time, hold_time): (f64, f64),
 ) -> (Vec<WaypointRow>, Vec<f64>) {
@@ -408,8 +408,8 @@ pub fn waypoint_rows(
 
 /// [`run_waypoints_with`] for joint targets already solved.
 fn run_waypoints_to(
-    analysis: &Analysis,
-    plant: &Analysis,
+    analysis: &Lowered,
+    plant: &Lowered,
     control: &mut dyn super::simulate::Control,
     config: &SimConfig,
     targets: Vec<Vec<f64>>,

@@ -4,7 +4,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::program::Inputs;
-use crate::Analysis;
+use crate::program::Lowered;
 
 /// Why no joint solution was found.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -49,7 +49,7 @@ pub enum IkError {
 }
 
 /// Closed-form IK when the model declares it, otherwise [`numeric`] from q = 0.
-pub fn solve(a: &Analysis, target: [f64; 3]) -> Result<Vec<f64>, IkError> {
+pub fn solve(a: &Lowered, target: [f64; 3]) -> Result<Vec<f64>, IkError> {
     let Some(p) = a
         .functions
         .programs
@@ -100,7 +100,7 @@ const ITERATIONS: usize = 500;
 
 /// Damped least squares: q ← q + Jᵀ(JJᵀ + λ²I)⁻¹(p − FK(q)) with the emitted Jacobian, until
 /// the position error is below 1e-10 m (at most [`ITERATIONS`] iterations).
-pub fn numeric(a: &Analysis, target: [f64; 3], start: &[f64]) -> Result<Vec<f64>, IkError> {
+pub fn numeric(a: &Lowered, target: [f64; 3], start: &[f64]) -> Result<Vec<f64>, IkError> {
     let n = a.model.dof();
     let fk = a
         .functions
@@ -168,7 +168,7 @@ fn metres(v: f64) -> String {
 /// The sum of the lengths from the base to the tool (joint offsets and the tool point), an
 /// upper bound of how far the tool gets from the base; `None` if a prismatic joint is on the
 /// way (it can extend).
-fn reach(a: &Analysis) -> Option<f64> {
+fn reach(a: &Lowered) -> Option<f64> {
     let m = &a.model;
     let norm = |v: [f64; 3]| v[0].hypot(v[1]).hypot(v[2]);
     let (mut link, point) = m.end_effector;

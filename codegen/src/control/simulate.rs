@@ -8,7 +8,7 @@
 
 use crate::model::Model;
 use crate::program::Inputs;
-use crate::Analysis;
+use crate::program::Lowered;
 
 /// Simulation settings.
 #[derive(Clone, Debug)]
@@ -91,7 +91,7 @@ pub struct Plant<'a> {
 
 impl<'a> Plant<'a> {
     /// The plant of `analysis` (its forward dynamics) at rest or moving at (q0, q̇0).
-    pub fn new(analysis: &'a Analysis, q0: &[f64], qd0: &[f64]) -> Self {
+    pub fn new(analysis: &'a Lowered, q0: &[f64], qd0: &[f64]) -> Self {
         let fd = analysis
             .functions
             .get("forward_dynamics")
@@ -150,7 +150,7 @@ impl<'a> Plant<'a> {
 
 /// Runs the closed loop from (q0, q̇0). Fails if the plant reaches a singular mass matrix.
 pub fn simulate(
-    plant: &Analysis,
+    plant: &Lowered,
     control: &mut dyn Control,
     q0: &[f64],
     qd0: &[f64],

@@ -22,7 +22,7 @@ use super::design::Law;
 use super::experiments::{step_run, step_test, waypoint_test};
 use super::simulate::{step_metrics, with_mass_error, with_payload, SimConfig};
 use crate::model::{ControllerForm, Model, ModelError, NamedWeights, Problem};
-use crate::Analysis;
+use crate::program::Lowered;
 
 /// A tuning specification (the file `armgen tune --spec` reads).
 #[derive(Clone, Debug, Default, Deserialize)]
@@ -384,7 +384,7 @@ impl Evaluation {
 /// run from 0 to 90°, the others at q*) at the plan's period, and the waypoint test in the
 /// disturbance scenario. A weight set with no stabilising design measures nothing (every item
 /// counts as missed).
-pub fn evaluate(a: &Analysis, plan: &Plan, weights: &NamedWeights) -> Evaluation {
+pub fn evaluate(a: &Lowered, plan: &Plan, weights: &NamedWeights) -> Evaluation {
     let n = a.model.dof();
     let mut values: Vec<Option<f64>> = vec![None; plan.items.len()];
     let wants_steps = plan.items.iter().any(|i| i.kind != Kind::WaypointError);
@@ -426,7 +426,7 @@ pub fn evaluate(a: &Analysis, plan: &Plan, weights: &NamedWeights) -> Evaluation
     {
         let d = &plan.disturbance;
         let plant_model = with_mass_error(&with_payload(&a.model, d.payload), 1.0 + d.mass_error);
-        let plant = crate::analyze(plant_model);
+        let plant = Lowered::new(plant_model);
         let mut cfg = plan.step_config();
         cfg.encoder_bits = d.encoder_bits;
         cfg.torque_limits = d.torque_limit.map(|l| vec![l; n]);
@@ -455,7 +455,7 @@ pub fn evaluate(a: &Analysis, plan: &Plan, weights: &NamedWeights) -> Evaluation
 /// Bryson's rule: Q = diag(1/x_max²), R = diag(1/u_max²), with x_max the step (π/2) for the
 /// positions and the step over the rise-time bound (or 1 s) for the velocities, and u_max the
 /// peak-torque bound (or the effort limit, or 1 N·m).
-fn bryson(a: &Analysis, plan: &Plan) -> LogWeights {
+fn bryson(a: &Lowered, plan: &Plan) -> LogWeights {
     let n = a.model.dof();
     let bound = |j: usize, f: fn(Kind) -> Option<usize>| {
         plan.items
@@ -514,7 +514,7 @@ pub struct Tuned {
 /// Searches diagonal Q and R for the plan (see the module documentation), from `from` or from
 /// Bryson's rule. `progress` gets a line per sweep. Deterministic.
 pub fn tune(
-    a: &Analysis,
+    a: &Lowered,
     plan: &Plan,
     from: Option<&NamedWeights>,
     name: &str,
@@ -700,7 +700,7 @@ pub type TradeoffRow = (f64, Vec<(Option<f64>, f64, f64)>);
 
 /// The trade-off of a weight set as R is scaled by ρ over a decade each way: per ρ, per joint,
 /// (rise time, peak torque, ∫τ² dt) of the step test.
-pub fn tradeoff(a: &Analysis, plan: &Plan, w: &NamedWeights) -> Vec<TradeoffRow> {
+pub fn tradeoff(a: &Lowered, plan: &Plan, w: &NamedWeights) -> Vec<TradeoffRow> {
     let cfg = plan.step_config();
     (-4..=4)
         .filter_map(|k| {

@@ -12,6 +12,7 @@
 mod factor;
 mod functions;
 mod lower;
+mod lowered;
 pub mod optimize;
 mod schedule;
 pub use schedule::schedule;
@@ -25,6 +26,7 @@ pub use functions::{
     SINGULAR_PIVOT_RATIO,
 };
 pub use lower::{factor_and_lower, lower, refine, FunctionSpec, GuardSpec, OutputSpec, TRIG_COST};
+pub use lowered::Lowered;
 
 /// A temporary of a program, numbered in schedule order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
