@@ -30,6 +30,8 @@ pub mod control;
 pub mod emit;
 pub mod expr;
 mod io;
+#[cfg(test)]
+mod layering;
 pub mod mechanics;
 pub mod model;
 mod names;
