@@ -314,9 +314,9 @@ fn scheduling_computes_values_next_to_their_users() {
 }
 
 /// On the models' programs (scheduled by `analyze`): the guards are sorted by temporary, which
-/// is how the emitters and the interpreter check them (each right after its value), and
-/// scheduling again changes nothing. A consistency check of the pass; the numbers are
-/// checked everywhere else.
+/// is how the emitters and the interpreter check them (each right after its value), and the
+/// order is the schedule's, whatever order the ops come in. The numbers are checked
+/// everywhere else.
 #[test]
 fn the_models_programs_are_scheduled() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models");
@@ -329,11 +329,21 @@ fn the_models_programs_are_scheduled() {
                 "{file}: {}: guards out of order",
                 p.name
             );
-            let mut again = p.clone();
+            // Shuffled into level order (the worst valid order) and scheduled, the program
+            // is the one `analyze` made: a function of the dataflow alone, so it fails if
+            // `analyze` leaves a program unscheduled or `schedule` keeps the order it is given.
+            let mut again = by_level(p);
+            if p.ops.len() > 8 {
+                assert_ne!(
+                    again.ops, p.ops,
+                    "{file}: {}: already level-ordered",
+                    p.name
+                );
+            }
             schedule(&mut again);
             assert_eq!(
                 again.ops, p.ops,
-                "{file}: {}: scheduling twice changes it",
+                "{file}: {}: scheduling the level-ordered program gives another program",
                 p.name
             );
         }

@@ -24,6 +24,51 @@ fn weight_sets(arm: &Arm) -> Vec<NamedWeights> {
         .clone()
 }
 
+/// exp([[A, B], [0, 0]] T) = [[A_d, B_d], [0, I]]: the zero-order-hold discretisation.
+fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, t: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+    let (n, m) = (a.nrows(), b.ncols());
+    let mut big = DMatrix::zeros(n + m, n + m);
+    big.view_mut((0, 0), (n, n)).copy_from(&(a * t));
+    big.view_mut((0, n), (n, m)).copy_from(&(b * t));
+    let e = big.exp();
+    (
+        e.view((0, 0), (n, n)).into_owned(),
+        e.view((0, n), (n, m)).into_owned(),
+    )
+}
+
+/// max |AᵀP + PA − PBR⁻¹BᵀP + Q| and max |K − R⁻¹BᵀP|, relative to the size of Q and P.
+fn care_residual(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    s: &lqr::LqrSolution,
+) -> f64 {
+    let p = &s.p;
+    let r_inv = r.clone().try_inverse().unwrap();
+    let riccati = a.transpose() * p + p * a - p * b * &r_inv * b.transpose() * p + q;
+    let gain = &s.k - &r_inv * b.transpose() * p;
+    let scale = q.amax().max(p.amax());
+    riccati.amax().max(gain.amax() * r.amax()) / scale
+}
+
+/// max |AᵀPA − P − AᵀPB(R + BᵀPB)⁻¹BᵀPA + Q| and the gain's, relative to the size of Q and P.
+fn dare_residual(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    s: &lqr::LqrSolution,
+) -> f64 {
+    let p = &s.p;
+    let inner = (r + b.transpose() * p * b).try_inverse().unwrap();
+    let k = &inner * b.transpose() * p * a;
+    let riccati = a.transpose() * p * a - p - a.transpose() * p * b * &k + q;
+    let scale = q.amax().max(p.amax());
+    riccati.amax().max((&s.k - k).amax() * r.amax()) / scale
+}
+
 #[test]
 fn riccati_solutions_are_accurate_and_stabilising_for_every_weight_set() {
     let arm = paper();
@@ -40,15 +85,24 @@ fn riccati_solutions_are_accurate_and_stabilising_for_every_weight_set() {
                 Some(ctl.sample_period),
             )
             .unwrap();
-            for (kind, s) in [
+            // The residuals are computed here from A, B, Q, R and P, not read from the
+            // solver; the discrete plant is the ZOH of (A, B) by the matrix exponential.
+            let (ad, bd) = zoh(&d.model.a, &d.model.b, ctl.sample_period);
+            let residuals = [
+                care_residual(&d.model.a, &d.model.b, &q, &r, &d.continuous),
+                dare_residual(&ad, &bd, &q, &r, d.discrete.as_ref().unwrap()),
+            ];
+            for ((kind, s), residual) in [
                 ("CARE", &d.continuous),
                 ("DARE", d.discrete.as_ref().unwrap()),
-            ] {
+            ]
+            .into_iter()
+            .zip(residuals)
+            {
                 assert!(
-                    s.residual <= 1e-10,
-                    "{} {law:?} {kind}: residual {:e}",
+                    residual <= 1e-10,
+                    "{} {law:?} {kind}: residual {residual:e}",
                     w.name,
-                    s.residual
                 );
                 assert!((&s.p - s.p.transpose()).amax() <= 1e-12 * s.p.amax());
                 let smallest = s.p.clone().symmetric_eigenvalues().min();

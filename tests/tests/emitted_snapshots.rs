@@ -77,3 +77,44 @@ fn emission_is_deterministic() {
         }
     }
 }
+
+/// The operation counts of every function of every model, the two URDF arms included: the
+/// one checked-in record of them (a regression check: a change in any count, up or down, is
+/// a snapshot diff to review). README's counts are asserted against the code by
+/// `tests/tests/readme.rs`.
+#[test]
+fn op_counts_match_their_snapshot() {
+    let mut table = String::from(
+        "function                        adds  muls  divs  negs  trig  sqrt calls total\n",
+    );
+    let mut models: Vec<(String, arm_codegen::model::Model)> = model_names()
+        .into_iter()
+        .map(|n| (format!("{n}.ron"), load_model(&n)))
+        .collect();
+    for urdf in ["ur5.urdf", "panda.urdf"] {
+        let path = arm_tests::workspace_root().join("models").join(urdf);
+        models.push((
+            urdf.to_string(),
+            arm_codegen::model::Model::load(path).unwrap(),
+        ));
+    }
+    for (file, model) in models {
+        table.push_str(&format!("\n{file}\n"));
+        for p in &analyze(model).functions.programs {
+            let c = p.op_counts();
+            table.push_str(&format!(
+                "{:<30} {:>5} {:>5} {:>5} {:>5} {:>5} {:>5} {:>5} {:>5}\n",
+                p.name,
+                c.adds,
+                c.muls,
+                c.divs,
+                c.negs,
+                c.trig,
+                c.sqrts,
+                c.other_calls,
+                c.total()
+            ));
+        }
+    }
+    arm_tests::assert_snapshots!([("op_counts".to_string(), String::new(), table)]);
+}

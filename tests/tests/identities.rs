@@ -5,18 +5,37 @@
 use arm_tests::{along, central, model_names, random_vec, rng, scale_of, Arm};
 use nalgebra::DVector;
 
+/// M is symmetric positive definite. `mass_matrix` fills M_ij and M_ji from one expression, so
+/// its symmetry is checked on M as the recursive form's inverse dynamics (Newton–Euler, which
+/// knows nothing of symmetry) computes it, column by column: M e_j = τ(q, 0, e_j) − τ(q, 0, 0);
+/// and that M must equal the model's own `mass_matrix`.
 #[test]
 fn mass_matrix_is_symmetric_positive_definite_away_from_singularities() {
     for name in model_names() {
         let arm = Arm::new(&name);
         let n = arm.dof();
+        let mut recursive = arm.analysis.model.clone();
+        recursive.derivation = arm_codegen::model::Derivation::Recursive;
+        let newton_euler = Arm::from_model(recursive);
+        let zero = vec![0.0; n];
         let mut r = rng(10);
         for _ in 0..200 {
             let q = random_vec(&mut r, n, 3.1);
             let m = arm.mass_matrix(&q);
+            let bias = newton_euler.inverse_dynamics(&q, &zero, &zero);
+            let columns = nalgebra::DMatrix::from_fn(n, n, |i, j| {
+                let mut e = zero.clone();
+                e[j] = 1.0;
+                newton_euler.inverse_dynamics(&q, &zero, &e)[i] - bias[i]
+            });
+            let scale = scale_of(&m, 1e-12);
             assert!(
-                (&m - m.transpose()).amax() == 0.0,
-                "{name}: M not symmetric at {q:?}"
+                (&columns - columns.transpose()).amax() <= 1e-12 * scale,
+                "{name}: M from Newton–Euler not symmetric at {q:?}:\n{columns}"
+            );
+            assert!(
+                (&columns - &m).amax() <= 1e-12 * scale,
+                "{name}: mass_matrix differs from the Newton–Euler columns at {q:?}:\n{m}\n{columns}"
             );
             // The paper's point-mass arm is singular where the horizontal reach of both masses
             // vanishes (tested below); random states stay away from that set almost surely.

@@ -389,24 +389,6 @@ fn a_model_file_forces_the_recursive_form() {
         .all(|c| c.chosen == Form::Recursive));
 }
 
-/// A regression check, not an independent truth: adding the recursive form must not make the
-/// paper's arm dearer than it was before (the counts of the Lagrangian-only generator).
-#[test]
-fn paper_arm_op_counts_do_not_regress() {
-    let a = arm_codegen::analyze(load("sofyan3dof.ron"));
-    for (name, before) in [
-        ("mass_matrix", 15),
-        ("gravity", 6),
-        ("coriolis", 47),
-        ("inverse_dynamics", 71),
-        ("forward_dynamics", 79),
-        ("linearize", 226),
-    ] {
-        let now = a.functions.get(name).unwrap().op_counts().total();
-        assert!(now <= before, "{name}: {now} ops, {before} before");
-    }
-}
-
 /// Expressions of an analysis' pool at (q, q̇, τ).
 fn eval_at(a: &Analysis, exprs: &[ExprId], q: &[f64], qd: &[f64], tau: &[f64]) -> Vec<f64> {
     a.derivation.pool.eval_many(exprs, &|sym: Symbol| {
