@@ -2,7 +2,7 @@
 //! (`tests/fixtures/hostile_text.ron`: `*/`, line breaks, a carriage return, NUL, bidirectional
 //! controls), expanded by `arm_model!` and compiled for real: the doc comments keep the text
 //! on one line, escaped, and the string constants hold it exactly. (Its C header is compiled
-//! by `tests/tests/c_names.rs`.)
+//! by `tests/tests/it/c_names.rs`.)
 
 arm_macros::arm_model!("../tests/fixtures/hostile_text.ron", precision = f32);
 

@@ -16,7 +16,7 @@
  * Counting: simavr calls an I/O write hook while it executes the `out`, before it adds that
  * instruction's cycle to avr->cycle. So the value read at STOP minus the value read at START
  * is the region's code plus the START `out` itself, and the runner subtracts that 1 cycle.
- * tests/tests/avr_cycles.rs calibrates it against the datasheet (nop = 1, rjmp = 2, ...).
+ * tests/tests/it/avr_cycles.rs calibrates it against the datasheet (nop = 1, rjmp = 2, ...).
  */
 #include <inttypes.h>
 #include <stdarg.h>

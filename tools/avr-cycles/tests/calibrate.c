@@ -1,5 +1,5 @@
 /* Calibration of tools/avr-cycles against the ATmega328P datasheet's instruction timings
- * (tests/tests/avr_cycles.rs checks each row): an empty region is 0 cycles, nop 1, rjmp 2,
+ * (tests/tests/it/avr_cycles.rs checks each row): an empty region is 0 cycles, nop 1, rjmp 2,
  * lds + sts 4 (2 + 2), call + ret of an empty function 8 (4 + 4), mul + clr 3 (2 + 1). */
 #include "avr_cycles.h"
 

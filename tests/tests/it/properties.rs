@@ -1032,7 +1032,7 @@ fn run_cases(test: &str, joints: std::ops::RangeInclusive<usize>, cases: u32, se
 // for 5–7, where the Lagrangian form stops at its budget) and checked at its states; the two
 // property tests run on the two cores, beside the compile of
 // `emitted_c_equals_emitted_rust_on_random_arms` (the C and Rust compilers in parallel, about
-// 8 s). `time cargo test -p arm-tests --test properties` on the 2-core machine, built: 28 s of
+// 8 s). `time cargo test -p arm-tests --test it properties::` on the 2-core machine, built: 28 s of
 // CPU; 14–24 s of wall time with other builds running beside it (load 2.5–3). The tolerances
 // were chosen on 1500 and 800 arms of the same seeds (of which these are the first), where
 // every check but the Euler–Lagrange one (230×) kept over 4000× room; `--nocapture` prints the

@@ -81,7 +81,7 @@ fn emission_is_deterministic() {
 /// The operation counts of every function of every model, the two URDF arms included: the
 /// one checked-in record of them (a regression check: a change in any count, up or down, is
 /// a snapshot diff to review). README's counts are asserted against the code by
-/// `tests/tests/readme.rs`.
+/// `tests/tests/it/readme.rs`.
 #[test]
 fn op_counts_match_their_snapshot() {
     let mut table = String::from(

@@ -1,0 +1,25 @@
+//! arm-tests' integration tests, one binary (each file a module): linking the library and
+//! its dependencies once instead of once per file is most of the suite's build time.
+
+mod arduino_artifacts;
+mod avr;
+mod avr_cycles;
+mod c_header;
+mod c_names;
+mod c_trig;
+mod control;
+mod diagnostics;
+mod emitted_rust;
+mod emitted_snapshots;
+mod finite_differences;
+mod float_controller;
+mod header_hygiene;
+mod identities;
+mod inverse_kinematics;
+mod paper;
+mod properties;
+mod readme;
+mod recursive;
+mod textbook;
+mod urdf;
+mod urdf_c;
