@@ -339,3 +339,38 @@ fn the_models_programs_are_scheduled() {
         }
     }
 }
+
+/// `lower_functions` lowers extra functions as the controller's always were: one Horner
+/// factorisation shared across the specs, then the final pass on each, in the order given.
+#[test]
+fn extra_functions_are_lowered_with_one_factorizer_and_refined() {
+    use arm_codegen::program::{factor_and_lower, lower_functions, optimize::Factorizer};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/planar2.ron");
+    let model = arm_codegen::model::Model::load(path).unwrap();
+    let specs = |d: &arm_codegen::mechanics::Derivation| {
+        let n = d.dynamics.dof;
+        let mut g = spec(d.dynamics.gravity.clone());
+        g.dof = n;
+        let mut v = spec(vec![d.dynamics.potential_energy]);
+        v.name = "v".into();
+        v.dof = n;
+        vec![g, v]
+    };
+    let mut d = arm_codegen::mechanics::derive(&model);
+    let extra = specs(&d);
+    let got = lower_functions(&mut d, &extra);
+    let mut d = arm_codegen::mechanics::derive(&model);
+    let mut factorizer = Factorizer::new();
+    let want: Vec<Program> = specs(&d)
+        .into_iter()
+        .map(|s| {
+            let mut p = factor_and_lower(&mut d.pool, &mut factorizer, s);
+            refine(&mut p);
+            p
+        })
+        .collect();
+    assert_eq!(got.len(), 2);
+    for (g, w) in got.iter().zip(&want) {
+        assert_eq!(g.to_text(), w.to_text());
+    }
+}

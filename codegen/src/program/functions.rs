@@ -691,3 +691,20 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
         choices,
     }
 }
+
+/// Lowers functions beyond the standard set (the controller's, say) over a derivation's
+/// pool: one Horner factorisation shared by all of `specs`, then the final pass
+/// ([`super::refine`]) on each program, in the order given. The caller appends the programs
+/// to its [`FunctionSet`].
+pub fn lower_functions(derivation: &mut Derivation, specs: &[FunctionSpec]) -> Vec<Program> {
+    let pool = &mut derivation.pool;
+    let mut factorizer = super::optimize::Factorizer::new();
+    specs
+        .iter()
+        .map(|s| {
+            let mut p = factor_and_lower(pool, &mut factorizer, s.clone());
+            super::lower::refine(&mut p);
+            p
+        })
+        .collect()
+}
