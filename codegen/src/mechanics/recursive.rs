@@ -21,6 +21,7 @@
 //! differentiation, lowering, CSE, interpreter and emitters as the Lagrangian form.
 
 use super::kinematics::{self, Kinematics};
+use super::tail::{self, Derivatives, Equations};
 use super::Dynamics;
 use crate::expr::{ExprId, ExprPool, Symbol};
 use crate::model::rotation::{mul as mat_mul, mul_vec as mat_vec, rpy_matrix, snap, transpose};
@@ -944,8 +945,18 @@ fn rotate_const_symmetric(pool: &mut ExprPool, e: &M3, s: &[ExprId; 6]) -> [Expr
 }
 
 /// The recursive form of a model's dynamics. `kinematics` gives the end effector and the
-/// potential energy (as unexpanded products of the joint rotations).
+/// potential energy (as unexpanded products of the joint rotations), in the tail both forms
+/// share ([`tail::finish`]), which keeps every entry as built.
 pub fn derive(pool: &mut ExprPool, model: &Model, kin: &Kinematics) -> Dynamics {
+    let eq = equations(pool, model);
+    let mut keep = |_: &mut ExprPool, d: ExprId| d;
+    tail::finish(pool, model, kin, eq, &mut keep, |pool, eq, _, keep| {
+        derivatives(pool, model.dof(), eq, keep)
+    })
+}
+
+/// M by CRBA; G, C q̇, h and τ as passes of RNEA; q̈ by ABA; C = ½ ∂(C q̇)/∂q̇.
+fn equations(pool: &mut ExprPool, model: &Model) -> Equations {
     let n = model.dof();
     let chain = Chain::new(pool, model);
     let zero = pool.zero();
@@ -956,7 +967,7 @@ pub fn derive(pool: &mut ExprPool, model: &Model, kin: &Kinematics) -> Dynamics 
     let mass_matrix = chain.crba(pool, model);
     let gravity = chain.rnea(pool, &zeros, &zeros, model.gravity);
     let coriolis = chain.rnea(pool, &qd, &zeros, [0.0; 3]);
-    let friction = super::friction(pool, model, &qd);
+    let friction = tail::friction(pool, model, &qd);
     let bias = chain.rnea(pool, &qd, &zeros, model.gravity);
     let nonlinear_effects: Vec<ExprId> = (0..n).map(|i| pool.add(bias[i], friction[i])).collect();
     let rnea = chain.rnea(pool, &qd, &qdd, model.gravity);
@@ -989,46 +1000,36 @@ pub fn derive(pool: &mut ExprPool, model: &Model, kin: &Kinematics) -> Dynamics 
                 .collect()
         })
         .collect();
-
-    let kinetic_energy = super::kinetic_energy(pool, &mass_matrix, &qd);
-    let potential_energy = super::potential_energy(pool, model, kin);
-    let lagrangian = pool.sub(kinetic_energy, potential_energy);
-
-    let (ee_link, point) = model.end_effector;
-    let end_effector = kin.link_frames[ee_link].transform_point(pool, point);
-    let mut keep = |_: &mut ExprPool, d: ExprId| d;
-    let mut jacobian = |pool: &mut ExprPool, f: &[ExprId], by: fn(usize) -> Symbol| {
-        super::jacobian(pool, f, n, by, &mut keep)
-    };
-    let end_effector_jacobian = jacobian(pool, &end_effector, Symbol::q);
-    let gravity_jacobian = jacobian(pool, &gravity, Symbol::q);
-    let coriolis_jacobian_q = jacobian(pool, &coriolis, Symbol::q);
-    let coriolis_jacobian_qd: Vec<Vec<ExprId>> = coriolis_matrix
-        .iter()
-        .map(|row| row.iter().map(|&c| pool.scale(2.0, c)).collect())
-        .collect();
-    let inverse_dynamics_jacobian_q = jacobian(pool, &inverse_dynamics, Symbol::q);
-    let inverse_dynamics_jacobian_qd = jacobian(pool, &inverse_dynamics, Symbol::qd);
-    Dynamics {
+    Equations {
         form: super::Form::Recursive,
-        dof: n,
         mass_matrix,
         coriolis_matrix,
         coriolis,
         gravity,
         friction,
         nonlinear_effects,
-        kinetic_energy,
-        potential_energy,
-        lagrangian,
         inverse_dynamics,
-        end_effector,
-        end_effector_jacobian,
-        gravity_jacobian,
-        coriolis_jacobian_q,
-        coriolis_jacobian_qd,
-        inverse_dynamics_jacobian_q,
-        inverse_dynamics_jacobian_qd,
+        potential_energy: None,
         articulated: Some(articulated),
+    }
+}
+
+/// The recursive form's own derivatives: ∂(C q̇)/∂q̇ = 2 C (no differentiation), and the
+/// inverse dynamics differentiated as a DAG.
+fn derivatives(
+    pool: &mut ExprPool,
+    n: usize,
+    eq: &Equations,
+    keep: tail::Simplify<'_>,
+) -> Derivatives {
+    let coriolis_qd: Vec<Vec<ExprId>> = eq
+        .coriolis_matrix
+        .iter()
+        .map(|row| row.iter().map(|&c| pool.scale(2.0, c)).collect())
+        .collect();
+    Derivatives {
+        coriolis_qd,
+        inverse_dynamics_q: tail::jacobian(pool, &eq.inverse_dynamics, n, Symbol::q, keep),
+        inverse_dynamics_qd: tail::jacobian(pool, &eq.inverse_dynamics, n, Symbol::qd, keep),
     }
 }

@@ -21,8 +21,8 @@ use std::fmt::Write as _;
 use crate::expr::{Func, Real, SignalKind, Symbol};
 
 pub use functions::{
-    build_functions, lower_functions, FormChoiceRecord, FunctionSet, IK_BEYOND_REACH,
-    IK_TOO_CLOSE, SINGULAR_PIVOT_RATIO,
+    build_functions, lower_functions, FormChoiceRecord, FunctionSet, IK_BEYOND_REACH, IK_TOO_CLOSE,
+    SINGULAR_PIVOT_RATIO,
 };
 pub use lower::{factor_and_lower, lower, refine, FunctionSpec, GuardSpec, OutputSpec, TRIG_COST};
 
