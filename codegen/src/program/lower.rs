@@ -121,6 +121,29 @@ pub struct FunctionSpec {
     pub variant: String,
 }
 
+impl FunctionSpec {
+    /// A function that cannot fail (no guards), computed one way.
+    pub fn infallible(
+        name: &str,
+        doc: impl Into<String>,
+        inputs: Vec<SignalKind>,
+        dof: usize,
+        outputs: Vec<OutputSpec>,
+    ) -> Self {
+        FunctionSpec {
+            name: name.into(),
+            doc: doc.into(),
+            inputs,
+            dof,
+            outputs,
+            guards: Vec::new(),
+            fallible: false,
+            failure: super::FailureKind::SingularMassMatrix,
+            variant: String::new(),
+        }
+    }
+}
+
 struct Lowering<'p> {
     pool: &'p ExprPool,
     /// How many products of the function divide by each denominator: shared denominators

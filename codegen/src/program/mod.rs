@@ -11,20 +11,21 @@
 
 mod factor;
 mod functions;
+mod ldlt;
 mod lower;
 pub mod optimize;
 mod schedule;
+mod specs;
 pub use schedule::schedule;
 
 use std::fmt::Write as _;
 
 use crate::expr::{Func, Real, SignalKind, Symbol};
 
-pub use functions::{
-    build_functions, lower_functions, FormChoiceRecord, FunctionSet, IK_BEYOND_REACH, IK_TOO_CLOSE,
-    SINGULAR_PIVOT_RATIO,
-};
+pub use crate::model::SINGULAR_PIVOT_RATIO;
+pub use functions::{build_functions, lower_functions, FormChoiceRecord, FunctionSet};
 pub use lower::{factor_and_lower, lower, refine, FunctionSpec, GuardSpec, OutputSpec, TRIG_COST};
+pub use specs::{IK_BEYOND_REACH, IK_TOO_CLOSE};
 
 /// A temporary of a program, numbered in schedule order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
