@@ -39,10 +39,45 @@ struct Term {
 
 struct Analysis<'a> {
     ops: &'a [Op],
+    /// How often each temporary is read (by ops, outputs and guards).
     uses: Vec<u32>,
+    /// The op that reads each temporary, for those read by one op (`usize::MAX` for none).
+    user: Vec<usize>,
 }
 
-impl Analysis<'_> {
+impl<'a> Analysis<'a> {
+    /// Counts the uses of every temporary of `p`.
+    fn new(p: &'a Program) -> Self {
+        let n = p.ops.len();
+        let mut uses = vec![0u32; n];
+        for op in &p.ops {
+            op.for_each_operand(|t| uses[t.0 as usize] += 1);
+        }
+        for t in p
+            .outputs
+            .iter()
+            .flat_map(|o| o.values.iter())
+            .chain(p.guards.iter().map(|g| &g.value))
+        {
+            uses[t.0 as usize] += 1;
+        }
+        let mut user = vec![usize::MAX; n];
+        for (i, op) in p.ops.iter().enumerate() {
+            op.for_each_operand(|t| user[t.0 as usize] = i);
+        }
+        Analysis {
+            ops: &p.ops,
+            uses,
+            user,
+        }
+    }
+
+    /// Whether op `t` is used once, by an op of `parent_kinds` (so it is part of that op's
+    /// tree, not a root of its own).
+    fn absorbed(&self, t: usize, parent_kinds: fn(&Op) -> bool) -> bool {
+        self.uses[t] == 1 && self.user[t] != usize::MAX && parent_kinds(&self.ops[self.user[t]])
+    }
+
     fn single(&self, t: Temp) -> bool {
         self.uses[t.0 as usize] == 1
     }
@@ -329,27 +364,7 @@ fn latency(op: &Op) -> u32 {
 /// a rewrite saved operations (a rebuilt program may have dead ops to remove).
 pub fn factor_sums(p: &mut Program) -> Option<bool> {
     let n = p.ops.len();
-    let mut uses = vec![0u32; n];
-    for op in &p.ops {
-        op.for_each_operand(|t| uses[t.0 as usize] += 1);
-    }
-    for t in p
-        .outputs
-        .iter()
-        .flat_map(|o| o.values.iter())
-        .chain(p.guards.iter().map(|g| &g.value))
-    {
-        uses[t.0 as usize] += 1;
-    }
-    let a = Analysis { ops: &p.ops, uses };
-    // The single user of each temporary used once.
-    let mut user = vec![usize::MAX; n];
-    for (i, op) in p.ops.iter().enumerate() {
-        op.for_each_operand(|t| user[t.0 as usize] = i);
-    }
-    let absorbed = |t: usize, parent_kinds: fn(&Op) -> bool| {
-        a.uses[t] == 1 && user[t] != usize::MAX && parent_kinds(&p.ops[user[t]])
-    };
+    let a = Analysis::new(p);
     let is_sum = |op: &Op| matches!(op, Op::Add(..) | Op::Sub(..) | Op::Neg(..));
     let is_mul = |op: &Op| matches!(op, Op::Mul(..));
     let mut constants: Vec<f64> = Vec::new();
@@ -357,79 +372,108 @@ pub fn factor_sums(p: &mut Program) -> Option<bool> {
     let mut saved = false;
     let mut leaves: Vec<(bool, Temp)> = Vec::new();
     for i in 0..n {
-        match p.ops[i] {
-            Op::Add(..) | Op::Sub(..) | Op::Neg(..) if !absorbed(i, is_sum) => {
-                leaves.clear();
-                let mut old = a.sum_leaves(Temp(i as u32), false, true, &mut leaves);
-                // Two terms: nothing to balance, and a factor to pull out only when both are
-                // products used here alone.
-                let is_product =
-                    |t: Temp| a.single(t) && matches!(p.ops[t.0 as usize], Op::Mul(..));
-                if leaves.len() < 2
-                    || (leaves.len() == 2 && !(is_product(leaves[0].1) && is_product(leaves[1].1)))
-                {
-                    continue;
-                }
-                let mut terms = Vec::with_capacity(leaves.len());
-                for &(negative, t) in &leaves {
-                    let mut factors = Vec::new();
-                    let muls = if a.single(t) {
-                        a.product_factors(t, true, &mut factors)
-                    } else {
-                        factors.push(t);
-                        0
-                    };
-                    old += muls;
-                    let mut original = Some(t);
-                    if let Some(f) = a.fold_constants(&factors, &mut constants) {
-                        factors = f;
-                        original = None;
-                    }
-                    terms.push(Term {
-                        negative,
-                        factors,
-                        original,
-                        muls,
-                    });
-                }
-                let leaves = terms.len();
-                let mut out = Vec::new();
-                horner(terms, &mut out);
-                let tree = Tree::Sum(out);
-                let (new, negated) = cost(&tree);
-                let new = new + usize::from(negated);
-                if new < old {
-                    saved = true;
-                    rewrites.insert(i, tree);
-                } else if new == old && leaves >= 3 {
-                    // Only balanced (see `Builder::build`).
-                    rewrites.insert(i, tree);
-                }
+        let rewrite = match a.ops[i] {
+            Op::Add(..) | Op::Sub(..) | Op::Neg(..) if !a.absorbed(i, is_sum) => {
+                a.rewrite_sum(Temp(i as u32), &mut leaves, &mut constants)
             }
             Op::Mul(x, y)
-                if !absorbed(i, is_mul) && (a.constant(x).is_some() || a.constant(y).is_some()) =>
+                if !a.absorbed(i, is_mul)
+                    && (a.constant(x).is_some() || a.constant(y).is_some()) =>
             {
-                let mut factors = Vec::new();
-                let old = a.product_factors(Temp(i as u32), true, &mut factors);
-                if let Some(f) = a.fold_constants(&factors, &mut constants) {
-                    if f.len() - 1 < old {
-                        saved = true;
-                        rewrites.insert(i, Tree::Product(f.into_iter().map(Tree::Leaf).collect()));
-                    }
-                }
+                a.fold_product(Temp(i as u32), &mut constants)
+                    .map(|tree| (tree, true))
             }
-            _ => {}
+            _ => None,
+        };
+        if let Some((tree, saves)) = rewrite {
+            saved |= saves;
+            rewrites.insert(i, tree);
         }
     }
     if rewrites.is_empty() {
         return None;
     }
+    rebuild(p, &rewrites, constants);
+    Some(saved)
+}
+
+impl Analysis<'_> {
+    /// The sum rooted at `root` flattened and rebuilt in Horner form, with whether that
+    /// saves operations; `None` when the rebuilt tree costs more, or as much with two terms
+    /// (three or more are kept at equal cost: only balanced, see `Builder::build`).
+    fn rewrite_sum(
+        &self,
+        root: Temp,
+        leaves: &mut Vec<(bool, Temp)>,
+        constants: &mut Vec<f64>,
+    ) -> Option<(Tree, bool)> {
+        leaves.clear();
+        let mut old = self.sum_leaves(root, false, true, leaves);
+        // Two terms: nothing to balance, and a factor to pull out only when both are
+        // products used here alone.
+        let is_product = |t: Temp| self.single(t) && matches!(self.ops[t.0 as usize], Op::Mul(..));
+        if leaves.len() < 2
+            || (leaves.len() == 2 && !(is_product(leaves[0].1) && is_product(leaves[1].1)))
+        {
+            return None;
+        }
+        let mut terms = Vec::with_capacity(leaves.len());
+        for &(negative, t) in leaves.iter() {
+            let mut factors = Vec::new();
+            let muls = if self.single(t) {
+                self.product_factors(t, true, &mut factors)
+            } else {
+                factors.push(t);
+                0
+            };
+            old += muls;
+            let mut original = Some(t);
+            if let Some(f) = self.fold_constants(&factors, constants) {
+                factors = f;
+                original = None;
+            }
+            terms.push(Term {
+                negative,
+                factors,
+                original,
+                muls,
+            });
+        }
+        let count = terms.len();
+        let mut out = Vec::new();
+        horner(terms, &mut out);
+        let tree = Tree::Sum(out);
+        let (new, negated) = cost(&tree);
+        let new = new + usize::from(negated);
+        if new < old {
+            Some((tree, true))
+        } else if new == old && count >= 3 {
+            Some((tree, false))
+        } else {
+            None
+        }
+    }
+
+    /// The product rooted at `root` with its numbers multiplied together, when that saves
+    /// multiplications.
+    fn fold_product(&self, root: Temp, constants: &mut Vec<f64>) -> Option<Tree> {
+        let mut factors = Vec::new();
+        let old = self.product_factors(root, true, &mut factors);
+        let f = self.fold_constants(&factors, constants)?;
+        (f.len() - 1 < old).then(|| Tree::Product(f.into_iter().map(Tree::Leaf).collect()))
+    }
+}
+
+/// Rebuilds `p` with the rewritten trees in place of their roots, every other op copied
+/// (renumbered, value-numbered).
+fn rebuild(p: &mut Program, rewrites: &HashMap<usize, Tree>, folded: Vec<f64>) {
+    let n = p.ops.len();
     let mut b = Builder {
         ops: Vec::with_capacity(n),
         depth: Vec::with_capacity(n),
         numbering: HashMap::with_capacity_and_hasher(n, Default::default()),
         map: vec![Temp(u32::MAX); n],
-        folded: constants,
+        folded,
         first_marker: n,
     };
     for i in 0..n {
@@ -446,5 +490,4 @@ pub fn factor_sums(p: &mut Program) -> Option<bool> {
         b.map[i] = t;
     }
     p.renumber(b.ops, &b.map);
-    Some(saved)
 }

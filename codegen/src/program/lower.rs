@@ -334,6 +334,8 @@ impl Lowering<'_> {
         tokens.pop().expect("a product has factors").0
     }
 
+    /// The temporary of one node, and whether it holds the node's negation (deferred to
+    /// the users; see [`Lowering::signed`]).
     fn lower_node(&mut self, id: ExprId) -> (Temp, bool) {
         let plain = |t: Temp| (t, false);
         match self.pool.node(id) {
@@ -350,119 +352,133 @@ impl Lowering<'_> {
                 }
             }
             Node::Sum { terms, constant } => {
-                // Terms whose coefficients share a magnitude are added first and scaled once:
-                // a·x − a·y + b·z → a·(x − y) + b·z. Groups keep the order of their first term.
-                let mut groups: Vec<(f64, Vec<(f64, Temp)>)> = Vec::new();
-                for &(c, t) in terms.iter() {
-                    let (tt, negated) = self.signed(t);
-                    let c = if negated { -c.get() } else { c.get() };
-                    let t = tt;
-                    let magnitude = c.abs();
-                    match groups.iter_mut().find(|g| g.0 == magnitude) {
-                        Some(g) => g.1.push((c / magnitude, t)),
-                        None => groups.push((magnitude, vec![(c / magnitude, t)])),
-                    }
-                }
-                let mut parts: Vec<(f64, Temp)> = Vec::new();
-                for (magnitude, members) in groups {
-                    if members.len() == 1 || magnitude == 1.0 {
-                        parts.extend(members.iter().map(|&(s, t)| (s * magnitude, t)));
-                        continue;
-                    }
-                    // Σ ±t, then one multiplication (a leading minus folds into the sign).
-                    let mut order = members;
-                    let negate = order.iter().all(|m| m.0 < 0.0);
-                    if negate {
-                        order.iter_mut().for_each(|m| m.0 = -m.0);
-                    }
-                    if let Some(k) = order.iter().position(|m| m.0 > 0.0) {
-                        let first = order.remove(k);
-                        order.insert(0, first);
-                    }
-                    let mut inner = None;
-                    for (s, t) in order {
-                        inner = Some(self.accumulate(inner, s, t));
-                    }
-                    let inner = inner.expect("a group has members");
-                    parts.push((if negate { -magnitude } else { magnitude }, inner));
-                }
-                // Start from a positive term when there is one, else from a positive constant
-                // (k − a·x, not −a·x + k): saves a negation. With neither, lower −(sum) and
-                // defer the sign to the users.
-                let mut k = constant.get();
-                let negated =
-                    self.defer_negation && k <= 0.0 && parts.iter().all(|&(c, _)| c < 0.0);
-                if negated {
-                    k = -k;
-                    parts.iter_mut().for_each(|p| p.0 = -p.0);
-                }
-                let mut acc = None;
-                if let Some(i) = parts.iter().position(|&(c, _)| c > 0.0) {
-                    let first = parts.remove(i);
-                    parts.insert(0, first);
-                } else if k > 0.0 {
-                    acc = Some(self.constant(k));
-                    k = 0.0;
-                }
-                for (c, tt) in parts {
-                    acc = Some(self.accumulate(acc, c, tt));
-                }
-                let acc = acc.expect("a sum has terms");
-                let t = if k > 0.0 {
-                    let kt = self.constant(k);
-                    self.emit(Op::Add(acc, kt))
-                } else if k < 0.0 {
-                    let kt = self.constant(-k);
-                    self.emit(Op::Sub(acc, kt))
-                } else {
-                    acc
-                };
-                (t, negated)
+                let parts = self.group_coefficients(terms);
+                self.add_parts(parts, constant.get())
             }
-            Node::Product(factors) => {
-                let mut tokens: Vec<(Temp, Factor)> = Vec::new();
-                let mut denominator = None;
-                let mut negated = false;
-                for &(b, e) in factors.iter() {
-                    let (t, neg) = self.signed(b);
-                    negated ^= neg && e % 2 != 0;
-                    let p = self.power(t, e.unsigned_abs());
-                    if e > 0 {
-                        tokens.push((p, Factor::Power(b, e)));
-                    } else {
-                        denominator = Some(match denominator {
-                            None => p,
-                            Some(acc) => self.emit(Op::Mul(acc, p)),
-                        });
-                    }
-                }
-                let key = denominator_key(factors);
-                let shared = self.denominator_uses.get(&key).copied().unwrap_or(0) > 1;
-                let t = match denominator {
-                    None => self.multiply_out(tokens),
-                    Some(d) if shared => {
-                        let one = self.constant(1.0);
-                        let r = self.emit(Op::Div(one, d));
-                        tokens.push((r, Factor::Reciprocal(key)));
-                        self.multiply_out(tokens)
-                    }
-                    Some(d) if tokens.is_empty() => {
-                        let one = self.constant(1.0);
-                        self.emit(Op::Div(one, d))
-                    }
-                    Some(d) => {
-                        let n = self.multiply_out(tokens);
-                        self.emit(Op::Div(n, d))
-                    }
-                };
-                (t, negated)
-            }
+            Node::Product(factors) => self.lower_product(factors),
             Node::Share(x) => self.signed(*x),
             Node::Call(f, args) => {
                 let a: Vec<Temp> = args.iter().map(|&x| self.temp(x)).collect();
                 plain(self.emit(Op::Call(*f, a)))
             }
         }
+    }
+
+    /// The terms of a sum as (coefficient, temporary), those whose coefficients share a
+    /// magnitude added first and scaled once: a·x − a·y + b·z → a·(x − y) + b·z. Groups keep
+    /// the order of their first term.
+    fn group_coefficients(&mut self, terms: &[(Real, ExprId)]) -> Vec<(f64, Temp)> {
+        let mut groups: Vec<(f64, Vec<(f64, Temp)>)> = Vec::new();
+        for &(c, t) in terms.iter() {
+            let (tt, negated) = self.signed(t);
+            let c = if negated { -c.get() } else { c.get() };
+            let t = tt;
+            let magnitude = c.abs();
+            match groups.iter_mut().find(|g| g.0 == magnitude) {
+                Some(g) => g.1.push((c / magnitude, t)),
+                None => groups.push((magnitude, vec![(c / magnitude, t)])),
+            }
+        }
+        let mut parts: Vec<(f64, Temp)> = Vec::new();
+        for (magnitude, members) in groups {
+            if members.len() == 1 || magnitude == 1.0 {
+                parts.extend(members.iter().map(|&(s, t)| (s * magnitude, t)));
+                continue;
+            }
+            // Σ ±t, then one multiplication (a leading minus folds into the sign).
+            let mut order = members;
+            let negate = order.iter().all(|m| m.0 < 0.0);
+            if negate {
+                order.iter_mut().for_each(|m| m.0 = -m.0);
+            }
+            if let Some(k) = order.iter().position(|m| m.0 > 0.0) {
+                let first = order.remove(k);
+                order.insert(0, first);
+            }
+            let mut inner = None;
+            for (s, t) in order {
+                inner = Some(self.accumulate(inner, s, t));
+            }
+            let inner = inner.expect("a group has members");
+            parts.push((if negate { -magnitude } else { magnitude }, inner));
+        }
+        parts
+    }
+
+    /// Σ cᵢ tᵢ + k, starting from a positive term when there is one, else from a positive
+    /// constant (k − a·x, not −a·x + k): saves a negation. With neither, lowers −(sum) and
+    /// returns `true`, the sign deferred to the users.
+    fn add_parts(&mut self, mut parts: Vec<(f64, Temp)>, constant: f64) -> (Temp, bool) {
+        let mut k = constant;
+        let negated = self.defer_negation && k <= 0.0 && parts.iter().all(|&(c, _)| c < 0.0);
+        if negated {
+            k = -k;
+            parts.iter_mut().for_each(|p| p.0 = -p.0);
+        }
+        let mut acc = None;
+        if let Some(i) = parts.iter().position(|&(c, _)| c > 0.0) {
+            let first = parts.remove(i);
+            parts.insert(0, first);
+        } else if k > 0.0 {
+            acc = Some(self.constant(k));
+            k = 0.0;
+        }
+        for (c, tt) in parts {
+            acc = Some(self.accumulate(acc, c, tt));
+        }
+        let acc = acc.expect("a sum has terms");
+        let t = if k > 0.0 {
+            let kt = self.constant(k);
+            self.emit(Op::Add(acc, kt))
+        } else if k < 0.0 {
+            let kt = self.constant(-k);
+            self.emit(Op::Sub(acc, kt))
+        } else {
+            acc
+        };
+        (t, negated)
+    }
+
+    /// A product: the numerator's factors multiplied out ([`Lowering::multiply_out`]), a
+    /// denominator shared with other products of the function inverted once and multiplied,
+    /// any other divided; and whether the result is negated (odd powers of negated factors).
+    fn lower_product(&mut self, factors: &[(ExprId, i32)]) -> (Temp, bool) {
+        let mut tokens: Vec<(Temp, Factor)> = Vec::new();
+        let mut denominator = None;
+        let mut negated = false;
+        for &(b, e) in factors.iter() {
+            let (t, neg) = self.signed(b);
+            negated ^= neg && e % 2 != 0;
+            let p = self.power(t, e.unsigned_abs());
+            if e > 0 {
+                tokens.push((p, Factor::Power(b, e)));
+            } else {
+                denominator = Some(match denominator {
+                    None => p,
+                    Some(acc) => self.emit(Op::Mul(acc, p)),
+                });
+            }
+        }
+        let key = denominator_key(factors);
+        let shared = self.denominator_uses.get(&key).copied().unwrap_or(0) > 1;
+        let t = match denominator {
+            None => self.multiply_out(tokens),
+            Some(d) if shared => {
+                let one = self.constant(1.0);
+                let r = self.emit(Op::Div(one, d));
+                tokens.push((r, Factor::Reciprocal(key)));
+                self.multiply_out(tokens)
+            }
+            Some(d) if tokens.is_empty() => {
+                let one = self.constant(1.0);
+                self.emit(Op::Div(one, d))
+            }
+            Some(d) => {
+                let n = self.multiply_out(tokens);
+                self.emit(Op::Div(n, d))
+            }
+        };
+        (t, negated)
     }
 }
 
@@ -611,6 +627,8 @@ pub fn lower(pool: &ExprPool, spec: FunctionSpec) -> Program {
     }
 }
 
+/// One lowering: every node the outputs and guards reach, in id order (children first),
+/// then the outputs and guards read off their temporaries, dead ops removed.
 fn lower_with(pool: &ExprPool, spec: &FunctionSpec, defer_negation: bool) -> Program {
     let mut roots: Vec<ExprId> = spec
         .outputs
@@ -619,31 +637,8 @@ fn lower_with(pool: &ExprPool, spec: &FunctionSpec, defer_negation: bool) -> Pro
         .collect();
     roots.extend(spec.guards.iter().map(|g| g.value));
     let order = pool.reachable(&roots);
-    let mut denominator_uses = HashMap::default();
-    for &id in &order {
-        if let Node::Product(factors) = pool.node(id) {
-            let key = denominator_key(factors);
-            if !key.is_empty() {
-                *denominator_uses.entry(key).or_insert(0) += 1;
-            }
-        }
-    }
-    let mut pair_counts: HashMap<(Factor, Factor), usize> = HashMap::default();
-    for &id in &order {
-        if let Node::Product(factors) = pool.node(id) {
-            let fs = product_tokens(factors, &denominator_uses);
-            if fs.len() < 3 {
-                continue;
-            }
-            for i in 0..fs.len() {
-                for j in i + 1..fs.len() {
-                    if let Some(k) = pair_key(&fs[i], &fs[j]) {
-                        *pair_counts.entry(k).or_insert(0) += 1;
-                    }
-                }
-            }
-        }
-    }
+    let denominator_uses = denominator_uses(pool, &order);
+    let pair_counts = pair_counts(pool, &order, &denominator_uses);
     let direct_angles = choose_direct_angles(pool, &order);
     let mut l = Lowering {
         pool,
@@ -659,42 +654,92 @@ fn lower_with(pool: &ExprPool, spec: &FunctionSpec, defer_negation: bool) -> Pro
         let t = l.lower_node(id);
         l.temps[id.index()] = Some(t);
     }
-    let outputs = spec
-        .outputs
-        .iter()
-        .map(|o| Output {
-            name: o.name.clone(),
-            shape: o.shape,
-            rows: o.rows,
-            cols: o.cols,
-            values: o.values.iter().map(|&v| l.temp(v)).collect(),
-        })
-        .collect();
-    let mut guards: Vec<Guard> = spec
-        .guards
-        .iter()
-        .map(|g| Guard {
-            value: l.temp(g.value),
-            side: g.side,
-            threshold: g.threshold,
-            code: g.code,
-            meaning: g.meaning.clone(),
-        })
-        .collect();
-    guards.sort_by_key(|g| g.value);
-    let mut program = Program {
-        name: spec.name.clone(),
-        doc: spec.doc.clone(),
-        inputs: spec.inputs.clone(),
-        dof: spec.dof,
-        ops: l.ops,
-        outputs,
-        guards,
-        fallible: spec.fallible,
-        failure: spec.failure,
-    };
+    let mut program = l.into_program(spec);
     remove_dead_ops(&mut program);
     program
+}
+
+/// How many products of `order` divide by each denominator (see
+/// [`Lowering::denominator_uses`]).
+fn denominator_uses(pool: &ExprPool, order: &[ExprId]) -> HashMap<Vec<(ExprId, i32)>, usize> {
+    let mut uses = HashMap::default();
+    for &id in order {
+        if let Node::Product(factors) = pool.node(id) {
+            let key = denominator_key(factors);
+            if !key.is_empty() {
+                *uses.entry(key).or_insert(0) += 1;
+            }
+        }
+    }
+    uses
+}
+
+/// In how many products of three or more factors of `order` each pair of factors occurs
+/// together (see [`Lowering::pair_counts`]).
+fn pair_counts(
+    pool: &ExprPool,
+    order: &[ExprId],
+    denominator_uses: &HashMap<Vec<(ExprId, i32)>, usize>,
+) -> HashMap<(Factor, Factor), usize> {
+    let mut counts: HashMap<(Factor, Factor), usize> = HashMap::default();
+    for &id in order {
+        if let Node::Product(factors) = pool.node(id) {
+            let fs = product_tokens(factors, denominator_uses);
+            if fs.len() < 3 {
+                continue;
+            }
+            for i in 0..fs.len() {
+                for j in i + 1..fs.len() {
+                    if let Some(k) = pair_key(&fs[i], &fs[j]) {
+                        *counts.entry(k).or_insert(0) += 1;
+                    }
+                }
+            }
+        }
+    }
+    counts
+}
+
+impl Lowering<'_> {
+    /// The program of `spec` from the lowered nodes: outputs and guards as temporaries, the
+    /// guards in temporary order (an output or guard whose negation was deferred gets its
+    /// negation here).
+    fn into_program(mut self, spec: &FunctionSpec) -> Program {
+        let outputs = spec
+            .outputs
+            .iter()
+            .map(|o| Output {
+                name: o.name.clone(),
+                shape: o.shape,
+                rows: o.rows,
+                cols: o.cols,
+                values: o.values.iter().map(|&v| self.temp(v)).collect(),
+            })
+            .collect();
+        let mut guards: Vec<Guard> = spec
+            .guards
+            .iter()
+            .map(|g| Guard {
+                value: self.temp(g.value),
+                side: g.side,
+                threshold: g.threshold,
+                code: g.code,
+                meaning: g.meaning.clone(),
+            })
+            .collect();
+        guards.sort_by_key(|g| g.value);
+        Program {
+            name: spec.name.clone(),
+            doc: spec.doc.clone(),
+            inputs: spec.inputs.clone(),
+            dof: spec.dof,
+            ops: self.ops,
+            outputs,
+            guards,
+            fallible: spec.fallible,
+            failure: spec.failure,
+        }
+    }
 }
 
 /// The final pass over a chosen program ([`super::factor::factor_sums`]): common factors of
