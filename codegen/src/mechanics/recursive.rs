@@ -29,6 +29,10 @@ use crate::model::{JointKind, Model};
 
 type V3 = [ExprId; 3];
 type M3 = [[f64; 3]; 3];
+/// A spatial vector, (angular; linear).
+type Spatial = [ExprId; 6];
+/// A spatial 6×6 matrix, blocks [[angular, coupling], [couplingᵀ, linear]].
+type SpatialMatrix = [[ExprId; 6]; 6];
 
 /// One moving body in its working frame.
 struct Body {
@@ -503,6 +507,42 @@ impl Chain {
         let zero = pool.zero();
         let mut ops = Ops { pool };
         let z3 = [zero; 3];
+        let motion = self.motion(&mut ops, qd, qdd, gravity);
+        // Body wrenches about the working origin, then the backward pass.
+        let mut force = vec![z3; n];
+        let mut moment = vec![z3; n];
+        for j in 0..n {
+            let b = &self.bodies[j];
+            let spin = &motion.spins[j];
+            let (wd, a) = (motion.omega_dot[j], motion.accel[j]);
+            // f = m a + U h
+            let ma = ops.scale(b.mass, &a);
+            let uh = spin.apply_const(ops.pool, b.h);
+            let f = ops.add(&ma, &uh);
+            force[j] = ops.share(f);
+            // n = I ω̇ + ω × (I ω) + h × a
+            let i_wd = ops.const_mat_vec(&b.inertia, &wd);
+            let gyro = spin.gyroscopic(ops.pool, &b.inertia);
+            let h_a = ops.const_cross(b.h, &a);
+            let s = ops.add(&i_wd, &gyro);
+            let m = ops.add(&s, &h_a);
+            moment[j] = ops.share(m);
+        }
+        (force, moment)
+    }
+
+    /// Every body's angular velocity, angular acceleration and the acceleration of its
+    /// origin (gravity as an upward acceleration of the base), in its working frame, from
+    /// the base outwards.
+    fn motion(
+        &self,
+        ops: &mut Ops<'_>,
+        qd: &[ExprId],
+        qdd: &[ExprId],
+        gravity: [f64; 3],
+    ) -> Motion {
+        let n = self.bodies.len();
+        let z3 = [ops.pool.zero(); 3];
         let mut omega = vec![z3; n];
         let mut omega_dot = vec![z3; n];
         let mut accel = vec![z3; n];
@@ -523,9 +563,9 @@ impl Chain {
                 None => a_p,
             };
             let rot = &self.rotations[j];
-            let w_in = rot.to_child(&mut ops, &w_p);
-            let wd_in = rot.to_child(&mut ops, &wd_p);
-            let a_in = rot.to_child(&mut ops, &a_o);
+            let w_in = rot.to_child(ops, &w_p);
+            let wd_in = rot.to_child(ops, &wd_p);
+            let a_in = rot.to_child(ops, &a_o);
             if rot.revolute {
                 // ω = Rᵀω_p + q̇ z; ω̇ = Rᵀω̇_p + q̈ z + (Rᵀω_p) × q̇ z.
                 omega[j] = [w_in[0], w_in[1], ops.pool.add(w_in[2], qd[j])];
@@ -555,27 +595,14 @@ impl Chain {
             accel[j] = ops.share(accel[j]);
             spins[j] = Some(Spin::new(ops.pool, &omega[j], &omega_dot[j]));
         }
-        // Body wrenches about the working origin, then the backward pass.
-        let mut force = vec![z3; n];
-        let mut moment = vec![z3; n];
-        for j in 0..n {
-            let b = &self.bodies[j];
-            let spin = spins[j].as_ref().expect("every body visited");
-            let (wd, a) = (omega_dot[j], accel[j]);
-            // f = m a + U h
-            let ma = ops.scale(b.mass, &a);
-            let uh = spin.apply_const(ops.pool, b.h);
-            let f = ops.add(&ma, &uh);
-            force[j] = ops.share(f);
-            // n = I ω̇ + ω × (I ω) + h × a
-            let i_wd = ops.const_mat_vec(&b.inertia, &wd);
-            let gyro = spin.gyroscopic(ops.pool, &b.inertia);
-            let h_a = ops.const_cross(b.h, &a);
-            let s = ops.add(&i_wd, &gyro);
-            let m = ops.add(&s, &h_a);
-            moment[j] = ops.share(m);
+        Motion {
+            omega_dot,
+            accel,
+            spins: spins
+                .into_iter()
+                .map(|s| s.expect("every body visited"))
+                .collect(),
         }
-        (force, moment)
     }
 
     /// Forward dynamics by the articulated-body algorithm, linear in the joint count:
@@ -597,49 +624,19 @@ impl Chain {
         let (force0, moment0) = self.body_wrenches(pool, qd, &zeros, gravity);
         let mut ops = Ops { pool };
         // Spatial articulated inertia [[A, B], [Bᵀ, C]] (angular, linear) and bias (n; f).
-        let c = |ops: &mut Ops<'_>, v: f64| ops.pool.constant(v);
-        let mut ia: Vec<[[ExprId; 6]; 6]> = Vec::with_capacity(n);
-        for b in &self.bodies {
-            let mut m6 = [[zero; 6]; 6];
-            for r in 0..3 {
-                for k in 0..3 {
-                    m6[r][k] = c(&mut ops, b.inertia[r][k]);
-                }
-                m6[3 + r][3 + r] = c(&mut ops, b.mass);
-            }
-            // H = [h]× couples: n = I α + h × a, f = m a − h × α.
-            let h = b.h;
-            let hx = [[0.0, -h[2], h[1]], [h[2], 0.0, -h[0]], [-h[1], h[0], 0.0]];
-            for r in 0..3 {
-                for k in 0..3 {
-                    m6[r][3 + k] = c(&mut ops, hx[r][k]);
-                    m6[3 + k][r] = m6[r][3 + k];
-                }
-            }
-            ia.push(m6);
-        }
-        let mut pa: Vec<[ExprId; 6]> = (0..n)
+        let mut ia = self.spatial_inertias(&mut ops);
+        let mut pa: Vec<Spatial> = (0..n)
             .map(|j| {
-                [
-                    moment0[j][0],
-                    moment0[j][1],
-                    moment0[j][2],
-                    force0[j][0],
-                    force0[j][1],
-                    force0[j][2],
-                ]
+                let (m, f) = (moment0[j], force0[j]);
+                [m[0], m[1], m[2], f[0], f[1], f[2]]
             })
             .collect();
-        let axis = |j: usize| match self.bodies[j].kind {
-            JointKind::Revolute => 2,
-            JointKind::Prismatic => 5,
-        };
-        let mut u_vec: Vec<[ExprId; 6]> = vec![[zero; 6]; n];
+        let mut u_vec: Vec<Spatial> = vec![[zero; 6]; n];
         let mut d = vec![zero; n];
         let mut u_scalar = vec![zero; n];
         for &j in self.order.iter().rev() {
-            let k = axis(j);
-            let col: [ExprId; 6] = [0, 1, 2, 3, 4, 5].map(|r| ia[j][r][k]);
+            let k = self.axis(j);
+            let col: Spatial = [0, 1, 2, 3, 4, 5].map(|r| ia[j][r][k]);
             // The joint's own rotor inertia (armature) adds to the pivot: τ = Sᵀ F + a q̈.
             d[j] = ops.pool.linear_combination([(1.0, col[k])], armature[j]);
             d[j] = ops.pool.share(d[j]);
@@ -650,7 +647,7 @@ impl Chain {
                 continue;
             };
             // Ia = IA − U Uᵀ / D, pa = pA + U u / D, in the child's frame.
-            let scaled: [ExprId; 6] = col.map(|x| {
+            let scaled: Spatial = col.map(|x| {
                 let q = ops.pool.div(x, d[j]);
                 ops.pool.share(q)
             });
@@ -663,74 +660,138 @@ impl Chain {
                     art[k2][r] = art[r][k2];
                 }
             }
-            let bias: [ExprId; 6] = [0, 1, 2, 3, 4, 5].map(|r| {
+            let bias: Spatial = [0, 1, 2, 3, 4, 5].map(|r| {
                 let t = ops.pool.mul(scaled[r], u_scalar[j]);
                 let e = ops.pool.add(pa[j][r], t);
                 ops.pool.share(e)
             });
-            // To the parent: rotate the blocks by R, then shift the reference point by r.
-            let rot = &self.rotations[j];
-            let block = |m: &[[ExprId; 6]; 6], r0: usize, c0: usize| -> [[ExprId; 3]; 3] {
-                [0, 1, 2].map(|r| [0, 1, 2].map(|k| m[r0 + r][c0 + k]))
-            };
-            let a_blk = rotate_matrix(&mut ops, rot, &block(&art, 0, 0));
-            let b_blk = rotate_matrix(&mut ops, rot, &block(&art, 0, 3));
-            let c_blk = rotate_matrix(&mut ops, rot, &block(&art, 3, 3));
-            let n_rot = rot.to_parent(&mut ops, &[bias[0], bias[1], bias[2]]);
-            let f_rot = rot.to_parent(&mut ops, &[bias[3], bias[4], bias[5]]);
-            let r = self.origins[j];
-            let neg = |ops: &mut Ops<'_>, x: ExprId| ops.pool.neg(x);
-            let rx: [[ExprId; 3]; 3] = [
-                [zero, neg(&mut ops, r[2]), r[1]],
-                [r[2], zero, neg(&mut ops, r[0])],
-                [neg(&mut ops, r[1]), r[0], zero],
-            ];
-            // A + R×Bᵀ − B R× − R× C R×,  B + R× C,  C.
-            let bt = kinematics::transpose(&b_blk);
-            let rx_bt = kinematics::mat_mul(ops.pool, &rx, &bt);
-            let b_rx = kinematics::mat_mul(ops.pool, &b_blk, &rx);
-            let rx_c = kinematics::mat_mul(ops.pool, &rx, &c_blk);
-            let rx_c_rx = kinematics::mat_mul(ops.pool, &rx_c, &rx);
-            for r2 in 0..3 {
-                for k2 in 0..3 {
-                    if k2 >= r2 {
-                        let e = ops.pool.linear_combination(
-                            [
-                                (1.0, a_blk[r2][k2]),
-                                (1.0, rx_bt[r2][k2]),
-                                (-1.0, b_rx[r2][k2]),
-                                (-1.0, rx_c_rx[r2][k2]),
-                            ],
-                            0.0,
-                        );
-                        let e = ops.pool.add(ia[p][r2][k2], e);
-                        ia[p][r2][k2] = ops.pool.share(e);
-                        ia[p][k2][r2] = ia[p][r2][k2];
-                        let e = ops.pool.add(ia[p][3 + r2][3 + k2], c_blk[r2][k2]);
-                        ia[p][3 + r2][3 + k2] = ops.pool.share(e);
-                        ia[p][3 + k2][3 + r2] = ia[p][3 + r2][3 + k2];
-                    }
-                    let e = ops
-                        .pool
-                        .sum([ia[p][r2][3 + k2], b_blk[r2][k2], rx_c[r2][k2]]);
-                    ia[p][r2][3 + k2] = ops.pool.share(e);
-                    ia[p][3 + k2][r2] = ia[p][r2][3 + k2];
+            let (ia_p, pa_p) = (&mut ia[p], &mut pa[p]);
+            self.add_to_parent(&mut ops, j, &art, &bias, ia_p, pa_p);
+        }
+        let qdd = self.aba_forward(&mut ops, &u_vec, &u_scalar, &d);
+        (qdd, d)
+    }
+
+    /// The index of joint j's motion subspace S in spatial (angular; linear) coordinates.
+    fn axis(&self, j: usize) -> usize {
+        match self.bodies[j].kind {
+            JointKind::Revolute => 2,
+            JointKind::Prismatic => 5,
+        }
+    }
+
+    /// Every body's spatial inertia about its working origin, in constants:
+    /// [[I, [h]×], [[h]×ᵀ, m 1]] (n = I α + h × a, f = m a − h × α).
+    fn spatial_inertias(&self, ops: &mut Ops<'_>) -> Vec<SpatialMatrix> {
+        let zero = ops.pool.zero();
+        let c = |ops: &mut Ops<'_>, v: f64| ops.pool.constant(v);
+        let mut ia: Vec<SpatialMatrix> = Vec::with_capacity(self.bodies.len());
+        for b in &self.bodies {
+            let mut m6 = [[zero; 6]; 6];
+            for r in 0..3 {
+                for k in 0..3 {
+                    m6[r][k] = c(ops, b.inertia[r][k]);
+                }
+                m6[3 + r][3 + r] = c(ops, b.mass);
+            }
+            // H = [h]× couples: n = I α + h × a, f = m a − h × α.
+            let h = b.h;
+            let hx = [[0.0, -h[2], h[1]], [h[2], 0.0, -h[0]], [-h[1], h[0], 0.0]];
+            for r in 0..3 {
+                for k in 0..3 {
+                    m6[r][3 + k] = c(ops, hx[r][k]);
+                    m6[3 + k][r] = m6[r][3 + k];
                 }
             }
-            // Bias: n + r × f, f.
-            let r_f = ops.cross(&r, &f_rot);
-            for i in 0..3 {
-                let e = ops.pool.sum([pa[p][i], n_rot[i], r_f[i]]);
-                pa[p][i] = ops.pool.share(e);
-                let e = ops.pool.add(pa[p][3 + i], f_rot[i]);
-                pa[p][3 + i] = ops.pool.share(e);
+            ia.push(m6);
+        }
+        ia
+    }
+
+    /// Adds joint j's articulated inertia `art` and bias `bias` (child frame, about the
+    /// child's origin) to its parent's `ia` and `pa`: the blocks rotated by R, then the
+    /// reference point shifted by the joint origin r.
+    fn add_to_parent(
+        &self,
+        ops: &mut Ops<'_>,
+        j: usize,
+        art: &SpatialMatrix,
+        bias: &Spatial,
+        ia: &mut SpatialMatrix,
+        pa: &mut Spatial,
+    ) {
+        let zero = ops.pool.zero();
+        let rot = &self.rotations[j];
+        let block = |m: &SpatialMatrix, r0: usize, c0: usize| -> [[ExprId; 3]; 3] {
+            [0, 1, 2].map(|r| [0, 1, 2].map(|k| m[r0 + r][c0 + k]))
+        };
+        let a_blk = rotate_matrix(ops, rot, &block(art, 0, 0));
+        let b_blk = rotate_matrix(ops, rot, &block(art, 0, 3));
+        let c_blk = rotate_matrix(ops, rot, &block(art, 3, 3));
+        let n_rot = rot.to_parent(ops, &[bias[0], bias[1], bias[2]]);
+        let f_rot = rot.to_parent(ops, &[bias[3], bias[4], bias[5]]);
+        let r = self.origins[j];
+        let neg = |ops: &mut Ops<'_>, x: ExprId| ops.pool.neg(x);
+        let rx: [[ExprId; 3]; 3] = [
+            [zero, neg(ops, r[2]), r[1]],
+            [r[2], zero, neg(ops, r[0])],
+            [neg(ops, r[1]), r[0], zero],
+        ];
+        // A + R×Bᵀ − B R× − R× C R×,  B + R× C,  C.
+        let bt = kinematics::transpose(&b_blk);
+        let rx_bt = kinematics::mat_mul(ops.pool, &rx, &bt);
+        let b_rx = kinematics::mat_mul(ops.pool, &b_blk, &rx);
+        let rx_c = kinematics::mat_mul(ops.pool, &rx, &c_blk);
+        let rx_c_rx = kinematics::mat_mul(ops.pool, &rx_c, &rx);
+        for r2 in 0..3 {
+            for k2 in 0..3 {
+                if k2 >= r2 {
+                    let e = ops.pool.linear_combination(
+                        [
+                            (1.0, a_blk[r2][k2]),
+                            (1.0, rx_bt[r2][k2]),
+                            (-1.0, b_rx[r2][k2]),
+                            (-1.0, rx_c_rx[r2][k2]),
+                        ],
+                        0.0,
+                    );
+                    let e = ops.pool.add(ia[r2][k2], e);
+                    ia[r2][k2] = ops.pool.share(e);
+                    ia[k2][r2] = ia[r2][k2];
+                    let e = ops.pool.add(ia[3 + r2][3 + k2], c_blk[r2][k2]);
+                    ia[3 + r2][3 + k2] = ops.pool.share(e);
+                    ia[3 + k2][3 + r2] = ia[3 + r2][3 + k2];
+                }
+                let e = ops.pool.sum([ia[r2][3 + k2], b_blk[r2][k2], rx_c[r2][k2]]);
+                ia[r2][3 + k2] = ops.pool.share(e);
+                ia[3 + k2][r2] = ia[r2][3 + k2];
             }
         }
-        // Forward: δa_c = X δa_p + S q̈, q̈ = (u − Uᵀ X δa_p) / D.
-        let mut da: Vec<[ExprId; 6]> = vec![[zero; 6]; n];
+        // Bias: n + r × f, f.
+        let r_f = ops.cross(&r, &f_rot);
+        for i in 0..3 {
+            let e = ops.pool.sum([pa[i], n_rot[i], r_f[i]]);
+            pa[i] = ops.pool.share(e);
+            let e = ops.pool.add(pa[3 + i], f_rot[i]);
+            pa[3 + i] = ops.pool.share(e);
+        }
+    }
+
+    /// The forward pass of the articulated-body algorithm: δa_c = X δa_p + S q̈,
+    /// q̈ = (u − Uᵀ X δa_p) / D, from the base outwards.
+    fn aba_forward(
+        &self,
+        ops: &mut Ops<'_>,
+        u_vec: &[Spatial],
+        u_scalar: &[ExprId],
+        d: &[ExprId],
+    ) -> Vec<ExprId> {
+        let n = self.bodies.len();
+        let zero = ops.pool.zero();
+        let mut da: Vec<Spatial> = vec![[zero; 6]; n];
         let mut qdd = vec![zero; n];
         for &j in &self.order {
-            let x_da: [ExprId; 6] = match self.bodies[j].parent {
+            let x_da: Spatial = match self.bodies[j].parent {
                 None => [zero; 6],
                 Some(p) => {
                     let alpha = [da[p][0], da[p][1], da[p][2]];
@@ -738,8 +799,8 @@ impl Chain {
                     let ar = ops.cross(&alpha, &self.origins[j]);
                     let moved = ops.add(&lin, &ar);
                     let rot = &self.rotations[j];
-                    let a2 = rot.to_child(&mut ops, &alpha);
-                    let l2 = rot.to_child(&mut ops, &moved);
+                    let a2 = rot.to_child(ops, &alpha);
+                    let l2 = rot.to_child(ops, &moved);
                     [a2[0], a2[1], a2[2], l2[0], l2[1], l2[2]]
                 }
             };
@@ -748,129 +809,25 @@ impl Chain {
             let q = ops.pool.div(num, d[j]);
             qdd[j] = ops.pool.share(q);
             let mut next = x_da;
-            let k = axis(j);
+            let k = self.axis(j);
             next[k] = ops.pool.add(next[k], qdd[j]);
             da[j] = next.map(|x| ops.pool.share(x));
         }
-        (qdd, d)
+        qdd
     }
 
-    /// M(q) by the composite-rigid-body algorithm.
+    /// M(q) by the composite-rigid-body algorithm: the composite body of every subtree
+    /// ([`Chain::composites`]), then column i of M as the wrench a unit acceleration of
+    /// joint i needs, carried down to the base ([`Chain::mass_matrix_column`]), plus the
+    /// armature on the diagonal.
     fn crba(&self, pool: &mut ExprPool, model: &Model) -> Vec<Vec<ExprId>> {
         let n = self.bodies.len();
         let zero = pool.zero();
         let mut ops = Ops { pool };
-        // Composite body of each subtree, in its own working frame: mass, first moment,
-        // inertia about the origin (six entries: xx yy zz xy xz yz).
-        let mut mass: Vec<ExprId> = self
-            .bodies
-            .iter()
-            .map(|b| ops.pool.constant(b.mass))
-            .collect();
-        let mut first: Vec<V3> = self
-            .bodies
-            .iter()
-            .map(|b| b.h.map(|v| ops.pool.constant(v)))
-            .collect();
-        let mut inertia: Vec<[ExprId; 6]> = self
-            .bodies
-            .iter()
-            .map(|b| {
-                let i = &b.inertia;
-                [i[0][0], i[1][1], i[2][2], i[0][1], i[0][2], i[1][2]].map(|v| ops.pool.constant(v))
-            })
-            .collect();
-        for &j in self.order.iter().rev() {
-            let Some(p) = self.bodies[j].parent else {
-                continue;
-            };
-            let rot = &self.rotations[j];
-            // The child's composite in the parent's axes, about the child's origin.
-            let sym = if rot.revolute {
-                rotate_z_symmetric(ops.pool, &inertia[j], rot.c, rot.s)
-            } else {
-                inertia[j]
-            };
-            let sym = rotate_const_symmetric(ops.pool, &rot.e, &sym);
-            let h = rot.to_parent(&mut ops, &first[j]);
-            let m = mass[j];
-            let r = self.origins[j];
-            // Shift to the parent's origin: J − m[r]×² − [r]×[h]× − [h]×[r]×, with
-            // −[a]×[b]× − [b]×[a]× = 2(a·b)1 − a bᵀ − b aᵀ... written per entry.
-            let rr = [0, 1, 2].map(|i| ops.pool.mul(r[i], r[i]));
-            let rh = [0, 1, 2].map(|i| ops.pool.mul(r[i], h[i]));
-            let diag = |ops: &mut Ops<'_>, a: usize, b: usize| {
-                // m (r_a² + r_b²) + 2 (r_a h_a + r_b h_b)
-                let sq = ops.pool.add(rr[a], rr[b]);
-                let mr = ops.pool.mul(m, sq);
-                ops.pool
-                    .linear_combination([(1.0, mr), (2.0, rh[a]), (2.0, rh[b])], 0.0)
-            };
-            let off = |ops: &mut Ops<'_>, a: usize, b: usize| {
-                // −m r_a r_b − r_a h_b − r_b h_a
-                let rab = ops.pool.mul(r[a], r[b]);
-                let mr = ops.pool.mul(m, rab);
-                let x = ops.pool.mul(r[a], h[b]);
-                let y = ops.pool.mul(r[b], h[a]);
-                ops.pool
-                    .linear_combination([(-1.0, mr), (-1.0, x), (-1.0, y)], 0.0)
-            };
-            let shift = [
-                diag(&mut ops, 1, 2),
-                diag(&mut ops, 0, 2),
-                diag(&mut ops, 0, 1),
-                off(&mut ops, 0, 1),
-                off(&mut ops, 0, 2),
-                off(&mut ops, 1, 2),
-            ];
-            let moved: [ExprId; 6] = [0, 1, 2, 3, 4, 5].map(|k| ops.pool.add(sym[k], shift[k]));
-            inertia[p] = [0, 1, 2, 3, 4, 5].map(|k| {
-                let sum = ops.pool.add(inertia[p][k], moved[k]);
-                ops.pool.share(sum)
-            });
-            let mr = [0, 1, 2].map(|i| ops.pool.mul(m, r[i]));
-            let hp = ops.add(&h, &mr);
-            let fp = ops.add(&first[p], &hp);
-            first[p] = ops.share(fp);
-            mass[p] = ops.pool.add(mass[p], m);
-        }
+        let composites = self.composites(&mut ops);
         let mut out = vec![vec![zero; n]; n];
         for i in 0..n {
-            let full = full_symmetric(&inertia[i]);
-            // The wrench that a unit acceleration of joint i needs from the composite body:
-            // revolute: n = I z, f = z × h (= −h × z); prismatic: f = m z, n = h × z.
-            let (mut f, mut m) = match self.bodies[i].kind {
-                JointKind::Revolute => {
-                    let h = first[i];
-                    (
-                        [ops.pool.neg(h[1]), h[0], zero],
-                        [full[0][2], full[1][2], full[2][2]],
-                    )
-                }
-                JointKind::Prismatic => {
-                    let h = first[i];
-                    ([zero, zero, mass[i]], [h[1], ops.pool.neg(h[0]), zero])
-                }
-            };
-            let mut j = i;
-            loop {
-                out[j][i] = match self.bodies[j].kind {
-                    JointKind::Revolute => m[2],
-                    JointKind::Prismatic => f[2],
-                };
-                out[i][j] = out[j][i];
-                let Some(p) = self.bodies[j].parent else {
-                    break;
-                };
-                let rot = &self.rotations[j];
-                let fp = rot.to_parent(&mut ops, &f);
-                let mp = rot.to_parent(&mut ops, &m);
-                let r_f = ops.cross(&self.origins[j], &fp);
-                let sum = ops.add(&mp, &r_f);
-                m = ops.share(sum);
-                f = fp;
-                j = p;
-            }
+            self.mass_matrix_column(&mut ops, &composites, i, &mut out);
         }
         // Entries of joints on different branches stay zero.
         for (i, row) in out.iter_mut().enumerate() {
@@ -879,6 +836,163 @@ impl Chain {
         }
         out
     }
+
+    /// The composite body of each subtree, in its own working frame, tips first: each
+    /// child's composite rotated into its parent's axes and shifted to the parent's origin
+    /// ([`shift_inertia`]).
+    fn composites(&self, ops: &mut Ops<'_>) -> Composites {
+        let mut c = Composites {
+            mass: self
+                .bodies
+                .iter()
+                .map(|b| ops.pool.constant(b.mass))
+                .collect(),
+            first: self
+                .bodies
+                .iter()
+                .map(|b| b.h.map(|v| ops.pool.constant(v)))
+                .collect(),
+            inertia: self
+                .bodies
+                .iter()
+                .map(|b| {
+                    let i = &b.inertia;
+                    [i[0][0], i[1][1], i[2][2], i[0][1], i[0][2], i[1][2]]
+                        .map(|v| ops.pool.constant(v))
+                })
+                .collect(),
+        };
+        for &j in self.order.iter().rev() {
+            let Some(p) = self.bodies[j].parent else {
+                continue;
+            };
+            let rot = &self.rotations[j];
+            // The child's composite in the parent's axes, about the child's origin.
+            let sym = if rot.revolute {
+                rotate_z_symmetric(ops.pool, &c.inertia[j], rot.c, rot.s)
+            } else {
+                c.inertia[j]
+            };
+            let sym = rotate_const_symmetric(ops.pool, &rot.e, &sym);
+            let h = rot.to_parent(ops, &c.first[j]);
+            let m = c.mass[j];
+            let r = self.origins[j];
+            let shift = shift_inertia(ops, m, &r, &h);
+            let moved: [ExprId; 6] = [0, 1, 2, 3, 4, 5].map(|k| ops.pool.add(sym[k], shift[k]));
+            c.inertia[p] = [0, 1, 2, 3, 4, 5].map(|k| {
+                let sum = ops.pool.add(c.inertia[p][k], moved[k]);
+                ops.pool.share(sum)
+            });
+            let mr = [0, 1, 2].map(|i| ops.pool.mul(m, r[i]));
+            let hp = ops.add(&h, &mr);
+            let fp = ops.add(&c.first[p], &hp);
+            c.first[p] = ops.share(fp);
+            c.mass[p] = ops.pool.add(c.mass[p], m);
+        }
+        c
+    }
+
+    /// Column (and row) i of M: the wrench that a unit acceleration of joint i needs from
+    /// its composite body, projected on every joint from i down to the base.
+    fn mass_matrix_column(
+        &self,
+        ops: &mut Ops<'_>,
+        composites: &Composites,
+        i: usize,
+        out: &mut [Vec<ExprId>],
+    ) {
+        let zero = ops.pool.zero();
+        let full = full_symmetric(&composites.inertia[i]);
+        // revolute: n = I z, f = z × h (= −h × z); prismatic: f = m z, n = h × z.
+        let (mut f, mut m) = match self.bodies[i].kind {
+            JointKind::Revolute => {
+                let h = composites.first[i];
+                (
+                    [ops.pool.neg(h[1]), h[0], zero],
+                    [full[0][2], full[1][2], full[2][2]],
+                )
+            }
+            JointKind::Prismatic => {
+                let h = composites.first[i];
+                (
+                    [zero, zero, composites.mass[i]],
+                    [h[1], ops.pool.neg(h[0]), zero],
+                )
+            }
+        };
+        let mut j = i;
+        loop {
+            out[j][i] = match self.bodies[j].kind {
+                JointKind::Revolute => m[2],
+                JointKind::Prismatic => f[2],
+            };
+            out[i][j] = out[j][i];
+            let Some(p) = self.bodies[j].parent else {
+                break;
+            };
+            let rot = &self.rotations[j];
+            let fp = rot.to_parent(ops, &f);
+            let mp = rot.to_parent(ops, &m);
+            let r_f = ops.cross(&self.origins[j], &fp);
+            let sum = ops.add(&mp, &r_f);
+            m = ops.share(sum);
+            f = fp;
+            j = p;
+        }
+    }
+}
+
+/// The motion of every body in its working frame (see [`Chain::motion`]).
+struct Motion {
+    /// ω̇.
+    omega_dot: Vec<V3>,
+    /// The acceleration of the working origin, gravity included.
+    accel: Vec<V3>,
+    /// The products of ω and U = [ω̇]× + [ω]×[ω]× ([`Spin`]).
+    spins: Vec<Spin>,
+}
+
+/// The composite body of every subtree, in its working frame (see [`Chain::composites`]).
+struct Composites {
+    /// Mass.
+    mass: Vec<ExprId>,
+    /// First moment m·c.
+    first: Vec<V3>,
+    /// Inertia about the origin, six entries: xx yy zz xy xz yz.
+    inertia: Vec<[ExprId; 6]>,
+}
+
+/// The change of a body's inertia (six entries) when its reference point moves from the
+/// child's origin to the parent's, r away, for mass m and first moment h about the child's
+/// origin: J − m[r]×² − [r]×[h]× − [h]×[r]×, with −[a]×[b]× − [b]×[a]× = 2(a·b)1 − a bᵀ − b aᵀ,
+/// written per entry.
+fn shift_inertia(ops: &mut Ops<'_>, m: ExprId, r: &V3, h: &V3) -> [ExprId; 6] {
+    let rr = [0, 1, 2].map(|i| ops.pool.mul(r[i], r[i]));
+    let rh = [0, 1, 2].map(|i| ops.pool.mul(r[i], h[i]));
+    let diag = |ops: &mut Ops<'_>, a: usize, b: usize| {
+        // m (r_a² + r_b²) + 2 (r_a h_a + r_b h_b)
+        let sq = ops.pool.add(rr[a], rr[b]);
+        let mr = ops.pool.mul(m, sq);
+        ops.pool
+            .linear_combination([(1.0, mr), (2.0, rh[a]), (2.0, rh[b])], 0.0)
+    };
+    let off = |ops: &mut Ops<'_>, a: usize, b: usize| {
+        // −m r_a r_b − r_a h_b − r_b h_a
+        let rab = ops.pool.mul(r[a], r[b]);
+        let mr = ops.pool.mul(m, rab);
+        let x = ops.pool.mul(r[a], h[b]);
+        let y = ops.pool.mul(r[b], h[a]);
+        ops.pool
+            .linear_combination([(-1.0, mr), (-1.0, x), (-1.0, y)], 0.0)
+    };
+    [
+        diag(ops, 1, 2),
+        diag(ops, 0, 2),
+        diag(ops, 0, 1),
+        off(ops, 0, 1),
+        off(ops, 0, 2),
+        off(ops, 1, 2),
+    ]
 }
 
 /// R M Rᵀ for the joint rotation R = E Rz(q) and any 3×3 M (child axes → parent axes).
