@@ -125,18 +125,8 @@ fn no_program_of_the_models_keeps_a_foldable_factor() {
         let a = arm_codegen::analyze(model);
         for p in &a.functions.programs {
             let mut uses = vec![0usize; p.ops.len()];
-            let operands = |op: &Op| -> Vec<Temp> {
-                match op {
-                    Op::Add(x, y) | Op::Sub(x, y) | Op::Mul(x, y) | Op::Div(x, y) => vec![*x, *y],
-                    Op::Neg(x) => vec![*x],
-                    Op::Call(_, args) => args.clone(),
-                    _ => Vec::new(),
-                }
-            };
             for op in &p.ops {
-                for t in operands(op) {
-                    uses[t.0 as usize] += 1;
-                }
+                op.for_each_operand(|t| uses[t.0 as usize] += 1);
             }
             for o in &p.outputs {
                 for t in &o.values {
@@ -314,12 +304,16 @@ fn scheduling_computes_values_next_to_their_users() {
 }
 
 /// On the models' programs (scheduled by `analyze`): the guards are sorted by temporary, which
-/// is how the emitters and the interpreter check them (each right after its value), and
-/// scheduling again changes nothing. A consistency check of the pass; the numbers are
-/// checked everywhere else.
+/// is how the emitters and the interpreter check them (each right after its value), and the
+/// order is the schedule's, whatever order the program comes in: each program put in level
+/// order (a valid order that computes values long before their users) and scheduled comes
+/// back op for op. Level order moves most programs, so an unscheduled program fails here.
+/// (Fewer values live is the schedule's aim, not a guarantee: the Panda's `coriolis` has
+/// more live in depth-first order than in level order.)
 #[test]
 fn the_models_programs_are_scheduled() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models");
+    let mut reordered = 0;
     for file in ["panda.urdf", "ur5.urdf", "sofyan3dof.ron"] {
         let model = arm_codegen::model::Model::load(root.join(file)).unwrap();
         let a = arm_codegen::analyze(model);
@@ -329,15 +323,29 @@ fn the_models_programs_are_scheduled() {
                 "{file}: {}: guards out of order",
                 p.name
             );
-            let mut again = p.clone();
+            let mut again = by_level(p);
+            if again.ops != p.ops {
+                reordered += 1;
+            }
             schedule(&mut again);
-            assert_eq!(
-                again.ops, p.ops,
-                "{file}: {}: scheduling twice changes it",
+            assert!(
+                again.ops == p.ops
+                    && again
+                        .outputs
+                        .iter()
+                        .map(|o| &o.values)
+                        .eq(p.outputs.iter().map(|o| &o.values))
+                    && again
+                        .guards
+                        .iter()
+                        .map(|g| g.value)
+                        .eq(p.guards.iter().map(|g| g.value)),
+                "{file}: {}: not in the schedule's order",
                 p.name
             );
         }
     }
+    assert!(reordered > 0, "level order left every program as it was");
 }
 
 /// `lower_functions` lowers extra functions as the controller's always were: one Horner
