@@ -4,21 +4,17 @@
 
 use arm_codegen::expr::{ExprPool, SignalKind, Symbol};
 use arm_codegen::program::{
-    lower, refine, schedule, FailureKind, FunctionSpec, Inputs, Op, OutputSpec, Program, Temp,
+    lower, refine, schedule, FunctionSpec, Inputs, Op, OutputSpec, Program, Temp,
 };
 
 fn spec(outputs: Vec<arm_codegen::expr::ExprId>) -> FunctionSpec {
-    FunctionSpec {
-        name: "f".into(),
-        doc: String::new(),
-        inputs: vec![SignalKind::Q],
-        dof: 4,
-        outputs: vec![OutputSpec::vector("f", outputs)],
-        guards: Vec::new(),
-        fallible: false,
-        failure: FailureKind::SingularMassMatrix,
-        variant: String::new(),
-    }
+    FunctionSpec::infallible(
+        "f",
+        "",
+        vec![SignalKind::Q],
+        4,
+        vec![OutputSpec::vector("f", outputs)],
+    )
 }
 
 /// As in an LDLᵀ factorisation: l_j = a_j / d and the terms l_i · l_j · d = a_i · a_j / d

@@ -275,7 +275,7 @@ impl Ops<'_> {
     }
 }
 
-/// Products of angular-velocity components, and U = [ω̇]× + [ω]×[ω]×, so that
+/// Products of angular-velocity components, and U = `[ω̇]× + [ω]×[ω]×`, so that
 /// ω̇ × r + ω × (ω × r) = U r (Khalil's formulation): one set of six products serves the
 /// centripetal terms of the children's origins, the first moments and ω × (I ω).
 struct Spin {
@@ -681,7 +681,7 @@ impl Chain {
     }
 
     /// Every body's spatial inertia about its working origin, in constants:
-    /// [[I, [h]×], [[h]×ᵀ, m 1]] (n = I α + h × a, f = m a − h × α).
+    /// `[[I, [h]×], [[h]×ᵀ, m 1]]` (n = I α + h × a, f = m a − h × α).
     fn spatial_inertias(&self, ops: &mut Ops<'_>) -> Vec<SpatialMatrix> {
         let zero = ops.pool.zero();
         let c = |ops: &mut Ops<'_>, v: f64| ops.pool.constant(v);
@@ -948,7 +948,7 @@ struct Motion {
     omega_dot: Vec<V3>,
     /// The acceleration of the working origin, gravity included.
     accel: Vec<V3>,
-    /// The products of ω and U = [ω̇]× + [ω]×[ω]× ([`Spin`]).
+    /// The products of ω and U = `[ω̇]× + [ω]×[ω]×` ([`Spin`]).
     spins: Vec<Spin>,
 }
 
@@ -964,7 +964,7 @@ struct Composites {
 
 /// The change of a body's inertia (six entries) when its reference point moves from the
 /// child's origin to the parent's, r away, for mass m and first moment h about the child's
-/// origin: J − m[r]×² − [r]×[h]× − [h]×[r]×, with −[a]×[b]× − [b]×[a]× = 2(a·b)1 − a bᵀ − b aᵀ,
+/// origin: `J − m[r]×² − [r]×[h]× − [h]×[r]×`, with `−[a]×[b]× − [b]×[a]× = 2(a·b)1 − a bᵀ − b aᵀ`,
 /// written per entry.
 fn shift_inertia(ops: &mut Ops<'_>, m: ExprId, r: &V3, h: &V3) -> [ExprId; 6] {
     let rr = [0, 1, 2].map(|i| ops.pool.mul(r[i], r[i]));
@@ -1060,7 +1060,7 @@ fn rotate_const_symmetric(pool: &mut ExprPool, e: &M3, s: &[ExprId; 6]) -> [Expr
 
 /// The recursive form of a model's dynamics. `kinematics` gives the end effector and the
 /// potential energy (as unexpanded products of the joint rotations), in the tail both forms
-/// share ([`tail::finish`]), which keeps every entry as built.
+/// share (`finish` in `tail.rs`), which keeps every entry as built.
 pub fn derive(pool: &mut ExprPool, model: &Model, kin: &Kinematics) -> Dynamics {
     let eq = equations(pool, model);
     let mut keep = |_: &mut ExprPool, d: ExprId| d;

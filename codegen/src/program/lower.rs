@@ -742,7 +742,7 @@ impl Lowering<'_> {
     }
 }
 
-/// The final pass over a chosen program ([`super::factor::factor_sums`]): common factors of
+/// The final pass over a chosen program (`factor_sums` in `factor.rs`): common factors of
 /// its sums pulled out and its sums added pairwise. Run once per emitted function, after
 /// the forms and variants were compared (it changes counts by a few per cent at most, and
 /// running it on every candidate cost a quarter of the UR5's generation time).

@@ -4,7 +4,7 @@
 //! single-assignment [`Op`]s over numbered temporaries, named outputs (row-major arrays of
 //! temporaries) and guards (temporaries that must lie strictly above or below a threshold,
 //! such as the pivots of the mass-matrix factorisation or the elbow cosine of the inverse
-//! kinematics). Lowering ([`lower`]) walks the expression DAG in id order
+//! kinematics). Lowering ([`lower()`]) walks the expression DAG in id order
 //! and value-numbers the ops, so every shared subexpression is computed once (CSE across all
 //! outputs of the function). Emitters never simplify: they print the program they are given,
 //! so the numbers the interpreter ([`Program::run`]) gives are the numbers emitted code gives.
