@@ -53,23 +53,8 @@ pub fn analyze_with(model: Model, form: FormChoice) -> Analysis {
     if let Some(Ok(constants)) = &control {
         let n = lowered.model.dof();
         let specs = emitted::function_specs(&mut lowered.derivation, n, constants);
-        let programs = lower_specs(&mut lowered, specs);
+        let programs = program::lower_functions(&mut lowered.derivation, &specs);
         lowered.functions.programs.extend(programs);
     }
     Analysis { lowered, control }
-}
-
-/// Lowers extra function specs in the derivation's pool: one factorizer shared across them,
-/// each program refined.
-fn lower_specs(lowered: &mut Lowered, specs: Vec<program::FunctionSpec>) -> Vec<program::Program> {
-    let pool = &mut lowered.derivation.pool;
-    let mut factorizer = program::optimize::Factorizer::new();
-    specs
-        .into_iter()
-        .map(|s| {
-            let mut p = program::factor_and_lower(pool, &mut factorizer, s);
-            program::refine(&mut p);
-            p
-        })
-        .collect()
 }

@@ -4,21 +4,17 @@
 
 use arm_codegen::expr::{ExprPool, SignalKind, Symbol};
 use arm_codegen::program::{
-    lower, refine, schedule, FailureKind, FunctionSpec, Inputs, Op, OutputSpec, Program, Temp,
+    lower, refine, schedule, FunctionSpec, Inputs, Op, OutputSpec, Program, Temp,
 };
 
 fn spec(outputs: Vec<arm_codegen::expr::ExprId>) -> FunctionSpec {
-    FunctionSpec {
-        name: "f".into(),
-        doc: String::new(),
-        inputs: vec![SignalKind::Q],
-        dof: 4,
-        outputs: vec![OutputSpec::vector("f", outputs)],
-        guards: Vec::new(),
-        fallible: false,
-        failure: FailureKind::SingularMassMatrix,
-        variant: String::new(),
-    }
+    FunctionSpec::infallible(
+        "f",
+        "",
+        vec![SignalKind::Q],
+        4,
+        vec![OutputSpec::vector("f", outputs)],
+    )
 }
 
 /// As in an LDLᵀ factorisation: l_j = a_j / d and the terms l_i · l_j · d = a_i · a_j / d
@@ -125,18 +121,8 @@ fn no_program_of_the_models_keeps_a_foldable_factor() {
         let a = arm_codegen::analyze(model);
         for p in &a.functions.programs {
             let mut uses = vec![0usize; p.ops.len()];
-            let operands = |op: &Op| -> Vec<Temp> {
-                match op {
-                    Op::Add(x, y) | Op::Sub(x, y) | Op::Mul(x, y) | Op::Div(x, y) => vec![*x, *y],
-                    Op::Neg(x) => vec![*x],
-                    Op::Call(_, args) => args.clone(),
-                    _ => Vec::new(),
-                }
-            };
             for op in &p.ops {
-                for t in operands(op) {
-                    uses[t.0 as usize] += 1;
-                }
+                op.for_each_operand(|t| uses[t.0 as usize] += 1);
             }
             for o in &p.outputs {
                 for t in &o.values {
@@ -315,11 +301,15 @@ fn scheduling_computes_values_next_to_their_users() {
 
 /// On the models' programs (scheduled by `analyze`): the guards are sorted by temporary, which
 /// is how the emitters and the interpreter check them (each right after its value), and the
-/// order is the schedule's, whatever order the ops come in. The numbers are checked
-/// everywhere else.
+/// order is the schedule's, whatever order the program comes in: each program put in level
+/// order (a valid order that computes values long before their users) and scheduled comes
+/// back op for op. Level order moves most programs, so an unscheduled program fails here.
+/// (Fewer values live is the schedule's aim, not a guarantee: the Panda's `coriolis` has
+/// more live in depth-first order than in level order.)
 #[test]
 fn the_models_programs_are_scheduled() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models");
+    let mut reordered = 0;
     for file in ["panda.urdf", "ur5.urdf", "sofyan3dof.ron"] {
         let model = arm_codegen::model::Model::load(root.join(file)).unwrap();
         let a = arm_codegen::analyze(model);
@@ -329,23 +319,62 @@ fn the_models_programs_are_scheduled() {
                 "{file}: {}: guards out of order",
                 p.name
             );
-            // Shuffled into level order (the worst valid order) and scheduled, the program
-            // is the one `analyze` made: a function of the dataflow alone, so it fails if
-            // `analyze` leaves a program unscheduled or `schedule` keeps the order it is given.
             let mut again = by_level(p);
-            if p.ops.len() > 8 {
-                assert_ne!(
-                    again.ops, p.ops,
-                    "{file}: {}: already level-ordered",
-                    p.name
-                );
+            if again.ops != p.ops {
+                reordered += 1;
             }
             schedule(&mut again);
-            assert_eq!(
-                again.ops, p.ops,
-                "{file}: {}: scheduling the level-ordered program gives another program",
+            assert!(
+                again.ops == p.ops
+                    && again
+                        .outputs
+                        .iter()
+                        .map(|o| &o.values)
+                        .eq(p.outputs.iter().map(|o| &o.values))
+                    && again
+                        .guards
+                        .iter()
+                        .map(|g| g.value)
+                        .eq(p.guards.iter().map(|g| g.value)),
+                "{file}: {}: not in the schedule's order",
                 p.name
             );
         }
+    }
+    assert!(reordered > 0, "level order left every program as it was");
+}
+
+/// `lower_functions` lowers extra functions as the controller's always were: one Horner
+/// factorisation shared across the specs, then the final pass on each, in the order given.
+#[test]
+fn extra_functions_are_lowered_with_one_factorizer_and_refined() {
+    use arm_codegen::program::{factor_and_lower, lower_functions, optimize::Factorizer};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/planar2.ron");
+    let model = arm_codegen::model::Model::load(path).unwrap();
+    let specs = |d: &arm_codegen::mechanics::Derivation| {
+        let n = d.dynamics.dof;
+        let mut g = spec(d.dynamics.gravity.clone());
+        g.dof = n;
+        let mut v = spec(vec![d.dynamics.potential_energy]);
+        v.name = "v".into();
+        v.dof = n;
+        vec![g, v]
+    };
+    let mut d = arm_codegen::mechanics::derive(&model);
+    let extra = specs(&d);
+    let got = lower_functions(&mut d, &extra);
+    let mut d = arm_codegen::mechanics::derive(&model);
+    let mut factorizer = Factorizer::new();
+    let want: Vec<Program> = specs(&d)
+        .into_iter()
+        .map(|s| {
+            let mut p = factor_and_lower(&mut d.pool, &mut factorizer, s);
+            refine(&mut p);
+            p
+        })
+        .collect();
+    assert_eq!(got.len(), 2);
+    for (g, w) in got.iter().zip(&want) {
+        assert_eq!(g.to_text(), w.to_text());
     }
 }

@@ -4,29 +4,30 @@
 //! single-assignment [`Op`]s over numbered temporaries, named outputs (row-major arrays of
 //! temporaries) and guards (temporaries that must lie strictly above or below a threshold,
 //! such as the pivots of the mass-matrix factorisation or the elbow cosine of the inverse
-//! kinematics). Lowering ([`lower`]) walks the expression DAG in id order
+//! kinematics). Lowering ([`lower()`]) walks the expression DAG in id order
 //! and value-numbers the ops, so every shared subexpression is computed once (CSE across all
 //! outputs of the function). Emitters never simplify: they print the program they are given,
 //! so the numbers the interpreter ([`Program::run`]) gives are the numbers emitted code gives.
 
 mod factor;
 mod functions;
+mod ldlt;
 mod lower;
 mod lowered;
 pub mod optimize;
 mod schedule;
+mod specs;
 pub use schedule::schedule;
 
 use std::fmt::Write as _;
 
 use crate::expr::{Func, Real, SignalKind, Symbol};
 
-pub use functions::{
-    build_functions, FormChoiceRecord, FunctionSet, IK_BEYOND_REACH, IK_TOO_CLOSE,
-    SINGULAR_PIVOT_RATIO,
-};
+pub use crate::model::SINGULAR_PIVOT_RATIO;
+pub use functions::{build_functions, lower_functions, FormChoiceRecord, FunctionSet};
 pub use lower::{factor_and_lower, lower, refine, FunctionSpec, GuardSpec, OutputSpec, TRIG_COST};
 pub use lowered::Lowered;
+pub use specs::{IK_BEYOND_REACH, IK_TOO_CLOSE};
 
 /// A temporary of a program, numbered in schedule order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
