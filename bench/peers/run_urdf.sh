@@ -33,7 +33,7 @@ if [ -n "$PEER_STAGES" ]; then
 fi
 
 (cd "$ROOT" && cargo build --release -q -p arm-codegen --features cli --bin armgen)
-ARMGEN="$ROOT/target/release/armgen"
+ARMGEN="${CARGO_TARGET_DIR:-$ROOT/target}/release/armgen"
 for pair in ur5:ur5 panda_arm:panda; do
   m="${pair%%:*}"; file="${pair##*:}"
   upper="$(echo "$file" | tr a-z A-Z)"

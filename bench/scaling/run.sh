@@ -9,8 +9,9 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 cd "$ROOT"
 cargo build --release -q -p arm-codegen --features cli --bin armgen --example chain
-ARMGEN=target/release/armgen
-CHAIN=target/release/examples/chain
+TARGET="${CARGO_TARGET_DIR:-target}"
+ARMGEN="$TARGET/release/armgen"
+CHAIN="$TARGET/release/examples/chain"
 T="$(mktemp -d)"
 trap 'rm -rf "$T"' EXIT
 sizes=("$@")

@@ -1,0 +1,347 @@
+#!/usr/bin/env bash
+# Regenerates the measured figures of this repository: every file in bench/results/ is written
+# by this script, stamped with the commit (plus -dirty when the tree has uncommitted changes
+# outside bench/results/), the date (UTC) and the machine (kernel, CPU, cores, memory).
+# README.md links these files and states no measured figure of its own.
+#
+# Usage: bash bench/run_all.sh [--ci-time] [PART ...]
+#   PART is one or more of the parts below; without one, all of them except ci-time:
+#     scaling     generation cost per joint count, UR5, Panda  (bench/scaling/run.sh)  -> scaling.md
+#     c-compile   gcc -O2 time of the UR5 and Panda headers                            -> c-compile.md
+#     avr         cycles per call on the ATmega328P (bench/avr/sofyan3dof_cycles.c) and the
+#                 example sketch's flash and RAM (needs avr-gcc, avr-libc, simavr, the
+#                 Arduino core)                                                        -> avr.md
+#     hil         armgen-hil's waypoint test, nominal and disturbed (needs the same)   -> hil.md
+#     report      wall time and size of `armgen report`                                -> report.md
+#     peers-arm3  bench/peers/run.sh (needs the peers' harness)                        -> peers-arm3.md
+#     peers-urdf  bench/peers/run_urdf.sh + callgrind_urdf.sh (the harness, valgrind)  -> peers-urdf.md
+#   --ci-time (or the part ci-time): `/usr/bin/time bash .ci/run` in a fresh clone of HEAD,
+#     then the same test command again warm; slow (about ten minutes on 2 cores) and it
+#     installs packages with apt-get like CI does                                      -> test-time.md
+#
+# A part whose tools are missing is skipped with a message, and its result file keeps the
+# figures of its last run (with that run's stamp). Each file is written to a temporary file in
+# bench/results/ and renamed into place, so an interrupted run leaves the previous file whole.
+# No test calls this script. The peers' harness lives outside this repository:
+# $ARMPEERS_DIR, by default ../shared/peers beside the checkout (see bench/peers/run.sh).
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+RESULTS="$ROOT/bench/results"
+TARGET="${CARGO_TARGET_DIR:-$ROOT/target}"
+ARMGEN="$TARGET/release/armgen"
+PEERS="${ARMPEERS_DIR:-$ROOT/../shared/peers}"
+mkdir -p "$RESULTS"
+T="$(mktemp -d)"
+trap 'rm -rf "$T"' EXIT
+log() { printf '[run_all %s] %s\n' "$(date -u +%H:%M:%S)" "$*" >&2; }
+
+# --- the stamp -------------------------------------------------------------------------------
+
+commit() {
+  local c
+  c="$(git -C "$ROOT" rev-parse --short HEAD)"
+  if [ -n "$(git -C "$ROOT" status --porcelain -- . ':(exclude)bench/results')" ]; then
+    c="$c-dirty"
+  fi
+  echo "$c"
+}
+
+machine() {
+  local cpu mem
+  cpu="$(awk -F': ' '/^model name/{print $2; exit}' /proc/cpuinfo)"
+  mem="$(awk '/MemTotal/{printf "%.0f GiB", $2 / 1048576}' /proc/meminfo)"
+  echo "$(uname -srm); ${cpu:-unknown CPU}; $(nproc) cores; $mem"
+}
+
+# write_result FILE TITLE COMMAND BODY: the stamp, then BODY (a Markdown file), to
+# bench/results/FILE through a temporary file and a rename.
+write_result() {
+  local file="$1" title="$2" command="$3" body="$4" tmp
+  tmp="$(mktemp "$RESULTS/.$file.XXXXXX")"
+  {
+    echo "# $title"
+    echo
+    echo "<!-- written by bench/run_all.sh: rerun it rather than editing this file -->"
+    echo "| stamp | |"
+    echo "|---|---|"
+    echo "| commit | $(commit) |"
+    echo "| date (UTC) | $(date -u +%Y-%m-%dT%H:%M:%SZ) |"
+    echo "| machine | $(machine) |"
+    echo "| command | \`$command\` |"
+    echo
+    cat "$body"
+  } > "$tmp"
+  chmod 644 "$tmp"
+  mv "$tmp" "$RESULTS/$file"
+  log "wrote bench/results/$file"
+}
+
+# skip PART REASON: say why a part did not run (its result file is left as it is).
+skip() {
+  log "$1: skipped: $2; bench/results/ keeps the figures of its last run"
+  SKIPPED+=("$1")
+}
+
+# have TOOL...: every tool is on PATH.
+have() {
+  local t
+  for t in "$@"; do command -v "$t" > /dev/null || return 1; done
+}
+
+build_armgen() {
+  [ -n "${ARMGEN_BUILT:-}" ] && return
+  log "cargo build --release armgen and the chain example"
+  cargo build --release -q -p arm-codegen --features cli --bin armgen --example chain
+  ARMGEN_BUILT=1
+}
+
+have_avr() {
+  have avr-gcc avr-size pkg-config make && pkg-config --exists simavr libelf \
+    && [ -f /usr/share/arduino/hardware/arduino/avr/cores/arduino/Arduino.h ]
+}
+
+# --- the parts -------------------------------------------------------------------------------
+
+part_scaling() {
+  local sizes=(3 4 5 6 7 8 9 10 12 15 20 25 30 48)
+  build_armgen
+  log "scaling: bench/scaling/run.sh ${sizes[*]}"
+  {
+    echo "Wall time (best of three) and peak RSS of \`armgen emit MODEL --c\` (release build),"
+    echo "the header's size, and the operations of each function (\`armgen stats --json\`)."
+    echo "\"chain N\" is \`codegen/examples/chain.rs N\`: a spatial chain of N joints with axes"
+    echo "z, y, x in turn and full inertias. 48 joints is the model limit (\`MAX_JOINTS\`)."
+    echo
+    bash bench/scaling/run.sh "${sizes[@]}"
+  } > "$T/scaling.md"
+  write_result scaling.md "Generation cost: joint count, UR5, Panda" \
+    "bash bench/scaling/run.sh ${sizes[*]}" "$T/scaling.md"
+}
+
+part_c_compile() {
+  have gcc || { skip c-compile "gcc is missing"; return; }
+  build_armgen
+  local model name
+  {
+    echo "Wall time of \`gcc -std=c99 -O2 -c\` (best of three) on one file that includes the"
+    echo "double header and takes the address of every function it declares, so that each is"
+    echo "compiled; and the header's size."
+    echo
+    echo "| model | gcc -O2 (s) | header (kB) | functions |"
+    echo "|---|---:|---:|---:|"
+    for model in ur5 panda; do
+      "$ARMGEN" emit "models/$model.urdf" --c "$T/$model.h" > /dev/null
+      {
+        echo "#include \"$model.h\""
+        echo "void (*volatile armgen_every_function[])(void) = {"
+        grep -oE "^static inline [a-z]+ ${model}_[a-z0-9_]+\(" "$T/$model.h" \
+          | sed -E 's/.* ([a-z0-9_]+)\($/    (void (*)(void))\1,/' | awk '!seen[$0]++'
+        echo "};"
+      } > "$T/${model}_all.c"
+      local best="" s
+      for _ in 1 2 3; do
+        /usr/bin/time -f "%e" -o "$T/time" gcc -std=c99 -O2 -I"$T" -c "$T/${model}_all.c" -o "$T/$model.o"
+        s="$(cat "$T/time")"
+        if [ -z "$best" ] || awk -v a="$s" -v b="$best" 'BEGIN{exit !(a<b)}'; then best="$s"; fi
+      done
+      name="$(grep -cE "^    \(void" "$T/${model}_all.c")"
+      echo "| $model | $best | $(( $(stat -c %s "$T/$model.h") / 1000 )) | $name |"
+    done
+    echo
+    echo "gcc: \`$(gcc --version | head -1)\`"
+  } > "$T/c-compile.md"
+  write_result c-compile.md "Compile time of the UR5 and Panda headers" \
+    "bash bench/run_all.sh c-compile" "$T/c-compile.md"
+}
+
+part_avr() {
+  have_avr || { skip avr "needs gcc-avr, avr-libc, binutils-avr, libsimavr-dev, libelf-dev, pkg-config and arduino-core-avr"; return; }
+  build_armgen
+  mkdir -p "$T/avr"
+  "$ARMGEN" emit models/sofyan3dof.ron --c "$T/avr/sofyan3dof.h" --real f32 > /dev/null
+  log "avr: tools/avr-cycles on bench/avr/sofyan3dof_cycles.c"
+  AVR_CYCLES_CACHE="$T/avr-cycles-cache" bash tools/avr-cycles/avr-cycles -O Os \
+    bench/avr/sofyan3dof_cycles.c -- -I"$T/avr" > "$T/cycles.txt" 2>&1 \
+    || { cat "$T/cycles.txt" >&2; log "avr: avr-cycles failed"; FAILED+=(avr); return; }
+  log "avr: the example sketch (tools/arduino-build/Makefile)"
+  make -s -f tools/arduino-build/Makefile SKETCH=generated/c/sofyan3dof/sofyan3dof.ino \
+    OUT="$T/sketch" > "$T/sketch.txt" 2>&1 \
+    || { cat "$T/sketch.txt" >&2; log "avr: the sketch does not build"; FAILED+=(avr); return; }
+  local text data bss
+  read -r text data bss _ < <(avr-size "$T/sketch/sofyan3dof.elf" | sed -n 2p)
+  {
+    echo "CPU cycles per call of the paper's arm's float header on the ATmega328P (avr-gcc -Os,"
+    echo "simavr), min..max and mean over the waypoint and step-test states of"
+    echo "\`bench/avr/sofyan3dof_cycles.c\`; \"budget\" is the label's limit, which"
+    echo "\`cycle_budgets_on_the_atmega328p\` (tests/tests/avr_cycles.rs) asserts. 16 MHz: 16"
+    echo "cycles per µs."
+    echo
+    echo "| function | cycles (min..max) | mean | budget |"
+    echo "|---|---:|---:|---:|"
+    # "  label   min..max cycles  t us  n=N  mean=M  [budget B: met]" (or "N cycles" for one)
+    grep -E '^  .* cycles  ' "$T/cycles.txt" | sed -E 's/^  //' | awk '
+      {
+        i = 1; label = ""
+        while ($i !~ /^[0-9]+(\.\.[0-9]+)?$/ || $(i + 1) != "cycles") { label = label (label == "" ? "" : " ") $i; i++ }
+        range = $i; mean = ""; budget = ""
+        for (j = i; j <= NF; j++) {
+          if ($j ~ /^mean=/) { mean = substr($j, 6) }
+          if ($j == "budget") { budget = $(j + 1); sub(":", "", budget) }
+        }
+        printf "| %s | %s | %s | %s |\n", label, range, mean, budget
+      }'
+    echo
+    echo "The example sketch \`generated/c/sofyan3dof/sofyan3dof.ino\` built with"
+    echo "\`tools/arduino-build/Makefile\` (avr-size of the ELF): $((text + data)) B of flash,"
+    echo "$((data + bss)) B of static RAM (the Uno: 32 256 B and 2 048 B)."
+    echo
+    echo "avr-gcc: \`$(avr-gcc --version | head -1)\`"
+  } > "$T/avr.md"
+  write_result avr.md "The paper's arm on the ATmega328P: cycles, flash, RAM" \
+    "bash bench/run_all.sh avr" "$T/avr.md"
+}
+
+part_hil() {
+  have_avr || { skip hil "needs gcc-avr, avr-libc, binutils-avr, libsimavr-dev, libelf-dev, pkg-config and arduino-core-avr"; return; }
+  log "hil: cargo build --release -p armgen-hil"
+  cargo build --release -q -p armgen-hil
+  local hil="$TARGET/release/armgen-hil" rc
+  {
+    echo "\`armgen-hil models/sofyan3dof.ron --experiment waypoints [--disturbed]\` (release"
+    echo "build): the example sketch on the simulated ATmega328P against the simulated arm. What"
+    echo "the runner checks (1 cm, no deadline miss, 1 mm from the host run) is asserted by"
+    echo "\`tools/hil/tests/hil.rs\`; the figures below are one run's."
+    for flags in "" "--disturbed"; do
+      echo
+      echo "## waypoints${flags:+ $flags}"
+      echo
+      echo '```text'
+      rc=0
+      /usr/bin/time -f "wall time %e s" -o "$T/hil.time" \
+        "$hil" models/sofyan3dof.ron --experiment waypoints $flags > "$T/hil.txt" 2>&1 || rc=$?
+      cat "$T/hil.txt"
+      cat "$T/hil.time"
+      echo "exit $rc"
+      echo '```'
+    done
+  } > "$T/hil.md"
+  write_result hil.md "Firmware in the loop: the waypoint test" \
+    "bash bench/run_all.sh hil" "$T/hil.md"
+}
+
+part_report() {
+  build_armgen
+  log "report: armgen report (the paper's arm)"
+  /usr/bin/time -f "%e %M" -o "$T/report.time" "$ARMGEN" report --out "$T/report" --quiet > /dev/null
+  local s kb
+  read -r s kb < "$T/report.time"
+  {
+    echo "\`armgen report --out DIR --quiet\` on the paper's arm (release build; without"
+    echo "armgen-hil on PATH, so without the firmware section unless it is installed):"
+    echo "$s s of wall time, $((kb / 1024)) MB peak RSS."
+    echo
+    echo "| file | bytes |"
+    echo "|---|---:|"
+    (cd "$T/report" && for f in *; do echo "| $f | $(stat -c %s "$f") |"; done)
+    echo "| total | $(cat "$T/report"/* | wc -c) |"
+  } > "$T/report.md"
+  write_result report.md "The report: time and size" "bash bench/run_all.sh report" "$T/report.md"
+}
+
+have_peers() {
+  [ -f "$PEERS/harness/build_bench.sh" ] && [ -f "$PEERS/run_all.sh" ]
+}
+
+part_peers_arm3() {
+  have_peers || { skip peers-arm3 "the peers' harness is not at $PEERS (set ARMPEERS_DIR)"; return; }
+  local b="${PEERS_BUILD:-/tmp/armpeers-build}"
+  log "peers-arm3: bench/peers/run.sh (log: $T/peers-arm3.log)"
+  ARMPEERS_DIR="$PEERS" bash bench/peers/run.sh > "$T/peers-arm3.log" 2>&1 \
+    || { tail -30 "$T/peers-arm3.log" >&2; log "peers-arm3: run.sh failed"; FAILED+=(peers-arm3); return; }
+  {
+    echo "armgen's C for the paper's arm against the peer baselines (ns/call, ops), from"
+    echo "\`bench/peers/run.sh\` (its \`results.py\` tables, verbatim)."
+    echo
+    cat "$b/armgen_arm3_results.md"
+  } > "$T/peers-arm3.md"
+  write_result peers-arm3.md "armgen against the peers on the paper's arm" \
+    "bash bench/peers/run.sh" "$T/peers-arm3.md"
+}
+
+part_peers_urdf() {
+  have_peers || { skip peers-urdf "the peers' harness is not at $PEERS (set ARMPEERS_DIR)"; return; }
+  have valgrind || { skip peers-urdf "valgrind is missing"; return; }
+  log "peers-urdf: bench/peers/run_urdf.sh (log: $T/peers-urdf.log)"
+  ARMPEERS_DIR="$PEERS" BENCH_PREFIX="${BENCH_PREFIX:-taskset -c 1}" ROUNDS="${ROUNDS:-9}" \
+    bash bench/peers/run_urdf.sh > "$T/urdf.md" 2> "$T/peers-urdf.log" \
+    || { tail -30 "$T/peers-urdf.log" >&2; log "peers-urdf: run_urdf.sh failed"; FAILED+=(peers-urdf); return; }
+  log "peers-urdf: bench/peers/callgrind_urdf.sh"
+  ARMPEERS_DIR="$PEERS" bash bench/peers/callgrind_urdf.sh > "$T/callgrind.md" 2>> "$T/peers-urdf.log" \
+    || { tail -30 "$T/peers-urdf.log" >&2; log "peers-urdf: callgrind_urdf.sh failed"; FAILED+=(peers-urdf); return; }
+  {
+    echo "armgen's C for the UR5 and the Panda against CasADi and Pinocchio-CasADi: ns/call and"
+    echo "ops (\`bench/peers/run_urdf.sh\`), then instructions per call"
+    echo "(\`bench/peers/callgrind_urdf.sh\`), verbatim."
+    echo
+    cat "$T/urdf.md"
+    echo
+    echo "## Instructions per call (callgrind)"
+    echo
+    cat "$T/callgrind.md"
+  } > "$T/peers-urdf.md"
+  write_result peers-urdf.md "armgen against CasADi and Pinocchio-CasADi on the UR5 and the Panda" \
+    "BENCH_PREFIX=\"taskset -c 1\" ROUNDS=9 bash bench/peers/run_urdf.sh; bash bench/peers/callgrind_urdf.sh" \
+    "$T/peers-urdf.md"
+}
+
+part_ci_time() {
+  local clone="$T/clone" s tests warm
+  log "ci-time: a fresh clone of HEAD, then /usr/bin/time bash .ci/run (slow)"
+  git clone -q "$ROOT" "$clone"
+  (cd "$clone" && env -u CARGO_TARGET_DIR /usr/bin/time -f "%e" -o "$T/ci.time" bash .ci/run) \
+    > "$T/ci.log" 2>&1 || { tail -30 "$T/ci.log" >&2; log "ci-time: .ci/run failed"; FAILED+=(ci-time); return; }
+  s="$(cat "$T/ci.time")"
+  tests="$(grep -oE 'test result: [a-z]+\. [0-9]+ passed' "$T/ci.log" | awk '{n += $4} END {print n + 0}')"
+  log "ci-time: the same test command again, warm"
+  (cd "$clone" && env -u CARGO_TARGET_DIR ARMGEN_REQUIRE_AVR=1 ARMGEN_REQUIRE_CLANG=1 \
+    /usr/bin/time -f "%e" -o "$T/warm.time" cargo test --workspace --no-fail-fast) > "$T/warm.log" 2>&1 \
+    || { tail -30 "$T/warm.log" >&2; log "ci-time: the warm run failed"; FAILED+=(ci-time); return; }
+  warm="$(cat "$T/warm.time")"
+  {
+    echo "| measurement | wall time (s) |"
+    echo "|---|---:|"
+    echo "| \`bash .ci/run\` in a fresh clone (cold: compiles everything, runs $tests tests) | $s |"
+    echo "| \`cargo test --workspace --no-fail-fast\` again, nothing changed (warm) | $warm |"
+    echo
+    echo "The crates were already in cargo's download cache and the apt packages installed (a"
+    echo "fresh machine also downloads them). The warm run sets the \`ARMGEN_REQUIRE_*\` variables"
+    echo "as \`.ci/run\` does."
+  } > "$T/test-time.md"
+  write_result test-time.md "Test time" "bash bench/run_all.sh --ci-time" "$T/test-time.md"
+}
+
+# --- main ------------------------------------------------------------------------------------
+
+ALL=(scaling c-compile avr hil report peers-arm3 peers-urdf)
+parts=()
+for a in "$@"; do
+  case "$a" in
+    --ci-time) parts+=(ci-time) ;;
+    -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
+    scaling|c-compile|avr|hil|report|peers-arm3|peers-urdf|ci-time) parts+=("$a") ;;
+    *) echo "run_all.sh: unknown part \`$a\` (parts: ${ALL[*]} ci-time; see --help)" >&2; exit 2 ;;
+  esac
+done
+# --ci-time alone adds it to the default parts; named parts run alone.
+if [ ${#parts[@]} -eq 0 ] || { [ ${#parts[@]} -eq 1 ] && [ "${parts[0]}" = ci-time ] && [ $# -eq 1 ]; }; then
+  parts=("${ALL[@]}" "${parts[@]}")
+fi
+SKIPPED=()
+FAILED=()
+for p in "${parts[@]}"; do
+  "part_${p//-/_}"
+done
+[ ${#SKIPPED[@]} -eq 0 ] || log "skipped: ${SKIPPED[*]}"
+[ ${#FAILED[@]} -eq 0 ] || { log "failed: ${FAILED[*]}"; exit 1; }
+log "done: bench/results/"
