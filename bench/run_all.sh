@@ -68,6 +68,7 @@ write_result() {
     echo "| commit | $(commit) |"
     echo "| date (UTC) | $(date -u +%Y-%m-%dT%H:%M:%SZ) |"
     echo "| machine | $(machine) |"
+    echo "| load average at the end (1, 5, 15 min) | $(cut -d' ' -f1-3 /proc/loadavg) |"
     echo "| command | \`$command\` |"
     echo
     cat "$body"
