@@ -109,8 +109,10 @@ part_scaling() {
   build_armgen
   log "scaling: bench/scaling/run.sh ${sizes[*]}"
   {
-    echo "Wall time (best of three) and peak RSS of \`armgen emit MODEL --c\` (release build),"
-    echo "the header's size, and the operations of each function (\`armgen stats --json\`)."
+    echo "Wall time (best of three), its CPU time (user + sys) and peak RSS of"
+    echo "\`armgen emit MODEL --c\` (release build), the header's size, and the operations of each"
+    echo "function (\`armgen stats --json\`). Wall times grow with the machine's load (in the"
+    echo "stamp); CPU times much less."
     echo "\"chain N\" is \`codegen/examples/chain.rs N\`: a spatial chain of N joints with axes"
     echo "z, y, x in turn and full inertias. 48 joints is the model limit (\`MAX_JOINTS\`)."
     echo
