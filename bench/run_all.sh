@@ -127,14 +127,15 @@ part_c_compile() {
   build_armgen
   local model name
   {
-    echo "Wall time of \`gcc -std=c99 -O2 -c\` (best of three) on one file that includes the"
-    echo "double header and takes the address of every function it declares, so that each is"
-    echo "compiled; and the header's size."
+    echo "Wall time of \`gcc -std=c99 -O2 -c\` (best of three) and its CPU time (user + sys) on"
+    echo "one file that includes the double header and takes the address of every function it"
+    echo "declares, so that each is compiled; and the header's size. Wall times grow with the"
+    echo "machine's load (in the stamp); CPU times much less."
     echo
-    echo "| model | gcc -O2 (s) | header (kB) | functions |"
-    echo "|---|---:|---:|---:|"
+    echo "| model | gcc -O2 wall (s) | CPU (s) | header (kB) | functions |"
+    echo "|---|---:|---:|---:|---:|"
     for model in ur5 panda; do
-      "$ARMGEN" emit "models/$model.urdf" --c "$T/$model.h" > /dev/null
+      "$ARMGEN" emit "models/$model.urdf" --c "$T/$model.h" > /dev/null 2>&1
       {
         echo "#include \"$model.h\""
         echo "void (*volatile armgen_every_function[])(void) = {"
@@ -142,14 +143,16 @@ part_c_compile() {
           | sed -E 's/.* ([a-z0-9_]+)\($/    (void (*)(void))\1,/' | awk '!seen[$0]++'
         echo "};"
       } > "$T/${model}_all.c"
-      local best="" s
+      local best="" cpu="" s u y
       for _ in 1 2 3; do
-        /usr/bin/time -f "%e" -o "$T/time" gcc -std=c99 -O2 -I"$T" -c "$T/${model}_all.c" -o "$T/$model.o"
-        s="$(cat "$T/time")"
-        if [ -z "$best" ] || awk -v a="$s" -v b="$best" 'BEGIN{exit !(a<b)}'; then best="$s"; fi
+        /usr/bin/time -f "%e %U %S" -o "$T/time" gcc -std=c99 -O2 -I"$T" -c "$T/${model}_all.c" -o "$T/$model.o"
+        read -r s u y < "$T/time"
+        if [ -z "$best" ] || awk -v a="$s" -v b="$best" 'BEGIN{exit !(a<b)}'; then
+          best="$s"; cpu="$(awk -v u="$u" -v y="$y" 'BEGIN{print u + y}')"
+        fi
       done
       name="$(grep -cE "^    \(void" "$T/${model}_all.c")"
-      echo "| $model | $best | $(( $(stat -c %s "$T/$model.h") / 1000 )) | $name |"
+      echo "| $model | $best | $cpu | $(( $(stat -c %s "$T/$model.h") / 1000 )) | $name |"
     done
     echo
     echo "gcc: \`$(gcc --version | head -1)\`"
@@ -162,7 +165,7 @@ part_avr() {
   have_avr || { skip avr "needs gcc-avr, avr-libc, binutils-avr, libsimavr-dev, libelf-dev, pkg-config and arduino-core-avr"; return; }
   build_armgen
   mkdir -p "$T/avr"
-  "$ARMGEN" emit models/sofyan3dof.ron --c "$T/avr/sofyan3dof.h" --real f32 > /dev/null
+  "$ARMGEN" emit models/sofyan3dof.ron --c "$T/avr/sofyan3dof.h" --real f32 > /dev/null 2>&1
   log "avr: tools/avr-cycles on bench/avr/sofyan3dof_cycles.c"
   AVR_CYCLES_CACHE="$T/avr-cycles-cache" bash tools/avr-cycles/avr-cycles -O Os \
     bench/avr/sofyan3dof_cycles.c -- -I"$T/avr" > "$T/cycles.txt" 2>&1 \
