@@ -240,11 +240,15 @@ part_report() {
   build_armgen
   log "report: armgen report (the paper's arm)"
   /usr/bin/time -f "%e %M" -o "$T/report.time" "$ARMGEN" report --out "$T/report" --quiet > /dev/null
-  local s kb
+  local s kb hil
   read -r s kb < "$T/report.time"
+  if grep -q '^## [0-9]*\. Firmware in the loop (`armgen-hil`)' "$T/report/report.md"; then
+    hil="with its firmware-in-the-loop section (armgen-hil found)"
+  else
+    hil="without its firmware-in-the-loop section (armgen-hil not found)"
+  fi
   {
-    echo "\`armgen report --out DIR --quiet\` on the paper's arm (release build; without"
-    echo "armgen-hil on PATH, so without the firmware section unless it is installed):"
+    echo "\`armgen report --out DIR --quiet\` on the paper's arm (release build), $hil:"
     echo "$s s of wall time, $((kb / 1024)) MB peak RSS."
     echo
     echo "| file | bytes |"
