@@ -13,7 +13,7 @@
 #   5. check_agreement.py again (arm3 only) -> $B/agreement_arm3.txt
 #   6. opcount.py on the header per function, libm calls per function from objdump; the libm
 #      calls alone are timed as bench_libm_floor (bench/peers/libm_floor.c) in every pass
-#   7. results.py -> $B/armgen_arm3_results.md (tables; bench/peers/RESULTS.md quotes one run)
+#   7. results.py -> $B/armgen_arm3_results.md (tables; bench/results/peers-arm3.md holds one run)
 #
 # Usage: bash bench/peers/run.sh
 # Knobs (environment):

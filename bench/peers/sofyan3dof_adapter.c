@@ -26,7 +26,7 @@
  * gcc 12 -O3 does not inline linearize into this wrapper, so those stores and the copy are real.
  * "linearize_AB" (not a peer function; check_agreement.py ignores it) times linearize writing
  * A and B straight into the harness buffer, to show what the copy costs (1-2 ns of ~50 ns in
- * bench/peers/RESULTS.md).
+ * bench/results/peers-arm3.md).
  */
 #include <math.h>
 #include <string.h>
