@@ -1,6 +1,10 @@
-//! README.md stays true to the code (consistency checks): its function table is what the
-//! emitters produce now, its test command is the one `.ci/run` runs, every `cargo run` in it
-//! builds in release mode, and it points at nothing outside the repository.
+//! README.md stays true to the code: its function table is what the emitters produce now and
+//! names every function the emitted C and Rust declare (read from the emitted text, not from
+//! the programs the table is printed from), every figure it states is computed here from the
+//! library (operation counts, the cost model, limits, counts of files), its test command is the
+//! one `.ci/run` runs, every `cargo run` in it builds in release mode, it points at nothing
+//! outside the repository, and its measured figures live in `bench/results/` files that
+//! `bench/run_all.sh` writes, not in its prose.
 
 use arm_tests::{load_model, workspace_root};
 
@@ -26,16 +30,297 @@ fn function_table_is_current() {
         readme[start..stop] == want,
         "README.md's function table is stale; replace it with the output of\n    cargo run --release -p arm-codegen --features cli --bin armgen -- emit models/sofyan3dof.ron --list\n\nwant:\n{want}"
     );
-    // Every function of the model has its row.
-    for p in &arm_codegen::analyze(load_model("sofyan3dof"))
-        .functions
-        .programs
-    {
+}
+
+/// The names that follow `prefix` up to the next `(`, in order of appearance.
+fn names_after<'a>(text: &'a str, prefix: &str) -> Vec<&'a str> {
+    text.match_indices(prefix)
+        .filter_map(|(at, _)| {
+            let rest = &text[at + prefix.len()..];
+            let end = rest.find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))?;
+            rest[end..].starts_with('(').then_some(&rest[..end])
+        })
+        .collect()
+}
+
+/// The table's rows: (function, Rust column, C column).
+fn table_rows(readme: &str) -> Vec<(String, String, String)> {
+    let start = readme
+        .find("| function | Rust (`f64`) | C (`float`) | computes |")
+        .expect("README has the function table");
+    readme[start..]
+        .lines()
+        .skip(2)
+        .take_while(|l| l.starts_with("| `"))
+        .map(|l| {
+            let cells: Vec<&str> = l.split(" | ").collect();
+            let unquote = |c: &str| c.trim_matches(|c| c == '|' || c == ' ' || c == '`').to_string();
+            (unquote(cells[0]), unquote(cells[1]), unquote(cells[2]))
+        })
+        .collect()
+}
+
+/// Every function the emitted C header and the emitted Rust declare has its row in README's
+/// table, and every name a row gives exists in the emitted code. The names are parsed from
+/// the emitted text (`static inline ... sofyan3dof_NAME(`, top-level `pub fn NAME(`, methods
+/// `Type::NAME`), independently of the programs the table is generated from.
+#[test]
+fn function_table_names_every_emitted_function() {
+    use arm_codegen::emit::{c, rust, Precision};
+    let readme = read("README.md");
+    let rows = table_rows(&readme);
+    let has_row = |name: &str| rows.iter().any(|(f, _, _)| f == name);
+    let analysis = arm_codegen::analyze(load_model("sofyan3dof"));
+    let mut headers = String::new();
+    for precision in [Precision::F64, Precision::F32] {
+        headers += &c::emit(&analysis, &c::COptions { precision }).expect("the C header");
+    }
+    let rust_code = rust::emit(&analysis, &rust::RustOptions::default()).expect("the Rust");
+
+    // C: every static inline function of the header but the sincos kernel, which the functions
+    // call and the README describes in its prose.
+    let declared: Vec<&str> = headers
+        .lines()
+        .filter(|l| l.starts_with("static inline "))
+        .flat_map(|l| names_after(l, " sofyan3dof_"))
+        .collect();
+    assert!(declared.len() > 20, "found only {declared:?} in the C header");
+    for name in &declared {
+        if *name == "sincos" {
+            assert!(readme.contains("`<model>_sincos`"), "README does not describe the sincos kernel");
+            continue;
+        }
+        assert!(has_row(name), "README's table has no row for the C function sofyan3dof_{name}");
+    }
+
+    // Rust: top-level functions by name; methods as `Type::method` in the Rust column, except
+    // those of the error types (the `E` of a `Result<_, E>`), which are the error's accessors.
+    let errors: Vec<&str> = rust_code
+        .match_indices("Result<")
+        .filter_map(|(at, _)| {
+            let rest = &rust_code[at..];
+            let close = rest.find('>')?;
+            rest[..close].rsplit(", ").next()
+        })
+        .collect();
+    let mut impl_of: Option<&str> = None;
+    let mut rust_functions = 0;
+    for line in rust_code.lines() {
+        if let Some(t) = line.strip_prefix("impl ") {
+            impl_of = t.strip_suffix(" {");
+        } else if line == "}" {
+            impl_of = None;
+        } else if let Some(rest) = line.strip_prefix("pub fn ") {
+            let name = &rest[..rest.find('(').expect("a signature")];
+            assert!(has_row(name), "README's table has no row for the Rust function {name}");
+            rust_functions += 1;
+        } else if let (Some(ty), Some(rest)) = (impl_of, line.trim_start().strip_prefix("pub fn ")) {
+            let method = &rest[..rest.find('(').expect("a signature")];
+            if errors.contains(&ty) {
+                continue;
+            }
+            let want = format!("fn {ty}::{method}(");
+            assert!(
+                rows.iter().any(|(_, r, _)| r.starts_with(&want)),
+                "README's table has no row for the Rust method {ty}::{method}"
+            );
+        }
+    }
+    assert!(rust_functions > 20, "found only {rust_functions} Rust functions");
+
+    // The other way: what each row names is declared by the emitted code.
+    for (function, rust_column, c_column) in &rows {
+        let c_name = names_after(c_column, " sofyan3dof_");
         assert!(
-            want.contains(&format!("| `{}` |", p.name)),
-            "no row for {}",
-            p.name
+            c_name.len() == 1 && declared.contains(&c_name[0]),
+            "row `{function}`: the C header declares no `{c_column}`"
         );
+        if let Some(constant) = rust_column.strip_prefix("const ") {
+            let name = &constant[..constant.find(':').expect("a const's type")];
+            assert!(
+                rust_code.contains(&format!("\npub const {name}:")),
+                "row `{function}`: the Rust declares no const {name}"
+            );
+        } else {
+            let name = rust_column
+                .strip_prefix("fn ")
+                .and_then(|f| f.split('(').next())
+                .unwrap_or_else(|| panic!("row `{function}`: `{rust_column}` is neither fn nor const"));
+            let name = name.rsplit("::").next().unwrap();
+            assert!(
+                rust_code.contains(&format!("pub fn {name}(")),
+                "row `{function}`: the Rust declares no fn {name}"
+            );
+        }
+    }
+}
+
+/// The text with every run of white space (line breaks included) as one space, so that a
+/// figure may wrap.
+fn flat(text: &str) -> String {
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// `12345` as README writes it: `12 345`.
+fn grouped(n: usize) -> String {
+    let digits = n.to_string();
+    let mut out = String::new();
+    for (i, d) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            out.push(' ');
+        }
+        out.push(d);
+    }
+    out
+}
+
+/// The operation counts README gives for the paper's arm are the library's (`OpCounts::total`
+/// of the programs it emits), and so are the cost model and the Lagrangian form's budget.
+#[test]
+fn op_counts_it_states_are_the_paper_arm_s() {
+    let readme = flat(&read("README.md"));
+    let analysis = arm_codegen::analyze(load_model("sofyan3dof"));
+    let total = |name: &str| {
+        analysis
+            .functions
+            .programs
+            .iter()
+            .find(|p| p.name == name)
+            .unwrap_or_else(|| panic!("the paper's arm has no `{name}`"))
+            .op_counts()
+            .total()
+    };
+    let stated = format!(
+        "M {}, G {}, C·q̇ {}, ID {}, FD {}, linearize {} operations",
+        total("mass_matrix"),
+        total("gravity"),
+        total("coriolis"),
+        total("inverse_dynamics"),
+        total("forward_dynamics"),
+        total("linearize"),
+    );
+    assert!(readme.contains(&stated), "README does not say `{stated}`");
+
+    use arm_codegen::program::OpCounts;
+    let cost = |c: OpCounts| c.cost();
+    let one = OpCounts::default();
+    let (add, mul, neg) = (
+        cost(OpCounts { adds: 1, ..one }),
+        cost(OpCounts { muls: 1, ..one }),
+        cost(OpCounts { negs: 1, ..one }),
+    );
+    let (div, sqrt) = (cost(OpCounts { divs: 1, ..one }), cost(OpCounts { sqrts: 1, ..one }));
+    let (trig, call) = (cost(OpCounts { trig: 1, ..one }), cost(OpCounts { other_calls: 1, ..one }));
+    assert!(add == mul && mul == neg && div == sqrt && trig == call, "the cost model changed its classes");
+    let model = format!(
+        "an addition, multiplication or negation costs {add}, a division or square root {div}, a sin/cos or other call {trig}"
+    );
+    assert!(readme.contains(&model), "README does not say `{model}`");
+    let budget = format!(
+        "`LAGRANGIAN_BUDGET` = {} monomials",
+        grouped(arm_codegen::mechanics::LAGRANGIAN_BUDGET)
+    );
+    assert!(readme.contains(&budget), "README does not say `{budget}`");
+}
+
+/// README's measured figures are in `bench/results/` files that `bench/run_all.sh` writes,
+/// each stamped: every result file it links exists and carries the stamp, and its prose
+/// states no timing or size of its own (no number followed by a unit of time or memory).
+#[test]
+fn measured_figures_are_in_stamped_result_files() {
+    let readme = read("README.md");
+    let script = read("bench/run_all.sh");
+    let links: Vec<&str> = readme
+        .match_indices("(bench/results/")
+        .map(|(at, _)| {
+            let rest = &readme[at + 1..];
+            &rest[..rest.find(')').expect("a closed link")]
+        })
+        .collect();
+    assert!(!links.is_empty(), "README links no result file");
+    for link in links {
+        let text = read(link);
+        let file = link.trim_start_matches("bench/results/");
+        for field in ["| commit |", "| date (UTC) |", "| machine |"] {
+            assert!(text.contains(field), "{link} has no `{field}` in its stamp");
+        }
+        assert!(
+            script.contains(&format!("write_result {file} ")),
+            "{link} is not a file bench/run_all.sh writes"
+        );
+    }
+    // A measured figure pasted into prose carries its date ("measured once, 2026-12-16") or a
+    // unit of time or memory that only a measurement gives. The function table is generated
+    // (its sample period is the model's) and is left out.
+    let table_start = readme.find("<!-- function table:").expect("the table's begin marker");
+    let table_end = readme.find("<!-- end of function table -->").expect("the end marker");
+    let prose = format!("{}{}", &readme[..table_start], &readme[table_end..]);
+    for (n, line) in prose.lines().enumerate() {
+        let lower = line.to_lowercase();
+        let dated = line.as_bytes().windows(10).any(|w| {
+            w.iter().enumerate().all(|(i, b)| match i {
+                4 | 7 => *b == b'-',
+                _ => b.is_ascii_digit(),
+            })
+        });
+        let measured_unit = [" ns", " µs", " mb", " gb", " gib", " seconds", " minutes"]
+            .iter()
+            .any(|unit| {
+                lower.match_indices(unit).any(|(at, _)| {
+                    let after = lower[at + unit.len()..].chars().next();
+                    after.is_none_or(|c| !c.is_alphanumeric())
+                        && lower[..at].ends_with(|c: char| c.is_ascii_digit())
+                })
+            });
+        assert!(
+            !(dated || lower.contains("measured once") || measured_unit),
+            "README.md (prose line {}): `{}` states a measured figure; put it in bench/results/ (bench/run_all.sh) and link the file",
+            n + 1,
+            line.trim()
+        );
+    }
+}
+
+/// The example of `armgen eval` prints what the model gives: its JSON, read from README, against
+/// the symbolic interpreter of the paper's arm (not the emitted programs the CLI evaluates).
+#[test]
+fn eval_example_is_the_model_s() {
+    let readme = read("README.md");
+    let command = "$ armgen eval models/sofyan3dof.ron --q ";
+    let at = readme.find(command).expect("README has the eval example");
+    let rest = &readme[at + command.len()..];
+    let (args, rest) = rest.split_once('\n').unwrap();
+    let q: Vec<f64> = args
+        .strip_suffix(" --json")
+        .expect("the example prints JSON")
+        .split(',')
+        .map(|x| x.parse().expect("a number"))
+        .collect();
+    let json: serde_json::Value =
+        serde_json::from_str(rest.lines().next().unwrap()).expect("the example's output is JSON");
+    let numbers = |v: &serde_json::Value| -> Vec<f64> {
+        match v {
+            serde_json::Value::Array(a) if a.iter().all(|x| x.is_array()) => {
+                a.iter().flat_map(|row| row.as_array().unwrap().iter().map(|x| x.as_f64().unwrap())).collect()
+            }
+            serde_json::Value::Array(a) => a.iter().map(|x| x.as_f64().unwrap()).collect(),
+            x => vec![x.as_f64().expect("a number")],
+        }
+    };
+    let arm = arm_tests::Arm::new("sofyan3dof");
+    let qd = vec![0.0; q.len()];
+    let m = arm.mass_matrix(&q);
+    let want: [(&str, Vec<f64>); 5] = [
+        ("mass_matrix", (0..q.len()).flat_map(|i| (0..q.len()).map(move |j| (i, j))).map(|(i, j)| m[(i, j)]).collect()),
+        ("coriolis", arm.coriolis(&q, &qd).iter().copied().collect()),
+        ("gravity", arm.gravity(&q).iter().copied().collect()),
+        ("kinetic_energy", vec![arm.kinetic_energy(&q, &qd)]),
+        ("potential_energy", vec![arm.potential_energy(&q)]),
+    ];
+    assert_eq!(json.as_object().unwrap().len(), want.len(), "README's eval example: {json}");
+    for (key, want) in want {
+        let got = numbers(&json[key]);
+        arm_tests::assert_close(&format!("README's eval example, {key}"), &got, &want, 1e-12);
     }
 }
 
@@ -73,7 +358,7 @@ fn every_cargo_run_is_release_and_nothing_points_outside() {
 
 #[test]
 fn the_limits_and_counts_it_states_are_the_code_s() {
-    let readme = read("README.md");
+    let readme = flat(&read("README.md"));
     let invalid = std::fs::read_dir(workspace_root().join("models/invalid"))
         .unwrap()
         .filter(|e| {
@@ -97,6 +382,10 @@ fn the_limits_and_counts_it_states_are_the_code_s() {
         format!(
             "the first {}, then a count",
             arm_codegen::model::MAX_LISTED_PROBLEMS
+        ),
+        format!(
+            "within {:e} of 0 or ±1 (`model::ROTATION_SNAP`)",
+            arm_codegen::model::ROTATION_SNAP
         ),
     ] {
         assert!(readme.contains(&row), "README does not say `{row}`");
