@@ -54,7 +54,10 @@ fn table_rows(readme: &str) -> Vec<(String, String, String)> {
         .take_while(|l| l.starts_with("| `"))
         .map(|l| {
             let cells: Vec<&str> = l.split(" | ").collect();
-            let unquote = |c: &str| c.trim_matches(|c| c == '|' || c == ' ' || c == '`').to_string();
+            let unquote = |c: &str| {
+                c.trim_matches(|c| c == '|' || c == ' ' || c == '`')
+                    .to_string()
+            };
             (unquote(cells[0]), unquote(cells[1]), unquote(cells[2]))
         })
         .collect()
@@ -84,13 +87,22 @@ fn function_table_names_every_emitted_function() {
         .filter(|l| l.starts_with("static inline "))
         .flat_map(|l| names_after(l, " sofyan3dof_"))
         .collect();
-    assert!(declared.len() > 20, "found only {declared:?} in the C header");
+    assert!(
+        declared.len() > 20,
+        "found only {declared:?} in the C header"
+    );
     for name in &declared {
         if *name == "sincos" {
-            assert!(readme.contains("`<model>_sincos`"), "README does not describe the sincos kernel");
+            assert!(
+                readme.contains("`<model>_sincos`"),
+                "README does not describe the sincos kernel"
+            );
             continue;
         }
-        assert!(has_row(name), "README's table has no row for the C function sofyan3dof_{name}");
+        assert!(
+            has_row(name),
+            "README's table has no row for the C function sofyan3dof_{name}"
+        );
     }
 
     // Rust: top-level functions by name; methods as `Type::method` in the Rust column, except
@@ -112,9 +124,13 @@ fn function_table_names_every_emitted_function() {
             impl_of = None;
         } else if let Some(rest) = line.strip_prefix("pub fn ") {
             let name = &rest[..rest.find('(').expect("a signature")];
-            assert!(has_row(name), "README's table has no row for the Rust function {name}");
+            assert!(
+                has_row(name),
+                "README's table has no row for the Rust function {name}"
+            );
             rust_functions += 1;
-        } else if let (Some(ty), Some(rest)) = (impl_of, line.trim_start().strip_prefix("pub fn ")) {
+        } else if let (Some(ty), Some(rest)) = (impl_of, line.trim_start().strip_prefix("pub fn "))
+        {
             let method = &rest[..rest.find('(').expect("a signature")];
             if errors.contains(&ty) {
                 continue;
@@ -126,7 +142,10 @@ fn function_table_names_every_emitted_function() {
             );
         }
     }
-    assert!(rust_functions > 20, "found only {rust_functions} Rust functions");
+    assert!(
+        rust_functions > 20,
+        "found only {rust_functions} Rust functions"
+    );
 
     // The other way: what each row names is declared by the emitted code.
     for (function, rust_column, c_column) in &rows {
@@ -145,7 +164,9 @@ fn function_table_names_every_emitted_function() {
             let name = rust_column
                 .strip_prefix("fn ")
                 .and_then(|f| f.split('(').next())
-                .unwrap_or_else(|| panic!("row `{function}`: `{rust_column}` is neither fn nor const"));
+                .unwrap_or_else(|| {
+                    panic!("row `{function}`: `{rust_column}` is neither fn nor const")
+                });
             let name = name.rsplit("::").next().unwrap();
             assert!(
                 rust_code.contains(&format!("pub fn {name}(")),
@@ -166,7 +187,7 @@ fn grouped(n: usize) -> String {
     let digits = n.to_string();
     let mut out = String::new();
     for (i, d) in digits.chars().enumerate() {
-        if i > 0 && (digits.len() - i) % 3 == 0 {
+        if i > 0 && (digits.len() - i).is_multiple_of(3) {
             out.push(' ');
         }
         out.push(d);
@@ -209,9 +230,21 @@ fn op_counts_it_states_are_the_paper_arm_s() {
         cost(OpCounts { muls: 1, ..one }),
         cost(OpCounts { negs: 1, ..one }),
     );
-    let (div, sqrt) = (cost(OpCounts { divs: 1, ..one }), cost(OpCounts { sqrts: 1, ..one }));
-    let (trig, call) = (cost(OpCounts { trig: 1, ..one }), cost(OpCounts { other_calls: 1, ..one }));
-    assert!(add == mul && mul == neg && div == sqrt && trig == call, "the cost model changed its classes");
+    let (div, sqrt) = (
+        cost(OpCounts { divs: 1, ..one }),
+        cost(OpCounts { sqrts: 1, ..one }),
+    );
+    let (trig, call) = (
+        cost(OpCounts { trig: 1, ..one }),
+        cost(OpCounts {
+            other_calls: 1,
+            ..one
+        }),
+    );
+    assert!(
+        add == mul && mul == neg && div == sqrt && trig == call,
+        "the cost model changed its classes"
+    );
     let model = format!(
         "an addition, multiplication or negation costs {add}, a division or square root {div}, a sin/cos or other call {trig}"
     );
@@ -252,8 +285,12 @@ fn measured_figures_are_in_stamped_result_files() {
     // A measured figure pasted into prose carries its date ("measured once, 2026-12-16") or a
     // unit of time or memory that only a measurement gives. The function table is generated
     // (its sample period is the model's) and is left out.
-    let table_start = readme.find("<!-- function table:").expect("the table's begin marker");
-    let table_end = readme.find("<!-- end of function table -->").expect("the end marker");
+    let table_start = readme
+        .find("<!-- function table:")
+        .expect("the table's begin marker");
+    let table_end = readme
+        .find("<!-- end of function table -->")
+        .expect("the end marker");
     let prose = format!("{}{}", &readme[..table_start], &readme[table_end..]);
     for (n, line) in prose.lines().enumerate() {
         let lower = line.to_lowercase();
@@ -300,9 +337,10 @@ fn eval_example_is_the_model_s() {
         serde_json::from_str(rest.lines().next().unwrap()).expect("the example's output is JSON");
     let numbers = |v: &serde_json::Value| -> Vec<f64> {
         match v {
-            serde_json::Value::Array(a) if a.iter().all(|x| x.is_array()) => {
-                a.iter().flat_map(|row| row.as_array().unwrap().iter().map(|x| x.as_f64().unwrap())).collect()
-            }
+            serde_json::Value::Array(a) if a.iter().all(|x| x.is_array()) => a
+                .iter()
+                .flat_map(|row| row.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()))
+                .collect(),
             serde_json::Value::Array(a) => a.iter().map(|x| x.as_f64().unwrap()).collect(),
             x => vec![x.as_f64().expect("a number")],
         }
@@ -311,13 +349,23 @@ fn eval_example_is_the_model_s() {
     let qd = vec![0.0; q.len()];
     let m = arm.mass_matrix(&q);
     let want: [(&str, Vec<f64>); 5] = [
-        ("mass_matrix", (0..q.len()).flat_map(|i| (0..q.len()).map(move |j| (i, j))).map(|(i, j)| m[(i, j)]).collect()),
+        (
+            "mass_matrix",
+            (0..q.len())
+                .flat_map(|i| (0..q.len()).map(move |j| (i, j)))
+                .map(|(i, j)| m[(i, j)])
+                .collect(),
+        ),
         ("coriolis", arm.coriolis(&q, &qd).iter().copied().collect()),
         ("gravity", arm.gravity(&q).iter().copied().collect()),
         ("kinetic_energy", vec![arm.kinetic_energy(&q, &qd)]),
         ("potential_energy", vec![arm.potential_energy(&q)]),
     ];
-    assert_eq!(json.as_object().unwrap().len(), want.len(), "README's eval example: {json}");
+    assert_eq!(
+        json.as_object().unwrap().len(),
+        want.len(),
+        "README's eval example: {json}"
+    );
     for (key, want) in want {
         let got = numbers(&json[key]);
         arm_tests::assert_close(&format!("README's eval example, {key}"), &got, &want, 1e-12);
