@@ -8,6 +8,8 @@
 #   PART is one or more of the parts below; without one, all of them except ci-time:
 #     scaling     generation cost per joint count, UR5, Panda  (bench/scaling/run.sh)  -> scaling.md
 #     c-compile   gcc -O2 time of the UR5 and Panda headers                            -> c-compile.md
+#     sincos      ns per call of the double header's sincos kernel against libm
+#                 (bench/sincos/sincos.c; gcc, and clang when present)                 -> sincos.md
 #     avr         cycles per call on the ATmega328P (bench/avr/sofyan3dof_cycles.c) and the
 #                 example sketch's flash and RAM (needs avr-gcc, avr-libc, simavr, the
 #                 Arduino core)                                                        -> avr.md
@@ -159,6 +161,40 @@ part_c_compile() {
   } > "$T/c-compile.md"
   write_result c-compile.md "Compile time of the UR5 and Panda headers" \
     "bash bench/run_all.sh c-compile" "$T/c-compile.md"
+}
+
+part_sincos() {
+  have gcc || { skip sincos "gcc is missing"; return; }
+  build_armgen
+  mkdir -p "$T/sincos"
+  "$ARMGEN" emit models/sofyan3dof.ron --c "$T/sincos/sofyan3dof.h" > /dev/null 2>&1
+  local compilers=("gcc -O3" "gcc -O3 -mavx2" "gcc -O3 -march=native") cc kernel libm
+  have clang && compilers+=("clang -O3" "clang -O3 -march=native")
+  log "sincos: bench/sincos/sincos.c with ${#compilers[@]} compilers/flags"
+  {
+    echo "ns per call of the paper's arm's \`sofyan3dof_sincos\` (the double header's kernel) on six"
+    echo "angles, against libm's \`sin\` and \`cos\` (the same header with \`-DARMGEN_LIBM_TRIG\`):"
+    echo "\`bench/sincos/sincos.c\`, best of seven runs of 2 000 000 calls, one process at a time."
+    echo "Figures in ns depend on the machine's load (in the stamp)."
+    echo
+    echo "| compiler and flags | kernel (ns) | libm (ns) |"
+    echo "|---|---:|---:|"
+    for cc in "${compilers[@]}"; do
+      $cc -std=c99 -I"$T/sincos" -DHEADER='"sofyan3dof.h"' -DPREFIX=sofyan3dof \
+        bench/sincos/sincos.c -o "$T/sincos/kernel" -lm
+      $cc -std=c99 -I"$T/sincos" -DHEADER='"sofyan3dof.h"' -DPREFIX=sofyan3dof -DARMGEN_LIBM_TRIG \
+        bench/sincos/sincos.c -o "$T/sincos/libm" -lm
+      kernel="$("$T/sincos/kernel")"
+      libm="$("$T/sincos/libm")"
+      echo "| \`$cc\` | $kernel | $libm |"
+    done
+    echo
+    echo "gcc: \`$(gcc --version | head -1)\`"
+    have clang && echo "clang: \`$(clang --version | head -1)\`"
+    echo "\`-march=native\` here: $(gcc -march=native -Q --help=target 2>/dev/null | awk '$1 == "-march=" {print $2; exit}')"
+  } > "$T/sincos.md"
+  write_result sincos.md "The C headers' sincos kernel against libm" \
+    "bash bench/run_all.sh sincos" "$T/sincos.md"
 }
 
 part_avr() {
@@ -333,13 +369,13 @@ part_ci_time() {
 
 # --- main ------------------------------------------------------------------------------------
 
-ALL=(scaling c-compile avr hil report peers-arm3 peers-urdf)
+ALL=(scaling c-compile sincos avr hil report peers-arm3 peers-urdf)
 parts=()
 for a in "$@"; do
   case "$a" in
     --ci-time) parts+=(ci-time) ;;
     -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
-    scaling|c-compile|avr|hil|report|peers-arm3|peers-urdf|ci-time) parts+=("$a") ;;
+    scaling|c-compile|sincos|avr|hil|report|peers-arm3|peers-urdf|ci-time) parts+=("$a") ;;
     *) echo "run_all.sh: unknown part \`$a\` (parts: ${ALL[*]} ci-time; see --help)" >&2; exit 2 ;;
   esac
 done
