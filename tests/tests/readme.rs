@@ -63,6 +63,48 @@ fn table_rows(readme: &str) -> Vec<(String, String, String)> {
         .collect()
 }
 
+/// The functions an emitted C header declares (`static inline ... sofyan3dof_NAME(`), without
+/// the prefix.
+fn c_functions(headers: &str) -> Vec<&str> {
+    headers
+        .lines()
+        .filter(|l| l.starts_with("static inline "))
+        .flat_map(|l| names_after(l, " sofyan3dof_"))
+        .collect()
+}
+
+/// The emitted Rust's top-level `pub fn`s, and its `pub fn` methods as (type, method) except
+/// those of the error types (the `E` of a `Result<_, E>`), which are the error's accessors, not
+/// functions of the model.
+fn rust_functions_and_methods(rust_code: &str) -> (Vec<&str>, Vec<(&str, &str)>) {
+    let errors: Vec<&str> = rust_code
+        .match_indices("Result<")
+        .filter_map(|(at, _)| {
+            let rest = &rust_code[at..];
+            let close = rest.find('>')?;
+            rest[..close].rsplit(", ").next()
+        })
+        .collect();
+    let name = |rest: &'_ str| -> usize { rest.find('(').expect("a signature") };
+    let (mut functions, mut methods) = (Vec::new(), Vec::new());
+    let mut impl_of: Option<&str> = None;
+    for line in rust_code.lines() {
+        if let Some(t) = line.strip_prefix("impl ") {
+            impl_of = t.strip_suffix(" {");
+        } else if line == "}" {
+            impl_of = None;
+        } else if let Some(rest) = line.strip_prefix("pub fn ") {
+            functions.push(&rest[..name(rest)]);
+        } else if let (Some(ty), Some(rest)) = (impl_of, line.trim_start().strip_prefix("pub fn "))
+        {
+            if !errors.contains(&ty) {
+                methods.push((ty, &rest[..name(rest)]));
+            }
+        }
+    }
+    (functions, methods)
+}
+
 /// Every function the emitted C header and the emitted Rust declare has its row in README's
 /// table, and every name a row gives exists in the emitted code. The names are parsed from
 /// the emitted text (`static inline ... sofyan3dof_NAME(`, top-level `pub fn NAME(`, methods
@@ -82,11 +124,7 @@ fn function_table_names_every_emitted_function() {
 
     // C: every static inline function of the header but the sincos kernel, which the functions
     // call and the README describes in its prose.
-    let declared: Vec<&str> = headers
-        .lines()
-        .filter(|l| l.starts_with("static inline "))
-        .flat_map(|l| names_after(l, " sofyan3dof_"))
-        .collect();
+    let declared = c_functions(&headers);
     assert!(
         declared.len() > 20,
         "found only {declared:?} in the C header"
@@ -105,47 +143,22 @@ fn function_table_names_every_emitted_function() {
         );
     }
 
-    // Rust: top-level functions by name; methods as `Type::method` in the Rust column, except
-    // those of the error types (the `E` of a `Result<_, E>`), which are the error's accessors.
-    let errors: Vec<&str> = rust_code
-        .match_indices("Result<")
-        .filter_map(|(at, _)| {
-            let rest = &rust_code[at..];
-            let close = rest.find('>')?;
-            rest[..close].rsplit(", ").next()
-        })
-        .collect();
-    let mut impl_of: Option<&str> = None;
-    let mut rust_functions = 0;
-    for line in rust_code.lines() {
-        if let Some(t) = line.strip_prefix("impl ") {
-            impl_of = t.strip_suffix(" {");
-        } else if line == "}" {
-            impl_of = None;
-        } else if let Some(rest) = line.strip_prefix("pub fn ") {
-            let name = &rest[..rest.find('(').expect("a signature")];
-            assert!(
-                has_row(name),
-                "README's table has no row for the Rust function {name}"
-            );
-            rust_functions += 1;
-        } else if let (Some(ty), Some(rest)) = (impl_of, line.trim_start().strip_prefix("pub fn "))
-        {
-            let method = &rest[..rest.find('(').expect("a signature")];
-            if errors.contains(&ty) {
-                continue;
-            }
-            let want = format!("fn {ty}::{method}(");
-            assert!(
-                rows.iter().any(|(_, r, _)| r.starts_with(&want)),
-                "README's table has no row for the Rust method {ty}::{method}"
-            );
-        }
+    // Rust: top-level functions by name; methods as `Type::method` in the Rust column.
+    let (functions, methods) = rust_functions_and_methods(&rust_code);
+    assert!(functions.len() > 20, "found only {functions:?} in the Rust");
+    for name in &functions {
+        assert!(
+            has_row(name),
+            "README's table has no row for the Rust function {name}"
+        );
     }
-    assert!(
-        rust_functions > 20,
-        "found only {rust_functions} Rust functions"
-    );
+    for (ty, method) in &methods {
+        let want = format!("fn {ty}::{method}(");
+        assert!(
+            rows.iter().any(|(_, r, _)| r.starts_with(&want)),
+            "README's table has no row for the Rust method {ty}::{method}"
+        );
+    }
 
     // The other way: what each row names is declared by the emitted code.
     for (function, rust_column, c_column) in &rows {
