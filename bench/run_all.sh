@@ -216,7 +216,7 @@ part_avr() {
     echo "CPU cycles per call of the paper's arm's float header on the ATmega328P (avr-gcc -Os,"
     echo "simavr), min..max and mean over the waypoint and step-test states of"
     echo "\`bench/avr/sofyan3dof_cycles.c\`; \"budget\" is the label's limit, which"
-    echo "\`cycle_budgets_on_the_atmega328p\` (tests/tests/avr_cycles.rs) asserts. 16 MHz: 16"
+    echo "\`cycle_budgets_on_the_atmega328p\` (tests/tests/it/avr_cycles.rs) asserts. 16 MHz: 16"
     echo "cycles per µs."
     echo
     echo "| function | cycles (min..max) | mean | budget |"

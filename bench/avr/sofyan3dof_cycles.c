@@ -3,7 +3,7 @@
  * the same code for the functions it keeps):
  *   cargo run --release -p arm-codegen --features cli --bin armgen -- emit models/sofyan3dof.ron --c target/avr/sofyan3dof.h --real f32
  *   tools/avr-cycles/avr-cycles -O Os bench/avr/sofyan3dof_cycles.c -- -Itarget/avr
- * (tests/tests/avr_cycles.rs runs the same and asserts the budgets.)
+ * (tests/tests/it/avr_cycles.rs runs the same and asserts the budgets.)
  * States: the joint targets of the seven waypoints and the step test's start and end states,
  * swept in a loop (float timing depends on the data); min..max are reported. A label
  * "name <= N" is a budget (issue 5): the run fails when the largest count exceeds N. */
