@@ -1,0 +1,164 @@
+//! What every subcommand shares: the [`Failure`] a command returns (exit status 2 for bad
+//! input, 1 for a bug), loading a model with its located error, the checks on a vector flag
+//! that clap cannot make (its length, finite values), running one of the model's programs
+//! with its domain errors, and weight-set lookup.
+//! It prints nothing to stdout; commands return their stdout text to `main`.
+
+use std::path::Path;
+
+use arm_codegen::model::{ControllerSpec, Model, NamedWeights};
+use arm_codegen::program::{Inputs, RunError};
+use arm_codegen::Analysis;
+
+/// An error for the user, with its exit status.
+pub struct Failure {
+    /// The whole message (it starts with `error:`), or empty for a panic already reported.
+    pub message: String,
+    /// 2 for bad input, 1 for an internal error.
+    pub status: u8,
+}
+
+impl Failure {
+    /// Bad input: the model, the arguments, an output path, a target out of reach (status 2).
+    pub fn input(message: impl Into<String>) -> Self {
+        Failure {
+            message: message.into(),
+            status: 2,
+        }
+    }
+
+    /// An internal error, a bug in armgen (status 1).
+    pub fn internal(message: impl Into<String>) -> Self {
+        Failure {
+            message: message.into(),
+            status: 1,
+        }
+    }
+}
+
+/// What a command returns: its stdout text, or why it failed.
+pub type Outcome = Result<String, Failure>;
+
+/// An output path that cannot be written: the user's to fix (status 2).
+pub fn output_error(path: &Path, e: &std::io::Error) -> Failure {
+    Failure::input(format!("error: {}: cannot write: {e}", path.display()))
+}
+
+/// Prints to stderr, ignoring a closed or full stream (progress and notes only).
+pub fn note(text: &str) {
+    use std::io::Write as _;
+    let _ = std::io::stderr().write_all(text.as_bytes());
+}
+
+/// Loads and validates a model (RON, or URDF by extension); the error is located in the file.
+pub fn load(path: &Path) -> Result<Model, Failure> {
+    Model::load(path).map_err(|e| Failure::input(e.to_string()))
+}
+
+/// The model's controller section, or the error that it has none; `why` is appended to the
+/// message in parentheses (what needs it), when given.
+pub fn controller<'m>(model: &'m Model, why: Option<&str>) -> Result<&'m ControllerSpec, Failure> {
+    model.controller.as_ref().ok_or_else(|| {
+        let why = why.map_or(String::new(), |w| format!(" ({w})"));
+        Failure::input(format!(
+            "error: {}: the model has no controller section{why}",
+            model.source
+        ))
+    })
+}
+
+/// The weight set called `name` (`--weights`), or the controller's set number `default`.
+pub fn weight_set<'m>(
+    model: &'m Model,
+    name: Option<&str>,
+    default: usize,
+) -> Result<&'m NamedWeights, Failure> {
+    let ctl = controller(model, None)?;
+    match name {
+        None => Ok(&ctl.weights[default]),
+        Some(n) => ctl
+            .weight_index(n)
+            .map(|i| &ctl.weights[i])
+            .map_err(|e| Failure::input(format!("error: --weights: {e}"))),
+    }
+}
+
+/// The numbers of a comma-separated flag (`--q 0.1,0.2,0.3`; clap splits at the commas):
+/// exactly `n` of them, each finite, or an input error naming the flag.
+pub fn vector(flag: &str, parts: &[String], n: usize) -> Result<Vec<f64>, Failure> {
+    let values: Result<Vec<f64>, _> = parts.iter().map(|s| s.trim().parse::<f64>()).collect();
+    let values = values.map_err(|_| {
+        Failure::input(format!(
+            "error: --{flag}: expected {n} comma-separated numbers, got `{}`",
+            parts.join(",")
+        ))
+    })?;
+    if values.len() != n {
+        return Err(Failure::input(format!(
+            "error: --{flag}: expected {n} comma-separated numbers (one per joint), got {}",
+            values.len()
+        )));
+    }
+    if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+        return Err(Failure::input(format!(
+            "error: --{flag}: every value must be finite, got {v}"
+        )));
+    }
+    Ok(values)
+}
+
+/// Runs one function of the model; a guard that fails, or a result that overflows (inputs
+/// too large for the arithmetic, e.g. q̇ = 1e200), is an input error naming the inputs.
+pub fn run_program(
+    a: &Analysis,
+    name: &str,
+    inputs: &Inputs<'_>,
+) -> Result<Vec<Vec<f64>>, Failure> {
+    let program = a
+        .functions
+        .get(name)
+        .ok_or_else(|| Failure::internal(format!("error: the model has no function `{name}`")))?;
+    let out = program.run(inputs).map_err(|e| match e {
+        RunError::Guard(g) => Failure::input(format!(
+            "error: {name} at q = {:?}: {} (value {:e}, needs {} {:e})",
+            inputs.q,
+            g.meaning,
+            g.value,
+            g.side.operator(),
+            g.threshold
+        )),
+        // The flags are checked against the joint count first, so this is a bug.
+        other => Failure::internal(format!("error: {name}: {other}")),
+    })?;
+    if out.iter().flatten().any(|v| !v.is_finite()) {
+        let mut given = Vec::new();
+        for (flag, v) in [
+            ("q", inputs.q),
+            ("qd", inputs.qd),
+            ("qdd", inputs.qdd),
+            ("tau", inputs.tau),
+            ("xyz", inputs.point),
+        ] {
+            if !v.is_empty() {
+                given.push(format!("--{flag} {:?}", v));
+            }
+        }
+        return Err(Failure::input(format!(
+            "error: {name}: the result overflows (is not finite) at {}; the inputs are too large for double-precision arithmetic",
+            given.join(" ")
+        )));
+    }
+    // A zero's sign depends on the order of the program's additions, not on the model:
+    // printed as 0.0, never -0.0.
+    Ok(out
+        .into_iter()
+        .map(|v| v.into_iter().map(|x| x + 0.0).collect())
+        .collect())
+}
+
+/// A value as one line of JSON (`--json`), or an internal error if it cannot be serialised.
+pub fn json_line<T: serde::Serialize>(value: &T) -> Outcome {
+    serde_json::to_string(value)
+        .map(|s| s + "\n")
+        .map_err(|e| Failure::internal(format!("error: JSON output: {e}")))
+}
