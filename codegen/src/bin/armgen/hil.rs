@@ -17,12 +17,7 @@ fn runner() -> Option<PathBuf> {
         .ok()
         .and_then(|e| e.parent().map(|d| d.join(&file)))
         .filter(|b| b.is_file());
-    let on_path = std::env::var_os("PATH").and_then(|p| {
-        std::env::split_paths(&p)
-            .map(|d| d.join(&file))
-            .find(|c| c.is_file())
-    });
-    beside.or(on_path)
+    beside.or_else(|| which::which(RUNNER).ok())
 }
 
 /// The report's firmware-in-the-loop section for the model at `model`, or for the built-in
@@ -31,12 +26,16 @@ fn runner() -> Option<PathBuf> {
 pub fn report_section(model: Option<&Path>, builtin: &str) -> Result<String, String> {
     let exe =
         runner().ok_or("`armgen-hil` was not found ($ARMGEN_HIL, beside armgen, or on PATH)")?;
-    let scratch = std::env::temp_dir().join(format!("armgen-report-{}", std::process::id()));
+    // Removed when dropped, after the runner is done with it.
+    let scratch;
     let path = match model {
         Some(p) => p.to_path_buf(),
         None => {
-            std::fs::create_dir_all(&scratch).map_err(|e| format!("{}: {e}", scratch.display()))?;
-            let p = scratch.join("sofyan3dof.ron");
+            scratch = tempfile::Builder::new()
+                .prefix("armgen-report-")
+                .tempdir()
+                .map_err(|e| format!("a temporary directory: {e}"))?;
+            let p = scratch.path().join("sofyan3dof.ron");
             std::fs::write(&p, builtin).map_err(|e| format!("{}: {e}", p.display()))?;
             p
         }
@@ -44,9 +43,8 @@ pub fn report_section(model: Option<&Path>, builtin: &str) -> Result<String, Str
     let out = std::process::Command::new(&exe)
         .arg(&path)
         .arg("--report")
-        .output();
-    let _ = std::fs::remove_dir_all(&scratch);
-    let out = out.map_err(|e| format!("{} cannot be run ({e})", exe.display()))?;
+        .output()
+        .map_err(|e| format!("{} cannot be run ({e})", exe.display()))?;
     if out.status.success() {
         Ok(String::from_utf8_lossy(&out.stdout).into_owned())
     } else {
