@@ -512,6 +512,45 @@ fn emit_rejects_unknown_functions() {
     assert!(!out.exists(), "nothing is written on bad input");
 }
 
+/// Two outputs that name one file, literally or through `.` and `..`, are refused before
+/// anything is written: the file keeps its content and the status is 2 (they used to share
+/// one temporary name, so the write failed only after the file had been replaced).
+#[test]
+fn emit_refuses_two_outputs_with_one_path() {
+    let dir = std::env::temp_dir().join(format!("armgen-one-path-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
+    let x = dir.join("x");
+    std::fs::write(&x, "the user's own file").unwrap();
+    let spellings = [x.clone(), dir.join(".").join("x"), dir.join("sub/../x")];
+    for other in &spellings {
+        let message = assert_input_error(&[
+            "emit",
+            "models/pendulum.ron",
+            "--rust",
+            x.to_str().unwrap(),
+            "--c",
+            other.to_str().unwrap(),
+        ]);
+        assert_eq!(
+            std::fs::read_to_string(&x).unwrap(),
+            "the user's own file",
+            "--rust {} --c {} changed the file",
+            x.display(),
+            other.display()
+        );
+        assert!(message.contains("are the same file"), "{message}");
+    }
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name())
+        .filter(|n| n != "x" && n != "sub")
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// The refused URDF files, relative to the workspace root, sorted.
 fn invalid_urdf_files() -> Vec<String> {
     let dir = PathBuf::from(WORKSPACE).join("models/invalid/urdf");

@@ -188,3 +188,31 @@ fn a_bad_spec_is_located() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--out` and `--plot` naming one file are refused before the search, and the file is left
+/// alone (the plot used to be written and then replaced by the model's copy).
+#[test]
+fn the_copy_and_the_plot_need_two_paths() {
+    let dir = std::env::temp_dir().join(format!("armgen-tune-one-path-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let x = dir.join("x");
+    std::fs::write(&x, "the user's own file").unwrap();
+    let o = armgen(&[
+        "tune",
+        "models/sofyan3dof.ron",
+        "--spec",
+        "models/specs/sofyan3dof_waypoints.ron",
+        "--out",
+        x.to_str().unwrap(),
+        "--plot",
+        dir.join(".").join("x").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.starts_with("error:") && err.contains("are the same file"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&x).unwrap(), "the user's own file");
+    let _ = std::fs::remove_dir_all(&dir);
+}

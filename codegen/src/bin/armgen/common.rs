@@ -1,10 +1,10 @@
 //! What every subcommand shares: the [`Failure`] a command returns (exit status 2 for bad
 //! input, 1 for a bug), loading a model with its located error, the checks on a vector flag
 //! that clap cannot make (its length, finite values), running one of the model's programs
-//! with its domain errors, and weight-set lookup.
+//! with its domain errors, weight-set lookup, and the refusal of two outputs with one path.
 //! It prints nothing to stdout; commands return their stdout text to `main`.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use arm_codegen::model::{ControllerSpec, Model, NamedWeights};
 use arm_codegen::program::{Inputs, RunError};
@@ -105,6 +105,35 @@ pub fn vector(flag: &str, parts: &[String], n: usize) -> Result<Vec<f64>, Failur
         )));
     }
     Ok(values)
+}
+
+/// Refuses two outputs that name one file (`--rust x --c ./x`) before anything is written:
+/// the second would replace the first, and both share one temporary name. Paths are compared
+/// by their canonical parent directory and file name, so the files need not exist yet.
+pub fn distinct_outputs(outputs: &[(&str, &Path)]) -> Result<(), Failure> {
+    let identity = |path: &Path| -> PathBuf {
+        let parent = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        match (parent.canonicalize(), path.file_name()) {
+            (Ok(dir), Some(name)) => dir.join(name),
+            // A missing directory or a path without a file name: the write reports it.
+            _ => path.to_path_buf(),
+        }
+    };
+    for (k, (flag, path)) in outputs.iter().enumerate() {
+        for (other, other_path) in &outputs[..k] {
+            if identity(path) == identity(other_path) {
+                return Err(Failure::input(format!(
+                    "error: --{other} {} and --{flag} {} are the same file; give each output its own path",
+                    other_path.display(),
+                    path.display()
+                )));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Runs one function of the model; a guard that fails, or a result that overflows (inputs

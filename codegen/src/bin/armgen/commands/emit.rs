@@ -7,7 +7,7 @@ use arm_codegen::emit::{c, rust, Precision};
 use arm_codegen::{analyze, Analysis};
 use clap::ValueEnum;
 
-use crate::common::{note, output_error, Failure, Outcome};
+use crate::common::{distinct_outputs, note, output_error, Failure, Outcome};
 use crate::flags::{load_with_form, FormFlag};
 
 /// Write the generated Rust module and/or C header.
@@ -66,11 +66,16 @@ pub fn exec(args: Args) -> Outcome {
         let a = analyze(load_with_form(&args.model, args.form)?);
         return Ok(arm_codegen::emit::function_table(&a));
     }
-    if args.rust.is_none() && args.c.is_none() {
+    let paths: Vec<(&str, &Path)> = [("rust", &args.rust), ("c", &args.c)]
+        .into_iter()
+        .filter_map(|(flag, p)| Some((flag, p.as_deref()?)))
+        .collect();
+    if paths.is_empty() {
         return Err(Failure::input(
             "error: nothing to emit: give --rust FILE and/or --c FILE, or --list",
         ));
     }
+    distinct_outputs(&paths)?;
     let a = analyze(load_with_form(&args.model, args.form)?);
     let mut written = String::new();
     if let Some(Err(why)) = &a.control {

@@ -10,7 +10,9 @@ use arm_codegen::control::tune::{self, Measured, Plan, Tuned};
 use arm_codegen::model::{Model, NamedWeights};
 use serde::Serialize;
 
-use crate::common::{json_line, load, note, output_error, weight_set, Failure, Outcome};
+use crate::common::{
+    distinct_outputs, json_line, load, note, output_error, weight_set, Failure, Outcome,
+};
 
 /// Search diagonal Q and R that meet a spec, judged by the nonlinear step and waypoint
 /// experiments (see README, Tuning).
@@ -41,6 +43,11 @@ pub struct Args {
 /// Tunes, prints the result (JSON or text) and writes the plot and the model's copy; a spec
 /// that cannot be met is bad input, with the result table in the message.
 pub fn exec(args: Args) -> Outcome {
+    let outputs: Vec<(&str, &Path)> = [("plot", &args.plot), ("out", &args.out)]
+        .into_iter()
+        .filter_map(|(flag, p)| Some((flag, p.as_deref()?)))
+        .collect();
+    distinct_outputs(&outputs)?;
     let model = load(&args.model)?;
     let plan = load_plan(&args.spec, &model)?;
     let start = start_weights(&model, &args)?;
