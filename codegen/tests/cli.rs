@@ -182,6 +182,24 @@ fn eval_adds_inverse_dynamics_with_qdd_and_forward_dynamics_with_tau() {
 fn a_vector_of_the_wrong_length_is_bad_input() {
     let message = assert_input_error(&["eval", "models/sofyan3dof.ron", "--q", "0,0"]);
     assert!(message.contains("--q"), "{message}");
+    // Not a number, not finite, or a flag given twice (not two vectors appended).
+    for (args, expected) in [
+        (
+            &["--q", "0,x,0"][..],
+            "--q: expected 3 comma-separated numbers, got `0,x,0`",
+        ),
+        (
+            &["--q", "0,inf,0"],
+            "--q: every value must be finite, got inf",
+        ),
+        (&["--q", "0,0,0", "--tau", "1,2"], "--tau: expected 3"),
+        (&["--q", "0", "--q", "0,0"], "cannot be used multiple times"),
+    ] {
+        let mut all = vec!["eval", "models/sofyan3dof.ron"];
+        all.extend_from_slice(args);
+        let message = assert_input_error(&all);
+        assert!(message.contains(expected), "{all:?}: {message}");
+    }
 }
 
 #[test]
@@ -709,9 +727,10 @@ fn stats_shows_both_forms_and_form_forces_one() {
     }
     let text = stdout(&armgen(&["stats", "models/panda.urdf"])).to_string();
     assert!(text.contains("note: the Lagrangian form stopped"), "{text}");
+    // clap refuses the value, naming it and the possible ones.
     let message = assert_input_error(&["stats", "models/ur5.urdf", "--form", "hamilton"]);
     assert!(
-        message.contains("expected auto, lagrangian or recursive"),
+        message.contains("'hamilton'") && message.contains("auto, lagrangian, recursive"),
         "{message}"
     );
 }
