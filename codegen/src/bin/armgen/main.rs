@@ -17,7 +17,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use commands::*;
+use commands::{check, derive, emit, eval, fk, ik, import, lqr, report, simulate, stats, tune};
 use common::{Failure, Outcome};
 
 #[derive(Parser)]
