@@ -31,13 +31,24 @@ impl From<FormFlag> for Derivation {
     }
 }
 
-/// Loads a model and applies `--form`.
-pub fn load_with_form(path: &Path, form: Option<FormFlag>) -> Result<Model, Failure> {
-    let mut m = load(path)?;
-    if let Some(f) = form {
-        m.derivation = f.into();
+/// The `--form` flag of the commands that derive (flattened into their arguments).
+#[derive(clap::Args)]
+pub struct FormArg {
+    /// Derivation: auto (the cheaper form per function; default), lagrangian or
+    /// recursive. Overrides the model's `derivation`.
+    #[arg(long, value_enum, hide_possible_values = true)]
+    form: Option<FormFlag>,
+}
+
+impl FormArg {
+    /// Loads a model and applies `--form`.
+    pub fn load(&self, path: &Path) -> Result<Model, Failure> {
+        let mut m = load(path)?;
+        if let Some(f) = self.form {
+            m.derivation = f.into();
+        }
+        Ok(m)
     }
-    Ok(m)
 }
 
 /// `--law`: the control law.

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use arm_codegen::{analyze, report};
 
 use crate::common::Outcome;
-use crate::flags::{load_with_form, FormFlag};
+use crate::flags::FormArg;
 
 /// Print the derived L, M, C·q̇ and G as readable formulas.
 #[derive(clap::Args)]
@@ -15,15 +15,13 @@ pub struct Args {
     /// Print the lowered straight-line programs instead.
     #[arg(long)]
     program: bool,
-    /// Derivation: auto (the cheaper form per function; default), lagrangian or
-    /// recursive. Overrides the model's `derivation`.
-    #[arg(long, value_enum, hide_possible_values = true)]
-    form: Option<FormFlag>,
+    #[command(flatten)]
+    form: FormArg,
 }
 
 /// The derivation text (or the programs' listing).
 pub fn exec(args: Args) -> Outcome {
-    let a = analyze(load_with_form(&args.model, args.form)?);
+    let a = analyze(args.form.load(&args.model)?);
     Ok(if args.program {
         a.functions.to_text()
     } else {

@@ -8,7 +8,7 @@ use arm_codegen::{analyze, Analysis};
 use clap::ValueEnum;
 
 use crate::common::{distinct_outputs, note, output_error, Failure, Outcome};
-use crate::flags::{load_with_form, FormFlag};
+use crate::flags::FormArg;
 
 /// Write the generated Rust module and/or C header.
 #[derive(clap::Args)]
@@ -21,10 +21,8 @@ pub struct Args {
     /// Where to write the C header.
     #[arg(long)]
     c: Option<PathBuf>,
-    /// Derivation: auto (the cheaper form per function; default), lagrangian or
-    /// recursive. Overrides the model's `derivation`.
-    #[arg(long, value_enum, hide_possible_values = true)]
-    form: Option<FormFlag>,
+    #[command(flatten)]
+    form: FormArg,
 
     /// Floating-point type: f64 (default) or f32.
     #[arg(long, value_enum, hide_possible_values = true, default_value = "f64")]
@@ -63,7 +61,7 @@ impl From<Real> for Precision {
 /// Writes the files (nothing on stdout; what was written, on stderr).
 pub fn exec(args: Args) -> Outcome {
     if args.list {
-        let a = analyze(load_with_form(&args.model, args.form)?);
+        let a = analyze(args.form.load(&args.model)?);
         return Ok(arm_codegen::emit::function_table(&a));
     }
     let paths: Vec<(&str, &Path)> = [("rust", &args.rust), ("c", &args.c)]
@@ -76,7 +74,7 @@ pub fn exec(args: Args) -> Outcome {
         ));
     }
     distinct_outputs(&paths)?;
-    let a = analyze(load_with_form(&args.model, args.form)?);
+    let a = analyze(args.form.load(&args.model)?);
     let mut written = String::new();
     if let Some(Err(why)) = &a.control {
         written += &format!(

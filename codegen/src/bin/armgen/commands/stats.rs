@@ -12,7 +12,7 @@ use arm_codegen::{analyze, Analysis};
 use serde::Serialize;
 
 use crate::common::{json_line, Outcome};
-use crate::flags::{load_with_form, FormFlag};
+use crate::flags::FormArg;
 
 /// Operation counts per function, and how long derivation took.
 #[derive(clap::Args)]
@@ -22,10 +22,8 @@ pub struct Args {
     /// One JSON object on stdout.
     #[arg(long)]
     json: bool,
-    /// Derivation: auto (the cheaper form per function; default), lagrangian or
-    /// recursive. Overrides the model's `derivation`.
-    #[arg(long, value_enum, hide_possible_values = true)]
-    form: Option<FormFlag>,
+    #[command(flatten)]
+    form: FormArg,
 }
 
 /// How long the two steps took.
@@ -38,7 +36,7 @@ struct Timing {
 
 /// Times the derivation and the whole analysis, then prints the counts.
 pub fn exec(args: Args) -> Outcome {
-    let m = load_with_form(&args.model, args.form)?;
+    let m = args.form.load(&args.model)?;
     let start = Instant::now();
     let derivation = arm_codegen::mechanics::derive_with(&m, m.derivation.into());
     let derived = start.elapsed();
