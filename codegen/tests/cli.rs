@@ -182,6 +182,24 @@ fn eval_adds_inverse_dynamics_with_qdd_and_forward_dynamics_with_tau() {
 fn a_vector_of_the_wrong_length_is_bad_input() {
     let message = assert_input_error(&["eval", "models/sofyan3dof.ron", "--q", "0,0"]);
     assert!(message.contains("--q"), "{message}");
+    // Not a number, not finite, or a flag given twice (not two vectors appended).
+    for (args, expected) in [
+        (
+            &["--q", "0,x,0"][..],
+            "--q: expected 3 comma-separated numbers, got `0,x,0`",
+        ),
+        (
+            &["--q", "0,inf,0"],
+            "--q: every value must be finite, got inf",
+        ),
+        (&["--q", "0,0,0", "--tau", "1,2"], "--tau: expected 3"),
+        (&["--q", "0", "--q", "0,0"], "cannot be used multiple times"),
+    ] {
+        let mut all = vec!["eval", "models/sofyan3dof.ron"];
+        all.extend_from_slice(args);
+        let message = assert_input_error(&all);
+        assert!(message.contains(expected), "{all:?}: {message}");
+    }
 }
 
 #[test]
@@ -512,6 +530,45 @@ fn emit_rejects_unknown_functions() {
     assert!(!out.exists(), "nothing is written on bad input");
 }
 
+/// Two outputs that name one file, literally or through `.` and `..`, are refused before
+/// anything is written: the file keeps its content and the status is 2 (they used to share
+/// one temporary name, so the write failed only after the file had been replaced).
+#[test]
+fn emit_refuses_two_outputs_with_one_path() {
+    let dir = std::env::temp_dir().join(format!("armgen-one-path-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
+    let x = dir.join("x");
+    std::fs::write(&x, "the user's own file").unwrap();
+    let spellings = [x.clone(), dir.join(".").join("x"), dir.join("sub/../x")];
+    for other in &spellings {
+        let message = assert_input_error(&[
+            "emit",
+            "models/pendulum.ron",
+            "--rust",
+            x.to_str().unwrap(),
+            "--c",
+            other.to_str().unwrap(),
+        ]);
+        assert_eq!(
+            std::fs::read_to_string(&x).unwrap(),
+            "the user's own file",
+            "--rust {} --c {} changed the file",
+            x.display(),
+            other.display()
+        );
+        assert!(message.contains("are the same file"), "{message}");
+    }
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name())
+        .filter(|n| n != "x" && n != "sub")
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// The refused URDF files, relative to the workspace root, sorted.
 fn invalid_urdf_files() -> Vec<String> {
     let dir = PathBuf::from(WORKSPACE).join("models/invalid/urdf");
@@ -670,9 +727,10 @@ fn stats_shows_both_forms_and_form_forces_one() {
     }
     let text = stdout(&armgen(&["stats", "models/panda.urdf"])).to_string();
     assert!(text.contains("note: the Lagrangian form stopped"), "{text}");
+    // clap refuses the value, naming it and the possible ones.
     let message = assert_input_error(&["stats", "models/ur5.urdf", "--form", "hamilton"]);
     assert!(
-        message.contains("expected auto, lagrangian or recursive"),
+        message.contains("'hamilton'") && message.contains("auto, lagrangian, recursive"),
         "{message}"
     );
 }
