@@ -40,6 +40,20 @@ impl SimConfig {
             differenced_velocity: false,
         }
     }
+
+    /// The step test's settings, `(period, step, duration)`: controller period (s), RK4 step
+    /// (s) and length of the run (s), in the order the report states them, with exact
+    /// sensors and no limits.
+    pub fn step_test((period, step, duration): (f64, f64, f64)) -> Self {
+        SimConfig {
+            step,
+            period,
+            duration,
+            torque_limits: None,
+            encoder_bits: None,
+            differenced_velocity: false,
+        }
+    }
 }
 
 /// A recorded run, sampled at every controller tick.
