@@ -1,0 +1,98 @@
+//! The report's step and waypoint runs with the settings it states: every weight set's step
+//! test, the comparison of the laws, and the waypoint test nominal and disturbed. The CLI's
+//! `simulate` and the tests call these too, so they see the runs the report shows.
+
+use super::ReportSettings;
+use crate::control::design::Law;
+use crate::control::experiments::{self, StepExperiment, WaypointExperiment};
+use crate::control::simulate::{with_payload, SimConfig};
+use crate::model::ControllerSpec;
+use crate::{analyze, Analysis};
+
+/// The step experiments of every weight set but the waypoint set (model's law) and the comparison laws for
+/// the default weights.
+pub struct StepResults {
+    /// One per weight set, in model order (the model's controller form).
+    pub by_weights: Vec<StepExperiment>,
+    /// The default weights with every law.
+    pub by_law: Vec<StepExperiment>,
+}
+
+/// The model's controller section, or the error every run gives without one.
+pub(super) fn controller(a: &Analysis) -> Result<&ControllerSpec, String> {
+    a.model
+        .controller
+        .as_ref()
+        .ok_or_else(|| "the model has no controller section".to_string())
+}
+
+/// Runs the report's experiments.
+pub fn run_steps(
+    a: &Analysis,
+    settings: &ReportSettings,
+    progress: &mut dyn FnMut(&str),
+) -> Result<StepResults, String> {
+    let ctl = controller(a)?;
+    let law = Law::from(ctl.form);
+    let config = SimConfig::step_test(settings.step);
+    let mut by_weights = Vec::new();
+    // The waypoint weights are for small moves along a trajectory, not for 90° steps.
+    let waypoint_only = ctl.waypoint_weights != ctl.default_weights;
+    for (k, w) in ctl.weights.iter().enumerate() {
+        if waypoint_only && k == ctl.waypoint_weights {
+            continue;
+        }
+        progress(&format!("step test, weights `{}`", w.name));
+        by_weights.push(experiments::step_test(a, w, law, &config)?);
+    }
+    let mut by_law = Vec::new();
+    for l in [
+        Law::Feedforward,
+        Law::GravityCompensation,
+        Law::PaperZeroInput,
+    ] {
+        progress(&format!("step test, {}", l.label()));
+        by_law.push(experiments::step_test(
+            a,
+            &ctl.weights[ctl.default_weights],
+            l,
+            &config,
+        )?);
+    }
+    Ok(StepResults { by_weights, by_law })
+}
+
+/// The waypoint test's settings: nominal (the controller's period, exact sensors) and
+/// disturbed (also quantised encoders and torque limits), and the disturbed plant (the
+/// model with the payload).
+pub(super) fn waypoint_configs(
+    a: &Analysis,
+    ctl: &ControllerSpec,
+    settings: &ReportSettings,
+) -> (SimConfig, SimConfig, Analysis) {
+    let mut nominal = SimConfig::new(0.0);
+    nominal.period = ctl.sample_period;
+    let (payload, bits, limit) = settings.disturbance;
+    let mut disturbed = nominal.clone();
+    disturbed.encoder_bits = Some(bits);
+    disturbed.torque_limits = Some(vec![limit; a.model.dof()]);
+    (nominal, disturbed, analyze(with_payload(&a.model, payload)))
+}
+
+/// The nominal and disturbed waypoint runs.
+pub fn run_waypoints(
+    a: &Analysis,
+    settings: &ReportSettings,
+    progress: &mut dyn FnMut(&str),
+) -> Result<(WaypointExperiment, WaypointExperiment), String> {
+    let ctl = controller(a)?;
+    let law = Law::from(ctl.form);
+    let w = &ctl.weights[ctl.waypoint_weights];
+    let (move_time, hold_time) = settings.waypoint_timing;
+    let (nominal_cfg, cfg, plant) = waypoint_configs(a, ctl, settings);
+    progress("waypoint test, nominal");
+    let nominal = experiments::waypoint_test(a, a, w, law, &nominal_cfg, move_time, hold_time)?;
+    progress("waypoint test, disturbed");
+    let disturbed = experiments::waypoint_test(a, &plant, w, law, &cfg, move_time, hold_time)?;
+    Ok((nominal, disturbed))
+}
