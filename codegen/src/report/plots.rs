@@ -5,6 +5,9 @@
 //! [`MAX_POINTS`] points, which keeps each SVG under [`MAX_SVG_BYTES`]; non-finite samples are
 //! dropped, so no `NaN` reaches the file.
 
+use plotters::coord::cartesian::Cartesian2d;
+use plotters::coord::combinators::WithKeyPoints;
+use plotters::coord::types::{RangedCoordf64, RangedCoordi32};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -191,6 +194,181 @@ fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
         .draw()
         .map_err(err)
 }
+/// The time axis of a step plot.
+struct StepWindow {
+    /// The longest run (s).
+    t_max: f64,
+    /// The slowest set's 2 % settling time (s), none when a set has not settled in the run.
+    settled: Option<f64>,
+    /// The window shown (s).
+    t_show: f64,
+}
+
+impl StepWindow {
+    /// 1.5 × the slowest 2 % settling time of the sets (rounded up to a round number), or the
+    /// whole run when a set has not settled in it.
+    fn of(experiments: &[&StepExperiment], j: usize) -> StepWindow {
+        let t_max = experiments
+            .iter()
+            .filter_map(|e| e.runs[j].t.last().copied())
+            .filter(|t| t.is_finite() && *t > 0.0)
+            .fold(0.0, f64::max);
+        let t_max = if t_max > 0.0 { t_max } else { 1.0 };
+        let settled = experiments
+            .iter()
+            .map(|e| e.metrics.get(j).and_then(|m| m.settling_time))
+            .try_fold(0.0, |acc: f64, t| {
+                t.filter(|t| t.is_finite()).map(|t| acc.max(t))
+            });
+        let t_show = match settled {
+            Some(t) if t > 0.0 && nice_ceil(1.5 * t) < t_max => nice_ceil(1.5 * t),
+            _ => t_max,
+        };
+        StepWindow {
+            t_max,
+            settled,
+            t_show,
+        }
+    }
+}
+
+/// One decimated trace per weight set of joint `j`'s run within the window: `value(e, i)`
+/// at sample i against time.
+fn step_traces(
+    experiments: &[&StepExperiment],
+    j: usize,
+    t_show: f64,
+    value: &dyn Fn(&StepExperiment, usize) -> f64,
+) -> Vec<Vec<(f64, f64)>> {
+    experiments
+        .iter()
+        .map(|e| {
+            let run = &e.runs[j];
+            let pts: Vec<(f64, f64)> = (0..run.t.len().min(run.q.len()).min(run.u.len()))
+                .take_while(|&i| run.t[i] <= t_show)
+                .map(|i| (run.t[i], value(e, i)))
+                .collect();
+            decimate(&pts, MAX_POINTS)
+        })
+        .collect()
+}
+
+/// The lines under a step plot's title: which joints hold where, and the window shown.
+fn step_notes(first: &StepExperiment, j: usize, w: &StepWindow) -> Vec<String> {
+    let n = first.targets[j].len();
+    let held: Vec<String> = (0..n)
+        .filter(|&k| k != j)
+        .map(|k| format!("θ{}", k + 1))
+        .collect();
+    let held_at: Vec<String> = (0..n)
+        .filter(|&k| k != j)
+        .map(|k| format!("{}°", short(first.targets[j][k].to_degrees(), 1)))
+        .collect();
+    let mut notes = Vec::new();
+    if !held.is_empty() {
+        notes.push(format!(
+            "θ{} steps in its own run; {} hold at {} (the operating point)",
+            j + 1,
+            held.join(", "),
+            held_at.join(", ")
+        ));
+    }
+    if w.t_show < w.t_max {
+        notes.push(format!(
+            "the first {} s of the {} s run: every set is within 2 % of the step by {} s",
+            short(w.t_show, 3),
+            short(w.t_max, 3),
+            short((w.settled.unwrap_or(w.t_max) * 100.0).ceil() / 100.0, 2)
+        ));
+    }
+    notes
+}
+
+/// A chart of a value against time on an SVG area.
+type TimeChart<'a, 'b> =
+    ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A step plot's panel over `0..t_show` × `lo..hi` on `area`, its mesh drawn.
+fn time_chart<'a, 'b>(
+    area: &'a DrawingArea<SVGBackend<'b>, Shift>,
+    t_show: f64,
+    (lo, hi): (f64, f64),
+    y_desc: String,
+) -> Result<TimeChart<'a, 'b>, String> {
+    let mut chart = ChartBuilder::on(area)
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..t_show, lo..hi)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc(y_desc)
+        .max_light_lines(2)
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    Ok(chart)
+}
+
+/// One line per weight set, labelled with the set's name.
+fn set_lines(
+    chart: &mut TimeChart<'_, '_>,
+    experiments: &[&StepExperiment],
+    traces: &[Vec<(f64, f64)>],
+) -> Result<(), String> {
+    for (k, (e, pts)) in experiments.iter().zip(traces).enumerate() {
+        let c = color(k);
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
+            .map_err(err)?
+            .label(e.weights.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+    }
+    Ok(())
+}
+
+/// The top panel of a step plot: joint `j`'s angle per set, the step target dashed.
+fn step_angle_panel(
+    area: &DrawingArea<SVGBackend<'_>, Shift>,
+    experiments: &[&StepExperiment],
+    angles: &[Vec<(f64, f64)>],
+    j: usize,
+    t_show: f64,
+    (start, target): (f64, f64),
+) -> Result<(), String> {
+    let range = range(angles.iter().flatten().map(|p| p.1).chain([start, target]));
+    let mut chart = time_chart(area, t_show, range, format!("θ{} (deg)", j + 1))?;
+    let reference = ShapeStyle::from(&BLACK).stroke_width(1);
+    chart
+        .draw_series(DashedLineSeries::new(
+            [(0.0, target), (t_show, target)],
+            6,
+            4,
+            reference,
+        ))
+        .map_err(err)?
+        .label(format!("reference: step target {}°", short(target, 1)))
+        .legend(move |(x, y)| {
+            EmptyElement::at((x, y))
+                + PathElement::new(vec![(0, 0), (7, 0)], reference)
+                + PathElement::new(vec![(11, 0), (18, 0)], reference)
+        });
+    set_lines(&mut chart, experiments, angles)?;
+    chart
+        .draw_series(std::iter::once(Text::new(
+            format!("target {}°", short(target, 1)),
+            (t_show, target),
+            ("sans-serif", 13)
+                .into_font()
+                .into_text_style(area)
+                .pos(Pos::new(HPos::Right, VPos::Bottom)),
+        )))
+        .map_err(err)?;
+    legend(&mut chart, SeriesLabelPosition::LowerRight)
+}
 
 /// The paper's Figures 7 and 8 for one joint: the step of joint `joint` (0-based) under every
 /// weight set in `experiments`, overlaid — the joint angle over time with the step target
@@ -205,58 +383,20 @@ pub fn step_comparison(experiments: &[&StepExperiment], joint: usize) -> Result<
         return Err(format!("no step run of joint {}", joint + 1));
     }
     let j = joint;
-    let n = first.targets[j].len();
     let start = first.starts[j][j].to_degrees();
     let target = first.targets[j][j].to_degrees();
-    let held: Vec<String> = (0..n)
-        .filter(|&k| k != j)
-        .map(|k| format!("θ{}", k + 1))
-        .collect();
-    let held_at: Vec<String> = (0..n)
-        .filter(|&k| k != j)
-        .map(|k| format!("{}°", short(first.targets[j][k].to_degrees(), 1)))
-        .collect();
-    let t_max = experiments
-        .iter()
-        .filter_map(|e| e.runs[j].t.last().copied())
-        .filter(|t| t.is_finite() && *t > 0.0)
-        .fold(0.0, f64::max);
-    let t_max = if t_max > 0.0 { t_max } else { 1.0 };
-    // The window shown: 1.5 × the slowest 2 % settling time of the sets (rounded up to a
-    // round number), or the whole run when a set has not settled in it.
-    let settled = experiments
-        .iter()
-        .map(|e| e.metrics.get(j).and_then(|m| m.settling_time))
-        .try_fold(0.0, |acc: f64, t| {
-            t.filter(|t| t.is_finite()).map(|t| acc.max(t))
-        });
-    let t_show = match settled {
-        Some(t) if t > 0.0 && nice_ceil(1.5 * t) < t_max => nice_ceil(1.5 * t),
-        _ => t_max,
-    };
+    let window = StepWindow::of(experiments, j);
+    let t_show = window.t_show;
     // Decimated traces, one per weight set: angle (deg) and torque (N·m) against time.
-    let trace = |e: &StepExperiment, f: &dyn Fn(usize) -> f64| {
-        let run = &e.runs[j];
-        let pts: Vec<(f64, f64)> = (0..run.t.len().min(run.q.len()).min(run.u.len()))
-            .take_while(|&i| run.t[i] <= t_show)
-            .map(|i| (run.t[i], f(i)))
-            .collect();
-        decimate(&pts, MAX_POINTS)
-    };
-    let angles: Vec<Vec<(f64, f64)>> = experiments
-        .iter()
-        .map(|e| trace(e, &|i| e.runs[j].q[i][j].to_degrees()))
-        .collect();
-    let torques: Vec<Vec<(f64, f64)>> = experiments
-        .iter()
-        .map(|e| trace(e, &|i| e.runs[j].u[i][j]))
-        .collect();
-
+    let angles = step_traces(experiments, j, t_show, &|e, i| {
+        e.runs[j].q[i][j].to_degrees()
+    });
+    let torques = step_traces(experiments, j, t_show, &|e, i| e.runs[j].u[i][j]);
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (960, 780)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
-        let root = root
+        let mut root = root
             .titled(
                 &format!(
                     "Step of θ{}: {}° → {}°, every weight set ({})",
@@ -268,108 +408,14 @@ pub fn step_comparison(experiments: &[&StepExperiment], joint: usize) -> Result<
                 ("sans-serif", 20),
             )
             .map_err(err)?;
-        let mut notes = Vec::new();
-        if !held.is_empty() {
-            notes.push(format!(
-                "θ{} steps in its own run; {} hold at {} (the operating point)",
-                j + 1,
-                held.join(", "),
-                held_at.join(", ")
-            ));
-        }
-        if t_show < t_max {
-            notes.push(format!(
-                "the first {} s of the {} s run: every set is within 2 % of the step by {} s",
-                short(t_show, 3),
-                short(t_max, 3),
-                short((settled.unwrap_or(t_max) * 100.0).ceil() / 100.0, 2)
-            ));
-        }
-        let mut root = root;
-        for note in &notes {
+        for note in &step_notes(first, j, &window) {
             root = root.titled(note, ("sans-serif", 15)).map_err(err)?;
         }
         let (top, bottom) = root.split_vertically(380);
-
-        let (a_lo, a_hi) = range(angles.iter().flatten().map(|p| p.1).chain([start, target]));
-        let mut chart = ChartBuilder::on(&top)
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(0.0..t_show, a_lo..a_hi)
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("time (s)")
-            .y_desc(format!("θ{} (deg)", j + 1))
-            .max_light_lines(2)
-            .label_style(("sans-serif", 13))
-            .axis_desc_style(("sans-serif", 14))
-            .draw()
-            .map_err(err)?;
-        let reference = ShapeStyle::from(&BLACK).stroke_width(1);
-        chart
-            .draw_series(DashedLineSeries::new(
-                [(0.0, target), (t_show, target)],
-                6,
-                4,
-                reference,
-            ))
-            .map_err(err)?
-            .label(format!("reference: step target {}°", short(target, 1)))
-            .legend(move |(x, y)| {
-                EmptyElement::at((x, y))
-                    + PathElement::new(vec![(0, 0), (7, 0)], reference)
-                    + PathElement::new(vec![(11, 0), (18, 0)], reference)
-            });
-        for (k, (e, pts)) in experiments.iter().zip(&angles).enumerate() {
-            let c = color(k);
-            chart
-                .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
-                .map_err(err)?
-                .label(e.weights.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
-                });
-        }
-        chart
-            .draw_series(std::iter::once(Text::new(
-                format!("target {}°", short(target, 1)),
-                (t_show, target),
-                ("sans-serif", 13)
-                    .into_font()
-                    .into_text_style(&top)
-                    .pos(Pos::new(HPos::Right, VPos::Bottom)),
-            )))
-            .map_err(err)?;
-        legend(&mut chart, SeriesLabelPosition::LowerRight)?;
-
-        let (u_lo, u_hi) = range(torques.iter().flatten().map(|p| p.1).chain([0.0]));
-        let mut chart = ChartBuilder::on(&bottom)
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(0.0..t_show, u_lo..u_hi)
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("time (s)")
-            .y_desc(format!("τ{} (N·m)", j + 1))
-            .max_light_lines(2)
-            .label_style(("sans-serif", 13))
-            .axis_desc_style(("sans-serif", 14))
-            .draw()
-            .map_err(err)?;
-        for (k, (e, pts)) in experiments.iter().zip(&torques).enumerate() {
-            let c = color(k);
-            chart
-                .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
-                .map_err(err)?
-                .label(e.weights.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
-                });
-        }
+        step_angle_panel(&top, experiments, &angles, j, t_show, (start, target))?;
+        let range = range(torques.iter().flatten().map(|p| p.1).chain([0.0]));
+        let mut chart = time_chart(&bottom, t_show, range, format!("τ{} (N·m)", j + 1))?;
+        set_lines(&mut chart, experiments, &torques)?;
         legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         root.present().map_err(err)?;
     }
@@ -397,6 +443,29 @@ fn equal_aspect(x: (f64, f64), y: (f64, f64), pixels: (u32, u32)) -> ((f64, f64)
         (mid - 0.5 * scale * px, mid + 0.5 * scale * px)
     };
     (widen(x, w), widen(y, h))
+}
+
+/// The waypoint markers of one view: waypoints that fall within a few pixels of each other
+/// (1 and 3 are one point; 2 is below them in the top view) share one marker and one label,
+/// "1, 2 pick, 3". `cm` projects a position (m) to the view (cm).
+fn waypoint_groups(
+    e: &WaypointExperiment,
+    cm: &dyn Fn(&[f64; 3]) -> (f64, f64),
+    px_per_cm: f64,
+) -> Vec<((f64, f64), Vec<String>)> {
+    let mut groups: Vec<((f64, f64), Vec<String>)> = Vec::new();
+    for (k, r) in e.rows.iter().enumerate() {
+        let p = cm(&r.reference);
+        let label = waypoint_label(k, &r.name);
+        match groups
+            .iter_mut()
+            .find(|(q, _)| ((q.0 - p.0).powi(2) + (q.1 - p.1).powi(2)).sqrt() * px_per_cm < 12.0)
+        {
+            Some((_, labels)) => labels.push(label),
+            None => groups.push((p, vec![label])),
+        }
+    }
+    groups
 }
 
 /// One orthographic view of the tool path: coordinates `a` (horizontal) and `b` (vertical).
@@ -458,21 +527,8 @@ fn path_view(
             .label(label.to_string())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
     }
-    // Waypoints that fall within a few pixels of each other in this view (1 and 3 are one
-    // point; 2 is below them in the top view) share one marker and one label, "1, 2 pick, 3".
     let px_per_cm = f64::from(pixels.0.max(1)) / (x_hi - x_lo);
-    let mut groups: Vec<((f64, f64), Vec<String>)> = Vec::new();
-    for (k, r) in e.rows.iter().enumerate() {
-        let p = cm(&r.reference);
-        let label = waypoint_label(k, &r.name);
-        match groups
-            .iter_mut()
-            .find(|(q, _)| ((q.0 - p.0).powi(2) + (q.1 - p.1).powi(2)).sqrt() * px_per_cm < 12.0)
-        {
-            Some((_, labels)) => labels.push(label),
-            None => groups.push((p, vec![label])),
-        }
-    }
+    let groups = waypoint_groups(e, &cm, px_per_cm);
     let font = ("sans-serif", 13).into_font().into_text_style(&area);
     chart
         .draw_series(groups.iter().map(|(p, labels)| {
@@ -520,6 +576,138 @@ pub fn waypoint_plot(
     Ok(svg)
 }
 
+/// What every panel of the error chart shares: the waypoints' labels, the y range and the
+/// requirement line.
+struct ErrorScale {
+    /// One label per waypoint ([`waypoint_label`]).
+    labels: Vec<String>,
+    /// The top of the y axis (cm).
+    y_hi: f64,
+    /// The requirement (cm).
+    requirement_cm: f64,
+    /// The requirement line's label.
+    requirement_label: String,
+}
+
+/// Width of one waypoint's slot on the error chart's x axis: thousandths of a slot (integer,
+/// since plotters formats its labels), waypoint k in [1000 k, 1000 (k + 1)), its label at the
+/// slot's centre.
+const SLOT: i32 = 1000;
+
+/// An error in cm, 0 when it is not finite (a bar must have a height).
+fn error_cm(v: f64) -> f64 {
+    if v.is_finite() {
+        v * 100.0
+    } else {
+        0.0
+    }
+}
+
+/// One panel of the error chart: the error in `axis` at each waypoint, one bar per run, the
+/// value above each bar, and the requirement line.
+fn error_panel(
+    panel: &DrawingArea<SVGBackend<'_>, Shift>,
+    axis: usize,
+    runs: &[(&str, &WaypointExperiment)],
+    scale: &ErrorScale,
+) -> Result<(), String> {
+    let name = ["x", "y", "z"][axis];
+    let n = scale.labels.len();
+    let slots = n.max(1) as i32;
+    let keys: Vec<i32> = (0..slots).map(|k| k * SLOT + SLOT / 2).collect();
+    let mut chart = ChartBuilder::on(panel)
+        .caption(format!("error in {name}"), ("sans-serif", 16))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d((0..slots * SLOT).with_key_points(keys), 0.0..scale.y_hi)
+        .map_err(err)?;
+    let label_of = |v: &i32| {
+        usize::try_from(v.div_euclid(SLOT))
+            .ok()
+            .and_then(|k| scale.labels.get(k).cloned())
+            .unwrap_or_default()
+    };
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .max_light_lines(1)
+        .x_desc("waypoint")
+        .y_desc(format!("|error in {name}| (cm)"))
+        .x_label_formatter(&label_of)
+        .label_style(("sans-serif", 12))
+        .axis_desc_style(("sans-serif", 13))
+        .draw()
+        .map_err(err)?;
+    let width = (SLOT * 7 / 10) / runs.len().max(1) as i32;
+    for (ri, (label, e)) in runs.iter().enumerate() {
+        let c = color(ri);
+        let bar = |k: usize, r: &crate::control::experiments::WaypointRow| {
+            let x0 = k as i32 * SLOT + SLOT * 15 / 100 + ri as i32 * width;
+            (x0, error_cm(r.error()[axis]))
+        };
+        chart
+            .draw_series(e.rows.iter().take(n).enumerate().map(|(k, r)| {
+                let (x0, v) = bar(k, r);
+                Rectangle::new([(x0, 0.0), (x0 + width, v)], c.filled())
+            }))
+            .map_err(err)?
+            .label(label.to_string())
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], c.filled()));
+        // The value above each bar (read upwards), so that an error too small to
+        // see as a bar still reads "0.000".
+        let font = ("sans-serif", 10)
+            .into_font()
+            .transform(FontTransform::Rotate270)
+            .into_text_style(panel)
+            .pos(Pos::new(HPos::Left, VPos::Center));
+        chart
+            .draw_series(e.rows.iter().take(n).enumerate().map(|(k, r)| {
+                let (x0, v) = bar(k, r);
+                EmptyElement::at((x0 + width / 2, v))
+                    + Text::new(format!("{v:.3}"), (0, -3), font.clone())
+            }))
+            .map_err(err)?;
+    }
+    requirement_line(&mut chart, scale, slots)?;
+    if axis == 0 {
+        legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+    }
+    Ok(())
+}
+
+/// A panel of the error chart.
+type ErrorChart<'a, 'b> =
+    ChartContext<'a, SVGBackend<'b>, Cartesian2d<WithKeyPoints<RangedCoordi32>, RangedCoordf64>>;
+
+/// The requirement across an error panel of `slots` waypoints, labelled at its left end.
+fn requirement_line(
+    chart: &mut ErrorChart<'_, '_>,
+    scale: &ErrorScale,
+    slots: i32,
+) -> Result<(), String> {
+    let requirement = scale.requirement_cm;
+    chart
+        .draw_series(LineSeries::new(
+            [(0, requirement), (slots * SLOT, requirement)],
+            REQUIREMENT.stroke_width(2),
+        ))
+        .map_err(err)?
+        .label(scale.requirement_label.clone())
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], REQUIREMENT.stroke_width(2)));
+    chart
+        .draw_series(std::iter::once(Text::new(
+            scale.requirement_label.clone(),
+            (SLOT / 20, requirement),
+            ("sans-serif", 12)
+                .into_font()
+                .color(&REQUIREMENT)
+                .pos(Pos::new(HPos::Left, VPos::Bottom)),
+        )))
+        .map_err(err)?;
+    Ok(())
+}
+
 /// The per-waypoint error chart: for each axis a panel with, per waypoint, the error
 /// |reached − reference| in cm of each run (e.g. nominal and disturbed) as bars side by side,
 /// against a labelled line at `requirement` (m), e.g. the paper's 1 cm.
@@ -528,7 +716,6 @@ pub fn waypoint_errors(
     requirement: f64,
 ) -> Result<String, String> {
     let first = runs.first().ok_or("no waypoint runs to plot")?.1;
-    let n = first.rows.len();
     let labels: Vec<String> = first
         .rows
         .iter()
@@ -536,15 +723,18 @@ pub fn waypoint_errors(
         .map(|(k, r)| waypoint_label(k, &r.name))
         .collect();
     let requirement_cm = requirement * 100.0;
-    let cm = |v: f64| if v.is_finite() { v * 100.0 } else { 0.0 };
     let worst = runs
         .iter()
         .flat_map(|(_, e)| e.rows.iter().flat_map(|r| r.error()))
-        .map(cm)
+        .map(error_cm)
         .fold(0.0, f64::max);
-    // Headroom above the requirement line for the legend.
-    let y_hi = (worst.max(requirement_cm) * 1.6).max(1e-3);
-    let requirement_label = format!("requirement: ≤ {} cm", short(requirement_cm, 3));
+    let scale = ErrorScale {
+        labels,
+        // Headroom above the requirement line for the legend.
+        y_hi: (worst.max(requirement_cm) * 1.6).max(1e-3),
+        requirement_cm,
+        requirement_label: format!("requirement: ≤ {} cm", short(requirement_cm, 3)),
+    };
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (1260, 460)).into_drawing_area();
@@ -555,93 +745,8 @@ pub fn waypoint_errors(
                 ("sans-serif", 20),
             )
             .map_err(err)?;
-        let panels = root.split_evenly((1, 3));
-        for (axis, panel) in panels.iter().enumerate() {
-            let name = ["x", "y", "z"][axis];
-            // x in thousandths of a waypoint slot (integer: plotters formats its labels),
-            // waypoint k in [1000 k, 1000 (k + 1)), its label at the slot's centre.
-            const SLOT: i32 = 1000;
-            let slots = n.max(1) as i32;
-            let keys: Vec<i32> = (0..slots).map(|k| k * SLOT + SLOT / 2).collect();
-            let mut chart = ChartBuilder::on(panel)
-                .caption(format!("error in {name}"), ("sans-serif", 16))
-                .margin(12)
-                .x_label_area_size(40)
-                .y_label_area_size(50)
-                .build_cartesian_2d((0..slots * SLOT).with_key_points(keys), 0.0..y_hi)
-                .map_err(err)?;
-            let label_of = |v: &i32| {
-                usize::try_from(v.div_euclid(SLOT))
-                    .ok()
-                    .and_then(|k| labels.get(k).cloned())
-                    .unwrap_or_default()
-            };
-            chart
-                .configure_mesh()
-                .disable_x_mesh()
-                .max_light_lines(1)
-                .x_desc("waypoint")
-                .y_desc(format!("|error in {name}| (cm)"))
-                .x_label_formatter(&label_of)
-                .label_style(("sans-serif", 12))
-                .axis_desc_style(("sans-serif", 13))
-                .draw()
-                .map_err(err)?;
-            let width = (SLOT * 7 / 10) / runs.len().max(1) as i32;
-            for (ri, (label, e)) in runs.iter().enumerate() {
-                let c = color(ri);
-                chart
-                    .draw_series(e.rows.iter().take(n).enumerate().map(|(k, r)| {
-                        let x0 = k as i32 * SLOT + SLOT * 15 / 100 + ri as i32 * width;
-                        Rectangle::new([(x0, 0.0), (x0 + width, cm(r.error()[axis]))], c.filled())
-                    }))
-                    .map_err(err)?
-                    .label(label.to_string())
-                    .legend(move |(x, y)| {
-                        Rectangle::new([(x, y - 5), (x + 14, y + 5)], c.filled())
-                    });
-                // The value above each bar (read upwards), so that an error too small to
-                // see as a bar still reads "0.000".
-                let font = ("sans-serif", 10)
-                    .into_font()
-                    .transform(FontTransform::Rotate270)
-                    .into_text_style(panel)
-                    .pos(Pos::new(HPos::Left, VPos::Center));
-                chart
-                    .draw_series(e.rows.iter().take(n).enumerate().map(|(k, r)| {
-                        let x0 = k as i32 * SLOT + SLOT * 15 / 100 + ri as i32 * width;
-                        EmptyElement::at((x0 + width / 2, cm(r.error()[axis])))
-                            + Text::new(
-                                format!("{:.3}", cm(r.error()[axis])),
-                                (0, -3),
-                                font.clone(),
-                            )
-                    }))
-                    .map_err(err)?;
-            }
-            chart
-                .draw_series(LineSeries::new(
-                    [(0, requirement_cm), (slots * SLOT, requirement_cm)],
-                    REQUIREMENT.stroke_width(2),
-                ))
-                .map_err(err)?
-                .label(requirement_label.clone())
-                .legend(|(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], REQUIREMENT.stroke_width(2))
-                });
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    requirement_label.clone(),
-                    (SLOT / 20, requirement_cm),
-                    ("sans-serif", 12)
-                        .into_font()
-                        .color(&REQUIREMENT)
-                        .pos(Pos::new(HPos::Left, VPos::Bottom)),
-                )))
-                .map_err(err)?;
-            if axis == 0 {
-                legend(&mut chart, SeriesLabelPosition::UpperRight)?;
-            }
+        for (axis, panel) in root.split_evenly((1, 3)).iter().enumerate() {
+            error_panel(panel, axis, runs, &scale)?;
         }
         root.present().map_err(err)?;
     }
