@@ -1,7 +1,13 @@
 //! Building the firmware: the Arduino sketch (by default the example sketch of
 //! generated/c/sofyan3dof/, for the model's header), with the simulator's I/O in place of the
 //! board's, compiled for the Uno exactly as tools/arduino-build/Makefile compiles a sketch:
-//! Debian's Arduino core, the same avr-gcc flags, LTO, `-lm`.
+//! Debian's Arduino core, the same avr-gcc flags, LTO, `-lm`. The compiled core is cached
+//! ([`core`]).
+
+mod core;
+
+pub use self::core::cache_dir;
+use self::core::core_archive;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -14,11 +20,11 @@ use arm_codegen::Analysis;
 use crate::Error;
 
 /// The example sketch, its control loop and the simulator's I/O, as shipped.
-pub const SKETCH: &str = include_str!("../../../generated/c/sofyan3dof/sofyan3dof.ino");
+pub const SKETCH: &str = include_str!("../../../../generated/c/sofyan3dof/sofyan3dof.ino");
 /// The control loop the sketch includes.
-pub const LOOP: &str = include_str!("../../../generated/c/sofyan3dof/armgen_loop.h");
+pub const LOOP: &str = include_str!("../../../../generated/c/sofyan3dof/armgen_loop.h");
 /// The I/O boundary for the simulator.
-pub const HIL_IO: &str = include_str!("../firmware/armgen_hil_io.h");
+pub const HIL_IO: &str = include_str!("../../firmware/armgen_hil_io.h");
 /// The functions the sketch's header carries (those of generated/c/sofyan3dof/sofyan3dof.h).
 pub const FUNCTIONS: &str = "gravity,mass_coriolis_gravity,forward_dynamics,inverse_kinematics,forward_kinematics,control_feedforward,control_tick,control_step";
 
@@ -118,145 +124,6 @@ fn run(command: &mut Command, what: &str) -> Result<String, Error> {
     Ok(String::from_utf8_lossy(&out.stdout).into_owned())
 }
 
-/// FNV-1a, for cache keys (stable across runs and Rust versions).
-fn fnv(parts: &[&[u8]]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for p in parts {
-        for &b in *p {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-        h ^= 0xff;
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
-}
-
-/// The cache of compiled Arduino cores: $ARMGEN_HIL_CACHE, else ~/.cache/armgen-hil.
-pub fn cache_dir() -> PathBuf {
-    if let Some(d) = std::env::var_os("ARMGEN_HIL_CACHE") {
-        return PathBuf::from(d);
-    }
-    let base = std::env::var_os("XDG_CACHE_HOME")
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))
-        .unwrap_or_else(std::env::temp_dir);
-    base.join("armgen-hil")
-}
-
-/// The Arduino core compiled into an archive, once per core, compiler and flags (cached).
-fn core_archive(cache: &Path) -> Result<PathBuf, Error> {
-    let core = Path::new(ARDUINO).join("cores/arduino");
-    let variant = Path::new(ARDUINO).join("variants/standard");
-    if !core.join("Arduino.h").exists() {
-        return Err(tool_error(&format!(
-            "the Arduino core is not at {}",
-            core.display()
-        )));
-    }
-    let version = run(
-        Command::new("avr-gcc").arg("--version"),
-        "avr-gcc --version",
-    )?;
-    let mut sources: Vec<PathBuf> = std::fs::read_dir(&core)
-        .map_err(|e| Error::input(format!("armgen-hil: {}: {e}", core.display())))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            matches!(
-                p.extension().and_then(|e| e.to_str()),
-                Some("c" | "cpp" | "S")
-            )
-        })
-        .collect();
-    sources.sort();
-    let mut listing = String::new();
-    for s in &sources {
-        let len = std::fs::metadata(s).map(|m| m.len()).unwrap_or(0);
-        let _ = writeln!(listing, "{} {len}", s.display());
-    }
-    let flags = [TARGET, C_FLAGS, CXX_FLAGS].concat().join(" ");
-    let key = fnv(&[version.as_bytes(), listing.as_bytes(), flags.as_bytes()]);
-    let dir = cache.join(format!("core-{key:016x}"));
-    let archive = dir.join("core.a");
-    if archive.exists() {
-        return Ok(archive);
-    }
-    // Built in a private folder, then renamed into place: concurrent runs never see half an
-    // archive (the loser of a race keeps the winner's).
-    static BUILDS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    let tmp = cache.join(format!(
-        "core-{key:016x}.tmp{}-{}",
-        std::process::id(),
-        BUILDS.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
-    ));
-    std::fs::create_dir_all(&tmp)
-        .map_err(|e| Error::input(format!("armgen-hil: {}: {e}", tmp.display())))?;
-    let includes = [
-        format!("-I{}", core.display()),
-        format!("-I{}", variant.display()),
-    ];
-    let objects: Vec<PathBuf> = sources
-        .iter()
-        .map(|s| tmp.join(format!("{}.o", s.file_name().unwrap().to_string_lossy())))
-        .collect();
-    let compile = |(source, object): (&PathBuf, &PathBuf)| -> Result<(), Error> {
-        let mut c = match source.extension().and_then(|e| e.to_str()) {
-            Some("cpp") => {
-                let mut c = Command::new("avr-g++");
-                c.arg("-c").args(CXX_FLAGS);
-                c
-            }
-            Some("S") => {
-                let mut c = Command::new("avr-gcc");
-                c.args(["-c", "-g", "-x", "assembler-with-cpp", "-flto"]);
-                c
-            }
-            _ => {
-                let mut c = Command::new("avr-gcc");
-                c.arg("-c").args(C_FLAGS);
-                c
-            }
-        };
-        c.args(TARGET)
-            .args(&includes)
-            .arg(source)
-            .arg("-o")
-            .arg(object);
-        run(
-            &mut c,
-            &format!("compiling the Arduino core's {}", source.display()),
-        )
-        .map(|_| ())
-    };
-    // Two compilers at a time (the machine's cores); the core has about 20 files.
-    let pairs: Vec<(&PathBuf, &PathBuf)> = sources.iter().zip(&objects).collect();
-    let (a, b) = pairs.split_at(pairs.len() / 2);
-    std::thread::scope(|s| -> Result<(), Error> {
-        let h = s.spawn(|| a.iter().try_for_each(|&p| compile(p)));
-        b.iter().try_for_each(|&p| compile(p))?;
-        h.join().expect("a compile thread")
-    })?;
-    let tmp_archive = tmp.join("core.a");
-    run(
-        Command::new("avr-gcc-ar")
-            .arg("rcs")
-            .arg(&tmp_archive)
-            .args(&objects),
-        "archiving the Arduino core",
-    )?;
-    if std::fs::rename(&tmp, &dir).is_err() {
-        let _ = std::fs::remove_dir_all(&tmp);
-    }
-    if archive.exists() {
-        Ok(archive)
-    } else {
-        Err(Error::input(format!(
-            "armgen-hil: cannot put the compiled Arduino core at {}",
-            dir.display()
-        )))
-    }
-}
-
 /// The example sketch for the model `name`: the shipped text with the example's name
 /// replaced (for sofyan3dof, the shipped sketch byte for byte).
 pub fn sketch_for(name: &str) -> String {
@@ -283,15 +150,16 @@ pub fn defines(program: Program) -> String {
     d
 }
 
-/// Builds the firmware for `analysis` running `program` in `work` (a fresh folder).
-/// `sketch`: a sketch folder of the user's (its .ino, named like the folder, and the headers
-/// it includes); by default the example sketch with a header emitted from the model.
-pub fn build(
+
+/// Writes the sketch's sources into `work`: the model's float header, the loop and the
+/// example sketch (unless the user gave a sketch folder), the simulator's I/O, and the
+/// wrapper that defines the program and includes the sketch. Returns the sketch's .ino.
+fn write_sources(
     analysis: &Analysis,
     program: Program,
     sketch: Option<&Path>,
     work: &Path,
-) -> Result<Firmware, Error> {
+) -> Result<PathBuf, Error> {
     let name = &analysis.model.name;
     let err =
         |p: &Path, e: std::io::Error| Error::input(format!("armgen-hil: {}: {e}", p.display()));
@@ -340,7 +208,12 @@ pub fn build(
         ino.display()
     );
     write("armgen_hil.ino", &wrapper)?;
-    let core = core_archive(&cache_dir())?;
+    Ok(ino)
+}
+
+/// Compiles the wrapper in `work` (the sketch `ino`) with the Uno's flags and links it with
+/// the compiled core: returns the ELF.
+fn compile_and_link(work: &Path, ino: &Path, core: &Path) -> Result<PathBuf, Error> {
     let object = work.join("armgen_hil.ino.o");
     let elf = work.join("armgen_hil.elf");
     let sketch_dir = ino.parent().unwrap_or(work).to_path_buf();
@@ -367,11 +240,16 @@ pub fn build(
             .arg("-o")
             .arg(&elf)
             .arg(&object)
-            .arg(&core)
+            .arg(core)
             .arg("-lm"),
         "linking the firmware",
     )?;
-    let sizes = run(Command::new("avr-size").arg(&elf), "avr-size")?;
+    Ok(elf)
+}
+
+/// Flash (.text + .data) and static RAM (.data + .bss) of the ELF, from avr-size.
+fn sizes(elf: &Path) -> Result<(u64, u64), Error> {
+    let sizes = run(Command::new("avr-size").arg(elf), "avr-size")?;
     let numbers: Vec<u64> = sizes
         .lines()
         .nth(1)
@@ -385,29 +263,47 @@ pub fn build(
             "armgen-hil: cannot read avr-size's output:\n{sizes}"
         )));
     };
+    Ok((text + data, data + bss))
+}
+
+/// The data-space address of `symbol` in avr-nm's listing `symbols`.
+fn address(symbols: &str, symbol: &str) -> Result<u32, Error> {
+    symbols
+        .lines()
+        .find_map(|l| {
+            let mut w = l.split_whitespace();
+            let (a, _, s) = (w.next()?, w.next()?, w.next()?);
+            (s == symbol).then(|| u32::from_str_radix(a, 16).ok())?
+        })
+        // Data-space symbols carry avr-ld's 0x800000 offset.
+        .map(|a| a & 0xffff)
+        .ok_or_else(|| {
+            Error::input(format!(
+                "armgen-hil: the firmware has no symbol `{symbol}`: the sketch must include armgen_loop.h and, under ARMGEN_HIL, armgen_hil_io.h"
+            ))
+        })
+}
+
+/// Builds the firmware for `analysis` running `program` in `work` (a fresh folder).
+/// `sketch`: a sketch folder of the user's (its .ino, named like the folder, and the headers
+/// it includes); by default the example sketch with a header emitted from the model.
+pub fn build(
+    analysis: &Analysis,
+    program: Program,
+    sketch: Option<&Path>,
+    work: &Path,
+) -> Result<Firmware, Error> {
+    let ino = write_sources(analysis, program, sketch, work)?;
+    let core = core_archive(&cache_dir())?;
+    let elf = compile_and_link(work, &ino, &core)?;
+    let (flash_bytes, ram_bytes) = sizes(&elf)?;
     let symbols = run(Command::new("avr-nm").arg(&elf), "avr-nm")?;
-    let address = |symbol: &str| -> Result<u32, Error> {
-        symbols
-            .lines()
-            .find_map(|l| {
-                let mut w = l.split_whitespace();
-                let (a, _, s) = (w.next()?, w.next()?, w.next()?);
-                (s == symbol).then(|| u32::from_str_radix(a, 16).ok())?
-            })
-            // Data-space symbols carry avr-ld's 0x800000 offset.
-            .map(|a| a & 0xffff)
-            .ok_or_else(|| {
-                Error::input(format!(
-                    "armgen-hil: the firmware has no symbol `{symbol}`: the sketch must include armgen_loop.h and, under ARMGEN_HIL, armgen_hil_io.h"
-                ))
-            })
-    };
     Ok(Firmware {
+        flash_bytes,
+        ram_bytes,
+        q_address: address(&symbols, "armgen_hil_q")?,
+        tau_address: address(&symbols, "armgen_hil_tau")?,
+        overruns_address: address(&symbols, "armgen_overruns")?,
         elf,
-        flash_bytes: text + data,
-        ram_bytes: data + bss,
-        q_address: address("armgen_hil_q")?,
-        tau_address: address("armgen_hil_tau")?,
-        overruns_address: address("armgen_overruns")?,
     })
 }
