@@ -29,16 +29,19 @@ fn options(kind: Kind, disturbed: bool) -> Options {
     }
 }
 
-fn scratch(label: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("armgen-hil-test-{}-{label}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh temporary folder, removed when the test drops it.
+fn scratch(label: &str) -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("armgen-hil-test-{label}-"))
+        .tempdir()
+        .unwrap()
 }
 
-/// A copy of the example sketch folder with `edit` applied to its control loop.
-fn broken_sketch(label: &str, edit: impl Fn(&str) -> String) -> PathBuf {
-    let dir = scratch(label).join("sofyan3dof");
+/// A copy of the example sketch folder with `edit` applied to its control loop, in a
+/// temporary folder (returned, to be kept alive while the sketch is used).
+fn broken_sketch(label: &str, edit: impl Fn(&str) -> String) -> (tempfile::TempDir, PathBuf) {
+    let scratch = scratch(label);
+    let dir = scratch.path().join("sofyan3dof");
     std::fs::create_dir_all(&dir).unwrap();
     let src = root().join("generated/c/sofyan3dof");
     for f in ["sofyan3dof.ino", "sofyan3dof.h"] {
@@ -48,7 +51,7 @@ fn broken_sketch(label: &str, edit: impl Fn(&str) -> String) -> PathBuf {
     let edited = edit(&looped);
     assert_ne!(edited, looped, "the edit must change the loop");
     std::fs::write(dir.join("armgen_loop.h"), edited).unwrap();
-    dir
+    (scratch, dir)
 }
 
 #[test]
@@ -97,7 +100,7 @@ fn waypoints_with_the_firmware_in_the_loop_meet_one_centimetre() {
     ignore = "needs libsimavr-dev, libelf-dev, pkg-config, gcc-avr, avr-libc, binutils-avr and arduino-core-avr"
 )]
 fn a_flipped_gain_sign_is_caught() {
-    let sketch = broken_sketch("flipped", |s| {
+    let (_scratch, sketch) = broken_sketch("flipped", |s| {
         s.replace("u[i] = g_ref[i] - feedback;", "u[i] = g_ref[i] + feedback;")
     });
     let mut opts = options(Kind::Waypoints, false);
@@ -119,7 +122,6 @@ fn a_flipped_gain_sign_is_caught() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(3), "{out:?}");
-    let _ = std::fs::remove_dir_all(sketch.parent().unwrap());
 }
 
 /// A tick that takes longer than the period (a 12 ms busy wait in the loop) misses its
@@ -130,7 +132,7 @@ fn a_flipped_gain_sign_is_caught() {
     ignore = "needs libsimavr-dev, libelf-dev, pkg-config, gcc-avr, avr-libc, binutils-avr and arduino-core-avr"
 )]
 fn an_overrunning_tick_is_caught() {
-    let sketch = broken_sketch("overrun", |s| {
+    let (_scratch, sketch) = broken_sketch("overrun", |s| {
         s.replace(
             "  armgen_control(x, u);\n",
             "  armgen_control(x, u);\n  _delay_ms(12);\n",
@@ -154,7 +156,6 @@ fn an_overrunning_tick_is_caught() {
     assert!(o.failed.iter().any(|f| f.contains("deadline misses")));
     // The delay shows in the cycles per tick: more than the period.
     assert!(o.cycles_per_tick().min as f64 > 0.01 * F_CPU);
-    let _ = std::fs::remove_dir_all(sketch.parent().unwrap());
 }
 
 fn avr_cycles_row(text: &str, label: &str) -> (u64, u64) {
@@ -189,7 +190,8 @@ fn tick_cycles_agree_with_the_avr_benchmark() {
     assert_eq!(f.settling_time, h.settling_time);
     assert!(o.runs[0].gap <= HOST_TOLERANCE, "gap {}", o.runs[0].gap);
 
-    let dir = scratch("bench");
+    let scratch = scratch("bench");
+    let dir = scratch.path();
     let header = arm_codegen::emit::c::emit(
         &a,
         &arm_codegen::emit::c::COptions {
@@ -240,7 +242,6 @@ fn tick_cycles_agree_with_the_avr_benchmark() {
         io.min > 0 && io.max < 1000,
         "I/O and scheduling {io:?} cycles"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// The runner compiles the sketch with tools/arduino-build/Makefile's flags.
@@ -328,7 +329,8 @@ fn bad_input_exits_2() {
     ignore = "needs libsimavr-dev, libelf-dev, pkg-config, gcc-avr, avr-libc, binutils-avr and arduino-core-avr"
 )]
 fn json_and_trace() {
-    let dir = scratch("json");
+    let scratch = scratch("json");
+    let dir = scratch.path();
     let trace = dir.join("run.csv");
     let out = Command::new(env!("CARGO_BIN_EXE_armgen-hil"))
         .arg(model())
@@ -359,7 +361,6 @@ fn json_and_trace() {
     assert_eq!(lines.len(), 1 + 1951);
     assert!(lines[0].starts_with("run,t,q1,q2,q3,qd1"));
     assert!(!csv.contains("NaN") && !csv.contains("inf"));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// The report's section (`armgen-hil MODEL --report`, which `armgen report` embeds): both

@@ -1,0 +1,125 @@
+//! The report's section (`armgen-hil MODEL --report`, which `armgen report` embeds): the
+//! waypoint test nominal and disturbed and the step test, each with the firmware in the loop
+//! beside the host simulation, and the CPU load per tick, as Markdown.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use arm_codegen::control::experiments::WaypointRow;
+
+use super::table::{Column, Format, Row, Table};
+use super::{run, Kind, Options, Outcome};
+use crate::Error;
+
+/// The section. Deterministic (no wall times), like the rest of the report.
+pub fn report_section(path: &Path, keep: Option<&Path>) -> Result<String, Error> {
+    let opts = |kind, disturbed| Options {
+        kind,
+        weights: None,
+        disturbed,
+        sketch: None,
+        keep: keep.map(|k| k.join(if disturbed { "disturbed" } else { "nominal" })),
+    };
+    let (nominal, _) = run(path, &opts(Kind::Waypoints, false))?;
+    let (disturbed, _) = run(path, &opts(Kind::Waypoints, true))?;
+    let (step, _) = run(path, &opts(Kind::Step, false))?;
+    let mut md = String::new();
+    let period_ms = nominal.period * 1e3;
+    let _ = writeln!(
+        md,
+        "The example sketch (generated/c/sofyan3dof/, its loop in armgen_loop.h) with this model's float header, built for the ATmega328P at 16 MHz with the Uno's flags and run in simavr; the simulator's I/O replaces the board's (angles in, torques out, through a mailbox in RAM), and the arm is the double-precision model on the host, in lockstep on simulated AVR time. Torques apply from the cycle the firmware writes them. Host: the same experiment in `armgen simulate`'s double-precision controller, velocities by differencing as the sketch does. Firmware: {} B of flash, {} B of static RAM.\n",
+        nominal.flash_bytes, nominal.ram_bytes
+    );
+    let _ = writeln!(
+        md,
+        "Waypoint errors (cm, largest axis), firmware [host]:\n\n{}",
+        worst_errors(&nominal, &disturbed).markdown()
+    );
+    let _ = writeln!(
+        md,
+        "Largest distance of the tool from the host run: {:.3} mm nominal, {:.3} mm disturbed.\n",
+        nominal.gap() * 1e3,
+        disturbed.gap() * 1e3
+    );
+    let _ = write!(
+        md,
+        "Step test at the firmware's {period_ms} ms period, weights `{}`, firmware [host]:\n\n{}",
+        step.weights,
+        step.step_table().markdown()
+    );
+    if !step.failed.is_empty() {
+        let _ = writeln!(
+            md,
+            "\nNot met in the step test: {}.",
+            step.failed.join("; ")
+        );
+    }
+    cpu_table(&mut md, period_ms, [&nominal, &disturbed, &step]);
+    conclusion(&mut md, &nominal, &disturbed);
+    Ok(md)
+}
+
+/// The largest axis error at each waypoint (cm), nominal and disturbed, firmware beside host.
+fn worst_errors(nominal: &Outcome, disturbed: &Outcome) -> Table {
+    let worst = |r: &WaypointRow| Some(r.error().iter().fold(0.0f64, |m, e| m.max(*e)) * 100.0);
+    let column = |heading| Column {
+        heading,
+        text: Format {
+            decimals: 3,
+            width: 7,
+        },
+        markdown: Some(3),
+    };
+    Table {
+        label: "waypoint",
+        columns: vec![column("nominal"), column("disturbed")],
+        rows: nominal
+            .rows
+            .iter()
+            .zip(&disturbed.rows)
+            .map(|((f, h), (fd, hd))| Row {
+                label: f.name.clone(),
+                cells: vec![[worst(f), worst(h)], [worst(fd), worst(hd)]],
+            })
+            .collect(),
+    }
+}
+
+/// CPU per tick of each run: the load, the control computation and the rest, deadline
+/// misses.
+fn cpu_table(md: &mut String, period_ms: f64, [nominal, disturbed, step]: [&Outcome; 3]) {
+    let _ = writeln!(md, "\nCPU per tick (from the tick's interrupt to its torques out), share of the {period_ms} ms period:\n\n| run | median | max | control computation (median cycles) | I/O and scheduling (cycles) | deadline misses |\n|---|---|---|---|---|---|");
+    for (label, o) in [
+        ("waypoints, nominal", nominal),
+        ("waypoints, disturbed", disturbed),
+        ("step", step),
+    ] {
+        let (median, max) = o.cpu_load();
+        let (c, k) = (o.cycles_per_tick(), o.control_cycles());
+        let _ = writeln!(
+            md,
+            "| {label} | {:.1} % ({} cycles) | {:.1} % ({} cycles) | {} | {} | {} |",
+            median * 100.0,
+            c.median,
+            max * 100.0,
+            c.max,
+            k.median,
+            o.io_cycles().median,
+            o.deadline_misses()
+        );
+    }
+}
+
+/// What the waypoint runs show, and what they do not cover.
+fn conclusion(md: &mut String, nominal: &Outcome, disturbed: &Outcome) {
+    let waypoints_met = nominal.failed.is_empty() && disturbed.failed.is_empty();
+    let _ = writeln!(
+        md,
+        "\n{} What this does not cover: sensor noise, motor and driver dynamics, and the time an ADC or encoder read takes (the mailbox answers at once).\n",
+        if waypoints_met {
+            format!("What this shows: the binary built from the sketch's source, with the AVR's float library and its {:.0} Hz schedule, holds the arm and meets every waypoint within 1 cm, nominal and disturbed, with no deadline miss.", 1.0 / nominal.period)
+        } else {
+            format!("The waypoint test with the firmware in the loop is not met: {}.", nominal.failed.iter().chain(&disturbed.failed).cloned().collect::<Vec<_>>().join("; "))
+        }
+    );
+}
