@@ -225,21 +225,16 @@ pub struct HilRun {
     pub wall_seconds: f64,
 }
 
-/// Runs the firmware against the plant from rest at `q0` for `config.ticks` periods.
-pub fn run_in_loop(
+/// Runs the firmware through its setup until its first tick, answering the setup's sample
+/// with the arm at rest at `q0`: returns the cycle of the first tick.
+fn first_tick(
+    avr: &mut Avr,
     firmware: &Firmware,
-    plant: &Analysis,
     q0: &[f64],
     config: &LoopConfig,
-) -> Result<HilRun, Error> {
-    let started = Instant::now();
-    let n = q0.len();
-    let mut avr = Avr::open(&firmware.elf)?;
-    let arm = Plant::new(plant, q0, &vec![0.0; n]);
-    let period = (config.period * F_CPU).round() as u64;
-    // Until the first tick: answer the setup's sample (the arm at rest at q0).
+) -> Result<u64, Error> {
     let startup_limit = (2.0 * F_CPU) as u64;
-    let c0 = loop {
+    loop {
         avr.run(startup_limit)?;
         let mut first = None;
         while let Some((e, c)) = avr.next_event() {
@@ -255,14 +250,29 @@ pub fn run_in_loop(
             }
         }
         if let Some(c) = first {
-            break c;
+            return Ok(c);
         }
         if avr.cycle() >= startup_limit {
             return Err(Error::divergence(
                 "the firmware started no tick within 2 s (no TIMER1_COMPA interrupt): does the sketch include armgen_loop.h?",
             ));
         }
-    };
+    }
+}
+
+/// Runs the firmware against the plant from rest at `q0` for `config.ticks` periods.
+pub fn run_in_loop(
+    firmware: &Firmware,
+    plant: &Analysis,
+    q0: &[f64],
+    config: &LoopConfig,
+) -> Result<HilRun, Error> {
+    let started = Instant::now();
+    let n = q0.len();
+    let mut avr = Avr::open(&firmware.elf)?;
+    let arm = Plant::new(plant, q0, &vec![0.0; n]);
+    let period = (config.period * F_CPU).round() as u64;
+    let c0 = first_tick(&mut avr, firmware, q0, config)?;
 
     let out = HilRun {
         trajectory: Trajectory::default(),
