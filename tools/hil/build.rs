@@ -31,9 +31,7 @@ fn rerun_on_tool_changes() {
     println!("cargo:rerun-if-changed=src/simavr_shim.c");
     println!("cargo:rerun-if-env-changed={REQUIRE}");
     println!("cargo:rerun-if-env-changed=PATH");
-    for var in ["PKG_CONFIG", "PKG_CONFIG_PATH", "PKG_CONFIG_LIBDIR", "PKG_CONFIG_SYSROOT_DIR"] {
-        println!("cargo:rerun-if-env-changed={var}");
-    }
+    // (The pkg-config crate prints the variables it reads, PKG_CONFIG_PATH and the rest.)
     // Installing or removing a Debian package rewrites dpkg's status file: probe again then.
     // (A path that does not exist would make Cargo rerun the script on every build.)
     let status = "/var/lib/dpkg/status";
