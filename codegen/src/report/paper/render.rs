@@ -97,34 +97,33 @@ fn model(md: &mut String, a: &Analysis) {
 /// Section 2.
 fn equations(md: &mut String, e: &Equations) {
     let _ = writeln!(md, "\n## 2. Derived equations\n");
-    let Equations::Formulas {
-        kinetic,
-        potential,
-        mass,
-        coriolis,
-        gravity,
-    } = e
-    else {
-        let Equations::Structure(text) = e else {
-            unreachable!()
-        };
-        let _ = writeln!(
-            md,
-            "The expanded formulas of this model are too large to print; it is derived in the recursive form (operation counts per function, both forms where derived):\n\n```text\n{text}```\n"
-        );
-        return;
-    };
-    let _ = writeln!(md, "Derived symbolically from the model (M = Σ mᵢJᵥᵢᵀJᵥᵢ + JωᵢᵀRᵢIᵢRᵢᵀJωᵢ, G = ∂V/∂q, C from the Christoffel symbols of M), not typed in. Coefficients are rounded to six digits here; the emitted code keeps full precision.\n");
-    let _ = writeln!(md, "$$T = {kinetic}$$\n");
-    let _ = writeln!(md, "$$V = {potential}$$\n");
-    for (i, j, m) in mass {
-        let _ = writeln!(md, "$$M_{{{}{}}} = {m}$$\n", i + 1, j + 1);
-    }
-    for (i, c) in coriolis.iter().enumerate() {
-        let _ = writeln!(md, "$$(C\\dot\\theta)_{{{}}} = {c}$$\n", i + 1);
-    }
-    for (i, g) in gravity.iter().enumerate() {
-        let _ = writeln!(md, "$$G_{{{}}} = {g}$$\n", i + 1);
+    match e {
+        Equations::Structure(text) => {
+            let _ = writeln!(
+                md,
+                "The expanded formulas of this model are too large to print; it is derived in the recursive form (operation counts per function, both forms where derived):\n\n```text\n{text}```\n"
+            );
+        }
+        Equations::Formulas {
+            kinetic,
+            potential,
+            mass,
+            coriolis,
+            gravity,
+        } => {
+            let _ = writeln!(md, "Derived symbolically from the model (M = Σ mᵢJᵥᵢᵀJᵥᵢ + JωᵢᵀRᵢIᵢRᵢᵀJωᵢ, G = ∂V/∂q, C from the Christoffel symbols of M), not typed in. Coefficients are rounded to six digits here; the emitted code keeps full precision.\n");
+            let _ = writeln!(md, "$$T = {kinetic}$$\n");
+            let _ = writeln!(md, "$$V = {potential}$$\n");
+            for (i, j, m) in mass {
+                let _ = writeln!(md, "$$M_{{{}{}}} = {m}$$\n", i + 1, j + 1);
+            }
+            for (i, c) in coriolis.iter().enumerate() {
+                let _ = writeln!(md, "$$(C\\dot\\theta)_{{{}}} = {c}$$\n", i + 1);
+            }
+            for (i, g) in gravity.iter().enumerate() {
+                let _ = writeln!(md, "$$G_{{{}}} = {g}$$\n", i + 1);
+            }
+        }
     }
 }
 
