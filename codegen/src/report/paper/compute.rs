@@ -329,9 +329,8 @@ fn equations(a: &Analysis) -> Equations {
 fn operating_point(a: &Analysis, ctl: &ControllerSpec) -> Result<OperatingPoint, String> {
     let q_star = &ctl.operating_q;
     let n = a.model.dof();
-    let model = |law| {
-        design::design_model(a, law, q_star).map_err(|e| format!("operating point: {e}"))
-    };
+    let model =
+        |law| design::design_model(a, law, q_star).map_err(|e| format!("operating point: {e}"));
     let feedforward = model(Law::Feedforward)?;
     let gravity_compensated = model(Law::GravityCompensation)?;
     let zero = vec![0.0; n];

@@ -5,8 +5,8 @@
 use std::fmt::Write as _;
 
 use super::compute::{
-    Claims, Equations, OperatingPoint, PrintedGain, Report, StepSection, Tuning, WeightDesigns,
-    Waypoints,
+    Claims, Equations, OperatingPoint, PrintedGain, Report, StepSection, Tuning, Waypoints,
+    WeightDesigns,
 };
 use super::format::{cm, diagonal, eigenvalues, matrix, seconds, vector};
 use super::CLAIM_BAND;
@@ -44,7 +44,11 @@ pub fn render(a: &Analysis, r: &Report) -> Result<Vec<(String, String)>, String>
     if let Some(t) = &r.tuning {
         files.extend(tuning(&mut md, ctl, t)?);
     }
-    firmware(&mut md, &r.firmware, if r.tuning.is_some() { 10 } else { 9 });
+    firmware(
+        &mut md,
+        &r.firmware,
+        if r.tuning.is_some() { 10 } else { 9 },
+    );
     files.insert(0, ("report.md".into(), md));
     Ok(files)
 }

@@ -132,7 +132,12 @@ impl Setup<'_> {
         label: &str,
     ) -> Result<(HilRun, Firmware), Error> {
         let work = WorkDir::new(self.opts.keep.as_deref(), label)?;
-        let fw = firmware::build(self.analysis, program, self.opts.sketch.as_deref(), work.path())?;
+        let fw = firmware::build(
+            self.analysis,
+            program,
+            self.opts.sketch.as_deref(),
+            work.path(),
+        )?;
         let run = sim::run_in_loop(&fw, self.plant, q0, &self.loop_config(duration))?;
         Ok((run, fw))
     }
@@ -304,18 +309,19 @@ fn steps(
                 }
             };
         let label = format!("step{}", j + 1);
-        let (run, fw) = match s.build_and_run(Program::Step { joint: j }, &start, STEP_DURATION, &label) {
-            Ok(r) => r,
-            Err(e) if e.status == 3 => {
-                outcome.failed.push(format!(
-                    "joint {}: {}",
-                    j + 1,
-                    e.message.trim_start_matches("armgen-hil: ")
-                ));
-                continue;
-            }
-            Err(e) => return Err(e),
-        };
+        let (run, fw) =
+            match s.build_and_run(Program::Step { joint: j }, &start, STEP_DURATION, &label) {
+                Ok(r) => r,
+                Err(e) if e.status == 3 => {
+                    outcome.failed.push(format!(
+                        "joint {}: {}",
+                        j + 1,
+                        e.message.trim_start_matches("armgen-hil: ")
+                    ));
+                    continue;
+                }
+                Err(e) => return Err(e),
+            };
         outcome.flash_bytes = outcome.flash_bytes.max(fw.flash_bytes);
         outcome.ram_bytes = outcome.ram_bytes.max(fw.ram_bytes);
         if let Some(d) = &run.diverged {

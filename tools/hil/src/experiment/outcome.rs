@@ -259,7 +259,11 @@ impl Outcome {
         };
         Table {
             label: "waypoint",
-            columns: vec![column("error x (cm)"), column("error y (cm)"), column("error z (cm)")],
+            columns: vec![
+                column("error x (cm)"),
+                column("error y (cm)"),
+                column("error z (cm)"),
+            ],
             rows: self
                 .rows
                 .iter()

@@ -117,7 +117,10 @@ fn build_core(sources: &[PathBuf], dir: &Path) -> Result<(), Error> {
     let pairs: Vec<(&PathBuf, &PathBuf)> = sources.iter().zip(&objects).collect();
     let (a, b) = pairs.split_at(pairs.len() / 2);
     std::thread::scope(|s| -> Result<(), Error> {
-        let h = s.spawn(|| a.iter().try_for_each(|(src, obj)| compile(src, obj, &includes)));
+        let h = s.spawn(|| {
+            a.iter()
+                .try_for_each(|(src, obj)| compile(src, obj, &includes))
+        });
         b.iter()
             .try_for_each(|(src, obj)| compile(src, obj, &includes))?;
         h.join().expect("a compile thread")

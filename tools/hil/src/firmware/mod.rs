@@ -150,7 +150,6 @@ pub fn defines(program: Program) -> String {
     d
 }
 
-
 /// Writes the sketch's sources into `work`: the model's float header, the loop and the
 /// example sketch (unless the user gave a sketch folder), the simulator's I/O, and the
 /// wrapper that defines the program and includes the sketch. Returns the sketch's .ino.
