@@ -1,4 +1,8 @@
-//! Plain-text helpers shared by the writers of generated files (C comments, RON headers).
+//! Plain-text helpers shared by the writers of generated files: line wrapping (C comments,
+//! RON headers) and, in [`number`], the one number formatter. A leaf: nothing here imports
+//! from the rest of the crate, so every layer may use it.
+
+pub(crate) mod number;
 
 /// The words of `text` in lines of at most `width` characters (a longer word gets a line of
 /// its own); no lines for text without words.

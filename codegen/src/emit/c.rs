@@ -21,6 +21,7 @@ use super::{
 };
 use crate::expr::Func;
 use crate::program::{signal_name, Op, Program, Temp};
+use crate::text::number::{number, Target};
 use crate::Analysis;
 
 /// Options of the C back end.
@@ -130,27 +131,8 @@ impl Printer {
     /// A literal of the real type; a value the type cannot represent is recorded in
     /// `range` (and printed as 0, a text `emit` then discards).
     fn literal(&self, v: f64) -> String {
-        let v = self.range.check(v);
-        let s = match self.options.precision {
-            Precision::F32 => format!("{:?}", v as f32),
-            Precision::F64 => format!("{v:?}"),
-        };
-        // `{:?}` prints the shortest round-trip form, with a `.` or an exponent.
-        let s = if s.contains(['.', 'e']) {
-            s
-        } else {
-            format!("{s}.0")
-        };
-        let s = if self.options.precision == Precision::F32 {
-            format!("{s}f")
-        } else {
-            s
-        };
-        if v < 0.0 {
-            format!("({s})")
-        } else {
-            s
-        }
+        let float = self.options.precision == Precision::F32;
+        number(self.range.check(v), Target::C { float })
     }
 
     fn operand(&self, s: &Schedule<'_>, t: Temp) -> String {

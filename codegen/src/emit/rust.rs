@@ -18,6 +18,7 @@ use super::{
 };
 use crate::expr::Func;
 use crate::program::{FailureKind, Op, Program, Shape, Side, Temp};
+use crate::text::number::{number, Target};
 use crate::Analysis;
 
 /// Options of the Rust back end.
@@ -43,14 +44,14 @@ impl Printer {
         }
     }
 
-    /// A literal of the real type; a value the type cannot represent (which
-    /// `Literal::f32_unsuffixed` would panic on) is recorded in `range` and printed as 0.
+    /// A literal of the real type; a value the type cannot represent (which has no
+    /// literal) is recorded in `range` and printed as 0.
     fn literal(&self, v: f64) -> TokenStream {
         let v = self.range.check(v);
-        let lit = match self.options.precision {
-            Precision::F32 => Literal::f32_unsuffixed((v as f32).abs()),
-            Precision::F64 => Literal::f64_unsuffixed(v.abs()),
-        };
+        let float = self.options.precision == Precision::F32;
+        let lit: Literal = number(v.abs(), Target::Rust { float })
+            .parse()
+            .expect("a finite number prints as a Rust float literal");
         if v < 0.0 {
             quote!(-#lit)
         } else {

@@ -319,7 +319,7 @@ fn weight(w: &Weight) -> String {
 /// An `f64` that parses back to itself: `{:?}` is the shortest round-trip form (`1.0`,
 /// `0.089159`, `1e-7`, `inf`).
 fn number(v: f64) -> String {
-    format!("{v:?}")
+    crate::text::number::number(v, crate::text::number::Target::Ron)
 }
 
 fn triple(v: [f64; 3]) -> String {
