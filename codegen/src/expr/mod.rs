@@ -21,6 +21,7 @@ mod simplify;
 use rustc_hash::FxHashMap as HashMap;
 
 pub(crate) use display::number as number_text;
+pub(crate) use display::{Notation, Precedence, Printer};
 pub use display::Names;
 pub use simplify::Normalizer;
 
