@@ -144,7 +144,9 @@ fn setting(
                 other => {
                     return Err(syn::Error::new(
                         value.span(),
-                        format!("`precision = {other}`: write `precision = f32` or `precision = f64`"),
+                        format!(
+                            "`precision = {other}`: write `precision = f32` or `precision = f64`"
+                        ),
                     ))
                 }
             };

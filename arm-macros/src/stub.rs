@@ -210,8 +210,7 @@ fn stub_item(item: Item, model: &str) -> TokenStream {
 /// A function or method with generic parameters, a placeholder return type and an
 /// unreachable body.
 fn stub_fn(vis: syn::Visibility, sig: syn::Signature) -> TokenStream {
-    let mut generics: Vec<TokenStream> =
-        sig.generics.params.iter().map(|p| quote!(#p)).collect();
+    let mut generics: Vec<TokenStream> = sig.generics.params.iter().map(|p| quote!(#p)).collect();
     let mut params = Vec::new();
     for (i, input) in sig.inputs.into_iter().enumerate() {
         match input {

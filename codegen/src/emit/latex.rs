@@ -4,7 +4,9 @@
 
 use std::fmt::Write as _;
 
-use crate::expr::{ExprId, ExprPool, Func, Node, Notation, Precedence, Printer, SignalKind, Symbol};
+use crate::expr::{
+    ExprId, ExprPool, Func, Node, Notation, Precedence, Printer, SignalKind, Symbol,
+};
 use crate::text::number::{number, Target};
 
 /// LaTeX math: `\theta_{1}`, `\sin^{2}(\theta_{1})`, `\frac{a}{b}`, `\left( … \right)`.

@@ -21,8 +21,8 @@ mod simplify;
 use rustc_hash::FxHashMap as HashMap;
 
 pub(crate) use display::number as number_text;
-pub(crate) use display::{Notation, Precedence, Printer};
 pub use display::Names;
+pub(crate) use display::{Notation, Precedence, Printer};
 pub use simplify::Normalizer;
 
 /// A handle to a node of an [`ExprPool`]. Only meaningful for the pool that made it.

@@ -127,7 +127,11 @@ mod tests {
                 assert_eq!(back.to_bits(), v.to_bits(), "{target:?} {v:?}");
             }
             let c = number(v, DOUBLE_C);
-            let back: f64 = c.trim_start_matches('(').trim_end_matches(')').parse().unwrap();
+            let back: f64 = c
+                .trim_start_matches('(')
+                .trim_end_matches(')')
+                .parse()
+                .unwrap();
             assert_eq!(back.to_bits(), v.to_bits(), "C {c}");
             let f = v as f32;
             if !f.is_finite() {
