@@ -93,10 +93,11 @@ impl Printer {
  * s[i] = sin(x[i]) and c[i] = cos(x[i]) for i < n, for the functions below; each result
  * depends on x[i] alone. For |x| <= 1e5, x = k pi/2 + r with pi/2 in four parts (the
  * products k times a part are exact) and fdlibm's minimax polynomials for sin and cos on
- * [-pi/4, pi/4] (Sun Microsystems, 1993): within 2 ulp of glibc (tests/tests/c_trig.rs).
- * Otherwise libm: for |x| > 1e5, inf and NaN, where this arithmetic does not hold
- * (-ffast-math, double evaluated in long double, a double that is not IEEE binary64), and
- * with ARMGEN_LIBM_TRIG defined (then the results equal the emitted Rust's to the bit).
+ * [-pi/4, pi/4] (Sun Microsystems, 1993): within 2 ulp of glibc's sin and cos (checked
+ * over 3.2 M arguments by arm-codegen's test suite). Otherwise libm: for |x| > 1e5, inf
+ * and NaN, where this arithmetic does not hold (-ffast-math, double evaluated in long
+ * double, a double that is not IEEE binary64), and with ARMGEN_LIBM_TRIG defined (then the
+ * results equal the emitted Rust's to the bit).
  */
 #if defined(ARMGEN_LIBM_TRIG) || defined(__FAST_MATH__) || FLT_EVAL_METHOD == 2 || FLT_EVAL_METHOD < 0 || DBL_MANT_DIG != 53
 {signature} {{
