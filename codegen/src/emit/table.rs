@@ -83,10 +83,13 @@ fn rust_counterpart(c_name: &str) -> Option<&'static str> {
     })
 }
 
-/// The markdown table of every generated function of the model: Rust (f64) and C (float)
-/// signatures, and the first sentence of its documentation (what it computes, units).
-pub fn function_table(analysis: &Analysis) -> String {
-    // Rendered even when a constant is out of range: the table shows signatures and docs.
+/// The generated Rust's functions and methods, `(name, signature)`, and its constants,
+/// `(name, "const NAME: type")`, read back from the Rust emitter's items.
+type RustItems = (Vec<(String, String)>, Vec<(String, String)>);
+
+/// The Rust items of the model's module (rendered even when a constant is out of range:
+/// the table shows signatures and docs).
+fn rust_items(analysis: &Analysis) -> RustItems {
     let file: Option<syn::File> =
         syn::parse2(rust::render(analysis, &RustOptions::default()).0).ok();
     let mut rust_fns: Vec<(String, String)> = Vec::new();
@@ -123,6 +126,33 @@ pub fn function_table(analysis: &Analysis) -> String {
             _ => {}
         }
     }
+    (rust_fns, consts)
+}
+
+/// The Rust signature of the C function `name`: the function of the same name, or its
+/// [`rust_counterpart`].
+fn rust_signature_of(name: &str, (rust_fns, consts): &RustItems) -> Option<String> {
+    let tidy = |s: &str| s.replace(" ;", ";");
+    match rust_counterpart(name) {
+        Some(konst) if konst.starts_with("const ") => consts
+            .iter()
+            .find(|(n, _)| n == &konst["const ".len()..])
+            .map(|(_, sig)| tidy(sig)),
+        Some(method) => rust_fns
+            .iter()
+            .find(|(n, _)| n == method)
+            .map(|(_, sig)| sig.clone()),
+        None => rust_fns
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, sig)| sig.clone()),
+    }
+}
+
+/// The markdown table of every generated function of the model: Rust (f64) and C (float)
+/// signatures, and the first sentence of its documentation (what it computes, units).
+pub fn function_table(analysis: &Analysis) -> String {
+    let rust = rust_items(analysis);
     let header = c::render(
         analysis,
         &COptions {
@@ -131,7 +161,6 @@ pub fn function_table(analysis: &Analysis) -> String {
         None,
     )
     .0;
-    let tidy = |s: &str| s.replace(" ;", ";");
     // One table row per function: user text in the docs (weight names) stays on its line.
     let cell = |s: &str| super::comment_text(s).replace('|', "\\|");
     let mut out = String::from(
@@ -146,21 +175,8 @@ pub fn function_table(analysis: &Analysis) -> String {
             .iter()
             .find(|p| &p.name == name)
             .map_or(c_doc.clone(), |p| p.doc.clone());
-        let rust = match rust_counterpart(name) {
-            Some(konst) if konst.starts_with("const ") => consts
-                .iter()
-                .find(|(n, _)| n == &konst["const ".len()..])
-                .map(|(_, sig)| tidy(sig)),
-            Some(method) => rust_fns
-                .iter()
-                .find(|(n, _)| n == method)
-                .map(|(_, sig)| sig.clone()),
-            None => rust_fns
-                .iter()
-                .find(|(n, _)| n == name)
-                .map(|(_, sig)| sig.clone()),
-        };
-        let rust = rust.map_or_else(|| "—".to_string(), |s| format!("`{}`", cell(&s)));
+        let rust = rust_signature_of(name, &rust)
+            .map_or_else(|| "—".to_string(), |s| format!("`{}`", cell(&s)));
         let _ = writeln!(
             out,
             "| `{name}` | {rust} | `{}` | {} |",
@@ -169,7 +185,7 @@ pub fn function_table(analysis: &Analysis) -> String {
         );
     }
     // Generated Rust functions without a C counterpart (none today), so none goes unlisted.
-    for (name, sig) in &rust_fns {
+    for (name, sig) in &rust.0 {
         let known = c_fns
             .iter()
             .any(|(n, _, _)| n == name || rust_counterpart(n) == Some(name.as_str()));
