@@ -1,4 +1,7 @@
-//! Back ends: print a model's lowered programs as Rust or C.
+//! Back ends: print a model's lowered programs as Rust ([`rust`]) or C ([`c`]), the
+//! LaTeX notation of the report's equations ([`latex`]), and the table of generated
+//! functions read back from both ([`function_table`]). Numbers go through the one
+//! formatter, `crate::text::number`, with each language's rules.
 //!
 //! **Architecture invariant:** emitters never simplify or reorder; they print the
 //! [`Program`]s they are given, one statement per scheduled op, so emitted code computes
