@@ -29,14 +29,7 @@ fn failed_items(model: &Model, set: &str) -> Vec<String> {
     let w = ctl.weights.iter().find(|w| w.name == set).unwrap();
     let law = Law::from(ctl.form);
     let mut failed = Vec::new();
-    let cfg = SimConfig {
-        step: 1e-3,
-        period: ctl.sample_period,
-        duration: 5.0,
-        torque_limits: None,
-        encoder_bits: None,
-        differenced_velocity: false,
-    };
+    let cfg = SimConfig::step_test((ctl.sample_period, 1e-3, 5.0));
     match step_test(&a, w, law, &cfg) {
         Err(e) => failed.push(format!("step test: {e}")),
         Ok(e) => {

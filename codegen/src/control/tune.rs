@@ -165,14 +165,7 @@ impl Plan {
     /// The step test's settings: the plan's control period, RK4 steps of a tenth of it (at
     /// most 1 ms), the plan's duration, exact sensors and no limits.
     fn step_config(&self) -> SimConfig {
-        SimConfig {
-            step: (self.period / 10.0).min(1e-3),
-            period: self.period,
-            duration: self.duration,
-            torque_limits: None,
-            encoder_bits: None,
-            differenced_velocity: false,
-        }
+        SimConfig::step_test((self.period, (self.period / 10.0).min(1e-3), self.duration))
     }
 }
 

@@ -296,14 +296,7 @@ fn nonlinear_loop_shows_the_same_trade_off() {
         )
         .unwrap();
         let mut control = hold(&arm, &target, d.gain());
-        let cfg = SimConfig {
-            step: 1e-3,
-            period: 1e-3,
-            duration: 40.0,
-            torque_limits: None,
-            encoder_bits: None,
-            differenced_velocity: false,
-        };
+        let cfg = SimConfig::step_test((1e-3, 1e-3, 40.0));
         let start = [target[0] + 0.3, target[1] - 0.2, target[2] + 0.25];
         let run = simulate(&arm.analysis, &mut control, &start, &[0.0; 3], &cfg).unwrap();
         let (mut ju, mut jx) = (0.0, 0.0);

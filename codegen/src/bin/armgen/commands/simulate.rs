@@ -71,15 +71,7 @@ fn step(a: &Analysis, law: Law, args: &Args) -> Outcome {
     let ctl = controller(&a.model, Some("the step experiment needs one"))?;
     let w = weight_set(&a.model, args.weights.as_deref(), ctl.default_weights)?;
     let settings = ReportSettings::default();
-    let (period, step, duration) = settings.step;
-    let cfg = arm_codegen::control::simulate::SimConfig {
-        step,
-        period,
-        duration,
-        torque_limits: None,
-        encoder_bits: None,
-        differenced_velocity: false,
-    };
+    let cfg = arm_codegen::control::simulate::SimConfig::step_test(settings.step);
     let e = experiments::step_test(a, w, law, &cfg).map_err(|e| {
         Failure::input(format!(
             "error: {}: step experiment, weights `{}`: {e}",
@@ -121,7 +113,7 @@ fn step(a: &Analysis, law: Law, args: &Args) -> Outcome {
         .iter()
         .any(|m| m.rise_time.is_none() || m.settling_time.is_none())
     {
-        out += &format!("—: not within the {duration} s run (the response never reaches 90 % of the step, or is still outside 2 % of it at the end)\n");
+        out += &format!("—: not within the {} s run (the response never reaches 90 % of the step, or is still outside 2 % of it at the end)\n", cfg.duration);
     }
     Ok(out)
 }
