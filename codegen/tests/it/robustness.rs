@@ -9,9 +9,9 @@ use arm_codegen::model::Model;
 use arm_codegen::program::{Inputs, RunError};
 
 const WORKSPACE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
-const PENDULUM: &str = include_str!("../../models/pendulum.ron");
-const PLANAR2: &str = include_str!("../../models/planar2.ron");
-const PAPER: &str = include_str!("../../models/sofyan3dof.ron");
+const PENDULUM: &str = include_str!("../../../models/pendulum.ron");
+const PLANAR2: &str = include_str!("../../../models/planar2.ron");
+const PAPER: &str = include_str!("../../../models/sofyan3dof.ron");
 
 fn armgen(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_armgen"))

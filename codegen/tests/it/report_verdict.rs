@@ -6,8 +6,8 @@
 use arm_codegen::model::Model;
 use arm_codegen::report::paper::{report, run_steps, ReportSettings, CLAIM_BAND};
 
-const PAPER: &str = include_str!("../../models/sofyan3dof.ron");
-const SPEC: &str = include_str!("../../models/specs/sofyan3dof_waypoints.ron");
+const PAPER: &str = include_str!("../../../models/sofyan3dof.ron");
+const SPEC: &str = include_str!("../../../models/specs/sofyan3dof_waypoints.ron");
 
 #[test]
 fn the_verdict_comes_first_and_its_table_2_counts_follow_from_the_simulations() {
@@ -16,7 +16,7 @@ fn the_verdict_comes_first_and_its_table_2_counts_follow_from_the_simulations() 
         spec: Some(("models/specs/sofyan3dof_waypoints.ron".into(), SPEC.into())),
         ..Default::default()
     };
-    let errata = include_str!("../../models/sofyan3dof.errata.md");
+    let errata = include_str!("../../../models/sofyan3dof.errata.md");
     let files = report(&a, Some(errata), &settings, &mut |_| {}).unwrap();
     let md = &files[0].1;
     let verdict = md.find("## Verdict").expect("a verdict section");

@@ -30,9 +30,9 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
 const BASES: &[(&str, &str)] = &[
-    ("pendulum", include_str!("../../models/pendulum.ron")),
-    ("planar2", include_str!("../../models/planar2.ron")),
-    ("sofyan3dof", include_str!("../../models/sofyan3dof.ron")),
+    ("pendulum", include_str!("../../../models/pendulum.ron")),
+    ("planar2", include_str!("../../../models/planar2.ron")),
+    ("sofyan3dof", include_str!("../../../models/sofyan3dof.ron")),
 ];
 
 /// Numbers a careless or hostile user writes.

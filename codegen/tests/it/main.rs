@@ -1,0 +1,10 @@
+//! arm-codegen's integration tests, one binary (each file a module): the CLI (it runs the
+//! `armgen` binary, so the binary needs the `cli` feature), lowering, the report and tuning.
+
+mod cli;
+mod corpus;
+mod lowering;
+mod report_plots;
+mod report_verdict;
+mod robustness;
+mod tune;
