@@ -164,3 +164,56 @@ pub fn mat_vec(pool: &mut ExprPool, a: &Mat3, v: &Vec3) -> Vec3 {
 pub fn transpose(a: &Mat3) -> Mat3 {
     [0, 1, 2].map(|i| [a[0][i], a[1][i], a[2][i]])
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+
+    /// π/2 as the UR5's URDF writes it, 4.9e-12 short: what snapping is for.
+    #[allow(clippy::approx_constant)]
+    const FEW_DIGITS_QUARTER: f64 = 1.57079632679;
+
+    /// The rotation mechanics gives the child of a joint at q = 0 (axis z, so the joint's own
+    /// turn is the identity).
+    fn mechanics_rotation(rpy: [f64; 3]) -> [[f64; 3]; 3] {
+        let text = format!(
+            r#"(name: "m", gravity: (0.0, 0.0, -9.81), links: [(name: "a"), (name: "b", mass: 1.0, com: (0.1, 0.2, 0.3))],
+               joints: [(name: "j", parent: "a", child: "b", origin: (rpy: ({:?}, {:?}, {:?})), axis: (0.0, 0.0, 1.0))],
+               end_effector: (link: "b"))"#,
+            rpy[0], rpy[1], rpy[2]
+        );
+        let model = Model::parse(&text, "m.ron").expect("a valid model");
+        let mut pool = ExprPool::new();
+        let kinematics = Kinematics::build(&mut pool, &model);
+        kinematics.link_frames[1]
+            .rotation
+            .map(|row| row.map(|e| pool.eval(e, &|_| 0.0)))
+    }
+
+    #[test]
+    fn the_snapped_matrix_is_the_one_mechanics_builds() {
+        let close = |a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]| {
+            (0..3).all(|i| (0..3).all(|j| (a[i][j] - b[i][j]).abs() <= 1e-15))
+        };
+        for rpy in [
+            [0.0, 0.0, 0.0],
+            [0.3, -1.2, 2.5],
+            [0.0, FEW_DIGITS_QUARTER, 0.0],
+            [-FRAC_PI_2, 0.0, FRAC_PI_4],
+            [PI, FRAC_PI_2, -PI],
+        ] {
+            assert!(
+                close(&rpy_matrix(rpy), &mechanics_rotation(rpy)),
+                "{rpy:?}: {:?} vs {:?}",
+                rpy_matrix(rpy),
+                mechanics_rotation(rpy)
+            );
+        }
+        // Snapped entries are exact in both.
+        assert_eq!(
+            mechanics_rotation([0.0, FEW_DIGITS_QUARTER, 0.0]),
+            rpy_matrix([0.0, FEW_DIGITS_QUARTER, 0.0])
+        );
+    }
+}

@@ -1,6 +1,14 @@
 //! Numeric rotations of the model files: roll-pitch-yaw matrices, snapping, and reading
 //! roll-pitch-yaw back from a matrix (for URDF joints re-expressed through fixed joints).
 //! Matrices are `[row][column]` and map child coordinates to parent coordinates.
+//!
+//! The products are nalgebra's ([`Rotation3::from_euler_angles`] builds the roll-pitch-yaw
+//! matrix from the same formula, and its fixed-size products add the terms in index order), so
+//! every entry is bit for bit what a hand-written `Σₖ aᵢₖ·bₖⱼ` gives; the plain arrays stay
+//! the interface because mechanics reads entries as `m[i][j]`. Only [`rpy_of`] is our own:
+//! nalgebra's `euler_angles` divides by cos(pitch) and puts gimbal lock into roll, not yaw.
+
+use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use super::ROTATION_SNAP;
 
@@ -10,16 +18,17 @@ pub(crate) type Matrix = [[f64; 3]; 3];
 /// The identity.
 pub(crate) const IDENTITY: Matrix = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
+fn to_nalgebra(m: &Matrix) -> Matrix3<f64> {
+    Matrix3::from_fn(|i, j| m[i][j])
+}
+
+fn from_nalgebra(m: &Matrix3<f64>) -> Matrix {
+    [0, 1, 2].map(|i| [0, 1, 2].map(|j| m[(i, j)]))
+}
+
 /// `R = Rz(yaw) · Ry(pitch) · Rx(roll)` as computed, without snapping.
 pub(crate) fn rpy_matrix_unsnapped(rpy: [f64; 3]) -> Matrix {
-    let (sr, cr) = rpy[0].sin_cos();
-    let (sp, cp) = rpy[1].sin_cos();
-    let (sy, cy) = rpy[2].sin_cos();
-    [
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ]
+    from_nalgebra(Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]).matrix())
 }
 
 /// `R = Rz(yaw) · Ry(pitch) · Rx(roll)` with every entry snapped (see [`snap`]): the matrix
@@ -45,28 +54,23 @@ pub(crate) fn snapped(m: Matrix) -> Matrix {
 
 /// `a · b`.
 pub(crate) fn mul(a: &Matrix, b: &Matrix) -> Matrix {
-    let mut out = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            out[i][j] = (0..3).map(|k| a[i][k] * b[k][j]).sum();
-        }
-    }
-    out
+    from_nalgebra(&(to_nalgebra(a) * to_nalgebra(b)))
 }
 
 /// `a · v`.
 pub(crate) fn mul_vec(a: &Matrix, v: [f64; 3]) -> [f64; 3] {
-    [0, 1, 2].map(|i| (0..3).map(|k| a[i][k] * v[k]).sum())
+    (to_nalgebra(a) * Vector3::from(v)).into()
 }
 
 /// `aᵀ`.
 pub(crate) fn transpose(a: &Matrix) -> Matrix {
-    [0, 1, 2].map(|i| [0, 1, 2].map(|j| a[j][i]))
+    from_nalgebra(&to_nalgebra(a).transpose())
 }
 
 /// `R · I · Rᵀ`: a tensor given in rotated axes, expressed in the axes `R` maps to.
 pub(crate) fn rotate_tensor(r: &Matrix, tensor: &Matrix) -> Matrix {
-    mul(&mul(r, tensor), &transpose(r))
+    let r = to_nalgebra(r);
+    from_nalgebra(&(r * to_nalgebra(tensor) * r.transpose()))
 }
 
 /// Roll, pitch, yaw with `rpy_matrix(rpy_of(r)) = r` for a rotation matrix `r`; pitch in
@@ -104,7 +108,7 @@ fn clean_zero(v: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+    use std::f64::consts::{FRAC_PI_2, PI};
 
     /// π/2 as the UR5's URDF writes it, 4.9e-12 short: what snapping is for.
     #[allow(clippy::approx_constant)]
@@ -114,44 +118,56 @@ mod tests {
         (0..3).all(|i| (0..3).all(|j| (a[i][j] - b[i][j]).abs() <= tol))
     }
 
-    /// The rotation mechanics gives the child of a joint at q = 0 (axis z, so the joint's own
-    /// turn is the identity).
-    fn mechanics_rotation(rpy: [f64; 3]) -> Matrix {
-        let text = format!(
-            r#"(name: "m", gravity: (0.0, 0.0, -9.81), links: [(name: "a"), (name: "b", mass: 1.0, com: (0.1, 0.2, 0.3))],
-               joints: [(name: "j", parent: "a", child: "b", origin: (rpy: ({:?}, {:?}, {:?})), axis: (0.0, 0.0, 1.0))],
-               end_effector: (link: "b"))"#,
-            rpy[0], rpy[1], rpy[2]
-        );
-        let model = crate::model::Model::parse(&text, "m.ron").expect("a valid model");
-        let mut pool = crate::expr::ExprPool::new();
-        let kinematics = crate::mechanics::Kinematics::build(&mut pool, &model);
-        kinematics.link_frames[1]
-            .rotation
-            .map(|row| row.map(|e| pool.eval(e, &|_| 0.0)))
+    /// The index-order sums the products must equal bit for bit (emitted constants depend
+    /// on it): `Σₖ aᵢₖ·bₖⱼ` added from k = 0.
+    fn by_hand(a: &Matrix, b: &Matrix) -> Matrix {
+        [0, 1, 2]
+            .map(|i| [0, 1, 2].map(|j| (a[i][0] * b[0][j] + a[i][1] * b[1][j]) + a[i][2] * b[2][j]))
     }
 
     #[test]
-    fn the_snapped_matrix_is_the_one_mechanics_builds() {
-        for rpy in [
-            [0.0, 0.0, 0.0],
-            [0.3, -1.2, 2.5],
-            [0.0, FEW_DIGITS_QUARTER, 0.0],
-            [-FRAC_PI_2, 0.0, FRAC_PI_4],
-            [PI, FRAC_PI_2, -PI],
-        ] {
-            assert!(
-                close(&rpy_matrix(rpy), &mechanics_rotation(rpy), 1e-15),
-                "{rpy:?}: {:?} vs {:?}",
-                rpy_matrix(rpy),
-                mechanics_rotation(rpy)
+    fn products_add_their_terms_in_index_order() {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for _ in 0..200 {
+            let a: Matrix = [0, 1, 2].map(|_| [0, 1, 2].map(|_| next()));
+            let b: Matrix = [0, 1, 2].map(|_| [0, 1, 2].map(|_| next()));
+            let v = [next(), next(), next()];
+            assert_eq!(bits_of(&mul(&a, &b)), bits_of(&by_hand(&a, &b)));
+            assert_eq!(
+                mul_vec(&a, v).map(f64::to_bits),
+                [0, 1, 2].map(|i| ((a[i][0] * v[0] + a[i][1] * v[1]) + a[i][2] * v[2]).to_bits())
             );
+            assert_eq!(
+                bits_of(&rotate_tensor(&a, &b)),
+                bits_of(&by_hand(&by_hand(&a, &b), &transpose(&a)))
+            );
+            let rpy = [next() * 4.0, next() * 2.0, next() * 4.0];
+            let (sr, cr) = rpy[0].sin_cos();
+            let (sp, cp) = rpy[1].sin_cos();
+            let (sy, cy) = rpy[2].sin_cos();
+            let formula = [
+                [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                [-sp, cp * sr, cp * cr],
+            ];
+            assert_eq!(bits_of(&rpy_matrix_unsnapped(rpy)), bits_of(&formula));
         }
-        // Snapped entries are exact in both.
+        // A negative zero survives a product as it does in the sum.
+        let z = [[-0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
         assert_eq!(
-            mechanics_rotation([0.0, FEW_DIGITS_QUARTER, 0.0]),
-            rpy_matrix([0.0, FEW_DIGITS_QUARTER, 0.0])
+            bits_of(&mul(&z, &IDENTITY)),
+            bits_of(&by_hand(&z, &IDENTITY))
         );
+    }
+
+    fn bits_of(m: &Matrix) -> [[u64; 3]; 3] {
+        m.map(|row| row.map(f64::to_bits))
     }
 
     #[test]
