@@ -142,11 +142,6 @@ fn explain(
 ) -> (usize, usize, String) {
     use ron::Error as E;
     let text = |l: usize| lines.get(l - 1).copied().unwrap_or("");
-    let found = || {
-        found_at(lines, line, column)
-            .map(|f| format!(", found {f}"))
-            .unwrap_or_default()
-    };
     match code {
         E::ExpectedComma => {
             let (line, column) = after_previous_token(lines, line, column);
@@ -199,13 +194,23 @@ fn explain(
             column,
             format!("missing field `{field}`{}; add it", within(outer)),
         ),
-        E::ExpectedFloat => (line, column, format!("expected a number{}", found())),
-        E::ExpectedInteger => (line, column, format!("expected an integer{}", found())),
-        E::ExpectedString => (
-            line,
-            column,
-            format!("expected a string in double quotes{}", found()),
-        ),
+        other => (line, column, expected_message(lines, line, column, other)),
+    }
+}
+
+/// The message of every other RON error, the caret left where RON puts it: for an
+/// "expected …" error, what the file has there instead.
+fn expected_message(lines: &[&str], line: usize, column: usize, code: &ron::Error) -> String {
+    use ron::Error as E;
+    let found = || {
+        found_at(lines, line, column)
+            .map(|f| format!(", found {f}"))
+            .unwrap_or_default()
+    };
+    match code {
+        E::ExpectedFloat => format!("expected a number{}", found()),
+        E::ExpectedInteger => format!("expected an integer{}", found()),
+        E::ExpectedString => format!("expected a string in double quotes{}", found()),
         E::ExpectedBoolean
         | E::ExpectedArray
         | E::ExpectedArrayEnd
@@ -215,12 +220,8 @@ fn explain(
         | E::ExpectedOption
         | E::ExpectedOptionEnd
         | E::ExpectedIdentifier
-        | E::ExpectedMapColon => (
-            line,
-            column,
-            format!("{}{}", lowercase_first(&code.to_string()), found()),
-        ),
-        other => (line, column, lowercase_first(&other.to_string())),
+        | E::ExpectedMapColon => format!("{}{}", lowercase_first(&code.to_string()), found()),
+        other => lowercase_first(&other.to_string()),
     }
 }
 
@@ -240,32 +241,22 @@ fn alternatives(what: &str, expected: &[&str]) -> String {
     format!("{what} are: {}", expected.join(", "))
 }
 
-/// `; did you mean `mass`?` when one expected name is a small edit away from `found`.
+/// `; did you mean `mass`?` when one expected name is a small edit away from `found`: at most
+/// two single-character edits (Levenshtein, case-insensitive), and fewer than the longer
+/// name's length (so that `x` does not suggest `y`); the first of the nearest wins.
 pub(super) fn suggestion(found: &str, expected: &[&str]) -> String {
     expected
         .iter()
-        .map(|e| (edit_distance(&found.to_lowercase(), &e.to_lowercase()), *e))
+        .map(|e| {
+            (
+                strsim::levenshtein(&found.to_lowercase(), &e.to_lowercase()),
+                *e,
+            )
+        })
         .filter(|&(d, e)| d <= 2 && d < found.chars().count().max(e.chars().count()))
         .min_by_key(|&(d, _)| d)
         .map(|(_, e)| format!("; did you mean `{e}`?"))
         .unwrap_or_default()
-}
-
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut diagonal = row[0];
-        row[0] = i + 1;
-        for (j, &cb) in b.iter().enumerate() {
-            let next = (diagonal + usize::from(ca != cb))
-                .min(row[j] + 1)
-                .min(row[j + 1] + 1);
-            diagonal = row[j + 1];
-            row[j + 1] = next;
-        }
-    }
-    row[b.len()]
 }
 
 /// The column where `name` starts, when it ends just before `column` (RON reports the position
@@ -470,7 +461,10 @@ mod tests {
             "{e}"
         );
         assert_eq!(suggestion("zzz", &["name", "mass"]), "");
-        assert_eq!(edit_distance("mas", "mass"), 1);
-        assert_eq!(edit_distance("kitten", "sitting"), 3);
+        assert_eq!(
+            suggestion("MAS", &["mass", "name"]),
+            "; did you mean `mass`?"
+        );
+        assert_eq!(suggestion("x", &["y"]), "");
     }
 }
