@@ -1,0 +1,321 @@
+//! URDF import: the links and joints of a `<robot>` become a [`ModelFile`], which the same
+//! semantic rules (`validate`) as a RON file then check.
+//!
+//! What is read:
+//!
+//! - `<link>`: its `<inertial>`. The mass; the origin's `xyz` is the centre of mass; the
+//!   origin's `rpy` turns the `<inertia>` tensor into link axes, `I_link = R·I·Rᵀ` with
+//!   `R = Rz(yaw)·Ry(pitch)·Rx(roll)`. A link without `<inertial>` is a massless frame.
+//!   `<visual>` and `<collision>` geometry is dropped.
+//! - `<joint>`: `revolute` (position limits `lower`, `upper`, `effort` and `velocity`),
+//!   `continuous` (a revolute joint without position limits; `effort` and `velocity` are kept
+//!   when a `<limit>` gives them), `prismatic`, and `fixed`. `<dynamics damping>` becomes the
+//!   viscous `friction`; `<dynamics friction>` (Coulomb friction) has no counterpart in the
+//!   model and is dropped, as are `<calibration>` and `<safety_controller>`. `<axis>` defaults
+//!   to (1, 0, 0) as in URDF. Joints keep their file order, which is the order of q.
+//! - Fixed joints are merged into their parent link: the child's mass adds, the centre of mass
+//!   is the mass-weighted mean, the inertia tensors (the child's turned by the fixed joint's
+//!   rotation) are combined about the new centre of mass by the parallel-axis theorem, and the
+//!   joints below the merged child are re-expressed in the parent frame (`xyz' = xyz_f +
+//!   R_f·xyz`, `R' = R_f·R`, roll-pitch-yaw read back from `R'`). Chains of fixed joints merge
+//!   into the nearest link that is the child of a moving joint, or into the root.
+//! - The root is the one link that is no joint's child (a `world` link fixed to the base is
+//!   simply the root with the base merged into it). Links are written root first, then the
+//!   child of every moving joint in joint order.
+//! - Branches (a link carrying two moving joints) are imported as they are: a model's joints
+//!   form a tree, and the mechanics derives trees.
+//! - The end effector: the link a caller names (`tool`; a merged link gives its surviving
+//!   link and the fixed offset), else the default rule: the link with the most moving joints
+//!   between it and the root, then the most joints of any kind (the tip of a chain of fixed
+//!   tool frames), then a massless link before a massive one (a tool frame such as
+//!   `panda_hand_tcp` before the fingers beside it), then the first in the file; the point is
+//!   that link's origin.
+//! - Rotation-matrix entries within [`ROTATION_SNAP`](super::ROTATION_SNAP) of 0 or ±1 are
+//!   snapped (inertial and fixed-joint origins here, joint origins in the kinematics).
+//!
+//! Refused, each with a located error: files that are not XML or whose root is not
+//! `<robot>`, xacro files (`xmlns:xacro`, `<xacro:…>` elements, `${…}` expressions), `mimic`,
+//! `floating` and `planar` joints, unknown joint types, missing attributes and elements that
+//! URDF requires, values that are not finite numbers, duplicate names, joints naming
+//! undefined links, links with two parent joints, more than one root or a cycle, and a link
+//! that moves and has `<visual>` or `<collision>` geometry but no `<inertial>` (armgen does
+//! not compute inertia from meshes, and treating a visible body as massless would give wrong
+//! dynamics; links with neither are frames and fine). Problems found after the import (by
+//! the semantic rules of every model, e.g. a lower limit above the upper one) are reported at
+//! the URDF element they come from.
+//!
+//! The import runs in four steps, one module each: [`read`] turns the XML elements into raw
+//! links and joints, [`tree`] checks the joint tree and places every link in the frame of the
+//! link it merges into, [`merge`] combines the bodies of merged links, and [`assemble`] writes
+//! the [`ModelFile`] and its notes. [`reader`] reads attributes and child elements, reporting
+//! each problem at its place in the text; this module holds the entry points and those places.
+
+mod assemble;
+mod merge;
+mod read;
+mod reader;
+mod tree;
+
+use roxmltree::Document;
+
+use super::diagnostics::lowercase_first;
+use super::schema::ModelFile;
+use super::{validate, Model, ModelError, Problem, UrdfProblem};
+use reader::Reader;
+
+/// Gravity of an imported model: URDF has none; ROS and URDF put z up.
+pub const GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
+
+/// Reads URDF text as a [`ModelFile`]; `source` names the file in messages, `tool` the link
+/// of the end effector (default: see the module documentation). The file is not validated
+/// yet: [`Model::parse`] of a `.urdf` path does both.
+pub fn to_model_file(
+    text: &str,
+    source: &str,
+    tool: Option<&str>,
+) -> Result<ModelFile, ModelError> {
+    import(text, source, tool).map(|i| i.file)
+}
+
+/// Reads URDF text: the model file, what the import changed, and where each link and joint
+/// came from (so that [`UrdfImport::into_model`] reports problems at their elements).
+pub fn import(text: &str, source: &str, tool: Option<&str>) -> Result<UrdfImport, ModelError> {
+    let doc = Document::parse(text).map_err(|e| xml_error(text, source, &e))?;
+    let mut reader = Reader::new(&doc);
+    let robot = read::read_robot(&mut reader, &doc);
+    let fail = |reader: Reader<'_, '_>| ModelError::Urdf {
+        path: source.to_string(),
+        problems: reader.problems,
+    };
+    let Some(robot) = robot else {
+        return Err(fail(reader));
+    };
+    let Some(tree) = tree::Tree::build(&mut reader, &robot) else {
+        return Err(fail(reader));
+    };
+    tree::refuse_geometry_without_inertial(&mut reader, &robot, &tree);
+    if !reader.problems.is_empty() {
+        return Err(fail(reader));
+    }
+    assemble::Assembly {
+        reader: &reader,
+        robot: &robot,
+        tree: &tree,
+        source,
+    }
+    .run(tool)
+}
+
+/// An imported URDF file.
+#[derive(Clone, Debug)]
+pub struct UrdfImport {
+    /// The model, not validated yet.
+    pub file: ModelFile,
+    /// What the import merged, dropped and assumed, one sentence each: the header of the RON
+    /// file `armgen import` writes.
+    pub notes: Vec<String>,
+    source: String,
+    /// Field paths of `file` (`links[2]`, `joints[0].limits`, …) with the position of the URDF
+    /// element each comes from; the first entry, with an empty path, is the `<robot>` element
+    /// (the fallback).
+    locations: Vec<(String, Position)>,
+}
+
+impl UrdfImport {
+    /// Validates the model; problems are located at the URDF elements they come from.
+    pub fn into_model(self) -> Result<Model, ModelError> {
+        let UrdfImport {
+            file,
+            source,
+            locations,
+            ..
+        } = self;
+        match validate::validate(file, &source) {
+            Err(ModelError::Invalid { path, problems }) => Err(ModelError::Urdf {
+                path,
+                problems: problems
+                    .into_iter()
+                    .map(|p| locate(&locations, p))
+                    .collect(),
+            }),
+            other => other,
+        }
+    }
+
+    /// The model as RON, with the notes as its header comment.
+    pub fn to_ron(&self) -> String {
+        super::ron_writer::to_ron_with_comment(&self.file, &self.notes)
+    }
+}
+
+/// `p` at the element of the longest field path that contains its field.
+fn locate(locations: &[(String, Position)], p: Problem) -> UrdfProblem {
+    let contains = |key: &str| {
+        p.field == key
+            || p.field
+                .strip_prefix(key)
+                .is_some_and(|rest| rest.starts_with('.') || rest.starts_with('['))
+    };
+    let at = locations
+        .iter()
+        .filter(|(key, _)| contains(key))
+        .max_by_key(|(key, _)| key.len())
+        .or(locations.first())
+        .map(|(_, at)| at.clone())
+        .unwrap_or_default();
+    UrdfProblem {
+        line: at.line,
+        column: at.column,
+        message: p.message,
+        source_line: at.source_line,
+    }
+}
+
+/// A place in the text, ready for a message.
+#[derive(Clone, Debug, Default)]
+struct Position {
+    line: usize,
+    column: usize,
+    source_line: String,
+}
+
+/// The place of byte `offset` of the document's text (roxmltree counts the line and the column
+/// in characters), with the text of its line.
+fn position(doc: &Document<'_>, offset: usize) -> Position {
+    let text = doc.input_text();
+    let mut offset = offset.min(text.len());
+    while !text.is_char_boundary(offset) {
+        offset -= 1;
+    }
+    let at = doc.text_pos_at(offset);
+    let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let end = text[offset..].find('\n').map_or(text.len(), |i| offset + i);
+    Position {
+        line: at.row as usize,
+        column: at.col as usize,
+        source_line: text[start..end].trim_end_matches('\r').to_string(),
+    }
+}
+
+/// The place roxmltree gives a parse error (there is no document to ask then).
+fn line_and_column(text: &str, line: usize, column: usize) -> Position {
+    Position {
+        line,
+        column,
+        source_line: text
+            .lines()
+            .nth(line.saturating_sub(1))
+            .unwrap_or("")
+            .to_string(),
+    }
+}
+
+/// roxmltree's error at its position; an unknown `xacro:` prefix is a xacro file.
+fn xml_error(text: &str, source: &str, e: &roxmltree::Error) -> ModelError {
+    let pos = e.pos();
+    let mut at = line_and_column(text, pos.row as usize, pos.col as usize);
+    let message = match e {
+        roxmltree::Error::UnknownNamespace(prefix, _) if prefix == "xacro" => {
+            // roxmltree points at the prefix; the caret goes on the `<` of the element.
+            let rest: String = at.source_line.chars().skip(at.column - 1).collect();
+            let name: String = rest
+                .chars()
+                .take_while(|c| !c.is_whitespace() && *c != '>' && *c != '/')
+                .collect();
+            if at.column > 1 && at.source_line.chars().nth(at.column - 2) == Some('<') {
+                at.column -= 1;
+            }
+            xacro_message(&format!("`<{name}>`"))
+        }
+        roxmltree::Error::UnexpectedCloseTag(open, close, _) => format!(
+            "not well-formed XML: `</{close}>` while `<{open}>` is still open; close it first (`</{open}>`, or write `<{open} …/>`)"
+        ),
+        _ => format!(
+            "not well-formed XML: {}",
+            lowercase_first(&e.to_string().replace(&format!(" at {pos}"), ""))
+        ),
+    };
+    ModelError::Urdf {
+        path: source.to_string(),
+        problems: vec![UrdfProblem {
+            line: at.line,
+            column: at.column,
+            message,
+            source_line: at.source_line,
+        }],
+    }
+}
+
+/// Why a xacro file is refused, and how to import it.
+fn xacro_message(what: &str) -> String {
+    format!("this is a xacro file ({what}), not URDF: expand it first, e.g. `xacro robot.urdf.xacro > robot.urdf`, and import the result")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn robot(body: &str) -> String {
+        format!("<?xml version=\"1.0\"?>\n<robot name=\"r\">\n{body}\n</robot>\n")
+    }
+
+    fn err(text: &str) -> Vec<UrdfProblem> {
+        match import(text, "r.urdf", None) {
+            Err(ModelError::Urdf { problems, .. }) => problems,
+            Err(other) => panic!("expected URDF problems, got {other}"),
+            Ok(_) => panic!("the file imported"),
+        }
+    }
+
+    #[test]
+    fn positions_count_lines_and_characters() {
+        let text = "<r>\nθx y</r>\n";
+        let doc = Document::parse(text).unwrap();
+        let p = position(&doc, text.find('y').unwrap());
+        assert_eq!(
+            (p.line, p.column, p.source_line.as_str()),
+            (2, 4, "θx y</r>")
+        );
+        let p = position(&doc, 0);
+        assert_eq!((p.line, p.column, p.source_line.as_str()), (1, 1, "<r>"));
+    }
+
+    #[test]
+    fn a_bad_number_is_located_at_the_number_itself() {
+        let text = robot(
+            r#"<link name="a"/><link name="b"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+<joint name="j" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0 0x 0"/><limit effort="1" velocity="1" lower="-1" upper="1"/></joint>"#,
+        );
+        let problems = err(&text);
+        assert_eq!(problems.len(), 1, "{problems:?}");
+        let line = text.lines().nth(problems[0].line - 1).unwrap();
+        let column = line.find("0x").unwrap() + 1;
+        assert_eq!((problems[0].line, problems[0].column), (4, column));
+        assert_eq!(
+            problems[0].message,
+            "joint `j`: `xyz` of `<origin>` must be a number, got `0x`"
+        );
+    }
+
+    #[test]
+    fn a_second_chain_is_reported_at_its_root_not_as_a_cycle() {
+        let joint = |name: &str, parent: &str, child: &str| {
+            format!(
+                r#"<joint name="{name}" type="continuous"><parent link="{parent}"/><child link="{child}"/></joint>"#
+            )
+        };
+        let text = robot(&format!(
+            "<link name=\"a\"/><link name=\"b\"/><link name=\"c\"/>\n<link name=\"x\"/><link name=\"y\"/>\n{}{}{}",
+            joint("j1", "a", "b"),
+            joint("j2", "b", "c"),
+            joint("j3", "x", "y")
+        ));
+        let problems = err(&text);
+        assert_eq!(problems.len(), 1, "{problems:?}");
+        assert!(
+            problems[0].message.starts_with("link `x` is not the child of any joint, so it is not connected to the root link `a`"),
+            "{problems:?}"
+        );
+        assert_eq!((problems[0].line, problems[0].column), (4, 1));
+    }
+}

@@ -1,0 +1,291 @@
+//! The kinematic tree over the URDF links: unique names, resolved joint ends, one root and no
+//! cycle (every problem of a kind at once), and the placement of every link in the frame of
+//! the link a chain of fixed joints merges it into.
+
+use std::collections::BTreeMap;
+
+use super::read::{Robot, UrdfJointKind};
+use super::reader::Reader;
+use crate::model::rotation::{self, Matrix, IDENTITY};
+
+/// The joint tree over the URDF links, with every link placed in the frame of the link it
+/// merges into.
+pub(super) struct Tree {
+    pub(super) root: usize,
+    /// Per joint: parent and child link indices.
+    pub(super) ends: Vec<(usize, usize)>,
+    /// Per link: where it ends up.
+    pub(super) placement: Vec<Placement>,
+    /// Links in depth-first order from the root (children in joint order).
+    pub(super) order: Vec<usize>,
+}
+
+/// Where a URDF link ends up: in the frame of `host` (itself, unless a fixed joint merged it),
+/// `p_host = rotation · p_link + offset`.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Placement {
+    pub(super) host: usize,
+    pub(super) rotation: Matrix,
+    pub(super) offset: [f64; 3],
+    /// Moving joints between the root and the link.
+    pub(super) moving_depth: usize,
+    /// Joints of any kind between the root and the link.
+    pub(super) depth: usize,
+}
+
+impl Tree {
+    /// Checks names, links and the tree shape (all problems of a kind at once); places every
+    /// link.
+    pub(super) fn build(reader: &mut Reader<'_, '_>, robot: &Robot<'_, '_>) -> Option<Tree> {
+        let link_index = unique_names(reader, robot);
+        if robot.links.is_empty() {
+            reader.report(
+                robot.node.range().start,
+                "the robot has no `<link>`; a model needs at least a base link",
+            );
+        }
+        let ends = resolve_ends(reader, robot, &link_index);
+        if !reader.problems.is_empty() {
+            return None;
+        }
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
+        for (j, &(parent, _)) in ends.iter().enumerate() {
+            children[parent].push(j);
+        }
+        let root = choose_root(reader, robot, &ends, &children)?;
+        let (placement, order) = place(robot, &ends, &children, root);
+        if !reader.problems.is_empty() {
+            return None;
+        }
+        Some(Tree {
+            root,
+            ends,
+            placement: placement
+                .into_iter()
+                .map(|p| p.expect("every link is below the root"))
+                .collect(),
+            order,
+        })
+    }
+}
+
+/// Reports links and joints defined twice; link name → first index.
+fn unique_names<'a>(
+    reader: &mut Reader<'_, '_>,
+    robot: &Robot<'a, '_>,
+) -> BTreeMap<&'a str, usize> {
+    let mut check = |what: &str, items: Vec<(&'a str, usize)>| {
+        let mut first: BTreeMap<&'a str, usize> = BTreeMap::new();
+        for (name, at) in items {
+            if let Some(&earlier) = first.get(name) {
+                let line = reader.at(earlier).line;
+                reader.report(
+                    at,
+                    format!("{what} `{name}` is defined twice (first on line {line}); rename one"),
+                );
+            } else {
+                first.insert(name, at);
+            }
+        }
+    };
+    check(
+        "link",
+        robot
+            .links
+            .iter()
+            .map(|l| (l.name, l.node.range().start))
+            .collect(),
+    );
+    check(
+        "joint",
+        robot
+            .joints
+            .iter()
+            .map(|j| (j.name, j.node.range().start))
+            .collect(),
+    );
+    let mut index = BTreeMap::new();
+    for (i, l) in robot.links.iter().enumerate() {
+        index.entry(l.name).or_insert(i);
+    }
+    index
+}
+
+/// Per joint, its parent and child link indices; reports undefined links, a joint that is its
+/// own parent, and links with two parent joints.
+fn resolve_ends(
+    reader: &mut Reader<'_, '_>,
+    robot: &Robot<'_, '_>,
+    link_index: &BTreeMap<&str, usize>,
+) -> Vec<(usize, usize)> {
+    let names = robot
+        .links
+        .iter()
+        .map(|l| l.name)
+        .collect::<Vec<_>>()
+        .join(", ");
+    let mut ends = Vec::new();
+    let mut child_of: BTreeMap<usize, usize> = BTreeMap::new();
+    for (i, j) in robot.joints.iter().enumerate() {
+        let mut find = |(name, at): (&str, usize), role: &str| -> Option<usize> {
+            let found = link_index.get(name).copied();
+            if found.is_none() {
+                reader.report(
+                    at,
+                    format!(
+                        "joint `{}`: {role} link `{name}` is not defined (links are: {names})",
+                        j.name
+                    ),
+                );
+            }
+            found
+        };
+        let (parent, child) = (find(j.parent, "parent"), find(j.child, "child"));
+        let (Some(parent), Some(child)) = (parent, child) else {
+            continue;
+        };
+        if parent == child {
+            reader.report(j.child.1, format!("joint `{}`: link `{}` cannot be both its parent and its child; name another child link", j.name, j.child.0));
+        } else if let Some(&other) = child_of.get(&child) {
+            reader.report(
+                j.child.1,
+                format!(
+                    "link `{}` is the child of two joints, `{}` and `{}`: the joints of a URDF form a tree, so give each link one parent joint",
+                    j.child.0, robot.joints[other].name, j.name
+                ),
+            );
+        } else {
+            child_of.insert(child, i);
+        }
+        ends.push((parent, child));
+    }
+    ends
+}
+
+/// The links in the subtree of `root`, depth-first, children in joint order.
+fn subtree(root: usize, ends: &[(usize, usize)], children: &[Vec<usize>]) -> Vec<usize> {
+    let mut order = Vec::new();
+    let mut stack = vec![root];
+    while let Some(l) = stack.pop() {
+        order.push(l);
+        stack.extend(children[l].iter().rev().map(|&j| ends[j].1));
+    }
+    order
+}
+
+/// The one link that is no joint's child. With several, the one with the most links below it
+/// (the first in the file on a tie) is the root and each other is reported; links below no
+/// root at all are on a cycle.
+fn choose_root(
+    reader: &mut Reader<'_, '_>,
+    robot: &Robot<'_, '_>,
+    ends: &[(usize, usize)],
+    children: &[Vec<usize>],
+) -> Option<usize> {
+    let is_child: Vec<bool> = (0..robot.links.len())
+        .map(|l| ends.iter().any(|&(_, c)| c == l))
+        .collect();
+    let roots: Vec<usize> = (0..robot.links.len()).filter(|&l| !is_child[l]).collect();
+    let Some(root) = roots
+        .iter()
+        .copied()
+        .rev()
+        .max_by_key(|&r| subtree(r, ends, children).len())
+    else {
+        reader.report(
+            robot.joints.first().map_or(robot.node.range().start, |j| j.node.range().start),
+            "every link is the child of a joint, so the joints form a cycle; one link must be the root",
+        );
+        return None;
+    };
+    let name = |l: usize| robot.links[l].name;
+    for &r in roots.iter().filter(|&&r| r != root) {
+        reader.report(
+            robot.links[r].node.range().start,
+            format!(
+                "link `{}` is not the child of any joint, so it is not connected to the root link `{}`; add a joint with `<child link=\"{}\"/>` or remove the link",
+                name(r), name(root), name(r)
+            ),
+        );
+    }
+    let mut reached = vec![false; robot.links.len()];
+    for &r in &roots {
+        for l in subtree(r, ends, children) {
+            reached[l] = true;
+        }
+    }
+    let cycle: Vec<usize> = (0..robot.links.len()).filter(|&l| !reached[l]).collect();
+    if let Some(&first) = cycle.first() {
+        reader.report(
+            robot.links[first].node.range().start,
+            format!(
+                "links {} are not below the root link `{}`: their joints form a cycle; a URDF is a tree",
+                cycle.iter().map(|&l| format!("`{}`", name(l))).collect::<Vec<_>>().join(", "),
+                name(root)
+            ),
+        );
+    }
+    Some(root)
+}
+
+/// Every link below `root` in the frame of the link it merges into, and the links in
+/// depth-first order.
+fn place(
+    robot: &Robot<'_, '_>,
+    ends: &[(usize, usize)],
+    children: &[Vec<usize>],
+    root: usize,
+) -> (Vec<Option<Placement>>, Vec<usize>) {
+    let mut placement: Vec<Option<Placement>> = vec![None; robot.links.len()];
+    placement[root] = Some(Placement {
+        host: root,
+        rotation: IDENTITY,
+        offset: [0.0; 3],
+        moving_depth: 0,
+        depth: 0,
+    });
+    let order = subtree(root, ends, children);
+    for &l in &order {
+        let here = placement[l].expect("a parent is placed before its children");
+        for &j in &children[l] {
+            let joint = &robot.joints[j];
+            let child = ends[j].1;
+            placement[child] = Some(if joint.kind == UrdfJointKind::Fixed {
+                let turn = rotation::rpy_matrix(joint.rpy);
+                let shift = rotation::mul_vec(&here.rotation, joint.xyz);
+                Placement {
+                    host: here.host,
+                    rotation: rotation::snapped(rotation::mul(&here.rotation, &turn)),
+                    offset: [0, 1, 2].map(|i| here.offset[i] + shift[i]),
+                    moving_depth: here.moving_depth,
+                    depth: here.depth + 1,
+                }
+            } else {
+                Placement {
+                    host: child,
+                    rotation: IDENTITY,
+                    offset: [0.0; 3],
+                    moving_depth: here.moving_depth + 1,
+                    depth: here.depth + 1,
+                }
+            });
+        }
+    }
+    (placement, order)
+}
+
+/// Refuses links that move and show geometry but have no `<inertial>`.
+pub(super) fn refuse_geometry_without_inertial(
+    reader: &mut Reader<'_, '_>,
+    robot: &Robot<'_, '_>,
+    tree: &Tree,
+) {
+    for (l, link) in robot.links.iter().enumerate() {
+        if link.has_geometry && link.body.is_none() && tree.placement[l].host != tree.root {
+            reader.report(
+                link.node.range().start,
+                format!("link `{}` has geometry but no `<inertial>`: add its mass and inertia; armgen does not compute inertia from meshes", link.name),
+            );
+        }
+    }
+}
