@@ -44,10 +44,10 @@
 //! the semantic rules of every model, e.g. a lower limit above the upper one) are reported at
 //! the URDF element they come from.
 //!
-//! The import runs in four steps, one module each: [`read`] turns the XML elements into raw
-//! links and joints, [`tree`] checks the joint tree and places every link in the frame of the
-//! link it merges into, [`merge`] combines the bodies of merged links, and [`assemble`] writes
-//! the [`ModelFile`] and its notes. [`reader`] reads attributes and child elements, reporting
+//! The import runs in four steps, one module each: `read` turns the XML elements into raw
+//! links and joints, `tree` checks the joint tree and places every link in the frame of the
+//! link it merges into, `merge` combines the bodies of merged links, and `assemble` writes
+//! the [`ModelFile`] and its notes. `reader` reads attributes and child elements, reporting
 //! each problem at its place in the text; this module holds the entry points and those places.
 
 mod assemble;

@@ -11,6 +11,7 @@ use crate::model::rotation::{self, Matrix, IDENTITY};
 /// The joint tree over the URDF links, with every link placed in the frame of the link it
 /// merges into.
 pub(super) struct Tree {
+    /// The one link that is no joint's child.
     pub(super) root: usize,
     /// Per joint: parent and child link indices.
     pub(super) ends: Vec<(usize, usize)>,
@@ -24,6 +25,7 @@ pub(super) struct Tree {
 /// `p_host = rotation · p_link + offset`.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Placement {
+    /// The link it merges into (itself for the root and the child of a moving joint).
     pub(super) host: usize,
     pub(super) rotation: Matrix,
     pub(super) offset: [f64; 3],
