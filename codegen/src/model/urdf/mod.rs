@@ -163,12 +163,7 @@ fn locate(locations: &[(String, Position)], p: Problem) -> UrdfProblem {
         .or(locations.first())
         .map(|(_, at)| at.clone())
         .unwrap_or_default();
-    UrdfProblem {
-        line: at.line,
-        column: at.column,
-        message: p.message,
-        source_line: at.source_line,
-    }
+    at.problem(p.message)
 }
 
 /// A place in the text, ready for a message.
@@ -177,6 +172,18 @@ struct Position {
     line: usize,
     column: usize,
     source_line: String,
+}
+
+impl Position {
+    /// `message` located here.
+    fn problem(self, message: String) -> UrdfProblem {
+        UrdfProblem {
+            line: self.line,
+            column: self.column,
+            message,
+            source_line: self.source_line,
+        }
+    }
 }
 
 /// The place of byte `offset` of the document's text (roxmltree counts the line and the column
@@ -237,12 +244,7 @@ fn xml_error(text: &str, source: &str, e: &roxmltree::Error) -> ModelError {
     };
     ModelError::Urdf {
         path: source.to_string(),
-        problems: vec![UrdfProblem {
-            line: at.line,
-            column: at.column,
-            message,
-            source_line: at.source_line,
-        }],
+        problems: vec![at.problem(message)],
     }
 }
 

@@ -26,13 +26,8 @@ impl<'d, 't> Reader<'d, 't> {
 
     /// Reports `message` at byte `offset` of the text.
     pub(super) fn report(&mut self, offset: usize, message: impl Into<String>) {
-        let at = position(self.doc, offset);
-        self.problems.push(UrdfProblem {
-            line: at.line,
-            column: at.column,
-            message: message.into(),
-            source_line: at.source_line,
-        });
+        let problem = position(self.doc, offset).problem(message.into());
+        self.problems.push(problem);
     }
 
     /// The place of byte `offset` of the text.
