@@ -45,12 +45,6 @@
 //! source file on Rust 1.80, and the working directory of rustc is the workspace root, not the
 //! crate). An absolute path is used as it is. Messages show the path as written.
 //!
-//! When the environment variable `ARM_MODEL_MANIFEST_DIR` is set, it replaces
-//! `CARGO_MANIFEST_DIR`. It exists for this crate's trybuild tests: trybuild compiles each
-//! case in a generated crate under `target/tests/trybuild/`, whose `CARGO_MANIFEST_DIR` holds
-//! none of the test models, so `tests/ui.rs` points the macro back at `arm-macros/` (the
-//! remedy trybuild's author recommends, dtolnay/trybuild#202). Nothing else should set it.
-//!
 //! # Rebuilds
 //!
 //! The expansion contains `const _: &[u8] = include_bytes!("<absolute path>");`, which puts
@@ -81,9 +75,6 @@ use quote::{format_ident, quote};
 use syn::LitStr;
 
 mod stub;
-
-/// Replaces `CARGO_MANIFEST_DIR` for relative paths when set; see the crate documentation.
-const MANIFEST_DIR_OVERRIDE: &str = "ARM_MODEL_MANIFEST_DIR";
 
 /// `arm_model!("models/x.ron")` or `arm_model!("models/x.ron", precision = f32, libm = true)`:
 /// expands to `pub mod <model name> { ... }` holding the generated dynamics of the model. See
@@ -160,6 +151,18 @@ fn setting(
         }
     }
     Ok(())
+}
+
+/// The stub module alone, named after the file stem of the path literal: what `arm_model!`
+/// emits beside the errors of a model that does not load. For arm-generated's test that code
+/// written against a model's module type-checks against the stub; not part of the API.
+#[doc(hidden)]
+#[proc_macro]
+pub fn __stub_module(input: proc_macro::TokenStream) -> proc_macro::TokenStream {
+    match syn::parse2::<LitStr>(input.into()) {
+        Ok(path) => stub::module(&path).into(),
+        Err(e) => e.to_compile_error().into(),
+    }
 }
 
 /// The macro's expansion: the module, or the errors plus a stub module.
@@ -247,12 +250,6 @@ fn resolve(lit: &LitStr, written: &str) -> syn::Result<(PathBuf, Option<&'static
     if path.is_absolute() {
         return Ok((path.to_path_buf(), None));
     }
-    if let Some(dir) = std::env::var_os(MANIFEST_DIR_OVERRIDE) {
-        return Ok((
-            PathBuf::from(dir).join(path),
-            Some("ARM_MODEL_MANIFEST_DIR (set in the environment, replacing CARGO_MANIFEST_DIR)"),
-        ));
-    }
     let dir = std::env::var_os("CARGO_MANIFEST_DIR").ok_or_else(|| {
         syn::Error::new(
             lit.span(),
@@ -310,8 +307,9 @@ fn combine(errors: impl Iterator<Item = syn::Error>) -> Option<syn::Error> {
     })
 }
 
-/// The macro's messages, through its expansion function (cheap: no compiler run). How rustc
-/// shows one of them at the literal is pinned by the trybuild case in `tests/ui/`.
+/// The macro's messages, through its expansion function (cheap: no compiler run). That code
+/// using a broken model's module type-checks against the stub emitted beside the errors is
+/// tested by compiling such code in arm-generated (`generated/tests/it/stub.rs`).
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -2,3 +2,4 @@
 
 mod hostile_text;
 mod macro_matches_build;
+mod stub;
