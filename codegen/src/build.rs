@@ -201,7 +201,8 @@ mod tests {
     fn a_constant_beyond_the_precision_is_an_error_and_nothing_is_written() {
         // A 1e-40 kg bob: valid, and fine in double, but 1/M ≈ 6e40 is beyond f32.
         let text = include_str!("../../models/pendulum.ron").replace("mass: 0.5", "mass: 1e-40");
-        let dir = std::env::temp_dir().join(format!("armgen-build-f32-{}", std::process::id()));
+        let dir_tmp = tempfile::tempdir().unwrap();
+        let dir = dir_tmp.path().join("armgen-build-f32");
         std::fs::create_dir_all(&dir).unwrap();
         let model = dir.join("tiny.ron");
         std::fs::write(&model, text).unwrap();

@@ -400,7 +400,8 @@ fn simulate_runs_both_experiments() {
 /// The main job: every promised file is written and parses; the tables have their rows.
 #[test]
 fn report_writes_every_promised_file() {
-    let out = std::env::temp_dir().join(format!("armgen-report-{}", std::process::id()));
+    let out_tmp = tempfile::tempdir().unwrap();
+    let out = out_tmp.path().join("armgen-report");
     let _ = std::fs::remove_dir_all(&out);
     // The firmware-in-the-loop section comes from `armgen-hil MODEL --report` (tools/hil,
     // tested there): here a stand-in that echoes its arguments shows the wiring.
@@ -487,7 +488,8 @@ fn a_controller_without_a_stabilising_design_is_reported() {
         std::fs::read_to_string(PathBuf::from(WORKSPACE).join("models/pendulum.ron")).unwrap();
     let text = text.trim_end().trim_end_matches(')').to_string()
         + "    controller: (operating_point: (q: [1.5707963267948966]), default_weights: \"none\",\n        weights: [(name: \"none\", q: Diagonal([0.0, 0.0]), r: Diagonal([1.0]))]),\n)\n";
-    let dir = std::env::temp_dir().join(format!("armgen-undetectable-{}", std::process::id()));
+    let dir_tmp = tempfile::tempdir().unwrap();
+    let dir = dir_tmp.path().join("armgen-undetectable");
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("pendulum_up.ron");
     std::fs::write(&path, text).unwrap();
@@ -514,7 +516,8 @@ fn a_controller_without_a_stabilising_design_is_reported() {
 
 #[test]
 fn emit_rejects_unknown_functions() {
-    let out = std::env::temp_dir().join(format!("armgen-sel-{}.h", std::process::id()));
+    let out_tmp = tempfile::tempdir().unwrap();
+    let out = out_tmp.path().join("armgen-sel.h");
     let msg = assert_input_error(&[
         "emit",
         "models/sofyan3dof.ron",
@@ -535,7 +538,8 @@ fn emit_rejects_unknown_functions() {
 /// one temporary name, so the write failed only after the file had been replaced).
 #[test]
 fn emit_refuses_two_outputs_with_one_path() {
-    let dir = std::env::temp_dir().join(format!("armgen-one-path-{}", std::process::id()));
+    let dir_tmp = tempfile::tempdir().unwrap();
+    let dir = dir_tmp.path().join("armgen-one-path");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(dir.join("sub")).unwrap();
     let x = dir.join("x");
@@ -590,7 +594,8 @@ fn invalid_urdf_files() -> Vec<String> {
 
 #[test]
 fn import_writes_a_ron_model_that_loads() {
-    let dir = std::env::temp_dir().join(format!("armgen-import-{}", std::process::id()));
+    let dir_tmp = tempfile::tempdir().unwrap();
+    let dir = dir_tmp.path().join("armgen-import");
     std::fs::create_dir_all(&dir).unwrap();
     for (urdf, tool, dof, link) in [
         ("models/ur5.urdf", None, 6, "wrist_3_link"),
@@ -628,7 +633,8 @@ fn import_writes_a_ron_model_that_loads() {
 
 #[test]
 fn import_of_a_refused_file_is_bad_input_located_in_the_file() {
-    let out = std::env::temp_dir().join(format!("armgen-import-bad-{}.ron", std::process::id()));
+    let out_tmp = tempfile::tempdir().unwrap();
+    let out = out_tmp.path().join("armgen-import-bad.ron");
     let message = assert_input_error(&[
         "import",
         "models/invalid/urdf/mimic_joint.urdf",
@@ -753,7 +759,8 @@ fn a_constant_beyond_float_is_bad_input_naming_model_function_and_value() {
     let text =
         std::fs::read_to_string(PathBuf::from(WORKSPACE).join("models/pendulum.ron")).unwrap();
     let text = text.replace("mass: 0.5", "mass: 1e-40");
-    let dir = std::env::temp_dir().join(format!("armgen-beyond-f32-{}", std::process::id()));
+    let dir_tmp = tempfile::tempdir().unwrap();
+    let dir = dir_tmp.path().join("armgen-beyond-f32");
     std::fs::create_dir_all(&dir).unwrap();
     let model = dir.join("pendulum.ron");
     std::fs::write(&model, text).unwrap();

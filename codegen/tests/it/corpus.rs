@@ -381,7 +381,8 @@ fn non_finite_word(text: &str) -> Option<&str> {
 
 #[test]
 fn the_binary_exits_0_or_2_on_a_share_of_the_corpus_and_leaves_no_temporary_file() {
-    let dir = std::env::temp_dir().join(format!("armgen-corpus-cli-{}", std::process::id()));
+    let dir_tmp = tempfile::tempdir().unwrap();
+    let dir = dir_tmp.path().join("armgen-corpus-cli");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let cases = corpus();
@@ -513,7 +514,8 @@ fn the_joint_limit_is_enforced_at_its_boundary() {
 
 #[test]
 fn the_corpus_never_panics_and_every_accepted_model_emits_code_that_compiles() {
-    let dir = std::env::temp_dir().join(format!("armgen-corpus-{}", std::process::id()));
+    let dir_tmp = tempfile::tempdir().unwrap();
+    let dir = dir_tmp.path().join("armgen-corpus");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let cases = corpus();

@@ -21,11 +21,14 @@ fn armgen(args: &[&str]) -> Output {
         .expect("armgen runs")
 }
 
+/// A new empty directory (the caller removes it).
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("armgen-robust-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    let prefix = format!("armgen-robust-{name}-");
+    tempfile::Builder::new()
+        .prefix(&prefix)
+        .tempdir()
+        .unwrap()
+        .keep()
 }
 
 fn problem(text: &str) -> String {

@@ -69,7 +69,8 @@ fn failed_items(model: &Model, set: &str) -> Vec<String> {
 
 #[test]
 fn tune_meets_a_spec_the_paper_s_initial_set_misses_and_the_written_model_checks_out() {
-    let dir = std::env::temp_dir().join(format!("armgen-tune-{}", std::process::id()));
+    let dir_tmp = tempfile::tempdir().unwrap();
+    let dir = dir_tmp.path().join("armgen-tune");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let out = dir.join("tuned.ron");
@@ -150,7 +151,8 @@ fn an_impossible_spec_exits_2_naming_the_conflict() {
 
 #[test]
 fn a_bad_spec_is_located() {
-    let dir = std::env::temp_dir().join(format!("armgen-tune-spec-{}", std::process::id()));
+    let dir_tmp = tempfile::tempdir().unwrap();
+    let dir = dir_tmp.path().join("armgen-tune-spec");
     std::fs::create_dir_all(&dir).unwrap();
     let spec = dir.join("bad.ron");
     std::fs::write(
@@ -186,7 +188,8 @@ fn a_bad_spec_is_located() {
 /// alone (the plot used to be written and then replaced by the model's copy).
 #[test]
 fn the_copy_and_the_plot_need_two_paths() {
-    let dir = std::env::temp_dir().join(format!("armgen-tune-one-path-{}", std::process::id()));
+    let dir_tmp = tempfile::tempdir().unwrap();
+    let dir = dir_tmp.path().join("armgen-tune-one-path");
     std::fs::create_dir_all(&dir).unwrap();
     let x = dir.join("x");
     std::fs::write(&x, "the user's own file").unwrap();

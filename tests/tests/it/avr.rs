@@ -139,7 +139,8 @@ fn float_header_compiles_for_the_uno() {
 fn example_sketch_builds_for_the_uno() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let makefile = root.join("tools/arduino-build/Makefile");
-    let build = std::env::temp_dir().join(format!("armgen-sketch-{}", std::process::id()));
+    let build_tmp = tempfile::tempdir().unwrap();
+    let build = build_tmp.path().join("armgen-sketch");
     let sketch = root.join("generated/c/sofyan3dof/sofyan3dof.ino");
     let output = Command::new("make")
         .arg("-s")
@@ -191,7 +192,8 @@ fn example_sketch_builds_for_the_uno() {
 )]
 fn arduino_header_functions_fit_in_six_kilobytes() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    let dir = std::env::temp_dir().join(format!("armgen-arduino-flash-{}", std::process::id()));
+    let dir_tmp = tempfile::tempdir().unwrap();
+    let dir = dir_tmp.path().join("armgen-arduino-flash");
     std::fs::create_dir_all(&dir).unwrap();
     let source = dir.join("calls.c");
     std::fs::write(

@@ -106,10 +106,14 @@ fn run(cmd: &mut Command) -> (bool, String) {
     )
 }
 
+/// A new empty directory (the caller removes it).
 fn scratch(tag: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("armgen-hygiene-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    let prefix = format!("armgen-hygiene-{tag}-");
+    tempfile::Builder::new()
+        .prefix(&prefix)
+        .tempdir()
+        .unwrap()
+        .keep()
 }
 
 #[test]

@@ -567,7 +567,8 @@ fn a_robot_name_becomes_a_lower_case_snake_case_model_name() {
 
 #[test]
 fn the_build_api_takes_a_urdf_file() {
-    let dir = std::env::temp_dir().join(format!("armgen-urdf-build-{}", std::process::id()));
+    let dir_tmp = tempfile::tempdir().unwrap();
+    let dir = dir_tmp.path().join("armgen-urdf-build");
     std::fs::create_dir_all(&dir).unwrap();
     let model = dir.join("Pendulum.URDF");
     std::fs::write(
