@@ -488,9 +488,8 @@ fn a_controller_without_a_stabilising_design_is_reported() {
         std::fs::read_to_string(PathBuf::from(WORKSPACE).join("models/pendulum.ron")).unwrap();
     let text = text.trim_end().trim_end_matches(')').to_string()
         + "    controller: (operating_point: (q: [1.5707963267948966]), default_weights: \"none\",\n        weights: [(name: \"none\", q: Diagonal([0.0, 0.0]), r: Diagonal([1.0]))]),\n)\n";
-    let dir_tmp = tempfile::tempdir().unwrap();
-    let dir = dir_tmp.path().join("armgen-undetectable");
-    std::fs::create_dir_all(&dir).unwrap();
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
     let path = dir.join("pendulum_up.ron");
     std::fs::write(&path, text).unwrap();
     let msg = assert_input_error(&["check", path.to_str().unwrap()]);
@@ -511,7 +510,6 @@ fn a_controller_without_a_stabilising_design_is_reported() {
     assert!(!std::fs::read_to_string(&rust)
         .unwrap()
         .contains("pub fn control_step"));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -540,7 +538,6 @@ fn emit_rejects_unknown_functions() {
 fn emit_refuses_two_outputs_with_one_path() {
     let dir_tmp = tempfile::tempdir().unwrap();
     let dir = dir_tmp.path().join("armgen-one-path");
-    let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(dir.join("sub")).unwrap();
     let x = dir.join("x");
     std::fs::write(&x, "the user's own file").unwrap();
@@ -570,7 +567,6 @@ fn emit_refuses_two_outputs_with_one_path() {
         .filter(|n| n != "x" && n != "sub")
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// The refused URDF files, relative to the workspace root, sorted.
@@ -594,9 +590,8 @@ fn invalid_urdf_files() -> Vec<String> {
 
 #[test]
 fn import_writes_a_ron_model_that_loads() {
-    let dir_tmp = tempfile::tempdir().unwrap();
-    let dir = dir_tmp.path().join("armgen-import");
-    std::fs::create_dir_all(&dir).unwrap();
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
     for (urdf, tool, dof, link) in [
         ("models/ur5.urdf", None, 6, "wrist_3_link"),
         ("models/panda.urdf", None, 7, "panda_link7"),
@@ -628,7 +623,6 @@ fn import_writes_a_ron_model_that_loads() {
         let o = armgen(&["check", out.to_str().unwrap()]);
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -759,9 +753,8 @@ fn a_constant_beyond_float_is_bad_input_naming_model_function_and_value() {
     let text =
         std::fs::read_to_string(PathBuf::from(WORKSPACE).join("models/pendulum.ron")).unwrap();
     let text = text.replace("mass: 0.5", "mass: 1e-40");
-    let dir_tmp = tempfile::tempdir().unwrap();
-    let dir = dir_tmp.path().join("armgen-beyond-f32");
-    std::fs::create_dir_all(&dir).unwrap();
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
     let model = dir.join("pendulum.ron");
     std::fs::write(&model, text).unwrap();
     let (header, rust) = (dir.join("out.h"), dir.join("out.rs"));
@@ -790,5 +783,4 @@ fn a_constant_beyond_float_is_bad_input_naming_model_function_and_value() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!std::fs::read_to_string(&header).unwrap().contains("inf"));
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -381,10 +381,8 @@ fn non_finite_word(text: &str) -> Option<&str> {
 
 #[test]
 fn the_binary_exits_0_or_2_on_a_share_of_the_corpus_and_leaves_no_temporary_file() {
-    let dir_tmp = tempfile::tempdir().unwrap();
-    let dir = dir_tmp.path().join("armgen-corpus-cli");
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
     let cases = corpus();
     let extremes = extremes().len();
     let mut failures = Vec::new();
@@ -497,7 +495,6 @@ fn the_binary_exits_0_or_2_on_a_share_of_the_corpus_and_leaves_no_temporary_file
     );
     assert!(runs >= 150, "{runs} runs");
     eprintln!("corpus through the binary: {runs} runs");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -514,10 +511,8 @@ fn the_joint_limit_is_enforced_at_its_boundary() {
 
 #[test]
 fn the_corpus_never_panics_and_every_accepted_model_emits_code_that_compiles() {
-    let dir_tmp = tempfile::tempdir().unwrap();
-    let dir = dir_tmp.path().join("armgen-corpus");
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
     let cases = corpus();
     let mut tally = Tally::default();
     let mut failures = Vec::new();
@@ -678,5 +673,4 @@ fn the_corpus_never_panics_and_every_accepted_model_emits_code_that_compiles() {
     for (k, v) in &tally.0 {
         eprintln!("  {v:>4}  {k}");
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -69,10 +69,8 @@ fn failed_items(model: &Model, set: &str) -> Vec<String> {
 
 #[test]
 fn tune_meets_a_spec_the_paper_s_initial_set_misses_and_the_written_model_checks_out() {
-    let dir_tmp = tempfile::tempdir().unwrap();
-    let dir = dir_tmp.path().join("armgen-tune");
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
     let out = dir.join("tuned.ron");
     let o = armgen(&[
         "tune",
@@ -110,7 +108,6 @@ fn tune_meets_a_spec_the_paper_s_initial_set_misses_and_the_written_model_checks
         !initial.is_empty(),
         "the paper's initial set already meets the spec"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -151,9 +148,8 @@ fn an_impossible_spec_exits_2_naming_the_conflict() {
 
 #[test]
 fn a_bad_spec_is_located() {
-    let dir_tmp = tempfile::tempdir().unwrap();
-    let dir = dir_tmp.path().join("armgen-tune-spec");
-    std::fs::create_dir_all(&dir).unwrap();
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
     let spec = dir.join("bad.ron");
     std::fs::write(
         &spec,
@@ -181,16 +177,14 @@ fn a_bad_spec_is_located() {
         err.contains("bad.ron: all_joints.rise_time: must be a positive number"),
         "{err}"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// `--out` and `--plot` naming one file are refused before the search, and the file is left
 /// alone (the plot used to be written and then replaced by the model's copy).
 #[test]
 fn the_copy_and_the_plot_need_two_paths() {
-    let dir_tmp = tempfile::tempdir().unwrap();
-    let dir = dir_tmp.path().join("armgen-tune-one-path");
-    std::fs::create_dir_all(&dir).unwrap();
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
     let x = dir.join("x");
     std::fs::write(&x, "the user's own file").unwrap();
     let o = armgen(&[
@@ -210,5 +204,4 @@ fn the_copy_and_the_plot_need_two_paths() {
         "{err}"
     );
     assert_eq!(std::fs::read_to_string(&x).unwrap(), "the user's own file");
-    let _ = std::fs::remove_dir_all(&dir);
 }

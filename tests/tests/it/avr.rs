@@ -192,9 +192,8 @@ fn example_sketch_builds_for_the_uno() {
 )]
 fn arduino_header_functions_fit_in_six_kilobytes() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    let dir_tmp = tempfile::tempdir().unwrap();
-    let dir = dir_tmp.path().join("armgen-arduino-flash");
-    std::fs::create_dir_all(&dir).unwrap();
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
     let source = dir.join("calls.c");
     std::fs::write(
         &source,
@@ -252,5 +251,4 @@ int main(void) {
         "{} B of flash: over the 6 KB budget",
         text + data
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -84,9 +84,7 @@ fn emission_is_deterministic() {
 /// `tests/tests/it/readme.rs`.
 #[test]
 fn op_counts_match_their_snapshot() {
-    let mut table = String::from(
-        "function                        adds  muls  divs  negs  trig  sqrt calls total\n",
-    );
+    let mut table = String::new();
     let mut models: Vec<(String, arm_codegen::model::Model)> = model_names()
         .into_iter()
         .map(|n| (format!("{n}.ron"), load_model(&n)))
@@ -101,19 +99,8 @@ fn op_counts_match_their_snapshot() {
     for (file, model) in models {
         table.push_str(&format!("\n{file}\n"));
         for p in &analyze(model).functions.programs {
-            let c = p.op_counts();
-            table.push_str(&format!(
-                "{:<30} {:>5} {:>5} {:>5} {:>5} {:>5} {:>5} {:>5} {:>5}\n",
-                p.name,
-                c.adds,
-                c.muls,
-                c.divs,
-                c.negs,
-                c.trig,
-                c.sqrts,
-                c.other_calls,
-                c.total()
-            ));
+            let counts = arm_codegen::emit::describe_counts(&p.op_counts());
+            table.push_str(&format!("{}: {counts}\n", p.name));
         }
     }
     arm_tests::assert_snapshots!([("op_counts".to_string(), String::new(), table)]);

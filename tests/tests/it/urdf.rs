@@ -567,9 +567,8 @@ fn a_robot_name_becomes_a_lower_case_snake_case_model_name() {
 
 #[test]
 fn the_build_api_takes_a_urdf_file() {
-    let dir_tmp = tempfile::tempdir().unwrap();
-    let dir = dir_tmp.path().join("armgen-urdf-build");
-    std::fs::create_dir_all(&dir).unwrap();
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
     let model = dir.join("Pendulum.URDF");
     std::fs::write(
         &model,
@@ -595,7 +594,6 @@ fn the_build_api_takes_a_urdf_file() {
         "{rust}"
     );
     assert!(rust.contains("pub fn mass_matrix"));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// The refused files, relative to the workspace root, sorted.
