@@ -182,18 +182,51 @@ pub fn load_spec(text: &str, source: &str, model: &Model) -> Result<Plan, ModelE
     })
 }
 
+/// Reads a spec against a model: every problem collected (the joints' bounds, the waypoint
+/// bound, the disturbance, the run's settings), or the plan of what to meet.
 fn plan(spec: &Spec, model: &Model) -> Result<Plan, Vec<Problem>> {
-    let n = model.dof();
     let mut problems = Vec::new();
-    let mut report = |field: String, message: String| problems.push(Problem { field, message });
     let Some(ctl) = &model.controller else {
-        report(
-            "controller".into(),
-            "the model has no controller section to tune".into(),
-        );
+        problems.push(Problem {
+            field: "controller".into(),
+            message: "the model has no controller section to tune".into(),
+        });
         return Err(problems);
     };
-    let positive = |v: Option<f64>| v.is_none_or(|v| v.is_finite() && v > 0.0);
+    let mut report = |field: String, message: String| problems.push(Problem { field, message });
+    let mut items = joint_items(spec, model, &mut report);
+    items.extend(waypoint_item(spec, model, &mut report));
+    disturbance_rules(&spec.disturbance, &mut report);
+    let (period, duration, max_evaluations) = run_settings(spec, ctl.sample_period, &mut report);
+    if items.is_empty() {
+        report(
+            "all_joints".into(),
+            "the spec states nothing to meet: give at least one bound (and the joints have no effort limits to bound the torque by default)".into(),
+        );
+    }
+    drop(report);
+    if !problems.is_empty() {
+        return Err(problems);
+    }
+    Ok(Plan {
+        items,
+        law: Law::from(spec.law.unwrap_or(ctl.form)),
+        period,
+        duration,
+        disturbance: spec.disturbance.clone(),
+        max_evaluations,
+    })
+}
+
+/// A spec's bound absent or a positive finite number.
+fn positive(v: Option<f64>) -> bool {
+    v.is_none_or(|v| v.is_finite() && v > 0.0)
+}
+
+/// The per-joint bounds (rise and settling time, overshoot, peak torque: a joint's own entry,
+/// else `all_joints`, the peak torque defaulting to the effort limit).
+fn joint_items(spec: &Spec, model: &Model, report: &mut impl FnMut(String, String)) -> Vec<Item> {
+    let n = model.dof();
     if !spec.joints.is_empty() && spec.joints.len() != n {
         report(
             "joints".into(),
@@ -245,26 +278,38 @@ fn plan(spec: &Spec, model: &Model) -> Result<Plan, Vec<Problem>> {
             }
         }
     }
-    if let Some(e) = spec.waypoint_error {
-        if !(e.is_finite() && e > 0.0) {
-            report(
-                "waypoint_error".into(),
-                format!("must be a positive distance (m), got {e:?}"),
-            );
-        }
-        if model.waypoints.len() < 2 || model.ik.is_none() {
-            report(
-                "waypoint_error".into(),
-                "the model needs inverse kinematics and at least two waypoints for the waypoint test".into(),
-            );
-        }
-        items.push(Item {
-            label: "waypoint error, largest axis (m)".into(),
-            limit: e,
-            kind: Kind::WaypointError,
-        });
+    items
+}
+
+/// The waypoint-error bound, if the spec gives one.
+fn waypoint_item(
+    spec: &Spec,
+    model: &Model,
+    report: &mut impl FnMut(String, String),
+) -> Option<Item> {
+    let e = spec.waypoint_error?;
+    if !(e.is_finite() && e > 0.0) {
+        report(
+            "waypoint_error".into(),
+            format!("must be a positive distance (m), got {e:?}"),
+        );
     }
-    let d = &spec.disturbance;
+    if model.waypoints.len() < 2 || model.ik.is_none() {
+        report(
+            "waypoint_error".into(),
+            "the model needs inverse kinematics and at least two waypoints for the waypoint test"
+                .into(),
+        );
+    }
+    Some(Item {
+        label: "waypoint error, largest axis (m)".into(),
+        limit: e,
+        kind: Kind::WaypointError,
+    })
+}
+
+/// The disturbance case's rules (payload, mass error, torque limit, encoder bits).
+fn disturbance_rules(d: &Disturbance, report: &mut impl FnMut(String, String)) {
     if !(d.payload.is_finite() && (0.0..=crate::model::MAX_MAGNITUDE).contains(&d.payload)) {
         report(
             "disturbance.payload".into(),
@@ -289,7 +334,15 @@ fn plan(spec: &Spec, model: &Model) -> Result<Plan, Vec<Problem>> {
             format!("must be 2 to 32 bits, got {:?}", d.encoder_bits),
         );
     }
-    let period = spec.sample_period.unwrap_or(ctl.sample_period);
+}
+
+/// The run's settings: the control period, the step test's duration and the evaluation budget.
+fn run_settings(
+    spec: &Spec,
+    model_period: f64,
+    report: &mut impl FnMut(String, String),
+) -> (f64, f64, usize) {
+    let period = spec.sample_period.unwrap_or(model_period);
     if !(period.is_finite() && period > 0.0 && period <= crate::model::MAX_SAMPLE_PERIOD) {
         report(
             "sample_period".into(),
@@ -310,23 +363,7 @@ fn plan(spec: &Spec, model: &Model) -> Result<Plan, Vec<Problem>> {
             format!("must be 1 to 10000, got {max_evaluations}"),
         );
     }
-    if items.is_empty() {
-        report(
-            "all_joints".into(),
-            "the spec states nothing to meet: give at least one bound (and the joints have no effort limits to bound the torque by default)".into(),
-        );
-    }
-    if !problems.is_empty() {
-        return Err(problems);
-    }
-    Ok(Plan {
-        items,
-        law: Law::from(spec.law.unwrap_or(ctl.form)),
-        period,
-        duration,
-        disturbance: d.clone(),
-        max_evaluations,
-    })
+    (period, duration, max_evaluations)
 }
 
 /// Diagonal weights in log10: (q_pos, q_vel, r) per joint.
@@ -594,6 +631,31 @@ pub fn value_text(v: Option<f64>) -> String {
     }
 }
 
+/// `text` with the weight set's entry (a comment line, then the set as diagonals) inserted
+/// before the list's closing bracket at `close`.
+fn insert_entry(text: &str, close: usize, w: &NamedWeights, comment: &str) -> String {
+    let indent = "            ";
+    let row = |m: &Vec<Vec<f64>>| {
+        (0..m.len())
+            .map(|k| format!("{:?}", m[k][k]))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let before = text[..close].trim_end();
+    let comma = if before.ends_with(',') || before.ends_with('[') {
+        ""
+    } else {
+        ","
+    };
+    let entry = format!(
+        "{comma}\n{indent}// {comment}\n{indent}(name: \"{}\", q: Diagonal([{}]), r: Diagonal([{}])),\n        ",
+        w.name,
+        row(&w.q),
+        row(&w.r)
+    );
+    format!("{before}{entry}{}", &text[close..])
+}
+
 /// The model file's text with the weight set added to its controller's `weights` list, just
 /// before the list's closing bracket, with a comment line; every other byte (comments
 /// included) is kept. Errors if the list is not found or the name is taken.
@@ -649,27 +711,7 @@ pub fn add_weight_set(text: &str, w: &NamedWeights, comment: &str) -> Result<Str
                 if open.is_some() && bytes[i] == b']' {
                     list_depth -= 1;
                     if list_depth == 0 {
-                        let close = i;
-                        let indent = "            ";
-                        let row = |m: &Vec<Vec<f64>>| {
-                            (0..m.len())
-                                .map(|k| format!("{:?}", m[k][k]))
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        };
-                        let before = text[..close].trim_end();
-                        let comma = if before.ends_with(',') || before.ends_with('[') {
-                            ""
-                        } else {
-                            ","
-                        };
-                        let entry = format!(
-                            "{comma}\n{indent}// {comment}\n{indent}(name: \"{}\", q: Diagonal([{}]), r: Diagonal([{}])),\n        ",
-                            w.name,
-                            row(&w.q),
-                            row(&w.r)
-                        );
-                        return Ok(format!("{before}{entry}{}", &text[close..]));
+                        return Ok(insert_entry(text, i, w, comment));
                     }
                 }
                 depth = depth.saturating_sub(1);
