@@ -238,7 +238,9 @@ fn avr_main(analysis: &Analysis, functions: &[Function]) -> String {
     out
 }
 
-/// The Rust side: extern declarations, the table and the dispatchers.
+/// The Rust side: extern declarations, the table and the dispatchers. One function on
+/// purpose: it writes one generated file top to bottom, and its parts share the naming
+/// scheme of every extern symbol, which reads best in one place.
 fn ffi(models: &[(Analysis, Vec<Function>)]) -> String {
     let mut externs = Vec::new();
     let mut raw_arms = [Vec::new(), Vec::new()];
@@ -488,6 +490,9 @@ fn runs(program: &str, arg: &str) -> bool {
         .is_ok_and(|o| o.status.success())
 }
 
+/// Probes every external tool the tests use (compilers, the AVR toolchain and core,
+/// simavr) and sets one `has_*` cfg per tool, or fails the build under `ARMGEN_REQUIRE_*`:
+/// a flat list of probes, one per tool, kept together so the list of tools is in one place.
 fn probe_tools() {
     let file = |p: &str| Path::new(p).exists();
     let toolsets = [

@@ -379,6 +379,8 @@ fn non_finite_word(text: &str) -> Option<&str> {
         })
 }
 
+/// One test on purpose (a long one): one pass over a share of the corpus through the
+/// binary, each case's exit status, output and temporary files checked in the same loop.
 #[test]
 fn the_binary_exits_0_or_2_on_a_share_of_the_corpus_and_leaves_no_temporary_file() {
     let scratch = tempfile::tempdir().unwrap();
@@ -509,6 +511,8 @@ fn the_joint_limit_is_enforced_at_its_boundary() {
     );
 }
 
+/// One test on purpose (a long one): the corpus is derived once and its accepted models'
+/// code compiled in one batch (one compiler run for all), then each case is checked.
 #[test]
 fn the_corpus_never_panics_and_every_accepted_model_emits_code_that_compiles() {
     let scratch = tempfile::tempdir().unwrap();

@@ -38,6 +38,8 @@ fn texts<'a>(doc: &'a roxmltree::Document<'a>) -> Vec<&'a str> {
         .collect()
 }
 
+/// One test on purpose (a long one): every check reads the same report run, which takes
+/// seconds; each block checks one plot.
 #[test]
 fn the_report_plots_are_bounded_labelled_and_deterministic() {
     let root = Path::new(WORKSPACE);

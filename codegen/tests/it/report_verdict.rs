@@ -9,6 +9,8 @@ use arm_codegen::report::paper::{report, run_steps, ReportSettings, CLAIM_BAND};
 const PAPER: &str = include_str!("../../../models/sofyan3dof.ron");
 const SPEC: &str = include_str!("../../../models/specs/sofyan3dof_waypoints.ron");
 
+/// One test on purpose (a long one): every check reads the same report run (seconds of
+/// simulation and tuning); each block checks one claim of the verdict.
 #[test]
 fn the_verdict_comes_first_and_its_table_2_counts_follow_from_the_simulations() {
     let a = arm_codegen::analyze(Model::parse(PAPER, "models/sofyan3dof.ron").unwrap());

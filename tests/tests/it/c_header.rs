@@ -209,7 +209,8 @@ const SMALLEST_SUBNORMAL: f64 = 1.401_298_464_324_817e-45; // 2⁻¹⁴⁹, the 
 /// is negligible against it. e / (u · scale) is the growth factor of the
 /// function at that state: a condition number of the straight-line program, which includes
 /// the cancellation in sums (L = T − V) and κ(M) in the solves (forward dynamics,
-/// linearisation), rather than one guessed constant per function.
+/// linearisation), rather than one guessed constant per function. One function on purpose:
+/// it is one interpreter loop over the program's ops, each op's rounding rule one arm.
 fn float_error_bound(program: &Program, inputs: &[&[f64]]) -> Vec<Vec<f64>> {
     let u = UNIT_ROUNDOFF;
     let mut value: Vec<f64> = Vec::with_capacity(program.ops.len());
@@ -495,9 +496,10 @@ fn singular_configuration_returns_status_without_writing() {
 }
 
 /// The control tables of the C header (copied out by `<model>_gain`, `_q_star`, `_u_star`,
-/// `_gain_table`, `_gain_table_q`; PROGMEM on the AVR, see tests/avr_cycles.rs for what the
+/// `_gain_table`, `_gain_table_q`; PROGMEM on the AVR, see tests/tests/it/avr_cycles.rs for what the
 /// AVR reads) hold exactly the Rust constants rounded to the header's real type, entry by
 /// entry of every gain-table row — so the strides and the order agree with `arm_generated`.
+/// One test on purpose: one compiled driver prints every table, checked table by table.
 #[test]
 fn control_tables_in_c_equal_the_rust_constants() {
     let out_dir = std::path::Path::new(env!("OUT_DIR"));

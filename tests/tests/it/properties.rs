@@ -635,7 +635,9 @@ fn checked_mass(r: &Run<'_>, q: &[f64]) -> Result<(DMatrix<f64>, f64), String> {
     Ok((m, eig.min()))
 }
 
-/// Every identity of one form at one state.
+/// Every identity of one form at one state. One function on purpose: each identity reads
+/// the same evaluated quantities (M, C, G, their derivatives) and reports the room it left,
+/// so splitting it would evaluate them again or pass a dozen values around.
 fn check_state(a: &Analysis, arm: &ArmCase, s: &State) -> Result<(), String> {
     let r = Run(a);
     let n = r.n();
@@ -1287,6 +1289,8 @@ fn rustc() -> std::path::PathBuf {
     }
 }
 
+/// One test on purpose (a long one): it emits, compiles and runs C and Rust for the same
+/// random arms in one pass, so the two compilers run once and in parallel.
 #[test]
 fn emitted_c_equals_emitted_rust_on_random_arms() {
     let mut runner = TestRunner::new(config(1, 0x5eed_00c0));

@@ -63,6 +63,9 @@ fn driver(a: &Analysis) -> String {
     out
 }
 
+/// Compiles one arm's header with a driver and compares every function with the
+/// interpreter. One function on purpose: one compile and run per arm, then one comparison
+/// loop over the functions it printed.
 fn check(file: &str) {
     let model =
         Model::load(workspace_root().join("models").join(file)).unwrap_or_else(|e| panic!("{e}"));
