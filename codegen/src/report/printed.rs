@@ -25,6 +25,15 @@ pub struct Params {
     g: f64,
 }
 
+/// The parameter groups that the printed M and C·q̇ share: a = l2²(m3 + m2 p²),
+/// b = m3 q² l3², e = m3 q l2 l3.
+#[derive(Clone, Copy, Debug)]
+struct Groups {
+    a: f64,
+    b: f64,
+    e: f64,
+}
+
 impl Params {
     /// The parameters, when the model is an arm the printed equations describe.
     pub fn of(model: &Model) -> Option<Params> {
@@ -62,9 +71,8 @@ impl Params {
         })
     }
 
-    /// Section 2.5, M(θ) as printed (row-major).
-    pub fn mass_matrix(&self, t: &[f64]) -> Vec<f64> {
-        let (c2, c3, c23) = (t[1].cos(), t[2].cos(), (t[1] + t[2]).cos());
+    /// The groups of parameters that M(θ) and C(θ, θ̇)·θ̇ are written in.
+    fn groups(&self) -> Groups {
         let Params {
             m2,
             m3,
@@ -74,12 +82,21 @@ impl Params {
             l3,
             ..
         } = *self;
-        let a = l2 * l2 * (m3 + m2 * p * p);
-        let m11 =
-            m3 * q * q * l3 * l3 * c23 * c23 + 2.0 * m3 * q * l2 * l3 * c23 * c2 + a * c2 * c2;
-        let m22 = m3 * q * q * l3 * l3 + 2.0 * m3 * q * l2 * l3 * c3 + a;
-        let m23 = m3 * q * q * l3 * l3 + m3 * q * l2 * l3 * c3;
-        let m33 = m3 * q * q * l3 * l3;
+        Groups {
+            a: l2 * l2 * (m3 + m2 * p * p),
+            b: m3 * q * q * l3 * l3,
+            e: m3 * q * l2 * l3,
+        }
+    }
+
+    /// Section 2.5, M(θ) as printed (row-major).
+    pub fn mass_matrix(&self, t: &[f64]) -> Vec<f64> {
+        let (c2, c3, c23) = (t[1].cos(), t[2].cos(), (t[1] + t[2]).cos());
+        let Groups { a, b, e } = self.groups();
+        let m11 = b * c23 * c23 + 2.0 * e * c23 * c2 + a * c2 * c2;
+        let m22 = b + 2.0 * e * c3 + a;
+        let m23 = b + e * c3;
+        let m33 = b;
         vec![m11, 0.0, 0.0, 0.0, m22, m23, 0.0, m23, m33]
     }
 
@@ -108,18 +125,7 @@ impl Params {
     pub fn coriolis(&self, t: &[f64], v: &[f64], corrected: bool) -> Vec<f64> {
         let (s2, c2, s3) = (t[1].sin(), t[1].cos(), t[2].sin());
         let (s23, c23) = ((t[1] + t[2]).sin(), (t[1] + t[2]).cos());
-        let Params {
-            m2,
-            m3,
-            p,
-            q,
-            l2,
-            l3,
-            ..
-        } = *self;
-        let a = l2 * l2 * (m3 + m2 * p * p);
-        let b = m3 * q * q * l3 * l3;
-        let e = m3 * q * l2 * l3;
+        let Groups { a, b, e } = self.groups();
         let term = if corrected {
             (2.0 * t[1] + t[2]).sin()
         } else {
