@@ -10,7 +10,7 @@ use arm_codegen::control::simulate::{StepMetrics, Trajectory};
 use arm_codegen::Analysis;
 use serde::Serialize;
 
-use super::table::{Column, Format, Row, Table, TextLayout};
+use super::table::{Column, Row, Table, TextLayout};
 use super::Kind;
 use crate::sim::{HilRun, F_CPU};
 
@@ -249,20 +249,12 @@ impl Outcome {
 
     /// The waypoint errors per axis (cm), firmware beside host.
     pub fn waypoint_table(&self) -> Table {
-        let column = |heading| Column {
-            heading,
-            text: Format {
-                decimals: 3,
-                width: 7,
-            },
-            markdown: Some(3),
-        };
         Table {
             label: "waypoint",
             columns: vec![
-                column("error x (cm)"),
-                column("error y (cm)"),
-                column("error z (cm)"),
+                Column::centimetres("error x (cm)"),
+                Column::centimetres("error y (cm)"),
+                Column::centimetres("error z (cm)"),
             ],
             rows: self
                 .rows
@@ -283,19 +275,14 @@ impl Outcome {
     /// The step metrics per joint, firmware beside host: the runner prints every column,
     /// the report all but the peak torque.
     pub fn step_table(&self) -> Table {
-        let column = |heading, decimals, width, markdown| Column {
-            heading,
-            text: Format { decimals, width },
-            markdown,
-        };
         Table {
             label: "joint",
             columns: vec![
-                column("rise (s)", 3, 7, Some(2)),
-                column("settling (s)", 3, 7, Some(2)),
-                column("overshoot (%)", 1, 5, Some(1)),
-                column("steady-state error (rad)", 5, 8, Some(4)),
-                column("peak torque (N·m)", 3, 6, None),
+                Column::new("rise (s)", 3, 7, Some(2)),
+                Column::new("settling (s)", 3, 7, Some(2)),
+                Column::new("overshoot (%)", 1, 5, Some(1)),
+                Column::new("steady-state error (rad)", 5, 8, Some(4)),
+                Column::new("peak torque (N·m)", 3, 6, None),
             ],
             rows: self
                 .steps

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use arm_codegen::control::experiments::WaypointRow;
 
-use super::table::{Column, Format, Row, Table};
+use super::table::{Column, Row, Table};
 use super::{run, Kind, Options, Outcome};
 use crate::Error;
 
@@ -62,17 +62,9 @@ pub fn report_section(path: &Path, keep: Option<&Path>) -> Result<String, Error>
 /// The largest axis error at each waypoint (cm), nominal and disturbed, firmware beside host.
 fn worst_errors(nominal: &Outcome, disturbed: &Outcome) -> Table {
     let worst = |r: &WaypointRow| Some(r.error().iter().fold(0.0f64, |m, e| m.max(*e)) * 100.0);
-    let column = |heading| Column {
-        heading,
-        text: Format {
-            decimals: 3,
-            width: 7,
-        },
-        markdown: Some(3),
-    };
     Table {
         label: "waypoint",
-        columns: vec![column("nominal"), column("disturbed")],
+        columns: vec![Column::centimetres("nominal"), Column::centimetres("disturbed")],
         rows: nominal
             .rows
             .iter()

@@ -25,6 +25,28 @@ pub struct Column {
     pub markdown: Option<usize>,
 }
 
+impl Column {
+    /// A column of `decimals` in a field `width` wide in the text, and of `markdown`
+    /// decimals in the report.
+    pub fn new(
+        heading: &'static str,
+        decimals: usize,
+        width: usize,
+        markdown: Option<usize>,
+    ) -> Column {
+        Column {
+            heading,
+            text: Format { decimals, width },
+            markdown,
+        }
+    }
+
+    /// A distance in centimetres: three decimals, seven characters wide in the text.
+    pub fn centimetres(heading: &'static str) -> Column {
+        Column::new(heading, 3, 7, Some(3))
+    }
+}
+
 /// How the text table lays out a row: the label padded to `label_width`, then `gap`, then
 /// per cell a space, "firmware [host]" and `trail`.
 #[derive(Clone, Copy, Debug)]
