@@ -172,8 +172,16 @@ pub fn generated_from(source: &str) -> String {
 
 /// "5 adds, 10 multiplies, …" for doc comments.
 pub fn describe_counts(c: &OpCounts) -> String {
+    let [adds, muls, divs, negs, trig, sqrts, calls, total] = counts_in_order(c);
     format!(
-        "Operation counts: {} add/sub, {} mul, {} div, {} neg, {} sin/cos, {} sqrt, {} other calls ({} in all).",
+        "Operation counts: {adds} add/sub, {muls} mul, {divs} div, {negs} neg, {trig} sin/cos, {sqrts} sqrt, {calls} other calls ({total} in all)."
+    )
+}
+
+/// The counts in the order the doc comments and `armgen stats` list them: additions,
+/// multiplications, divisions, negations, sin/cos, square roots, other calls, then the total.
+pub fn counts_in_order(c: &OpCounts) -> [usize; 8] {
+    [
         c.adds,
         c.muls,
         c.divs,
@@ -181,8 +189,8 @@ pub fn describe_counts(c: &OpCounts) -> String {
         c.trig,
         c.sqrts,
         c.other_calls,
-        c.total()
-    )
+        c.total(),
+    ]
 }
 
 /// How an operand is printed: a temporary, an input element or a constant.

@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+use arm_codegen::emit::counts_in_order;
 use arm_codegen::mechanics::Form;
 use arm_codegen::program::{FormChoiceRecord, OpCounts, DIV_COST, TRIG_COST};
 use arm_codegen::{analyze, Analysis};
@@ -188,18 +189,7 @@ fn stats_text(a: &Analysis, timing: &Timing) -> String {
         "function", "adds", "muls", "divs", "negs", "trig", "sqrt", "calls", "total",
     ]);
     for p in &a.functions.programs {
-        let c = p.op_counts();
-        let n = [
-            c.adds,
-            c.muls,
-            c.divs,
-            c.negs,
-            c.trig,
-            c.sqrts,
-            c.other_calls,
-            c.total(),
-        ]
-        .map(|k| k.to_string());
+        let n = counts_in_order(&p.op_counts()).map(|k| k.to_string());
         out += &row([
             &p.name, &n[0], &n[1], &n[2], &n[3], &n[4], &n[5], &n[6], &n[7],
         ]);
