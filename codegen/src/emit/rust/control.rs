@@ -21,10 +21,8 @@ impl Printer {
         );
         self.range.at("constant `K`");
         let k = self.matrix(&c.gain);
-        self.range.at("constant `Q_STAR`");
-        let q_star: Vec<TokenStream> = c.q_star.iter().map(|&v| self.literal(v)).collect();
-        self.range.at("constant `U_STAR`");
-        let u_star: Vec<TokenStream> = c.u_star.iter().map(|&v| self.literal(v)).collect();
+        let q_star = self.constant_literals("Q_STAR", c.q_star.iter().copied());
+        let u_star = self.constant_literals("U_STAR", c.u_star.iter().copied());
         self.range.at("constant `SAMPLE_PERIOD`");
         let period = self.literal(c.period);
         let k_doc = comment_text(&format!(" LQR gain K (N×2N, N·m per rad and per rad/s): discrete-time, weights `{}`, T = {} s, at q* ({}).", c.weights, c.period, c.law.label()));

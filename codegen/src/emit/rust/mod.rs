@@ -66,6 +66,16 @@ impl Printer {
         }
     }
 
+    /// The literals of the array constant `name`, whose values a range error names.
+    fn constant_literals(
+        &self,
+        name: &str,
+        values: impl IntoIterator<Item = f64>,
+    ) -> Vec<TokenStream> {
+        self.range.at(format!("constant `{name}`"));
+        values.into_iter().map(|v| self.literal(v)).collect()
+    }
+
     fn operand(&self, s: &Schedule<'_>, t: Temp) -> TokenStream {
         match s.operand(t) {
             Operand::Temp(k) => {
@@ -170,20 +180,9 @@ impl Printer {
         let real = self.real();
         let dof = Literal::usize_unsuffixed(model.dof());
         let names: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
-        self.range.at("constant `GRAVITY`");
-        let gravity: Vec<TokenStream> = model.gravity.iter().map(|&g| self.literal(g)).collect();
-        self.range.at("constant `FRICTION`");
-        let friction: Vec<TokenStream> = model
-            .joints
-            .iter()
-            .map(|j| self.literal(j.friction))
-            .collect();
-        self.range.at("constant `ARMATURE`");
-        let armature: Vec<TokenStream> = model
-            .joints
-            .iter()
-            .map(|j| self.literal(j.armature))
-            .collect();
+        let gravity = self.constant_literals("GRAVITY", model.gravity);
+        let friction = self.constant_literals("FRICTION", model.joints.iter().map(|j| j.friction));
+        let armature = self.constant_literals("ARMATURE", model.joints.iter().map(|j| j.armature));
         let model_name = &model.name;
         quote! {
             /// The model's name.
