@@ -392,11 +392,15 @@ mod tests {
 
     #[test]
     fn file_stems_become_identifiers() {
-        assert_eq!(identifier("sofyan3dof"), "sofyan3dof");
-        assert_eq!(identifier("my-arm.v2"), "my_arm_v2");
-        assert_eq!(identifier("3dof"), "_3dof");
-        assert_eq!(identifier("type"), "_type");
-        assert_eq!(identifier("_"), "__");
-        assert_eq!(identifier(""), "model");
+        for (stem, expected) in [
+            ("sofyan3dof", "sofyan3dof"),
+            ("my-arm.v2", "my_arm_v2"),
+            ("3dof", "_3dof"),
+            ("type", "_type"),
+            ("_", "__"),
+            ("", "model"),
+        ] {
+            assert_eq!(identifier(stem), expected, "stem `{stem}`");
+        }
     }
 }

@@ -342,12 +342,20 @@ mod tests {
 
     #[test]
     fn comment_text_stays_on_its_line_and_in_its_comment() {
-        assert_eq!(comment_text("a\nb\r\tc"), "a\\nb\\r\\tc");
-        assert_eq!(comment_text("x\u{0}\u{202e}y"), "x\\u{0000}\\u{202e}y");
-        assert_eq!(comment_text("θ · ∂"), "θ · ∂");
-        assert_eq!(c_comment_text("*/ #error /* x"), "* / #error / * x");
-        assert_eq!(c_comment_text("a*/*/b"), "a* / * /b");
-        assert_eq!(c_comment_text("why??/"), "why?? /");
-        assert_eq!(c_comment_text("ok?? fine"), "ok?? fine");
+        for (text, escaped) in [
+            ("a\nb\r\tc", "a\\nb\\r\\tc"),
+            ("x\u{0}\u{202e}y", "x\\u{0000}\\u{202e}y"),
+            ("θ · ∂", "θ · ∂"),
+        ] {
+            assert_eq!(comment_text(text), escaped, "{text:?}");
+        }
+        for (text, escaped) in [
+            ("*/ #error /* x", "* / #error / * x"),
+            ("a*/*/b", "a* / * /b"),
+            ("why??/", "why?? /"),
+            ("ok?? fine", "ok?? fine"),
+        ] {
+            assert_eq!(c_comment_text(text), escaped, "{text:?}");
+        }
     }
 }
