@@ -64,7 +64,10 @@ fn worst_errors(nominal: &Outcome, disturbed: &Outcome) -> Table {
     let worst = |r: &WaypointRow| Some(r.error().iter().fold(0.0f64, |m, e| m.max(*e)) * 100.0);
     Table {
         label: "waypoint",
-        columns: vec![Column::centimetres("nominal"), Column::centimetres("disturbed")],
+        columns: vec![
+            Column::centimetres("nominal"),
+            Column::centimetres("disturbed"),
+        ],
         rows: nominal
             .rows
             .iter()
