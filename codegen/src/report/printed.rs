@@ -73,19 +73,10 @@ impl Params {
 
     /// The groups of parameters that M(θ) and C(θ, θ̇)·θ̇ are written in.
     fn groups(&self) -> Groups {
-        let Params {
-            m2,
-            m3,
-            p,
-            q,
-            l2,
-            l3,
-            ..
-        } = *self;
         Groups {
-            a: l2 * l2 * (m3 + m2 * p * p),
-            b: m3 * q * q * l3 * l3,
-            e: m3 * q * l2 * l3,
+            a: self.l2 * self.l2 * (self.m3 + self.m2 * self.p * self.p),
+            b: self.m3 * self.q * self.q * self.l3 * self.l3,
+            e: self.m3 * self.q * self.l2 * self.l3,
         }
     }
 
