@@ -327,13 +327,20 @@ mod tests {
         (messages, expansion)
     }
 
+    /// That there are as many messages as `prefixes`, each starting with its own.
+    fn assert_messages_start(messages: &[String], prefixes: &[&str]) {
+        assert_eq!(messages.len(), prefixes.len(), "{messages:?}");
+        for (message, prefix) in messages.iter().zip(prefixes) {
+            assert!(message.starts_with(prefix), "{messages:?}");
+        }
+    }
+
     #[test]
     fn a_missing_file_names_the_path_written_and_tried() {
         let (m, expansion) = messages(quote!("tests/ui/models/no_such_model.ron"));
-        assert_eq!(m.len(), 1, "{m:?}");
-        assert!(
-            m[0].starts_with("tests/ui/models/no_such_model.ron: cannot read the model file: "),
-            "{m:?}"
+        assert_messages_start(
+            &m,
+            &["tests/ui/models/no_such_model.ron: cannot read the model file: "],
         );
         let tried = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/ui/models/no_such_model.ron");
         assert!(
@@ -348,10 +355,9 @@ mod tests {
     #[test]
     fn the_argument_must_be_a_string_literal() {
         let (m, expansion) = messages(quote!(models / arm));
-        assert_eq!(m.len(), 1);
-        assert!(
-            m[0].starts_with("expected string literal: `arm_model!` takes the path"),
-            "{m:?}"
+        assert_messages_start(
+            &m,
+            &["expected string literal: `arm_model!` takes the path"],
         );
         assert!(
             !expansion.contains("pub mod"),
@@ -384,14 +390,12 @@ mod tests {
     #[test]
     fn every_validation_problem_is_its_own_error_with_its_field_path() {
         let (m, expansion) = messages(quote!("tests/ui/models/two_problems.ron"));
-        assert_eq!(m.len(), 2, "{m:?}");
-        assert!(
-            m[0].starts_with("tests/ui/models/two_problems.ron: links[1].mass: "),
-            "{m:?}"
-        );
-        assert!(
-            m[1].starts_with("tests/ui/models/two_problems.ron: joints[0].axis: "),
-            "{m:?}"
+        assert_messages_start(
+            &m,
+            &[
+                "tests/ui/models/two_problems.ron: links[1].mass: ",
+                "tests/ui/models/two_problems.ron: joints[0].axis: ",
+            ],
         );
         assert!(expansion.contains("pub mod two_problems"), "{expansion}");
     }
