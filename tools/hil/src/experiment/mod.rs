@@ -101,9 +101,12 @@ impl WorkDir {
     }
 }
 
-/// What every run of one experiment shares: the controller's model, the plant, the settings.
+/// What every run of one experiment shares: the model file, the controller's model and
+/// section, the plant, the settings.
 struct Setup<'a> {
+    path: &'a Path,
     analysis: &'a Analysis,
+    controller: &'a ControllerSpec,
     plant: &'a Analysis,
     opts: &'a Options,
     /// The host simulation's settings (the sketch's period, differenced velocities, the
@@ -112,6 +115,11 @@ struct Setup<'a> {
 }
 
 impl Setup<'_> {
+    /// An input error about the model file.
+    fn input(&self, e: String) -> Error {
+        Error::input(format!("error: {}: {e}", self.path.display()))
+    }
+
     /// The loop's settings for a run of `duration` s, with the host's sensors and limits.
     fn loop_config(&self, duration: f64) -> LoopConfig {
         LoopConfig {
@@ -193,12 +201,13 @@ pub fn run(path: &Path, opts: &Options) -> Result<(Outcome, Analysis), Error> {
         host.torque_limits = Some(vec![limit; a.model.dof()]);
     }
     let setup = Setup {
+        path,
         analysis: &a,
+        controller: &ctl,
         plant: disturbed_plant.as_ref().unwrap_or(&a),
         opts,
         host,
     };
-    let input = |e: String| Error::input(format!("error: {}: {e}", path.display()));
     let mut outcome = Outcome {
         model: a.model.name.clone(),
         kind: opts.kind,
@@ -213,8 +222,8 @@ pub fn run(path: &Path, opts: &Options) -> Result<(Outcome, Analysis), Error> {
         failed: Vec::new(),
     };
     match opts.kind {
-        Kind::Waypoints => waypoints(&setup, &ctl, &mut outcome, &input)?,
-        Kind::Step => steps(&setup, &ctl, &mut outcome, &input)?,
+        Kind::Waypoints => waypoints(&setup, &mut outcome)?,
+        Kind::Step => steps(&setup, &mut outcome)?,
     }
     if outcome.deadline_misses() > 0 {
         outcome.failed.push(format!(
@@ -232,12 +241,8 @@ pub fn run(path: &Path, opts: &Options) -> Result<(Outcome, Analysis), Error> {
 }
 
 /// The waypoint test: one run through every waypoint, firmware and host.
-fn waypoints(
-    s: &Setup<'_>,
-    ctl: &ControllerSpec,
-    outcome: &mut Outcome,
-    input: &dyn Fn(String) -> Error,
-) -> Result<(), Error> {
+fn waypoints(s: &Setup<'_>, outcome: &mut Outcome) -> Result<(), Error> {
+    let ctl = s.controller;
     if s.opts.weights.is_some() {
         return Err(Error::input(
             "error: the waypoint experiment uses the model's waypoint weights (its gain table); --weights is for the step test",
@@ -248,7 +253,7 @@ fn waypoints(
     let w = &ctl.weights[ctl.waypoint_weights];
     let law = Law::from(ctl.form);
     let host = experiments::waypoint_test(a, s.plant, w, law, &s.host, move_time, hold_time)
-        .map_err(|e| input(format!("waypoint experiment: {e}")))?;
+        .map_err(|e| s.input(format!("waypoint experiment: {e}")))?;
     let targets = &host.joint_targets;
     let duration = hold_time + (targets.len() - 1) as f64 * (move_time + hold_time);
     let program = Program::Waypoints {
@@ -284,17 +289,13 @@ fn waypoints(
 /// The step test: each joint in its own run, firmware and host. A run that fails (the arm
 /// driven into a configuration the model cannot integrate) is a finding about the
 /// experiment, not an input error: it is reported and the other joints still run.
-fn steps(
-    s: &Setup<'_>,
-    ctl: &ControllerSpec,
-    outcome: &mut Outcome,
-    input: &dyn Fn(String) -> Error,
-) -> Result<(), Error> {
+fn steps(s: &Setup<'_>, outcome: &mut Outcome) -> Result<(), Error> {
+    let ctl = s.controller;
     let a = s.analysis;
     let law = Law::from(ctl.form);
     let (q, r) = design::weights(&ctl.weights[ctl.default_weights]);
     let d = design::design(a, law, &ctl.operating_q, &q, &r, Some(ctl.sample_period))
-        .map_err(|e| input(format!("step experiment: {e}")))?;
+        .map_err(|e| s.input(format!("step experiment: {e}")))?;
     let mut cfg = s.host.clone();
     cfg.duration = STEP_DURATION;
     for j in 0..a.model.dof() {
