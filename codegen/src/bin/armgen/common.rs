@@ -191,3 +191,19 @@ pub fn json_line<T: serde::Serialize>(value: &T) -> Outcome {
         .map(|s| s + "\n")
         .map_err(|e| Failure::internal(format!("error: JSON output: {e}")))
 }
+
+/// A vector result: `{"<key>":[…]}` as one line of JSON with `--json`, else its numbers on
+/// one line, separated by spaces.
+pub fn vector_line(json: bool, key: &str, values: &[f64]) -> Outcome {
+    if json {
+        return json_line(&std::collections::BTreeMap::from([(key, values)]));
+    }
+    Ok(format!(
+        "{}\n",
+        values
+            .iter()
+            .map(f64::to_string)
+            .collect::<Vec<_>>()
+            .join(" ")
+    ))
+}

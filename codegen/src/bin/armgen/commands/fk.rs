@@ -4,9 +4,8 @@ use std::path::PathBuf;
 
 use arm_codegen::analyze;
 use arm_codegen::program::Inputs;
-use serde::Serialize;
 
-use crate::common::{json_line, load, run_program, vector, Outcome};
+use crate::common::{load, run_program, vector, vector_line, Outcome};
 
 /// End-effector position at a joint state.
 #[derive(clap::Args)]
@@ -21,13 +20,8 @@ pub struct Args {
     json: bool,
 }
 
-/// `--json`: the position.
-#[derive(Serialize)]
-struct Json<'a> {
-    position: &'a [f64],
-}
-
-/// The position x y z (m), by the model's `forward_kinematics` program.
+/// The position x y z (m), by the model's `forward_kinematics` program (`--json`:
+/// `{"position":[x,y,z]}`).
 pub fn exec(args: Args) -> Outcome {
     let a = analyze(load(&args.model)?);
     let q = vector("q", &args.q, a.model.dof())?;
@@ -39,8 +33,5 @@ pub fn exec(args: Args) -> Outcome {
             ..Default::default()
         },
     )?;
-    if args.json {
-        return json_line(&Json { position: &p[0] });
-    }
-    Ok(format!("{} {} {}\n", p[0][0], p[0][1], p[0][2]))
+    vector_line(args.json, "position", &p[0])
 }

@@ -3,9 +3,8 @@
 use std::path::PathBuf;
 
 use arm_codegen::analyze;
-use serde::Serialize;
 
-use crate::common::{json_line, load, vector, Failure, Outcome};
+use crate::common::{load, vector, vector_line, Failure, Outcome};
 
 /// Inverse kinematics of a tool position.
 #[derive(clap::Args)]
@@ -20,23 +19,11 @@ pub struct Args {
     json: bool,
 }
 
-/// `--json`: the solution.
-#[derive(Serialize)]
-struct Json<'a> {
-    q: &'a [f64],
-}
-
-/// The solution, or why there is none (out of reach: bad input).
+/// The solution, or why there is none (out of reach: bad input); `--json`: `{"q":[…]}`.
 pub fn exec(args: Args) -> Outcome {
     let a = analyze(load(&args.model)?);
     let p = vector("xyz", &args.xyz, 3)?;
     let q = arm_codegen::control::ik::solve(&a, [p[0], p[1], p[2]])
         .map_err(|e| Failure::input(format!("error: {}: --xyz: {e}", a.model.source)))?;
-    if args.json {
-        return json_line(&Json { q: &q });
-    }
-    Ok(format!(
-        "{}\n",
-        q.iter().map(f64::to_string).collect::<Vec<_>>().join(" ")
-    ))
+    vector_line(args.json, "q", &q)
 }
