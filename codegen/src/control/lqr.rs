@@ -245,6 +245,27 @@ fn closed_loop(
     Ok(e)
 }
 
+/// The input checks both Riccati solvers make, in the order their errors are reported: sizes,
+/// finite entries, weights, every mode that `unstable` selects stabilisable and detectable
+/// through Q, then R invertible. Returns the state dimension N, R⁻¹ and G = B R⁻¹ Bᵀ.
+fn checked(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    unstable: impl Fn(Complex<f64>) -> bool,
+) -> Result<(usize, DMatrix<f64>, DMatrix<f64>), LqrError> {
+    check_sizes(a, b, q, r)?;
+    check_finite(a, b)?;
+    check_weights(q, r)?;
+    check_modes(a, b, &sqrt_factor(q), unstable)?;
+    let r_inv = symmetric_part(r)
+        .try_inverse()
+        .ok_or(LqrError::RNotPositiveDefinite)?;
+    let g = b * &r_inv * b.transpose();
+    Ok((a.nrows(), r_inv, g))
+}
+
 /// Continuous-time LQR: P solves AᵀP + PA − PBR⁻¹BᵀP + Q = 0, K = R⁻¹BᵀP.
 pub fn care(
     a: &DMatrix<f64>,
@@ -252,15 +273,7 @@ pub fn care(
     q: &DMatrix<f64>,
     r: &DMatrix<f64>,
 ) -> Result<LqrSolution, LqrError> {
-    check_sizes(a, b, q, r)?;
-    check_finite(a, b)?;
-    check_weights(q, r)?;
-    let n = a.nrows();
-    check_modes(a, b, &sqrt_factor(q), |l| l.re >= -1e-12 * (1.0 + l.norm()))?;
-    let r_inv = symmetric_part(r)
-        .try_inverse()
-        .ok_or(LqrError::RNotPositiveDefinite)?;
-    let g = b * &r_inv * b.transpose();
+    let (n, r_inv, g) = checked(a, b, q, r, |l| l.re >= -1e-12 * (1.0 + l.norm()))?;
     let mut h = DMatrix::<f64>::zeros(2 * n, 2 * n);
     h.view_mut((0, 0), (n, n)).copy_from(a);
     h.view_mut((0, n), (n, n)).copy_from(&(-&g));
@@ -373,16 +386,9 @@ pub fn dare(
     q: &DMatrix<f64>,
     r: &DMatrix<f64>,
 ) -> Result<LqrSolution, LqrError> {
-    check_sizes(a, b, q, r)?;
-    check_finite(a, b)?;
-    check_weights(q, r)?;
-    let n = a.nrows();
-    check_modes(a, b, &sqrt_factor(q), |l| l.norm() >= 1.0 - 1e-12)?;
-    let r_inv = symmetric_part(r)
-        .try_inverse()
-        .ok_or(LqrError::RNotPositiveDefinite)?;
+    let (n, _, g) = checked(a, b, q, r, |l| l.norm() >= 1.0 - 1e-12)?;
     let id = DMatrix::<f64>::identity(n, n);
-    let (mut ak, mut gk, mut hk) = (a.clone(), b * &r_inv * b.transpose(), symmetric_part(q));
+    let (mut ak, mut gk, mut hk) = (a.clone(), g, symmetric_part(q));
     let mut converged = false;
     for _ in 0..100 {
         let w = (&id + &gk * &hk)
