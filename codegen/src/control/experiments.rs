@@ -91,11 +91,7 @@ pub fn step_test(
     config: &SimConfig,
 ) -> Result<StepExperiment, String> {
     let n = analysis.model.dof();
-    let ctl = analysis
-        .model
-        .controller
-        .as_ref()
-        .ok_or("the model has no controller section")?;
+    let ctl = analysis.model.controller_section()?;
     let (q, r) = design::weights(weights);
     let d = design::design(analysis, law, &ctl.operating_q, &q, &r, Some(config.period))
         .map_err(|e| e.to_string())?;
@@ -141,11 +137,7 @@ pub fn step_run_on(
     j: usize,
 ) -> Result<(super::simulate::Trajectory, Vec<f64>, Vec<f64>), String> {
     let n = analysis.model.dof();
-    let ctl = analysis
-        .model
-        .controller
-        .as_ref()
-        .ok_or("the model has no controller section")?;
+    let ctl = analysis.model.controller_section()?;
     let mut start = ctl.operating_q.clone();
     start[j] = 0.0;
     let mut target = ctl.operating_q.clone();
@@ -267,19 +259,16 @@ pub fn waypoint_test(
     move_time: f64,
     hold_time: f64,
 ) -> Result<WaypointExperiment, String> {
-    let targets = experiment_targets(analysis)?;
     let (q, r) = design::weights(weights);
-    let mut schedule = Vec::new();
-    for (i, qt) in targets.iter().enumerate() {
-        let d = design::design(analysis, law, qt, &q, &r, Some(config.period))
-            .map_err(|e| format!("waypoint {}: {e}", i + 1))?;
-        schedule.push((qt.clone(), d.gain().clone()));
-    }
+    let design_at = |i: usize, qt: &[f64]| {
+        design::design(analysis, law, qt, &q, &r, Some(config.period))
+            .map(|d| d.gain().clone())
+            .map_err(|e| format!("waypoint {}: {e}", i + 1))
+    };
     run_scheduled(
         analysis,
         plant,
-        &targets,
-        schedule,
+        design_at,
         law,
         config,
         (move_time, hold_time),
@@ -297,44 +286,39 @@ pub fn waypoint_test_with_gain(
     move_time: f64,
     hold_time: f64,
 ) -> Result<WaypointExperiment, String> {
-    let targets = experiment_targets(analysis)?;
-    let schedule = targets
-        .iter()
-        .map(|qt| (qt.clone(), gain.clone()))
-        .collect();
-    run_scheduled(
-        analysis,
-        plant,
-        &targets,
-        schedule,
-        law,
-        config,
-        (move_time, hold_time),
-    )
+    let fixed = |_: usize, _: &[f64]| Ok(gain.clone());
+    run_scheduled(analysis, plant, fixed, law, config, (move_time, hold_time))
 }
 
-/// The waypoint run under LQR control with a gain per operating point (the nearest applied).
+/// The waypoint run under LQR control with a gain per operating point (the nearest applied):
+/// the model's waypoint targets (at least two), each with the gain `gain_at` gives it (from
+/// the waypoint's index and joint target); its first error ends the run before it starts.
 fn run_scheduled(
     analysis: &Lowered,
     plant: &Lowered,
-    targets: &[Vec<f64>],
-    schedule: Vec<(Vec<f64>, DMatrix<f64>)>,
+    mut gain_at: impl FnMut(usize, &[f64]) -> Result<DMatrix<f64>, String>,
     law: Law,
     config: &SimConfig,
     (move_time, hold_time): (f64, f64),
 ) -> Result<WaypointExperiment, String> {
+    let targets = experiment_targets(analysis)?;
+    let schedule = targets
+        .iter()
+        .enumerate()
+        .map(|(i, qt)| Ok((qt.clone(), gain_at(i, qt)?)))
+        .collect::<Result<Vec<_>, String>>()?;
     let mut control = LqrControl {
         model: analysis,
         law,
         schedule,
-        reference: waypoint_reference(targets, move_time, hold_time),
+        reference: waypoint_reference(&targets, move_time, hold_time),
     };
     run_waypoints_to(
         analysis,
         plant,
         &mut control,
         config,
-        targets.to_vec(),
+        targets,
         (move_time, hold_time),
     )
 }

@@ -319,6 +319,13 @@ impl YawPitchPitch {
 }
 
 impl Model {
+    /// The controller section, or the error every controller experiment gives without one.
+    pub fn controller_section(&self) -> Result<&ControllerSpec, String> {
+        self.controller
+            .as_ref()
+            .ok_or_else(|| "the model has no controller section".to_string())
+    }
+
     /// The yaw–pitch–pitch geometry, when the joints have that structure: joint 1 about ±z at
     /// the base axis, joint 2 about ±y at (0, 0, h) above it, joint 3 about the same axis at
     /// (l2, 0, 0) along link 2, the tool at (l3, 0, 0) on link 3, no fixed rotations.
