@@ -26,79 +26,52 @@ use crate::program::Lowered;
 
 /// A tuning specification (the file `armgen tune --spec` reads).
 #[derive(Clone, Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct Spec {
     /// The control law (default: the model's controller form).
-    #[serde(default)]
     pub law: Option<ControllerForm>,
     /// Control period (s) of the experiments (default: the model's sample period).
-    #[serde(default)]
     pub sample_period: Option<f64>,
     /// Bounds for every joint (each optional).
-    #[serde(default)]
     pub all_joints: JointSpec,
     /// Bounds per joint, overriding `all_joints` item by item (empty, or one per joint).
-    #[serde(default)]
     pub joints: Vec<JointSpec>,
     /// Largest error of the tool on any axis at the waypoints (m), in the disturbance scenario.
-    #[serde(default)]
     pub waypoint_error: Option<f64>,
     /// The disturbance scenario of the waypoint test.
-    #[serde(default)]
     pub disturbance: Disturbance,
     /// Length of each step run (s); default 5.
-    #[serde(default)]
     pub step_duration: Option<f64>,
     /// Most experiment evaluations the search may make; default 400.
-    #[serde(default)]
     pub max_evaluations: Option<usize>,
 }
 
 /// Step-response bounds of one joint (each optional).
 #[derive(Clone, Debug, Default, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct JointSpec {
     /// 10–90 % rise time ≤ (s).
-    #[serde(default)]
     pub rise_time: Option<f64>,
     /// 2 % settling time ≤ (s).
-    #[serde(default)]
     pub settling_time: Option<f64>,
     /// Overshoot ≤ (% of the step).
-    #[serde(default)]
     pub overshoot: Option<f64>,
     /// Peak |τ| of the stepping joint ≤ (N·m); default: the joint's effort limit, if any.
-    #[serde(default)]
     pub peak_torque: Option<f64>,
 }
 
 /// The disturbance scenario of the waypoint test.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(default, deny_unknown_fields)]
 pub struct Disturbance {
     /// Unmodelled payload at the tool (kg).
-    #[serde(default)]
     pub payload: f64,
     /// Encoder resolution (bits per revolution); none: exact.
-    #[serde(default)]
     pub encoder_bits: Option<u32>,
     /// Torque limit (N·m, every joint); none: unlimited.
-    #[serde(default)]
     pub torque_limit: Option<f64>,
     /// Plant masses and inertias scaled by 1 + this (e.g. 0.1: 10 % heavier than modelled).
-    #[serde(default)]
     pub mass_error: f64,
-}
-
-impl Default for Disturbance {
-    fn default() -> Self {
-        Disturbance {
-            payload: 0.0,
-            encoder_bits: None,
-            torque_limit: None,
-            mass_error: 0.0,
-        }
-    }
 }
 
 /// One bound of the spec: what, on which joint, ≤ what.
