@@ -174,12 +174,7 @@ impl Assembly<'_, '_, '_> {
             Some(name) => match robot.links.iter().position(|l| l.name == name) {
                 Some(l) => (l, "as named by `--tool`".to_string()),
                 None => {
-                    let names = robot
-                        .links
-                        .iter()
-                        .map(|l| l.name)
-                        .collect::<Vec<_>>()
-                        .join(", ");
+                    let names = robot.link_names();
                     return Err(ModelError::Invalid {
                         path: self.source.to_string(),
                         problems: vec![Problem {
@@ -233,30 +228,32 @@ impl Assembly<'_, '_, '_> {
     fn dropped_notes(&self) -> Vec<String> {
         let robot = self.robot;
         let mut notes = Vec::new();
-        let shown: Vec<&str> = robot
-            .links
-            .iter()
-            .filter(|l| l.has_geometry)
-            .map(|l| l.name)
-            .collect();
-        if !shown.is_empty() {
-            notes.push(format!(
-                "Dropped: the visual and collision geometry of {}.",
-                quoted(&shown)
-            ));
-        }
-        let coulomb: Vec<&str> = robot
-            .joints
-            .iter()
-            .filter(|j| j.coulomb != 0.0)
-            .map(|j| j.name)
-            .collect();
-        if !coulomb.is_empty() {
-            notes.push(format!(
-                "Dropped: the Coulomb `<dynamics friction>` of {} (the model has viscous friction only, from `damping`).",
-                quoted(&coulomb)
-            ));
-        }
+        // One note per kind of dropped content that some element has, naming those elements.
+        let mut note = |names: Vec<&str>, text: &dyn Fn(String) -> String| {
+            if !names.is_empty() {
+                notes.push(text(quoted(&names)));
+            }
+        };
+        note(
+            robot
+                .links
+                .iter()
+                .filter(|l| l.has_geometry)
+                .map(|l| l.name)
+                .collect(),
+            &|links| format!("Dropped: the visual and collision geometry of {links}."),
+        );
+        note(
+            robot
+                .joints
+                .iter()
+                .filter(|j| j.coulomb != 0.0)
+                .map(|j| j.name)
+                .collect(),
+            &|joints| {
+                format!("Dropped: the Coulomb `<dynamics friction>` of {joints} (the model has viscous friction only, from `damping`).")
+            },
+        );
         let mut ignored: BTreeMap<&str, Vec<&str>> = BTreeMap::new();
         for j in &robot.joints {
             for e in &j.ignored {
@@ -264,7 +261,9 @@ impl Assembly<'_, '_, '_> {
             }
         }
         for (element, joints) in ignored {
-            notes.push(format!("Dropped: `<{element}>` of {}.", quoted(&joints)));
+            note(joints, &|joints| {
+                format!("Dropped: `<{element}>` of {joints}.")
+            });
         }
         if !robot.dropped.is_empty() {
             let elements: Vec<String> = robot

@@ -63,6 +63,17 @@ pub(super) struct Robot<'a, 't> {
     pub(super) dropped: BTreeMap<String, usize>,
 }
 
+impl Robot<'_, '_> {
+    /// The links' names in file order, comma-separated, for messages that list them.
+    pub(super) fn link_names(&self) -> String {
+        self.links
+            .iter()
+            .map(|l| l.name)
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
 /// Reads the `<robot>` element; `None` (with the problems reported) when the file is not a
 /// URDF robot armgen can read.
 pub(super) fn read_robot<'a, 't>(

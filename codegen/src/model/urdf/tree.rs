@@ -120,12 +120,7 @@ fn resolve_ends(
     robot: &Robot<'_, '_>,
     link_index: &BTreeMap<&str, usize>,
 ) -> Vec<(usize, usize)> {
-    let names = robot
-        .links
-        .iter()
-        .map(|l| l.name)
-        .collect::<Vec<_>>()
-        .join(", ");
+    let names = robot.link_names();
     let mut ends = Vec::new();
     let mut child_of: BTreeMap<usize, usize> = BTreeMap::new();
     for (i, j) in robot.joints.iter().enumerate() {
