@@ -21,6 +21,24 @@ impl Checker {
         });
     }
 
+    /// Reports a list at `field` of more than `limit` items, `items` naming them in the
+    /// plural; `why`, when not empty, follows the message (e.g. " (it grows with …)").
+    pub(super) fn count_within(
+        &mut self,
+        field: &str,
+        count: usize,
+        limit: usize,
+        items: &str,
+        why: &str,
+    ) {
+        if count > limit {
+            self.report(
+                field,
+                format!("{count} {items} is more than armgen's limit of {limit}{why}"),
+            );
+        }
+    }
+
     /// Reports the first value that is NaN or infinite; `what` names the item, e.g.
     /// "link `bob`: centre of mass".
     pub(super) fn finite(&mut self, field: &str, what: &str, values: &[f64]) -> bool {

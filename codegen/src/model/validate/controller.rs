@@ -83,16 +83,14 @@ fn check_sample_period(c: &mut Checker, ctl: &Controller) {
 /// At most [`MAX_WEIGHT_SETS`] weight sets with unique names; the indices of the default set
 /// and of the waypoint set (the default one unless named), 0 for a name that is no set's.
 fn check_weight_names(c: &mut Checker, ctl: &Controller) -> (usize, usize) {
-    if ctl.weights.len() > MAX_WEIGHT_SETS {
-        c.report(
-            "controller.weights",
-            format!(
-                "{} weight sets is more than armgen's limit of {}",
-                ctl.weights.len(),
-                MAX_WEIGHT_SETS
-            ),
-        );
-    }
+    let count = ctl.weights.len();
+    c.count_within(
+        "controller.weights",
+        count,
+        MAX_WEIGHT_SETS,
+        "weight sets",
+        "",
+    );
     let names = c.names(
         "controller.weights",
         "weight set",

@@ -90,16 +90,13 @@ fn check_joint_count(c: &mut Checker, file: &ModelFile) {
     if file.joints.is_empty() {
         c.report("joints", "a model needs at least one joint");
     }
-    if file.joints.len() > MAX_JOINTS {
-        c.report(
-            "joints",
-            format!(
-                "{} joints is more than armgen's limit of {} (generation time and memory grow with the cube of the joint count)",
-                file.joints.len(),
-                MAX_JOINTS
-            ),
-        );
-    }
+    c.count_within(
+        "joints",
+        file.joints.len(),
+        MAX_JOINTS,
+        "joints",
+        " (generation time and memory grow with the cube of the joint count)",
+    );
 }
 
 #[cfg(test)]

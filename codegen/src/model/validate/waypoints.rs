@@ -6,16 +6,7 @@ use crate::model::{MAX_MAGNITUDE, MAX_WAYPOINTS};
 
 /// At most [`MAX_WAYPOINTS`] waypoints.
 pub(super) fn check_count(c: &mut Checker, waypoints: &[Waypoint]) {
-    if waypoints.len() > MAX_WAYPOINTS {
-        c.report(
-            "waypoints",
-            format!(
-                "{} waypoints is more than armgen's limit of {}",
-                waypoints.len(),
-                MAX_WAYPOINTS
-            ),
-        );
-    }
+    c.count_within("waypoints", waypoints.len(), MAX_WAYPOINTS, "waypoints", "");
 }
 
 /// Unique names and finite, bounded positions.
