@@ -411,11 +411,15 @@ pub(super) fn lowercase_first(s: &str) -> String {
 mod tests {
     use super::*;
 
-    fn syntax_error(text: &str) -> ModelError {
+    /// The message of the syntax error of `text` (which must not parse), checked to be
+    /// located at `at` (line, column).
+    fn syntax_error_at(text: &str, at: (usize, usize)) -> String {
         let e = ron::Options::default()
             .from_str::<crate::model::schema::ModelFile>(text)
             .expect_err("the text must not parse");
-        ModelError::syntax("m.ron", text, e)
+        let e = ModelError::syntax("m.ron", text, e);
+        assert_eq!(e.location(), Some(at), "{e}");
+        e.to_string()
     }
 
     const BODY: &str = r#"    gravity: (0.0, -9.81, 0.0),
@@ -428,20 +432,15 @@ mod tests {
     fn columns_count_characters_not_bytes() {
         // "à" and "θ" are two bytes each; the caret must still sit after the closing quote.
         let text = format!("(\n    name: \"p\",\n    description: \"à θ\" \"x\",\n{BODY}");
-        let e = syntax_error(&text);
-        assert_eq!(e.location(), Some((3, 23)), "{e}");
-        assert!(e.to_string().ends_with("|                       ^"), "{e}");
+        let e = syntax_error_at(&text, (3, 23));
+        assert!(e.ends_with("|                       ^"), "{e}");
     }
 
     #[test]
     fn a_missing_comma_is_shown_after_the_value_across_lines_and_comments() {
         let text = format!("(\n    name: \"p\" // the name\n    // more comment\n\n{BODY}");
-        let e = syntax_error(&text);
-        assert_eq!(e.location(), Some((2, 14)), "{e}");
-        assert!(
-            e.to_string().contains("expected `,` after this value"),
-            "{e}"
-        );
+        let e = syntax_error_at(&text, (2, 14));
+        assert!(e.contains("expected `,` after this value"), "{e}");
     }
 
     #[test]
@@ -453,11 +452,9 @@ mod tests {
     #[test]
     fn unknown_names_point_at_their_start_and_suggest_the_nearest() {
         let text = format!("(\n    nmae: \"p\",\n{BODY}");
-        let e = syntax_error(&text);
-        assert_eq!(e.location(), Some((2, 5)), "{e}");
+        let e = syntax_error_at(&text, (2, 5));
         assert!(
-            e.to_string()
-                .contains("unknown field `nmae` in the model; did you mean `name`?"),
+            e.contains("unknown field `nmae` in the model; did you mean `name`?"),
             "{e}"
         );
         assert_eq!(suggestion("zzz", &["name", "mass"]), "");
