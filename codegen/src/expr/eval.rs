@@ -1,6 +1,6 @@
 //! Direct f64 evaluation of the DAG (the reference the lowered program is checked against).
 
-use super::{ExprId, ExprPool, Func, Node, Symbol};
+use super::{ExprId, ExprPool, Node, Symbol};
 
 impl ExprPool {
     /// Evaluates several roots at once; `value_of` gives every free variable (q for the atoms).
@@ -22,16 +22,7 @@ impl ExprPool {
                     .iter()
                     .fold(1.0, |acc, &(b, e)| acc * values[b.index()].powi(e)),
                 Node::Share(x) => values[x.index()],
-                Node::Call(func, args) => {
-                    let a = |k: usize| values[args[k].index()];
-                    match func {
-                        Func::Sin => a(0).sin(),
-                        Func::Cos => a(0).cos(),
-                        Func::Sqrt => a(0).sqrt(),
-                        Func::Atan2 => a(0).atan2(a(1)),
-                        Func::Acos => a(0).acos(),
-                    }
-                }
+                Node::Call(func, args) => func.apply(|k| values[args[k].index()]),
             };
         }
         roots.iter().map(|r| values[r.index()]).collect()

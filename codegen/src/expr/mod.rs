@@ -209,6 +209,18 @@ impl Func {
             Func::Acos => "acos",
         }
     }
+
+    /// Its f64 value, argument `k` being `arg(k)`: the one meaning of a call that the DAG's
+    /// evaluation and the lowered program's share.
+    pub fn apply(self, arg: impl Fn(usize) -> f64) -> f64 {
+        match self {
+            Func::Sin => arg(0).sin(),
+            Func::Cos => arg(0).cos(),
+            Func::Sqrt => arg(0).sqrt(),
+            Func::Atan2 => arg(0).atan2(arg(1)),
+            Func::Acos => arg(0).acos(),
+        }
+    }
 }
 
 /// One node of the DAG. Children are [`ExprId`]s of nodes created earlier.

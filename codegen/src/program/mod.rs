@@ -394,16 +394,7 @@ impl Program {
                 Op::Mul(a, b) => t[a.0 as usize] * t[b.0 as usize],
                 Op::Div(a, b) => t[a.0 as usize] / t[b.0 as usize],
                 Op::Neg(a) => -t[a.0 as usize],
-                Op::Call(f, args) => {
-                    let a = |k: usize| -> f64 { t[args[k].0 as usize] };
-                    match f {
-                        Func::Sin => a(0).sin(),
-                        Func::Cos => a(0).cos(),
-                        Func::Sqrt => a(0).sqrt(),
-                        Func::Atan2 => a(0).atan2(a(1)),
-                        Func::Acos => a(0).acos(),
-                    }
-                }
+                Op::Call(f, args) => f.apply(|k| t[args[k].0 as usize]),
             };
             t.push(v);
             // A guard is checked as soon as its value exists, before anything divides by it;
