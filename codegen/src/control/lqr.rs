@@ -464,24 +464,13 @@ mod tests {
             (-2.0, 0.3, 1.0, 4.0),
             (0.0, 1.0, 1.0, 1.0),
         ] {
-            let s = care(
-                &m(1, 1, &[a]),
-                &m(1, 1, &[b]),
-                &m(1, 1, &[q]),
-                &m(1, 1, &[r]),
-            )
-            .unwrap();
+            let [am, bm, qm, rm] = [a, b, q, r].map(|v| m(1, 1, &[v]));
+            let s = care(&am, &bm, &qm, &rm).unwrap();
             let p = (a * r + (a * a * r * r + b * b * q * r).sqrt()) / (b * b);
             assert!((s.p[(0, 0)] - p).abs() < 1e-12 * p, "{} vs {p}", s.p);
             // discrete scalar: p = a²p − a²b²p²/(r + b²p) + q, the positive root of
             // b²p² + (r(1 − a²) − qb²)p − qr = 0
-            let d = dare(
-                &m(1, 1, &[a]),
-                &m(1, 1, &[b]),
-                &m(1, 1, &[q]),
-                &m(1, 1, &[r]),
-            )
-            .unwrap();
+            let d = dare(&am, &bm, &qm, &rm).unwrap();
             let (qa, qb, qc) = (b * b, r * (1.0 - a * a) - q * b * b, -q * r);
             let pd = (-qb + (qb * qb - 4.0 * qa * qc).sqrt()) / (2.0 * qa);
             assert!((d.p[(0, 0)] - pd).abs() < 1e-11 * pd, "{} vs {pd}", d.p);
