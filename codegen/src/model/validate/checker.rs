@@ -105,6 +105,46 @@ impl Checker {
     }
 }
 
+/// One entry of a list, as the checks of its values name it: its field path (`joints[2]`)
+/// and how messages call it ("joint `elbow`").
+pub(super) struct Item {
+    pub(super) at: String,
+    named: String,
+}
+
+impl Item {
+    /// Entry `index` of the model's list `list`, a `kind` named `name`.
+    pub(super) fn new(list: &str, index: usize, kind: &str, name: &str) -> Self {
+        Item {
+            at: format!("{list}[{index}]"),
+            named: format!("{kind} `{name}`"),
+        }
+    }
+
+    /// [`Checker::finite`] of the entry's `field`, which messages call `what`.
+    pub(super) fn finite(&self, c: &mut Checker, field: &str, what: &str, values: &[f64]) -> bool {
+        c.finite(&self.field(field), &self.what(what), values)
+    }
+
+    /// [`Checker::within`] of the entry's `field`, which messages call `what`.
+    pub(super) fn within(&self, c: &mut Checker, field: &str, what: &str, values: &[f64]) -> bool {
+        c.within(&self.field(field), &self.what(what), values, MAX_MAGNITUDE)
+    }
+
+    /// [`Checker::non_negative`] of the entry's `field`, which messages call `what`.
+    pub(super) fn non_negative(&self, c: &mut Checker, field: &str, what: &str, v: f64) {
+        c.non_negative(&self.field(field), &self.what(what), v);
+    }
+
+    fn field(&self, field: &str) -> String {
+        format!("{}.{field}", self.at)
+    }
+
+    fn what(&self, what: &str) -> String {
+        format!("{}: {what}", self.named)
+    }
+}
+
 /// The names in file order, for "(links are: …)"; long lists are cut and counted.
 pub(super) fn listing(names: &BTreeMap<String, usize>) -> String {
     let mut by_index: Vec<(&usize, &String)> = names.iter().map(|(n, i)| (i, n)).collect();

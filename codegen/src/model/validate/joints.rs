@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 
-use super::checker::{listing, Checker};
+use super::checker::{listing, Checker, Item};
 use crate::model::schema::Joint;
 use crate::model::{JointSpec, MAX_MAGNITUDE};
 
@@ -35,36 +35,19 @@ pub(super) fn check(
         ends_resolved: true,
     };
     for (i, j) in joints.iter().enumerate() {
-        let at = format!("joints[{i}]");
+        let item = Item::new("joints", i, "joint", &j.name);
+        let at = &item.at;
         let resolved_before = c.problems.len();
-        let (parent, child) = ends(c, &at, i, joints, link_names, &mut out.child_of);
+        let (parent, child) = ends(c, at, i, joints, link_names, &mut out.child_of);
         if c.problems.len() > resolved_before {
             out.ends_resolved = false;
         }
-        c.within(
-            &format!("{at}.origin.xyz"),
-            &format!("joint `{}`: origin translation", j.name),
-            &j.origin.xyz,
-            MAX_MAGNITUDE,
-        );
-        c.within(
-            &format!("{at}.origin.rpy"),
-            &format!("joint `{}`: origin rotation", j.name),
-            &j.origin.rpy,
-            MAX_MAGNITUDE,
-        );
-        let axis = unit_axis(c, &at, j);
-        c.non_negative(
-            &format!("{at}.friction"),
-            &format!("joint `{}`: friction", j.name),
-            j.friction,
-        );
-        c.non_negative(
-            &format!("{at}.armature"),
-            &format!("joint `{}`: armature", j.name),
-            j.armature,
-        );
-        let (limits, velocity_limit) = limits(c, &at, j);
+        item.within(c, "origin.xyz", "origin translation", &j.origin.xyz);
+        item.within(c, "origin.rpy", "origin rotation", &j.origin.rpy);
+        let axis = unit_axis(c, &item, j);
+        item.non_negative(c, "friction", "friction", j.friction);
+        item.non_negative(c, "armature", "armature", j.armature);
+        let (limits, velocity_limit) = limits(c, at, j);
         out.specs.push(JointSpec {
             name: j.name.clone(),
             kind: j.kind,
@@ -134,12 +117,8 @@ fn ends(
 
 /// The joint's axis scaled to unit length; as written when it is not finite or zero (and
 /// reported).
-fn unit_axis(c: &mut Checker, at: &str, j: &Joint) -> [f64; 3] {
-    if !c.finite(
-        &format!("{at}.axis"),
-        &format!("joint `{}`: axis", j.name),
-        &j.axis,
-    ) {
+fn unit_axis(c: &mut Checker, item: &Item, j: &Joint) -> [f64; 3] {
+    if !item.finite(c, "axis", "axis", &j.axis) {
         return j.axis;
     }
     // Scaled by the largest component first, so that (0, 0, 1e200) does not overflow its
@@ -157,7 +136,7 @@ fn unit_axis(c: &mut Checker, at: &str, j: &Joint) -> [f64; 3] {
     };
     if norm < 1e-9 {
         c.report(
-            format!("{at}.axis"),
+            format!("{}.axis", item.at),
             format!(
                 "joint `{}`: axis must not be zero, got ({:?}, {:?}, {:?}); give a direction such as (0.0, 0.0, 1.0)",
                 j.name, j.axis[0], j.axis[1], j.axis[2]

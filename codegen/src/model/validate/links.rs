@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 
 use nalgebra::Matrix3;
 
-use super::checker::Checker;
+use super::checker::{Checker, Item};
 use crate::model::schema::{self, Link};
 use crate::model::{LinkSpec, MAX_MAGNITUDE};
 
@@ -26,21 +26,12 @@ pub(super) fn check(c: &mut Checker, links: &[Link]) -> Links {
     let names_unique = c.problems.len() == before_names;
     let mut specs = Vec::with_capacity(links.len());
     for (i, l) in links.iter().enumerate() {
-        let at = format!("links[{i}]");
-        c.non_negative(
-            &format!("{at}.mass"),
-            &format!("link `{}`: mass", l.name),
-            l.mass,
-        );
-        c.within(
-            &format!("{at}.com"),
-            &format!("link `{}`: centre of mass", l.name),
-            &l.com,
-            MAX_MAGNITUDE,
-        );
+        let item = Item::new("links", i, "link", &l.name);
+        item.non_negative(c, "mass", "mass", l.mass);
+        item.within(c, "com", "centre of mass", &l.com);
         let inertia = match &l.inertia {
             None => [[0.0; 3]; 3],
-            Some(t) => check_inertia(c, &format!("{at}.inertia"), &l.name, t),
+            Some(t) => check_inertia(c, &format!("{}.inertia", item.at), &l.name, t),
         };
         specs.push(LinkSpec {
             name: l.name.clone(),
