@@ -245,6 +245,27 @@ fn closed_loop(
     Ok(e)
 }
 
+/// The input checks both Riccati solvers make, in the order their errors are reported: sizes,
+/// finite entries, weights, every mode that `unstable` selects stabilisable and detectable
+/// through Q, then R invertible. Returns the state dimension N, R⁻¹ and G = B R⁻¹ Bᵀ.
+fn checked(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    unstable: impl Fn(Complex<f64>) -> bool,
+) -> Result<(usize, DMatrix<f64>, DMatrix<f64>), LqrError> {
+    check_sizes(a, b, q, r)?;
+    check_finite(a, b)?;
+    check_weights(q, r)?;
+    check_modes(a, b, &sqrt_factor(q), unstable)?;
+    let r_inv = symmetric_part(r)
+        .try_inverse()
+        .ok_or(LqrError::RNotPositiveDefinite)?;
+    let g = b * &r_inv * b.transpose();
+    Ok((a.nrows(), r_inv, g))
+}
+
 /// Continuous-time LQR: P solves AᵀP + PA − PBR⁻¹BᵀP + Q = 0, K = R⁻¹BᵀP.
 pub fn care(
     a: &DMatrix<f64>,
@@ -252,15 +273,7 @@ pub fn care(
     q: &DMatrix<f64>,
     r: &DMatrix<f64>,
 ) -> Result<LqrSolution, LqrError> {
-    check_sizes(a, b, q, r)?;
-    check_finite(a, b)?;
-    check_weights(q, r)?;
-    let n = a.nrows();
-    check_modes(a, b, &sqrt_factor(q), |l| l.re >= -1e-12 * (1.0 + l.norm()))?;
-    let r_inv = symmetric_part(r)
-        .try_inverse()
-        .ok_or(LqrError::RNotPositiveDefinite)?;
-    let g = b * &r_inv * b.transpose();
+    let (n, r_inv, g) = checked(a, b, q, r, |l| l.re >= -1e-12 * (1.0 + l.norm()))?;
     let mut h = DMatrix::<f64>::zeros(2 * n, 2 * n);
     h.view_mut((0, 0), (n, n)).copy_from(a);
     h.view_mut((0, n), (n, n)).copy_from(&(-&g));
@@ -373,16 +386,9 @@ pub fn dare(
     q: &DMatrix<f64>,
     r: &DMatrix<f64>,
 ) -> Result<LqrSolution, LqrError> {
-    check_sizes(a, b, q, r)?;
-    check_finite(a, b)?;
-    check_weights(q, r)?;
-    let n = a.nrows();
-    check_modes(a, b, &sqrt_factor(q), |l| l.norm() >= 1.0 - 1e-12)?;
-    let r_inv = symmetric_part(r)
-        .try_inverse()
-        .ok_or(LqrError::RNotPositiveDefinite)?;
+    let (n, _, g) = checked(a, b, q, r, |l| l.norm() >= 1.0 - 1e-12)?;
     let id = DMatrix::<f64>::identity(n, n);
-    let (mut ak, mut gk, mut hk) = (a.clone(), b * &r_inv * b.transpose(), symmetric_part(q));
+    let (mut ak, mut gk, mut hk) = (a.clone(), g, symmetric_part(q));
     let mut converged = false;
     for _ in 0..100 {
         let w = (&id + &gk * &hk)
@@ -458,24 +464,13 @@ mod tests {
             (-2.0, 0.3, 1.0, 4.0),
             (0.0, 1.0, 1.0, 1.0),
         ] {
-            let s = care(
-                &m(1, 1, &[a]),
-                &m(1, 1, &[b]),
-                &m(1, 1, &[q]),
-                &m(1, 1, &[r]),
-            )
-            .unwrap();
+            let [am, bm, qm, rm] = [a, b, q, r].map(|v| m(1, 1, &[v]));
+            let s = care(&am, &bm, &qm, &rm).unwrap();
             let p = (a * r + (a * a * r * r + b * b * q * r).sqrt()) / (b * b);
             assert!((s.p[(0, 0)] - p).abs() < 1e-12 * p, "{} vs {p}", s.p);
             // discrete scalar: p = a²p − a²b²p²/(r + b²p) + q, the positive root of
             // b²p² + (r(1 − a²) − qb²)p − qr = 0
-            let d = dare(
-                &m(1, 1, &[a]),
-                &m(1, 1, &[b]),
-                &m(1, 1, &[q]),
-                &m(1, 1, &[r]),
-            )
-            .unwrap();
+            let d = dare(&am, &bm, &qm, &rm).unwrap();
             let (qa, qb, qc) = (b * b, r * (1.0 - a * a) - q * b * b, -q * r);
             let pd = (-qb + (qb * qb - 4.0 * qa * qc).sqrt()) / (2.0 * qa);
             assert!((d.p[(0, 0)] - pd).abs() < 1e-11 * pd, "{} vs {pd}", d.p);
