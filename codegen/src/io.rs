@@ -68,19 +68,28 @@ fn temporary_beside(path: &Path, text: &str) -> std::io::Result<TempPath> {
     Ok(NamedTempFile::into_temp_path(file))
 }
 
-/// The first path given twice (compared after resolving the directory, so `x` and `./x`
-/// are the same file), as an error: the second write would replace the first.
-fn refuse_repeated_paths(files: &[(&Path, &str)]) -> Result<(), (PathBuf, std::io::Error)> {
-    let key = |p: &Path| -> PathBuf {
+/// Whether two paths name one file, whether or not it exists yet: their directories are
+/// resolved (`x`, `./x` and `sub/../x` are the same file), their file names compared. A
+/// path without a file name (`.`, `..`) is compared as written; a missing directory too.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    let identity = |p: &Path| -> PathBuf {
         let dir = match p.parent() {
             Some(d) if !d.as_os_str().is_empty() => d,
             _ => Path::new("."),
         };
-        let dir = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
-        dir.join(p.file_name().unwrap_or_default())
+        match (std::fs::canonicalize(dir), p.file_name()) {
+            (Ok(dir), Some(name)) => dir.join(name),
+            _ => p.to_path_buf(),
+        }
     };
+    identity(a) == identity(b)
+}
+
+/// The first path given twice ([`same_file`]), as an error: the second write would replace
+/// the first.
+fn refuse_repeated_paths(files: &[(&Path, &str)]) -> Result<(), (PathBuf, std::io::Error)> {
     for (k, (a, _)) in files.iter().enumerate() {
-        if files[..k].iter().any(|(b, _)| key(a) == key(b)) {
+        if files[..k].iter().any(|(b, _)| same_file(a, b)) {
             return Err((
                 a.to_path_buf(),
                 std::io::Error::other("is given for two outputs; give each output its own file"),
@@ -111,6 +120,17 @@ mod tests {
     }
 
     #[test]
+    fn same_file_resolves_directories_not_spellings_of_a_name() {
+        let dir = tempfile::tempdir().unwrap();
+        let x = dir.path().join("x");
+        std::fs::create_dir(dir.path().join("sub")).unwrap();
+        assert!(same_file(&x, &dir.path().join("sub/../x")));
+        assert!(same_file(&x, &dir.path().join(".").join("x")));
+        assert!(!same_file(&x, &dir.path().join("y")));
+        assert!(!same_file(Path::new("."), Path::new("..")));
+    }
+
+    #[test]
     fn a_failed_write_changes_no_target_and_leaves_no_temporary_file() {
         let dir = tempfile::tempdir().unwrap();
         let a = dir.path().join("a");
@@ -124,7 +144,7 @@ mod tests {
             write_all_or_nothing(&[(&a, "new"), (&a.with_file_name("c"), "c")]).unwrap(),
             vec![true, true]
         );
-        assert_eq!(write_if_changed(&a, "new").unwrap(), false);
+        assert!(!write_if_changed(&a, "new").unwrap());
         assert_eq!(std::fs::read_to_string(&a).unwrap(), "new");
     }
 }

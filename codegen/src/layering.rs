@@ -18,18 +18,6 @@ const LAYERS: &[&[&str]] = &[
     &["build", "report"],
 ];
 
-/// What the crate root re-exports, and from which module (`use crate::{analyze, …}`).
-const ROOT_ITEMS: &[(&str, &str)] = &[
-    ("analyze", "analysis"),
-    ("analyze_with", "analysis"),
-    ("Analysis", "analysis"),
-    ("Build", "build"),
-    ("BuildError", "build"),
-    ("Precision", "emit"),
-    ("write_if_changed", "io"),
-    ("write_all_or_nothing", "io"),
-];
-
 fn layer(module: &str) -> Option<usize> {
     LAYERS.iter().position(|l| l.contains(&module))
 }
@@ -60,8 +48,31 @@ fn non_test_code(text: &str) -> String {
     out
 }
 
-/// The top-level modules a source text names through `crate::` paths.
-fn named_modules(code: &str) -> Vec<String> {
+/// What the crate root re-exports, and from which module (`pub use analysis::{analyze, …};`
+/// in lib.rs gives `(analyze, analysis)`): `use crate::analyze` names `analysis`.
+fn root_items(lib: &str) -> Vec<(String, String)> {
+    let mut items = Vec::new();
+    for line in lib.lines() {
+        let Some(path) = line.trim().strip_prefix("pub use ") else {
+            continue;
+        };
+        let module = first_segment(path);
+        let rest = path[module.len()..].trim_start_matches("::");
+        let names = rest
+            .trim_start_matches('{')
+            .trim_end_matches(';')
+            .trim_end_matches('}');
+        for name in names.split(',') {
+            let last = name.rsplit("::").next().unwrap_or_default();
+            items.push((first_segment(last), module.clone()));
+        }
+    }
+    items
+}
+
+/// The top-level modules a source text names through `crate::` paths (a re-exported item
+/// counts as its module).
+fn named_modules(code: &str, root: &[(String, String)]) -> Vec<String> {
     let mut names = Vec::new();
     for (at, _) in code.match_indices("crate::") {
         let rest = &code[at + "crate::".len()..];
@@ -94,10 +105,9 @@ fn named_modules(code: &str) -> Vec<String> {
     names
         .into_iter()
         .map(|n| {
-            ROOT_ITEMS
-                .iter()
+            root.iter()
                 .find(|(item, _)| *item == n)
-                .map_or(n.clone(), |(_, m)| m.to_string())
+                .map_or(n.clone(), |(_, m)| m.clone())
         })
         .collect()
 }
@@ -111,6 +121,7 @@ fn first_segment(path: &str) -> String {
 
 /// Every `(file, module, named module)` that breaks the layering, for the sources under `src`.
 fn violations(src: &Path) -> Vec<String> {
+    let root = root_items(&std::fs::read_to_string(src.join("lib.rs")).unwrap_or_default());
     let mut found = Vec::new();
     let mut files = Vec::new();
     collect_rs(src, &mut files);
@@ -130,7 +141,7 @@ fn violations(src: &Path) -> Vec<String> {
         let own =
             layer(&module).unwrap_or_else(|| panic!("module `{module}` has no layer in LAYERS"));
         let code = non_test_code(&std::fs::read_to_string(&file).unwrap());
-        for named in named_modules(&code) {
+        for named in named_modules(&code, &root) {
             if named == module {
                 continue;
             }
@@ -201,6 +212,11 @@ fn an_upward_import_is_found() {
     .unwrap();
     std::fs::write(src.join("program.rs"), "use crate::analyze;\n#[cfg(test)]\nmod tests {\n    use super::*;\n    use crate::report::X;\n}\nfn g() { crate::control::f() }\n").unwrap();
     std::fs::write(src.join("names.rs"), "// crate::model in a comment\n").unwrap();
+    std::fs::write(
+        src.join("lib.rs"),
+        "pub use analysis::{analyze, Analysis};\n",
+    )
+    .unwrap();
     assert_eq!(
         violations(src),
         [

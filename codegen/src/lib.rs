@@ -43,4 +43,4 @@ mod text;
 pub use analysis::{analyze, analyze_with, Analysis};
 pub use build::{Build, BuildError};
 pub use emit::Precision;
-pub use io::{write_all_or_nothing, write_if_changed};
+pub use io::{same_file, write_all_or_nothing, write_if_changed};

@@ -15,7 +15,7 @@ use super::design::{self, Law};
 use crate::expr::{ExprId, ExprPool, SignalKind, Symbol};
 use crate::mechanics::Derivation;
 use crate::program::Lowered;
-use crate::program::{FailureKind, FunctionSpec, OutputSpec};
+use crate::program::{FunctionSpec, OutputSpec};
 
 /// Gains smaller than this fraction of the largest are rounding residue of exact zeros (the
 /// decoupled yaw row of the paper's arm) and are not multiplied.
@@ -178,17 +178,7 @@ fn spec(
     inputs: Vec<SignalKind>,
     out: Vec<ExprId>,
 ) -> FunctionSpec {
-    FunctionSpec {
-        name: name.into(),
-        doc,
-        inputs,
-        dof: n,
-        outputs: vec![OutputSpec::vector(name, out)],
-        guards: Vec::new(),
-        fallible: false,
-        failure: FailureKind::SingularMassMatrix,
-        variant: String::new(),
-    }
+    FunctionSpec::infallible(name, doc, inputs, n, vec![OutputSpec::vector(name, out)])
 }
 
 /// The pieces of the law u = g − K(x − x_ref).

@@ -177,7 +177,6 @@ fn plan(spec: &Spec, model: &Model) -> Result<Plan, Vec<Problem>> {
             "the spec states nothing to meet: give at least one bound (and the joints have no effort limits to bound the torque by default)".into(),
         );
     }
-    drop(report);
     if !problems.is_empty() {
         return Err(problems);
     }

@@ -631,7 +631,7 @@ fn the_corpus_never_panics_and_every_accepted_model_emits_code_that_compiles() {
                 "-Werror",
                 "-I",
             ])
-            .arg(&dir)
+            .arg(dir)
             .arg(dir.join(name))
             .output()
             .expect("gcc runs (install gcc)");

@@ -583,7 +583,7 @@ fn the_build_api_takes_a_urdf_file() {
     .unwrap();
     let written = arm_codegen::Build::new()
         .model(&model)
-        .out_dir(&dir)
+        .out_dir(dir)
         .quiet()
         .compile()
         .unwrap_or_else(|e| panic!("{e}"));

@@ -4,7 +4,7 @@
 //! with its domain errors, weight-set lookup, and the refusal of two outputs with one path.
 //! It prints nothing to stdout; commands return their stdout text to `main`.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use arm_codegen::model::{ControllerSpec, Model, NamedWeights};
 use arm_codegen::program::{Inputs, RunError};
@@ -108,23 +108,12 @@ pub fn vector(flag: &str, parts: &[String], n: usize) -> Result<Vec<f64>, Failur
 }
 
 /// Refuses two outputs that name one file (`--rust x --c ./x`) before anything is written:
-/// the second would replace the first, and both share one temporary name. Paths are compared
-/// by their canonical parent directory and file name, so the files need not exist yet.
+/// the second would replace the first. Paths are compared by [`arm_codegen::same_file`], so
+/// the files need not exist yet.
 pub fn distinct_outputs(outputs: &[(&str, &Path)]) -> Result<(), Failure> {
-    let identity = |path: &Path| -> PathBuf {
-        let parent = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
-        match (parent.canonicalize(), path.file_name()) {
-            (Ok(dir), Some(name)) => dir.join(name),
-            // A missing directory or a path without a file name: the write reports it.
-            _ => path.to_path_buf(),
-        }
-    };
     for (k, (flag, path)) in outputs.iter().enumerate() {
         for (other, other_path) in &outputs[..k] {
-            if identity(path) == identity(other_path) {
+            if arm_codegen::same_file(path, other_path) {
                 return Err(Failure::input(format!(
                     "error: --{other} {} and --{flag} {} are the same file; give each output its own path",
                     other_path.display(),
