@@ -384,7 +384,10 @@ impl Program {
             }
         }
         t.clear();
+        t.resize(self.ops.len(), 0.0);
+        // The guards are sorted by the temporary they check; `next` is the next one's.
         let mut guards = self.guards.iter().peekable();
+        let mut next = guards.peek().map_or(usize::MAX, |g| g.value.0 as usize);
         for (i, op) in self.ops.iter().enumerate() {
             let v = match op {
                 Op::Input(s) => inputs.get(*s),
@@ -396,10 +399,11 @@ impl Program {
                 Op::Neg(a) => -t[a.0 as usize],
                 Op::Call(f, args) => f.apply(|k| t[args[k].0 as usize]),
             };
-            t.push(v);
+            t[i] = v;
             // A guard is checked as soon as its value exists, before anything divides by it;
             // written so that NaN fails too.
-            while let Some(g) = guards.next_if(|g| g.value.0 as usize == i) {
+            while i == next {
+                let g = guards.next().expect("`next` names a guard");
                 if !g.side.holds(v, g.threshold) {
                     return Err(RunError::Guard(GuardFailure {
                         code: g.code,
@@ -409,6 +413,7 @@ impl Program {
                         threshold: g.threshold,
                     }));
                 }
+                next = guards.peek().map_or(usize::MAX, |g| g.value.0 as usize);
             }
         }
         Ok(())

@@ -400,29 +400,8 @@ fn simulate_runs_both_experiments() {
 /// The main job: every promised file is written and parses; the tables have their rows.
 #[test]
 fn report_writes_every_promised_file() {
-    let out_tmp = tempfile::tempdir().unwrap();
-    let out = out_tmp.path().join("armgen-report");
-    let _ = std::fs::remove_dir_all(&out);
-    // The firmware-in-the-loop section comes from `armgen-hil MODEL --report` (tools/hil,
-    // tested there): here a stand-in that echoes its arguments shows the wiring.
-    std::fs::create_dir_all(&out).unwrap();
-    let fake = out.join("fake-armgen-hil");
-    std::fs::write(
-        &fake,
-        "#!/bin/sh\necho \"stand-in section for $(basename \"$1\") $2\"\n",
-    )
-    .unwrap();
-    use std::os::unix::fs::PermissionsExt as _;
-    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_armgen"))
-        .args(["report", "--out", out.to_str().unwrap(), "--quiet"])
-        .env("ARMGEN_HIL", &fake)
-        .current_dir(WORKSPACE)
-        .output()
-        .expect("armgen runs");
-    assert!(o.status.success(), "{}", stderr(&o));
-    std::fs::remove_file(&fake).unwrap();
-    let md = std::fs::read_to_string(out.join("report.md")).expect("report.md");
+    let run = crate::paper_report::paper_report();
+    let md = run.markdown();
     assert!(
         md.contains("## 10. Firmware in the loop (`armgen-hil`)\n\nstand-in section for sofyan3dof.ron --report"),
         "the firmware section"
@@ -458,18 +437,12 @@ fn report_writes_every_promised_file() {
         "IK table + nominal + disturbed rows of waypoint 5"
     );
     let mut svgs = 0;
-    for entry in std::fs::read_dir(&out).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "svg") {
-            let text = std::fs::read_to_string(&path).unwrap();
-            let doc = roxmltree::Document::parse(&text)
-                .unwrap_or_else(|e| panic!("{}: not XML: {e}", path.display()));
+    for (name, text) in &run.files {
+        if name.ends_with(".svg") {
+            let doc =
+                roxmltree::Document::parse(text).unwrap_or_else(|e| panic!("{name}: not XML: {e}"));
             assert_eq!(doc.root_element().tag_name().name(), "svg");
-            assert!(
-                md.contains(path.file_name().unwrap().to_str().unwrap()),
-                "{} is not referenced",
-                path.display()
-            );
+            assert!(md.contains(name.as_str()), "{name} is not referenced");
             svgs += 1;
         }
     }
@@ -477,7 +450,11 @@ fn report_writes_every_promised_file() {
         svgs, 6,
         "a step plot per joint, the waypoint path, the waypoint errors and the tuned set's trade-off"
     );
-    let _ = std::fs::remove_dir_all(&out);
+    assert_eq!(
+        run.files.len(),
+        svgs + 1,
+        "report.md and the plots, nothing else"
+    );
 }
 
 /// A controller section without a stabilising LQR (an unstable mode with no weight in Q) is

@@ -3,13 +3,13 @@
 //! every weight set of the step test, named in a legend, with the step target labelled; the
 //! path plot numbers every waypoint; the error chart has the labelled 1 cm requirement line;
 //! and the error chart comes out byte-identical from an independent rerun of the experiments.
-//! Runs the library's `report` on the paper's model, `models/sofyan3dof.ron`.
+//! Reads the shared `armgen report` run on the built-in paper's arm (`paper_report.rs`).
 
 use std::path::Path;
 
 use arm_codegen::analyze;
 use arm_codegen::model::Model;
-use arm_codegen::report::paper::{report, run_waypoints, ReportSettings};
+use arm_codegen::report::paper::{run_waypoints, ReportSettings};
 use arm_codegen::report::plots;
 
 const WORKSPACE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
@@ -44,16 +44,11 @@ fn texts<'a>(doc: &'a roxmltree::Document<'a>) -> Vec<&'a str> {
 fn the_report_plots_are_bounded_labelled_and_deterministic() {
     let root = Path::new(WORKSPACE);
     let model = Model::load(root.join("models/sofyan3dof.ron")).expect("the paper's model loads");
-    let errata = std::fs::read_to_string(root.join("models/sofyan3dof.errata.md")).expect("errata");
     let ctl = model.controller.clone().expect("a controller section");
     let a = analyze(model);
     let settings = ReportSettings::default();
-    let files = report(&a, Some(&errata), &settings, &mut |_| {}).expect("the report runs");
-    let md = &files
-        .iter()
-        .find(|(name, _)| name == "report.md")
-        .expect("report.md")
-        .1;
+    let files = &crate::paper_report::paper_report().files;
+    let md = crate::paper_report::paper_report().markdown();
 
     let svgs: Vec<&(String, String)> = files.iter().filter(|(n, _)| n.ends_with(".svg")).collect();
     let mut names: Vec<&str> = svgs.iter().map(|(n, _)| n.as_str()).collect();
@@ -64,6 +59,7 @@ fn the_report_plots_are_bounded_labelled_and_deterministic() {
             "step_joint1.svg",
             "step_joint2.svg",
             "step_joint3.svg",
+            "tradeoff_tuned.svg",
             "waypoint_errors.svg",
             "waypoints.svg"
         ]

@@ -3,24 +3,24 @@
 //! simulations with the stated band; every weight set labelled with its source; the tuned set
 //! beside the paper's.
 
+use arm_codegen::control::design::Law;
+use arm_codegen::control::experiments::step_test;
+use arm_codegen::control::simulate::SimConfig;
 use arm_codegen::model::Model;
-use arm_codegen::report::paper::{report, run_steps, ReportSettings, CLAIM_BAND};
+use arm_codegen::report::paper::{ReportSettings, CLAIM_BAND};
+
+use crate::paper_report::paper_report;
 
 const PAPER: &str = include_str!("../../../models/sofyan3dof.ron");
-const SPEC: &str = include_str!("../../../models/specs/sofyan3dof_waypoints.ron");
 
-/// One test on purpose (a long one): every check reads the same report run (seconds of
-/// simulation and tuning); each block checks one claim of the verdict.
+/// One test on purpose (a long one): each block checks one claim of the verdict of the
+/// shared `armgen report` run (the built-in paper's arm, tuned to
+/// models/specs/sofyan3dof_waypoints.ron).
 #[test]
 fn the_verdict_comes_first_and_its_table_2_counts_follow_from_the_simulations() {
     let a = arm_codegen::analyze(Model::parse(PAPER, "models/sofyan3dof.ron").unwrap());
-    let settings = ReportSettings {
-        spec: Some(("models/specs/sofyan3dof_waypoints.ron".into(), SPEC.into())),
-        ..Default::default()
-    };
-    let errata = include_str!("../../../models/sofyan3dof.errata.md");
-    let files = report(&a, Some(errata), &settings, &mut |_| {}).unwrap();
-    let md = &files[0].1;
+    let run = paper_report();
+    let md = run.markdown();
     let verdict = md.find("## Verdict").expect("a verdict section");
     assert!(
         verdict < md.find("## 1. Model").unwrap(),
@@ -46,8 +46,13 @@ fn the_verdict_comes_first_and_its_table_2_counts_follow_from_the_simulations() 
     }
     // Table 2, recomputed: per claim set and joint, rise and peak torque against `initial`,
     // a change within the band neither holding nor failing.
-    let steps = run_steps(&a, &ReportSettings::default(), &mut |_| {}).unwrap();
-    let by = |name: &str| steps.by_weights.iter().find(|e| e.weights == name).unwrap();
+    // The step tests here, with the report's settings and the model's law.
+    let ctl = a.model.controller.as_ref().unwrap();
+    let config = SimConfig::step_test(ReportSettings::default().step);
+    let by = |name: &str| {
+        let w = ctl.weights.iter().find(|w| w.name == name).unwrap();
+        step_test(&a, w, Law::from(ctl.form), &config).unwrap()
+    };
     let base = by("initial");
     let (mut holds, mut fails, mut within) = (0, 0, 0);
     for (set, more) in [
@@ -117,7 +122,7 @@ fn the_verdict_comes_first_and_its_table_2_counts_follow_from_the_simulations() 
         md.contains("| tuned | θ1 |"),
         "the tuned set's step rows beside the paper's"
     );
-    assert!(files.iter().any(|(n, _)| n == "tradeoff_tuned.svg"));
+    assert!(run.files.iter().any(|(n, _)| n == "tradeoff_tuned.svg"));
     // The errata decided by numbers: the printed M and G agree with the derived ones, the
     // printed C·q̇ and eq. 12 do not, and agree once the errata are applied.
     let row = |claim: &str| {

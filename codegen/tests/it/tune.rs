@@ -1,7 +1,7 @@
 //! `armgen tune` (issue 12): the search meets a spec the paper's `initial` set misses, and the
 //! written model is re-simulated here with the experiments themselves (not through `tune`) to
-//! check every item of the spec; an impossible spec exits 2 naming the conflict; the same spec
-//! gives the same weights.
+//! check every item of the spec, and a second run gives the same weights; an impossible spec
+//! exits 2 naming the conflict.
 
 use std::process::Command;
 
@@ -108,31 +108,57 @@ fn tune_meets_a_spec_the_paper_s_initial_set_misses_and_the_written_model_checks
         !initial.is_empty(),
         "the paper's initial set already meets the spec"
     );
-}
-
-#[test]
-fn the_same_spec_gives_the_same_weights() {
-    let run = || {
-        let o = armgen(&[
-            "tune",
-            "models/sofyan3dof.ron",
-            "--spec",
-            "models/specs/sofyan3dof_waypoints.ron",
-            "--json",
-        ]);
-        assert_eq!(o.status.code(), Some(0));
-        o.stdout
-    };
-    assert_eq!(run(), run());
-}
-
-#[test]
-fn an_impossible_spec_exits_2_naming_the_conflict() {
+    // The same spec gives the same weights: a second run, printing JSON, against the copy.
     let o = armgen(&[
         "tune",
         "models/sofyan3dof.ron",
         "--spec",
-        "models/specs/sofyan3dof_impossible.ron",
+        "models/specs/sofyan3dof_waypoints.ron",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let diagonal = |key: &str| -> Vec<f64> {
+        json[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let w = tuned
+        .controller
+        .as_ref()
+        .unwrap()
+        .weights
+        .iter()
+        .find(|w| w.name == "tuned")
+        .unwrap();
+    let q: Vec<f64> = (0..w.q.len()).map(|i| w.q[i][i]).collect();
+    let r: Vec<f64> = (0..w.r.len()).map(|i| w.r[i][i]).collect();
+    assert_eq!((diagonal("q_diagonal"), diagonal("r_diagonal")), (q, r));
+}
+
+#[test]
+fn an_impossible_spec_exits_2_naming_the_conflict() {
+    // The example spec with a smaller search cap: the conflict is the same at any cap.
+    let scratch = tempfile::tempdir().unwrap();
+    let spec = scratch.path().join("impossible.ron");
+    let text = std::fs::read_to_string(format!(
+        "{WORKSPACE}/models/specs/sofyan3dof_impossible.ron"
+    ))
+    .unwrap();
+    assert!(text.contains("max_evaluations: 150,"));
+    std::fs::write(
+        &spec,
+        text.replace("max_evaluations: 150,", "max_evaluations: 30,"),
+    )
+    .unwrap();
+    let o = armgen(&[
+        "tune",
+        "models/sofyan3dof.ron",
+        "--spec",
+        spec.to_str().unwrap(),
     ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");

@@ -1029,29 +1029,38 @@ fn run_cases(test: &str, joints: std::ops::RangeInclusive<usize>, cases: u32, se
     }
 }
 
-// Case counts: 400 arms of 1–4 joints, 160 of 5–7, 3 states each, and the 6 arms of
-// `C_ARMS` compiled. Each arm is derived in both forms (about 10 ms for 1–4 joints, 30–50 ms
-// for 5–7, where the Lagrangian form stops at its budget) and checked at its states; the two
-// property tests run on the two cores, beside the compile of
-// `emitted_c_equals_emitted_rust_on_random_arms` (the C and Rust compilers in parallel, about
-// 8 s). `time cargo test -p arm-tests --test it properties::` on the 2-core machine, built: 28 s of
-// CPU; 14–24 s of wall time with other builds running beside it (load 2.5–3). The tolerances
-// were chosen on 1500 and 800 arms of the same seeds (of which these are the first), where
-// every check but the Euler–Lagrange one (230×) kept over 4000× room; `--nocapture` prints the
-// room left at these counts.
+// Case counts: 160 arms of 1–4 joints, 48 of 5–7, 3 states each, and the 6 arms of `C_ARMS`
+// compiled; `PROPTEST_CASES=N` runs N arms in each of the two property tests instead (the same
+// seeds, so the default cases are the first N). Each arm is derived in both forms (about 10 ms
+// for 1–4 joints, 30–50 ms for 5–7, where the Lagrangian form stops at its budget) and checked
+// at its states with finite differences. The counts were 400 and 160 until the warm test run
+// had to fit in under a minute (issue 21); `PROPTEST_CASES=400 cargo test -p arm-tests --test
+// it properties::` runs the first 400 arms of each seed, the old counts and more. The
+// tolerances were chosen on 1500 and 800 arms of the same seeds, where every check but the
+// Euler–Lagrange one (230×) kept over 4000× room; `--nocapture` prints the room left.
 
-/// 1–4 joints: the Lagrangian form mostly stays within its budget (on 312 of the 400 arms),
-/// so both forms are checked and compared.
+/// 1–4 joints: the Lagrangian form mostly stays within its budget (on 312 of the first 400
+/// arms), so both forms are checked and compared.
 #[test]
 fn small_random_arms_satisfy_every_identity_in_both_forms() {
-    run_cases("1–4 joints", 1..=4, 400, 0x5eed_0101);
+    run_cases("1–4 joints", 1..=4, cases(160), 0x5eed_0101);
 }
 
 /// 5–7 joints: mostly the recursive form alone (the Lagrangian one stops at its budget on all
-/// but 10 of the 160 arms).
+/// but 10 of the first 160 arms).
 #[test]
 fn large_random_arms_satisfy_every_identity() {
-    run_cases("5–7 joints", 5..=MAX_JOINTS, 160, 0x5eed_0102);
+    run_cases("5–7 joints", 5..=MAX_JOINTS, cases(48), 0x5eed_0102);
+}
+
+/// `default` arms, or `PROPTEST_CASES` when it is set (proptest's own variable).
+fn cases(default: u32) -> u32 {
+    match std::env::var("PROPTEST_CASES") {
+        Ok(v) => v
+            .parse()
+            .unwrap_or_else(|_| panic!("PROPTEST_CASES must be a whole number, got {v:?}")),
+        Err(_) => default,
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
