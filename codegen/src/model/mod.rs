@@ -407,7 +407,7 @@ impl Model {
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
         if is_urdf {
-            return urdf::import(text, source, None)?.into_model();
+            return urdf::import(text, source, &urdf::ImportOptions::default())?.into_model();
         }
         let options = ron::Options::default()
             .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);

@@ -234,7 +234,7 @@ fn a_fixed_joint_merges_mass_centre_of_mass_and_inertia() {
     assert_eq!(m.links[m.end_effector.0].name, "tip");
     assert_eq!(m.end_effector.1, [0.0; 3]);
     // What was merged is said.
-    let notes = urdf::import(MERGE, "merge.urdf", None)
+    let notes = urdf::import(MERGE, "merge.urdf", &urdf::ImportOptions::default())
         .unwrap()
         .notes
         .join("\n");
@@ -314,7 +314,7 @@ fn damping_prismatic_and_continuous_joints_import() {
         "continuous without <limit>: no limits at all"
     );
     assert_eq!(spin.velocity_limit, f64::INFINITY);
-    let notes = urdf::import(FEATURES, "features.urdf", None)
+    let notes = urdf::import(FEATURES, "features.urdf", &urdf::ImportOptions::default())
         .unwrap()
         .notes
         .join("\n");
@@ -396,9 +396,13 @@ fn the_tool_can_be_named_even_when_it_was_merged() {
     let path = workspace_root().join("models/ur5.urdf");
     let text = std::fs::read_to_string(&path).unwrap();
     let model = |tool| {
-        urdf::import(&text, "models/ur5.urdf", Some(tool))
-            .and_then(urdf::UrdfImport::into_model)
-            .unwrap()
+        urdf::import(
+            &text,
+            "models/ur5.urdf",
+            &urdf::ImportOptions::with_tool(Some(tool)),
+        )
+        .and_then(urdf::UrdfImport::into_model)
+        .unwrap()
     };
     let m = model("tool0");
     assert_eq!(m.links[m.end_effector.0].name, "wrist_3_link");
@@ -408,7 +412,12 @@ fn the_tool_can_be_named_even_when_it_was_merged() {
         (m.links[m.end_effector.0].name.as_str(), m.end_effector.1),
         ("forearm_link", [0.0; 3])
     );
-    let e = urdf::import(&text, "models/ur5.urdf", Some("gripper")).unwrap_err();
+    let e = urdf::import(
+        &text,
+        "models/ur5.urdf",
+        &urdf::ImportOptions::with_tool(Some("gripper")),
+    )
+    .unwrap_err();
     let message = e.to_string();
     assert!(
         message.starts_with("error: models/ur5.urdf: tool: the tool link `gripper` is not a link of the robot (links are: base_link, "),
@@ -460,7 +469,9 @@ fn the_written_ron_loads_as_the_same_model() {
     ];
     for (name, text) in files {
         let direct = Model::parse(&text, name).unwrap_or_else(|e| panic!("{e}"));
-        let written = urdf::import(&text, name, None).unwrap().to_ron();
+        let written = urdf::import(&text, name, &urdf::ImportOptions::default())
+            .unwrap()
+            .to_ron();
         assert!(written.starts_with("// Imported from "), "{written}");
         let back =
             Model::parse(&written, "written.ron").unwrap_or_else(|e| panic!("{e}\n{written}"));
@@ -552,7 +563,7 @@ fn a_robot_name_becomes_a_lower_case_snake_case_model_name() {
     ] {
         let text = robot(name);
         assert_eq!(parse(&text).name, model, "robot `{name}`");
-        let import = urdf::import(&text, "r.urdf", None).unwrap();
+        let import = urdf::import(&text, "r.urdf", &urdf::ImportOptions::default()).unwrap();
         let noted = import.notes.iter().any(|n| {
             n.starts_with(&format!(
                 "Model name: `{model}`, from the robot name `{name}`"

@@ -53,6 +53,7 @@ impl Assembly<'_, '_, '_> {
         Ok(UrdfImport {
             file,
             notes,
+            warnings: Vec::new(),
             source: self.source.to_string(),
             locations,
         })

@@ -66,20 +66,59 @@ use reader::Reader;
 /// Gravity of an imported model: URDF has none; ROS and URDF put z up.
 pub const GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
 
-/// Reads URDF text as a [`ModelFile`]; `source` names the file in messages, `tool` the link
-/// of the end effector (default: see the module documentation). The file is not validated
-/// yet: [`Model::parse`] of a `.urdf` path does both.
+/// How a URDF file is imported: the selection and the policies a user chooses. The default
+/// imports the whole tree with the end effector by the default rule, problems that leave the
+/// dynamics defined as warnings.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ImportOptions {
+    /// The link of the end effector (default: see the module documentation).
+    pub tool: Option<String>,
+    /// Warnings are errors (`--strict`).
+    pub strict: bool,
+    /// How mimic joints are modelled.
+    pub mimic: MimicMode,
+    /// Keep only the chain from this link (default: the tree's root).
+    pub root: Option<String>,
+    /// … to this link (default: every link below the root).
+    pub tip: Option<String>,
+    /// Joints fixed at a value (rad or m), their links merged.
+    pub lock: Vec<(String, f64)>,
+}
+
+impl ImportOptions {
+    /// The default options with the end effector on `tool`.
+    pub fn with_tool(tool: Option<&str>) -> Self {
+        ImportOptions {
+            tool: tool.map(str::to_string),
+            ..Self::default()
+        }
+    }
+}
+
+/// How a mimic joint (`<mimic joint multiplier offset>`) is modelled.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum MimicMode {
+    /// A coupled coordinate: q_m = multiplier · q + offset, not a new degree of freedom.
+    #[default]
+    Couple,
+    /// Fixed at its offset.
+    Lock,
+}
+
+/// Reads URDF text as a [`ModelFile`]; `source` names the file in messages. The file is not
+/// validated yet: [`Model::parse`] of a `.urdf` path does both.
 pub fn to_model_file(
     text: &str,
     source: &str,
-    tool: Option<&str>,
+    options: &ImportOptions,
 ) -> Result<ModelFile, ModelError> {
-    import(text, source, tool).map(|i| i.file)
+    import(text, source, options).map(|i| i.file)
 }
 
 /// Reads URDF text: the model file, what the import changed, and where each link and joint
 /// came from (so that [`UrdfImport::into_model`] reports problems at their elements).
-pub fn import(text: &str, source: &str, tool: Option<&str>) -> Result<UrdfImport, ModelError> {
+pub fn import(text: &str, source: &str, options: &ImportOptions) -> Result<UrdfImport, ModelError> {
+    let tool = options.tool.as_deref();
     let doc = Document::parse(text).map_err(|e| xml_error(text, source, &e))?;
     let mut reader = Reader::new(&doc);
     let robot = read::read_robot(&mut reader, &doc);
@@ -114,6 +153,10 @@ pub struct UrdfImport {
     /// What the import merged, dropped and assumed, one sentence each: the header of the RON
     /// file `armgen import` writes.
     pub notes: Vec<String>,
+    /// Problems that leave the dynamics defined (the model is used as written), each located:
+    /// printed on stderr, listed by `check`, written into the RON file as comments, and errors
+    /// under [`ImportOptions::strict`].
+    pub warnings: Vec<UrdfProblem>,
     source: String,
     /// Field paths of `file` (`links[2]`, `joints[0].limits`, …) with the position of the URDF
     /// element each comes from; the first entry, with an empty path, is the `<robot>` element
@@ -262,7 +305,7 @@ mod tests {
     }
 
     fn err(text: &str) -> Vec<UrdfProblem> {
-        match import(text, "r.urdf", None) {
+        match import(text, "r.urdf", &ImportOptions::default()) {
             Err(ModelError::Urdf { problems, .. }) => problems,
             Err(other) => panic!("expected URDF problems, got {other}"),
             Ok(_) => panic!("the file imported"),

@@ -31,8 +31,12 @@ pub fn exec(args: Args) -> Outcome {
             .to_string(),
         )
     })?;
-    let imported = arm_codegen::model::urdf::import(&text, &shown, tool.as_deref())
-        .map_err(|e| Failure::input(e.to_string()))?;
+    let imported = arm_codegen::model::urdf::import(
+        &text,
+        &shown,
+        &arm_codegen::model::urdf::ImportOptions::with_tool(tool.as_deref()),
+    )
+    .map_err(|e| Failure::input(e.to_string()))?;
     let ron = imported.to_ron();
     let model = imported
         .into_model()
