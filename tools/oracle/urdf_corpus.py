@@ -243,6 +243,7 @@ def main():
     jobs += CASES
     if args.only:
         jobs = [j for j in jobs if args.only in j[0]]
+    header = stamp(version)  # before the run: the commit the binary was built from, presumably
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for rel, options in jobs:
@@ -250,7 +251,7 @@ def main():
             rows.append(row)
             print(f"{row['result']:12} {rel} {row['options']} {row['error']} {row['time']}s "
                   f"{row.get('reason', '')}", flush=True)
-    text = table(rows, stamp(version))
+    text = table(rows, header)
     if args.only:
         print(text)
     else:
