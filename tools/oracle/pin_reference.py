@@ -15,7 +15,8 @@ are those of `urdf::ImportOptions`:
   its offset (`buildReducedModel`).
 - `root`, `tip`: only the movable joints on the path from `root` down to `tip` stay degrees of
   freedom; every other movable joint is locked (`buildReducedModel`) at its `lock` value, else
-  at 0 (a mimic joint at multiplier * its locked leader + offset). So the rest of the tree beyond
+  at 0 (a mimic joint at multiplier * its locked leader + offset; a mimic joint whose leader
+  stays a degree of freedom stays coupled to it, on the path or not). So the rest of the tree beyond
   the root rides on the chain as fixed mass (the tool or gripper beyond the tip included), and
   what is not beyond the root cannot move the chain: with a fixed base its mass does not enter
   the chain's dynamics. Gravity is (0, 0, -9.81) in the root link's frame (armgen's convention
@@ -140,8 +141,10 @@ class Reference:
             if chain is None:
                 raise ValueError(f"--root {top} is not above --tip {tip}")
             keep = {n for n in chain if joints[n]["type"] != "fixed"}
-        keep -= set(lock)
         mimics = {n for n in movable if joints[n]["mimic"]}
+        if mode == "couple":  # a mimic joint moves with its leader, on the chain or not
+            keep |= {n for n in mimics if joints[n]["mimic"][0] in keep}
+        keep -= set(lock)
         for n in sorted(mimics):
             leader = joints[n]["mimic"][0]
             if leader not in joints:

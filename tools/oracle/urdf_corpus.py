@@ -64,6 +64,7 @@ CASES = [
     ("talos_data/robots/talos_full_v2.urdf", {"root": "torso_2_link", "tip": "arm_right_7_link"}),
     ("tiago_description/robots/tiago.urdf", {"root": "torso_lift_link", "tip": "arm_7_link"}),
     ("panda_description/urdf/panda.urdf", {"mimic": "lock"}),
+    ("panda_description/urdf/panda.urdf", {"root": "panda_link0", "tip": "panda_leftfinger"}),
     ("baxter_description/urdf/baxter.urdf",
      {"root": "base", "tip": "left_hand_link", "lock": [("left_e0", 0.4)]}),
 ]
