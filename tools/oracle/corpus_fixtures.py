@@ -102,8 +102,10 @@ def options_json(options):
 
 
 def notes(ref, options):
-    coupled = (f"Coupled mimic joints (not degrees of freedom; Pinocchio's mimic model): "
-               f"{ref.coupled}; their damping is carried to the leader as b + r^2 b_m. "
+    coupled = (f"Coupled mimic joints (not degrees of freedom): {ref.coupled}; Pinocchio's "
+               "model with every joint free, evaluated at q_full = J q + offset and projected "
+               "(M = J^T M J, forces J^T), checked equal to Pinocchio's mimic model where that "
+               "loads; their damping carried to the leader as b + r^2 b_m. "
                if ref.coupled else "")
     locked = (f"Locked joints (buildReducedModel at these values): {ref.locked}. "
               if ref.locked else "")
@@ -115,8 +117,8 @@ def notes(ref, options):
         "M = crba (symmetrised); nle = nonLinearEffects = C qd + G (no damping); G = "
         "computeGeneralizedGravity; h = nle + damping * qd (armgen's nonlinear_effects); rnea = "
         "M qdd + h (pin.rnea + damping * qd); aba = inv(M) (tau - h) (pin.aba at tau - damping "
-        "* qd, or a solve with M where Pinocchio's aba refuses mimic joints). The URDF numbers as "
-        "Pinocchio reads them (no rotation snapping). states[0] is all zero; then {N_RANDOM} states from "
+        "* qd; a solve with M where mimic joints are coupled). The URDF numbers as Pinocchio "
+        f"reads them (no rotation snapping). states[0] is all zero; then {N_RANDOM} states from "
         "numpy.random.default_rng(seed), per state q, qd, qdd, tau: q uniform within the joint "
         "limits ([-pi, pi] where there are none or wider ones), qd, qdd in [-2, 2], tau in "
         "[-5, 5]. import: the urdf::ImportOptions the test passes. expect_warnings: links each "
@@ -194,7 +196,8 @@ def main():
                 tmp = target.with_suffix(target.suffix + ".tmp")
                 tmp.write_text(text)
                 os.replace(tmp, target)
-        print(f"{rel}: {len(text.encode())} bytes" + (" (changed)" if old != text else " (unchanged)"))
+        state = " (changed)" if old != text else " (unchanged)"
+        print(f"{rel}: {len(text.encode())} bytes{state}")
     if args.check and changed:
         sys.exit(f"fixtures out of date: {changed}")
 

@@ -30,8 +30,8 @@ b * qd opposing the motion: tau = M qdd + C qd + G + b qd. Pinocchio stores the 
 rnea, nonLinearEffects and aba ignore it, so it is added here: rnea + b qd, and
 aba(q, qd, tau - b qd). A coupled mimic joint m (q_m = r q_i + o) carries its own damping b_m
 along: its torque -b_m r qd_i does virtual work through dq_m/dq_i = r, so the leader i gets
-b_i + r^2 b_m (J^T diag(b) J). Coulomb friction is not compared (Pinocchio has no Coulomb term in these
-algorithms).
+b_i + r^2 b_m (J^T diag(b) J). Coulomb friction is not compared (Pinocchio has no Coulomb term
+in these algorithms).
 
 Forward dynamics with coupled mimic joints: Pinocchio's aba has no coupled form (and 4.1's
 aba refuses JointModelMimic), so there `aba` = solve(M, tau - nle - b qd), checked against the
@@ -127,7 +127,8 @@ class Reference:
         assert mode in ("couple", "lock"), mode
         lock = dict(options.get("lock") or [])
         for name in lock:
-            assert name in joints and joints[name]["type"] != "fixed", f"--lock {name}: no such joint"
+            if name not in joints or joints[name]["type"] == "fixed":
+                raise ValueError(f"--lock {name}: no such movable joint")
         movable = [n for n, j in joints.items() if j["type"] != "fixed"]
         # Joints that stay degrees of freedom (before mimic coupling).
         keep = set(movable)
@@ -327,4 +328,5 @@ def relative_error(got, want):
     """max |got - want| / max(1, max |want|): the measure of every comparison."""
     got, want = np.asarray(got, dtype=float), np.asarray(want, dtype=float)
     assert got.shape == want.shape, (got.shape, want.shape)
-    return float(np.abs(got - want).max(initial=0.0)) / max(1.0, float(np.abs(want).max(initial=0.0)))
+    scale = max(1.0, float(np.abs(want).max(initial=0.0)))
+    return float(np.abs(got - want).max(initial=0.0)) / scale

@@ -238,7 +238,8 @@ def main():
     ap.add_argument("--only", help="only files whose path contains this; print, do not write")
     args = ap.parse_args()
     if not os.access(args.armgen, os.X_OK):
-        sys.exit(f"{args.armgen}: build it with `cargo build --release --features cli --bin armgen`")
+        sys.exit(f"{args.armgen}: build it with "
+                 "`cargo build --release --features cli --bin armgen`")
     robots, version = robots_dir()
     jobs = [(str(p.relative_to(robots)), {}) for p in sorted(robots.rglob("*.urdf"))]
     jobs += CASES
