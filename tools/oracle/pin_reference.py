@@ -306,9 +306,13 @@ class Reference:
                 ("mimic model nle", np.array(pin.nonLinearEffects(mm, md, xm, vd))[perm], nle),
                 ("mimic model rnea", np.array(pin.rnea(mm, md, xm, vd, vdd))[perm] + b * qd, rnea),
             ]
+        # The round trip through aba loses about cond(M) * eps (icub's massless-inertia links
+        # give cond(M) ~ 1e5); the other identities hold to TOL_SELF.
+        cond = float(np.linalg.cond(M))
         for what, got, want in checks:
             err = relative_error(got, want)
-            assert err <= TOL_SELF, f"self-check {what}: {err:.2e}"
+            tol = max(TOL_SELF, 1e-13 * cond) if "aba" in what else TOL_SELF
+            assert err <= tol, f"self-check {what}: {err:.2e} (cond(M) {cond:.1e})"
         out = {"M": M, "nle": nle, "G": G, "h": h, "rnea": rnea, "aba": aba}
         for k, v in out.items():
             assert np.all(np.isfinite(v)), k

@@ -21,8 +21,9 @@ buildReducedModel), then compares at seeded states, joint by joint name:
 The error of each is max |armgen - pinocchio| / max(1, max |pinocchio|) over the entries of one
 function at one state; a file matches when the worst of them over every function and state is
 at most 1e-9. The table (markdown) says per file: imported and matching, mismatch (the worst
-error, its function and state), refused by armgen (its first error line), or refused by
-Pinocchio; the time of import + check; armgen's warning count.
+error, its function and state), refused by armgen (its first error line), eval refused (armgen
+refuses a state, e.g. forward dynamics where M is singular: cond(M) is shown), or not compared
+(Pinocchio refuses the file or fails a self-check); the time of import + check; armgen's warning count.
 
 CI does not run this script (it needs Python, Pinocchio and the downloaded package). From the
 repository root, in the venv of README.md:
@@ -128,7 +129,8 @@ def compare(armgen, ron, ref, names):
         p, _ = run([armgen, "eval", ron, "--q", fmt_vec(q[perm]), "--qd", fmt_vec(qd[perm]),
                     "--qdd", fmt_vec(qdd[perm]), "--tau", fmt_vec(tau[perm]), "--json"])
         if p.returncode != 0:
-            return None, "eval failed: " + p.stderr.strip().splitlines()[0][:150], s
+            why = first_error(p.stderr, Path(ron).parent)
+            return None, f"eval refused state {s}{cond_note(want['M'])}: {why}", s
         got = json.loads(p.stdout)
         ix = np.ix_(perm, perm)
         pairs = [
@@ -141,8 +143,14 @@ def compare(armgen, ron, ref, names):
         for what, a, b in pairs:
             e = relative_error(a, b)
             if e > worst[0] or not np.isfinite(e):
-                worst = (e, what, s)
+                worst = (e, what, f"{s}" + cond_note(want["M"]))
     return worst
+
+
+def cond_note(m):
+    """cond(M) when it is large enough to explain a forward-dynamics error (M nearly singular)."""
+    cond = float(np.linalg.cond(m))
+    return f", cond(M) {cond:.0e}" if cond > 1e6 else ""
 
 
 def one(armgen, robots, rel, options, tmp):
@@ -175,9 +183,14 @@ def one(armgen, robots, rel, options, tmp):
         row["result"] = "not compared"
         row["reason"] = f"Pinocchio: {ref_error}"
         return row
-    worst = compare(armgen, ron, ref, names)
+    try:
+        worst = compare(armgen, ron, ref, names)
+    except AssertionError as e:  # a self-check of pin_reference: Pinocchio's numbers not trusted
+        row["result"] = "not compared"
+        row["reason"] = f"Pinocchio: {e}"
+        return row
     if worst[0] is None:
-        row["result"] = "mismatch"
+        row["result"] = "eval refused" if worst[1].startswith("eval") else "mismatch"
         row["reason"] = worst[1]
         return row
     e, what, s = worst
