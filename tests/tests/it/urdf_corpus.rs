@@ -12,6 +12,7 @@
 use arm_codegen::analyze_with;
 use arm_codegen::mechanics::{Form, FormChoice};
 use arm_codegen::model::urdf::{self, ImportOptions, MimicMode};
+use arm_codegen::model::Model;
 use arm_codegen::program::Inputs;
 use arm_tests::workspace_root;
 use serde_json::Value;
@@ -78,16 +79,18 @@ fn relative_error(got: &[f64], want: &[f64]) -> f64 {
     }
 }
 
-fn check(name: &str) {
+/// The fixture `name`, and the model armgen imports from its URDF with its options (every
+/// expected warning checked).
+fn import(name: &str) -> (Value, Model) {
     let root = workspace_root();
     let fx: Value = serde_json::from_str(
         &std::fs::read_to_string(root.join(DIR).join(format!("{name}.json"))).expect("fixture"),
     )
     .expect("fixture JSON");
-    let file = fx["model"].as_str().expect("model");
-    let source = std::fs::read_to_string(root.join(file)).expect("fixture URDF");
+    let file = fx["model"].as_str().expect("model").to_string();
+    let source = std::fs::read_to_string(root.join(&file)).expect("fixture URDF");
     let opts = options(&fx["import"]);
-    let imported = urdf::import(&source, file, &opts)
+    let imported = urdf::import(&source, &file, &opts)
         .unwrap_or_else(|e| panic!("{name}: {file} with {opts:?} does not import:\n{e}"));
     let warnings: Vec<String> = imported
         .warnings
@@ -104,30 +107,37 @@ fn check(name: &str) {
     let model = imported
         .into_model()
         .unwrap_or_else(|e| panic!("{name}: {file} is refused:\n{e}"));
+    (fx, model)
+}
 
-    // Pinocchio's joint order differs from the file's on trees: map by name.
-    let want_names: Vec<&str> = fx["joint_names"]
+/// For each of armgen's degrees of freedom, its index among the fixture's `joint_names`
+/// (Pinocchio's order differs from the file's on trees).
+fn permutation(name: &str, fx: &Value, model: &Model) -> Vec<usize> {
+    let want: Vec<&str> = fx["joint_names"]
         .as_array()
         .expect("joint_names")
         .iter()
         .map(|v| v.as_str().expect("name"))
         .collect();
-    let n = want_names.len();
     let ours: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
     assert_eq!(
         model.dof(),
-        n,
-        "{name}: degrees of freedom {ours:?} vs {want_names:?}"
+        want.len(),
+        "{name}: degrees of freedom {ours:?} vs {want:?}"
     );
-    let perm: Vec<usize> = ours
-        .iter()
+    ours.iter()
         .map(|j| {
-            want_names
-                .iter()
+            want.iter()
                 .position(|w| w == j)
-                .unwrap_or_else(|| panic!("{name}: joint `{j}` is not among {want_names:?}"))
+                .unwrap_or_else(|| panic!("{name}: joint `{j}` is not among {want:?}"))
         })
-        .collect();
+        .collect()
+}
+
+fn check(name: &str) {
+    let (fx, model) = import(name);
+    let perm = permutation(name, &fx, &model);
+    let n = perm.len();
     // Without coupled joints the URDF damping is each joint's viscous friction, as written.
     if fx["coupled"].as_array().is_some_and(Vec::is_empty) {
         let damping = numbers(&fx["damping"]);
@@ -135,21 +145,21 @@ fn check(name: &str) {
             assert_eq!(j.friction, damping[p], "{name}: friction of `{}`", j.name);
         }
     }
-    let pick = |v: &[f64]| perm.iter().map(|&p| v[p]).collect::<Vec<f64>>();
-    let pick_matrix = |m: &[f64]| {
+    let pick = |v: &Value| perm.iter().map(|&p| numbers(v)[p]).collect::<Vec<f64>>();
+    let pick_matrix = |v: &Value| {
+        let m = numbers(v);
         perm.iter()
-            .flat_map(|&r| perm.iter().map(move |&c| m[r * n + c]))
+            .flat_map(|&r| perm.iter().map(|&c| m[r * n + c]).collect::<Vec<_>>())
             .collect::<Vec<f64>>()
     };
-
     let a = analyze_with(model, FormChoice::Only(Form::Recursive));
     let mut worst = (0.0_f64, String::new());
     for (s, st) in fx["states"].as_array().expect("states").iter().enumerate() {
         let (q, qd, qdd, tau) = (
-            pick(&numbers(&st["q"])),
-            pick(&numbers(&st["qd"])),
-            pick(&numbers(&st["qdd"])),
-            pick(&numbers(&st["tau"])),
+            pick(&st["q"]),
+            pick(&st["qd"]),
+            pick(&st["qdd"]),
+            pick(&st["tau"]),
         );
         let inputs = Inputs {
             q: &q,
@@ -159,11 +169,11 @@ fn check(name: &str) {
             ..Default::default()
         };
         for (function, key, want) in [
-            ("mass_matrix", "M", pick_matrix(&numbers(&st["M"]))),
-            ("nonlinear_effects", "h", pick(&numbers(&st["h"]))),
-            ("gravity", "G", pick(&numbers(&st["G"]))),
-            ("inverse_dynamics", "rnea", pick(&numbers(&st["rnea"]))),
-            ("forward_dynamics", "aba", pick(&numbers(&st["aba"]))),
+            ("mass_matrix", "M", pick_matrix(&st["M"])),
+            ("nonlinear_effects", "h", pick(&st["h"])),
+            ("gravity", "G", pick(&st["G"])),
+            ("inverse_dynamics", "rnea", pick(&st["rnea"])),
+            ("forward_dynamics", "aba", pick(&st["aba"])),
         ] {
             let got = a
                 .functions
