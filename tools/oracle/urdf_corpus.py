@@ -22,7 +22,8 @@ The error of each is max |armgen - pinocchio| / max(1, max |pinocchio|) over the
 function at one state; a file matches when the worst of them over every function and state is
 at most 1e-9. The table (markdown) says per file: imported and matching, mismatch (the worst
 error, its function and state), refused by armgen (its first error line), eval refused (armgen
-refuses a state, e.g. forward dynamics where M is singular: cond(M) is shown), or not compared
+refuses a state; where only the forward dynamics is refused, M being singular there, the rest is
+compared and the refusal noted with cond(M)), or not compared
 (Pinocchio refuses the file or fails a self-check); the time of import + check; armgen's warning count.
 
 CI does not run this script (it needs Python, Pinocchio and the downloaded package). From the
@@ -118,33 +119,42 @@ def fmt_vec(v):
 
 
 def compare(armgen, ron, ref, names):
-    """Worst relative error over functions and states: (error, function, state)."""
+    """Worst relative error over functions and states: (error, function, state, notes); or
+    (None, why, state). Where armgen refuses the forward dynamics at a state (a guard: M
+    singular there), the other functions are compared and the refusal noted."""
     try:
         perm = [ref.names.index(n) for n in names]  # armgen index -> pinocchio index
     except ValueError:
         return None, f"joints differ: armgen {names} vs pinocchio {ref.names}", None
     worst = (0.0, "", 0)
+    notes = []
     for s, (q, qd, qdd, tau) in enumerate(ref.states(SEED, N_RANDOM)):
         want = ref.evaluate(q, qd, qdd, tau)
-        p, _ = run([armgen, "eval", ron, "--q", fmt_vec(q[perm]), "--qd", fmt_vec(qd[perm]),
-                    "--qdd", fmt_vec(qdd[perm]), "--tau", fmt_vec(tau[perm]), "--json"])
+        cmd = [armgen, "eval", ron, "--q", fmt_vec(q[perm]), "--qd", fmt_vec(qd[perm]),
+               "--qdd", fmt_vec(qdd[perm]), "--json"]
+        p, _ = run(cmd + ["--tau", fmt_vec(tau[perm])])
         if p.returncode != 0:
             why = first_error(p.stderr, Path(ron).parent)
-            return None, f"eval refused state {s}{cond_note(want['M'])}: {why}", s
+            p, _ = run(cmd)
+            if p.returncode != 0 or "forward_dynamics" not in why:
+                return None, f"eval refused state {s}{cond_note(want['M'])}: {why}", s
+            notes.append(f"forward dynamics refused at state {s}{cond_note(want['M'])}")
         got = json.loads(p.stdout)
         ix = np.ix_(perm, perm)
         pairs = [
-            ("M", np.array(got["mass_matrix"]), want["M"][ix]),
+            ("M", got["mass_matrix"], want["M"][ix]),
             ("nle", np.array(got["coriolis"]) + np.array(got["gravity"]), want["nle"][perm]),
-            ("G", np.array(got["gravity"]), want["G"][perm]),
-            ("ID", np.array(got["inverse_dynamics"]), want["rnea"][perm]),
-            ("FD", np.array(got["forward_dynamics"]), want["aba"][perm]),
+            ("G", got["gravity"], want["G"][perm]),
+            ("ID", got["inverse_dynamics"], want["rnea"][perm]),
+            ("FD", got.get("forward_dynamics"), want["aba"][perm]),
         ]
         for what, a, b in pairs:
-            e = relative_error(a, b)
+            if a is None:
+                continue
+            e = relative_error(np.array(a), b)
             if e > worst[0] or not np.isfinite(e):
                 worst = (e, what, f"{s}" + cond_note(want["M"]))
-    return worst
+    return worst + ("; ".join(notes),)
 
 
 def cond_note(m):
@@ -193,10 +203,10 @@ def one(armgen, robots, rel, options, tmp):
         row["result"] = "eval refused" if worst[1].startswith("eval") else "mismatch"
         row["reason"] = worst[1]
         return row
-    e, what, s = worst
+    e, what, s, notes = worst
     row["error"] = f"{e:.1e} ({what}, state {s})" if what else "0"
     row["result"] = "match" if e <= TOL else "mismatch"
-    row["reason"] = ""
+    row["reason"] = notes
     return row
 
 
