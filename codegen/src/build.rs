@@ -75,6 +75,7 @@ pub struct Build {
     rust: RustOptions,
     c_header: Option<COptions>,
     quiet: bool,
+    strict: bool,
 }
 
 impl Build {
@@ -131,6 +132,14 @@ impl Build {
         self
     }
 
+    /// Refuse a model with warnings (e.g. a URDF inertia that breaks the triangle
+    /// inequality), as `armgen --strict` does; by default each warning is printed as a
+    /// `cargo:warning=` line (unless [`Build::quiet`]) and the model is used as written.
+    pub fn strict(mut self, yes: bool) -> Self {
+        self.strict = yes;
+        self
+    }
+
     /// Do not print `cargo:` lines (for use outside build scripts).
     pub fn quiet(mut self) -> Self {
         self.quiet = true;
@@ -155,7 +164,17 @@ impl Build {
             if !self.quiet {
                 println!("cargo:rerun-if-changed={}", path.display());
             }
-            let model = Model::load(path).map_err(BuildError::Model)?;
+            let mut model = Model::load(path).map_err(BuildError::Model)?;
+            if self.strict {
+                model = model.deny_warnings().map_err(BuildError::Model)?;
+            } else if !self.quiet {
+                for w in &model.warnings {
+                    // Cargo shows one line per `cargo:warning=`: the first line of each.
+                    let first = w.to_string();
+                    let first = first.lines().next().unwrap_or_default();
+                    println!("cargo:warning={}", first.trim_start_matches("warning: "));
+                }
+            }
             let name = model.name.clone();
             let analysis = analyze(model);
             if let (Some(Err(why)), false) = (&analysis.control, self.quiet) {

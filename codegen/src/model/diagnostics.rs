@@ -24,6 +24,48 @@ pub struct UrdfProblem {
     pub message: String,
     /// The text of the offending line.
     pub source_line: String,
+    /// A warning (the model is usable as written), not an error: listed beside the errors of
+    /// a refused file, so that one run reports everything.
+    pub warning: bool,
+}
+
+/// A problem that leaves a loaded model usable as written (e.g. an inertia tensor that breaks
+/// the triangle inequality), located like an error: printed by the CLI on stderr, listed by
+/// `armgen check`, an error under `--strict` ([`super::Model::deny_warnings`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Warning {
+    /// In a URDF file, at a line and column.
+    Urdf {
+        /// The path as given.
+        path: String,
+        /// Where and what.
+        problem: UrdfProblem,
+    },
+    /// In a RON file, at a field path.
+    Field {
+        /// The path as given.
+        path: String,
+        /// Where and what.
+        problem: Problem,
+    },
+}
+
+impl std::fmt::Display for Warning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Warning::Urdf { path, problem: p } => f.write_str(&render_located(
+                "warning",
+                path,
+                p.line,
+                p.column,
+                &p.message,
+                &p.source_line,
+            )),
+            Warning::Field { path, problem: p } => {
+                write!(f, "warning: {path}: {}: {}", p.field, p.message)
+            }
+        }
+    }
 }
 
 /// Why a model could not be loaded.
@@ -335,6 +377,18 @@ fn found_at(lines: &[&str], line: usize, column: usize) -> Option<String> {
 }
 
 fn render_syntax(path: &str, line: usize, column: usize, message: &str, source: &str) -> String {
+    render_located("error", path, line, column, message, source)
+}
+
+/// `label: path:line:column: message`, then the line with a caret under the column.
+fn render_located(
+    label: &str,
+    path: &str,
+    line: usize,
+    column: usize,
+    message: &str,
+    source: &str,
+) -> String {
     let number = line.to_string();
     let pad = " ".repeat(number.len());
     let caret_pad: String = source
@@ -345,7 +399,7 @@ fn render_syntax(path: &str, line: usize, column: usize, message: &str, source: 
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "error: {path}:{line}:{column}: {}",
+        "{label}: {path}:{line}:{column}: {}",
         lowercase_first(message)
     );
     let _ = writeln!(out, "{pad} |");
@@ -377,10 +431,23 @@ fn render_urdf(path: &str, problems: &[UrdfProblem]) -> String {
         if k > 0 {
             out += "\n\n";
         }
-        out += &render_syntax(path, p.line, p.column, &p.message, &p.source_line);
+        let label = if p.warning { "warning" } else { "error" };
+        out += &render_located(label, path, p.line, p.column, &p.message, &p.source_line);
     }
     if problems.len() > 1 {
         let _ = write!(out, "\n\n{}", problem_count(path, problems.len()));
+        let warnings = problems.iter().filter(|p| p.warning).count();
+        if warnings > 0 {
+            let _ = write!(
+                out,
+                " ({warnings} of them {}, which alone would not refuse the file)",
+                if warnings == 1 {
+                    "a warning"
+                } else {
+                    "warnings"
+                }
+            );
+        }
     }
     out
 }

@@ -18,7 +18,7 @@ mod validate;
 use std::fmt;
 use std::path::Path;
 
-pub use diagnostics::{ModelError, Problem, UrdfProblem, MAX_LISTED_PROBLEMS};
+pub use diagnostics::{ModelError, Problem, UrdfProblem, Warning, MAX_LISTED_PROBLEMS};
 
 /// Rotation-matrix entries of joint origins (and of URDF inertial and fixed-joint origins)
 /// that lie strictly within this distance of 0, 1 or −1 are replaced by it, so that a quarter
@@ -32,6 +32,18 @@ pub const ROTATION_SNAP: f64 = 1e-9;
 /// N·m, rad): far beyond any robot arm, and small enough that the derived constants (products
 /// of a few of them) stay finite in `f32`.
 pub const MAX_MAGNITUDE: f64 = 1e6;
+
+/// How far a principal moment may be negative before an inertia tensor is refused, whatever
+/// its size (kg·m²): 1e-7 is a gram at a centimetre, far below any link that matters to the
+/// dynamics of an arm, and above the defects vendor files carry on sensor and antenna links
+/// (Tiago's −3.5e-8). The tolerance is the larger of this and [`INERTIA_RELATIVE`] of the
+/// largest principal moment.
+pub const INERTIA_FLOOR: f64 = 1e-7;
+
+/// The tolerance of the inertia rules relative to the tensor's largest principal moment:
+/// a smallest moment down to −1e-9 of the largest is rounding (nothing is said), as is a
+/// triangle inequality short by that much.
+pub const INERTIA_RELATIVE: f64 = 1e-9;
 
 /// The largest magnitude of an entry of a controller weight matrix Q or R.
 pub const MAX_WEIGHT: f64 = 1e9;
@@ -125,6 +137,9 @@ pub struct Model {
     pub waypoints: Vec<Waypoint>,
     /// Which derivation to emit.
     pub derivation: Derivation,
+    /// What the file gets wrong without making the dynamics undefined, each located; the
+    /// model uses the file as written. [`Model::deny_warnings`] refuses them (`--strict`).
+    pub warnings: Vec<Warning>,
 }
 
 /// The comment lines just above each `(name: "…"` entry of the controller's `weights` list,
@@ -422,6 +437,44 @@ impl Model {
             }
         }
         Ok(model)
+    }
+
+    /// The model, or its warnings as the errors of a refused file (strict mode: `--strict`,
+    /// `Build::strict`).
+    pub fn deny_warnings(self) -> Result<Model, ModelError> {
+        let Some(first) = self.warnings.first() else {
+            return Ok(self);
+        };
+        let path = match first {
+            Warning::Urdf { path, .. } | Warning::Field { path, .. } => path.clone(),
+        };
+        let strict = |message: &str| format!("{message} (a warning, refused in strict mode)");
+        let mut located = Vec::new();
+        let mut fields = Vec::new();
+        for w in self.warnings {
+            match w {
+                Warning::Urdf { problem, .. } => located.push(UrdfProblem {
+                    message: strict(&problem.message),
+                    warning: false,
+                    ..problem
+                }),
+                Warning::Field { problem, .. } => fields.push(Problem {
+                    message: strict(&problem.message),
+                    ..problem
+                }),
+            }
+        }
+        Err(if located.is_empty() {
+            ModelError::Invalid {
+                path,
+                problems: fields,
+            }
+        } else {
+            ModelError::Urdf {
+                path,
+                problems: located,
+            }
+        })
     }
 
     /// The joints whose origin rotation has entries that [`ROTATION_SNAP`] moved onto 0 or

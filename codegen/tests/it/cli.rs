@@ -646,6 +646,46 @@ fn import_of_a_refused_file_is_bad_input_located_in_the_file() {
 }
 
 #[test]
+fn warnings_go_to_stderr_check_and_the_ron_and_strict_makes_them_exit_2() {
+    let urdf = "tests/fixtures/urdf/warnings/inertia_triangle.urdf";
+    let warning = format!("warning: {urdf}:");
+    let o = armgen(&["check", urdf]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).starts_with(&warning), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains(&warning),
+        "check lists it: {}",
+        stdout(&o)
+    );
+    let scratch = tempfile::tempdir().unwrap();
+    let out = scratch.path().join("camera.ron");
+    let o = armgen(&["import", urdf, "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).contains(&warning), "{}", stderr(&o));
+    let ron = std::fs::read_to_string(&out).unwrap();
+    assert!(ron.contains(&format!("// Warning: {urdf}:")), "{ron}");
+    std::fs::remove_file(&out).unwrap();
+    // --strict, before or after the subcommand: exit 2, one error per warning, nothing written.
+    for args in [
+        vec!["check", "--strict", urdf],
+        vec!["--strict", "check", urdf],
+        vec!["import", "--strict", urdf, "--out", out.to_str().unwrap()],
+        vec!["derive", "--strict", urdf],
+    ] {
+        let message = assert_input_error(&args);
+        assert!(
+            message.starts_with(&format!("error: {urdf}:"))
+                && message.contains("(a warning, refused in strict mode)"),
+            "armgen {args:?}: {message}"
+        );
+    }
+    assert!(!out.exists(), "nothing is written under --strict");
+    // A model without warnings is not affected.
+    let o = armgen(&["check", "--strict", "models/ur5.urdf"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
+#[test]
 fn every_refused_urdf_is_rejected_by_check_with_its_line_and_column() {
     for model in invalid_urdf_files() {
         let message = assert_input_error(&["check", &model]);

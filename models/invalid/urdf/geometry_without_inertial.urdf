@@ -1,4 +1,4 @@
-<!-- Problem: link `forearm` has a mesh but no `<inertial>`. -->
+<!-- Problem: joint `elbow` moves only link `forearm`, which has a mesh but no `<inertial>`: massless (a warning), so the joint moves no mass (an error). -->
 <robot name="arm">
   <link name="base"/>
   <link name="upper_arm">

@@ -50,9 +50,38 @@ pub fn note(text: &str) {
     let _ = std::io::stderr().write_all(text.as_bytes());
 }
 
+/// `--strict`: the model's warnings are errors. Set once by `main` before a command runs
+/// (every command loads its model through [`load`]).
+static STRICT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Sets `--strict` for [`load`] and `import`.
+pub fn set_strict(strict: bool) {
+    STRICT.store(strict, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// Whether `--strict` was given.
+pub fn strict() -> bool {
+    STRICT.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 /// Loads and validates a model (RON, or URDF by extension); the error is located in the file.
+/// Its warnings are printed on stderr, or refuse it under `--strict`.
 pub fn load(path: &Path) -> Result<Model, Failure> {
-    Model::load(path).map_err(|e| Failure::input(e.to_string()))
+    let model = Model::load(path).map_err(|e| Failure::input(e.to_string()))?;
+    if strict() {
+        return model
+            .deny_warnings()
+            .map_err(|e| Failure::input(e.to_string()));
+    }
+    print_warnings(&model.warnings);
+    Ok(model)
+}
+
+/// Prints warnings on stderr, a blank line after each.
+pub fn print_warnings(warnings: &[arm_codegen::model::Warning]) {
+    for w in warnings {
+        note(&format!("{w}\n\n"));
+    }
 }
 
 /// The model's controller section, or the error that it has none; `why` is appended to the

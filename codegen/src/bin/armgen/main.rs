@@ -29,6 +29,10 @@ use common::{Failure, Outcome};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Treat the model's warnings (e.g. a URDF inertia that breaks the triangle inequality)
+    /// as errors: exit status 2.
+    #[arg(long, global = true)]
+    strict: bool,
 }
 
 #[derive(Subcommand)]
@@ -96,6 +100,7 @@ fn main() -> ExitCode {
             return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
         }
     };
+    common::set_strict(cli.strict);
     let outcome = std::panic::catch_unwind(|| run(cli.command))
         .unwrap_or_else(|_| Err(Failure::internal(String::new())));
     match outcome {

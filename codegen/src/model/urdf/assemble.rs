@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use roxmltree::Node;
 
 use super::merge::{merge_notes, merged_link};
-use super::read::{Robot, UrdfJointKind};
+use super::read::{NoLimit, Robot, UrdfJointKind};
 use super::reader::Reader;
 use super::tree::Tree;
 use super::{Position, UrdfImport, GRAVITY};
@@ -54,6 +54,7 @@ impl Assembly<'_, '_, '_> {
             file,
             notes,
             warnings: Vec::new(),
+            strict: false,
             source: self.source.to_string(),
             locations,
         })
@@ -118,6 +119,7 @@ impl Assembly<'_, '_, '_> {
             ));
         }
         notes.extend(merge_notes(robot, self.tree));
+        notes.extend(self.limit_notes());
         notes.extend(self.dropped_notes());
         notes.push(format!(
             "Gravity: URDF has none; ({:?}, {:?}, {:?}) m/s² assumed (z up).",
@@ -222,6 +224,21 @@ impl Assembly<'_, '_, '_> {
             },
             note,
         ))
+    }
+
+    /// One note per idiom for "no such limit" that some joint's `<limit>` uses, naming the
+    /// joints.
+    fn limit_notes(&self) -> Vec<String> {
+        let mut by_idiom: BTreeMap<NoLimit, Vec<&str>> = BTreeMap::new();
+        for j in &self.robot.joints {
+            for &idiom in &j.no_limits {
+                by_idiom.entry(idiom).or_default().push(j.name);
+            }
+        }
+        by_idiom
+            .into_iter()
+            .map(|(idiom, joints)| format!("Limits: {} for {}.", idiom.sentence(), quoted(&joints)))
+            .collect()
     }
 
     /// The notes of what the import dropped: geometry, Coulomb friction, joint elements

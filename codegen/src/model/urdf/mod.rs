@@ -60,7 +60,7 @@ use roxmltree::Document;
 
 use super::diagnostics::lowercase_first;
 use super::schema::ModelFile;
-use super::{validate, Model, ModelError, Problem, UrdfProblem};
+use super::{validate, Model, ModelError, Problem, UrdfProblem, Warning};
 use reader::Reader;
 
 /// Gravity of an imported model: URDF has none; ROS and URDF put z up.
@@ -115,34 +115,60 @@ pub fn to_model_file(
     import(text, source, options).map(|i| i.file)
 }
 
-/// Reads URDF text: the model file, what the import changed, and where each link and joint
-/// came from (so that [`UrdfImport::into_model`] reports problems at their elements).
+/// Reads URDF text: the model file, what the import changed, its warnings, and where each
+/// link and joint came from (so that [`UrdfImport::into_model`] reports problems at their
+/// elements). A refused file's error lists every error found, then every warning.
 pub fn import(text: &str, source: &str, options: &ImportOptions) -> Result<UrdfImport, ModelError> {
     let tool = options.tool.as_deref();
     let doc = Document::parse(text).map_err(|e| xml_error(text, source, &e))?;
     let mut reader = Reader::new(&doc);
     let robot = read::read_robot(&mut reader, &doc);
-    let fail = |reader: Reader<'_, '_>| ModelError::Urdf {
-        path: source.to_string(),
-        problems: reader.problems,
-    };
+    let fail =
+        |reader: Reader<'_, '_>| refusal(source, reader.problems, reader.warnings, options.strict);
     let Some(robot) = robot else {
         return Err(fail(reader));
     };
     let Some(tree) = tree::Tree::build(&mut reader, &robot) else {
         return Err(fail(reader));
     };
-    tree::refuse_geometry_without_inertial(&mut reader, &robot, &tree);
+    tree::warn_geometry_without_inertial(&mut reader, &robot, &tree);
     if !reader.problems.is_empty() {
         return Err(fail(reader));
     }
-    assemble::Assembly {
+    let mut imported = assemble::Assembly {
         reader: &reader,
         robot: &robot,
         tree: &tree,
         source,
     }
-    .run(tool)
+    .run(tool)?;
+    imported.warnings = reader.warnings;
+    imported.strict = options.strict;
+    Ok(imported)
+}
+
+/// The error of a refused file: every error, then every warning (as errors under `strict`).
+fn refusal(
+    source: &str,
+    mut errors: Vec<UrdfProblem>,
+    warnings: Vec<UrdfProblem>,
+    strict: bool,
+) -> ModelError {
+    errors.extend(warnings.into_iter().map(|w| {
+        if strict {
+            UrdfProblem {
+                message: format!("{} (a warning, refused in strict mode)", w.message),
+                warning: false,
+                ..w
+            }
+        } else {
+            w
+        }
+    }));
+    ModelError::Urdf {
+        path: source.to_string(),
+        problems: errors,
+    }
 }
 
 /// An imported URDF file.
@@ -157,6 +183,8 @@ pub struct UrdfImport {
     /// printed on stderr, listed by `check`, written into the RON file as comments, and errors
     /// under [`ImportOptions::strict`].
     pub warnings: Vec<UrdfProblem>,
+    /// Warnings are errors ([`ImportOptions::strict`]).
+    strict: bool,
     source: String,
     /// Field paths of `file` (`links[2]`, `joints[0].limits`, …) with the position of the URDF
     /// element each comes from; the first entry, with an empty path, is the `<robot>` element
@@ -165,29 +193,57 @@ pub struct UrdfImport {
 }
 
 impl UrdfImport {
-    /// Validates the model; problems are located at the URDF elements they come from.
+    /// Validates the model; problems are located at the URDF elements they come from, and a
+    /// refusal lists the import's warnings after them. The model's warnings are the import's:
+    /// the rules of every model warn about the inertia of merged links, which the import has
+    /// already warned about at the `<inertia>` elements they were merged from (merging
+    /// physical tensors gives a physical one), so those are not repeated. Under
+    /// [`ImportOptions::strict`] a warning refuses the file.
     pub fn into_model(self) -> Result<Model, ModelError> {
         let UrdfImport {
             file,
             source,
             locations,
+            warnings,
+            strict,
             ..
         } = self;
         match validate::validate(file, &source) {
-            Err(ModelError::Invalid { path, problems }) => Err(ModelError::Urdf {
-                path,
-                problems: problems
+            Err(ModelError::Invalid { problems, .. }) => {
+                let errors = problems
                     .into_iter()
                     .map(|p| locate(&locations, p))
-                    .collect(),
-            }),
-            other => other,
+                    .collect();
+                Err(refusal(&source, errors, warnings, strict))
+            }
+            Err(other) => Err(other),
+            Ok(_) if strict && !warnings.is_empty() => {
+                Err(refusal(&source, Vec::new(), warnings, strict))
+            }
+            Ok(mut model) => {
+                model.warnings = warnings
+                    .into_iter()
+                    .map(|problem| Warning::Urdf {
+                        path: source.clone(),
+                        problem,
+                    })
+                    .collect();
+                Ok(model)
+            }
         }
     }
 
-    /// The model as RON, with the notes as its header comment.
+    /// The model as RON, with the notes and then the warnings (`Warning: FILE:LINE:COLUMN:
+    /// …`) as its header comment.
     pub fn to_ron(&self) -> String {
-        super::ron_writer::to_ron_with_comment(&self.file, &self.notes)
+        let mut header = self.notes.clone();
+        header.extend(self.warnings.iter().map(|w| {
+            format!(
+                "Warning: {}:{}:{}: {}",
+                self.source, w.line, w.column, w.message
+            )
+        }));
+        super::ron_writer::to_ron_with_comment(&self.file, &header)
     }
 }
 
@@ -218,13 +274,22 @@ struct Position {
 }
 
 impl Position {
-    /// `message` located here.
+    /// The error `message` located here.
     fn problem(self, message: String) -> UrdfProblem {
         UrdfProblem {
             line: self.line,
             column: self.column,
             message,
             source_line: self.source_line,
+            warning: false,
+        }
+    }
+
+    /// The warning `message` located here.
+    fn warning(self, message: String) -> UrdfProblem {
+        UrdfProblem {
+            warning: true,
+            ..self.problem(message)
         }
     }
 }

@@ -13,7 +13,8 @@ use super::xacro_message;
 use crate::model::diagnostics::suggestion;
 use crate::model::rotation;
 use crate::model::schema::Limits;
-use crate::model::validate;
+use crate::model::validate::{self, InertiaDefect};
+use crate::model::MAX_MAGNITUDE;
 
 /// The joint types armgen imports.
 const JOINT_TYPES: &[&str] = &["revolute", "continuous", "prismatic", "fixed"];
@@ -35,6 +36,31 @@ pub(super) enum UrdfJointKind {
     Fixed,
 }
 
+/// A URDF way of writing "no such limit" in `<limit>`, read as none.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub(super) enum NoLimit {
+    /// `lower == upper` on a revolute joint: no position limits.
+    EqualPosition,
+    /// `effort="0"`: no effort limit.
+    ZeroEffort,
+    /// `velocity="0"`: no velocity limit.
+    ZeroVelocity,
+    /// A limit at or beyond [`MAX_MAGNITUDE`] (`-1e16`): that limit is none.
+    Huge,
+}
+
+impl NoLimit {
+    /// What the file says and how it is read, for the notes.
+    pub(super) fn sentence(self) -> String {
+        match self {
+            NoLimit::EqualPosition => "`lower` equal to `upper` on a revolute joint read as no position limits".to_string(),
+            NoLimit::ZeroEffort => "`effort=\"0\"` read as no effort limit".to_string(),
+            NoLimit::ZeroVelocity => "`velocity=\"0\"` read as no velocity limit".to_string(),
+            NoLimit::Huge => format!("limits of magnitude {MAX_MAGNITUDE:e} or more (armgen's bound for model constants) read as none"),
+        }
+    }
+}
+
 /// A `<joint>` as read; its ends are link names with the offset of their attribute.
 pub(super) struct UrdfJoint<'a, 't> {
     pub(super) name: &'a str,
@@ -46,6 +72,8 @@ pub(super) struct UrdfJoint<'a, 't> {
     pub(super) rpy: [f64; 3],
     pub(super) axis: [f64; 3],
     pub(super) limits: Option<Limits>,
+    /// The limits written as URDF's idioms for "none", read as none (noted).
+    pub(super) no_limits: Vec<NoLimit>,
     pub(super) damping: f64,
     /// Coulomb friction (dropped, noted).
     pub(super) coulomb: f64,
@@ -120,27 +148,18 @@ pub(super) fn read_robot<'a, 't>(
     reader.problems.is_empty().then_some(robot)
 }
 
-/// The first sign that the document is xacro: an element in the xacro namespace, else the
-/// declaration of the namespace.
+/// The first sign that the document is xacro: an element in the xacro namespace. Declaring
+/// the namespace is not one: every file xacro writes keeps `xmlns:xacro` on its root
+/// (expressions in values are refused where values are read, [`Reader`]).
 fn xacro_at(root: Node<'_, '_>) -> Option<(usize, String)> {
-    let is_xacro = |uri: &str| uri.contains("xacro");
-    if let Some(e) = root
-        .descendants()
-        .find(|n| n.is_element() && n.tag_name().namespace().is_some_and(is_xacro))
-    {
-        return Some((e.range().start, format!("`<{}>`", tag(e))));
-    }
-    let declared = root
-        .namespaces()
-        .any(|ns| ns.name() == Some("xacro") || is_xacro(ns.uri()));
-    declared.then(|| {
-        let text = root.document().input_text();
-        let start = root.range().start;
-        let offset = text[root.range()]
-            .find("xmlns:xacro")
-            .map_or(start, |i| start + i);
-        (offset, "`xmlns:xacro` on the root element".to_string())
-    })
+    root.descendants()
+        .find(|n| {
+            n.is_element()
+                && n.tag_name()
+                    .namespace()
+                    .is_some_and(|uri| uri.contains("xacro"))
+        })
+        .map(|e| (e.range().start, format!("`<{}>`", tag(e))))
 }
 
 fn read_link<'a, 't>(reader: &mut Reader<'_, 't>, node: Node<'a, 't>) -> UrdfLink<'a, 't> {
@@ -192,8 +211,14 @@ fn read_inertial<'t>(
     let [ixx, ixy, ixz, iyy, iyz, izz] = entries;
     let tensor = [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]];
     if complete {
-        if let Some(problem) = validate::inertia_problem(name, &tensor) {
-            reader.report(inertia_node.range().start, problem);
+        match validate::inertia_defect(name, &tensor) {
+            Some(InertiaDefect::Refused(problem)) => {
+                reader.report(inertia_node.range().start, problem)
+            }
+            Some(InertiaDefect::Warning(problem)) => {
+                reader.warn(inertia_node.range().start, problem)
+            }
+            None => {}
         }
     }
     let mass = mass?;
@@ -239,7 +264,10 @@ fn read_joint<'a, 't>(
             .unwrap_or([1.0, 0.0, 0.0]),
         _ => [1.0, 0.0, 0.0],
     };
-    let limits = read_limits(reader, node, kind, &what);
+    let (limits, no_limits) = match read_limits(reader, node, kind, &what) {
+        Some((limits, no_limits)) => (Some(limits), no_limits),
+        None => (None, Vec::new()),
+    };
     // `damping` is the viscous friction of the model; `friction` (Coulomb) has no counterpart
     // and is only kept to say in the notes that it was dropped.
     let (damping, coulomb) = match reader.child(node, "dynamics", &what, false) {
@@ -271,6 +299,7 @@ fn read_joint<'a, 't>(
         rpy,
         axis,
         limits,
+        no_limits,
         damping,
         coulomb,
         ignored,
@@ -327,13 +356,13 @@ fn read_joint_kind<'t>(
 
 /// The `<limit>` of a joint: required for revolute and prismatic joints (lower and upper
 /// default to 0, as in URDF), optional for continuous ones (position limits ignored), unread
-/// for fixed ones.
+/// for fixed ones; with the idioms for "none" it read as none.
 fn read_limits<'t>(
     reader: &mut Reader<'_, 't>,
     node: Node<'_, 't>,
     kind: UrdfJointKind,
     what: &str,
-) -> Option<Limits> {
+) -> Option<(Limits, Vec<NoLimit>)> {
     let limit_node = reader.child(node, "limit", what, false);
     match (kind, limit_node) {
         (UrdfJointKind::Fixed, _) => None,
@@ -362,14 +391,63 @@ fn read_limits<'t>(
                 )
             };
             match (lower, upper, effort, velocity) {
-                (Some(lower), Some(upper), Some(effort), Some(velocity)) => Some(Limits {
-                    lower,
-                    upper,
-                    effort,
-                    velocity,
-                }),
+                (Some(lower), Some(upper), Some(effort), Some(velocity)) => Some(no_limit_idioms(
+                    kind,
+                    Limits {
+                        lower,
+                        upper,
+                        effort,
+                        velocity,
+                    },
+                )),
                 _ => None,
             }
         }
     }
+}
+
+/// The limits with URDF's idioms for "none" read as none (±∞), and which idioms were found:
+/// a limit at or beyond [`MAX_MAGNITUDE`] in its direction (`lower="-1e16"`), `lower ==
+/// upper` on a revolute joint, `effort="0"`, `velocity="0"` (a continuous joint's ±∞ position
+/// limits are its own, not an idiom).
+fn no_limit_idioms(kind: UrdfJointKind, mut l: Limits) -> (Limits, Vec<NoLimit>) {
+    let mut found = Vec::new();
+    let mut none = |found_it: bool, idiom: NoLimit| {
+        if found_it && !found.contains(&idiom) {
+            found.push(idiom);
+        }
+        found_it
+    };
+    if none(
+        l.lower.is_finite() && l.lower <= -MAX_MAGNITUDE,
+        NoLimit::Huge,
+    ) {
+        l.lower = f64::NEG_INFINITY;
+    }
+    if none(
+        l.upper.is_finite() && l.upper >= MAX_MAGNITUDE,
+        NoLimit::Huge,
+    ) {
+        l.upper = f64::INFINITY;
+    }
+    if none(l.effort >= MAX_MAGNITUDE, NoLimit::Huge) {
+        l.effort = f64::INFINITY;
+    }
+    if none(l.velocity >= MAX_MAGNITUDE, NoLimit::Huge) {
+        l.velocity = f64::INFINITY;
+    }
+    if none(
+        kind == UrdfJointKind::Revolute && l.lower == l.upper,
+        NoLimit::EqualPosition,
+    ) {
+        (l.lower, l.upper) = (f64::NEG_INFINITY, f64::INFINITY);
+    }
+    if none(l.effort == 0.0, NoLimit::ZeroEffort) {
+        l.effort = f64::INFINITY;
+    }
+    if none(l.velocity == 0.0, NoLimit::ZeroVelocity) {
+        l.velocity = f64::INFINITY;
+    }
+    found.sort();
+    (l, found)
 }

@@ -13,6 +13,8 @@ pub(super) struct Reader<'d, 't> {
     doc: &'d Document<'t>,
     /// Every problem reported so far, in the order found.
     pub(super) problems: Vec<UrdfProblem>,
+    /// Every warning (a problem that leaves the model usable as written), in the order found.
+    pub(super) warnings: Vec<UrdfProblem>,
 }
 
 impl<'d, 't> Reader<'d, 't> {
@@ -21,7 +23,14 @@ impl<'d, 't> Reader<'d, 't> {
         Reader {
             doc,
             problems: Vec::new(),
+            warnings: Vec::new(),
         }
+    }
+
+    /// Warns with `message` at byte `offset` of the text.
+    pub(super) fn warn(&mut self, offset: usize, message: impl Into<String>) {
+        let warning = position(self.doc, offset).warning(message.into());
+        self.warnings.push(warning);
     }
 
     /// Reports `message` at byte `offset` of the text.
@@ -35,7 +44,7 @@ impl<'d, 't> Reader<'d, 't> {
         position(self.doc, offset)
     }
 
-    /// A required attribute; reports its absence at the element.
+    /// A required attribute; reports its absence at the element, and a xacro expression in it.
     pub(super) fn required<'a>(
         &mut self,
         node: Node<'a, 't>,
@@ -43,6 +52,12 @@ impl<'d, 't> Reader<'d, 't> {
         what: &str,
     ) -> Option<&'a str> {
         let value = node.attribute(attribute);
+        if let Some(attr) = node.attribute_node(attribute) {
+            if is_xacro_expression(attr.value()) {
+                self.report_xacro_expression(attr);
+                return None;
+            }
+        }
         if value.is_none() {
             self.report(
                 node.range().start,
@@ -107,11 +122,8 @@ impl<'d, 't> Reader<'d, 't> {
         let raw = &self.doc.input_text()[range.clone()];
         let value = attr.value();
         let described = format!("{what}: `{attribute}` of `<{}>`", tag(node));
-        if value.contains("${") || value.contains("$(") {
-            self.report(
-                range.start,
-                xacro_message(&format!("`{value}` is a xacro expression")),
-            );
+        if is_xacro_expression(value) {
+            self.report_xacro_expression(attr);
             return None;
         }
         // Offsets of the tokens in the raw text, for the caret; an entity reference in the
@@ -185,6 +197,22 @@ impl<'d, 't> Reader<'d, 't> {
             ),
         }
     }
+}
+
+impl Reader<'_, '_> {
+    /// Reports the xacro expression in `attr`'s value, at the value.
+    pub(super) fn report_xacro_expression(&mut self, attr: roxmltree::Attribute<'_, '_>) {
+        self.report(
+            attr.range_value().start,
+            xacro_message(&format!("`{}` is a xacro expression", attr.value())),
+        );
+    }
+}
+
+/// A value xacro would expand: `${…}` (a property or an expression) or `$(…)` (a substitution
+/// argument such as `$(arg prefix)` or `$(find pkg)`).
+pub(super) fn is_xacro_expression(value: &str) -> bool {
+    value.contains("${") || value.contains("$(")
 }
 
 /// Byte offsets of the whitespace-separated tokens of `s`.

@@ -271,17 +271,18 @@ fn place(
     (placement, order)
 }
 
-/// Refuses links that move and show geometry but have no `<inertial>`.
-pub(super) fn refuse_geometry_without_inertial(
+/// Warns about links that move and show geometry but have no `<inertial>` (massless: if the
+/// joint moves nothing else, the mass check of every model refuses it).
+pub(super) fn warn_geometry_without_inertial(
     reader: &mut Reader<'_, '_>,
     robot: &Robot<'_, '_>,
     tree: &Tree,
 ) {
     for (l, link) in robot.links.iter().enumerate() {
         if link.has_geometry && link.body.is_none() && tree.placement[l].host != tree.root {
-            reader.report(
+            reader.warn(
                 link.node.range().start,
-                format!("link `{}` has geometry but no `<inertial>`: add its mass and inertia; armgen does not compute inertia from meshes", link.name),
+                format!("link `{}` moves and has geometry but no `<inertial>`: imported as massless (as Pinocchio does; armgen does not compute inertia from meshes); add its `<inertial>` if the body has mass", link.name),
             );
         }
     }

@@ -10,9 +10,19 @@ use crate::model::{Problem, MAX_MAGNITUDE};
 #[derive(Default)]
 pub(super) struct Checker {
     pub(super) problems: Vec<Problem>,
+    /// Problems that leave the model usable (the model's warnings).
+    pub(super) warnings: Vec<Problem>,
 }
 
 impl Checker {
+    /// Adds a warning at `field`.
+    pub(super) fn warn(&mut self, field: impl Into<String>, message: impl Into<String>) {
+        self.warnings.push(Problem {
+            field: field.into(),
+            message: message.into(),
+        });
+    }
+
     /// Adds a problem at `field`.
     pub(super) fn report(&mut self, field: impl Into<String>, message: impl Into<String>) {
         self.problems.push(Problem {

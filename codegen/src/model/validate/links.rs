@@ -7,7 +7,7 @@ use nalgebra::Matrix3;
 
 use super::checker::{Checker, Item};
 use crate::model::schema::{self, Link};
-use crate::model::{LinkSpec, MAX_MAGNITUDE};
+use crate::model::{LinkSpec, INERTIA_FLOOR, INERTIA_RELATIVE, MAX_MAGNITUDE};
 
 /// The checked links.
 pub(super) struct Links {
@@ -63,32 +63,61 @@ fn check_inertia(c: &mut Checker, at: &str, link: &str, t: &schema::Inertia) -> 
     ) {
         return m;
     }
-    if let Some(problem) = inertia_problem(link, &m) {
-        c.report(at, problem);
+    match inertia_defect(link, &m) {
+        Some(InertiaDefect::Refused(problem)) => c.report(at, problem),
+        Some(InertiaDefect::Warning(problem)) => c.warn(at, problem),
+        None => {}
     }
     m
 }
 
+/// A principal moment for a message: `0`, or in scientific notation (`-2.2e-22`, `1e-3`).
+fn short(v: f64) -> String {
+    if v == 0.0 {
+        "0".to_string()
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// What is wrong with a finite symmetric inertia tensor.
+#[derive(Clone, Debug, PartialEq)]
+pub(in crate::model) enum InertiaDefect {
+    /// Not positive semi-definite beyond the tolerance: the dynamics may be undefined.
+    Refused(String),
+    /// Not positive semi-definite within the tolerance, or breaking the triangle inequality:
+    /// no rigid body has it, but the dynamics is defined; used as written.
+    Warning(String),
+}
+
 /// Why the finite symmetric tensor `m` of link `link` is not the inertia of a rigid body about
-/// its centre of mass, if it is not: it must be positive semi-definite and its principal
-/// moments must satisfy the triangle inequality (1e-9 relative tolerance for both).
-pub(in crate::model) fn inertia_problem(link: &str, m: &[[f64; 3]; 3]) -> Option<String> {
+/// its centre of mass, if it is not. It must be positive semi-definite: a smallest principal
+/// moment below −max([`INERTIA_RELATIVE`]·largest, [`INERTIA_FLOOR`]) is refused, one below
+/// −[`INERTIA_RELATIVE`]·largest (but within that) is a warning. Its principal moments must
+/// satisfy the triangle inequality (within [`INERTIA_RELATIVE`]·largest): a warning.
+pub(in crate::model) fn inertia_defect(link: &str, m: &[[f64; 3]; 3]) -> Option<InertiaDefect> {
     let eig = Matrix3::from_fn(|i, j| m[i][j]).symmetric_eigenvalues();
     let mut p = [eig[0], eig[1], eig[2]];
     p.sort_by(f64::total_cmp);
-    let scale = p[2].abs().max(1e-300);
-    let tol = 1e-9 * scale;
-    if p[0] < -tol {
-        Some(format!(
-            "link `{link}`: inertia tensor must be positive semi-definite, its principal moments are {}, {}, {}; check the signs of the moments and the size of the products",
-            p[0], p[1], p[2]
-        ))
-    } else if p[0] + p[1] < p[2] - tol {
-        Some(format!(
-            "link `{link}`: principal moments {}, {}, {} violate the triangle inequality (no rigid body has them): the two smaller must add up to at least the largest",
-            p[0], p[1], p[2]
-        ))
-    } else {
-        None
+    let scale = p[0].abs().max(p[2].abs());
+    let rounding = INERTIA_RELATIVE * scale;
+    let refused = rounding.max(INERTIA_FLOOR);
+    let moments = p.map(short).join(", ");
+    let triangle = p[0] + p[1] < p[2] - rounding;
+    if p[0] < -refused {
+        return Some(InertiaDefect::Refused(format!(
+            "link `{link}`: inertia tensor is not positive semi-definite: its principal moments are {moments}, the smallest below −{refused:e} kg·m² (the larger of {INERTIA_RELATIVE:e} of the largest and {INERTIA_FLOOR:e}); check the signs of the moments and the size of the products"
+        )));
     }
+    // A negative moment breaks the triangle inequality too; it is the one named.
+    let broken = if p[0] < -rounding {
+        format!("it is not positive semi-definite (the smallest moment is negative, within the tolerance of −{refused:e} kg·m²)")
+    } else if triangle {
+        "the moments break the triangle inequality (the two smaller must add up to at least the largest)".to_string()
+    } else {
+        return None;
+    };
+    Some(InertiaDefect::Warning(format!(
+        "link `{link}`: no rigid body has this inertia tensor (principal moments {moments}): {broken}; it is used as written, correct it to silence this"
+    )))
 }

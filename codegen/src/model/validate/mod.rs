@@ -15,7 +15,7 @@ mod tree;
 mod waypoints;
 
 use checker::Checker;
-pub(super) use links::inertia_problem;
+pub(super) use links::{inertia_defect, InertiaDefect};
 
 use super::schema::ModelFile;
 use super::{Model, ModelError, MAX_JOINTS, MAX_MAGNITUDE};
@@ -61,6 +61,13 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
         ik: file.ik,
         waypoints: file.waypoints,
         derivation: file.derivation,
+        warnings: std::mem::take(&mut c.warnings)
+            .into_iter()
+            .map(|problem| super::Warning::Field {
+                path: source.to_string(),
+                problem,
+            })
+            .collect(),
     };
     if let Some(problem) = assembled::problem(&model) {
         c.problems.push(problem);

@@ -32,6 +32,9 @@ pub fn exec(args: Args) -> Outcome {
     for note in m.snapped_rotations() {
         out += &format!("{note}\n");
     }
+    for w in &m.warnings {
+        out += &format!("{w}\n");
+    }
     if let Some(c) = &m.controller {
         let names: Vec<&str> = c.weights.iter().map(|w| w.name.as_str()).collect();
         out += &format!(

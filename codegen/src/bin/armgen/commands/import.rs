@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use crate::common::{note, output_error, Failure, Outcome};
+use crate::common::{note, output_error, print_warnings, strict, Failure, Outcome};
 
 /// Import a URDF file as a RON model: fixed joints merged, unsupported features refused.
 #[derive(clap::Args)]
@@ -31,17 +31,18 @@ pub fn exec(args: Args) -> Outcome {
             .to_string(),
         )
     })?;
-    let imported = arm_codegen::model::urdf::import(
-        &text,
-        &shown,
-        &arm_codegen::model::urdf::ImportOptions::with_tool(tool.as_deref()),
-    )
-    .map_err(|e| Failure::input(e.to_string()))?;
+    let options = arm_codegen::model::urdf::ImportOptions {
+        strict: strict(),
+        ..arm_codegen::model::urdf::ImportOptions::with_tool(tool.as_deref())
+    };
+    let imported = arm_codegen::model::urdf::import(&text, &shown, &options)
+        .map_err(|e| Failure::input(e.to_string()))?;
     let ron = imported.to_ron();
     let model = imported
         .into_model()
         .map_err(|e| Failure::input(e.to_string()))?;
     arm_codegen::write_if_changed(&out, &ron).map_err(|e| output_error(&out, &e))?;
+    print_warnings(&model.warnings);
     note(&format!(
         "wrote {}: {} ({} DOF, {} links, end effector on `{}`)\n",
         out.display(),
