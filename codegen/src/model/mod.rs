@@ -3,7 +3,8 @@
 //! [`Model::load`] reads a RON file, parses it ([`schema`]) and checks every semantic rule
 //! ([`validate`]), collecting all problems before it returns. A file whose name ends in
 //! `.urdf` is imported instead ([`urdf`]: fixed joints merged, unsupported features refused)
-//! and then validated by the same rules. A [`Model`] that exists is valid: everything
+//! and then validated by the same rules. What is wrong but leaves the dynamics defined (an
+//! inertia no rigid body has) is a located [`Warning`] in [`Model::warnings`], not an error. A [`Model`] that exists is valid: everything
 //! downstream may rely on its invariants and never reports user errors. [`ron_writer`]
 //! writes a [`schema::ModelFile`] back as RON (`armgen import`).
 
@@ -109,8 +110,9 @@ pub use schema::{
 ///
 /// Invariants: names are unique; the joints form a tree over the links with one root (the
 /// base); every number is finite; axes are unit vectors; masses, friction and armature are
-/// non-negative; inertia tensors are positive semi-definite and satisfy the triangle
-/// inequality; controller weights have the right sizes, Q is PSD and R is PD.
+/// non-negative; no inertia tensor has a principal moment below −max(1e-9 · largest,
+/// [`INERTIA_FLOOR`]) (one that is not positive semi-definite within that, or breaks the
+/// triangle inequality, is in [`Model::warnings`]); controller weights have the right sizes, Q is PSD and R is PD.
 #[derive(Clone, Debug)]
 pub struct Model {
     /// The model's name (a C identifier).

@@ -203,3 +203,31 @@ fn a_ron_file_with_an_inertia_no_body_has_loads_with_a_warning_at_its_field() {
     arm_tests::assert_snapshots!([("ron_inertia_triangle".to_string(), description, shown)]);
     assert!(m.deny_warnings().is_err());
 }
+
+#[test]
+fn build_refuses_a_model_with_warnings_only_when_strict() {
+    let scratch = tempfile::tempdir().unwrap();
+    let model = workspace_root().join("tests/fixtures/urdf/warnings/inertia_triangle.urdf");
+    let build = || {
+        arm_codegen::Build::new()
+            .model(&model)
+            .out_dir(scratch.path())
+            .quiet()
+    };
+    let e = build()
+        .strict(true)
+        .compile()
+        .expect_err("strict refuses the warning");
+    assert!(
+        matches!(&e, arm_codegen::BuildError::Model(ModelError::Urdf { problems, .. })
+            if problems.len() == 1 && problems[0].message.contains("link `camera`")),
+        "{e}"
+    );
+    assert_eq!(
+        std::fs::read_dir(scratch.path()).unwrap().count(),
+        0,
+        "nothing is written"
+    );
+    let written = build().compile().unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(written.len(), 1, "{written:?}");
+}

@@ -9,7 +9,11 @@
 //!   `<visual>` and `<collision>` geometry is dropped.
 //! - `<joint>`: `revolute` (position limits `lower`, `upper`, `effort` and `velocity`),
 //!   `continuous` (a revolute joint without position limits; `effort` and `velocity` are kept
-//!   when a `<limit>` gives them), `prismatic`, and `fixed`. `<dynamics damping>` becomes the
+//!   when a `<limit>` gives them), `prismatic`, and `fixed`. URDF's ways of writing "no such
+//!   limit" are read as none (±∞), each with a note: `lower == upper` on a revolute joint
+//!   (position), `effort="0"`, `velocity="0"`, and a limit at or beyond
+//!   [`MAX_MAGNITUDE`](super::MAX_MAGNITUDE) in its direction (`lower="-1e16"`). An effort
+//!   limit that is kept is `tune`'s default peak-torque bound. `<dynamics damping>` becomes the
 //!   viscous `friction`; `<dynamics friction>` (Coulomb friction) has no counterpart in the
 //!   model and is dropped, as are `<calibration>` and `<safety_controller>`. `<axis>` defaults
 //!   to (1, 0, 0) as in URDF. Joints keep their file order, which is the order of q.
@@ -33,16 +37,26 @@
 //! - Rotation-matrix entries within [`ROTATION_SNAP`](super::ROTATION_SNAP) of 0 or ±1 are
 //!   snapped (inertial and fixed-joint origins here, joint origins in the kinematics).
 //!
+//! Warnings, each located, leave the model usable as written (printed on stderr by the CLI,
+//! listed by `armgen check`, written as comments into the RON file `armgen import` writes,
+//! `cargo:warning=` lines of `Build`; errors under [`ImportOptions::strict`], `--strict`,
+//! `Build::strict`): an `<inertia>` no rigid body has — principal moments that break the
+//! triangle inequality, or a smallest moment below −1e-9 of the largest but not below
+//! −max(1e-9 · largest, [`INERTIA_FLOOR`](super::INERTIA_FLOOR)) — and a link that moves and
+//! has `<visual>` or `<collision>` geometry but no `<inertial>` (massless, as in Pinocchio;
+//! armgen does not compute inertia from meshes). A joint that then moves no mass is refused
+//! by the rules of every model.
+//!
 //! Refused, each with a located error: files that are not XML or whose root is not
-//! `<robot>`, xacro files (`xmlns:xacro`, `<xacro:…>` elements, `${…}` expressions), `mimic`,
-//! `floating` and `planar` joints, unknown joint types, missing attributes and elements that
-//! URDF requires, values that are not finite numbers, duplicate names, joints naming
-//! undefined links, links with two parent joints, more than one root or a cycle, and a link
-//! that moves and has `<visual>` or `<collision>` geometry but no `<inertial>` (armgen does
-//! not compute inertia from meshes, and treating a visible body as massless would give wrong
-//! dynamics; links with neither are frames and fine). Problems found after the import (by
-//! the semantic rules of every model, e.g. a lower limit above the upper one) are reported at
-//! the URDF element they come from.
+//! `<robot>`, xacro files (an element in the xacro namespace, or a `${…}` or `$(…)`
+//! expression in a value that is read; declaring `xmlns:xacro` is not one, every file xacro
+//! writes keeps it), `mimic`, `floating` and `planar` joints, unknown joint types, missing
+//! attributes and elements that URDF requires, values that are not finite numbers, a negative
+//! mass, an inertia tensor indefinite beyond the tolerance above, duplicate names, joints
+//! naming undefined links, links with two parent joints, more than one root or a cycle.
+//! Problems found after the import (by the semantic rules of every model, e.g. a lower limit
+//! above the upper one, a joint that moves no mass) are reported at the URDF element they
+//! come from. A refused file's message lists every error found and then every warning.
 //!
 //! The import runs in four steps, one module each: `read` turns the XML elements into raw
 //! links and joints, `tree` checks the joint tree and places every link in the frame of the

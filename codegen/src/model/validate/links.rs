@@ -71,10 +71,11 @@ fn check_inertia(c: &mut Checker, at: &str, link: &str, t: &schema::Inertia) -> 
     m
 }
 
-/// A principal moment for a message: `0`, or in scientific notation (`-2.2e-22`, `1e-3`).
+/// A principal moment for a message: as a decimal from 1e-3 to 1e4 (`0.002`, `3`) and `0`,
+/// else in scientific notation (`-2.2e-22`).
 fn short(v: f64) -> String {
-    if v == 0.0 {
-        "0".to_string()
+    if v == 0.0 || (1e-3..1e4).contains(&v.abs()) {
+        format!("{v}")
     } else {
         format!("{v:e}")
     }
