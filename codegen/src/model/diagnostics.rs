@@ -29,6 +29,20 @@ pub struct UrdfProblem {
     pub warning: bool,
 }
 
+/// What a warning's message ends with when strict mode makes it an error.
+pub(crate) const REFUSED_IN_STRICT_MODE: &str = " (a warning, refused in strict mode)";
+
+impl UrdfProblem {
+    /// This warning as the error strict mode makes it.
+    pub(crate) fn into_strict_error(self) -> UrdfProblem {
+        UrdfProblem {
+            message: format!("{}{REFUSED_IN_STRICT_MODE}", self.message),
+            warning: false,
+            ..self
+        }
+    }
+}
+
 /// A problem that leaves a loaded model usable as written (e.g. an inertia tensor that breaks
 /// the triangle inequality), located like an error: printed by the CLI on stderr, listed by
 /// `armgen check`, an error under `--strict` ([`super::Model::deny_warnings`]).

@@ -450,18 +450,13 @@ impl Model {
         let path = match first {
             Warning::Urdf { path, .. } | Warning::Field { path, .. } => path.clone(),
         };
-        let strict = |message: &str| format!("{message} (a warning, refused in strict mode)");
         let mut located = Vec::new();
         let mut fields = Vec::new();
         for w in self.warnings {
             match w {
-                Warning::Urdf { problem, .. } => located.push(UrdfProblem {
-                    message: strict(&problem.message),
-                    warning: false,
-                    ..problem
-                }),
+                Warning::Urdf { problem, .. } => located.push(problem.into_strict_error()),
                 Warning::Field { problem, .. } => fields.push(Problem {
-                    message: strict(&problem.message),
+                    message: format!("{}{}", problem.message, diagnostics::REFUSED_IN_STRICT_MODE),
                     ..problem
                 }),
             }

@@ -168,17 +168,11 @@ fn refusal(
     warnings: Vec<UrdfProblem>,
     strict: bool,
 ) -> ModelError {
-    errors.extend(warnings.into_iter().map(|w| {
-        if strict {
-            UrdfProblem {
-                message: format!("{} (a warning, refused in strict mode)", w.message),
-                warning: false,
-                ..w
-            }
-        } else {
-            w
-        }
-    }));
+    errors.extend(
+        warnings
+            .into_iter()
+            .map(|w| if strict { w.into_strict_error() } else { w }),
+    );
     ModelError::Urdf {
         path: source.to_string(),
         problems: errors,
