@@ -4,7 +4,8 @@ use std::path::PathBuf;
 
 use crate::common::{note, output_error, print_warnings, strict, Failure, Outcome};
 
-/// Import a URDF file as a RON model: fixed joints merged, unsupported features refused.
+/// Import a URDF file as a RON model: fixed joints merged, unsupported features refused, the
+/// warnings printed (and written into the RON file as comments).
 #[derive(clap::Args)]
 pub struct Args {
     /// The URDF file.
@@ -42,7 +43,6 @@ pub fn exec(args: Args) -> Outcome {
         .into_model()
         .map_err(|e| Failure::input(e.to_string()))?;
     arm_codegen::write_if_changed(&out, &ron).map_err(|e| output_error(&out, &e))?;
-    print_warnings(&model.warnings);
     note(&format!(
         "wrote {}: {} ({} DOF, {} links, end effector on `{}`)\n",
         out.display(),
@@ -54,5 +54,6 @@ pub fn exec(args: Args) -> Outcome {
     for n in model.snapped_rotations() {
         note(&format!("{n}\n"));
     }
+    print_warnings(&model.warnings);
     Ok(String::new())
 }
