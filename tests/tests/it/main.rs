@@ -24,3 +24,4 @@ mod textbook;
 mod urdf;
 mod urdf_c;
 mod urdf_corpus;
+mod urdf_warnings;

@@ -9,7 +9,11 @@
 //!   `<visual>` and `<collision>` geometry is dropped.
 //! - `<joint>`: `revolute` (position limits `lower`, `upper`, `effort` and `velocity`),
 //!   `continuous` (a revolute joint without position limits; `effort` and `velocity` are kept
-//!   when a `<limit>` gives them), `prismatic`, and `fixed`. `<dynamics damping>` becomes the
+//!   when a `<limit>` gives them), `prismatic`, and `fixed`. URDF's ways of writing "no such
+//!   limit" are read as none (±∞), each with a note: `lower == upper` on a revolute joint
+//!   (position), `effort="0"`, `velocity="0"`, and a limit at or beyond
+//!   [`MAX_MAGNITUDE`](super::MAX_MAGNITUDE) in its direction (`lower="-1e16"`). An effort
+//!   limit that is kept is `tune`'s default peak-torque bound. `<dynamics damping>` becomes the
 //!   viscous `friction`; `<dynamics friction>` (Coulomb friction) has no counterpart in the
 //!   model and is dropped, as are `<calibration>` and `<safety_controller>`. `<axis>` defaults
 //!   to (1, 0, 0) as in URDF. Joints keep their file order, which is the order of q.
@@ -33,16 +37,26 @@
 //! - Rotation-matrix entries within [`ROTATION_SNAP`](super::ROTATION_SNAP) of 0 or ±1 are
 //!   snapped (inertial and fixed-joint origins here, joint origins in the kinematics).
 //!
+//! Warnings, each located, leave the model usable as written (printed on stderr by the CLI,
+//! listed by `armgen check`, written as comments into the RON file `armgen import` writes,
+//! `cargo:warning=` lines of `Build`; errors under [`ImportOptions::strict`], `--strict`,
+//! `Build::strict`): an `<inertia>` no rigid body has — principal moments that break the
+//! triangle inequality, or a smallest moment below −1e-9 of the largest but not below
+//! −max(1e-9 · largest, [`INERTIA_FLOOR`](super::INERTIA_FLOOR)) — and a link that moves and
+//! has `<visual>` or `<collision>` geometry but no `<inertial>` (massless, as in Pinocchio;
+//! armgen does not compute inertia from meshes). A joint that then moves no mass is refused
+//! by the rules of every model.
+//!
 //! Refused, each with a located error: files that are not XML or whose root is not
-//! `<robot>`, xacro files (`xmlns:xacro`, `<xacro:…>` elements, `${…}` expressions), `mimic`,
-//! `floating` and `planar` joints, unknown joint types, missing attributes and elements that
-//! URDF requires, values that are not finite numbers, duplicate names, joints naming
-//! undefined links, links with two parent joints, more than one root or a cycle, and a link
-//! that moves and has `<visual>` or `<collision>` geometry but no `<inertial>` (armgen does
-//! not compute inertia from meshes, and treating a visible body as massless would give wrong
-//! dynamics; links with neither are frames and fine). Problems found after the import (by
-//! the semantic rules of every model, e.g. a lower limit above the upper one) are reported at
-//! the URDF element they come from.
+//! `<robot>`, xacro files (an element in the xacro namespace, or a `${…}` or `$(…)`
+//! expression in a value that is read; declaring `xmlns:xacro` is not one, every file xacro
+//! writes keeps it), `mimic`, `floating` and `planar` joints, unknown joint types, missing
+//! attributes and elements that URDF requires, values that are not finite numbers, a negative
+//! mass, an inertia tensor indefinite beyond the tolerance above, duplicate names, joints
+//! naming undefined links, links with two parent joints, more than one root or a cycle.
+//! Problems found after the import (by the semantic rules of every model, e.g. a lower limit
+//! above the upper one, a joint that moves no mass) are reported at the URDF element they
+//! come from. A refused file's message lists every error found and then every warning.
 //!
 //! The import runs in four steps, one module each: `read` turns the XML elements into raw
 //! links and joints, `tree` checks the joint tree and places every link in the frame of the
@@ -60,7 +74,7 @@ use roxmltree::Document;
 
 use super::diagnostics::lowercase_first;
 use super::schema::ModelFile;
-use super::{validate, Model, ModelError, Problem, UrdfProblem};
+use super::{validate, Model, ModelError, Problem, UrdfProblem, Warning};
 use reader::Reader;
 
 /// Gravity of an imported model: URDF has none; ROS and URDF put z up.
@@ -115,34 +129,54 @@ pub fn to_model_file(
     import(text, source, options).map(|i| i.file)
 }
 
-/// Reads URDF text: the model file, what the import changed, and where each link and joint
-/// came from (so that [`UrdfImport::into_model`] reports problems at their elements).
+/// Reads URDF text: the model file, what the import changed, its warnings, and where each
+/// link and joint came from (so that [`UrdfImport::into_model`] reports problems at their
+/// elements). A refused file's error lists every error found, then every warning.
 pub fn import(text: &str, source: &str, options: &ImportOptions) -> Result<UrdfImport, ModelError> {
     let tool = options.tool.as_deref();
     let doc = Document::parse(text).map_err(|e| xml_error(text, source, &e))?;
     let mut reader = Reader::new(&doc);
     let robot = read::read_robot(&mut reader, &doc);
-    let fail = |reader: Reader<'_, '_>| ModelError::Urdf {
-        path: source.to_string(),
-        problems: reader.problems,
-    };
+    let fail =
+        |reader: Reader<'_, '_>| refusal(source, reader.problems, reader.warnings, options.strict);
     let Some(robot) = robot else {
         return Err(fail(reader));
     };
     let Some(tree) = tree::Tree::build(&mut reader, &robot) else {
         return Err(fail(reader));
     };
-    tree::refuse_geometry_without_inertial(&mut reader, &robot, &tree);
+    tree::warn_geometry_without_inertial(&mut reader, &robot, &tree);
     if !reader.problems.is_empty() {
         return Err(fail(reader));
     }
-    assemble::Assembly {
+    let mut imported = assemble::Assembly {
         reader: &reader,
         robot: &robot,
         tree: &tree,
         source,
     }
-    .run(tool)
+    .run(tool)?;
+    imported.warnings = reader.warnings;
+    imported.strict = options.strict;
+    Ok(imported)
+}
+
+/// The error of a refused file: every error, then every warning (as errors under `strict`).
+fn refusal(
+    source: &str,
+    mut errors: Vec<UrdfProblem>,
+    warnings: Vec<UrdfProblem>,
+    strict: bool,
+) -> ModelError {
+    errors.extend(
+        warnings
+            .into_iter()
+            .map(|w| if strict { w.into_strict_error() } else { w }),
+    );
+    ModelError::Urdf {
+        path: source.to_string(),
+        problems: errors,
+    }
 }
 
 /// An imported URDF file.
@@ -157,6 +191,8 @@ pub struct UrdfImport {
     /// printed on stderr, listed by `check`, written into the RON file as comments, and errors
     /// under [`ImportOptions::strict`].
     pub warnings: Vec<UrdfProblem>,
+    /// Warnings are errors ([`ImportOptions::strict`]).
+    strict: bool,
     source: String,
     /// Field paths of `file` (`links[2]`, `joints[0].limits`, …) with the position of the URDF
     /// element each comes from; the first entry, with an empty path, is the `<robot>` element
@@ -165,29 +201,57 @@ pub struct UrdfImport {
 }
 
 impl UrdfImport {
-    /// Validates the model; problems are located at the URDF elements they come from.
+    /// Validates the model; problems are located at the URDF elements they come from, and a
+    /// refusal lists the import's warnings after them. The model's warnings are the import's:
+    /// the rules of every model warn about the inertia of merged links, which the import has
+    /// already warned about at the `<inertia>` elements they were merged from (merging
+    /// physical tensors gives a physical one), so those are not repeated. Under
+    /// [`ImportOptions::strict`] a warning refuses the file.
     pub fn into_model(self) -> Result<Model, ModelError> {
         let UrdfImport {
             file,
             source,
             locations,
+            warnings,
+            strict,
             ..
         } = self;
         match validate::validate(file, &source) {
-            Err(ModelError::Invalid { path, problems }) => Err(ModelError::Urdf {
-                path,
-                problems: problems
+            Err(ModelError::Invalid { problems, .. }) => {
+                let errors = problems
                     .into_iter()
                     .map(|p| locate(&locations, p))
-                    .collect(),
-            }),
-            other => other,
+                    .collect();
+                Err(refusal(&source, errors, warnings, strict))
+            }
+            Err(other) => Err(other),
+            Ok(_) if strict && !warnings.is_empty() => {
+                Err(refusal(&source, Vec::new(), warnings, strict))
+            }
+            Ok(mut model) => {
+                model.warnings = warnings
+                    .into_iter()
+                    .map(|problem| Warning::Urdf {
+                        path: source.clone(),
+                        problem,
+                    })
+                    .collect();
+                Ok(model)
+            }
         }
     }
 
-    /// The model as RON, with the notes as its header comment.
+    /// The model as RON, with the notes and then the warnings (`Warning: FILE:LINE:COLUMN:
+    /// …`) as its header comment.
     pub fn to_ron(&self) -> String {
-        super::ron_writer::to_ron_with_comment(&self.file, &self.notes)
+        let mut header = self.notes.clone();
+        header.extend(self.warnings.iter().map(|w| {
+            format!(
+                "Warning: {}:{}:{}: {}",
+                self.source, w.line, w.column, w.message
+            )
+        }));
+        super::ron_writer::to_ron_with_comment(&self.file, &header)
     }
 }
 
@@ -218,13 +282,22 @@ struct Position {
 }
 
 impl Position {
-    /// `message` located here.
+    /// The error `message` located here.
     fn problem(self, message: String) -> UrdfProblem {
         UrdfProblem {
             line: self.line,
             column: self.column,
             message,
             source_line: self.source_line,
+            warning: false,
+        }
+    }
+
+    /// The warning `message` located here.
+    fn warning(self, message: String) -> UrdfProblem {
+        UrdfProblem {
+            warning: true,
+            ..self.problem(message)
         }
     }
 }

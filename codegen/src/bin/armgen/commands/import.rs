@@ -2,9 +2,10 @@
 
 use std::path::PathBuf;
 
-use crate::common::{note, output_error, Failure, Outcome};
+use crate::common::{note, output_error, print_warnings, strict, Failure, Outcome};
 
-/// Import a URDF file as a RON model: fixed joints merged, unsupported features refused.
+/// Import a URDF file as a RON model: fixed joints merged, unsupported features refused, the
+/// warnings printed (and written into the RON file as comments).
 #[derive(clap::Args)]
 pub struct Args {
     /// The URDF file.
@@ -31,12 +32,12 @@ pub fn exec(args: Args) -> Outcome {
             .to_string(),
         )
     })?;
-    let imported = arm_codegen::model::urdf::import(
-        &text,
-        &shown,
-        &arm_codegen::model::urdf::ImportOptions::with_tool(tool.as_deref()),
-    )
-    .map_err(|e| Failure::input(e.to_string()))?;
+    let options = arm_codegen::model::urdf::ImportOptions {
+        strict: strict(),
+        ..arm_codegen::model::urdf::ImportOptions::with_tool(tool.as_deref())
+    };
+    let imported = arm_codegen::model::urdf::import(&text, &shown, &options)
+        .map_err(|e| Failure::input(e.to_string()))?;
     let ron = imported.to_ron();
     let model = imported
         .into_model()
@@ -53,5 +54,6 @@ pub fn exec(args: Args) -> Outcome {
     for n in model.snapped_rotations() {
         note(&format!("{n}\n"));
     }
+    print_warnings(&model.warnings);
     Ok(String::new())
 }
