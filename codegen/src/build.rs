@@ -11,7 +11,9 @@
 //! ```
 //!
 //! Paths are relative to the crate (Cargo runs build scripts in the crate directory). Every
-//! model gets a `cargo:rerun-if-changed` line; output goes to `OUT_DIR` (or
+//! model gets a `cargo:rerun-if-changed` line, and so does the URDF file a RON model names
+//! (`(urdf: "robot.urdf", root: …, tip: …, lock: …)`: a part of a URDF tree, see
+//! [`crate::model::urdf`]); output goes to `OUT_DIR` (or
 //! [`Build::out_dir`]) as `<model name>.rs`, written only when its content changed.
 
 use std::fmt;
@@ -154,6 +156,9 @@ impl Build {
         for path in &self.models {
             if !self.quiet {
                 println!("cargo:rerun-if-changed={}", path.display());
+                if let Some(urdf) = referenced_urdf(path) {
+                    println!("cargo:rerun-if-changed={}", urdf.display());
+                }
             }
             let model = Model::load(path).map_err(BuildError::Model)?;
             let name = model.name.clone();
@@ -191,6 +196,12 @@ impl Build {
         }
         Ok(outputs)
     }
+}
+
+/// The URDF file a RON model names (`(urdf: "…", …)`), which the build reads too.
+fn referenced_urdf(model: &Path) -> Option<PathBuf> {
+    let text = std::fs::read_to_string(model).ok()?;
+    crate::model::urdf::referenced_urdf(&text, &model.display().to_string())
 }
 
 #[cfg(test)]

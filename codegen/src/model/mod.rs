@@ -409,12 +409,17 @@ impl Model {
         if is_urdf {
             return urdf::import(text, source, &urdf::ImportOptions::default())?.into_model();
         }
-        let options = ron::Options::default()
-            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
-        let file: schema::ModelFile = options
-            .from_str(text)
-            .map_err(|e| ModelError::syntax(source, text, e))?;
-        let mut model = validate::validate(file, source)?;
+        let mut model = match urdf::load_reference(text, source) {
+            Some(model) => model?,
+            None => {
+                let options = ron::Options::default()
+                    .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+                let file: schema::ModelFile = options
+                    .from_str(text)
+                    .map_err(|e| ModelError::syntax(source, text, e))?;
+                validate::validate(file, source)?
+            }
+        };
         if let Some(ctl) = &mut model.controller {
             let comments = weight_comments(text);
             for w in &mut ctl.weights {

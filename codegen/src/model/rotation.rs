@@ -105,6 +105,20 @@ fn clean_zero(v: f64) -> f64 {
     }
 }
 
+/// The rotation by `angle` (rad) about the unit vector `axis`, by Rodrigues' formula
+/// `R = cos θ·E + sin θ·[k]× + (1 − cos θ)·k kᵀ`, unsnapped.
+pub(crate) fn about_axis(axis: [f64; 3], angle: f64) -> Matrix {
+    let (s, c) = angle.sin_cos();
+    let k = axis;
+    let cross = [[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]];
+    [0, 1, 2].map(|i| {
+        [0, 1, 2].map(|j| {
+            let e = if i == j { 1.0 } else { 0.0 };
+            c * e + s * cross[i][j] + (1.0 - c) * k[i] * k[j]
+        })
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -35,6 +35,45 @@ pub struct ModelFile {
     pub derivation: Derivation,
 }
 
+/// A model file that names a URDF file and the part of it to import instead of listing links
+/// and joints: `(urdf: "robots/talos.urdf", root: "torso_2_link", tip: "arm_left_7_link",
+/// lock: {"arm_left_1_joint": 0.3}, controller: (…))`. The path is relative to the model
+/// file; the import is that of `armgen import` with the same options, and the sections after
+/// the selection are those of a [`ModelFile`].
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfModelFile {
+    /// The URDF file, relative to this file.
+    pub urdf: String,
+    /// The model name (default: the robot's name in lower-case snake case).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// The link that becomes the fixed base (default: the tree's root).
+    #[serde(default)]
+    pub root: Option<String>,
+    /// The end of the kept chain (default: every joint below the root is kept).
+    #[serde(default)]
+    pub tip: Option<String>,
+    /// Joints held at a value (rad or m), merged like fixed joints.
+    #[serde(default)]
+    pub lock: std::collections::BTreeMap<String, f64>,
+    /// The link of the end effector (default: the tip, else the deepest link).
+    #[serde(default)]
+    pub tool: Option<String>,
+    /// As in [`ModelFile`].
+    #[serde(default)]
+    pub controller: Option<Controller>,
+    /// As in [`ModelFile`].
+    #[serde(default)]
+    pub ik: Option<InverseKinematics>,
+    /// As in [`ModelFile`].
+    #[serde(default)]
+    pub waypoints: Vec<Waypoint>,
+    /// As in [`ModelFile`].
+    #[serde(default)]
+    pub derivation: Derivation,
+}
+
 /// Which derivation armgen emits.
 #[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
 pub enum Derivation {

@@ -11,7 +11,7 @@ use super::merge::{merge_notes, merged_link};
 use super::read::{Robot, UrdfJointKind};
 use super::reader::Reader;
 use super::tree::Tree;
-use super::{Position, UrdfImport, GRAVITY};
+use super::{ImportOptions, Position, UrdfImport, GRAVITY};
 use crate::model::rotation::{self, IDENTITY};
 use crate::model::schema::{self, EndEffector, JointKind, ModelFile, Origin};
 use crate::model::{ModelError, Problem};
@@ -26,14 +26,14 @@ pub(super) struct Assembly<'r, 'a, 't> {
 
 impl Assembly<'_, '_, '_> {
     /// The model file, its notes and the place of every field.
-    pub(super) fn run(self, tool: Option<&str>) -> Result<UrdfImport, ModelError> {
+    pub(super) fn run(self, options: &ImportOptions) -> Result<UrdfImport, ModelError> {
         let robot = self.robot;
         let (links, joints, locations) = self.parts();
-        let (end_effector, tool_note) = self.end_effector(tool)?;
+        let (end_effector, tool_note) = self.end_effector(options.tool.as_deref())?;
         // A model name is lower-case snake case (it prefixes the C names): `UR5e` becomes
         // `ur5e`, `arm-2` `arm_2`.
         let name = crate::names::model_name_like(&robot.name);
-        let notes = self.notes(&name, tool_note);
+        let notes = self.notes(&name, tool_note, options);
         let file = ModelFile {
             name,
             description: format!(
@@ -75,7 +75,7 @@ impl Assembly<'_, '_, '_> {
             locations.push(("name".to_string(), self.reader.at(a.range_value().start)));
         }
         let moving: Vec<usize> = (0..robot.joints.len())
-            .filter(|&j| robot.joints[j].kind != UrdfJointKind::Fixed)
+            .filter(|&j| tree.moving[j])
             .collect();
         let survivors: Vec<usize> = std::iter::once(tree.root)
             .chain(moving.iter().map(|&j| tree.ends[j].1))
@@ -105,11 +105,11 @@ impl Assembly<'_, '_, '_> {
     }
 
     /// What the import merged, dropped and assumed, one sentence each; `name` is the model's.
-    fn notes(&self, name: &str, tool_note: String) -> Vec<String> {
+    fn notes(&self, name: &str, tool_note: String, options: &ImportOptions) -> Vec<String> {
         let robot = self.robot;
         let mut notes = vec![format!(
-            "Imported from {} (URDF robot `{}`) by `armgen import`; edit that file and import again rather than editing this one.",
-            self.source, robot.name
+            "Imported from {} (URDF robot `{}`) by `{}`. Importing again rewrites this whole file, these comments and any section added by hand (`controller`, `ik`, `waypoints`) included: to keep such sections across imports, write a RON model that names the URDF and adds them (`(urdf: \"…\", controller: …)`, see the README) instead of editing this file.",
+            self.source, robot.name, import_command(self.source, options)
         )];
         if name != robot.name {
             notes.push(format!(
@@ -136,7 +136,7 @@ impl Assembly<'_, '_, '_> {
     fn joint(&self, j: usize) -> schema::Joint {
         let joint = &self.robot.joints[j];
         let (parent, child) = self.tree.ends[j];
-        let place = &self.tree.placement[parent];
+        let place = self.tree.place_of(parent);
         let (xyz, rpy) = if place.rotation == IDENTITY {
             ([0, 1, 2].map(|i| place.offset[i] + joint.xyz[i]), joint.rpy)
         } else {
@@ -170,22 +170,31 @@ impl Assembly<'_, '_, '_> {
     /// The end effector and the sentence saying how it was chosen.
     fn end_effector(&self, tool: Option<&str>) -> Result<(EndEffector, String), ModelError> {
         let robot = self.robot;
-        let place = &self.tree.placement;
-        let (link, how) = match tool {
-            Some(name) => match robot.links.iter().position(|l| l.name == name) {
+        let tree = self.tree;
+        let refuse = |message: String| ModelError::Invalid {
+            path: self.source.to_string(),
+            problems: vec![Problem {
+                field: "tool".into(),
+                message,
+            }],
+        };
+        let (link, how) = match (tool, tree.tip) {
+            (Some(name), _) => match robot.links.iter().position(|l| l.name == name) {
+                Some(l) if tree.placement[l].is_none() => {
+                    return Err(refuse(format!("the tool link `{name}` is above the root link `{}`, so it is not part of the model; name a link below the root", robot.links[tree.root].name)));
+                }
                 Some(l) => (l, "as named by `--tool`".to_string()),
                 None => {
                     let names = robot.link_names();
-                    return Err(ModelError::Invalid {
-                        path: self.source.to_string(),
-                        problems: vec![Problem {
-                            field: "tool".into(),
-                            message: format!("the tool link `{name}` is not a link of the robot (links are: {names}); name one of them"),
-                        }],
-                    });
+                    return Err(refuse(format!("the tool link `{name}` is not a link of the robot (links are: {names}); name one of them")));
                 }
             },
-            None => {
+            (None, Some(tip)) => (
+                tip,
+                "the tip of the selected chain; `--tool LINK` chooses another".to_string(),
+            ),
+            (None, None) => {
+                let place = |l: usize| tree.place_of(l);
                 let massless = |l: usize| robot.links[l].body.is_none_or(|b| b.mass == 0.0);
                 let best = self
                     .tree
@@ -194,8 +203,8 @@ impl Assembly<'_, '_, '_> {
                     .copied()
                     .min_by_key(|&l| {
                         (
-                            std::cmp::Reverse(place[l].moving_depth),
-                            std::cmp::Reverse(place[l].depth),
+                            std::cmp::Reverse(place(l).moving_depth),
+                            std::cmp::Reverse(place(l).depth),
                             !massless(l),
                             l,
                         )
@@ -204,8 +213,8 @@ impl Assembly<'_, '_, '_> {
                 (best, "the deepest link (most moving joints above it, then most joints, then massless first, then file order); `--tool LINK` chooses another".to_string())
             }
         };
-        let host = place[link].host;
-        let point = place[link].offset;
+        let host = tree.place_of(link).host;
+        let point = tree.place_of(link).offset;
         let on = if host == link {
             String::new()
         } else {
@@ -282,6 +291,29 @@ impl Assembly<'_, '_, '_> {
         }
         notes
     }
+}
+
+/// The `armgen import` command line that repeats an import (without `--out`).
+fn import_command(source: &str, options: &ImportOptions) -> String {
+    let mut command = format!("armgen import {source}");
+    for (flag, value) in [
+        ("root", &options.root),
+        ("tip", &options.tip),
+        ("tool", &options.tool),
+    ] {
+        if let Some(v) = value {
+            command.push_str(&format!(" --{flag} {v}"));
+        }
+    }
+    if !options.lock.is_empty() {
+        let locks: Vec<String> = options
+            .lock
+            .iter()
+            .map(|(j, v)| format!("{j}={v:?}"))
+            .collect();
+        command.push_str(&format!(" --lock {}", locks.join(",")));
+    }
+    command
 }
 
 /// Names in backticks, separated by commas.

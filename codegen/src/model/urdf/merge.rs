@@ -20,7 +20,9 @@ pub(super) struct Body {
 pub(super) fn merged_link(robot: &Robot<'_, '_>, tree: &Tree, host: usize) -> schema::Link {
     let mut bodies = Vec::new();
     for (l, link) in robot.links.iter().enumerate() {
-        let place = &tree.placement[l];
+        let Some(place) = &tree.placement[l] else {
+            continue;
+        };
         if place.host != host {
             continue;
         }
@@ -52,29 +54,114 @@ pub(super) fn merged_link(robot: &Robot<'_, '_>, tree: &Tree, host: usize) -> sc
     }
 }
 
-/// The note listing the fixed joints merged, each with the link it merged and where.
+/// The notes of what a fixed joint, a locked joint or the selection merged into which link,
+/// and of the links above the root that were dropped.
 pub(super) fn merge_notes(robot: &Robot<'_, '_>, tree: &Tree) -> Vec<String> {
-    let merged: Vec<String> = robot
-        .joints
+    let kept = |j: usize| tree.placement[tree.ends[j].1].is_some() && tree.ends[j].1 != tree.root;
+    let into = |j: usize| {
+        let child = tree.ends[j].1;
+        let host = tree.place_of(child).host;
+        format!(
+            "`{}` (`{}` into `{}`)",
+            robot.joints[j].name, robot.links[child].name, robot.links[host].name
+        )
+    };
+    let fixed = |j: usize| robot.joints[j].kind == UrdfJointKind::Fixed;
+    let mut notes = Vec::new();
+    let mut note = |joints: Vec<String>, text: &dyn Fn(String) -> String| {
+        if !joints.is_empty() {
+            notes.push(text(joints.join(", ")));
+        }
+    };
+    let all = 0..robot.joints.len();
+    note(
+        all.clone()
+            .filter(|&j| kept(j) && fixed(j))
+            .map(into)
+            .collect(),
+        &|list| {
+            format!("Fixed joints merged into their parent link (masses added, centres of mass averaged, inertias combined by the parallel-axis theorem, joints below re-expressed): {list}.")
+        },
+    );
+    note(
+        all.clone()
+            .filter(|&j| kept(j) && tree.locked[j].is_some())
+            .map(|j| {
+                let unit = if robot.joints[j].kind == UrdfJointKind::Prismatic {
+                    "m"
+                } else {
+                    "rad"
+                };
+                format!(
+                    "{} at {:?} {unit}",
+                    into(j),
+                    tree.locked[j].unwrap_or_default()
+                )
+            })
+            .collect(),
+        &|list| {
+            format!("Locked joints, merged like fixed joints with their origin moved by the joint's motion at the value: {list}.")
+        },
+    );
+    notes.extend(off_chain_note(robot, tree));
+    let dropped: Vec<&str> = (0..robot.links.len())
+        .filter(|&l| tree.placement[l].is_none())
+        .map(|l| robot.links[l].name)
+        .collect();
+    if !dropped.is_empty() {
+        let listed: Vec<String> = dropped.iter().take(12).map(|n| format!("`{n}`")).collect();
+        let more = if dropped.len() > 12 { ", …" } else { "" };
+        notes.push(format!(
+            "Dropped {} links above or beside the root `{}` (the root is the fixed base; their joints and masses are not part of this model, and gravity is taken in the root's frame): {}{more}.",
+            dropped.len(),
+            robot.links[tree.root].name,
+            listed.join(", ")
+        ));
+    }
+    notes
+}
+
+/// The note of the joints off the selected chain: held at 0 and merged, grouped by the link
+/// they merge into.
+fn off_chain_note(robot: &Robot<'_, '_>, tree: &Tree) -> Option<String> {
+    let tip = tree.tip?;
+    let mut by_host: Vec<(usize, Vec<&str>)> = Vec::new();
+    for (j, joint) in robot.joints.iter().enumerate() {
+        let child = tree.ends[j].1;
+        let off = joint.kind != UrdfJointKind::Fixed && tree.locked[j].is_none() && !tree.moving[j];
+        let Some(place) = tree.placement[child].filter(|_| off && child != tree.root) else {
+            continue;
+        };
+        match by_host.iter_mut().find(|(h, _)| *h == place.host) {
+            Some((_, joints)) => joints.push(joint.name),
+            None => by_host.push((place.host, vec![joint.name])),
+        }
+    }
+    if by_host.is_empty() {
+        return None;
+    }
+    let groups: Vec<String> = by_host
         .iter()
-        .enumerate()
-        .filter(|(_, j)| j.kind == UrdfJointKind::Fixed)
-        .map(|(j, joint)| {
-            let child = tree.ends[j].1;
-            let host = tree.placement[child].host;
+        .map(|(host, joints)| {
+            let base = if *host == tree.root {
+                " (the fixed base: this mass does not change the dynamics)"
+            } else {
+                ""
+            };
+            let joints: Vec<String> = joints.iter().map(|j| format!("`{j}`")).collect();
             format!(
-                "`{}` (`{}` into `{}`)",
-                joint.name, robot.links[child].name, robot.links[host].name
+                "into `{}`{base}: {}",
+                robot.links[*host].name,
+                joints.join(", ")
             )
         })
         .collect();
-    if merged.is_empty() {
-        return Vec::new();
-    }
-    vec![format!(
-        "Fixed joints merged into their parent link (masses added, centres of mass averaged, inertias combined by the parallel-axis theorem, joints below re-expressed): {}.",
-        merged.join(", ")
-    )]
+    Some(format!(
+        "Off the chain from `{}` to `{}`, joints held at 0 (`--lock` holds one elsewhere) and merged like fixed joints, their links fixed mass on the link they hang on; {}.",
+        robot.links[tree.root].name,
+        robot.links[tip].name,
+        groups.join("; ")
+    ))
 }
 
 /// One body from several in the same frame: masses add, the centre of mass is the

@@ -54,6 +54,8 @@ mod assemble;
 mod merge;
 mod read;
 mod reader;
+mod reference;
+mod select;
 mod tree;
 
 use roxmltree::Document;
@@ -62,6 +64,8 @@ use super::diagnostics::lowercase_first;
 use super::schema::ModelFile;
 use super::{validate, Model, ModelError, Problem, UrdfProblem};
 use reader::Reader;
+pub(crate) use reference::load as load_reference;
+pub use reference::referenced_urdf;
 
 /// Gravity of an imported model: URDF has none; ROS and URDF put z up.
 pub const GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
@@ -118,7 +122,6 @@ pub fn to_model_file(
 /// Reads URDF text: the model file, what the import changed, and where each link and joint
 /// came from (so that [`UrdfImport::into_model`] reports problems at their elements).
 pub fn import(text: &str, source: &str, options: &ImportOptions) -> Result<UrdfImport, ModelError> {
-    let tool = options.tool.as_deref();
     let doc = Document::parse(text).map_err(|e| xml_error(text, source, &e))?;
     let mut reader = Reader::new(&doc);
     let robot = read::read_robot(&mut reader, &doc);
@@ -132,6 +135,14 @@ pub fn import(text: &str, source: &str, options: &ImportOptions) -> Result<UrdfI
     let Some(tree) = tree::Tree::build(&mut reader, &robot) else {
         return Err(fail(reader));
     };
+    let selection =
+        select::resolve(&robot, &tree.ends, tree.root, options).map_err(|problems| {
+            ModelError::Invalid {
+                path: source.to_string(),
+                problems,
+            }
+        })?;
+    let tree = tree.select(&robot, selection);
     tree::refuse_geometry_without_inertial(&mut reader, &robot, &tree);
     if !reader.problems.is_empty() {
         return Err(fail(reader));
@@ -142,7 +153,7 @@ pub fn import(text: &str, source: &str, options: &ImportOptions) -> Result<UrdfI
         tree: &tree,
         source,
     }
-    .run(tool)
+    .run(options)
 }
 
 /// An imported URDF file.

@@ -4,21 +4,29 @@
 
 use std::collections::BTreeMap;
 
-use super::read::{Robot, UrdfJointKind};
+use super::read::{Robot, UrdfJoint, UrdfJointKind};
 use super::reader::Reader;
+use super::select::Selection;
 use crate::model::rotation::{self, Matrix, IDENTITY};
 
 /// The joint tree over the URDF links, with every link placed in the frame of the link it
 /// merges into.
 pub(super) struct Tree {
-    /// The one link that is no joint's child.
+    /// The base of the model: the one link that is no joint's child, or the selected root.
     pub(super) root: usize,
     /// Per joint: parent and child link indices.
     pub(super) ends: Vec<(usize, usize)>,
-    /// Per link: where it ends up.
-    pub(super) placement: Vec<Placement>,
-    /// Links in depth-first order from the root (children in joint order).
+    /// Per link: where it ends up; `None` for a link above the root (dropped).
+    pub(super) placement: Vec<Option<Placement>>,
+    /// The links below the root in depth-first order (children in joint order).
     pub(super) order: Vec<usize>,
+    /// Per joint: a degree of freedom of the model (the others below the root are merged).
+    pub(super) moving: Vec<bool>,
+    /// Per joint: the value a locked joint is held at.
+    pub(super) locked: Vec<Option<f64>>,
+    /// The tip of the kept chain, when one was selected.
+    pub(super) tip: Option<usize>,
+    children: Vec<Vec<usize>>,
 }
 
 /// Where a URDF link ends up: in the frame of `host` (itself, unless a fixed joint merged it),
@@ -55,19 +63,54 @@ impl Tree {
             children[parent].push(j);
         }
         let root = choose_root(reader, robot, &ends, &children)?;
-        let (placement, order) = place(robot, &ends, &children, root);
         if !reader.problems.is_empty() {
             return None;
         }
+        let moving: Vec<bool> = robot
+            .joints
+            .iter()
+            .map(|j| j.kind != UrdfJointKind::Fixed)
+            .collect();
+        let locked = vec![None; robot.joints.len()];
+        let (placement, order) = place(robot, &ends, &children, root, &moving, &locked);
         Some(Tree {
             root,
             ends,
-            placement: placement
-                .into_iter()
-                .map(|p| p.expect("every link is below the root"))
-                .collect(),
+            placement,
             order,
+            moving,
+            locked,
+            tip: None,
+            children,
         })
+    }
+
+    /// The tree re-placed for a selection: its root the base, its moving joints the degrees
+    /// of freedom, the links above the root dropped.
+    pub(super) fn select(self, robot: &Robot<'_, '_>, selection: Selection) -> Tree {
+        let Selection {
+            root,
+            moving,
+            locked,
+            tip,
+        } = selection;
+        let (placement, order) = place(robot, &self.ends, &self.children, root, &moving, &locked);
+        Tree {
+            root,
+            placement,
+            order,
+            moving,
+            locked,
+            tip,
+            ..self
+        }
+    }
+
+    /// The placement of a link below the root.
+    pub(super) fn place_of(&self, link: usize) -> &Placement {
+        self.placement[link]
+            .as_ref()
+            .expect("the link is below the root")
     }
 }
 
@@ -225,13 +268,15 @@ fn choose_root(
     Some(root)
 }
 
-/// Every link below `root` in the frame of the link it merges into, and the links in
-/// depth-first order.
+/// Every link below `root` in the frame of the link it merges into (through the joints that
+/// are not `moving`, a locked one at its value), and those links in depth-first order.
 fn place(
     robot: &Robot<'_, '_>,
     ends: &[(usize, usize)],
     children: &[Vec<usize>],
     root: usize,
+    moving: &[bool],
+    locked: &[Option<f64>],
 ) -> (Vec<Option<Placement>>, Vec<usize>) {
     let mut placement: Vec<Option<Placement>> = vec![None; robot.links.len()];
     placement[root] = Some(Placement {
@@ -247,9 +292,9 @@ fn place(
         for &j in &children[l] {
             let joint = &robot.joints[j];
             let child = ends[j].1;
-            placement[child] = Some(if joint.kind == UrdfJointKind::Fixed {
-                let turn = rotation::rpy_matrix(joint.rpy);
-                let shift = rotation::mul_vec(&here.rotation, joint.xyz);
+            placement[child] = Some(if !moving[j] {
+                let (turn, xyz) = held(joint, locked[j]);
+                let shift = rotation::mul_vec(&here.rotation, xyz);
                 Placement {
                     host: here.host,
                     rotation: rotation::snapped(rotation::mul(&here.rotation, &turn)),
@@ -271,6 +316,35 @@ fn place(
     (placement, order)
 }
 
+/// The transform of a joint held still, child to parent: its origin, composed with its
+/// motion at `value` when it is locked (a rotation about the unit axis, or a translation
+/// along it).
+fn held(joint: &UrdfJoint<'_, '_>, value: Option<f64>) -> (Matrix, [f64; 3]) {
+    let origin = rotation::rpy_matrix(joint.rpy);
+    let Some(value) = value.filter(|&v| v != 0.0) else {
+        return (origin, joint.xyz);
+    };
+    let axis = unit(joint.axis);
+    if joint.kind == UrdfJointKind::Prismatic {
+        let along = rotation::mul_vec(&origin, axis.map(|a| a * value));
+        (origin, [0, 1, 2].map(|i| joint.xyz[i] + along[i]))
+    } else {
+        let turn = rotation::snapped(rotation::mul(&origin, &rotation::about_axis(axis, value)));
+        (turn, joint.xyz)
+    }
+}
+
+/// `v` scaled to unit length (the validated model normalises joint axes the same way);
+/// as written when it is zero.
+fn unit(v: [f64; 3]) -> [f64; 3] {
+    let norm = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+    if norm > 0.0 {
+        v.map(|a| a / norm)
+    } else {
+        v
+    }
+}
+
 /// Refuses links that move and show geometry but have no `<inertial>`.
 pub(super) fn refuse_geometry_without_inertial(
     reader: &mut Reader<'_, '_>,
@@ -278,7 +352,8 @@ pub(super) fn refuse_geometry_without_inertial(
     tree: &Tree,
 ) {
     for (l, link) in robot.links.iter().enumerate() {
-        if link.has_geometry && link.body.is_none() && tree.placement[l].host != tree.root {
+        let moves = tree.placement[l].is_some_and(|p| p.host != tree.root);
+        if link.has_geometry && link.body.is_none() && moves {
             reader.report(
                 link.node.range().start,
                 format!("link `{}` has geometry but no `<inertial>`: add its mass and inertia; armgen does not compute inertia from meshes", link.name),

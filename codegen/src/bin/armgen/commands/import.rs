@@ -15,12 +15,51 @@ pub struct Args {
     /// The link of the end effector (default: the deepest link; see README).
     #[arg(long)]
     tool: Option<String>,
+    #[command(flatten)]
+    selection: Selection,
+}
+
+/// The part of the tree to import (see the URDF section of the README).
+#[derive(clap::Args)]
+struct Selection {
+    /// Keep only the links below this one; it becomes the fixed base (default: the tree's root).
+    #[arg(long, value_name = "LINK")]
+    root: Option<String>,
+    /// Keep only the joints on the chain from the root to this link; the rest of the tree
+    /// below the root is held at 0 and merged as fixed mass.
+    #[arg(long, value_name = "LINK")]
+    tip: Option<String>,
+    /// Joints held at a value (rad or m) and merged like fixed joints, e.g. `--lock a=0.3,b=0`.
+    #[arg(long, value_name = "JOINT=VALUE,…", value_delimiter = ',', value_parser = parse_lock)]
+    lock: Vec<(String, f64)>,
+}
+
+/// `JOINT=VALUE`.
+fn parse_lock(text: &str) -> Result<(String, f64), String> {
+    let (joint, value) = text
+        .split_once('=')
+        .ok_or_else(|| format!("`{text}` is not JOINT=VALUE"))?;
+    let value: f64 = value.trim().parse().map_err(|_| {
+        format!("the value of `{joint}` must be a number (rad or m), got `{value}`")
+    })?;
+    Ok((joint.trim().to_string(), value))
 }
 
 /// Reads and validates the URDF file, writes the RON model (atomically, only when it
 /// changed) and says on stderr what it wrote.
 pub fn exec(args: Args) -> Outcome {
-    let Args { urdf, out, tool } = args;
+    let Args {
+        urdf,
+        out,
+        tool,
+        selection,
+    } = args;
+    let options = arm_codegen::model::urdf::ImportOptions {
+        root: selection.root,
+        tip: selection.tip,
+        lock: selection.lock,
+        ..arm_codegen::model::urdf::ImportOptions::with_tool(tool.as_deref())
+    };
     let shown = urdf.display().to_string();
     let text = std::fs::read_to_string(&urdf).map_err(|e| {
         Failure::input(
@@ -31,12 +70,8 @@ pub fn exec(args: Args) -> Outcome {
             .to_string(),
         )
     })?;
-    let imported = arm_codegen::model::urdf::import(
-        &text,
-        &shown,
-        &arm_codegen::model::urdf::ImportOptions::with_tool(tool.as_deref()),
-    )
-    .map_err(|e| Failure::input(e.to_string()))?;
+    let imported = arm_codegen::model::urdf::import(&text, &shown, &options)
+        .map_err(|e| Failure::input(e.to_string()))?;
     let ron = imported.to_ron();
     let model = imported
         .into_model()
