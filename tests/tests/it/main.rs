@@ -23,3 +23,4 @@ mod recursive;
 mod textbook;
 mod urdf;
 mod urdf_c;
+mod urdf_select;

@@ -41,7 +41,7 @@ impl Assembly<'_, '_, '_> {
                 robot.name,
                 file_name(self.source)
             ),
-            gravity: GRAVITY,
+            gravity: self.gravity(),
             links,
             joints,
             end_effector,
@@ -123,8 +123,22 @@ impl Assembly<'_, '_, '_> {
             "Gravity: URDF has none; ({:?}, {:?}, {:?}) m/s² assumed (z up).",
             GRAVITY[0], GRAVITY[1], GRAVITY[2]
         ));
+        let tree = self.tree;
+        if tree.root != tree.tree_root {
+            let g = self.gravity();
+            notes.push(format!(
+                "Gravity in the frame of the root `{}`: ({:?}, {:?}, {:?}) m/s², that of `{}` turned by the joints between them, held at 0 or their locked value.",
+                robot.links[tree.root].name, g[0], g[1], g[2], robot.links[tree.tree_root].name
+            ));
+        }
         notes.push(tool_note);
         notes
+    }
+
+    /// Gravity in the root's frame: [`GRAVITY`] is in the tree root's.
+    fn gravity(&self) -> [f64; 3] {
+        let turn = self.tree.root_rotation(self.robot);
+        rotation::mul_vec(&rotation::transpose(&turn), GRAVITY).map(|g| g + 0.0)
     }
 
     /// The place of an element's start.

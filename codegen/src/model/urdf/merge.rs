@@ -112,7 +112,7 @@ pub(super) fn merge_notes(robot: &Robot<'_, '_>, tree: &Tree) -> Vec<String> {
         let listed: Vec<String> = dropped.iter().take(12).map(|n| format!("`{n}`")).collect();
         let more = if dropped.len() > 12 { ", …" } else { "" };
         notes.push(format!(
-            "Dropped {} links above or beside the root `{}` (the root is the fixed base; their joints and masses are not part of this model, and gravity is taken in the root's frame): {}{more}.",
+            "Dropped {} links above or beside the root `{}` (the root is the fixed base: their joints and masses are not part of this model): {}{more}.",
             dropped.len(),
             robot.links[tree.root].name,
             listed.join(", ")

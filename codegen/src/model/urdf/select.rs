@@ -7,7 +7,9 @@
 //! path from the root to the tip are the degrees of freedom, and every other joint below the
 //! root is held at 0 (or its locked value) and its child merged, as by a fixed joint, into
 //! the link it hangs on. Without a tip every moving joint below the root is kept. A locked
-//! joint is a fixed joint whose origin is composed with its motion at the value.
+//! joint is a fixed joint whose origin is composed with its motion at the value. The joints
+//! between the tree's root and the selected root are held too (at 0 or their locked value):
+//! they turn gravity, which is given in the tree root's frame, into the new base's frame.
 
 use super::read::{Robot, UrdfJointKind};
 use super::ImportOptions;
@@ -142,9 +144,9 @@ fn resolve_locks(
             refuse("is a fixed joint already; remove it from the locked joints".to_string());
         } else if !value.is_finite() {
             refuse(format!("cannot be locked at {value}: give a finite number"));
-        } else if root.is_some_and(|r| !below(r, ends[j].1) || ends[j].1 == r) {
+        } else if root.is_some_and(|r| !below(r, ends[j].1) && !below(ends[j].1, r)) {
             let root = root.map_or("", |r| robot.links[r].name);
-            refuse(format!("is above the root link `{root}`, which is the fixed base: the joint is not part of the model; remove it from the locked joints"));
+            refuse(format!("is neither above nor below the root link `{root}`: it is dropped with its branch, so locking it changes nothing; remove it from the locked joints"));
         } else if let Some(l) = joint
             .limits
             .filter(|l| *value < l.lower || *value > l.upper)

@@ -14,6 +14,8 @@ use crate::model::rotation::{self, Matrix, IDENTITY};
 pub(super) struct Tree {
     /// The base of the model: the one link that is no joint's child, or the selected root.
     pub(super) root: usize,
+    /// The one link that is no joint's child.
+    pub(super) tree_root: usize,
     /// Per joint: parent and child link indices.
     pub(super) ends: Vec<(usize, usize)>,
     /// Per link: where it ends up; `None` for a link above the root (dropped).
@@ -75,6 +77,7 @@ impl Tree {
         let (placement, order) = place(robot, &ends, &children, root, &moving, &locked);
         Some(Tree {
             root,
+            tree_root: root,
             ends,
             placement,
             order,
@@ -104,6 +107,19 @@ impl Tree {
             tip,
             ..self
         }
+    }
+
+    /// The rotation of the root's frame in the tree root's, `p_tree_root = R · p_root`, with
+    /// the joints between them held at their locked value or 0.
+    pub(super) fn root_rotation(&self, robot: &Robot<'_, '_>) -> Matrix {
+        let mut turn = IDENTITY;
+        let mut link = self.root;
+        while let Some(j) = self.ends.iter().position(|&(_, child)| child == link) {
+            let (above, _) = held(&robot.joints[j], self.locked[j]);
+            turn = rotation::snapped(rotation::mul(&above, &turn));
+            link = self.ends[j].0;
+        }
+        turn
     }
 
     /// The placement of a link below the root.
