@@ -761,3 +761,57 @@ fn a_constant_beyond_float_is_bad_input_naming_model_function_and_value() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!std::fs::read_to_string(&header).unwrap().contains("inf"));
 }
+
+#[test]
+fn import_keeps_the_selected_chain_and_refuses_a_bad_name() {
+    let scratch = tempfile::tempdir().unwrap();
+    let out = scratch.path().join("left_arm.ron");
+    let urdf = "tests/fixtures/urdf/branched.urdf";
+    let path = out.to_str().unwrap();
+    let args = [
+        "import",
+        urdf,
+        "--out",
+        path,
+        "--root",
+        "torso",
+        "--tip",
+        "l_hand",
+        "--lock",
+        "l_elbow=0.5,r_shoulder=-1",
+    ];
+    let o = armgen(&args);
+    assert_eq!(o.status.code(), Some(0), "armgen {args:?}\n{}", stderr(&o));
+    let text = std::fs::read_to_string(&out).expect("the RON file is written");
+    // The header, its lines joined: the command that repeats the import.
+    let header: Vec<&str> = text.lines().map_while(|l| l.strip_prefix("// ")).collect();
+    assert!(
+        header.join(" ").starts_with(&format!("Imported from {urdf} (URDF robot `branched`) by `armgen import {urdf} --root torso --tip l_hand --lock l_elbow=0.5,r_shoulder=-1.0`. Importing again rewrites this whole file")),
+        "{text}"
+    );
+    let m = arm_codegen::model::Model::load(&out).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    let joints: Vec<&str> = m.joints.iter().map(|j| j.name.as_str()).collect();
+    assert_eq!(joints, ["l_shoulder", "l_wrist"]);
+    assert_eq!(m.links[m.end_effector.0].name, "l_hand");
+    std::fs::remove_file(&out).unwrap();
+    for (flags, expected) in [
+        (
+            ["--root", "torsoo"],
+            "error: tests/fixtures/urdf/branched.urdf: root: `torsoo` is not a link of the robot; did you mean `torso`?",
+        ),
+        (
+            ["--lock", "l_elbw=0.1"],
+            "error: tests/fixtures/urdf/branched.urdf: lock: `l_elbw` is not a joint of the robot; did you mean `l_elbow`?",
+        ),
+        (
+            ["--lock", "l_elbow"],
+            "error: invalid value 'l_elbow' for '--lock <JOINT=VALUE,…>': `l_elbow` is not JOINT=VALUE",
+        ),
+    ] {
+        let mut args = vec!["import", urdf, "--out", path];
+        args.extend(flags);
+        let message = assert_input_error(&args);
+        assert!(message.starts_with(expected), "{message}");
+    }
+    assert!(!out.exists(), "nothing is written on bad input");
+}
