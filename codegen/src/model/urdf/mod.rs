@@ -30,6 +30,24 @@
 //!   tool frames), then a massless link before a massive one (a tool frame such as
 //!   `panda_hand_tcp` before the fingers beside it), then the first in the file; the point is
 //!   that link's origin.
+//! - A selection ([`ImportOptions`] `root`, `tip`, `lock`; `armgen import --root --tip --lock`;
+//!   the RON form below): the links above `root` and their other branches are dropped (the
+//!   root is the fixed base, gravity turned into its frame by the joints above it at 0 or
+//!   their locked value); with a `tip`, only the moving joints on the chain from the root to
+//!   the tip stay degrees of freedom, and every other joint below the root is held at 0 (or
+//!   its locked value) and merged like a fixed joint, so the subtrees hanging off the chain
+//!   are fixed mass on the link they hang on (on the root, where it does not change the
+//!   dynamics). A locked joint is a fixed joint whose origin is composed with its motion at
+//!   the value (a turn about its axis, a slide along it). The end effector is then the tip.
+//!   Unknown names (with the nearest name), a tip not below the root, a locked value outside
+//!   the joint's limits, a locked fixed joint and a lock on a dropped branch are errors under
+//!   the option's name, all at once. The notes say what was dropped, merged and held.
+//! - A RON model can name a URDF file and a selection instead of listing links and joints,
+//!   `(urdf: "robots/talos.urdf", root: "torso_2_link", tip: "arm_left_7_link", lock:
+//!   {"arm_left_1_joint": 0.3}, tool: …, name: …, controller: …, ik: …, waypoints: …,
+//!   derivation: …)` ([`schema::UrdfModelFile`](super::schema::UrdfModelFile)), the path
+//!   relative to the model file: the import with those options, with the sections the RON
+//!   file adds. [`crate::Build`] reruns when that URDF file changes too.
 //! - Rotation-matrix entries within [`ROTATION_SNAP`](super::ROTATION_SNAP) of 0 or ±1 are
 //!   snapped (inertial and fixed-joint origins here, joint origins in the kinematics).
 //!
@@ -44,10 +62,11 @@
 //! the semantic rules of every model, e.g. a lower limit above the upper one) are reported at
 //! the URDF element they come from.
 //!
-//! The import runs in four steps, one module each: `read` turns the XML elements into raw
-//! links and joints, `tree` checks the joint tree and places every link in the frame of the
-//! link it merges into, `merge` combines the bodies of merged links, and `assemble` writes
-//! the [`ModelFile`] and its notes. `reader` reads attributes and child elements, reporting
+//! The import runs in five steps, one module each: `read` turns the XML elements into raw
+//! links and joints, `tree` checks the joint tree, `select` resolves the selection and `tree`
+//! places every kept link in the frame of the link it merges into, `merge` combines the
+//! bodies of merged links, and `assemble` writes the [`ModelFile`] and its notes. `reference`
+//! reads the RON form that names a URDF file. `reader` reads attributes and child elements, reporting
 //! each problem at its place in the text; this module holds the entry points and those places.
 
 mod assemble;
