@@ -421,4 +421,27 @@ fn a_ron_model_naming_a_urdf_reports_problems_in_the_right_file() {
     let (_scratch, model) = scratch_with(&LEFT_ARM_RON.replace("lock:", "locks:"));
     let e = Model::load(&model).unwrap_err().to_string();
     assert!(e.contains("locks"), "{e}");
+    // A problem of a section this file adds is this file's; one of the import is the URDF's,
+    // at its element.
+    let (_scratch, model) =
+        scratch_with(&LEFT_ARM_RON.replace("(0.3, 0.2, 0.3)", "(inf, 0.2, 0.3)"));
+    let e = Model::load(&model).unwrap_err().to_string();
+    assert!(
+        e.starts_with(&format!("error: {}: waypoints[0].xyz: ", model.display())),
+        "{e}"
+    );
+    let (scratch, model) = scratch_with(LEFT_ARM_RON);
+    let urdf = scratch.path().join("robots/branched.urdf");
+    let bad = text(FIXTURE).replace(r#"lower="-2.5" upper="2.5""#, r#"lower="2.5" upper="-2.5""#);
+    std::fs::write(&urdf, &bad).unwrap();
+    let e = Model::load(&model).unwrap_err().to_string();
+    let line = bad
+        .lines()
+        .position(|l| l.contains(r#"<joint name="l_elbow""#))
+        .unwrap()
+        + 1;
+    assert!(
+        e.starts_with(&format!("error: {}:{line}:", urdf.display())),
+        "{e}"
+    );
 }

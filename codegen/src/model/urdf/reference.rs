@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::{import, ImportOptions};
+use super::{import, locate, ImportOptions};
 use crate::model::schema::UrdfModelFile;
 use crate::model::{validate, Model, ModelError};
 
@@ -57,9 +57,10 @@ fn load_urdf_model(text: &str, source: &str, urdf: &Path) -> Result<Model, Model
     file.ik = spec.ik;
     file.waypoints = spec.waypoints;
     file.derivation = spec.derivation;
-    // The sections this file adds are checked here, so that their problems name this file.
-    let added = ["name", "controller", "ik", "waypoints"];
-    match validate::validate(imported.file.clone(), source) {
+    // Problems of the sections this file adds are this file's; the others are located at
+    // their URDF elements.
+    let added = ["name", "controller", "ik", "waypoints", "derivation"];
+    match validate::validate(imported.file, source) {
         Err(ModelError::Invalid { path, problems })
             if problems
                 .iter()
@@ -67,7 +68,14 @@ fn load_urdf_model(text: &str, source: &str, urdf: &Path) -> Result<Model, Model
         {
             Err(ModelError::Invalid { path, problems })
         }
-        _ => imported.into_model(),
+        Err(ModelError::Invalid { problems, .. }) => Err(ModelError::Urdf {
+            path: shown,
+            problems: problems
+                .into_iter()
+                .map(|p| locate(&imported.locations, p))
+                .collect(),
+        }),
+        other => other,
     }
 }
 
