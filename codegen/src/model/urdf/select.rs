@@ -49,49 +49,15 @@ pub(super) fn resolve(
     let root = options.root.as_deref().map(|n| find_link("root", n));
     let tip = options.tip.as_deref().map(|n| find_link("tip", n));
     let root = root.unwrap_or(Some(tree_root));
-    let mut parent_joint = vec![None; robot.links.len()];
-    for (j, &(_, child)) in ends.iter().enumerate() {
-        parent_joint[child] = Some(j);
-    }
-    // The joints from `l` up to the tree's root, nearest first.
-    let joints_above = |mut l: usize| {
-        let mut path = Vec::new();
-        while let Some(j) = parent_joint[l] {
-            path.push(j);
-            l = ends[j].0;
-        }
-        path
-    };
-    let below =
-        |root: usize, l: usize| l == root || joints_above(l).iter().any(|&j| ends[j].0 == root);
-    let chain: Option<Vec<usize>> = match (root, tip) {
-        (Some(root), Some(Some(tip))) => {
-            if tip == root {
-                problems.push(problem("tip", format!("the tip link `{}` is the root link: the chain between them has no joint; name a link below the root", link_names[tip])));
-                None
-            } else if !below(root, tip) {
-                let path: Vec<&str> = joints_above(tip)
-                    .iter()
-                    .rev()
-                    .map(|&j| link_names[ends[j].0])
-                    .chain(std::iter::once(link_names[tip]))
-                    .collect();
-                problems.push(problem("tip", format!(
-                    "the tip link `{}` is not below the root link `{}` (its chain from the tree's root is {}); name a tip below the root, or a root above the tip",
-                    link_names[tip], link_names[root], path.join(" → ")
-                )));
-                None
-            } else {
-                let path = joints_above(tip);
-                let end = path
-                    .iter()
-                    .position(|&j| ends[j].0 == root)
-                    .expect("the tip is below the root");
-                Some(path[..=end].to_vec())
-            }
-        }
+    let tree = Ancestry::new(ends, robot.links.len());
+    let chain = match (root, tip) {
+        (Some(root), Some(Some(tip))) => tree
+            .chain(root, tip, &link_names)
+            .map_err(|message| problems.push(problem("tip", message)))
+            .ok(),
         _ => None,
     };
+    let below = |root: usize, l: usize| tree.below(root, l);
     let locked = resolve_locks(robot, ends, root, &below, options, &mut problems);
     let (Some(root), true) = (root, problems.is_empty()) else {
         return Err(problems);
@@ -111,6 +77,64 @@ pub(super) fn resolve(
         locked,
         tip: tip.flatten(),
     })
+}
+
+/// The parent joint of every link, to walk up the tree.
+struct Ancestry<'e> {
+    ends: &'e [(usize, usize)],
+    parent_joint: Vec<Option<usize>>,
+}
+
+impl<'e> Ancestry<'e> {
+    fn new(ends: &'e [(usize, usize)], links: usize) -> Self {
+        let mut parent_joint = vec![None; links];
+        for (j, &(_, child)) in ends.iter().enumerate() {
+            parent_joint[child] = Some(j);
+        }
+        Ancestry { ends, parent_joint }
+    }
+
+    /// The joints from `link` up to the tree's root, nearest first.
+    fn joints_above(&self, mut link: usize) -> Vec<usize> {
+        let mut path = Vec::new();
+        while let Some(j) = self.parent_joint[link] {
+            path.push(j);
+            link = self.ends[j].0;
+        }
+        path
+    }
+
+    /// Whether `link` is `root` or below it.
+    fn below(&self, root: usize, link: usize) -> bool {
+        link == root
+            || self
+                .joints_above(link)
+                .iter()
+                .any(|&j| self.ends[j].0 == root)
+    }
+
+    /// The joints from the tip up to the root, or why there is no such chain.
+    fn chain(&self, root: usize, tip: usize, names: &[&str]) -> Result<Vec<usize>, String> {
+        if tip == root {
+            return Err(format!("the tip link `{}` is the root link: the chain between them has no joint; name a link below the root", names[tip]));
+        }
+        let path = self.joints_above(tip);
+        match path.iter().position(|&j| self.ends[j].0 == root) {
+            Some(end) => Ok(path[..=end].to_vec()),
+            None => {
+                let links: Vec<&str> = path
+                    .iter()
+                    .rev()
+                    .map(|&j| names[self.ends[j].0])
+                    .chain(std::iter::once(names[tip]))
+                    .collect();
+                Err(format!(
+                    "the tip link `{}` is not below the root link `{}` (its chain from the tree's root is {}); name a tip below the root, or a root above the tip",
+                    names[tip], names[root], links.join(" → ")
+                ))
+            }
+        }
+    }
 }
 
 /// Per joint its locked value; reports unknown, repeated, fixed and dropped joints and
