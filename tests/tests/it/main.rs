@@ -24,4 +24,5 @@ mod textbook;
 mod urdf;
 mod urdf_c;
 mod urdf_corpus;
+mod urdf_select;
 mod urdf_warnings;

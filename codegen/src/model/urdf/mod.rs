@@ -34,6 +34,24 @@
 //!   tool frames), then a massless link before a massive one (a tool frame such as
 //!   `panda_hand_tcp` before the fingers beside it), then the first in the file; the point is
 //!   that link's origin.
+//! - A selection ([`ImportOptions`] `root`, `tip`, `lock`; `armgen import --root --tip --lock`;
+//!   the RON form below): the links above `root` and their other branches are dropped (the
+//!   root is the fixed base, gravity turned into its frame by the joints above it at 0 or
+//!   their locked value); with a `tip`, only the moving joints on the chain from the root to
+//!   the tip stay degrees of freedom, and every other joint below the root is held at 0 (or
+//!   its locked value) and merged like a fixed joint, so the subtrees hanging off the chain
+//!   are fixed mass on the link they hang on (on the root, where it does not change the
+//!   dynamics). A locked joint is a fixed joint whose origin is composed with its motion at
+//!   the value (a turn about its axis, a slide along it). The end effector is then the tip.
+//!   Unknown names (with the nearest name), a tip not below the root, a locked value outside
+//!   the joint's limits, a locked fixed joint and a lock on a dropped branch are errors under
+//!   the option's name, all at once. The notes say what was dropped, merged and held.
+//! - A RON model can name a URDF file and a selection instead of listing links and joints,
+//!   `(urdf: "robots/talos.urdf", root: "torso_2_link", tip: "arm_left_7_link", lock:
+//!   {"arm_left_1_joint": 0.3}, tool: …, name: …, controller: …, ik: …, waypoints: …,
+//!   derivation: …)` ([`schema::UrdfModelFile`](super::schema::UrdfModelFile)), the path
+//!   relative to the model file: the import with those options, with the sections the RON
+//!   file adds. [`crate::Build`] reruns when that URDF file changes too.
 //! - Rotation-matrix entries within [`ROTATION_SNAP`](super::ROTATION_SNAP) of 0 or ±1 are
 //!   snapped (inertial and fixed-joint origins here, joint origins in the kinematics).
 //!
@@ -58,16 +76,19 @@
 //! above the upper one, a joint that moves no mass) are reported at the URDF element they
 //! come from. A refused file's message lists every error found and then every warning.
 //!
-//! The import runs in four steps, one module each: `read` turns the XML elements into raw
-//! links and joints, `tree` checks the joint tree and places every link in the frame of the
-//! link it merges into, `merge` combines the bodies of merged links, and `assemble` writes
-//! the [`ModelFile`] and its notes. `reader` reads attributes and child elements, reporting
+//! The import runs in five steps, one module each: `read` turns the XML elements into raw
+//! links and joints, `tree` checks the joint tree, `select` resolves the selection and `tree`
+//! places every kept link in the frame of the link it merges into, `merge` combines the
+//! bodies of merged links, and `assemble` writes the [`ModelFile`] and its notes. `reference`
+//! reads the RON form that names a URDF file. `reader` reads attributes and child elements, reporting
 //! each problem at its place in the text; this module holds the entry points and those places.
 
 mod assemble;
 mod merge;
 mod read;
 mod reader;
+mod reference;
+mod select;
 mod tree;
 
 use roxmltree::Document;
@@ -76,6 +97,8 @@ use super::diagnostics::lowercase_first;
 use super::schema::ModelFile;
 use super::{validate, Model, ModelError, Problem, UrdfProblem, Warning};
 use reader::Reader;
+pub(crate) use reference::load as load_reference;
+pub use reference::referenced_urdf;
 
 /// Gravity of an imported model: URDF has none; ROS and URDF put z up.
 pub const GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
@@ -133,7 +156,6 @@ pub fn to_model_file(
 /// link and joint came from (so that [`UrdfImport::into_model`] reports problems at their
 /// elements). A refused file's error lists every error found, then every warning.
 pub fn import(text: &str, source: &str, options: &ImportOptions) -> Result<UrdfImport, ModelError> {
-    let tool = options.tool.as_deref();
     let doc = Document::parse(text).map_err(|e| xml_error(text, source, &e))?;
     let mut reader = Reader::new(&doc);
     let robot = read::read_robot(&mut reader, &doc);
@@ -145,6 +167,14 @@ pub fn import(text: &str, source: &str, options: &ImportOptions) -> Result<UrdfI
     let Some(tree) = tree::Tree::build(&mut reader, &robot) else {
         return Err(fail(reader));
     };
+    let selection =
+        select::resolve(&robot, &tree.ends, tree.root, options).map_err(|problems| {
+            ModelError::Invalid {
+                path: source.to_string(),
+                problems,
+            }
+        })?;
+    let tree = tree.select(&robot, selection);
     tree::warn_geometry_without_inertial(&mut reader, &robot, &tree);
     if !reader.problems.is_empty() {
         return Err(fail(reader));
@@ -155,7 +185,7 @@ pub fn import(text: &str, source: &str, options: &ImportOptions) -> Result<UrdfI
         tree: &tree,
         source,
     }
-    .run(tool)?;
+    .run(options)?;
     imported.warnings = reader.warnings;
     imported.strict = options.strict;
     Ok(imported)
