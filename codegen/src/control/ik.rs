@@ -174,7 +174,7 @@ fn reach(a: &Lowered) -> Option<f64> {
     let (mut link, point) = m.end_effector;
     let mut total = norm(point);
     while let Some(j) = m.links[link].parent_joint {
-        let joint = &m.joints[j];
+        let joint = m.full_joint(j);
         if joint.kind != crate::model::JointKind::Revolute {
             return None;
         }

@@ -10,6 +10,7 @@
 
 mod kinematics;
 mod lagrange;
+mod mimic;
 pub mod recursive;
 mod tail;
 
@@ -149,8 +150,19 @@ pub fn derive(model: &Model) -> Derivation {
     derive_with(model, FormChoice::Auto)
 }
 
-/// Derives the equations of motion in the forms `choice` asks for.
+/// Derives the equations of motion in the forms `choice` asks for. A model with mimic
+/// joints is derived as its full tree, then projected onto the independent joints (`mimic.rs`).
 pub fn derive_with(model: &Model, choice: FormChoice) -> Derivation {
+    if model.mimics.is_empty() {
+        derive_tree(model, choice)
+    } else {
+        mimic::derive_coupled(model, choice)
+    }
+}
+
+/// [`derive_with`] of a model without mimic joints.
+fn derive_tree(model: &Model, choice: FormChoice) -> Derivation {
+    debug_assert!(model.mimics.is_empty(), "derived as a tree");
     let mut pool = ExprPool::new();
     let mut norm = Normalizer::with_budget(LAGRANGIAN_BUDGET);
     let kin = Kinematics::build(&mut pool, model);

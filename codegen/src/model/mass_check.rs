@@ -59,8 +59,13 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-/// M(q), numerically.
+/// M(q), numerically. With mimic joints, M = Gᵀ M_full(G q + b) G, M_full that of the
+/// tree with the mimic joints made independent (see `coupling`).
 pub(crate) fn mass_matrix(model: &Model, q: &[f64]) -> Vec<Vec<f64>> {
+    if !model.mimics.is_empty() {
+        let full = model.with_mimics_as_joints();
+        return model.project_matrix(&mass_matrix(&full, &model.full_positions(q)));
+    }
     let n = model.joints.len();
     let links = model.links.len();
     // World pose of every link (rotation, origin), and of every joint (axis, origin).

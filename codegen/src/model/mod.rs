@@ -7,6 +7,7 @@
 //! downstream may rely on its invariants and never reports user errors. [`ron_writer`]
 //! writes a [`schema::ModelFile`] back as RON (`armgen import`).
 
+mod coupling;
 mod diagnostics;
 mod mass_check;
 pub mod ron_writer;
@@ -18,6 +19,7 @@ mod validate;
 use std::fmt;
 use std::path::Path;
 
+pub use coupling::Coupling;
 pub use diagnostics::{ModelError, Problem, UrdfProblem, MAX_LISTED_PROBLEMS};
 
 /// Rotation-matrix entries of joint origins (and of URDF inertial and fixed-joint origins)
@@ -111,8 +113,12 @@ pub struct Model {
     pub gravity: [f64; 3],
     /// Links, in file order.
     pub links: Vec<LinkSpec>,
-    /// Joints, in file order (the order of q).
+    /// The independent joints, in file order (the order of q).
     pub joints: Vec<JointSpec>,
+    /// The mimic joints (coupled coordinates, each with its [`JointSpec::mimic`]), in file
+    /// order. Joint indices past `joints` count on into this list ([`Model::full_joint`]):
+    /// [`LinkSpec::parent_joint`] uses that numbering.
+    pub mimics: Vec<JointSpec>,
     /// The index of the base link.
     pub root_link: usize,
     /// End effector: link index and point in that link (m).
@@ -209,7 +215,8 @@ pub struct LinkSpec {
     pub com: [f64; 3],
     /// Inertia about the COM as a full symmetric 3×3 matrix (kg·m²); zero for a point mass.
     pub inertia: [[f64; 3]; 3],
-    /// The joint whose child this link is; `None` for the base.
+    /// The joint whose child this link is; `None` for the base. An index past
+    /// `Model::joints` is a mimic joint ([`Model::full_joint`]).
     pub parent_joint: Option<usize>,
 }
 
@@ -232,12 +239,18 @@ pub struct JointSpec {
     pub axis: [f64; 3],
     /// Viscous friction (N·m·s/rad or N·s/m).
     pub friction: f64,
+    /// Coulomb friction magnitude (N·m or N).
+    pub coulomb: f64,
     /// Armature (kg·m² or kg).
     pub armature: f64,
     /// Lower and upper position limits and effort limit (infinite when absent).
     pub limits: (f64, f64, f64),
     /// Speed limit (rad/s or m/s), informational; infinite when absent.
     pub velocity_limit: f64,
+    /// Its position in the file's `joints` list (the field paths of messages).
+    pub file_index: usize,
+    /// For a mimic joint: its coupling to an independent joint.
+    pub mimic: Option<Coupling>,
 }
 
 /// A validated controller section.
@@ -454,13 +467,14 @@ impl Model {
         self.joints.len()
     }
 
-    /// The joints from the base to `link`, base first.
+    /// The joints from the base to `link`, base first (mimic joints numbered past the
+    /// independent ones, see [`Model::full_joint`]).
     pub fn chain_to(&self, link: usize) -> Vec<usize> {
         let mut chain = Vec::new();
         let mut l = link;
         while let Some(j) = self.links[l].parent_joint {
             chain.push(j);
-            l = self.joints[j].parent;
+            l = self.full_joint(j).parent;
         }
         chain.reverse();
         chain

@@ -237,8 +237,19 @@ fn joint_fields(joint: &Joint) -> Vec<String> {
     if joint.friction != 0.0 {
         fields.push(format!("friction: {}", number(joint.friction)));
     }
+    if joint.coulomb != 0.0 {
+        fields.push(format!("coulomb: {}", number(joint.coulomb)));
+    }
     if joint.armature != 0.0 {
         fields.push(format!("armature: {}", number(joint.armature)));
+    }
+    if let Some(m) = &joint.mimic {
+        fields.push(format!(
+            "mimic: (joint: {}, multiplier: {}, offset: {})",
+            string(&m.joint),
+            number(m.multiplier),
+            number(m.offset)
+        ));
     }
     if let Some(l) = &joint.limits {
         let mut parts = Vec::new();

@@ -16,7 +16,8 @@ pub struct ModelFile {
     pub gravity: [f64; 3],
     /// Rigid bodies. Exactly one (the base) is not the child of any joint.
     pub links: Vec<Link>,
-    /// One degree of freedom each, in the order of the joint vector q.
+    /// One degree of freedom each, in the order of the joint vector q, except mimic joints
+    /// (`mimic`), which are coupled coordinates.
     pub joints: Vec<Joint>,
     /// The point whose position forward kinematics reports.
     pub end_effector: EndEffector,
@@ -157,12 +158,38 @@ pub struct Joint {
     /// Viscous friction coefficient (N·m·s/rad or N·s/m), ≥ 0.
     #[serde(default)]
     pub friction: f64,
+    /// Coulomb friction magnitude (N·m or N), ≥ 0: the force f·sign(q̇) opposing motion (see
+    /// `Dynamics::coulomb` for the model the simulation uses).
+    #[serde(default)]
+    pub coulomb: f64,
     /// Rotor inertia reflected to the joint (kg·m² or kg), ≥ 0; added to M's diagonal.
     #[serde(default)]
     pub armature: f64,
     /// Position and effort limits.
     #[serde(default)]
     pub limits: Option<Limits>,
+    /// A coupled coordinate instead of a degree of freedom: this joint's position is
+    /// `multiplier · q_leader + offset` (URDF `<mimic>`).
+    #[serde(default)]
+    pub mimic: Option<Mimic>,
+}
+
+/// The coupling of a mimic joint to the joint it follows.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Mimic {
+    /// The name of the joint it follows (an independent joint, not another mimic joint).
+    pub joint: String,
+    /// q = multiplier · q_leader + offset (default 1).
+    #[serde(default = "one")]
+    pub multiplier: f64,
+    /// … + offset (rad or m; default 0).
+    #[serde(default)]
+    pub offset: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// The tool point: a point fixed in a link.

@@ -101,7 +101,7 @@ fn mdot_minus_two_c_is_skew_symmetric() {
 }
 
 /// d/dt ∂L/∂q̇ − ∂L/∂q, by finite differences of the interpreted Lagrangian only.
-fn euler_lagrange(arm: &Arm, q: &[f64], qd: &[f64], qdd: &[f64]) -> DVector<f64> {
+pub(crate) fn euler_lagrange(arm: &Arm, q: &[f64], qd: &[f64], qdd: &[f64]) -> DVector<f64> {
     let n = arm.dof();
     // ∂L/∂q̇ at (q, q̇): L is quadratic in q̇, so the central difference is exact up to rounding.
     let momentum = |q: &[f64], qd: &[f64]| -> Vec<f64> {
@@ -155,7 +155,7 @@ fn euler_lagrange_residual_vanishes() {
 }
 
 /// One RK4 step of the unforced, frictionless dynamics.
-fn rk4(arm: &Arm, q: &[f64], qd: &[f64], h: f64) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn rk4(arm: &Arm, q: &[f64], qd: &[f64], h: f64) -> (Vec<f64>, Vec<f64>) {
     let n = arm.dof();
     let tau = vec![0.0; n];
     let f = |q: &[f64], v: &[f64]| -> (Vec<f64>, Vec<f64>) {

@@ -16,6 +16,7 @@ mod float_controller;
 mod header_hygiene;
 mod identities;
 mod inverse_kinematics;
+mod mimic;
 mod paper;
 mod properties;
 mod readme;

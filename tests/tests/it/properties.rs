@@ -297,8 +297,10 @@ impl ArmCase {
                 },
                 axis: j.axis,
                 friction: j.friction,
+                coulomb: 0.0,
                 armature: j.armature,
                 limits: None,
+                mimic: None,
             });
         }
         ModelFile {

@@ -93,6 +93,7 @@ impl Assembly<'_, '_, '_> {
                 ("axis", "axis"),
                 ("limits", "limit"),
                 ("friction", "dynamics"),
+                ("mimic", "mimic"),
                 ("origin", "origin"),
             ] {
                 if let Some(e) = joint.node.children().find(|c| c.has_tag_name(element)) {
@@ -118,6 +119,7 @@ impl Assembly<'_, '_, '_> {
             ));
         }
         notes.extend(merge_notes(robot, self.tree));
+        notes.extend(self.mimic_notes());
         notes.extend(self.dropped_notes());
         notes.push(format!(
             "Gravity: URDF has none; ({:?}, {:?}, {:?}) m/s² assumed (z up).",
@@ -162,8 +164,14 @@ impl Assembly<'_, '_, '_> {
             origin: Origin { xyz, rpy },
             axis: joint.axis,
             friction: joint.damping,
+            coulomb: joint.coulomb,
             armature: 0.0,
             limits: joint.limits,
+            mimic: joint.mimic.as_ref().map(|m| schema::Mimic {
+                joint: m.leader.to_string(),
+                multiplier: m.multiplier,
+                offset: m.offset,
+            }),
         }
     }
 
@@ -224,8 +232,35 @@ impl Assembly<'_, '_, '_> {
         ))
     }
 
-    /// The notes of what the import dropped: geometry, Coulomb friction, joint elements
-    /// and top-level elements.
+    /// The couplings of the mimic joints, or the mimic joints locked (`--mimic lock`).
+    fn mimic_notes(&self) -> Vec<String> {
+        let (mut coupled, mut locked) = (Vec::new(), Vec::new());
+        for j in &self.robot.joints {
+            let Some(m) = &j.mimic else { continue };
+            if j.kind == UrdfJointKind::Fixed {
+                locked.push(format!("`{}` at {:?}", j.name, m.offset));
+            } else {
+                coupled.push(format!(
+                    "`{}` = {:?} · `{}` + {:?}",
+                    j.name, m.multiplier, m.leader, m.offset
+                ));
+            }
+        }
+        let mut notes = Vec::new();
+        if !coupled.is_empty() {
+            notes.push(format!("Mimic joints, coupled coordinates rather than degrees of freedom (`--mimic lock` fixes them at their offset instead): {}.", coupled.join(", ")));
+        }
+        if !locked.is_empty() {
+            notes.push(format!(
+                "Mimic joints locked at their offset (`--mimic lock`) and merged as fixed joints: {}.",
+                locked.join(", ")
+            ));
+        }
+        notes
+    }
+
+    /// The notes of what the import dropped: geometry, joint elements and top-level
+    /// elements.
     fn dropped_notes(&self) -> Vec<String> {
         let robot = self.robot;
         let mut notes = Vec::new();
@@ -243,17 +278,6 @@ impl Assembly<'_, '_, '_> {
                 .map(|l| l.name)
                 .collect(),
             &|links| format!("Dropped: the visual and collision geometry of {links}."),
-        );
-        note(
-            robot
-                .joints
-                .iter()
-                .filter(|j| j.coulomb != 0.0)
-                .map(|j| j.name)
-                .collect(),
-            &|joints| {
-                format!("Dropped: the Coulomb `<dynamics friction>` of {joints} (the model has viscous friction only, from `damping`).")
-            },
         );
         let mut ignored: BTreeMap<&str, Vec<&str>> = BTreeMap::new();
         for j in &robot.joints {

@@ -10,8 +10,10 @@
 //! - `<joint>`: `revolute` (position limits `lower`, `upper`, `effort` and `velocity`),
 //!   `continuous` (a revolute joint without position limits; `effort` and `velocity` are kept
 //!   when a `<limit>` gives them), `prismatic`, and `fixed`. `<dynamics damping>` becomes the
-//!   viscous `friction`; `<dynamics friction>` (Coulomb friction) has no counterpart in the
-//!   model and is dropped, as are `<calibration>` and `<safety_controller>`. `<axis>` defaults
+//!   viscous `friction`, `<dynamics friction>` the Coulomb friction `coulomb`;
+//!   `<calibration>` and `<safety_controller>` are dropped. `<mimic joint multiplier offset>`
+//!   makes the joint a coupled coordinate (`mimic`), or, under [`MimicMode::Lock`], a fixed
+//!   joint at its offset. `<axis>` defaults
 //!   to (1, 0, 0) as in URDF. Joints keep their file order, which is the order of q.
 //! - Fixed joints are merged into their parent link: the child's mass adds, the centre of mass
 //!   is the mass-weighted mean, the inertia tensors (the child's turned by the fixed joint's
@@ -34,7 +36,7 @@
 //!   snapped (inertial and fixed-joint origins here, joint origins in the kinematics).
 //!
 //! Refused, each with a located error: files that are not XML or whose root is not
-//! `<robot>`, xacro files (`xmlns:xacro`, `<xacro:…>` elements, `${…}` expressions), `mimic`,
+//! `<robot>`, xacro files (`xmlns:xacro`, `<xacro:…>` elements, `${…}` expressions),
 //! `floating` and `planar` joints, unknown joint types, missing attributes and elements that
 //! URDF requires, values that are not finite numbers, duplicate names, joints naming
 //! undefined links, links with two parent joints, more than one root or a cycle, and a link
@@ -52,6 +54,7 @@
 
 mod assemble;
 mod merge;
+mod mimic;
 mod read;
 mod reader;
 mod tree;
@@ -126,9 +129,12 @@ pub fn import(text: &str, source: &str, options: &ImportOptions) -> Result<UrdfI
         path: source.to_string(),
         problems: reader.problems,
     };
-    let Some(robot) = robot else {
+    let Some(mut robot) = robot else {
         return Err(fail(reader));
     };
+    if options.mimic == MimicMode::Lock {
+        mimic::lock(&mut robot);
+    }
     let Some(tree) = tree::Tree::build(&mut reader, &robot) else {
         return Err(fail(reader));
     };

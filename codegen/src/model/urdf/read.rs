@@ -1,6 +1,6 @@
 //! XML elements to raw URDF links and joints: the `<robot>` element, each `<link>` with its
 //! `<inertial>` (the inertia turned into link axes), each `<joint>` with its type, ends,
-//! origin, axis, limits and dynamics. Xacro, mimic, floating and planar joints and unknown
+//! origin, axis, limits, dynamics and mimic coupling. Xacro, floating and planar joints and unknown
 //! types are refused here; names and the tree are checked afterwards ([`super::tree`]).
 
 use std::collections::BTreeMap;
@@ -47,10 +47,19 @@ pub(super) struct UrdfJoint<'a, 't> {
     pub(super) axis: [f64; 3],
     pub(super) limits: Option<Limits>,
     pub(super) damping: f64,
-    /// Coulomb friction (dropped, noted).
+    /// Coulomb friction, `<dynamics friction>`.
     pub(super) coulomb: f64,
+    /// `<mimic>`: the joint it follows, q = multiplier · q_leader + offset.
+    pub(super) mimic: Option<UrdfMimic<'a>>,
     /// Child elements read but not kept: `calibration`, `safety_controller`.
     pub(super) ignored: Vec<String>,
+}
+
+/// A `<mimic joint multiplier offset>` element (multiplier 1 and offset 0 by default).
+pub(super) struct UrdfMimic<'a> {
+    pub(super) leader: &'a str,
+    pub(super) multiplier: f64,
+    pub(super) offset: f64,
 }
 
 /// The `<robot>` element as read: links and joints in file order.
@@ -213,13 +222,7 @@ fn read_joint<'a, 't>(
     let what = format!("joint `{name}`");
     let before = reader.problems.len();
     let kind = read_joint_kind(reader, node, &what);
-    if let Some(mimic) = reader.child(node, "mimic", &what, false) {
-        let leader = mimic.attribute("joint").unwrap_or("another joint");
-        reader.report(
-            mimic.range().start,
-            format!("{what}: mimic joints are not supported (it follows `{leader}`; every joint of a model is an independent coordinate): remove `<mimic>` to make it independent, or make it fixed"),
-        );
-    }
+    let mimic = read_mimic(reader, node, &what);
     let mut end = |role: &str| -> Option<(&'a str, usize)> {
         let element = reader.child(node, role, &what, true)?;
         let link = reader.required(element, "link", &what)?;
@@ -240,8 +243,7 @@ fn read_joint<'a, 't>(
         _ => [1.0, 0.0, 0.0],
     };
     let limits = read_limits(reader, node, kind, &what);
-    // `damping` is the viscous friction of the model; `friction` (Coulomb) has no counterpart
-    // and is only kept to say in the notes that it was dropped.
+    // `damping` is the viscous friction of the model, `friction` its Coulomb friction.
     let (damping, coulomb) = match reader.child(node, "dynamics", &what, false) {
         Some(d) if moving => (
             reader.number(d, "damping", &what, Some(0.0)).unwrap_or(0.0),
@@ -273,7 +275,26 @@ fn read_joint<'a, 't>(
         limits,
         damping,
         coulomb,
+        mimic,
         ignored,
+    })
+}
+
+/// The `<mimic>` of a joint; `None` without one, or when a problem with it was reported
+/// (the joint is then not read).
+fn read_mimic<'a, 't>(
+    reader: &mut Reader<'_, 't>,
+    node: Node<'a, 't>,
+    what: &str,
+) -> Option<UrdfMimic<'a>> {
+    let element = reader.child(node, "mimic", what, false)?;
+    let leader = reader.required(element, "joint", what);
+    let multiplier = reader.number(element, "multiplier", what, Some(1.0));
+    let offset = reader.number(element, "offset", what, Some(0.0));
+    Some(UrdfMimic {
+        leader: leader?,
+        multiplier: multiplier?,
+        offset: offset?,
     })
 }
 

@@ -10,7 +10,7 @@ pub(super) fn problem(model: &Model) -> Option<Problem> {
     if let Some(s) = singular_joint(model) {
         let (joint, message) = singular_message(model, s);
         return Some(Problem {
-            field: format!("joints[{joint}]"),
+            field: format!("joints[{}]", model.joints[joint].file_index),
             message,
         });
     }

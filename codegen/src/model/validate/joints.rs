@@ -1,6 +1,6 @@
 //! Rules of the joints: unique names; ends that name existing, distinct links, each link the
 //! child of at most one joint; finite origins; a non-zero axis (normalised here); non-negative
-//! friction and armature; limits that are ordered, bounded and positive where they must be.
+//! friction and armature (viscous and Coulomb); limits that are ordered, bounded and positive where they must be.
 
 use std::collections::BTreeMap;
 
@@ -47,6 +47,7 @@ pub(super) fn check(
         let axis = unit_axis(c, &item, j);
         item.non_negative(c, "friction", "friction", j.friction);
         item.non_negative(c, "armature", "armature", j.armature);
+        item.non_negative(c, "coulomb", "Coulomb friction", j.coulomb);
         let (limits, velocity_limit) = limits(c, at, j);
         out.specs.push(JointSpec {
             name: j.name.clone(),
@@ -57,9 +58,12 @@ pub(super) fn check(
             rpy: j.origin.rpy,
             axis,
             friction: j.friction,
+            coulomb: j.coulomb,
             armature: j.armature,
             limits,
             velocity_limit,
+            file_index: i,
+            mimic: None,
         });
     }
     out

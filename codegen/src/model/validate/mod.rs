@@ -11,6 +11,7 @@ mod controller;
 mod end_effector;
 mod joints;
 mod links;
+mod mimic;
 mod tree;
 mod waypoints;
 
@@ -29,16 +30,19 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
     check_joint_count(&mut c, &file);
     waypoints::check_count(&mut c, &file.waypoints);
     let joints = joints::check(&mut c, &file.joints, &links.names);
+    let ends_resolved = joints.ends_resolved;
+    let split = mimic::split(&mut c, &file.joints, joints.specs, &joints.child_of);
     let mut link_specs = links.specs;
+    let full: Vec<_> = split.joints.iter().chain(&split.mimics).cloned().collect();
     let root_link = tree::check(
         &mut c,
         &mut link_specs,
-        &joints.specs,
-        &joints.child_of,
-        links.names_unique && joints.ends_resolved,
+        &full,
+        &split.child_of,
+        links.names_unique && ends_resolved,
     );
     let ee_link = end_effector::check(&mut c, &file.end_effector, &links.names);
-    let dof = file.joints.len();
+    let dof = split.joints.len();
     let controller = file
         .controller
         .as_ref()
@@ -54,7 +58,8 @@ pub(super) fn validate(file: ModelFile, source: &str) -> Result<Model, ModelErro
         source: source.to_string(),
         gravity: file.gravity,
         links: link_specs,
-        joints: joints.specs,
+        joints: split.joints,
+        mimics: split.mimics,
         root_link,
         end_effector: (ee_link, file.end_effector.point),
         controller: controller.flatten(),

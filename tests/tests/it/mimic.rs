@@ -1,0 +1,281 @@
+//! Mimic joints: a coupled coordinate q_m = k q_J + b is not a degree of freedom. Checked
+//! against a closed form (a planar pair coupled by hand), physics identities on the
+//! coupled model, `--mimic lock` against the joint written fixed, and the URDF/RON round trip.
+
+use arm_codegen::model::urdf::{self, ImportOptions, MimicMode};
+use arm_codegen::model::{Model, ModelError};
+use arm_tests::{along, random_vec, rng, scale_of, Arm};
+use nalgebra::DVector;
+
+/// Two links in the vertical x–y plane (gravity −y): joint `a` at the base, joint `b` at the
+/// end of link 1 follows `a` as q_b = k q_a + b.
+fn coupled_pair(derivation: &str, k: f64, b: f64) -> String {
+    format!(
+        r#"(name: "pair", gravity: (0.0, -9.81, 0.0), derivation: {derivation},
+           links: [(name: "base"), (name: "one", mass: 1.3, com: (0.4, 0.0, 0.0)),
+                   (name: "two", mass: 0.7, com: (0.25, 0.0, 0.0))],
+           joints: [(name: "a", parent: "base", child: "one", axis: (0.0, 0.0, 1.0)),
+                    (name: "b", parent: "one", child: "two", origin: (xyz: (0.4, 0.0, 0.0)),
+                     axis: (0.0, 0.0, 1.0), mimic: (joint: "a", multiplier: {k:?}, offset: {b:?}))],
+           end_effector: (link: "two", point: (0.25, 0.0, 0.0)))"#
+    )
+}
+
+fn close(what: &str, got: f64, want: f64) {
+    assert!(
+        (got - want).abs() <= 1e-12 * want.abs().max(1.0),
+        "{what}: derived {got}, closed form {want}"
+    );
+}
+
+/// With point masses m1 at l1 and m2 at l2 beyond the joint at l1 (here l1 = 0.4 both for
+/// the centre of mass and the second joint), q2 = k q + b:
+/// M = m1 l1² + m2 (l1² + (1+k)² l2² + 2 (1+k) l1 l2 cos(kq + b)),
+/// C q̇ = ½ M'(q) q̇² = −m2 (1+k) k l1 l2 sin(kq + b) q̇²,
+/// G = g (m1 l1 cos q + m2 (l1 cos q + (1+k) l2 cos((1+k) q + b))).
+#[test]
+fn a_coupled_planar_pair_matches_its_closed_form() {
+    let (m1, m2, l1, l2, g) = (1.3, 0.7, 0.4, 0.25, 9.81);
+    for derivation in ["Lagrangian", "Recursive", "Auto"] {
+        for (k, b) in [(1.0, 0.0), (-0.5, 0.3), (2.0, -1.1)] {
+            let model = Model::parse(&coupled_pair(derivation, k, b), "pair.ron")
+                .unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!((model.dof(), model.mimics.len()), (1, 1));
+            let arm = Arm::from_model(model);
+            let mut r = rng(22);
+            for _ in 0..20 {
+                let v = random_vec(&mut r, 3, 2.0);
+                let (q, qd, qdd) = (v[0], v[1], v[2]);
+                let c2 = (k * q + b).cos();
+                let mass = m1 * l1 * l1
+                    + m2 * (l1 * l1 + (1.0 + k).powi(2) * l2 * l2)
+                    + 2.0 * m2 * (1.0 + k) * l1 * l2 * c2;
+                let cqd = -m2 * (1.0 + k) * k * l1 * l2 * (k * q + b).sin() * qd * qd;
+                let grav = g
+                    * (m1 * l1 * q.cos()
+                        + m2 * (l1 * q.cos() + (1.0 + k) * l2 * ((1.0 + k) * q + b).cos()));
+                let at = format!("{derivation} k={k} b={b} q={q}");
+                close(&format!("M {at}"), arm.mass_matrix(&[q])[(0, 0)], mass);
+                close(&format!("Cq̇ {at}"), arm.coriolis(&[q], &[qd])[0], cqd);
+                close(&format!("G {at}"), arm.gravity(&[q])[0], grav);
+                let tau = mass * qdd + cqd + grav;
+                close(
+                    &format!("ID {at}"),
+                    arm.inverse_dynamics(&[q], &[qd], &[qdd])[0],
+                    tau,
+                );
+                let fd = arm.forward_dynamics(&[q], &[qd], &[tau]).unwrap()[0];
+                close(&format!("FD {at}"), fd, qdd);
+                let tip = arm.forward_kinematics(&[q]);
+                close("x", tip[0], l1 * q.cos() + l2 * ((1.0 + k) * q + b).cos());
+                close("y", tip[1], l1 * q.sin() + l2 * ((1.0 + k) * q + b).sin());
+            }
+        }
+    }
+}
+
+/// A gripper on a turning wrist: a prismatic finger and a second finger mirroring it
+/// (multiplier −1 along the same axis is the usual URDF idiom with the axis flipped; here
+/// the axis is flipped and the multiplier 1), plus a revolute mimic on the other branch.
+const GRIPPER: &str = r#"<?xml version="1.0"?>
+<robot name="gripper">
+  <link name="base"/>
+  <link name="palm"><inertial><origin xyz="0.01 0 0.05"/><mass value="0.6"/><inertia ixx="1e-3" ixy="0" ixz="0" iyy="1.2e-3" iyz="0" izz="8e-4"/></inertial></link>
+  <link name="left"><inertial><origin xyz="0 0.01 0.02"/><mass value="0.05"/><inertia ixx="2e-5" ixy="1e-6" ixz="0" iyy="1e-5" iyz="0" izz="2e-5"/></inertial></link>
+  <link name="right"><inertial><origin xyz="0 -0.01 0.02"/><mass value="0.05"/><inertia ixx="2e-5" ixy="0" ixz="0" iyy="1e-5" iyz="0" izz="2e-5"/></inertial></link>
+  <link name="flap"><inertial><origin xyz="0.03 0 0"/><mass value="0.02"/><inertia ixx="1e-6" ixy="0" ixz="0" iyy="2e-6" iyz="0" izz="2e-6"/></inertial></link>
+  <joint name="wrist" type="revolute"><parent link="base"/><child link="palm"/><origin xyz="0 0 0.1" rpy="0.3 0 0"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="5" velocity="2"/></joint>
+  <joint name="finger_joint1" type="prismatic"><parent link="palm"/><child link="left"/><origin xyz="0 0 0.06"/><axis xyz="0 1 0"/><limit lower="0" upper="0.04" effort="20" velocity="0.2"/></joint>
+  <joint name="finger_joint2" type="prismatic"><parent link="palm"/><child link="right"/><origin xyz="0 0 0.06"/><axis xyz="0 -1 0"/><limit lower="0" upper="0.04" effort="20" velocity="0.2"/><mimic joint="finger_joint1"/></joint>
+  <joint name="flap_joint" type="revolute"><parent link="palm"/><child link="flap"/><origin xyz="0.02 0 0.03"/><axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="finger_joint1" multiplier="12.5" offset="0.2"/></joint>
+</robot>
+"#;
+
+fn import(text: &str, mimic: MimicMode) -> Result<Model, ModelError> {
+    let options = ImportOptions {
+        mimic,
+        ..ImportOptions::default()
+    };
+    urdf::import(text, "gripper.urdf", &options)?.into_model()
+}
+
+#[test]
+fn mimic_models_satisfy_the_identities() {
+    let model = import(GRIPPER, MimicMode::Couple).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(model.dof(), 2);
+    for form in [
+        arm_codegen::model::Derivation::Lagrangian,
+        arm_codegen::model::Derivation::Recursive,
+    ] {
+        let mut m = model.clone();
+        m.derivation = form;
+        let arm = Arm::from_model(m);
+        let mut r = rng(23);
+        for _ in 0..20 {
+            let q = random_vec(&mut r, 2, 0.5);
+            let qd = random_vec(&mut r, 2, 1.0);
+            let qdd = random_vec(&mut r, 2, 2.0);
+            let mass = arm.mass_matrix(&q);
+            assert!((&mass - mass.transpose()).amax() <= 1e-15 * mass.amax());
+            assert!(
+                mass.clone().cholesky().is_some(),
+                "{form:?}: M not PD at {q:?}"
+            );
+            // Ṁ − 2C skew-symmetric, Ṁ by a central difference along the motion.
+            let h = 1e-5;
+            let mdot = (arm.mass_matrix(&along(&q, &qd, h)) - arm.mass_matrix(&along(&q, &qd, -h)))
+                / (2.0 * h);
+            let s = &mdot - 2.0 * arm.coriolis_matrix(&q, &qd);
+            let scale = scale_of(&mdot, 0.0) + scale_of(&mass, 0.0);
+            assert!((&s + s.transpose()).amax() < 1e-8 * scale, "{form:?}");
+            // The Euler–Lagrange residual of the interpreted Lagrangian (no friction here).
+            let el = crate::identities::euler_lagrange(&arm, &q, &qd, &qdd);
+            let tau = arm.inverse_dynamics(&q, &qd, &qdd);
+            assert!(
+                (&el - &tau).amax() < 1e-6 * tau.amax().max(0.1),
+                "{form:?}: EL {el} vs τ {tau}"
+            );
+            let back = arm.forward_dynamics(&q, &qd, tau.as_slice()).unwrap();
+            assert!((back - DVector::from_vec(qdd.clone())).amax() < 1e-9);
+        }
+    }
+}
+
+#[test]
+fn the_two_forms_agree_on_a_mimic_model() {
+    let model = import(GRIPPER, MimicMode::Couple).unwrap();
+    let arms = [
+        arm_codegen::model::Derivation::Lagrangian,
+        arm_codegen::model::Derivation::Recursive,
+    ]
+    .map(|form| {
+        let mut m = model.clone();
+        m.derivation = form;
+        Arm::from_model(m)
+    });
+    let mut r = rng(24);
+    for _ in 0..10 {
+        let q = random_vec(&mut r, 2, 1.0);
+        let qd = random_vec(&mut r, 2, 1.0);
+        let qdd = random_vec(&mut r, 2, 1.0);
+        let [l, c] = &arms;
+        let d = (l.inverse_dynamics(&q, &qd, &qdd) - c.inverse_dynamics(&q, &qd, &qdd)).amax();
+        assert!(d < 1e-12, "{d:e}");
+        let d = (l.end_effector_jacobian(&q) - c.end_effector_jacobian(&q)).amax();
+        assert!(d < 1e-12, "{d:e}");
+    }
+}
+
+/// `--mimic lock` is the model with the joints fixed at their offset, written by hand:
+/// `finger_joint2` fixed where it is (offset 0) and `flap_joint` turned by 0.2 about x.
+#[test]
+fn locking_a_mimic_joint_is_fixing_it_at_its_offset() {
+    let locked = import(GRIPPER, MimicMode::Lock).unwrap_or_else(|e| panic!("{e}"));
+    let fixed_text = GRIPPER
+        .replace(
+            r#"<joint name="finger_joint2" type="prismatic">"#,
+            r#"<joint name="finger_joint2" type="fixed">"#,
+        )
+        .replace(
+            r#"<joint name="flap_joint" type="revolute"><parent link="palm"/><child link="flap"/><origin xyz="0.02 0 0.03"/>"#,
+            r#"<joint name="flap_joint" type="fixed"><parent link="palm"/><child link="flap"/><origin xyz="0.02 0 0.03" rpy="0.2 0 0"/>"#,
+        );
+    let fixed = import(&fixed_text, MimicMode::Couple).unwrap_or_else(|e| panic!("{e}"));
+    assert!(locked.mimics.is_empty());
+    assert_eq!(locked.dof(), 2);
+    let (a, b) = (Arm::from_model(locked), Arm::from_model(fixed));
+    let mut r = rng(25);
+    for _ in 0..10 {
+        let q = random_vec(&mut r, 2, 1.0);
+        let qd = random_vec(&mut r, 2, 1.0);
+        let qdd = random_vec(&mut r, 2, 1.0);
+        let d = (a.inverse_dynamics(&q, &qd, &qdd) - b.inverse_dynamics(&q, &qd, &qdd)).amax();
+        assert!(d < 1e-13, "{d:e}");
+        let d = (a.mass_matrix(&q) - b.mass_matrix(&q)).amax();
+        assert!(d < 1e-15, "{d:e}");
+    }
+}
+
+/// Importing writes the coupling into the RON file, which reads back as the same model.
+#[test]
+fn an_imported_mimic_model_round_trips_through_ron() {
+    let imported = urdf::import(GRIPPER, "gripper.urdf", &ImportOptions::default()).unwrap();
+    let ron = imported.to_ron();
+    assert!(
+        ron.contains(r#"mimic: (joint: "finger_joint1", multiplier: 12.5, offset: 0.2)"#),
+        "{ron}"
+    );
+    assert!(ron.contains("coupled coordinates"), "{ron}");
+    let direct = Arm::from_model(imported.into_model().unwrap());
+    let reread =
+        Arm::from_model(Model::parse(&ron, "gripper.ron").unwrap_or_else(|e| panic!("{e}")));
+    let q = [0.3, 0.01];
+    assert_eq!(direct.mass_matrix(&q), reread.mass_matrix(&q));
+    assert_eq!(direct.gravity(&q), reread.gravity(&q));
+}
+
+fn urdf_problems(text: &str) -> Vec<String> {
+    match import(text, MimicMode::Couple) {
+        Err(ModelError::Urdf { problems, .. }) => problems
+            .into_iter()
+            .map(|p| format!("{}:{}: {}", p.line, p.column, p.message))
+            .collect(),
+        other => panic!("expected located problems, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_missing_or_chained_leader_is_reported_at_the_mimic_element() {
+    let missing = GRIPPER.replace(
+        r#"<mimic joint="finger_joint1"/>"#,
+        r#"<mimic joint="finger_joint9"/>"#,
+    );
+    let problems = urdf_problems(&missing);
+    assert_eq!(problems.len(), 1, "{problems:?}");
+    let line = GRIPPER
+        .lines()
+        .position(|l| l.contains("finger_joint2"))
+        .unwrap()
+        + 1;
+    let column = GRIPPER
+        .lines()
+        .nth(line - 1)
+        .unwrap()
+        .find("<mimic")
+        .unwrap()
+        + 1;
+    assert_eq!(
+        problems[0],
+        format!("{line}:{column}: joint `finger_joint2` mimics `finger_joint9`, which is not a joint of the model (independent joints are: wrist, finger_joint1); name one of them")
+    );
+    let chained = GRIPPER.replace(
+        r#"<mimic joint="finger_joint1" multiplier="12.5" offset="0.2"/>"#,
+        r#"<mimic joint="finger_joint2" multiplier="12.5" offset="0.2"/>"#,
+    );
+    let problems = urdf_problems(&chained);
+    assert_eq!(problems.len(), 1, "{problems:?}");
+    assert!(
+        problems[0].ends_with("joint `flap_joint` mimics `finger_joint2`, which itself mimics `finger_joint1`: chained mimic joints are not supported; couple `flap_joint` to `finger_joint1` directly (multipliers multiply, offsets add up)"),
+        "{problems:?}"
+    );
+    let no_joint = GRIPPER.replace(r#"<mimic joint="finger_joint1"/>"#, "<mimic/>");
+    let problems = urdf_problems(&no_joint);
+    assert_eq!(
+        problems,
+        [format!(
+            "{line}:{column}: joint `finger_joint2`: `<mimic>` has no `joint` attribute; add it"
+        )]
+    );
+}
+
+#[test]
+fn a_mimic_problem_in_ron_names_its_field() {
+    let text = coupled_pair("Auto", 1.0, 0.0).replace(r#"joint: "a""#, r#"joint: "c""#);
+    match Model::parse(&text, "pair.ron") {
+        Err(ModelError::Invalid { problems, .. }) => {
+            let fields: Vec<&str> = problems.iter().map(|p| p.field.as_str()).collect();
+            assert_eq!(fields, ["joints[1].mimic.joint"], "{problems:?}");
+        }
+        other => panic!("expected a validation problem, got {other:?}"),
+    }
+}
