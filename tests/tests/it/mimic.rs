@@ -6,6 +6,7 @@ use arm_codegen::model::urdf::{self, ImportOptions, MimicMode};
 use arm_codegen::model::{Model, ModelError};
 use arm_tests::{along, random_vec, rng, scale_of, Arm};
 use nalgebra::DVector;
+use serde_json::Value;
 
 /// Two links in the vertical x–y plane (gravity −y): joint `a` at the base, joint `b` at the
 /// end of link 1 follows `a` as q_b = k q_a + b.
@@ -74,22 +75,10 @@ fn a_coupled_planar_pair_matches_its_closed_form() {
     }
 }
 
-/// A gripper on a turning wrist: a prismatic finger and a second finger mirroring it
-/// (multiplier −1 along the same axis is the usual URDF idiom with the axis flipped; here
-/// the axis is flipped and the multiplier 1), plus a revolute mimic on the other branch.
-const GRIPPER: &str = r#"<?xml version="1.0"?>
-<robot name="gripper">
-  <link name="base"/>
-  <link name="palm"><inertial><origin xyz="0.01 0 0.05"/><mass value="0.6"/><inertia ixx="1e-3" ixy="0" ixz="0" iyy="1.2e-3" iyz="0" izz="8e-4"/></inertial></link>
-  <link name="left"><inertial><origin xyz="0 0.01 0.02"/><mass value="0.05"/><inertia ixx="2e-5" ixy="1e-6" ixz="0" iyy="1e-5" iyz="0" izz="2e-5"/></inertial></link>
-  <link name="right"><inertial><origin xyz="0 -0.01 0.02"/><mass value="0.05"/><inertia ixx="2e-5" ixy="0" ixz="0" iyy="1e-5" iyz="0" izz="2e-5"/></inertial></link>
-  <link name="flap"><inertial><origin xyz="0.03 0 0"/><mass value="0.02"/><inertia ixx="1e-6" ixy="0" ixz="0" iyy="2e-6" iyz="0" izz="2e-6"/></inertial></link>
-  <joint name="wrist" type="revolute"><parent link="base"/><child link="palm"/><origin xyz="0 0 0.1" rpy="0.3 0 0"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="5" velocity="2"/></joint>
-  <joint name="finger_joint1" type="prismatic"><parent link="palm"/><child link="left"/><origin xyz="0 0 0.06"/><axis xyz="0 1 0"/><limit lower="0" upper="0.04" effort="20" velocity="0.2"/></joint>
-  <joint name="finger_joint2" type="prismatic"><parent link="palm"/><child link="right"/><origin xyz="0 0 0.06"/><axis xyz="0 -1 0"/><limit lower="0" upper="0.04" effort="20" velocity="0.2"/><mimic joint="finger_joint1"/></joint>
-  <joint name="flap_joint" type="revolute"><parent link="palm"/><child link="flap"/><origin xyz="0.02 0 0.03"/><axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="finger_joint1" multiplier="12.5" offset="0.2"/></joint>
-</robot>
-"#;
+/// A gripper on a turning wrist: a prismatic finger, a second finger mirroring it (its axis
+/// flipped, multiplier 1, the Franka hand's idiom) and a revolute flap following the first
+/// finger with multiplier 12.5 and offset 0.2 (a revolute mimic of a prismatic joint).
+const GRIPPER: &str = include_str!("../../fixtures/pinocchio/mimic_gripper.urdf");
 
 fn import(text: &str, mimic: MimicMode) -> Result<Model, ModelError> {
     let options = ImportOptions {
@@ -277,5 +266,58 @@ fn a_mimic_problem_in_ron_names_its_field() {
             assert_eq!(fields, ["joints[1].mimic.joint"], "{problems:?}");
         }
         other => panic!("expected a validation problem, got {other:?}"),
+    }
+}
+
+/// Pinocchio's mimic model (`buildModelFromUrdf(path, mimic=True)`, made by
+/// tools/oracle/mimic_fixture.py): M, nle, G, RNEA and the forward dynamics at seeded states,
+/// against both forms.
+#[test]
+fn the_gripper_matches_pinocchios_mimic_model() {
+    let text = include_str!("../../fixtures/pinocchio/mimic_gripper.json");
+    let fx: Value = serde_json::from_str(text).expect("fixture JSON");
+    let model = import(GRIPPER, MimicMode::Couple).unwrap();
+    let names: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
+    assert_eq!(names, ["wrist", "finger_joint1"]);
+    assert_eq!(fx["joint_names"], serde_json::json!(names));
+    let numbers = |v: &Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|x| match x {
+                Value::Array(row) => row.iter().map(|y| y.as_f64().unwrap()).collect(),
+                other => vec![other.as_f64().unwrap()],
+            })
+            .collect()
+    };
+    for form in [
+        arm_codegen::model::Derivation::Lagrangian,
+        arm_codegen::model::Derivation::Recursive,
+    ] {
+        let mut m = model.clone();
+        m.derivation = form;
+        let arm = Arm::from_model(m);
+        for st in fx["states"].as_array().unwrap() {
+            let [q, qd, qdd, tau] = ["q", "qd", "qdd", "tau"].map(|k| numbers(&st[k]));
+            let at = format!("{form:?} at q = {q:?}");
+            let check = |what: &str, got: &[f64], want: &[f64]| {
+                arm_tests::assert_close(&format!("{what} {at}"), got, want, 1e-12);
+            };
+            check(
+                "M",
+                arm.mass_matrix(&q).transpose().as_slice(),
+                &numbers(&st["M"]),
+            );
+            check("G", arm.gravity(&q).as_slice(), &numbers(&st["G"]));
+            let nle = arm.coriolis(&q, &qd) + arm.gravity(&q);
+            check("nle", nle.as_slice(), &numbers(&st["nle"]));
+            check(
+                "rnea",
+                arm.inverse_dynamics(&q, &qd, &qdd).as_slice(),
+                &numbers(&st["rnea"]),
+            );
+            let fd = arm.forward_dynamics(&q, &qd, &tau).unwrap();
+            check("fd", fd.as_slice(), &numbers(&st["fd"]));
+        }
     }
 }
