@@ -1,4 +1,4 @@
-//! The emitted C of the URDF arms (UR5, Franka Panda), every function, compiled with
+//! The emitted C of the URDF arms (UR5, Franka Panda, and a gripper with mimic joints), every function, compiled with
 //! `-Wall -Wextra -Werror -pedantic` and run, against the interpreter (the program the emitted
 //! Rust is checked against in `emitted_rust.rs`). A consistency check of the C back end on
 //! recursive-form code; the numbers themselves are checked against Pinocchio in
@@ -67,8 +67,12 @@ fn driver(a: &Analysis) -> String {
 /// interpreter. One function on purpose: one compile and run per arm, then one comparison
 /// loop over the functions it printed.
 fn check(file: &str) {
-    let model =
-        Model::load(workspace_root().join("models").join(file)).unwrap_or_else(|e| panic!("{e}"));
+    check_model(file, &workspace_root().join("models").join(file));
+}
+
+/// [`check`] of the model at `path`, named `file` in messages.
+fn check_model(file: &str, path: &std::path::Path) {
+    let model = Model::load(path).unwrap_or_else(|e| panic!("{e}"));
     let a = analyze(model);
     let n = a.model.dof();
     let dir =
@@ -183,4 +187,13 @@ fn ur5_header_compiles_cleanly_and_equals_the_interpreter() {
 #[test]
 fn panda_header_compiles_cleanly_and_equals_the_interpreter() {
     check("panda.urdf");
+}
+
+/// A model with mimic joints (projected dynamics, sin and cos calls of the coupled angle).
+#[test]
+fn mimic_gripper_header_compiles_cleanly_and_equals_the_interpreter() {
+    check_model(
+        "mimic_gripper.urdf",
+        &workspace_root().join("tests/fixtures/pinocchio/mimic_gripper.urdf"),
+    );
 }

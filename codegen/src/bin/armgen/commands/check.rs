@@ -27,6 +27,20 @@ pub fn exec(args: Args) -> Outcome {
             m.links[j.child].name
         );
     }
+    for j in &m.mimics {
+        let Some(c) = j.mimic else { continue };
+        out += &format!(
+            "  =  {:<12} {:?} {} -> {}, mimics `{}`: q = {:?} · q{} + {:?}\n",
+            j.name,
+            j.kind,
+            m.links[j.parent].name,
+            m.links[j.child].name,
+            m.joints[c.leader].name,
+            c.multiplier,
+            c.leader + 1,
+            c.offset
+        );
+    }
     let mass: f64 = m.links.iter().map(|l| l.mass).sum();
     out += &format!("  total mass {mass} kg, {} links\n", m.links.len());
     for note in m.snapped_rotations() {

@@ -15,12 +15,30 @@ pub struct Args {
     /// The link of the end effector (default: the deepest link; see README).
     #[arg(long)]
     tool: Option<String>,
+    /// Mimic joints: couple (default; a coupled coordinate, not a degree of freedom) or lock
+    /// (fixed at their offset).
+    #[arg(long, value_enum, default_value = "couple")]
+    mimic: MimicFlag,
+}
+
+/// `--mimic`: how `<mimic>` joints are modelled.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum MimicFlag {
+    /// q_m = multiplier · q_leader + offset, not a degree of freedom.
+    Couple,
+    /// Fixed at the offset, merged like a fixed joint.
+    Lock,
 }
 
 /// Reads and validates the URDF file, writes the RON model (atomically, only when it
 /// changed) and says on stderr what it wrote.
 pub fn exec(args: Args) -> Outcome {
-    let Args { urdf, out, tool } = args;
+    let Args {
+        urdf,
+        out,
+        tool,
+        mimic,
+    } = args;
     let shown = urdf.display().to_string();
     let text = std::fs::read_to_string(&urdf).map_err(|e| {
         Failure::input(
@@ -34,7 +52,13 @@ pub fn exec(args: Args) -> Outcome {
     let imported = arm_codegen::model::urdf::import(
         &text,
         &shown,
-        &arm_codegen::model::urdf::ImportOptions::with_tool(tool.as_deref()),
+        &arm_codegen::model::urdf::ImportOptions {
+            mimic: match mimic {
+                MimicFlag::Couple => arm_codegen::model::urdf::MimicMode::Couple,
+                MimicFlag::Lock => arm_codegen::model::urdf::MimicMode::Lock,
+            },
+            ..arm_codegen::model::urdf::ImportOptions::with_tool(tool.as_deref())
+        },
     )
     .map_err(|e| Failure::input(e.to_string()))?;
     let ron = imported.to_ron();
