@@ -321,3 +321,70 @@ fn the_gripper_matches_pinocchios_mimic_model() {
         }
     }
 }
+
+/// The emitted Rust of the gripper compiles (rustc, warnings denied) and prints what the
+/// interpreter computes, for the functions with a mimic joint's trigonometry in them.
+#[test]
+fn the_emitted_rust_of_a_mimic_model_compiles_and_equals_the_interpreter() {
+    use arm_codegen::emit::rust::{self, RustOptions};
+    use arm_codegen::program::Inputs;
+    let analysis = arm_codegen::analyze(import(GRIPPER, MimicMode::Couple).unwrap());
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("mimic_rust");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("gripper.rs"),
+        rust::emit(&analysis, &RustOptions::default()).unwrap(),
+    )
+    .unwrap();
+    let (q, qd, qdd, tau) = ([0.4, 0.013], [-0.7, 0.2], [1.1, -0.5], [0.3, 2.0]);
+    let main = format!(
+        "#![deny(warnings)]\n#[allow(dead_code)]\nmod gripper {{ include!(\"gripper.rs\"); }}\nfn main() {{\n    let (q, qd, qdd, tau) = ({q:?}, {qd:?}, {qdd:?}, {tau:?});\n    println!(\"{{:?}}\", gripper::mass_matrix(&q).concat());\n    println!(\"{{:?}}\", gripper::inverse_dynamics(&q, &qd, &qdd));\n    println!(\"{{:?}}\", gripper::forward_dynamics(&q, &qd, &tau).unwrap());\n    println!(\"{{:?}}\", gripper::forward_kinematics(&q));\n}}\n"
+    );
+    std::fs::write(dir.join("main.rs"), main).unwrap();
+    let exe = dir.join("driver");
+    let built = std::process::Command::new("rustc")
+        .args(["--edition", "2021", "-O", "-o"])
+        .arg(&exe)
+        .arg(dir.join("main.rs"))
+        .output()
+        .expect("run rustc");
+    assert!(
+        built.status.success(),
+        "{}",
+        String::from_utf8_lossy(&built.stderr)
+    );
+    let out = std::process::Command::new(&exe).output().unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    let printed: Vec<Vec<f64>> = text
+        .lines()
+        .map(|l| {
+            l.trim_matches(|c| c == '[' || c == ']')
+                .split(", ")
+                .map(|x| x.parse().unwrap())
+                .collect()
+        })
+        .collect();
+    let inputs = Inputs {
+        q: &q,
+        qd: &qd,
+        qdd: &qdd,
+        tau: &tau,
+        ..Default::default()
+    };
+    for (k, name) in [
+        "mass_matrix",
+        "inverse_dynamics",
+        "forward_dynamics",
+        "forward_kinematics",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let want = analysis.functions.get(name).unwrap().run(&inputs).unwrap();
+        assert_eq!(
+            printed[k],
+            want.concat(),
+            "{name}: emitted Rust vs interpreter"
+        );
+    }
+}
