@@ -45,6 +45,7 @@ impl Notation for Latex {
             Func::Sqrt => "\\sqrt",
             Func::Atan2 => "\\operatorname{atan2}",
             Func::Acos => "\\arccos",
+            Func::Tanh => "\\tanh",
         }
     }
 

@@ -65,6 +65,7 @@ impl ExprPool {
                 Func::Sqrt => v[0].sqrt(),
                 Func::Atan2 => v[0].atan2(v[1]),
                 Func::Acos => v[0].acos(),
+                Func::Tanh => v[0].tanh(),
             };
             if folded.is_finite() {
                 return self.constant(folded);

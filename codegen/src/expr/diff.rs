@@ -100,6 +100,13 @@ impl ExprPool {
                 let den = self.add(x2, y2);
                 self.div(num, den)
             }
+            Func::Tanh => {
+                // d tanh(a) = (1 − tanh² a) da
+                let t = self.call(Func::Tanh, &[a]);
+                let t2 = self.powi(t, 2);
+                let sech2 = self.linear_combination([(-1.0, t2)], 1.0);
+                self.mul(sech2, da)
+            }
             Func::Acos => {
                 // d acos(a) = −da / sqrt(1 − a²)
                 let a2 = self.powi(a, 2);

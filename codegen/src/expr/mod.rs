@@ -196,6 +196,8 @@ pub enum Func {
     Atan2,
     /// Arc cosine.
     Acos,
+    /// Hyperbolic tangent: the smooth sign of Coulomb friction.
+    Tanh,
 }
 
 impl Func {
@@ -207,6 +209,7 @@ impl Func {
             Func::Sqrt => "sqrt",
             Func::Atan2 => "atan2",
             Func::Acos => "acos",
+            Func::Tanh => "tanh",
         }
     }
 
@@ -219,6 +222,7 @@ impl Func {
             Func::Sqrt => arg(0).sqrt(),
             Func::Atan2 => arg(0).atan2(arg(1)),
             Func::Acos => arg(0).acos(),
+            Func::Tanh => arg(0).tanh(),
         }
     }
 }

@@ -54,15 +54,16 @@ pub(super) fn derive(
     }
 
     let friction = tail::friction(pool, model, &qd);
+    let coulomb = tail::coulomb(pool, model, &qd);
     let qdd: Vec<ExprId> = (0..n).map(|k| pool.symbol(Symbol::qdd(k))).collect();
     let inverse_dynamics: Vec<ExprId> = (0..n)
         .map(|i| {
             let mq = pool.dot(&m[i], &qdd);
-            pool.sum([mq, coriolis[i], gravity[i], friction[i]])
+            pool.sum([mq, coriolis[i], gravity[i], friction[i], coulomb[i]])
         })
         .collect();
     let nonlinear_effects: Vec<ExprId> = (0..n)
-        .map(|i| pool.sum([coriolis[i], gravity[i], friction[i]]))
+        .map(|i| pool.sum([coriolis[i], gravity[i], friction[i], coulomb[i]]))
         .collect();
     let eq = Equations {
         form: Form::Lagrangian,
@@ -71,6 +72,7 @@ pub(super) fn derive(
         coriolis,
         gravity,
         friction,
+        coulomb,
         nonlinear_effects,
         inverse_dynamics,
         potential_energy: Some(v),

@@ -85,6 +85,7 @@ fn collect(dy: &Dynamics, out: &mut Vec<ExprId>) {
         &dy.coriolis,
         &dy.gravity,
         &dy.friction,
+        &dy.coulomb,
         &dy.nonlinear_effects,
         &dy.inverse_dynamics,
     ] {
@@ -186,6 +187,7 @@ impl Projection {
         let coriolis = out.vector(self, &full.coriolis);
         let gravity = out.vector(self, &full.gravity);
         let friction = out.vector(self, &full.friction);
+        let coulomb = out.vector(self, &full.coulomb);
         let nonlinear_effects = out.vector(self, &full.nonlinear_effects);
         let inverse_dynamics = out.vector(self, &full.inverse_dynamics);
         let mass_matrix = out.matrix(self, &full.mass_matrix, true);
@@ -205,6 +207,7 @@ impl Projection {
             coriolis,
             gravity,
             friction,
+            coulomb,
             nonlinear_effects,
             kinetic_energy: s(&full.kinetic_energy),
             potential_energy: s(&full.potential_energy),

@@ -91,7 +91,12 @@ pub struct Dynamics {
     pub gravity: Vec<ExprId>,
     /// Viscous friction forces b_i q̇_i.
     pub friction: Vec<ExprId>,
-    /// h(q, q̇) = C q̇ + G + friction: the inverse dynamics at q̈ = 0.
+    /// Coulomb friction forces f_i tanh(q̇_i / ε), ε = [`COULOMB_WIDTH`]: a smooth sign, the
+    /// one model of Coulomb friction in the inverse dynamics, h, the forward dynamics and so
+    /// the simulation plant; the linearisation leaves it out (it has no derivative at rest
+    /// worth designing with). Zero for joints without Coulomb friction.
+    pub coulomb: Vec<ExprId>,
+    /// h(q, q̇) = C q̇ + G + friction + Coulomb friction: the inverse dynamics at q̈ = 0.
     pub nonlinear_effects: Vec<ExprId>,
     /// T = ½ q̇ᵀ M q̇ (J).
     pub kinetic_energy: ExprId,
@@ -99,7 +104,7 @@ pub struct Dynamics {
     pub potential_energy: ExprId,
     /// L = T − V (J).
     pub lagrangian: ExprId,
-    /// τ = M q̈ + C q̇ + G + friction.
+    /// τ = M q̈ + C q̇ + G + friction + Coulomb friction.
     pub inverse_dynamics: Vec<ExprId>,
     /// End-effector position in the base frame (m).
     pub end_effector: [ExprId; 3],
@@ -113,13 +118,18 @@ pub struct Dynamics {
     pub coriolis_jacobian_qd: Vec<Vec<ExprId>>,
     /// ∂τ/∂q of the inverse dynamics (in terms of q, q̇, q̈), `[row][column]`.
     pub inverse_dynamics_jacobian_q: Vec<Vec<ExprId>>,
-    /// ∂τ/∂q̇ of the inverse dynamics, friction included, `[row][column]`.
+    /// ∂τ/∂q̇ of the inverse dynamics, viscous friction included, Coulomb friction not
+    /// (see [`Dynamics::coulomb`]), `[row][column]`.
     pub inverse_dynamics_jacobian_qd: Vec<Vec<ExprId>>,
     /// Recursive form only: forward dynamics by the articulated-body algorithm, as
     /// (q̈(q, q̇, τ), the articulated inertias D_i about each joint axis, which must be
     /// positive). The function set emits it or the LDLᵀ solve of M, whichever is cheaper.
     pub articulated: Option<(Vec<ExprId>, Vec<ExprId>)>,
 }
+
+/// The width ε of the smooth sign tanh(q̇/ε) of Coulomb friction (rad/s or m/s): at
+/// |q̇| = 5ε the force is within 1e-4 of its full magnitude f.
+pub const COULOMB_WIDTH: f64 = 1e-3;
 
 /// A model's derivation: the pool that owns every expression and the results.
 pub struct Derivation {

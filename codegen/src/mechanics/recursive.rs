@@ -1082,14 +1082,17 @@ fn equations(pool: &mut ExprPool, model: &Model) -> Equations {
     let gravity = chain.rnea(pool, &zeros, &zeros, model.gravity);
     let coriolis = chain.rnea(pool, &qd, &zeros, [0.0; 3]);
     let friction = tail::friction(pool, model, &qd);
+    let coulomb = tail::coulomb(pool, model, &qd);
     let bias = chain.rnea(pool, &qd, &zeros, model.gravity);
-    let nonlinear_effects: Vec<ExprId> = (0..n).map(|i| pool.add(bias[i], friction[i])).collect();
+    let nonlinear_effects: Vec<ExprId> = (0..n)
+        .map(|i| pool.sum([bias[i], friction[i], coulomb[i]]))
+        .collect();
     let rnea = chain.rnea(pool, &qd, &qdd, model.gravity);
     // τ − friction drives the articulated bodies.
     let tau_net: Vec<ExprId> = (0..n)
         .map(|i| {
             let t = pool.symbol(Symbol::tau(i));
-            pool.sub(t, friction[i])
+            pool.linear_combination([(1.0, t), (-1.0, friction[i]), (-1.0, coulomb[i])], 0.0)
         })
         .collect();
     let armature: Vec<f64> = model.joints.iter().map(|j| j.armature).collect();
@@ -1098,7 +1101,7 @@ fn equations(pool: &mut ExprPool, model: &Model) -> Equations {
     let inverse_dynamics: Vec<ExprId> = (0..n)
         .map(|i| {
             let arm = pool.scale(model.joints[i].armature, qdd[i]);
-            pool.sum([rnea[i], friction[i], arm])
+            pool.sum([rnea[i], friction[i], arm, coulomb[i]])
         })
         .collect();
 
@@ -1121,6 +1124,7 @@ fn equations(pool: &mut ExprPool, model: &Model) -> Equations {
         coriolis,
         gravity,
         friction,
+        coulomb,
         nonlinear_effects,
         inverse_dynamics,
         potential_energy: None,
@@ -1141,9 +1145,13 @@ fn derivatives(
         .iter()
         .map(|row| row.iter().map(|&c| pool.scale(2.0, c)).collect())
         .collect();
+    // Coulomb friction is left out of the derivatives (see `Dynamics::coulomb`).
+    let smooth: Vec<ExprId> = (0..n)
+        .map(|i| pool.sub(eq.inverse_dynamics[i], eq.coulomb[i]))
+        .collect();
     Derivatives {
         coriolis_qd,
-        inverse_dynamics_q: tail::jacobian(pool, &eq.inverse_dynamics, n, Symbol::q, keep),
-        inverse_dynamics_qd: tail::jacobian(pool, &eq.inverse_dynamics, n, Symbol::qd, keep),
+        inverse_dynamics_q: tail::jacobian(pool, &smooth, n, Symbol::q, keep),
+        inverse_dynamics_qd: tail::jacobian(pool, &smooth, n, Symbol::qd, keep),
     }
 }

@@ -29,6 +29,8 @@ pub(super) struct Equations {
     pub gravity: Vec<ExprId>,
     /// Viscous friction ([`friction`]).
     pub friction: Vec<ExprId>,
+    /// Coulomb friction ([`coulomb`]).
+    pub coulomb: Vec<ExprId>,
     /// h(q, q̇) = C q̇ + G + friction.
     pub nonlinear_effects: Vec<ExprId>,
     /// τ(q, q̇, q̈).
@@ -103,6 +105,7 @@ pub(super) fn finish(
         coriolis: eq.coriolis,
         gravity: eq.gravity,
         friction: eq.friction,
+        coulomb: eq.coulomb,
         nonlinear_effects: eq.nonlinear_effects,
         kinetic_energy,
         potential_energy,
@@ -154,6 +157,24 @@ pub(super) fn friction(pool: &mut ExprPool, model: &Model, qd: &[ExprId]) -> Vec
         .iter()
         .zip(qd)
         .map(|(j, &v)| pool.scale(j.friction, v))
+        .collect()
+}
+
+/// Coulomb friction f_i tanh(q̇_i / ε) per joint (ε = [`super::COULOMB_WIDTH`]); a joint
+/// without it gets zero and no node.
+pub(super) fn coulomb(pool: &mut ExprPool, model: &Model, qd: &[ExprId]) -> Vec<ExprId> {
+    model
+        .joints
+        .iter()
+        .zip(qd)
+        .map(|(j, &v)| {
+            if j.coulomb == 0.0 {
+                return pool.zero();
+            }
+            let x = pool.scale(1.0 / super::COULOMB_WIDTH, v);
+            let t = pool.call(crate::expr::Func::Tanh, &[x]);
+            pool.scale(j.coulomb, t)
+        })
         .collect()
 }
 

@@ -267,7 +267,8 @@ const SOLVES_UP_TO: usize = 4;
 /// variant each, in that order.
 fn linearize(pool: &mut ExprPool, dy: &Dynamics, fd: &ForwardDynamics) -> Vec<FunctionSpec> {
     let n = dy.dof;
-    let qdd_map: Vec<(Symbol, ExprId)> = (0..n).map(|i| (Symbol::qdd(i), fd.qdd[i])).collect();
+    let qdd = without_coulomb(pool, dy, fd);
+    let qdd_map: Vec<(Symbol, ExprId)> = (0..n).map(|i| (Symbol::qdd(i), qdd[i])).collect();
     let jac_roots: Vec<ExprId> = dy
         .inverse_dynamics_jacobian_q
         .iter()
@@ -322,6 +323,29 @@ fn linearize(pool: &mut ExprPool, dy: &Dynamics, fd: &ForwardDynamics) -> Vec<Fu
             lin
         })
         .collect()
+}
+
+/// q̈ of the dynamics without Coulomb friction, M⁻¹ (τ − h + Coulomb), where the linearisation
+/// evaluates ∂M/∂q q̈: it linearises the model without Coulomb friction (see
+/// `Dynamics::coulomb`). The forward dynamics' own q̈ when no joint has any.
+fn without_coulomb(pool: &mut ExprPool, dy: &Dynamics, fd: &ForwardDynamics) -> Vec<ExprId> {
+    if dy.coulomb.iter().all(|&c| pool.is_zero(c)) {
+        return fd.qdd.clone();
+    }
+    let rhs: Vec<ExprId> = (0..dy.dof)
+        .map(|i| {
+            let tau = pool.symbol(Symbol::tau(i));
+            pool.linear_combination(
+                [
+                    (1.0, tau),
+                    (-1.0, dy.nonlinear_effects[i]),
+                    (1.0, dy.coulomb[i]),
+                ],
+                0.0,
+            )
+        })
+        .collect();
+    fd.ldlt.solve(pool, &rhs)
 }
 
 /// The columns −M⁻¹ ∂τ/∂q_k and −M⁻¹ ∂τ/∂q̇_k by LDLᵀ solves, alternating k by k.

@@ -266,6 +266,11 @@ fn float_error_bound(program: &Program, inputs: &[&[f64]]) -> Vec<Vec<f64>> {
                         let v = if *f == Func::Sin { a.sin() } else { a.cos() };
                         (v, ea * (1.0 + 2.0 * u) + 2.0 * u * v.abs())
                     }
+                    Func::Tanh => {
+                        // |tanh'| ≤ 1.
+                        let v = a.tanh();
+                        (v, ea * (1.0 + 2.0 * u) + 2.0 * u * v.abs())
+                    }
                     Func::Sqrt => {
                         let v = a.sqrt();
                         let e = if ea <= a {

@@ -8,6 +8,7 @@ mod c_header;
 mod c_names;
 mod c_trig;
 mod control;
+mod coulomb;
 mod diagnostics;
 mod emitted_rust;
 mod emitted_snapshots;

@@ -322,13 +322,20 @@ fn the_gripper_matches_pinocchios_mimic_model() {
     }
 }
 
-/// The emitted Rust of the gripper compiles (rustc, warnings denied) and prints what the
-/// interpreter computes, for the functions with a mimic joint's trigonometry in them.
+/// The emitted Rust of the gripper (with Coulomb friction on the leading finger, so `tanh`)
+/// compiles (rustc, warnings denied) and prints what the interpreter computes, for the
+/// functions with a mimic joint's trigonometry in them.
 #[test]
 fn the_emitted_rust_of_a_mimic_model_compiles_and_equals_the_interpreter() {
     use arm_codegen::emit::rust::{self, RustOptions};
     use arm_codegen::program::Inputs;
-    let analysis = arm_codegen::analyze(import(GRIPPER, MimicMode::Couple).unwrap());
+    let text = GRIPPER.replace(
+        r#"<limit lower="0" upper="0.04" effort="20" velocity="0.2"/></joint>"#,
+        r#"<limit lower="0" upper="0.04" effort="20" velocity="0.2"/><dynamics friction="0.4"/></joint>"#,
+    );
+    let model = import(&text, MimicMode::Couple).unwrap();
+    assert_eq!(model.joints[1].coulomb, 0.4);
+    let analysis = arm_codegen::analyze(model);
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("mimic_rust");
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(

@@ -197,3 +197,20 @@ fn mimic_gripper_header_compiles_cleanly_and_equals_the_interpreter() {
         &workspace_root().join("tests/fixtures/pinocchio/mimic_gripper.urdf"),
     );
 }
+
+/// Coulomb friction (`tanh` in the emitted C): the gripper with `<dynamics friction>` on its
+/// leading finger.
+#[test]
+fn coulomb_friction_header_compiles_cleanly_and_equals_the_interpreter() {
+    let text = std::fs::read_to_string(
+        workspace_root().join("tests/fixtures/pinocchio/mimic_gripper.urdf"),
+    )
+    .unwrap()
+    .replace(
+        r#"velocity="0.2"/></joint>"#,
+        r#"velocity="0.2"/><dynamics damping="0.1" friction="0.4"/></joint>"#,
+    );
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("coulomb_gripper.urdf");
+    std::fs::write(&path, text).unwrap();
+    check_model("coulomb_gripper.urdf", &path);
+}
