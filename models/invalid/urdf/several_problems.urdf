@@ -1,4 +1,4 @@
-<!-- Problem: three problems, all reported: a mimic joint, a bad number and a missing attribute. -->
+<!-- Problem: three problems, all reported: a mimic without its joint, a bad number and a missing attribute. -->
 <robot name="arm">
   <link name="base"/>
   <link name="upper_arm">
@@ -28,6 +28,6 @@
     <origin xyz="0.3 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-2" upper="2" effort="5" velocity="2"/>
-    <mimic joint="shoulder"/>
+    <mimic/>
   </joint>
 </robot>

@@ -303,6 +303,7 @@ fn damping_prismatic_and_continuous_joints_import() {
     let m = parse(FEATURES);
     let [hinge, slide, spin] = [&m.joints[0], &m.joints[1], &m.joints[2]];
     assert_eq!(hinge.friction, 0.7, "damping is the viscous friction");
+    assert_eq!(hinge.coulomb, 0.2, "friction is the Coulomb friction");
     assert_eq!(hinge.limits, (-2.0, 2.0, 8.0));
     assert_eq!(slide.kind, JointKind::Prismatic);
     assert_eq!(slide.limits, (0.0, 0.3, 100.0));
@@ -319,8 +320,8 @@ fn damping_prismatic_and_continuous_joints_import() {
         .notes
         .join("\n");
     assert!(
-        notes.contains("Coulomb `<dynamics friction>` of `hinge`"),
-        "the dropped friction is said: {notes}"
+        !notes.contains("Coulomb"),
+        "the Coulomb friction is kept, not dropped: {notes}"
     );
 }
 

@@ -75,8 +75,8 @@ fn check_model(file: &str, path: &std::path::Path) {
     let model = Model::load(path).unwrap_or_else(|e| panic!("{e}"));
     let a = analyze(model);
     let n = a.model.dof();
-    let dir =
-        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("urdf_c_{}", a.model.name));
+    // One directory per file: two files may hold models of the same name.
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("urdf_c_{file}"));
     std::fs::create_dir_all(&dir).expect("temporary directory");
     let header = c::emit(
         &a,
