@@ -412,7 +412,7 @@ mod tests {
             m[0].starts_with("../models/invalid/urdf/several_problems.urdf:6:26: link `upper_arm`"),
             "{m:?}"
         );
-        assert!(m[2].contains("mimic joints are not supported"), "{m:?}");
+        assert!(m[2].contains("`<mimic>` has no `joint` attribute"), "{m:?}");
     }
 
     #[test]
