@@ -43,6 +43,16 @@ pub(super) fn derive_coupled(model: &Model, choice: FormChoice) -> Derivation {
     let pool = &mut d.pool;
     let norm = &mut d.normalizer;
     d.dynamics = projection.dynamics(pool, norm, &d.dynamics, &s);
+    if d.dynamics.form == Form::Lagrangian && norm.exhausted() {
+        // The projected Lagrangian entries ran out of the normaliser's budget: the recursive
+        // form only, as for a tree whose expansion stops.
+        let mut r = derive_coupled(model, FormChoice::Only(Form::Recursive));
+        r.stopped = Some(format!(
+            "the Lagrangian form stopped after {} monomials while projecting the mimic joints; the recursive form is used",
+            super::LAGRANGIAN_BUDGET
+        ));
+        return r;
+    }
     d.alternative = d
         .alternative
         .as_ref()
