@@ -1,4 +1,4 @@
-//! The emitted C of the URDF arms (UR5, Franka Panda), every function, compiled with
+//! The emitted C of the URDF arms (UR5, Franka Panda, and a gripper with mimic joints), every function, compiled with
 //! `-Wall -Wextra -Werror -pedantic` and run, against the interpreter (the program the emitted
 //! Rust is checked against in `emitted_rust.rs`). A consistency check of the C back end on
 //! recursive-form code; the numbers themselves are checked against Pinocchio in
@@ -67,12 +67,16 @@ fn driver(a: &Analysis) -> String {
 /// interpreter. One function on purpose: one compile and run per arm, then one comparison
 /// loop over the functions it printed.
 fn check(file: &str) {
-    let model =
-        Model::load(workspace_root().join("models").join(file)).unwrap_or_else(|e| panic!("{e}"));
+    check_model(file, &workspace_root().join("models").join(file));
+}
+
+/// [`check`] of the model at `path`, named `file` in messages.
+fn check_model(file: &str, path: &std::path::Path) {
+    let model = Model::load(path).unwrap_or_else(|e| panic!("{e}"));
     let a = analyze(model);
     let n = a.model.dof();
-    let dir =
-        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("urdf_c_{}", a.model.name));
+    // One directory per file: two files may hold models of the same name.
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("urdf_c_{file}"));
     std::fs::create_dir_all(&dir).expect("temporary directory");
     let header = c::emit(
         &a,
@@ -183,4 +187,30 @@ fn ur5_header_compiles_cleanly_and_equals_the_interpreter() {
 #[test]
 fn panda_header_compiles_cleanly_and_equals_the_interpreter() {
     check("panda.urdf");
+}
+
+/// A model with mimic joints (projected dynamics, sin and cos calls of the coupled angle).
+#[test]
+fn mimic_gripper_header_compiles_cleanly_and_equals_the_interpreter() {
+    check_model(
+        "mimic_gripper.urdf",
+        &workspace_root().join("tests/fixtures/pinocchio/mimic_gripper.urdf"),
+    );
+}
+
+/// Coulomb friction (`tanh` in the emitted C): the gripper with `<dynamics friction>` on its
+/// leading finger.
+#[test]
+fn coulomb_friction_header_compiles_cleanly_and_equals_the_interpreter() {
+    let text = std::fs::read_to_string(
+        workspace_root().join("tests/fixtures/pinocchio/mimic_gripper.urdf"),
+    )
+    .unwrap()
+    .replace(
+        r#"velocity="0.2"/></joint>"#,
+        r#"velocity="0.2"/><dynamics damping="0.1" friction="0.4"/></joint>"#,
+    );
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("coulomb_gripper.urdf");
+    std::fs::write(&path, text).unwrap();
+    check_model("coulomb_gripper.urdf", &path);
 }

@@ -14,8 +14,10 @@
 //!   (position), `effort="0"`, `velocity="0"`, and a limit at or beyond
 //!   [`MAX_MAGNITUDE`](super::MAX_MAGNITUDE) in its direction (`lower="-1e16"`). An effort
 //!   limit that is kept is `tune`'s default peak-torque bound. `<dynamics damping>` becomes the
-//!   viscous `friction`; `<dynamics friction>` (Coulomb friction) has no counterpart in the
-//!   model and is dropped, as are `<calibration>` and `<safety_controller>`. `<axis>` defaults
+//!   viscous `friction`, `<dynamics friction>` the Coulomb friction `coulomb`;
+//!   `<calibration>` and `<safety_controller>` are dropped. `<mimic joint multiplier offset>`
+//!   makes the joint a coupled coordinate (`mimic`), or, under [`MimicMode::Lock`], a fixed
+//!   joint at its offset. `<axis>` defaults
 //!   to (1, 0, 0) as in URDF. Joints keep their file order, which is the order of q.
 //! - Fixed joints are merged into their parent link: the child's mass adds, the centre of mass
 //!   is the mass-weighted mean, the inertia tensors (the child's turned by the fixed joint's
@@ -68,7 +70,7 @@
 //! Refused, each with a located error: files that are not XML or whose root is not
 //! `<robot>`, xacro files (an element in the xacro namespace, or a `${…}` or `$(…)`
 //! expression in a value that is read; declaring `xmlns:xacro` is not one, every file xacro
-//! writes keeps it), `mimic`, `floating` and `planar` joints, unknown joint types, missing
+//! writes keeps it), `floating` and `planar` joints, unknown joint types, missing
 //! attributes and elements that URDF requires, values that are not finite numbers, a negative
 //! mass, an inertia tensor indefinite beyond the tolerance above, duplicate names, joints
 //! naming undefined links, links with two parent joints, more than one root or a cycle.
@@ -85,6 +87,7 @@
 
 mod assemble;
 mod merge;
+mod mimic;
 mod read;
 mod reader;
 mod reference;
@@ -161,9 +164,12 @@ pub fn import(text: &str, source: &str, options: &ImportOptions) -> Result<UrdfI
     let robot = read::read_robot(&mut reader, &doc);
     let fail =
         |reader: Reader<'_, '_>| refusal(source, reader.problems, reader.warnings, options.strict);
-    let Some(robot) = robot else {
+    let Some(mut robot) = robot else {
         return Err(fail(reader));
     };
+    if options.mimic == MimicMode::Lock {
+        mimic::lock(&mut robot);
+    }
     let Some(tree) = tree::Tree::build(&mut reader, &robot) else {
         return Err(fail(reader));
     };

@@ -33,6 +33,10 @@ struct Selection {
     /// Joints held at a value (rad or m) and merged like fixed joints, e.g. `--lock a=0.3,b=0`.
     #[arg(long, value_name = "JOINT=VALUE,…", value_delimiter = ',', value_parser = parse_lock)]
     lock: Vec<(String, f64)>,
+    /// Mimic joints: couple (default; a coupled coordinate, not a degree of freedom) or lock
+    /// (fixed at their offset).
+    #[arg(long, value_enum, default_value = "couple")]
+    mimic: MimicFlag,
 }
 
 /// `JOINT=VALUE`.
@@ -44,6 +48,15 @@ fn parse_lock(text: &str) -> Result<(String, f64), String> {
         format!("the value of `{joint}` must be a number (rad or m), got `{value}`")
     })?;
     Ok((joint.trim().to_string(), value))
+}
+
+/// `--mimic`: how `<mimic>` joints are modelled.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum MimicFlag {
+    /// q_m = multiplier · q_leader + offset, not a degree of freedom.
+    Couple,
+    /// Fixed at the offset, merged like a fixed joint.
+    Lock,
 }
 
 /// Reads and validates the URDF file, writes the RON model (atomically, only when it
@@ -60,6 +73,10 @@ pub fn exec(args: Args) -> Outcome {
         tip: selection.tip,
         lock: selection.lock,
         strict: strict(),
+        mimic: match selection.mimic {
+            MimicFlag::Couple => arm_codegen::model::urdf::MimicMode::Couple,
+            MimicFlag::Lock => arm_codegen::model::urdf::MimicMode::Lock,
+        },
         ..arm_codegen::model::urdf::ImportOptions::with_tool(tool.as_deref())
     };
     let shown = urdf.display().to_string();
