@@ -105,7 +105,8 @@ def notes(ref, options):
     coupled = (f"Coupled mimic joints (not degrees of freedom): {ref.coupled}; Pinocchio's "
                "model with every joint free, evaluated at q_full = J q + offset and projected "
                "(M = J^T M J, forces J^T), checked equal to Pinocchio's mimic model where that "
-               "loads; their damping carried to the leader as b + r^2 b_m. "
+               "loads; their damping carried to the leader as b + r^2 b_m, their Coulomb friction as "
+               "J^T (f tanh(J qd / eps)). "
                if ref.coupled else "")
     locked = (f"Locked joints (buildReducedModel at these values): {ref.locked}. "
               if ref.locked else "")
@@ -113,11 +114,14 @@ def notes(ref, options):
         "Units: SI. Matrices are row-major lists of rows; vectors, rows and columns are in "
         "joint_names order (Pinocchio's v order; compare by name). Gravity (0, 0, -9.81) in the "
         "root link's frame; fixed base. " + coupled + locked +
-        "damping: the URDF's <dynamics damping> per degree of freedom (armgen's joint friction). "
-        "M = crba (symmetrised); nle = nonLinearEffects = C qd + G (no damping); G = "
-        "computeGeneralizedGravity; h = nle + damping * qd (armgen's nonlinear_effects); rnea = "
-        "M qdd + h (pin.rnea + damping * qd); aba = inv(M) (tau - h) (pin.aba at tau - damping "
-        "* qd; a solve with M where mimic joints are coupled). The URDF numbers as Pinocchio "
+        "damping: the URDF's <dynamics damping> per degree of freedom (armgen's joint friction); "
+        "coulomb: the URDF's <dynamics friction> per degree of freedom (armgen's joint coulomb), "
+        "a torque f tanh(qd / eps), eps = 1e-3 rad/s (armgen's smooth sign). friction = damping "
+        "* qd + coulomb * tanh(qd / eps). M = crba (symmetrised); nle = nonLinearEffects = C qd "
+        "+ G (no friction); G = computeGeneralizedGravity; h = nle + friction (armgen's "
+        "nonlinear_effects); rnea = M qdd + h (pin.rnea + friction); aba = inv(M) (tau - h) "
+        "(pin.aba at tau - friction; a solve with M where mimic joints are coupled). The URDF "
+        "numbers as Pinocchio "
         f"reads them (no rotation snapping). states[0] is all zero; then {N_RANDOM} states from "
         "numpy.random.default_rng(seed), per state q, qd, qdd, tau: q uniform within the joint "
         "limits ([-pi, pi] where there are none or wider ones), qd, qdd in [-2, 2], tau in "
@@ -165,6 +169,7 @@ def build(name, file, upstream, licence, options, warn, why, robots):
         "gravity": GRAVITY,
         "joint_names": ref.names,
         "damping": ref.damping,
+        "coulomb": ref.full_coulomb if not ref.coupled else None,
         "coupled": ref.coupled,
         "locked": ref.locked,
         "notes": notes(ref, options),

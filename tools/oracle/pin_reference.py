@@ -30,8 +30,10 @@ b * qd opposing the motion: tau = M qdd + C qd + G + b qd. Pinocchio stores the 
 rnea, nonLinearEffects and aba ignore it, so it is added here: rnea + b qd, and
 aba(q, qd, tau - b qd). A coupled mimic joint m (q_m = r q_i + o) carries its own damping b_m
 along: its torque -b_m r qd_i does virtual work through dq_m/dq_i = r, so the leader i gets
-b_i + r^2 b_m (J^T diag(b) J). Coulomb friction is not compared (Pinocchio has no Coulomb term
-in these algorithms).
+b_i + r^2 b_m (J^T diag(b) J). Coulomb friction (URDF `<dynamics friction="f">`) is armgen's
+joint `coulomb`, a torque f tanh(qd / eps) with eps = 1e-3 rad/s (armgen's
+`mechanics::COULOMB_WIDTH`), a smooth sign; Pinocchio's algorithms have no Coulomb term, so it
+is added here the same way, in the full coordinates and projected: J^T (f * tanh(J qd / eps)).
 
 Forward dynamics with coupled mimic joints: Pinocchio's aba has no coupled form (and 4.1's
 aba refuses JointModelMimic), so there `aba` = solve(M, tau - nle - b qd), checked against the
@@ -53,6 +55,10 @@ SNAP = 1e-9
 TOL_SELF = 1e-9  # self-checks (relative to max(1, max |value|))
 
 
+# armgen's smooth sign for Coulomb friction (codegen/src/mechanics/mod.rs, COULOMB_WIDTH).
+COULOMB_WIDTH = 1e-3
+
+
 class UrdfJoints:
     """The joints of a URDF, read independently of Pinocchio: type, parent, child, limits,
     damping and mimic (leader, multiplier, offset)."""
@@ -70,6 +76,7 @@ class UrdfJoints:
                 "lower": None if limit is None else float(limit.get("lower", "0")),
                 "upper": None if limit is None else float(limit.get("upper", "0")),
                 "damping": 0.0 if dyn is None else float(dyn.get("damping", "0")),
+                "coulomb": 0.0 if dyn is None else float(dyn.get("friction", "0")),
                 "mimic": None if mimic is None else (
                     mimic.get("joint"), float(mimic.get("multiplier", "1")),
                     float(mimic.get("offset", "0"))),
@@ -214,6 +221,7 @@ class Reference:
         self.full_damping = np.array([joints[n]["damping"] for n in self.full_names])
         self.damping = np.diag(self.J.T @ np.diag(self.full_damping) @ self.J)
         assert np.allclose(self.J.T @ np.diag(self.full_damping) @ self.J, np.diag(self.damping))
+        self.full_coulomb = np.array([joints[n]["coulomb"] for n in self.full_names])
         self.mimic_model = None
         if self.coupled and not ids:
             try:  # Pinocchio's own mimic model, to cross-check the projection
@@ -271,20 +279,26 @@ class Reference:
         rnea = J.T @ np.array(pin.rnea(m, d, x, J @ qd, J @ qdd))
         return M, nle, G, rnea, x
 
+    def coulomb_torque(self, qd):
+        """Coulomb friction as armgen models it, f tanh(qd / eps), projected on the degrees of
+        freedom."""
+        return self.J.T @ (self.full_coulomb * np.tanh((self.J @ qd) / COULOMB_WIDTH))
+
     def evaluate(self, q, qd, qdd, tau):
         """M, nle (= C qd + G, no damping), G, h (= nle + b qd), rnea (= M qdd + h) and aba
         (= inv(M) (tau - h)), each checked against the others."""
-        b = self.damping
+        # Viscous and Coulomb friction, which Pinocchio's algorithms leave out.
+        friction = self.damping * qd + self.coulomb_torque(qd)
         M, nle, G, rnea, x = self.full(q, qd, qdd, tau)
         np.linalg.cholesky(M)  # raises unless positive definite
-        h = nle + b * qd
-        rnea = rnea + b * qd
+        h = nle + friction
+        rnea = rnea + friction
         if self.coupled:
             aba = np.linalg.solve(M, tau - h)  # Pinocchio's aba has no coupled form
-            back = self.full(q, qd, aba, tau)[3] + b * qd
+            back = self.full(q, qd, aba, tau)[3] + friction
         else:
-            aba = np.array(pin.aba(self.model, self.data, x, qd, tau - b * qd))
-            back = np.array(pin.rnea(self.model, self.data, x, qd, aba)) + b * qd
+            aba = np.array(pin.aba(self.model, self.data, x, qd, tau - friction))
+            back = np.array(pin.rnea(self.model, self.data, x, qd, aba)) + friction
         checks = [
             ("rnea == M qdd + h", rnea, M @ qdd + h),
             ("rnea(q, qd, aba) + b qd == tau", back, tau),
@@ -304,7 +318,7 @@ class Reference:
             checks += [
                 ("mimic model M", Mm[np.ix_(perm, perm)], M),
                 ("mimic model nle", np.array(pin.nonLinearEffects(mm, md, xm, vd))[perm], nle),
-                ("mimic model rnea", np.array(pin.rnea(mm, md, xm, vd, vdd))[perm] + b * qd, rnea),
+                ("mimic model rnea", np.array(pin.rnea(mm, md, xm, vd, vdd))[perm] + friction, rnea),
             ]
         # The round trip through aba loses about cond(M) * eps (icub's massless-inertia links
         # give cond(M) ~ 1e5); the other identities hold to TOL_SELF.

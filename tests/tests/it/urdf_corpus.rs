@@ -138,11 +138,13 @@ fn check(name: &str) {
     let (fx, model) = import(name);
     let perm = permutation(name, &fx, &model);
     let n = perm.len();
-    // Without coupled joints the URDF damping is each joint's viscous friction, as written.
+    // Without coupled joints the URDF damping is each joint's viscous friction and the URDF
+    // friction its Coulomb friction, as written.
     if fx["coupled"].as_array().is_some_and(Vec::is_empty) {
-        let damping = numbers(&fx["damping"]);
+        let (damping, coulomb) = (numbers(&fx["damping"]), numbers(&fx["coulomb"]));
         for (j, &p) in model.joints.iter().zip(&perm) {
             assert_eq!(j.friction, damping[p], "{name}: friction of `{}`", j.name);
+            assert_eq!(j.coulomb, coulomb[p], "{name}: Coulomb friction of `{}`", j.name);
         }
     }
     let pick = |v: &Value| perm.iter().map(|&p| numbers(v)[p]).collect::<Vec<f64>>();
