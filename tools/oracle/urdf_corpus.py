@@ -240,8 +240,9 @@ def table(rows, header):
         "uniform within the joint limits, [-pi, pi] where a revolute joint has none or wider "
         "ones; qd, qdd in [-2, 2]; tau in [-5, 5]). Error: max |armgen - Pinocchio| / max(1, max "
         "|Pinocchio|) per function (M, nle = C qd + G, G, ID = inverse dynamics, FD = forward "
-        "dynamics) and state, the URDF's damping b on both sides (armgen: friction b, tau = "
-        "M qdd + C qd + G + b qd; Pinocchio: rnea + b qd, aba(tau - b qd)). Time: wall-clock "
+        "dynamics) and state, the URDF's damping b and friction f on both sides (armgen: friction "
+        "b and coulomb f, tau = M qdd + C qd + G + b qd + f tanh(qd / 1e-3); Pinocchio: rnea + "
+        "the same friction, aba(tau - friction)). Time: wall-clock "
         "seconds of `armgen import` + `armgen check` of the result.",
         "",
         "| file | options | result | DOF | worst error | import + check (s) | warnings | reason |",

@@ -144,7 +144,11 @@ fn check(name: &str) {
         let (damping, coulomb) = (numbers(&fx["damping"]), numbers(&fx["coulomb"]));
         for (j, &p) in model.joints.iter().zip(&perm) {
             assert_eq!(j.friction, damping[p], "{name}: friction of `{}`", j.name);
-            assert_eq!(j.coulomb, coulomb[p], "{name}: Coulomb friction of `{}`", j.name);
+            assert_eq!(
+                j.coulomb, coulomb[p],
+                "{name}: Coulomb friction of `{}`",
+                j.name
+            );
         }
     }
     let pick = |v: &Value| perm.iter().map(|&p| numbers(v)[p]).collect::<Vec<f64>>();

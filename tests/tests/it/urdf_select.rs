@@ -445,3 +445,18 @@ fn a_ron_model_naming_a_urdf_reports_problems_in_the_right_file() {
         "{e}"
     );
 }
+
+/// A mimic joint off the chain moves with its leader on it: the Panda with the tip on one
+/// finger keeps the other finger coupled to it, so the selection is the whole arm and hand
+/// (it used to hold the other finger at 0).
+#[test]
+fn a_mimic_joint_off_the_chain_stays_coupled_to_its_leader_on_it() {
+    let text = text("tests/fixtures/urdf/panda_hand.urdf");
+    let selected = import(
+        &text,
+        &options(Some("panda_link0"), Some("panda_leftfinger"), &[]),
+    );
+    let whole = import(&text, &ImportOptions::with_tool(Some("panda_leftfinger")));
+    assert_eq!(selected.mimics.len(), 1, "the other finger is coupled");
+    assert_same_dynamics(&selected, &whole);
+}

@@ -62,15 +62,26 @@ pub(super) fn resolve(
     let (Some(root), true) = (root, problems.is_empty()) else {
         return Err(problems);
     };
-    let moving = (0..robot.joints.len())
-        .map(|j| {
-            robot.joints[j].kind != UrdfJointKind::Fixed
-                && below(root, ends[j].1)
-                && ends[j].1 != root
-                && chain.as_ref().is_none_or(|c| c.contains(&j))
-                && locked[j].is_none()
-        })
+    let free = |j: usize| {
+        robot.joints[j].kind != UrdfJointKind::Fixed
+            && below(root, ends[j].1)
+            && ends[j].1 != root
+            && locked[j].is_none()
+    };
+    let mut moving: Vec<bool> = (0..robot.joints.len())
+        .map(|j| free(j) && chain.as_ref().is_none_or(|c| c.contains(&j)))
         .collect();
+    // A mimic joint off the chain moves with its leader on it (the other finger of a gripper
+    // whose tip is one finger): it stays, as the coupled coordinate it is.
+    for j in 0..robot.joints.len() {
+        let leader = robot.joints[j]
+            .mimic
+            .as_ref()
+            .and_then(|m| robot.joints.iter().position(|l| l.name == m.leader));
+        if !moving[j] && free(j) && leader.is_some_and(|l| moving[l]) {
+            moving[j] = true;
+        }
+    }
     Ok(Selection {
         root,
         moving,
