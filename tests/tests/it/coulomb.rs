@@ -164,3 +164,47 @@ fn negative_coulomb_friction_is_refused_at_its_field() {
         other => panic!("expected a validation problem, got {other:?}"),
     }
 }
+
+/// The simulation plant feels Coulomb friction: a pendulum without gravity or damping,
+/// spinning at 1 rad/s, slows at the constant rate f / (m l²) (|θ̇| ≫ ε, so the force is f to
+/// 1e-200), which RK4 integrates exactly: θ̇(t) = 1 − f t / (m l²), θ(t) = t − f t² / (2 m l²);
+/// once stopped it stays stopped (the smooth sign is a stiff viscous term near rest).
+#[test]
+fn the_simulation_plant_slows_and_stops_under_coulomb_friction() {
+    let (m, l) = (0.5, 0.4);
+    for form in [Form::Lagrangian, Form::Recursive] {
+        let mut model = load_model("pendulum");
+        model.joints[0].coulomb = F;
+        model.joints[0].friction = 0.0;
+        model.gravity = [0.0; 3];
+        let a = analyze_with(model, FormChoice::Only(form));
+        let mut plant = arm_codegen::control::simulate::Plant::new(&a, &[0.0], &[1.0]);
+        let t = 0.1;
+        plant.advance(&[0.0], t, 1000).unwrap();
+        let rate = F / (m * l * l);
+        let (v, p) = (1.0 - rate * t, t - rate * t * t / 2.0);
+        assert!(
+            (plant.qd[0] - v).abs() <= 1e-12,
+            "{form:?}: θ̇ {} vs {v}",
+            plant.qd[0]
+        );
+        assert!(
+            (plant.q[0] - p).abs() <= 1e-12,
+            "{form:?}: θ {} vs {p}",
+            plant.q[0]
+        );
+        // It stops at 1 / rate ≈ 0.23 s and stays there.
+        plant.advance(&[0.0], 0.4, 4000).unwrap();
+        assert!(
+            plant.qd[0].abs() <= 1e-6,
+            "{form:?}: still moving at {}",
+            plant.qd[0]
+        );
+        let stop = 1.0 / (2.0 * rate);
+        assert!(
+            (plant.q[0] - stop).abs() <= 1e-3,
+            "{form:?}: stopped at {} vs {stop}",
+            plant.q[0]
+        );
+    }
+}
