@@ -107,7 +107,7 @@ fn check_joint_count(c: &mut Checker, file: &ModelFile) {
         file.joints.len(),
         MAX_JOINTS,
         "joints",
-        " (generation time and memory grow with the cube of the joint count)",
+        " (generation time and memory grow with the cube of the joint count); from a URDF, import the chain you need (`armgen import --root LINK --tip LINK`) or hold joints still (`--lock JOINT=VALUE,…`)",
     );
 }
 
