@@ -61,6 +61,10 @@ pub struct UrdfModelFile {
     /// The link of the end effector (default: the tip, else the deepest link).
     #[serde(default)]
     pub tool: Option<String>,
+    /// How the URDF's mimic joints are modelled: `Couple` (default) or `Lock`, as
+    /// `armgen import --mimic`.
+    #[serde(default)]
+    pub mimic: super::urdf::MimicMode,
     /// As in [`ModelFile`].
     #[serde(default)]
     pub controller: Option<Controller>,

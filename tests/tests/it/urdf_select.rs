@@ -460,3 +460,34 @@ fn a_mimic_joint_off_the_chain_stays_coupled_to_its_leader_on_it() {
     assert_eq!(selected.mimics.len(), 1, "the other finger is coupled");
     assert_same_dynamics(&selected, &whole);
 }
+
+/// `mimic: Lock` in a RON model that names a URDF is `armgen import --mimic lock`; the default
+/// couples the mimic joint, as a direct import does.
+#[test]
+fn a_ron_model_naming_a_urdf_chooses_how_mimic_joints_are_modelled() {
+    let hand = text("tests/fixtures/urdf/panda_hand.urdf");
+    let scratch = tempfile::tempdir().unwrap();
+    std::fs::write(scratch.path().join("panda_hand.urdf"), &hand).unwrap();
+    let load = |mimic: &str| {
+        let model = scratch.path().join("hand.ron");
+        std::fs::write(&model, format!("(urdf: \"panda_hand.urdf\"{mimic})")).unwrap();
+        Model::load(&model).unwrap_or_else(|e| panic!("{e}"))
+    };
+    let direct = |mode: urdf::MimicMode| {
+        let options = ImportOptions {
+            mimic: mode,
+            ..ImportOptions::default()
+        };
+        import(&hand, &options)
+    };
+    for (field, mode, mimics) in [
+        ("", urdf::MimicMode::Couple, 1),
+        (", mimic: Couple", urdf::MimicMode::Couple, 1),
+        (", mimic: Lock", urdf::MimicMode::Lock, 0),
+    ] {
+        let (loaded, want) = (load(field), direct(mode));
+        assert_eq!(loaded.mimics.len(), mimics, "{field}");
+        assert_eq!(joint_names(&loaded), joint_names(&want), "{field}");
+        assert_same_dynamics(&loaded, &want);
+    }
+}

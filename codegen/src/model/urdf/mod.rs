@@ -135,8 +135,9 @@ impl ImportOptions {
     }
 }
 
-/// How a mimic joint (`<mimic joint multiplier offset>`) is modelled.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// How a mimic joint (`<mimic joint multiplier offset>`) is modelled (in a RON model that
+/// names a URDF: `mimic: Couple` or `mimic: Lock`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
 pub enum MimicMode {
     /// A coupled coordinate: q_m = multiplier · q + offset, not a new degree of freedom.
     #[default]

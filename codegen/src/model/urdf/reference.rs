@@ -46,6 +46,7 @@ fn load_urdf_model(text: &str, source: &str, urdf: &Path) -> Result<Model, Model
         root: spec.root,
         tip: spec.tip,
         lock: spec.lock.into_iter().collect(),
+        mimic: spec.mimic,
         ..ImportOptions::default()
     };
     let mut imported = import(&urdf_text, &shown, &options).map_err(|e| on_ron(e, source))?;
