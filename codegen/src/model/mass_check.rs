@@ -10,7 +10,7 @@
 //! (all of it on its axis, or none beyond it) or that moves the arm exactly as an earlier
 //! joint does, does.
 
-use super::rotation::{mul, mul_vec, rotate_tensor, rpy_matrix, Matrix, IDENTITY};
+use super::rotation::{about_axis, mul, mul_vec, rotate_tensor, rpy_matrix, Matrix, IDENTITY};
 use super::{JointKind, Model};
 
 /// A pivot of M below this share of the joint's own inertia M_jj (or, where that is zero, of
@@ -26,17 +26,6 @@ pub(crate) enum Singular {
     /// M_jj is not, but the joint's column of M depends on the earlier joints' columns: the
     /// joint moves the arm as a combination of `with` does.
     Dependent { joint: usize, with: Vec<usize> },
-}
-
-fn rotation_about(axis: [f64; 3], angle: f64) -> Matrix {
-    let (s, c) = angle.sin_cos();
-    let [x, y, z] = axis;
-    let v = 1.0 - c;
-    [
-        [c + x * x * v, x * y * v - z * s, x * z * v + y * s],
-        [y * x * v + z * s, c + y * y * v, y * z * v - x * s],
-        [z * x * v - y * s, z * y * v + x * s, c + z * z * v],
-    ]
 }
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -87,7 +76,7 @@ pub(crate) fn mass_matrix(model: &Model, q: &[f64]) -> Vec<Vec<f64>> {
             let o_j = add(p_p, mul_vec(&r_p, joint.xyz));
             let a = mul_vec(&r_j, joint.axis);
             let child = match joint.kind {
-                JointKind::Revolute => (mul(&r_j, &rotation_about(joint.axis, q[j])), o_j),
+                JointKind::Revolute => (mul(&r_j, &about_axis(joint.axis, q[j])), o_j),
                 JointKind::Prismatic => (r_j, add(o_j, a.map(|x| x * q[j]))),
             };
             pose[joint.child] = Some(child);

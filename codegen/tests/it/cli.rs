@@ -47,22 +47,22 @@ fn assert_input_error(args: &[&str]) -> String {
     message
 }
 
-/// The invalid corpus, relative to the workspace root, sorted.
-fn invalid_models() -> Vec<String> {
-    let dir = PathBuf::from(WORKSPACE).join("models/invalid");
-    let mut files: Vec<String> = std::fs::read_dir(&dir)
-        .expect("models/invalid exists")
+/// The files of `dir` (relative to the workspace root) ending in `.{extension}`, relative to
+/// the workspace root, sorted; there must be some.
+fn files_in(dir: &str, extension: &str) -> Vec<String> {
+    let mut files: Vec<String> = std::fs::read_dir(PathBuf::from(WORKSPACE).join(dir))
+        .unwrap_or_else(|e| panic!("{dir}: {e}"))
         .map(|e| {
             e.expect("a directory entry")
                 .file_name()
                 .to_string_lossy()
                 .into_owned()
         })
-        .filter(|name| name.ends_with(".ron"))
-        .map(|name| format!("models/invalid/{name}"))
+        .filter(|name| name.ends_with(&format!(".{extension}")))
+        .map(|name| format!("{dir}/{name}"))
         .collect();
     files.sort();
-    assert!(!files.is_empty());
+    assert!(!files.is_empty(), "no .{extension} file in {dir}");
     files
 }
 
@@ -106,7 +106,7 @@ fn vector(v: &Value, n: usize) -> Vec<f64> {
 
 #[test]
 fn every_invalid_model_is_rejected_by_check_and_eval() {
-    for model in invalid_models() {
+    for model in files_in("models/invalid", "ron") {
         let message = assert_input_error(&["check", &model]);
         assert!(
             message.contains(&model),
@@ -546,25 +546,6 @@ fn emit_refuses_two_outputs_with_one_path() {
     assert!(leftovers.is_empty(), "{leftovers:?}");
 }
 
-/// The refused URDF files, relative to the workspace root, sorted.
-fn invalid_urdf_files() -> Vec<String> {
-    let dir = PathBuf::from(WORKSPACE).join("models/invalid/urdf");
-    let mut files: Vec<String> = std::fs::read_dir(&dir)
-        .expect("models/invalid/urdf exists")
-        .map(|e| {
-            e.expect("a directory entry")
-                .file_name()
-                .to_string_lossy()
-                .into_owned()
-        })
-        .filter(|name| name.ends_with(".urdf"))
-        .map(|name| format!("models/invalid/urdf/{name}"))
-        .collect();
-    files.sort();
-    assert!(!files.is_empty());
-    files
-}
-
 #[test]
 fn import_writes_a_ron_model_that_loads() {
     let scratch = tempfile::tempdir().unwrap();
@@ -687,7 +668,7 @@ fn warnings_go_to_stderr_check_and_the_ron_and_strict_makes_them_exit_2() {
 
 #[test]
 fn every_refused_urdf_is_rejected_by_check_with_its_line_and_column() {
-    for model in invalid_urdf_files() {
+    for model in files_in("models/invalid/urdf", "urdf") {
         let message = assert_input_error(&["check", &model]);
         assert!(
             message.starts_with(&format!("error: {model}:")),

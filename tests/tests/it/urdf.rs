@@ -608,10 +608,11 @@ fn the_build_api_takes_a_urdf_file() {
     assert!(rust.contains("pub fn mass_matrix"));
 }
 
-/// The refused files, relative to the workspace root, sorted.
-fn invalid_files() -> Vec<PathBuf> {
+/// The `.urdf` files of `dir`, relative to the workspace root (which becomes the current
+/// directory, so that they open as named), sorted.
+pub(crate) fn urdf_files(dir: &str) -> Vec<PathBuf> {
     std::env::set_current_dir(workspace_root()).unwrap();
-    let dir = Path::new("models/invalid/urdf");
+    let dir = Path::new(dir);
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| dir.join(e.unwrap().file_name()))
@@ -623,7 +624,7 @@ fn invalid_files() -> Vec<PathBuf> {
 
 #[test]
 fn every_refused_urdf_gives_located_messages() {
-    let files = invalid_files();
+    let files = urdf_files("models/invalid/urdf");
     assert!(files.len() >= 20, "only {} files", files.len());
     let mut cases = Vec::new();
     for path in &files {

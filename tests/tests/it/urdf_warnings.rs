@@ -4,23 +4,8 @@
 //! limit". The fixtures are the small files of `tests/fixtures/urdf/`, their first line says
 //! what each holds; the warnings are snapshotted, strict mode turns them into errors.
 
-use std::path::{Path, PathBuf};
-
 use arm_codegen::model::{urdf, Model, ModelError, Warning};
 use arm_tests::workspace_root;
-
-/// The files of `tests/fixtures/urdf/warnings/`, relative to the workspace root, sorted.
-fn warned_files() -> Vec<PathBuf> {
-    std::env::set_current_dir(workspace_root()).unwrap();
-    let dir = Path::new("tests/fixtures/urdf/warnings");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| dir.join(e.unwrap().file_name()))
-        .filter(|p| p.extension().is_some_and(|e| e == "urdf"))
-        .collect();
-    files.sort();
-    files
-}
 
 fn description(text: &str) -> String {
     let first = text.lines().next().unwrap_or("");
@@ -36,7 +21,7 @@ fn description(text: &str) -> String {
 
 #[test]
 fn every_warned_urdf_loads_with_located_warnings_that_strict_mode_refuses() {
-    let files = warned_files();
+    let files = crate::urdf::urdf_files("tests/fixtures/urdf/warnings");
     assert!(files.len() >= 3, "only {} files", files.len());
     let mut cases = Vec::new();
     for path in &files {

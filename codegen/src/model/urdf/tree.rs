@@ -335,7 +335,7 @@ fn place(
 /// The transform of a joint held still, child to parent: its origin, composed with its
 /// motion at `value` when it is locked (a rotation about the unit axis, or a translation
 /// along it).
-fn held(joint: &UrdfJoint<'_, '_>, value: Option<f64>) -> (Matrix, [f64; 3]) {
+pub(super) fn held(joint: &UrdfJoint<'_, '_>, value: Option<f64>) -> (Matrix, [f64; 3]) {
     let origin = rotation::rpy_matrix(joint.rpy);
     let Some(value) = value.filter(|&v| v != 0.0) else {
         return (origin, joint.xyz);
