@@ -149,14 +149,19 @@ class Reference:
             if chain is None:
                 raise ValueError(f"--root {top} is not above --tip {tip}")
             keep = {n for n in chain if joints[n]["type"] != "fixed"}
+        # A mimic joint whose leader is not a joint of the file couples nothing: it is an
+        # independent joint (as armgen imports it, with a warning, and as Pinocchio's default
+        # loader reads every mimic joint).
+        self.dangling = sorted(n for n in movable
+                               if joints[n]["mimic"] and joints[n]["mimic"][0] not in joints)
+        for n in self.dangling:
+            joints[n]["mimic"] = None
         mimics = {n for n in movable if joints[n]["mimic"]}
         if mode == "couple":  # a mimic joint moves with its leader, on the chain or not
             keep |= {n for n in mimics if joints[n]["mimic"][0] in keep}
         keep -= set(lock)
         for n in sorted(mimics):
             leader = joints[n]["mimic"][0]
-            if leader not in joints:
-                raise ValueError(f"joint {n} mimics {leader}, which is not a joint of the file")
             assert not joints[leader]["mimic"], f"{n}: mimics a mimic joint"
         if mode == "lock":
             keep -= mimics

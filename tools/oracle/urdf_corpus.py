@@ -20,7 +20,10 @@ buildReducedModel), then compares at seeded states, joint by joint name:
 
 The error of each is max |armgen - pinocchio| / max(1, max |pinocchio|) over the entries of one
 function at one state; a file matches when the worst of them over every function and state is
-at most 1e-9. The table (markdown) says per file: imported and matching, mismatch (the worst
+at most 1e-9. Forward dynamics that misses by that measure is judged by its backward error
+instead, |M (qdd - qdd_pin)| / max(1, |M| |qdd|) with Pinocchio's M: where M is ill-conditioned
+(iCub's cond(M) 1e7) rounding in either engine's solve is amplified by up to cond(M), and the
+backward error is what a solver can be held to (the note says both). The table (markdown) says per file: imported and matching, mismatch (the worst
 error, its function and state), refused by armgen (its first error line), eval refused (armgen
 refuses a state; where only the forward dynamics is refused, M being singular there, the rest is
 compared and the refusal noted with cond(M)), or not compared
@@ -152,9 +155,24 @@ def compare(armgen, ron, ref, names):
             if a is None:
                 continue
             e = relative_error(np.array(a), b)
+            if what == "FD" and e > TOL:
+                # An ill-conditioned M amplifies rounding in either engine's solve by up to
+                # cond(M): judge the solve by its backward error in Pinocchio's own dynamics.
+                back = backward_error(np.array(a), want["M"][ix], want["aba"][perm])
+                notes.append(f"FD at state {s}: forward error {e:.1e}{cond_note(want['M'])}, "
+                             f"backward error {back:.1e}")
+                e = back
             if e > worst[0] or not np.isfinite(e):
                 worst = (e, what, f"{s}" + cond_note(want["M"]))
     return worst + ("; ".join(notes),)
+
+
+def backward_error(qdd, m, qdd_pin):
+    """How far armgen's accelerations are from solving Pinocchio's equations of motion:
+    |M (qdd - qdd_pin)| / max(1, |M| |qdd|) (max norms), since M qdd_pin + nle = tau - friction."""
+    r = m @ (qdd - qdd_pin)
+    scale = max(1.0, np.abs(m).sum(axis=1).max() * np.abs(qdd).max())
+    return float(np.abs(r).max() / scale)
 
 
 def cond_note(m):

@@ -213,14 +213,10 @@ fn urdf_problems(text: &str) -> Vec<String> {
     }
 }
 
+/// A leader that itself mimics, and a `<mimic>` without `joint`, are refused at the element
+/// (a leader that is no joint of the file is a warning: `urdf_warnings`, and the test above).
 #[test]
-fn a_missing_or_chained_leader_is_reported_at_the_mimic_element() {
-    let missing = GRIPPER.replace(
-        r#"<mimic joint="finger_joint1"/>"#,
-        r#"<mimic joint="finger_joint9"/>"#,
-    );
-    let problems = urdf_problems(&missing);
-    assert_eq!(problems.len(), 1, "{problems:?}");
+fn a_chained_or_missing_leader_attribute_is_reported_at_the_mimic_element() {
     let line = GRIPPER
         .lines()
         .position(|l| l.contains("finger_joint2"))
@@ -233,10 +229,6 @@ fn a_missing_or_chained_leader_is_reported_at_the_mimic_element() {
         .find("<mimic")
         .unwrap()
         + 1;
-    assert_eq!(
-        problems[0],
-        format!("{line}:{column}: joint `finger_joint2` mimics `finger_joint9`, which is not a joint of the model (independent joints are: wrist, finger_joint1); name one of them")
-    );
     let chained = GRIPPER.replace(
         r#"<mimic joint="finger_joint1" multiplier="12.5" offset="0.2"/>"#,
         r#"<mimic joint="finger_joint2" multiplier="12.5" offset="0.2"/>"#,
@@ -393,5 +385,39 @@ fn the_emitted_rust_of_a_mimic_model_compiles_and_equals_the_interpreter() {
             want.concat(),
             "{name}: emitted Rust vs interpreter"
         );
+    }
+}
+
+/// A `<mimic>` that names no joint of the file couples nothing: in either mode the joint is an
+/// independent degree of freedom, the model the file without the `<mimic>` element gives.
+#[test]
+fn a_mimic_of_no_joint_leaves_the_joint_independent() {
+    let path =
+        arm_tests::workspace_root().join("tests/fixtures/urdf/warnings/mimic_of_no_joint.urdf");
+    let text = std::fs::read_to_string(path).unwrap();
+    let plain: String = text
+        .lines()
+        .filter(|l| !l.contains("<mimic"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert_ne!(plain, text);
+    let want = Arm::from_model(import(&plain, MimicMode::Couple).unwrap());
+    assert_eq!(want.dof(), 2);
+    for mode in [MimicMode::Couple, MimicMode::Lock] {
+        let model = import(&text, mode).unwrap();
+        assert_eq!(model.warnings.len(), 1, "{mode:?}: {:?}", model.warnings);
+        let got = Arm::from_model(model);
+        assert_eq!(got.dof(), 2, "{mode:?}");
+        let mut r = rng(25);
+        for _ in 0..5 {
+            let (q, qd, qdd) = (
+                random_vec(&mut r, 2, 1.0),
+                random_vec(&mut r, 2, 1.0),
+                random_vec(&mut r, 2, 1.0),
+            );
+            let d =
+                (got.inverse_dynamics(&q, &qd, &qdd) - want.inverse_dynamics(&q, &qd, &qdd)).amax();
+            assert!(d < 1e-14, "{mode:?}: {d:e}");
+        }
     }
 }

@@ -168,6 +168,7 @@ pub fn import(text: &str, source: &str, options: &ImportOptions) -> Result<UrdfI
     let Some(mut robot) = robot else {
         return Err(fail(reader));
     };
+    mimic::drop_dangling(&mut reader, &mut robot);
     if options.mimic == MimicMode::Lock {
         mimic::lock(&mut robot);
     }
