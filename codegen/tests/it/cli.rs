@@ -366,6 +366,98 @@ fn ik_json_round_trips_and_unreachable_is_bad_input() {
     );
 }
 
+/// The numbers of a JSON array as `a,b,c`, for `--q`.
+fn joined(v: &Value) -> String {
+    let parts: Vec<String> = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap().to_string())
+        .collect();
+    parts.join(",")
+}
+
+/// `armgen ik` on the Panda's URDF: positional X Y Z (negative ones too) and `--rpy`; the
+/// solution is within the URDF's limits (read here from the file by hand) and `armgen fk`
+/// reproduces the target; a target beyond the arm's length, an orientation for a 2-joint arm
+/// or a short position is bad input (exit 2). (Targets reachable only outside the limits:
+/// tests/tests/it/inverse_kinematics.rs; every IK error takes the same exit path.)
+#[test]
+fn ik_on_a_urdf_arm_respects_its_limits_and_reports_the_search() {
+    let text = std::fs::read_to_string(format!("{WORKSPACE}/models/panda.urdf")).unwrap();
+    let limits: Vec<(f64, f64)> = text
+        .lines()
+        .filter(|l| l.contains("<limit "))
+        .map(|l| {
+            let attr = |name: &str| -> f64 {
+                let at = l.find(&format!("{name}=\"")).unwrap() + name.len() + 2;
+                l[at..at + l[at..].find('"').unwrap()].parse().unwrap()
+            };
+            (attr("lower"), attr("upper"))
+        })
+        .collect();
+    assert_eq!(limits.len(), 7);
+    for (args, oriented) in [
+        (vec!["0.4", "-0.2", "0.5"], false),
+        (vec!["0.3", "0.3", "0.3"], false),
+        (
+            vec!["0.5", "0.0", "0.3", "--rpy", "3.14159", "0", "0"],
+            true,
+        ),
+    ] {
+        let mut all = vec!["ik", "models/panda.urdf"];
+        all.extend(args.iter().copied());
+        all.push("--json");
+        let v = json_of(&all);
+        let q = v["q"].as_array().unwrap();
+        for (x, (lo, hi)) in q.iter().zip(&limits) {
+            let x = x.as_f64().unwrap();
+            assert!(*lo <= x && x <= *hi, "{args:?}: q = {q:?}");
+        }
+        let p = json_of(&["fk", "models/panda.urdf", "--q", &joined(&v["q"]), "--json"]);
+        for k in 0..3 {
+            let want: f64 = args[k].parse().unwrap();
+            assert!(
+                (p["position"][k].as_f64().unwrap() - want).abs() < 1e-6,
+                "{args:?}: {p}"
+            );
+        }
+        assert!(v["position_residual"].as_f64().unwrap() < 1e-6, "{v}");
+        assert_eq!(v["orientation_residual"].is_number(), oriented, "{v}");
+        assert_eq!(v["method"], "levenberg-marquardt");
+        assert!(
+            v["iterations"].as_u64().unwrap() > 0 && v["seed"].is_string(),
+            "{v}"
+        );
+    }
+    let o = armgen(&["ik", "models/panda.urdf", "0.4", "-0.2", "0.5"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    for want in [
+        "q: ",
+        "position residual: ",
+        " m\n",
+        "iterations: ",
+        "seed: ",
+    ] {
+        assert!(out.contains(want), "{out}");
+    }
+    let msg = assert_input_error(&["ik", "models/panda.urdf", "2", "0", "0.3"]);
+    assert!(msg.contains("outside the workspace"), "{msg}");
+    let msg = assert_input_error(&[
+        "ik",
+        "models/planar2.ron",
+        "0.6",
+        "0.3",
+        "0",
+        "--rpy",
+        "0,0,1",
+    ]);
+    assert!(msg.contains("at least 6 joints"), "{msg}");
+    let msg = assert_input_error(&["ik", "models/panda.urdf", "0.4", "0.1"]);
+    assert!(msg.contains("expected 3"), "{msg}");
+}
+
 #[test]
 fn simulate_runs_both_experiments() {
     let v = json_of(&[

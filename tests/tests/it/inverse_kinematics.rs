@@ -1,6 +1,13 @@
 //! Closed-form inverse kinematics of the paper's arm: FK∘IK is the identity on reachable
 //! points, the selected elbow branch is the paper's (θ3 ∈ (0, π), eqs. 7–10), and targets
 //! outside the workspace — or on its boundary — are errors, not NaN.
+//!
+//! The general IK (`control::ik::solve_target`) on the UR5 and the Panda, imported from their
+//! URDFs: random joint states within the limits give reachable targets (position, and
+//! position with orientation); every solution is within the limits and reproduces its target
+//! by the emitted forward kinematics (position) and the symbolic link frames of mechanics
+//! (orientation), neither of which the solver's orientation code shares. Targets beyond the
+//! arm's length, reachable only outside the limits, or not rotations are clear errors.
 
 use arm_generated::sofyan3dof as arm;
 use arm_tests::{load_model, random_vec, rng};
@@ -164,5 +171,283 @@ fn the_negative_elbow_branch_round_trips() {
             (q[2] + positive[2]).abs() < 1e-12,
             "the branches mirror the elbow angle"
         );
+    }
+}
+
+// The general IK.
+
+use arm_codegen::control::ik::{self, IkError, IkTarget, Method, Seeds};
+use arm_codegen::expr::{SignalKind, Symbol};
+use arm_codegen::program::Inputs;
+use arm_codegen::Analysis;
+use arm_tests::workspace_root;
+use proptest::test_runner::{Config, RngSeed, TestCaseError, TestRunner};
+
+/// The reproduction asked of every solution, by FK (m; rad for the orientation).
+const REPRODUCED: f64 = 1e-6;
+
+fn urdf_arm(file: &str) -> Analysis {
+    let path = workspace_root().join("models").join(file);
+    arm_codegen::analyze(arm_codegen::model::Model::load(&path).unwrap_or_else(|e| panic!("{e}")))
+}
+
+/// The emitted forward kinematics.
+fn position(a: &Analysis, q: &[f64]) -> [f64; 3] {
+    let p = a
+        .functions
+        .get("forward_kinematics")
+        .unwrap()
+        .run(&Inputs {
+            q,
+            ..Default::default()
+        })
+        .unwrap()
+        .remove(0);
+    [p[0], p[1], p[2]]
+}
+
+/// The tool link's rotation from mechanics' symbolic link frames, evaluated at q.
+fn rotation(a: &Analysis, q: &[f64]) -> nalgebra::Matrix3<f64> {
+    let frame = &a.derivation.kinematics.link_frames[a.model.end_effector.0];
+    let exprs: Vec<_> = frame.rotation.iter().flatten().copied().collect();
+    let v = a
+        .derivation
+        .pool
+        .eval_many(&exprs, &|s: Symbol| match s.kind {
+            SignalKind::Q => q[s.index as usize],
+            _ => 0.0,
+        });
+    nalgebra::Matrix3::from_row_slice(&v)
+}
+
+/// The angle θ between two rotations (rad), from |A Bᵀ − I|_F = 2√2 sin(θ/2) (acos of the
+/// trace would lose half the digits near θ = 0).
+fn angle_between(a: &nalgebra::Matrix3<f64>, b: &nalgebra::Matrix3<f64>) -> f64 {
+    let d = (a * b.transpose() - nalgebra::Matrix3::identity()).norm();
+    2.0 * (d / (2.0 * std::f64::consts::SQRT_2)).min(1.0).asin()
+}
+
+fn within_limits(a: &Analysis, q: &[f64]) -> bool {
+    q.iter()
+        .zip(&a.model.joints)
+        .all(|(v, j)| (j.limits.0..=j.limits.1).contains(v))
+}
+
+/// Random joint states uniformly within the limits give targets; each is solved, and the
+/// solution must be within the limits and reproduce the target.
+fn random_targets_round_trip(file: &str, oriented: bool, cases: u32, seed: u64) {
+    let a = urdf_arm(file);
+    let limits: Vec<(f64, f64)> = a
+        .model
+        .joints
+        .iter()
+        .map(|j| (j.limits.0, j.limits.1))
+        .collect();
+    assert!(limits
+        .iter()
+        .all(|(lo, hi)| lo.is_finite() && hi.is_finite()));
+    let strategy = proptest::collection::vec(0.0..1.0f64, limits.len());
+    let mut runner = TestRunner::new(Config {
+        cases,
+        failure_persistence: None,
+        rng_seed: RngSeed::Fixed(seed),
+        max_shrink_iters: 20,
+        ..Config::default()
+    });
+    let result = runner.run(&strategy, |u| {
+        let q: Vec<f64> = u
+            .iter()
+            .zip(&limits)
+            .map(|(u, (lo, hi))| lo + u * (hi - lo))
+            .collect();
+        let p = position(&a, &q);
+        let target = if oriented {
+            let r = rotation(&a, &q);
+            IkTarget {
+                position: p,
+                rotation: Some([0, 1, 2].map(|i| [0, 1, 2].map(|j| r[(i, j)]))),
+            }
+        } else {
+            IkTarget::position(p)
+        };
+        let s = ik::solve_target(&a, &target, &Seeds::default())
+            .map_err(|e| TestCaseError::fail(format!("{file}: q = {q:?}: {e}")))?;
+        let reached = position(&a, &s.q);
+        let miss = (0..3)
+            .map(|i| (reached[i] - p[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let fail = |m: String| {
+            Err(TestCaseError::fail(format!(
+                "{file}: q = {q:?}, solution {:?}: {m}",
+                s.q
+            )))
+        };
+        if !within_limits(&a, &s.q) {
+            return fail("outside the limits".into());
+        }
+        if miss > REPRODUCED || (miss - s.position_error).abs() > 1e-9 {
+            return fail(format!(
+                "FK misses by {miss:e} m (reported {:e})",
+                s.position_error
+            ));
+        }
+        if oriented {
+            let off = angle_between(&rotation(&a, &s.q), &rotation(&a, &q));
+            if off > REPRODUCED || s.orientation_error.is_none_or(|r| (r - off).abs() > 1e-9) {
+                return fail(format!(
+                    "orientation off by {off:e} rad (reported {:?})",
+                    s.orientation_error
+                ));
+            }
+        }
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+}
+
+#[test]
+fn ur5_reaches_random_positions_within_its_limits() {
+    random_targets_round_trip("ur5.urdf", false, 24, 0x1c_0001);
+}
+
+#[test]
+fn ur5_reaches_random_poses_within_its_limits() {
+    random_targets_round_trip("ur5.urdf", true, 16, 0x1c_0002);
+}
+
+#[test]
+fn panda_reaches_random_positions_within_its_limits() {
+    random_targets_round_trip("panda.urdf", false, 24, 0x1c_0003);
+}
+
+#[test]
+fn panda_reaches_random_poses_within_its_limits() {
+    random_targets_round_trip("panda.urdf", true, 16, 0x1c_0004);
+}
+
+#[test]
+fn panda_targets_beyond_its_length_or_not_rotations_are_refused() {
+    let a = urdf_arm("panda.urdf");
+    let e = ik::solve(&a, [2.0, 0.0, 0.5]).unwrap_err();
+    assert!(matches!(e, IkError::OutsideWorkspace { .. }), "{e}");
+    assert!(e.to_string().contains("outside the workspace"), "{e}");
+    let not_rotation = IkTarget {
+        position: [0.4, 0.0, 0.4],
+        rotation: Some([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.1, 1.0]]),
+    };
+    let e = ik::solve_target(&a, &not_rotation, &Seeds::default()).unwrap_err();
+    assert!(e.to_string().contains("not a rotation matrix"), "{e}");
+    let nan = IkTarget::position([f64::NAN, 0.0, 0.4]);
+    let e = ik::solve_target(&a, &nan, &Seeds::default()).unwrap_err();
+    assert!(e.to_string().contains("not finite"), "{e}");
+}
+
+#[test]
+fn an_orientation_needs_six_joints() {
+    let a = arm_codegen::analyze(load_model("planar2"));
+    let t = IkTarget::with_rpy([0.6, 0.3, 0.0], [0.0, 0.0, 0.3]);
+    let e = ik::solve_target(&a, &t, &Seeds::default()).unwrap_err();
+    assert!(
+        e.to_string().contains("at least 6 joints") && e.to_string().contains("has 2"),
+        "{e}"
+    );
+}
+
+/// The UR5 with every joint held within ±0.02 rad of zero: the tool then moves at most
+/// Σ 0.02·(distance of the tool from joint k's axis) ≤ 0.02·n·L from FK(0) (L the arm's length),
+/// so a target farther than that from FK(0) has no solution within the limits, while the joint
+/// state it came from reaches it outside them.
+#[test]
+fn a_target_reachable_only_outside_the_limits_is_an_error_naming_the_joints() {
+    let mut model = arm_codegen::model::Model::load(workspace_root().join("models/ur5.urdf"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    for j in &mut model.joints {
+        j.limits.0 = -0.02;
+        j.limits.1 = 0.02;
+    }
+    let a = arm_codegen::analyze(model);
+    let home = position(&a, &[0.0; 6]);
+    let length: f64 = (0..6)
+        .map(|k| {
+            let v = a.model.joints[k].xyz;
+            v[0].hypot(v[1]).hypot(v[2])
+        })
+        .sum::<f64>()
+        + {
+            let v = a.model.end_effector.1;
+            v[0].hypot(v[1]).hypot(v[2])
+        };
+    let q = [0.0, -1.0, 1.2, 0.0, 0.0, 0.0];
+    let target = position(&a, &q);
+    let away = (0..3)
+        .map(|i| (target[i] - home[i]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(
+        away > 0.02 * 6.0 * length,
+        "the test's target is not provably out of the limits: {away} m"
+    );
+    let e = ik::solve(&a, target).unwrap_err();
+    let IkError::OutsideLimits {
+        q: outside,
+        violations,
+        ..
+    } = &e
+    else {
+        panic!("{e}")
+    };
+    let miss = position(&a, outside);
+    assert!(
+        (0..3).all(|i| (miss[i] - target[i]).abs() < REPRODUCED),
+        "{e}"
+    );
+    assert!(!violations.is_empty() && violations.len() <= 6, "{e}");
+    for v in violations {
+        assert!(!(v.lower..=v.upper).contains(&v.value), "{e}");
+        assert!(
+            e.to_string().contains(&format!("joint `{}`", v.joint)),
+            "{e}"
+        );
+    }
+    assert!(
+        e.to_string()
+            .contains("no joint solution within the joint limits"),
+        "{e}"
+    );
+}
+
+/// The paper's arm with its elbow limited to θ3 < 0: the closed form's positive branch is
+/// outside, and the search finds the mirrored elbow within; with the elbow held in a band no
+/// reachable target's elbow angle falls in, the error says the limits are the reason.
+#[test]
+fn the_closed_form_is_checked_against_the_limits() {
+    let mut model = load_model("sofyan3dof");
+    model.joints[2].limits.0 = -3.0;
+    model.joints[2].limits.1 = 0.0;
+    let a = arm_codegen::analyze(model);
+    for w in &a.model.waypoints {
+        let s = ik::solve_target(&a, &IkTarget::position(w.xyz), &Seeds::default())
+            .unwrap_or_else(|e| panic!("waypoint {}: {e}", w.name));
+        assert_eq!(s.method, Method::LevenbergMarquardt);
+        assert!(within_limits(&a, &s.q) && s.q[2] < 0.0, "{:?}", s.q);
+        let q = [s.q[0], s.q[1], s.q[2]];
+        assert!(dist(&fk(&q), &w.xyz) < REPRODUCED, "waypoint {}", w.name);
+    }
+    let mut model = load_model("sofyan3dof");
+    model.joints[2].limits.0 = 0.1;
+    model.joints[2].limits.1 = 0.2;
+    let a = arm_codegen::analyze(model);
+    let q = [0.3, 0.2, 1.5];
+    let e = ik::solve(&a, fk(&q)).unwrap_err();
+    assert!(matches!(e, IkError::OutsideLimits { .. }), "{e}");
+    // Without limits the closed form is used as before, bit for bit.
+    let a = arm_codegen::analyze(load_model("sofyan3dof"));
+    for w in &a.model.waypoints {
+        let s = ik::solve_target(&a, &IkTarget::position(w.xyz), &Seeds::default()).unwrap();
+        assert_eq!(s.method, Method::ClosedForm);
+        assert_eq!(s.q, arm::inverse_kinematics(&w.xyz).unwrap().to_vec());
     }
 }
