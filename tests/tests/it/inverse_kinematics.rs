@@ -451,3 +451,37 @@ fn the_closed_form_is_checked_against_the_limits() {
         assert_eq!(s.q, arm::inverse_kinematics(&w.xyz).unwrap().to_vec());
     }
 }
+
+/// Waypoints on a circle in front of the Panda, solved in order with each previous solution
+/// as the first seed: every solution within the limits and reproducing its point, and, the
+/// points being close together, each next solution found from the previous one and near it
+/// (no jump to another branch).
+#[test]
+fn panda_waypoints_in_sequence_stay_on_one_branch() {
+    let a = urdf_arm("panda.urdf");
+    let points: Vec<[f64; 3]> = (0..12)
+        .map(|k| {
+            let t = k as f64 * std::f64::consts::TAU / 12.0;
+            [0.45 + 0.1 * t.cos(), 0.1 * t.sin(), 0.4]
+        })
+        .collect();
+    let s = ik::solve_sequence(&a, &points).unwrap_or_else(|(k, e)| panic!("point {k}: {e}"));
+    for (k, (s, p)) in s.iter().zip(&points).enumerate() {
+        assert!(within_limits(&a, &s.q), "point {k}: {:?}", s.q);
+        let r = position(&a, &s.q);
+        assert!(
+            (0..3).all(|i| (r[i] - p[i]).abs() < REPRODUCED),
+            "point {k}"
+        );
+    }
+    for (k, w) in s.windows(2).enumerate() {
+        assert_eq!(w[1].seed, ik::Seed::Given(1), "point {}", k + 1);
+        let jump = w[0]
+            .q
+            .iter()
+            .zip(&w[1].q)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(jump < 0.5, "point {}: a joint moves {jump} rad", k + 1);
+    }
+}

@@ -91,6 +91,24 @@ pub fn solve(a: &Lowered, target: [f64; 3]) -> Result<Vec<f64>, IkError> {
     solve_target(a, &IkTarget::position(target), &Seeds::default()).map(|s| s.q)
 }
 
+/// Position targets in order (waypoints), each within the limits: the first like [`solve`],
+/// each next one seeded first with the previous solution, so that consecutive solutions stay
+/// on one branch where they can. The error carries the index of the target that failed.
+pub fn solve_sequence(
+    a: &Lowered,
+    targets: &[[f64; 3]],
+) -> Result<Vec<IkSolution>, (usize, IkError)> {
+    let mut out: Vec<IkSolution> = Vec::with_capacity(targets.len());
+    for (k, t) in targets.iter().enumerate() {
+        let seeds = Seeds {
+            given: out.last().map(|s| s.q.clone()).into_iter().collect(),
+            ..Seeds::default()
+        };
+        out.push(solve_target(a, &IkTarget::position(*t), &seeds).map_err(|e| (k, e))?);
+    }
+    Ok(out)
+}
+
 /// The search from `start` alone (clamped into the limits), no closed form.
 pub fn numeric(a: &Lowered, target: [f64; 3], start: &[f64]) -> Result<Vec<f64>, IkError> {
     let seeds = Seeds {
@@ -144,14 +162,58 @@ fn search_all(
     tried: Vec<(Seed, Vec<f64>)>,
 ) -> Result<IkSolution, IkError> {
     let mut iterations = 0;
+    let mut best: Option<Found> = None;
     for (k, (seed, start)) in tried.iter().enumerate() {
         let found = p.search(start.clone());
         iterations += found.iterations;
         if found.converged {
             return Ok(solution(&a.model, found, iterations, seed.clone(), k + 1));
         }
+        keep_closest(&mut best, found);
     }
-    diagnose(a, target, &tried, iterations)
+    let bounded = a
+        .model
+        .joints
+        .iter()
+        .any(|j| j.limits.0.is_finite() || j.limits.1.is_finite());
+    if bounded {
+        diagnose(a, target, &tried, iterations)
+    } else {
+        Err(no_convergence(a, target, best, iterations, tried.len()))
+    }
+}
+
+/// `found` in `best` when it came closer to the target.
+fn keep_closest(best: &mut Option<Found>, found: Found) {
+    if best
+        .as_ref()
+        .is_none_or(|b| found.position_error < b.position_error)
+    {
+        *best = Some(found);
+    }
+}
+
+/// The error for a target no seed reached: the closest approach.
+fn no_convergence(
+    a: &Lowered,
+    target: &IkTarget,
+    best: Option<Found>,
+    iterations: usize,
+    seeds: usize,
+) -> IkError {
+    let best = best.expect("at least the mid-range seed");
+    let [x, y, z] = target.position;
+    IkError::NoConvergence {
+        x,
+        y,
+        z,
+        oriented: target.rotation.is_some(),
+        error: best.position_error,
+        orientation_error: best.orientation_error,
+        iterations,
+        seeds,
+        reach: reach(&a.model),
+    }
 }
 
 /// No seed converged within the limits: search again without them. A solution there that
@@ -183,26 +245,9 @@ fn diagnose(
                 seeds: tried.len(),
             });
         }
-        if best
-            .as_ref()
-            .is_none_or(|b| found.position_error < b.position_error)
-        {
-            best = Some(found);
-        }
+        keep_closest(&mut best, found);
     }
-    let best = best.expect("at least the mid-range seed");
-    let [x, y, z] = target.position;
-    Err(IkError::NoConvergence {
-        x,
-        y,
-        z,
-        oriented: target.rotation.is_some(),
-        error: best.position_error,
-        orientation_error: best.orientation_error,
-        iterations,
-        seeds: tried.len(),
-        reach: reach(&a.model),
-    })
+    Err(no_convergence(a, target, best, iterations, tried.len()))
 }
 
 /// A converged search as a solution, joints without limits wrapped into (−π, π].
