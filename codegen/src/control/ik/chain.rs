@@ -45,13 +45,14 @@ pub(super) fn orientation(model: &Model, q: &[f64]) -> (Matrix3<f64>, DMatrix<f6
 /// log(to · fromᵀ). Its norm is the angle between the two orientations, in [0, π].
 pub(super) fn rotation_error(to: &Matrix3<f64>, from: &Matrix3<f64>) -> Vector3<f64> {
     let r = to * from.transpose();
-    let cos = ((r.trace() - 1.0) / 2.0).clamp(-1.0, 1.0);
-    let angle = cos.acos();
     let skew = Vector3::new(
         r[(2, 1)] - r[(1, 2)],
         r[(0, 2)] - r[(2, 0)],
         r[(1, 0)] - r[(0, 1)],
     );
+    // The skew part is 2 sin θ · axis and the trace 1 + 2 cos θ: atan2 keeps every digit of θ
+    // near 0 and π, where acos of the trace alone would lose half of them.
+    let angle = (skew.norm() / 2.0).atan2((r.trace() - 1.0) / 2.0);
     if angle < 1e-6 {
         // sin θ ≈ θ: the skew part is 2θ·axis to third order.
         return skew / 2.0;
@@ -60,8 +61,9 @@ pub(super) fn rotation_error(to: &Matrix3<f64>, from: &Matrix3<f64>) -> Vector3<
         return skew * (angle / (2.0 * angle.sin()));
     }
     // Near a half turn the skew part vanishes: the axis from the symmetric part,
-    // R + I = 2 a aᵀ (for θ = π), its largest column normalised, signed by the skew part.
-    let s = (r + Matrix3::identity()) / 2.0;
+    // (R + Rᵀ)/2 − cos θ·I = (1 − cos θ)·a aᵀ, its largest column normalised, signed by the
+    // skew part.
+    let s = (r + r.transpose()) / 2.0 - Matrix3::identity() * ((r.trace() - 1.0) / 2.0);
     let k = (0..3)
         .max_by(|&a, &b| s[(a, a)].total_cmp(&s[(b, b)]))
         .expect("three columns");
