@@ -5,11 +5,12 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::design::{self, Law};
+use super::ik;
 use super::simulate::{
-    simulate, step_metrics, Control, Measurement, SimConfig, StepMetrics, Trajectory,
+    simulate, simulate_many_with_progress, step_metrics, Control, Measurement, SimConfig,
+    StepMetrics, Trajectory,
 };
-use crate::model::NamedWeights;
-use crate::program::Inputs;
+use crate::model::{JointKind, Model, NamedWeights};
 use crate::program::Lowered;
 
 /// A reference trajectory: (q_ref, q̇_ref) at a time.
@@ -27,6 +28,39 @@ pub struct LqrControl<'a> {
     pub schedule: Vec<(Vec<f64>, DMatrix<f64>)>,
     /// Reference (q_ref, q̇_ref) at a time.
     pub reference: ReferenceFn<'a>,
+    /// The last reference position and G there, reused while the reference holds still (a
+    /// step's target): `None` to start (see [`LqrControl::new`]).
+    pub feedforward: Option<(Vec<f64>, Vec<f64>)>,
+}
+
+impl<'a> LqrControl<'a> {
+    /// The law with its schedule and reference, nothing cached yet.
+    pub fn new(
+        model: &'a Lowered,
+        law: Law,
+        schedule: Vec<(Vec<f64>, DMatrix<f64>)>,
+        reference: ReferenceFn<'a>,
+    ) -> Self {
+        LqrControl {
+            model,
+            law,
+            schedule,
+            reference,
+            feedforward: None,
+        }
+    }
+
+    /// G(q_ref), from the cache when q_ref has not moved.
+    fn gravity_at_reference(&mut self, qr: &[f64]) -> Vec<f64> {
+        if let Some((q, g)) = &self.feedforward {
+            if q.as_slice() == qr {
+                return g.clone();
+            }
+        }
+        let g = design::gravity(self.model, qr);
+        self.feedforward = Some((qr.to_vec(), g.clone()));
+        g
+    }
 }
 
 impl Control for LqrControl<'_> {
@@ -53,7 +87,7 @@ impl Control for LqrControl<'_> {
         );
         let feedback = k * e;
         let ff = match self.law {
-            Law::Feedforward => design::gravity(self.model, &qr),
+            Law::Feedforward => self.gravity_at_reference(&qr),
             Law::GravityCompensation => design::gravity(self.model, m.q),
             Law::PaperZeroInput => vec![0.0; n],
         };
@@ -80,27 +114,77 @@ pub struct StepExperiment {
     pub targets: Vec<Vec<f64>>,
 }
 
-/// Section 3.1's step test: each joint in turn steps from 0 to 90° from rest, the other
-/// joints held at the operating point q*, with the gain designed at q*. (Stepping all joints
-/// at once drives the point-mass arm of the paper through configurations where M11 → 0 —
-/// forearm vertical above the shoulder — where no controller without armature is defined.)
+/// The step of joint `j`: (start, target), the other joints at the operating point q*.
+///
+/// The rule, for any arm:
+/// - a revolute joint without position limits steps from 0 to 90° (section 3.1 of the paper);
+/// - a joint with both limits steps from q*_j by min(90°, 0.4 × its range) towards the side
+///   with more room, so the target stays at least a tenth of the range inside the limits
+///   (0.1 m stands for 90° on a prismatic joint);
+/// - a joint with one limit, or a prismatic joint without limits, steps from q*_j by 90°
+///   (0.1 m) away from the limit it has (upwards when it has none).
+///
+/// A start outside the limits (q* outside them) is moved to the nearest limit first.
+pub fn step_endpoints(model: &Model, operating_q: &[f64], j: usize) -> (Vec<f64>, Vec<f64>) {
+    let joint = &model.joints[j];
+    let (lo, hi, _) = joint.limits;
+    let full = match joint.kind {
+        JointKind::Revolute => std::f64::consts::FRAC_PI_2,
+        JointKind::Prismatic => 0.1,
+    };
+    let mut start = operating_q.to_vec();
+    let mut target = operating_q.to_vec();
+    if joint.kind == JointKind::Revolute && lo == f64::NEG_INFINITY && hi == f64::INFINITY {
+        start[j] = 0.0;
+        target[j] = full;
+        return (start, target);
+    }
+    let from = operating_q[j].clamp(lo, hi);
+    let amount = if lo.is_finite() && hi.is_finite() {
+        full.min(0.4 * (hi - lo))
+    } else {
+        full
+    };
+    let up = hi - from >= from - lo;
+    start[j] = from;
+    target[j] = if up { from + amount } else { from - amount };
+    (start, target)
+}
+
+/// Section 3.1's step test: each joint in turn steps by [`step_endpoints`] from rest, the
+/// other joints held at the operating point q*, with the gain designed at q*. (Stepping all
+/// joints at once drives the point-mass arm of the paper through configurations where
+/// M11 → 0 — forearm vertical above the shoulder — where no controller without armature is
+/// defined.) The runs are simulated together ([`simulate_many`]).
 pub fn step_test(
     analysis: &Lowered,
     weights: &NamedWeights,
     law: Law,
     config: &SimConfig,
 ) -> Result<StepExperiment, String> {
+    step_test_with_progress(analysis, weights, law, config, &mut |_| {})
+}
+
+/// [`step_test`], calling `progress` with the share of the simulation done (0 to 1).
+pub fn step_test_with_progress(
+    analysis: &Lowered,
+    weights: &NamedWeights,
+    law: Law,
+    config: &SimConfig,
+    progress: &mut dyn FnMut(f64),
+) -> Result<StepExperiment, String> {
     let n = analysis.model.dof();
     let ctl = analysis.model.controller_section()?;
     let (q, r) = design::weights(weights);
     let d = design::design(analysis, law, &ctl.operating_q, &q, &r, Some(config.period))
         .map_err(|e| e.to_string())?;
-    let (mut metrics, mut runs, mut starts, mut targets) =
+    let runs = step_runs(analysis, analysis, law, d.gain(), config, progress);
+    let (mut metrics, mut trajectories, mut starts, mut targets) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    for j in 0..n {
-        let (run, start, target) = step_run(analysis, law, d.gain(), config, j)?;
+    for (j, (run, start, target)) in runs.into_iter().enumerate().take(n) {
+        let run = run.map_err(|e| format!("step of joint {}: {e}", j + 1))?;
         metrics.push(step_metrics(&run, j, start[j], target[j]));
-        runs.push(run);
+        trajectories.push(run);
         starts.push(start);
         targets.push(target);
     }
@@ -109,13 +193,66 @@ pub fn step_test(
         law,
         gain: d.gain().clone(),
         metrics,
-        runs,
+        runs: trajectories,
         starts,
         targets,
     })
 }
 
-/// The step run of joint `j` (from 0 to 90°, the others at q*) under a designed gain:
+/// Every joint's step run under one gain, simulated together: (run, start, target) per joint.
+#[allow(clippy::type_complexity)]
+fn step_runs(
+    analysis: &Lowered,
+    plant: &Lowered,
+    law: Law,
+    gain: &DMatrix<f64>,
+    config: &SimConfig,
+    progress: &mut dyn FnMut(f64),
+) -> Vec<(Result<Trajectory, String>, Vec<f64>, Vec<f64>)> {
+    let n = analysis.model.dof();
+    let ctl = match analysis.model.controller_section() {
+        Ok(c) => c,
+        Err(e) => return vec![(Err(e), Vec::new(), Vec::new())],
+    };
+    let ends: Vec<_> = (0..n)
+        .map(|j| step_endpoints(&analysis.model, &ctl.operating_q, j))
+        .collect();
+    let mut controls: Vec<LqrControl<'_>> = ends
+        .iter()
+        .map(|(_, target)| step_control(analysis, law, &ctl.operating_q, gain, target))
+        .collect();
+    let mut laws: Vec<&mut dyn Control> =
+        controls.iter_mut().map(|c| c as &mut dyn Control).collect();
+    let starts: Vec<_> = ends
+        .iter()
+        .map(|(s, _)| (s.clone(), vec![0.0; n]))
+        .collect();
+    let runs = simulate_many_with_progress(plant, &mut laws, &starts, config, progress);
+    runs.into_iter()
+        .zip(ends)
+        .map(|(run, (start, target))| (run, start, target))
+        .collect()
+}
+
+/// The law of a step run: the gain designed at q*, a reference held at `target`.
+fn step_control<'a>(
+    analysis: &'a Lowered,
+    law: Law,
+    operating_q: &[f64],
+    gain: &DMatrix<f64>,
+    target: &[f64],
+) -> LqrControl<'a> {
+    let n = target.len();
+    let tgt = target.to_vec();
+    LqrControl::new(
+        analysis,
+        law,
+        vec![(operating_q.to_vec(), gain.clone())],
+        Box::new(move |_| (tgt.clone(), vec![0.0; n])),
+    )
+}
+
+/// The step run of joint `j` ([`step_endpoints`], the others at q*) under a designed gain:
 /// (trajectory, start, target).
 pub fn step_run(
     analysis: &Lowered,
@@ -138,17 +275,8 @@ pub fn step_run_on(
 ) -> Result<(super::simulate::Trajectory, Vec<f64>, Vec<f64>), String> {
     let n = analysis.model.dof();
     let ctl = analysis.model.controller_section()?;
-    let mut start = ctl.operating_q.clone();
-    start[j] = 0.0;
-    let mut target = ctl.operating_q.clone();
-    target[j] = std::f64::consts::FRAC_PI_2;
-    let tgt = target.clone();
-    let mut control = LqrControl {
-        model: analysis,
-        law,
-        schedule: vec![(ctl.operating_q.clone(), gain.clone())],
-        reference: Box::new(move |_| (tgt.clone(), vec![0.0; n])),
-    };
+    let (start, target) = step_endpoints(&analysis.model, &ctl.operating_q, j);
+    let mut control = step_control(analysis, law, &ctl.operating_q, gain, &target);
     let run = simulate(plant, &mut control, &start, &vec![0.0; n], config)
         .map_err(|e| format!("step of joint {}: {e}", j + 1))?;
     Ok((run, start, target))
@@ -210,27 +338,48 @@ fn quintic(a: &[f64], b: &[f64], t: f64, duration: f64) -> (Vec<f64>, Vec<f64>) 
     )
 }
 
-/// Joint targets for the model's waypoints by its inverse kinematics.
+/// Joint targets for the model's waypoints by inverse kinematics. With the model's closed
+/// form, that (every waypoint, as always). Otherwise each waypoint by [`ik::numeric`] from the
+/// previous waypoint's solution (the first from the operating point q*, or q = 0 without a
+/// controller), so consecutive targets stay close in joint space and the gain scheduled at
+/// one suits the next; where that fails or leaves a joint limit, [`ik::solve`] decides.
 pub fn waypoint_joints(analysis: &Lowered) -> Result<Vec<Vec<f64>>, String> {
-    let ik = analysis
+    let closed_form = analysis
         .functions
         .programs
         .iter()
-        .find(|p| p.name == "inverse_kinematics")
-        .ok_or("the model declares no inverse kinematics")?;
-    analysis
-        .model
-        .waypoints
+        .any(|p| p.name == "inverse_kinematics");
+    let mut seed = match &analysis.model.controller {
+        Some(c) => c.operating_q.clone(),
+        None => vec![0.0; analysis.model.dof()],
+    };
+    let mut out: Vec<Vec<f64>> = Vec::new();
+    for w in &analysis.model.waypoints {
+        let chained = if closed_form {
+            None
+        } else {
+            ik::numeric(analysis, w.xyz, &seed)
+                .ok()
+                .filter(|q| within_limits(&analysis.model, q))
+        };
+        let q = match chained {
+            Some(q) => q,
+            None => ik::solve(analysis, w.xyz)
+                .map_err(|e| format!("waypoint `{}` at {:?}: {e}", w.name, w.xyz))?,
+        };
+        seed.clone_from(&q);
+        out.push(q);
+    }
+    Ok(out)
+}
+
+/// Whether every joint of `q` lies within its position limits.
+fn within_limits(model: &Model, q: &[f64]) -> bool {
+    model
+        .joints
         .iter()
-        .map(|w| {
-            ik.run(&Inputs {
-                point: &w.xyz,
-                ..Default::default()
-            })
-            .map(|mut o| o.remove(0))
-            .map_err(|e| format!("waypoint `{}` at {:?}: {e}", w.name, w.xyz))
-        })
-        .collect()
+        .zip(q)
+        .all(|(j, &v)| (j.limits.0..=j.limits.1).contains(&v))
 }
 
 /// [`waypoint_joints`], refused below two waypoints: the experiment starts on the first and
@@ -307,12 +456,12 @@ fn run_scheduled(
         .enumerate()
         .map(|(i, qt)| Ok((qt.clone(), gain_at(i, qt)?)))
         .collect::<Result<Vec<_>, String>>()?;
-    let mut control = LqrControl {
-        model: analysis,
+    let mut control = LqrControl::new(
+        analysis,
         law,
         schedule,
-        reference: waypoint_reference(&targets, move_time, hold_time),
-    };
+        waypoint_reference(&targets, move_time, hold_time),
+    );
     run_waypoints_to(
         analysis,
         plant,

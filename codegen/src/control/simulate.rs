@@ -6,11 +6,15 @@
 //! velocities then estimated by differencing the quantised positions), and a plant that
 //! differs from the controller's model (an unmodelled payload, parameter errors).
 
+use crate::expr::SignalKind;
 use crate::model::Model;
+use crate::program::batch::{Batch, Row, LANES};
 use crate::program::Inputs;
 use crate::program::Lowered;
 
-/// Simulation settings.
+/// Simulation settings. The plant integrates with classical RK4 at `step` (rounded so that a
+/// whole number of steps fills each controller period: it never steps across a tick, where
+/// the held input changes).
 #[derive(Clone, Debug)]
 pub struct SimConfig {
     /// RK4 step (s).
@@ -69,6 +73,22 @@ pub struct Trajectory {
     pub u: Vec<Vec<f64>>,
     /// The reference at each sample.
     pub q_ref: Vec<Vec<f64>>,
+    /// Effort saturation and position-limit crossings.
+    pub notes: RunNotes,
+}
+
+impl Trajectory {
+    /// An empty record with room for `samples` samples.
+    pub fn with_capacity(samples: usize) -> Self {
+        Trajectory {
+            t: Vec::with_capacity(samples),
+            q: Vec::with_capacity(samples),
+            qd: Vec::with_capacity(samples),
+            u: Vec::with_capacity(samples),
+            q_ref: Vec::with_capacity(samples),
+            notes: RunNotes::default(),
+        }
+    }
 }
 
 /// What the controller sees at a tick.
@@ -163,6 +183,11 @@ impl<'a> Plant<'a> {
 }
 
 /// Runs the closed loop from (q0, q̇0). Fails if the plant reaches a singular mass matrix.
+///
+/// The effort limits are `config.torque_limits`, or the model's (`limits.effort`, the plant's
+/// actuators) when the config gives none: the demanded input is clamped to ±limit and the
+/// trajectory's [`RunNotes`] say when and by how much. Position limits are recorded, not
+/// enforced: the plant has no hard stop, and the notes give the first sample beyond a limit.
 pub fn simulate(
     plant: &Lowered,
     control: &mut dyn Control,
@@ -170,56 +195,417 @@ pub fn simulate(
     qd0: &[f64],
     config: &SimConfig,
 ) -> Result<Trajectory, String> {
-    let n = plant.model.dof();
-    let mut arm = Plant::new(plant, q0, qd0);
-    let substeps = ((config.period / config.step).round() as usize).max(1);
-    let ticks = (config.duration / config.period).round() as usize;
-    let mut previous_measured: Option<Vec<f64>> = None;
-    let mut out = Trajectory::default();
-    for tick in 0..=ticks {
-        let t = tick as f64 * config.period;
-        let (q, qd) = (&arm.q, &arm.qd);
-        let (qm, qdm) = match (config.encoder_bits, config.differenced_velocity) {
-            (None, false) => (q.clone(), qd.clone()),
-            (bits, _) => {
-                let qm: Vec<f64> = match bits {
-                    Some(bits) => q.iter().map(|&v| quantise(v, bits)).collect(),
-                    None => q.clone(),
-                };
-                let qdm = match &previous_measured {
-                    Some(prev) => qm
-                        .iter()
-                        .zip(prev)
-                        .map(|(a, b)| (a - b) / config.period)
-                        .collect(),
-                    None => vec![0.0; n],
-                };
-                previous_measured = Some(qm.clone());
-                (qm, qdm)
+    let start = (q0.to_vec(), qd0.to_vec());
+    simulate_many(plant, &mut [control], &[start], config)
+        .pop()
+        .expect("one run")
+}
+
+/// Several closed-loop runs of one plant under one config, each with its own control law and
+/// start (q0, q̇0), evaluated together ([`LANES`] at a time through [`Batch`]); each result is
+/// what [`simulate`] gives for that run alone, to the bit.
+pub fn simulate_many(
+    plant: &Lowered,
+    controls: &mut [&mut dyn Control],
+    starts: &[(Vec<f64>, Vec<f64>)],
+    config: &SimConfig,
+) -> Vec<Result<Trajectory, String>> {
+    simulate_many_with_progress(plant, controls, starts, config, &mut |_| {})
+}
+
+/// [`simulate_many`], calling `progress` with the share of the work done (0 to 1) every
+/// hundredth of a group's run.
+pub fn simulate_many_with_progress(
+    plant: &Lowered,
+    controls: &mut [&mut dyn Control],
+    starts: &[(Vec<f64>, Vec<f64>)],
+    config: &SimConfig,
+    progress: &mut dyn FnMut(f64),
+) -> Vec<Result<Trajectory, String>> {
+    assert_eq!(controls.len(), starts.len(), "one start per control law");
+    let fd = Batch::new(
+        plant
+            .functions
+            .get("forward_dynamics")
+            .expect("every model has forward dynamics"),
+    );
+    let limits = effort_limits(plant, config);
+    let mut out = Vec::with_capacity(starts.len());
+    let groups = starts.len().div_ceil(LANES).max(1);
+    for (k, (controls, starts)) in controls
+        .chunks_mut(LANES)
+        .zip(starts.chunks(LANES))
+        .enumerate()
+    {
+        let mut group = Group::new(&fd, starts, plant, config, limits.clone());
+        let mut done = |share: f64| progress((k as f64 + share) / groups as f64);
+        out.extend(group.run(controls, &mut done));
+    }
+    out
+}
+
+/// The effort limits a run applies: the config's, else the model's finite ones.
+fn effort_limits(plant: &Lowered, config: &SimConfig) -> Option<Vec<f64>> {
+    if config.torque_limits.is_some() {
+        return config.torque_limits.clone();
+    }
+    let efforts: Vec<f64> = plant.model.joints.iter().map(|j| j.limits.2).collect();
+    efforts.iter().any(|e| e.is_finite()).then_some(efforts)
+}
+
+/// Up to [`LANES`] runs advanced in lockstep.
+struct Group<'a> {
+    plant: BatchPlant<'a>,
+    config: &'a SimConfig,
+    limits: Option<Vec<f64>>,
+    positions: Vec<(f64, f64)>,
+    runs: Vec<Run>,
+}
+
+/// One run's record and sensor memory.
+struct Run {
+    out: Trajectory,
+    previous_measured: Option<Vec<f64>>,
+    error: Option<String>,
+}
+
+impl<'a> Group<'a> {
+    fn new(
+        fd: &'a Batch,
+        starts: &[(Vec<f64>, Vec<f64>)],
+        model: &Lowered,
+        config: &'a SimConfig,
+        limits: Option<Vec<f64>>,
+    ) -> Self {
+        let ticks = (config.duration / config.period).round() as usize;
+        let runs = starts
+            .iter()
+            .map(|_| Run {
+                out: Trajectory::with_capacity(ticks + 1),
+                previous_measured: None,
+                error: None,
+            })
+            .collect();
+        Group {
+            plant: BatchPlant::new(fd, starts),
+            config,
+            limits,
+            positions: model
+                .model
+                .joints
+                .iter()
+                .map(|j| (j.limits.0, j.limits.1))
+                .collect(),
+            runs,
+        }
+    }
+
+    fn run(
+        &mut self,
+        controls: &mut [&mut dyn Control],
+        progress: &mut dyn FnMut(f64),
+    ) -> Vec<Result<Trajectory, String>> {
+        let config = self.config;
+        let substeps = ((config.period / config.step).round() as usize).max(1);
+        let ticks = (config.duration / config.period).round() as usize;
+        let every = (ticks / 100).max(1);
+        for tick in 0..=ticks {
+            if tick % every == 0 {
+                progress(tick as f64 / ticks.max(1) as f64);
             }
-        };
+            let t = tick as f64 * config.period;
+            for (r, control) in controls.iter_mut().enumerate() {
+                if self.runs[r].error.is_none() {
+                    let u = self.tick(r, &mut **control, t);
+                    self.plant.set_input(r, &u);
+                }
+            }
+            if tick == ticks {
+                break;
+            }
+            for (r, e) in self.plant.advance(config.period, substeps) {
+                let run = &mut self.runs[r];
+                if run.error.is_none() {
+                    run.error = Some(format!("at t = {t:.3} s: {e}"));
+                }
+            }
+        }
+        self.runs
+            .drain(..)
+            .map(|r| match r.error {
+                Some(e) => Err(e),
+                None => Ok(r.out),
+            })
+            .collect()
+    }
+
+    /// Run `r` at time `t`: measure, control, limit, record; the input to hold.
+    fn tick(&mut self, r: usize, control: &mut dyn Control, t: f64) -> Vec<f64> {
+        let config = self.config;
+        let (q, qd) = self.plant.state(r);
+        let run = &mut self.runs[r];
+        let (qm, qdm) = measure(config, &q, &qd, &mut run.previous_measured);
         let (mut u, q_ref) = control.control(&Measurement {
             t,
             q: &qm,
             qd: &qdm,
         });
-        if let Some(limits) = &config.torque_limits {
-            for (ui, &l) in u.iter_mut().zip(limits) {
-                *ui = ui.clamp(-l, l);
+        if let Some(limits) = &self.limits {
+            run.out.notes.saturate(t, config.period, &mut u, limits);
+        }
+        run.out.notes.check_positions(t, &q, &self.positions);
+        run.out.t.push(t);
+        run.out.q.push(q);
+        run.out.qd.push(qd);
+        run.out.u.push(u.clone());
+        run.out.q_ref.push(q_ref);
+        u
+    }
+}
+
+/// What the controller sees of (q, q̇): exact, quantised, or with differenced velocities.
+fn measure(
+    config: &SimConfig,
+    q: &[f64],
+    qd: &[f64],
+    previous_measured: &mut Option<Vec<f64>>,
+) -> (Vec<f64>, Vec<f64>) {
+    if config.encoder_bits.is_none() && !config.differenced_velocity {
+        return (q.to_vec(), qd.to_vec());
+    }
+    let qm: Vec<f64> = match config.encoder_bits {
+        Some(bits) => q.iter().map(|&v| quantise(v, bits)).collect(),
+        None => q.to_vec(),
+    };
+    let qdm = match previous_measured {
+        Some(prev) => qm
+            .iter()
+            .zip(prev.iter())
+            .map(|(a, b)| (a - b) / config.period)
+            .collect(),
+        None => vec![0.0; q.len()],
+    };
+    *previous_measured = Some(qm.clone());
+    (qm, qdm)
+}
+
+/// The states of up to [`LANES`] runs, a row per joint (lane = run), advanced by RK4 with the
+/// same arithmetic as [`Plant::advance`].
+struct BatchPlant<'a> {
+    fd: &'a Batch,
+    scratch: Vec<Row>,
+    runs: usize,
+    q: Vec<Row>,
+    qd: Vec<Row>,
+    u: Vec<Row>,
+    /// RK4's stage buffers, kept between ticks.
+    stages: Vec<Row>,
+}
+
+impl<'a> BatchPlant<'a> {
+    fn new(fd: &'a Batch, starts: &[(Vec<f64>, Vec<f64>)]) -> Self {
+        let n = starts[0].0.len();
+        // Lanes without a run repeat the first one, so that they compute nothing undefined.
+        let lane = |l: usize| &starts[l.min(starts.len() - 1)];
+        let q = (0..n)
+            .map(|i| std::array::from_fn(|l| lane(l).0[i]))
+            .collect();
+        let qd = (0..n)
+            .map(|i| std::array::from_fn(|l| lane(l).1[i]))
+            .collect();
+        BatchPlant {
+            fd,
+            scratch: fd.scratch(),
+            runs: starts.len(),
+            q,
+            qd,
+            u: vec![[0.0; LANES]; n],
+            stages: Vec::new(),
+        }
+    }
+
+    fn state(&self, r: usize) -> (Vec<f64>, Vec<f64>) {
+        (
+            self.q.iter().map(|row| row[r]).collect(),
+            self.qd.iter().map(|row| row[r]).collect(),
+        )
+    }
+
+    fn set_input(&mut self, r: usize, u: &[f64]) {
+        for (row, &v) in self.u.iter_mut().zip(u) {
+            row[r] = v;
+        }
+    }
+
+    /// q̈ at (q, q̇) of every lane under the held inputs, into `out`; the runs whose mass
+    /// matrix is singular there, with the reason.
+    fn accel(&mut self, q: &[Row], qd: &[Row], out: &mut [Row], failed: &mut Vec<(usize, String)>) {
+        let u = &self.u;
+        let errors = self.fd.run_first(
+            |s| {
+                let i = s.index as usize;
+                match s.kind {
+                    SignalKind::Q => q[i],
+                    SignalKind::Qd => qd[i],
+                    SignalKind::Tau => u[i],
+                    _ => [0.0; LANES],
+                }
+            },
+            &mut self.scratch,
+            out,
+        );
+        for (r, e) in errors.into_iter().enumerate().take(self.runs) {
+            if let Some(e) = e {
+                if !failed.iter().any(|(k, _)| *k == r) {
+                    failed.push((r, e.to_string()));
+                }
             }
         }
-        out.t.push(t);
-        out.q.push(arm.q.clone());
-        out.qd.push(arm.qd.clone());
-        out.u.push(u.clone());
-        out.q_ref.push(q_ref);
-        if tick == ticks {
-            break;
-        }
-        arm.advance(&u, config.period, substeps)
-            .map_err(|e| format!("at t = {t:.3} s: {e}"))?;
     }
-    Ok(out)
+
+    /// Advances every lane by `duration` in `substeps` RK4 steps; the runs that failed.
+    fn advance(&mut self, duration: f64, substeps: usize) -> Vec<(usize, String)> {
+        let n = self.q.len();
+        let h = duration / substeps as f64;
+        let add = |out: &mut [Row], x: &[Row], d: &[Row], s: f64| {
+            for ((o, a), b) in out.iter_mut().zip(x).zip(d) {
+                *o = std::array::from_fn(|l| a[l] + s * b[l]);
+            }
+        };
+        let mut failed = Vec::new();
+        let mut k = std::mem::take(&mut self.stages);
+        k.resize(10 * n, [0.0; LANES]);
+        let (k1v, rest) = k.split_at_mut(n);
+        let (k2v, rest) = rest.split_at_mut(n);
+        let (k3v, rest) = rest.split_at_mut(n);
+        let (k4v, rest) = rest.split_at_mut(n);
+        let (q2, rest) = rest.split_at_mut(n);
+        let (v2, rest) = rest.split_at_mut(n);
+        let (q3, rest) = rest.split_at_mut(n);
+        let (v3, rest) = rest.split_at_mut(n);
+        let (q4, v4) = rest.split_at_mut(n);
+        for _ in 0..substeps {
+            let (q, qd) = (std::mem::take(&mut self.q), std::mem::take(&mut self.qd));
+            self.accel(&q, &qd, k1v, &mut failed);
+            add(q2, &q, &qd, h / 2.0);
+            add(v2, &qd, k1v, h / 2.0);
+            self.accel(q2, v2, k2v, &mut failed);
+            add(q3, &q, v2, h / 2.0);
+            add(v3, &qd, k2v, h / 2.0);
+            self.accel(q3, v3, k3v, &mut failed);
+            add(q4, &q, v3, h);
+            add(v4, &qd, k3v, h);
+            self.accel(q4, v4, k4v, &mut failed);
+            let k1q = &qd;
+            let (mut q, mut qd) = (q, qd.clone());
+            for i in 0..n {
+                for l in 0..LANES {
+                    q[i][l] += h / 6.0 * (k1q[i][l] + 2.0 * v2[i][l] + 2.0 * v3[i][l] + v4[i][l]);
+                    qd[i][l] +=
+                        h / 6.0 * (k1v[i][l] + 2.0 * k2v[i][l] + 2.0 * k3v[i][l] + k4v[i][l]);
+                }
+            }
+            self.q = q;
+            self.qd = qd;
+        }
+        self.stages = k;
+        failed
+    }
+}
+
+/// Where a run's demanded input exceeded an effort limit (and was clamped to it).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Saturation {
+    /// The joint, counted from 0.
+    pub joint: usize,
+    /// The effort limit (N·m or N).
+    pub limit: f64,
+    /// The first tick at which the demand exceeded it (s).
+    pub first: f64,
+    /// How long the input was held at the limit: saturated ticks × period (s).
+    pub duration: f64,
+    /// The largest demanded |u| (N·m or N), beyond the limit.
+    pub peak_demand: f64,
+}
+
+/// The first sample of a run at which a joint was beyond a position limit.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct LimitCrossing {
+    /// The joint, counted from 0.
+    pub joint: usize,
+    /// The sample time (s).
+    pub time: f64,
+    /// The joint's position then (rad or m).
+    pub position: f64,
+    /// The limit it passed (rad or m).
+    pub limit: f64,
+}
+
+/// What a run met of the model's limits: effort saturation per joint (only joints that
+/// saturated, in joint order) and the first position-limit crossing.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct RunNotes {
+    /// Joints whose demanded input exceeded the effort limit.
+    pub saturation: Vec<Saturation>,
+    /// The first sample at which any joint was beyond a position limit (lowest joint first at
+    /// that sample); `None` if none was (left out of JSON).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub position_limit: Option<LimitCrossing>,
+}
+
+impl RunNotes {
+    /// Clamps the demand `u` to ±`limits` at time `t`, recording what was clamped.
+    fn saturate(&mut self, t: f64, period: f64, u: &mut [f64], limits: &[f64]) {
+        for (j, (ui, &l)) in u.iter_mut().zip(limits).enumerate() {
+            if ui.abs() <= l {
+                continue;
+            }
+            let demand = ui.abs();
+            *ui = ui.clamp(-l, l);
+            match self.saturation.iter_mut().find(|s| s.joint == j) {
+                Some(s) => {
+                    s.duration += period;
+                    s.peak_demand = s.peak_demand.max(demand);
+                }
+                None => {
+                    self.saturation.push(Saturation {
+                        joint: j,
+                        limit: l,
+                        first: t,
+                        duration: period,
+                        peak_demand: demand,
+                    });
+                    self.saturation.sort_by_key(|s| s.joint);
+                }
+            }
+        }
+    }
+
+    /// Records the first sample beyond a position limit.
+    fn check_positions(&mut self, t: f64, q: &[f64], limits: &[(f64, f64)]) {
+        if self.position_limit.is_some() {
+            return;
+        }
+        self.position_limit = q
+            .iter()
+            .zip(limits)
+            .enumerate()
+            .find_map(|(j, (&v, &(lo, hi)))| {
+                let limit = if v < lo {
+                    lo
+                } else if v > hi {
+                    hi
+                } else {
+                    return None;
+                };
+                Some(LimitCrossing {
+                    joint: j,
+                    time: t,
+                    position: v,
+                    limit,
+                })
+            });
+    }
 }
 
 /// The model with a point payload of `mass` kg at the end effector, merged into the

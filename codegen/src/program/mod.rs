@@ -9,6 +9,7 @@
 //! outputs of the function). Emitters never simplify: they print the program they are given,
 //! so the numbers the interpreter ([`Program::run`]) gives are the numbers emitted code gives.
 
+pub mod batch;
 mod factor;
 mod functions;
 mod ldlt;

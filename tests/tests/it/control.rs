@@ -170,6 +170,7 @@ fn hold<'a>(arm: &'a Arm, target: &[f64], gain: &DMatrix<f64>) -> LqrControl<'a>
         law: Law::Feedforward,
         schedule: vec![(target.to_vec(), gain.clone())],
         reference: Box::new(move |_| (tg.clone(), vec![0.0; tg.len()])),
+        feedforward: None,
     }
 }
 

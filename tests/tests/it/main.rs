@@ -12,6 +12,7 @@ mod coulomb;
 mod diagnostics;
 mod emitted_rust;
 mod emitted_snapshots;
+mod experiments;
 mod finite_differences;
 mod float_controller;
 mod header_hygiene;

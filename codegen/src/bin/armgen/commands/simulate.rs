@@ -72,50 +72,174 @@ fn step(a: &Analysis, law: Law, args: &Args) -> Outcome {
     let w = weight_set(&a.model, args.weights.as_deref(), ctl.default_weights)?;
     let settings = ReportSettings::default();
     let cfg = arm_codegen::control::simulate::SimConfig::step_test(settings.step);
-    let e = experiments::step_test(a, w, law, &cfg).map_err(|e| {
+    let bar = progress_bar(args.json, "step test");
+    let e = experiments::step_test_with_progress(a, w, law, &cfg, &mut |share| {
+        bar.set_position((share * 1000.0) as u64)
+    })
+    .map_err(|e| {
         Failure::input(format!(
             "error: {}: step experiment, weights `{}`: {e}",
             a.model.source, w.name
         ))
-    })?;
+    });
+    bar.finish_and_clear();
+    let e = e?;
     if args.json {
-        // A response that never rises or settles within the run has no such time: the key
-        // is left out and `rises` / `settles` say so (no `null`, no NaN).
-        let mut joints = Vec::new();
-        for (j, m) in e.metrics.iter().enumerate() {
-            let mut row = serde_json::to_value(m)
-                .map_err(|e| Failure::internal(format!("error: JSON output: {e}")))?;
-            row["joint"] = Value::from(j + 1);
-            joints.push(row);
-        }
-        return json_line(&StepJson {
-            experiment: "step",
-            joints,
-            law: law.label(),
-            weights: &w.name,
-        });
+        return step_json(&e, law, &w.name);
     }
-    let mut out = format!("step test, weights `{}`, {}\njoint  rise(s)  settle(s)  overshoot(%)  sse(rad)  peak(N·m)  effort\n", w.name, law.label());
+    Ok(step_text(a, &e, law, &w.name, &cfg))
+}
+
+/// A bar of the share done on stderr, only when stderr is a terminal and the output is not
+/// JSON.
+fn progress_bar(json: bool, what: &str) -> indicatif::ProgressBar {
+    use std::io::IsTerminal as _;
+    if json || !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(1000);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} {bar:40} {percent:>3} % {elapsed}")
+            .expect("a valid template"),
+    );
+    bar.set_message(what.to_string());
+    bar
+}
+
+/// `--json` of the step test: each joint's metrics, its start and target and what it met of
+/// the limits.
+fn step_json(e: &experiments::StepExperiment, law: Law, weights: &str) -> Outcome {
+    // A response that never rises or settles within the run has no such time: the key
+    // is left out and `rises` / `settles` say so (no `null`, no NaN).
+    let internal = |e: serde_json::Error| Failure::internal(format!("error: JSON output: {e}"));
+    let mut joints = Vec::new();
+    for (j, m) in e.metrics.iter().enumerate() {
+        let mut row = serde_json::to_value(m).map_err(internal)?;
+        row["joint"] = Value::from(j + 1);
+        row["start"] = Value::from(e.starts[j][j]);
+        row["target"] = Value::from(e.targets[j][j]);
+        row["limits"] = serde_json::to_value(&e.runs[j].notes).map_err(internal)?;
+        joints.push(row);
+    }
+    json_line(&StepJson {
+        experiment: "step",
+        joints,
+        law: law.label(),
+        weights,
+    })
+}
+
+/// The step test as a table, a row per stepping joint, then the limits each run met.
+fn step_text(
+    a: &Analysis,
+    e: &experiments::StepExperiment,
+    law: Law,
+    weights: &str,
+    cfg: &arm_codegen::control::simulate::SimConfig,
+) -> String {
+    let names: Vec<String> = (0..a.model.dof()).map(|j| joint_label(a, j)).collect();
+    let width = names
+        .iter()
+        .map(|n| n.chars().count())
+        .max()
+        .unwrap_or(5)
+        .max(5);
+    let mut out = format!(
+        "step test, weights `{weights}`, {}: each joint steps from rest, the others at q*; controller every {} s, RK4 {} s steps, {} s per run\n",
+        law.label(),
+        cfg.period,
+        cfg.step,
+        cfg.duration
+    );
+    out += &format!(
+        "{:<width$}  {:>17}  {:>8}  {:>10}  {:>13}  {:>9}  {:>9}  {:>11}\n",
+        "joint", "step", "rise (s)", "settle (s)", "overshoot (%)", "sse", "peak |u|", "∫u² dt"
+    );
     let time = |t: Option<f64>| t.map_or_else(|| "—".to_string(), |t| format!("{t:.3}"));
     for (j, m) in e.metrics.iter().enumerate() {
+        let (q, u) = units(a, j);
         out += &format!(
-            "θ{}  {:>8} {:>10} {:>13.1} {:>9.4} {:>10.3} {:>7.4}\n",
-            j + 1,
+            "{:<width$}  {:>17}  {:>8}  {:>10}  {:>13.1}  {:>9}  {:>9}  {:>11}\n",
+            names[j],
+            format!("{:.3} → {:.3} {q}", e.starts[j][j], e.targets[j][j]),
             time(m.rise_time),
             time(m.settling_time),
             m.overshoot,
-            m.steady_state_error,
-            m.peak_torque,
-            m.effort
+            format!("{:.4} {q}", m.steady_state_error),
+            format!("{:.2} {u}", m.peak_torque),
+            format!("{:.4}", m.effort),
         );
     }
+    out += &format!(
+        "∫u² dt in N²·m²·s (N²·s for a prismatic joint); sse: |target − q| at {} s\n",
+        cfg.duration
+    );
     if e.metrics
         .iter()
         .any(|m| m.rise_time.is_none() || m.settling_time.is_none())
     {
         out += &format!("—: not within the {} s run (the response never reaches 90 % of the step, or is still outside 2 % of it at the end)\n", cfg.duration);
     }
-    Ok(out)
+    out += &limit_notes(
+        a,
+        &e.runs.iter().map(|r| &r.notes).collect::<Vec<_>>(),
+        |j| format!("{}'s step", names[j]),
+    );
+    out
+}
+
+/// `q3 panda_joint3`: the joint's coordinate and name.
+fn joint_label(a: &Analysis, j: usize) -> String {
+    format!("q{} {}", j + 1, a.model.joints[j].name)
+}
+
+/// The units of joint `j`'s position and effort.
+fn units(a: &Analysis, j: usize) -> (&'static str, &'static str) {
+    match a.model.joints[j].kind {
+        arm_codegen::model::JointKind::Revolute => ("rad", "N·m"),
+        arm_codegen::model::JointKind::Prismatic => ("m", "N"),
+    }
+}
+
+/// The saturation and position-limit lines of some runs (`run(k)` names run k), or a line
+/// saying none was met.
+fn limit_notes(
+    a: &Analysis,
+    notes: &[&arm_codegen::control::simulate::RunNotes],
+    run: impl Fn(usize) -> String,
+) -> String {
+    let mut out = String::new();
+    for (k, n) in notes.iter().enumerate() {
+        for s in &n.saturation {
+            let (_, u) = units(a, s.joint);
+            out += &format!(
+                "saturation in {}: q{} held at ±{} {u} for {:.3} s from t = {:.3} s (demand up to {:.2} {u})\n",
+                run(k), s.joint + 1, s.limit, s.duration, s.first, s.peak_demand
+            );
+        }
+        if let Some(c) = &n.position_limit {
+            let (q, _) = units(a, c.joint);
+            let side = if c.position < c.limit {
+                "lower"
+            } else {
+                "upper"
+            };
+            out += &format!(
+                "position limit in {}: q{} at {:.4} {q} at t = {:.3} s, beyond its {side} limit {} {q} (recorded; the plant has no hard stop)\n",
+                run(k), c.joint + 1, c.position, c.time, c.limit
+            );
+        }
+    }
+    if out.is_empty() {
+        let any_limits =
+            a.model.joints.iter().any(|j| {
+                j.limits.0.is_finite() || j.limits.1.is_finite() || j.limits.2.is_finite()
+            });
+        if any_limits {
+            out += "limits: no effort saturated and no joint passed a position limit\n";
+        }
+    }
+    out
 }
 
 /// `--json` of the waypoint test.
@@ -123,6 +247,8 @@ fn step(a: &Analysis, law: Law, args: &Args) -> Outcome {
 struct WaypointsJson<'a> {
     disturbed: bool,
     experiment: &'static str,
+    /// Effort saturation and position-limit crossings of the run.
+    limits: &'a arm_codegen::control::simulate::RunNotes,
     rows: Vec<WaypointJson<'a>>,
 }
 
@@ -163,6 +289,7 @@ fn waypoints(a: &Analysis, law: Law, args: &Args) -> Outcome {
         return json_line(&WaypointsJson {
             disturbed: args.disturbed,
             experiment: "waypoints",
+            limits: &e.trajectory.notes,
             rows,
         });
     }
@@ -184,5 +311,6 @@ fn waypoints(a: &Analysis, law: Law, args: &Args) -> Outcome {
             err[2] * 100.0
         );
     }
+    out += &limit_notes(a, &[&e.trajectory.notes], |_| "the run".to_string());
     Ok(out)
 }
