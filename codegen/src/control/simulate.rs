@@ -316,8 +316,7 @@ impl<'a> Group<'a> {
             let t = tick as f64 * config.period;
             for (r, control) in controls.iter_mut().enumerate() {
                 if self.runs[r].error.is_none() {
-                    let u = self.tick(r, &mut **control, t);
-                    self.plant.set_input(r, &u);
+                    self.tick(r, &mut **control, t);
                 }
             }
             if tick == ticks {
@@ -339,39 +338,40 @@ impl<'a> Group<'a> {
             .collect()
     }
 
-    /// Run `r` at time `t`: measure, control, limit, record; the input to hold.
-    fn tick(&mut self, r: usize, control: &mut dyn Control, t: f64) -> Vec<f64> {
+    /// Run `r` at time `t`: measure, control, limit, record, and hold the input.
+    fn tick(&mut self, r: usize, control: &mut dyn Control, t: f64) {
         let config = self.config;
         let (q, qd) = self.plant.state(r);
         let run = &mut self.runs[r];
-        let (qm, qdm) = measure(config, &q, &qd, &mut run.previous_measured);
-        let (mut u, q_ref) = control.control(&Measurement {
-            t,
-            q: &qm,
-            qd: &qdm,
-        });
+        let measured = measure(config, &q, &qd, &mut run.previous_measured);
+        let (qm, qdm) = match &measured {
+            Some((qm, qdm)) => (qm.as_slice(), qdm.as_slice()),
+            None => (q.as_slice(), qd.as_slice()),
+        };
+        let (mut u, q_ref) = control.control(&Measurement { t, q: qm, qd: qdm });
         if let Some(limits) = &self.limits {
             run.out.notes.saturate(t, config.period, &mut u, limits);
         }
         run.out.notes.check_positions(t, &q, &self.positions);
+        self.plant.set_input(r, &u);
         run.out.t.push(t);
         run.out.q.push(q);
         run.out.qd.push(qd);
-        run.out.u.push(u.clone());
+        run.out.u.push(u);
         run.out.q_ref.push(q_ref);
-        u
     }
 }
 
-/// What the controller sees of (q, q̇): exact, quantised, or with differenced velocities.
+/// What the controller sees of (q, q̇) when it is not the state itself (`None`): quantised
+/// positions, or velocities differenced from the measured positions.
 fn measure(
     config: &SimConfig,
     q: &[f64],
     qd: &[f64],
     previous_measured: &mut Option<Vec<f64>>,
-) -> (Vec<f64>, Vec<f64>) {
+) -> Option<(Vec<f64>, Vec<f64>)> {
     if config.encoder_bits.is_none() && !config.differenced_velocity {
-        return (q.to_vec(), qd.to_vec());
+        return None;
     }
     let qm: Vec<f64> = match config.encoder_bits {
         Some(bits) => q.iter().map(|&v| quantise(v, bits)).collect(),
@@ -383,10 +383,10 @@ fn measure(
             .zip(prev.iter())
             .map(|(a, b)| (a - b) / config.period)
             .collect(),
-        None => vec![0.0; q.len()],
+        None => vec![0.0; qd.len()],
     };
     *previous_measured = Some(qm.clone());
-    (qm, qdm)
+    Some((qm, qdm))
 }
 
 /// The states of up to [`LANES`] runs, a row per joint (lane = run), advanced by RK4 with the

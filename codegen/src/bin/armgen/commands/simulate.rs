@@ -152,14 +152,14 @@ fn step_text(
         cfg.duration
     );
     out += &format!(
-        "{:<width$}  {:>17}  {:>8}  {:>10}  {:>13}  {:>9}  {:>9}  {:>11}\n",
+        "{:<width$}  {:>20}  {:>8}  {:>10}  {:>13}  {:>9}  {:>9}  {:>11}\n",
         "joint", "step", "rise (s)", "settle (s)", "overshoot (%)", "sse", "peak |u|", "∫u² dt"
     );
     let time = |t: Option<f64>| t.map_or_else(|| "—".to_string(), |t| format!("{t:.3}"));
     for (j, m) in e.metrics.iter().enumerate() {
         let (q, u) = units(a, j);
         out += &format!(
-            "{:<width$}  {:>17}  {:>8}  {:>10}  {:>13.1}  {:>9}  {:>9}  {:>11}\n",
+            "{:<width$}  {:>20}  {:>8}  {:>10}  {:>13.1}  {:>9}  {:>9}  {:>11}\n",
             names[j],
             format!("{:.3} → {:.3} {q}", e.starts[j][j], e.targets[j][j]),
             time(m.rise_time),
@@ -210,12 +210,23 @@ fn limit_notes(
 ) -> String {
     let mut out = String::new();
     for (k, n) in notes.iter().enumerate() {
-        for s in &n.saturation {
-            let (_, u) = units(a, s.joint);
-            out += &format!(
-                "saturation in {}: q{} held at ±{} {u} for {:.3} s from t = {:.3} s (demand up to {:.2} {u})\n",
-                run(k), s.joint + 1, s.limit, s.duration, s.first, s.peak_demand
-            );
+        let saturated: Vec<String> = n
+            .saturation
+            .iter()
+            .map(|s| {
+                let (_, u) = units(a, s.joint);
+                format!(
+                    "q{} at ±{} {u} for {:.4} s from t = {:.4} s (demand up to {:.2} {u})",
+                    s.joint + 1,
+                    s.limit,
+                    s.duration,
+                    s.first,
+                    s.peak_demand
+                )
+            })
+            .collect();
+        if !saturated.is_empty() {
+            out += &format!("saturation in {}: {}\n", run(k), saturated.join("; "));
         }
         if let Some(c) = &n.position_limit {
             let (q, _) = units(a, c.joint);
