@@ -9,5 +9,7 @@ pub mod emitted;
 pub mod experiments;
 pub mod ik;
 pub mod lqr;
+pub mod modes;
+pub mod scaffold;
 pub mod simulate;
 pub mod tune;

@@ -25,6 +25,39 @@ pub fn to_ron(file: &ModelFile) -> String {
 
 /// The model as RON, after a `//` comment of the given paragraphs (wrapped at 100 columns).
 pub fn to_ron_with_comment(file: &ModelFile, paragraphs: &[String]) -> String {
+    to_ron_with_comments(file, paragraphs, &SectionComments::default())
+}
+
+/// Comments written inside the controller and waypoint sections, above the item each field
+/// names: the reasons a generated section gives for its values (`armgen import`'s scaffold).
+/// Each is a list of paragraphs, wrapped at 100 columns; empty lists write nothing.
+#[derive(Clone, Debug, Default)]
+pub struct SectionComments {
+    /// Above `controller:`.
+    pub controller: Vec<String>,
+    /// Above `operating_point:`.
+    pub operating_point: Vec<String>,
+    /// Above `form:`.
+    pub form: Vec<String>,
+    /// Above `sample_period:`.
+    pub sample_period: Vec<String>,
+    /// Above the `weights:` list.
+    pub weights: Vec<String>,
+    /// Above each weight set, by its index in the list (read back as the set's
+    /// [`NamedWeights::source`](super::NamedWeights::source)).
+    pub weight_sets: Vec<Vec<String>>,
+    /// Above `waypoints:`.
+    pub waypoints: Vec<String>,
+    /// Above each waypoint, by its index.
+    pub each_waypoint: Vec<Vec<String>>,
+}
+
+/// [`to_ron_with_comment`] with comments inside the controller and waypoint sections.
+pub fn to_ron_with_comments(
+    file: &ModelFile,
+    paragraphs: &[String],
+    notes: &SectionComments,
+) -> String {
     let mut out = String::new();
     for paragraph in paragraphs {
         let mut lines = crate::text::wrap(paragraph, WIDTH - 3);
@@ -59,14 +92,18 @@ pub fn to_ron_with_comment(file: &ModelFile, paragraphs: &[String]) -> String {
         end_effector(&file.end_effector)
     );
     if let Some(c) = &file.controller {
-        out += &controller(c);
+        out += &controller(c, notes);
     }
     if let Some(InverseKinematics { kind, branch }) = &file.ik {
         let _ = writeln!(out, "    ik: (kind: {kind:?}, branch: {branch:?}),");
     }
     if !file.waypoints.is_empty() {
+        out += &comment(&notes.waypoints, "    ");
         out += "    waypoints: [\n";
-        for Waypoint { name, xyz } in &file.waypoints {
+        for (k, Waypoint { name, xyz }) in file.waypoints.iter().enumerate() {
+            if let Some(note) = notes.each_waypoint.get(k) {
+                out += &comment(note, "        ");
+            }
             let fields = [
                 format!("name: {}", string(name)),
                 format!("xyz: {}", triple(*xyz)),
@@ -279,42 +316,78 @@ fn end_effector(e: &EndEffector) -> String {
     }
 }
 
-fn controller(c: &Controller) -> String {
-    let mut out = String::from("    controller: (\n");
-    let _ = writeln!(
-        out,
-        "        operating_point: (q: {}),",
-        list(&c.operating_point.q)
-    );
-    let _ = writeln!(out, "        form: {:?},", c.form);
-    let _ = writeln!(out, "        sample_period: {},", number(c.sample_period));
-    let _ = writeln!(
-        out,
-        "        default_weights: {},",
-        string(&c.default_weights)
-    );
-    out += "        weights: [\n";
-    for WeightSet { name, q, r } in &c.weights {
-        let fields = [
-            format!("name: {}", string(name)),
-            format!("q: {}", weight(q)),
-            format!("r: {}", weight(r)),
-        ];
-        out += &entry(&fields, "            ");
+/// `// ` lines of `paragraphs` after `indent`, wrapped at [`WIDTH`].
+fn comment(paragraphs: &[String], indent: &str) -> String {
+    let mut out = String::new();
+    for paragraph in paragraphs {
+        let lines = crate::text::wrap(paragraph, WIDTH - indent.len() - 3);
+        for line in lines {
+            let _ = writeln!(out, "{indent}// {line}");
+        }
     }
-    out += "        ],\n";
+    out
+}
+
+fn controller(c: &Controller, notes: &SectionComments) -> String {
+    const IN: &str = "        ";
+    let mut out = comment(&notes.controller, "    ");
+    out += "    controller: (\n";
+    if let Some(p) = &c.operating_point {
+        out += &comment(&notes.operating_point, IN);
+        match &p.q {
+            Some(q) => {
+                let _ = writeln!(out, "{IN}operating_point: (q: {}),", list(q));
+            }
+            None => {
+                let _ = writeln!(out, "{IN}operating_point: (),");
+            }
+        }
+    }
+    out += &comment(&notes.form, IN);
+    let _ = writeln!(out, "{IN}form: {:?},", c.form);
+    out += &comment(&notes.sample_period, IN);
+    let _ = writeln!(out, "{IN}sample_period: {},", number(c.sample_period));
+    if let Some(w) = &c.default_weights {
+        let _ = writeln!(out, "{IN}default_weights: {},", string(w));
+    }
+    if let Some(sets) = &c.weights {
+        out += &comment(&notes.weights, IN);
+        out += &format!("{IN}weights: [\n");
+        for (k, set) in sets.iter().enumerate() {
+            if let Some(note) = notes.weight_sets.get(k) {
+                out += &comment(note, "            ");
+            }
+            out += &entry(&weight_set_fields(set), "            ");
+        }
+        out += &format!("{IN}],\n");
+    }
     if let Some(w) = &c.waypoint_weights {
-        let _ = writeln!(out, "        waypoint_weights: {},", string(w));
+        let _ = writeln!(out, "{IN}waypoint_weights: {},", string(w));
     }
     if let Some(k) = &c.reference_gain {
-        out += "        reference_gain: [\n";
+        out += &format!("{IN}reference_gain: [\n");
         for row in k {
             let _ = writeln!(out, "            {},", list(row));
         }
-        out += "        ],\n";
+        out += &format!("{IN}],\n");
     }
     out += "    ),\n";
     out
+}
+
+fn weight_set_fields(set: &WeightSet) -> Vec<String> {
+    let WeightSet { name, q, r } = set;
+    let mut fields = Vec::new();
+    if let Some(name) = name {
+        fields.push(format!("name: {}", string(name)));
+    }
+    if let Some(q) = q {
+        fields.push(format!("q: {}", weight(q)));
+    }
+    if let Some(r) = r {
+        fields.push(format!("r: {}", weight(r)));
+    }
+    fields
 }
 
 fn weight(w: &Weight) -> String {

@@ -265,32 +265,43 @@ pub enum Weight {
     Full(Vec<Vec<f64>>),
 }
 
-/// One named LQR weight set.
+/// One named LQR weight set. Every field is required; they are optional here only so that
+/// validation can list every missing one at once (with its meaning and an example) instead
+/// of the parser stopping at the first.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WeightSet {
     /// Unique name, used by `--weights`.
-    pub name: String,
+    #[serde(default)]
+    pub name: Option<String>,
     /// State weight (2N × 2N), positive semi-definite.
-    pub q: Weight,
+    #[serde(default)]
+    pub q: Option<Weight>,
     /// Input weight (N × N), positive definite.
-    pub r: Weight,
+    #[serde(default)]
+    pub r: Option<Weight>,
 }
 
 /// The operating point the controller is designed at.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OperatingPoint {
-    /// Joint positions q* (rad or m); q̇* = 0.
-    pub q: Vec<f64>,
+    /// Joint positions q* (rad or m); q̇* = 0. Required (optional for the parser only, as in
+    /// [`Controller`]).
+    #[serde(default)]
+    pub q: Option<Vec<f64>>,
 }
 
-/// The controller section.
+/// The controller section. `operating_point`, `default_weights` and `weights` are required;
+/// they are `Option`s so that the parser accepts a section without them and validation lists
+/// every missing field in one message (the validated form is
+/// [`ControllerSpec`](super::ControllerSpec)).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Controller {
     /// x* = (q*, 0).
-    pub operating_point: OperatingPoint,
+    #[serde(default)]
+    pub operating_point: Option<OperatingPoint>,
     /// Feedforward (default) or gravity compensation.
     #[serde(default)]
     pub form: ControllerForm,
@@ -298,9 +309,11 @@ pub struct Controller {
     #[serde(default = "default_sample_period")]
     pub sample_period: f64,
     /// The weight set used when none is named.
-    pub default_weights: String,
-    /// Named weight sets.
-    pub weights: Vec<WeightSet>,
+    #[serde(default)]
+    pub default_weights: Option<String>,
+    /// Named weight sets (at least one).
+    #[serde(default)]
+    pub weights: Option<Vec<WeightSet>>,
     /// The weight set of the waypoint experiment (default: `default_weights`).
     #[serde(default)]
     pub waypoint_weights: Option<String>,

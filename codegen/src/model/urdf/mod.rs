@@ -281,6 +281,12 @@ impl UrdfImport {
     /// The model as RON, with the notes and then the warnings (`Warning: FILE:LINE:COLUMN:
     /// …`) as its header comment.
     pub fn to_ron(&self) -> String {
+        self.to_ron_with_comments(&super::ron_writer::SectionComments::default())
+    }
+
+    /// [`UrdfImport::to_ron`] with comments inside the controller and waypoint sections (the
+    /// reasons of a scaffolded controller section).
+    pub fn to_ron_with_comments(&self, notes: &super::ron_writer::SectionComments) -> String {
         let mut header = self.notes.clone();
         header.extend(self.warnings.iter().map(|w| {
             format!(
@@ -288,7 +294,7 @@ impl UrdfImport {
                 self.source, w.line, w.column, w.message
             )
         }));
-        super::ron_writer::to_ron_with_comment(&self.file, &header)
+        super::ron_writer::to_ron_with_comments(&self.file, &header, notes)
     }
 }
 

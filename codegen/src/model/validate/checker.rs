@@ -93,8 +93,19 @@ impl Checker {
         what: &str,
         names: impl Iterator<Item = &'a str>,
     ) -> BTreeMap<String, usize> {
+        self.names_at(list, what, names.enumerate())
+    }
+
+    /// [`Checker::names`] of some entries of a list, each with its index (entries without a
+    /// name are left out, reported elsewhere).
+    pub(super) fn names_at<'a>(
+        &mut self,
+        list: &str,
+        what: &str,
+        names: impl Iterator<Item = (usize, &'a str)>,
+    ) -> BTreeMap<String, usize> {
         let mut seen = BTreeMap::new();
-        for (i, name) in names.enumerate() {
+        for (i, name) in names {
             if name.trim().is_empty() {
                 self.report(
                     format!("{list}[{i}].name"),

@@ -1,34 +1,51 @@
 //! Rules of the controller: an operating point with one finite position per joint, a sample
 //! period within armgen's limit, named weight sets (the default and the waypoint set among
 //! them) whose Q and R have the right sizes and are symmetric and (semi-)definite, and a
-//! reference gain of the right shape.
+//! reference gain of the right shape. The required fields a section lacks are listed
+//! together, each with its meaning and an example ([`fields`]).
 
 use std::collections::BTreeMap;
 
 use nalgebra::DMatrix;
 
 use super::checker::{listing, Checker};
-use crate::model::schema::{Controller, Weight};
+use super::controller_fields as fields;
+use crate::model::schema::{Controller, Weight, WeightSet};
 use crate::model::{
     ControllerSpec, NamedWeights, MAX_MAGNITUDE, MAX_SAMPLE_PERIOD, MAX_WEIGHT, MAX_WEIGHT_SETS,
 };
 
 /// The checked controller of a model with `dof` joints; `None` when any of its rules fails.
+/// Missing required fields are one problem at `controller` that lists them all
+/// ([`fields::missing`]); the rules of the fields that are there run as well.
 pub(super) fn check(c: &mut Checker, ctl: &Controller, dof: usize) -> Option<ControllerSpec> {
     let before = c.problems.len();
-    check_operating_point(c, ctl, dof);
+    if let Some(message) = fields::missing(ctl, dof) {
+        c.report("controller", message);
+    }
+    let operating_q = ctl.operating_point.as_ref().and_then(|p| p.q.clone());
+    if let Some(q) = &operating_q {
+        check_operating_point(c, q, dof);
+    }
     check_sample_period(c, ctl);
-    let (default_weights, waypoint_weights) = check_weight_names(c, ctl);
-    let weights = ctl
-        .weights
+    let sets = ctl.weights.as_deref().unwrap_or_default();
+    let (default_weights, waypoint_weights) = check_weight_names(c, ctl, sets);
+    let weights = sets
         .iter()
         .enumerate()
         .map(|(i, w)| {
             let at = format!("controller.weights[{i}]");
-            let q = weight_matrix(c, &format!("{at}.q"), &w.name, "Q", &w.q, 2 * dof, false);
-            let r = weight_matrix(c, &format!("{at}.r"), &w.name, "R", &w.r, dof, true);
+            let name = w.name.clone().unwrap_or_default();
+            let matrix = |c: &mut Checker, field: &str, what: &str, m: &Option<Weight>, n, pd| {
+                m.as_ref().map_or_else(
+                    || vec![vec![0.0; n]; n],
+                    |m| weight_matrix(c, &format!("{at}.{field}"), &name, what, m, n, pd),
+                )
+            };
+            let q = matrix(c, "q", "Q", &w.q, 2 * dof, false);
+            let r = matrix(c, "r", "R", &w.r, dof, true);
             NamedWeights {
-                name: w.name.clone(),
+                name: name.clone(),
                 q,
                 r,
                 source: String::new(),
@@ -37,7 +54,7 @@ pub(super) fn check(c: &mut Checker, ctl: &Controller, dof: usize) -> Option<Con
         .collect();
     check_reference_gain(c, ctl, dof);
     (c.problems.len() == before).then(|| ControllerSpec {
-        operating_q: ctl.operating_point.q.clone(),
+        operating_q: operating_q.unwrap_or_default(),
         form: ctl.form,
         sample_period: ctl.sample_period,
         default_weights,
@@ -48,8 +65,7 @@ pub(super) fn check(c: &mut Checker, ctl: &Controller, dof: usize) -> Option<Con
 }
 
 /// One finite position per joint.
-fn check_operating_point(c: &mut Checker, ctl: &Controller, dof: usize) {
-    let q = &ctl.operating_point.q;
+fn check_operating_point(c: &mut Checker, q: &[f64], dof: usize) {
     if q.len() != dof {
         c.report(
             "controller.operating_point.q",
@@ -82,26 +98,29 @@ fn check_sample_period(c: &mut Checker, ctl: &Controller) {
 
 /// At most [`MAX_WEIGHT_SETS`] weight sets with unique names; the indices of the default set
 /// and of the waypoint set (the default one unless named), 0 for a name that is no set's.
-fn check_weight_names(c: &mut Checker, ctl: &Controller) -> (usize, usize) {
-    let count = ctl.weights.len();
+/// A name is looked up only when there are sets to look it up in: without any, the missing
+/// `weights` is the problem, already reported.
+fn check_weight_names(c: &mut Checker, ctl: &Controller, sets: &[WeightSet]) -> (usize, usize) {
     c.count_within(
         "controller.weights",
-        count,
+        sets.len(),
         MAX_WEIGHT_SETS,
         "weight sets",
         "",
     );
-    let names = c.names(
+    let names = c.names_at(
         "controller.weights",
         "weight set",
-        ctl.weights.iter().map(|w| w.name.as_str()),
+        sets.iter()
+            .enumerate()
+            .filter_map(|(i, w)| Some((i, w.name.as_deref()?))),
     );
-    let default_weights = weight_set(
-        c,
-        &names,
-        "controller.default_weights",
-        &ctl.default_weights,
-    );
+    if sets.is_empty() {
+        return (0, 0);
+    }
+    let default_weights = ctl.default_weights.as_deref().map_or(0, |name| {
+        weight_set(c, &names, "controller.default_weights", name)
+    });
     let waypoint_weights = match &ctl.waypoint_weights {
         None => default_weights,
         Some(name) => weight_set(c, &names, "controller.waypoint_weights", name),

@@ -8,6 +8,7 @@
 mod assembled;
 mod checker;
 mod controller;
+mod controller_fields;
 mod end_effector;
 mod joints;
 mod links;

@@ -16,6 +16,10 @@ pub struct Args {
     /// The link of the end effector (default: the deepest link; see README).
     #[arg(long)]
     tool: Option<String>,
+    /// Leave out the controller section and waypoints that are otherwise scaffolded from the
+    /// joint limits (operating point, Bryson weights, law, sample period, reachable waypoints).
+    #[arg(long)]
+    no_controller: bool,
     #[command(flatten)]
     selection: Selection,
 }
@@ -66,6 +70,7 @@ pub fn exec(args: Args) -> Outcome {
         urdf,
         out,
         tool,
+        no_controller,
         selection,
     } = args;
     let options = arm_codegen::model::urdf::ImportOptions {
@@ -91,10 +96,15 @@ pub fn exec(args: Args) -> Outcome {
     })?;
     let imported = arm_codegen::model::urdf::import(&text, &shown, &options)
         .map_err(|e| Failure::input(e.to_string()))?;
-    let ron = imported.to_ron();
     let model = imported
+        .clone()
         .into_model()
         .map_err(|e| Failure::input(e.to_string()))?;
+    let (ron, model) = if no_controller {
+        (imported.to_ron(), model)
+    } else {
+        with_controller(&imported, model, &out)?
+    };
     arm_codegen::write_if_changed(&out, &ron).map_err(|e| output_error(&out, &e))?;
     note(&format!(
         "wrote {}: {} ({} DOF, {} links, end effector on `{}`)\n",
@@ -109,4 +119,22 @@ pub fn exec(args: Args) -> Outcome {
     }
     print_warnings(&model.warnings);
     Ok(String::new())
+}
+
+/// The RON text with a scaffolded controller section and waypoints, checked to load back
+/// (a failure is armgen's bug, exit 1); the model returned is the import's.
+fn with_controller(
+    imported: &arm_codegen::model::urdf::UrdfImport,
+    model: arm_codegen::model::Model,
+    out: &std::path::Path,
+) -> Result<(String, arm_codegen::model::Model), Failure> {
+    let lowered = arm_codegen::program::Lowered::new(model);
+    let scaffold = arm_codegen::control::scaffold::scaffold(&lowered);
+    let ron = arm_codegen::control::scaffold::to_ron(imported, &scaffold);
+    if let Err(e) = arm_codegen::model::Model::parse(&ron, &out.display().to_string()) {
+        return Err(Failure::internal(format!(
+            "error: the scaffolded controller section does not load back (a bug in armgen): {e}"
+        )));
+    }
+    Ok((ron, lowered.model))
 }

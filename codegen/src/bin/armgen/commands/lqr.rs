@@ -49,6 +49,9 @@ struct Json<'a> {
     closed_loop_eigenvalues: Vec<[f64; 2]>,
     discrete: bool,
     law: &'a str,
+    /// The closed-loop modes, slowest first, conjugate pairs once (added after the
+    /// eigenvalues; every earlier key is unchanged).
+    modes: Vec<JsonMode>,
     residual: f64,
     /// Only for a discrete design.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -58,12 +61,28 @@ struct Json<'a> {
     weights: &'a str,
 }
 
+/// One closed-loop mode in `--json`.
+#[derive(Serialize)]
+struct JsonMode {
+    /// ζ = −Re(s)/|s|.
+    damping_ratio: f64,
+    /// ω_n = |s| (rad/s).
+    natural_frequency: f64,
+    /// A conjugate pair (s and its conjugate), listed by the one with Im ≥ 0.
+    pair: bool,
+    /// (re, im) of s (1/s): the eigenvalue, or ln(z)/T for a discrete design.
+    s: [f64; 2],
+    /// (re, im) of z, for a discrete design.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    z: Option<[f64; 2]>,
+}
+
 /// A matrix as its rows.
 fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
     m.row_iter().map(|r| r.iter().copied().collect()).collect()
 }
 
-/// The design, as JSON or as text (K and whether it stabilises).
+/// The design, as JSON or as text (q*, u*, K's blocks and the closed-loop modes, with units).
 pub fn exec(args: Args) -> Outcome {
     let a = analyze(load(&args.model)?);
     let law = law(args.law, &a.model);
@@ -79,16 +98,14 @@ pub fn exec(args: Args) -> Outcome {
         .map_err(|e| Failure::input(format!("error: LQR at q = {q_star:?}: {e}")))?;
     let s = d.discrete.as_ref().unwrap_or(&d.continuous);
     if !args.json {
-        return Ok(format!(
-            "{} — weights `{}` at q* = {:?}{}\nK ={}residual {:.2e}, stabilising: {}\n",
-            law.label(),
-            w.name,
-            q_star,
-            period.map_or(String::new(), |t| format!(", discrete at T = {t} s")),
-            s.k,
-            s.residual,
-            s.stabilising
-        ));
+        let shown = super::lqr_text::Shown {
+            law: law.label(),
+            weights: &w.name,
+            q_star: &q_star,
+            u_star: &d.model.u_star,
+            period,
+        };
+        return Ok(super::lqr_text::render(&a.model, &shown, s));
     }
     let (am, bm) = match period {
         Some(t) => arm_codegen::control::lqr::discretize(&d.model.a, &d.model.b, t),
@@ -107,6 +124,16 @@ pub fn exec(args: Args) -> Outcome {
             .collect(),
         discrete: args.discrete,
         law: law.label(),
+        modes: arm_codegen::control::modes::modes(&s.closed_loop_eigenvalues, period)
+            .iter()
+            .map(|m| JsonMode {
+                damping_ratio: m.damping,
+                natural_frequency: m.natural_frequency,
+                pair: m.pair,
+                s: [m.s.re, m.s.im],
+                z: m.z.map(|z| [z.re, z.im]),
+            })
+            .collect(),
         residual: s.residual,
         sample_period: period,
         stabilising: s.stabilising,

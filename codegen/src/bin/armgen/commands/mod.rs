@@ -9,6 +9,7 @@ pub mod fk;
 pub mod ik;
 pub mod import;
 pub mod lqr;
+mod lqr_text;
 pub mod report;
 pub mod simulate;
 pub mod stats;
