@@ -356,6 +356,31 @@ impl Model {
             .ok_or_else(|| "the model has no controller section".to_string())
     }
 
+    /// What to do about a missing controller section, for the message of a command that
+    /// needs one: the `armgen import` command that scaffolds one for a URDF file, and the
+    /// required fields, each with its meaning and an example sized to the model (one per line).
+    pub fn no_controller_help(&self) -> String {
+        let path = Path::new(&self.source);
+        let is_urdf = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
+        let import = if is_urdf {
+            let stem = path
+                .file_stem()
+                .map_or_else(|| self.name.clone(), |s| s.to_string_lossy().into_owned());
+            format!(
+                "`armgen import {} --out {stem}.ron` writes a RON model with one scaffolded from the joint limits (operating point, Bryson weights, sample period, waypoints), or",
+                self.source
+            )
+        } else {
+            "for a URDF robot, `armgen import ROBOT.urdf --out ROBOT.ron` writes a RON model with one scaffolded from the joint limits, or".to_string()
+        };
+        format!(
+            "{import} add `controller: (…)` with these fields:{}",
+            validate::controller_fields::required(self.dof())
+        )
+    }
+
     /// The yaw–pitch–pitch geometry, when the joints have that structure: joint 1 about ±z at
     /// the base axis, joint 2 about ±y at (0, 0, h) above it, joint 3 about the same axis at
     /// (l2, 0, 0) along link 2, the tool at (l3, 0, 0) on link 3, no fixed rotations.

@@ -836,3 +836,108 @@ fn import_keeps_the_selected_chain_and_refuses_a_bad_name() {
     }
     assert!(!out.exists(), "nothing is written on bad input");
 }
+
+/// `armgen import` scaffolds a controller section that `armgen lqr` designs with straight
+/// away: a stable loop, text lines a terminal shows with units, the same file from run to
+/// run; `--no-controller` leaves it out, and lqr then says how to get one.
+#[test]
+fn imported_arms_get_a_controller_that_lqr_designs_with() {
+    let scratch = tempfile::tempdir().unwrap();
+    for name in ["ur5", "panda"] {
+        let urdf = format!("models/{name}.urdf");
+        let out = scratch.path().join(format!("{name}.ron"));
+        let out = out.to_str().unwrap();
+        let o = armgen(&["import", &urdf, "--out", out]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let first = std::fs::read_to_string(out).unwrap();
+        assert!(
+            first.contains("controller: (") && first.contains("Bryson"),
+            "{first}"
+        );
+        std::fs::remove_file(out).unwrap();
+        assert!(armgen(&["import", &urdf, "--out", out]).status.success());
+        assert_eq!(
+            std::fs::read_to_string(out).unwrap(),
+            first,
+            "{name}: not deterministic"
+        );
+        for discrete in [false, true] {
+            let mut args = vec!["lqr", out];
+            if discrete {
+                args.push("--discrete");
+            }
+            let o = armgen(&args);
+            assert!(o.status.success(), "{}", stderr(&o));
+            let text = stdout(&o);
+            for needle in [
+                "u* (N·m)",
+                "(N·m/rad)",
+                "(N·m·s/rad)",
+                "ω_n (rad/s)",
+                "ζ",
+                "stabilising: true",
+            ] {
+                assert!(
+                    text.contains(needle),
+                    "{name}: lqr text lacks {needle}:\n{text}"
+                );
+            }
+            assert!(
+                text.lines().all(|l| l.chars().count() <= 100),
+                "{name}: a line over 100 characters:\n{text}"
+            );
+            args.push("--json");
+            let v = json_of(&args);
+            assert!(v["stabilising"].as_bool().unwrap());
+            let modes = v["modes"].as_array().unwrap();
+            assert!(!modes.is_empty());
+            for m in modes {
+                let zeta = m["damping_ratio"].as_f64().unwrap();
+                assert!(zeta > 0.0 && zeta <= 1.0 + 1e-12, "{name}: {m}");
+                assert_eq!(m.get("z").is_some(), discrete);
+            }
+        }
+        let bare = scratch.path().join(format!("{name}_bare.ron"));
+        let bare = bare.to_str().unwrap();
+        let o = armgen(&["import", &urdf, "--out", bare, "--no-controller"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let text = std::fs::read_to_string(bare).unwrap();
+        assert!(
+            !text.contains("\n    controller: (") && !text.contains("waypoints: ["),
+            "{text}"
+        );
+        let msg = assert_input_error(&["lqr", bare]);
+        for needle in [
+            "no controller section",
+            "armgen import",
+            "controller.operating_point",
+            "controller.default_weights",
+            "controller.weights",
+        ] {
+            assert!(msg.contains(needle), "{msg}");
+        }
+    }
+    let msg = assert_input_error(&["lqr", "models/panda.urdf"]);
+    assert!(
+        msg.contains("`armgen import models/panda.urdf --out panda.ron`"),
+        "{msg}"
+    );
+}
+
+/// The paper's arm's lqr text: its holding torque u* = G(q*) and both gain blocks, in lines
+/// under 100 characters.
+#[test]
+fn lqr_text_shows_u_star_gain_blocks_and_modes() {
+    let o = armgen(&["lqr", "models/sofyan3dof.ron", "--discrete"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    let shoulder = text
+        .lines()
+        .find(|l| l.starts_with("shoulder ") && l.contains("0.4532"))
+        .unwrap_or_else(|| panic!("no u* row for the shoulder:\n{text}"));
+    assert!(shoulder.split_whitespace().count() == 3, "{shoulder}");
+    assert!(text.contains("K_q, position block (N·m/rad)"), "{text}");
+    assert!(text.contains("K_q̇, velocity block (N·m·s/rad)"), "{text}");
+    assert!(text.contains("s = ln(z)/T"), "{text}");
+    assert!(text.lines().all(|l| l.chars().count() <= 100), "{text}");
+}

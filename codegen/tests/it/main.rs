@@ -8,4 +8,5 @@ mod paper_report;
 mod report_plots;
 mod report_verdict;
 mod robustness;
+mod scaffold;
 mod tune;

@@ -90,8 +90,9 @@ pub fn controller<'m>(model: &'m Model, why: Option<&str>) -> Result<&'m Control
     model.controller.as_ref().ok_or_else(|| {
         let why = why.map_or(String::new(), |w| format!(" ({w})"));
         Failure::input(format!(
-            "error: {}: the model has no controller section{why}",
-            model.source
+            "error: {}: the model has no controller section{why}; {}",
+            model.source,
+            model.no_controller_help()
         ))
     })
 }

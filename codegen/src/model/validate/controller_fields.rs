@@ -62,9 +62,16 @@ fn render(missing: &[Missing]) -> String {
         1 => "a required field".to_string(),
         n => format!("{n} required fields"),
     };
-    let mut text = format!(
-        "the controller section lacks {count} (for a URDF robot, `armgen import ROBOT.urdf --out ROBOT.ron` writes a whole section to start from):"
-    );
+    format!(
+        "the controller section lacks {count} (for a URDF robot, `armgen import ROBOT.urdf --out ROBOT.ron` writes a whole section to start from):{}",
+        entries(missing)
+    )
+}
+
+/// One entry per field, each on its own lines after a line break: the path, the meaning and
+/// the example.
+fn entries(missing: &[Missing]) -> String {
+    let mut text = String::new();
     for m in missing {
         text += &format!(
             "\n  {}: {}; for example\n      {}",
@@ -72,6 +79,19 @@ fn render(missing: &[Missing]) -> String {
         );
     }
     text
+}
+
+/// The required fields of a controller section of a model with `dof` joints, one entry each
+/// after a line break (for the message of a model without a section).
+pub(crate) fn required(dof: usize) -> String {
+    let mut all = vec![operating_point("controller.operating_point", dof, true)];
+    all.push(Missing {
+        path: "controller.default_weights".into(),
+        meaning: "the weight set the controller uses when `--weights` names none".into(),
+        example: format!("default_weights: {EXAMPLE_SET:?},"),
+    });
+    all.push(weights(EXAMPLE_SET, dof, ""));
+    entries(&all)
 }
 
 fn operating_point(path: &str, dof: usize, whole: bool) -> Missing {

@@ -8,7 +8,7 @@
 mod assembled;
 mod checker;
 mod controller;
-mod controller_fields;
+pub(super) mod controller_fields;
 mod end_effector;
 mod joints;
 mod links;
