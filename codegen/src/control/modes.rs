@@ -13,7 +13,7 @@ pub struct Mode {
     pub s: Complex<f64>,
     /// Natural frequency |s| (rad/s).
     pub natural_frequency: f64,
-    /// Damping ratio −Re(s)/|s| (1 for s = 0 is not defined: NaN never occurs, 0 is used).
+    /// Damping ratio −Re(s)/|s|; 0 for s = 0, where it is not defined (never NaN).
     pub damping: f64,
     /// True for a conjugate pair (s and its conjugate).
     pub pair: bool,

@@ -164,25 +164,14 @@ fn split_field(piece: &str, column: usize) -> Vec<String> {
     if column + piece.chars().count() <= WIDTH {
         return vec![piece.to_string()];
     }
-    let Some(open) = piece.find('(') else {
+    // Broken at the shallowest depth that has commas: inside the first parenthesis, or inside
+    // the list within it (`q: Diagonal([…])`).
+    let Some((open, items)) = (1..=2).find_map(|level| {
+        let (open, items) = items_at(piece, level)?;
+        (items.len() > 1).then_some((open, items))
+    }) else {
         return vec![piece.to_string()];
     };
-    // The items: each ends after a comma at depth 1 (the last at the end of the piece).
-    let mut items = Vec::new();
-    let (mut depth, mut in_string, mut start) = (0, false, 0);
-    for (i, c) in piece.char_indices() {
-        match c {
-            '"' => in_string = !in_string,
-            '(' | '[' if !in_string => depth += 1,
-            ')' | ']' if !in_string => depth -= 1,
-            ',' if !in_string && depth == 1 && i > open => {
-                items.push(piece[start..=i].trim_start());
-                start = i + 1;
-            }
-            _ => {}
-        }
-    }
-    items.push(piece[start..].trim_start());
     let align = column + piece[..=open].chars().count();
     let fits = |lines: &[Vec<&str>]| {
         lines.iter().enumerate().all(|(k, line)| {
@@ -223,6 +212,33 @@ fn split_field(piece: &str, column: usize) -> Vec<String> {
             }
         })
         .collect()
+}
+
+/// The opener that starts depth `level` of `piece` and the items after it, each ending after
+/// a comma at that depth (the last at the end of the piece); `None` without such an opener.
+fn items_at(piece: &str, level: i32) -> Option<(usize, Vec<&str>)> {
+    let mut items = Vec::new();
+    // Signed: the piece may close the entry it ends (`…)),`) below its own depth 0.
+    let (mut depth, mut in_string, mut start, mut open) = (0_i32, false, 0, None);
+    for (i, c) in piece.char_indices() {
+        match c {
+            '"' => in_string = !in_string,
+            '(' | '[' if !in_string => {
+                depth += 1;
+                if depth == level && open.is_none() {
+                    open = Some(i);
+                }
+            }
+            ')' | ']' if !in_string => depth -= 1,
+            ',' if !in_string && depth == level && open.is_some() => {
+                items.push(piece[start..=i].trim_start());
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    items.push(piece[start..].trim_start());
+    open.map(|open| (open, items))
 }
 
 fn link_fields(link: &Link) -> Vec<String> {
