@@ -5,6 +5,7 @@ mod cli;
 mod corpus;
 mod lowering;
 mod paper_report;
+mod report_generic;
 mod report_plots;
 mod report_verdict;
 mod robustness;

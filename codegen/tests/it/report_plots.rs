@@ -30,6 +30,92 @@ fn points(element: roxmltree::Node<'_, '_>) -> usize {
     numbers / 2
 }
 
+/// The pixel coordinates of a polyline's points.
+fn polyline(node: roxmltree::Node<'_, '_>) -> Vec<(f64, f64)> {
+    node.attribute("points")
+        .unwrap_or("")
+        .split_whitespace()
+        .filter_map(|p| {
+            let (x, y) = p.split_once(',')?;
+            Some((x.parse().ok()?, y.parse().ok()?))
+        })
+        .collect()
+}
+
+/// The data traces of a plot (polylines of more than two points: a legend's key and a
+/// reference line have two), in document order.
+fn traces(doc: &roxmltree::Document<'_>) -> Vec<Vec<(f64, f64)>> {
+    doc.descendants()
+        .filter(|n| n.tag_name().name() == "polyline")
+        .map(polyline)
+        .filter(|p| p.len() > 2)
+        .collect()
+}
+
+/// The legend boxes of a plot (x0, y0, x1, y1) in pixels: the rectangles filled with the
+/// legend's colour.
+fn legend_boxes(doc: &roxmltree::Document<'_>) -> Vec<(f64, f64, f64, f64)> {
+    let fill = format!(
+        "#{:02X}{:02X}{:02X}",
+        plots::LEGEND_FILL.0,
+        plots::LEGEND_FILL.1,
+        plots::LEGEND_FILL.2
+    );
+    doc.descendants()
+        .filter(|n| n.tag_name().name() == "rect" && n.attribute("fill") == Some(fill.as_str()))
+        .map(|n| {
+            let v = |a: &str| n.attribute(a).and_then(|v| v.parse::<f64>().ok()).unwrap();
+            (v("x"), v("y"), v("x") + v("width"), v("y") + v("height"))
+        })
+        .collect()
+}
+
+/// No legend box covers a data point or a waypoint marker (circles of radius 5, their
+/// extent included): checked from the plot's geometry.
+fn assert_legends_clear(name: &str, doc: &roxmltree::Document<'_>) {
+    let boxes = legend_boxes(doc);
+    assert!(!boxes.is_empty(), "{name}: a legend");
+    let markers: Vec<(f64, f64)> = doc
+        .descendants()
+        .filter(|n| n.tag_name().name() == "circle" && n.attribute("r") == Some("5"))
+        .map(|n| {
+            let v = |a: &str| n.attribute(a).and_then(|v| v.parse::<f64>().ok()).unwrap();
+            (v("cx"), v("cy"))
+        })
+        .collect();
+    for &(x0, y0, x1, y1) in &boxes {
+        let covers = |(x, y): (f64, f64), pad: f64| {
+            x >= x0 - pad && x <= x1 + pad && y >= y0 - pad && y <= y1 + pad
+        };
+        for t in traces(doc) {
+            // A segment crosses the box only if a point of it, sampled every pixel, is in it.
+            for w in t.windows(2) {
+                let steps = ((w[1].0 - w[0].0).abs().max((w[1].1 - w[0].1).abs()))
+                    .ceil()
+                    .max(1.0);
+                for i in 0..=steps as usize {
+                    let s = i as f64 / steps;
+                    let p = (
+                        w[0].0 + s * (w[1].0 - w[0].0),
+                        w[0].1 + s * (w[1].1 - w[0].1),
+                    );
+                    assert!(
+                        !covers(p, 0.0),
+                        "{name}: the legend {:?} covers the trace at {p:?}",
+                        (x0, y0, x1, y1)
+                    );
+                }
+            }
+        }
+        for &m in &markers {
+            assert!(
+                !covers(m, 5.0),
+                "{name}: the legend covers the waypoint marker at {m:?}"
+            );
+        }
+    }
+}
+
 fn texts<'a>(doc: &'a roxmltree::Document<'a>) -> Vec<&'a str> {
     doc.descendants()
         .filter(|n| n.tag_name().name() == "text")
@@ -96,6 +182,10 @@ fn the_report_plots_are_bounded_labelled_and_deterministic() {
         }
         if name.starts_with("step") || *name == "waypoints.svg" {
             assert!(traces > 0, "{name} draws its traces");
+            assert_legends_clear(name, &doc);
+        }
+        if *name == "waypoint_errors.svg" {
+            assert!(!legend_boxes(&doc).is_empty(), "{name}: a legend");
         }
     }
     let svg = |name: &str| {
@@ -124,8 +214,35 @@ fn the_report_plots_are_bounded_labelled_and_deterministic() {
         for set in &sets {
             assert_eq!(
                 t.iter().filter(|s| *s == set).count(),
-                2,
-                "{name}: weight set `{set}` in the legend of each panel; texts: {t:?}"
+                1,
+                "{name}: weight set `{set}` in the legend; texts: {t:?}"
+            );
+            assert!(
+                t.iter()
+                    .any(|s| s.starts_with(&format!("{set} (peak |τ{j}| ")) && s.ends_with(" N·m)")),
+                "{name}: a torque panel of `{set}`, its peak stated; texts: {t:?}"
+            );
+        }
+        // One torque panel per set, each with its own range: no set's trace is flattened by
+        // another's spike (the tuned set's 30 N·m once squashed the paper's onto zero). The
+        // angle traces come first (one per set, the tuned one included), then the torques.
+        let all = traces(&doc);
+        let k = sets.len() + 1;
+        assert_eq!(
+            all.len(),
+            2 * k,
+            "{name}: an angle and a torque trace per set"
+        );
+        let extent = |t: &Vec<(f64, f64)>| {
+            let ys = t.iter().map(|p| p.1);
+            ys.clone().fold(f64::MIN, f64::max) - ys.fold(f64::MAX, f64::min)
+        };
+        let torque: Vec<f64> = all[k..].iter().map(extent).collect();
+        let tallest = torque.iter().copied().fold(0.0, f64::max);
+        for (set, e) in sets.iter().chain(&["tuned"]).zip(&torque) {
+            assert!(
+                *e >= 0.5 * tallest && *e >= 50.0,
+                "{name}: the torque trace of `{set}` spans {e} px, the tallest {tallest} px"
             );
         }
         assert!(

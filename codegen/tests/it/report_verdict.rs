@@ -155,4 +155,60 @@ fn the_verdict_comes_first_and_its_table_2_counts_follow_from_the_simulations() 
     }
     // No negative zeros in matrices.
     assert!(!md.contains("-0.00000"));
+
+    // Issue 23, item 6: the verdict read by a controls engineer.
+    // Table 4 holds with armgen's own weights, and says so; the printed gain has its own row,
+    // which fails: its discrete loop is unstable (spectral radius above 1, from section 5).
+    let table4 = lines
+        .iter()
+        .find(|l| l.starts_with("| Table 4: every axis within 1 cm"))
+        .expect("a Table 4 row");
+    assert!(
+        table4.contains("with armgen's own weights `waypoints`, not the paper's printed gain"),
+        "{table4}"
+    );
+    let printed = lines
+        .iter()
+        .find(|l| l.starts_with("| Table 4 with the paper's printed gain"))
+        .expect("a row of its own for the printed gain");
+    assert!(printed.contains("| **fails** |"), "{printed}");
+    let radius: f64 = printed
+        .split("spectral radius ")
+        .nth(1)
+        .and_then(|t| t.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .expect("the printed gain's spectral radius");
+    assert!(radius > 1.0 && printed.contains("unstable"), "{printed}");
+    // A failed run says why, not just that it failed.
+    assert!(!md.contains("(the run fails)"));
+    if printed.contains("the run stops") {
+        assert!(
+            printed.contains("the discrete loop is unstable, so the arm diverges"),
+            "{printed}"
+        );
+    }
+    // E3: the claim is the paper's equation as printed, the verdict that it is wrong (a typo).
+    let e3 = lines
+        .iter()
+        .find(|l| l.contains("erratum E3"))
+        .expect("an E3 row");
+    assert!(
+        e3.starts_with("| eq. 14 as printed: d/dt(∂L/∂θ̇) − ∂L/∂θ̇ = τ")
+            && e3.contains("| **fails** | a typo"),
+        "{e3}"
+    );
+    // The paper says it tuned Q and R by trial and error, not that they can only be.
+    assert!(!md.contains("can only be tuned"));
+    assert!(lines
+        .iter()
+        .any(|l| l.contains("the paper tuned them by trial and error")));
+    // Every deciding number carries its unit: the drift is an acceleration.
+    let eq = lines
+        .iter()
+        .find(|l| l.starts_with("| x* = (0, 0, 90°) is an equilibrium"))
+        .unwrap();
+    let drift = eq.split("the largest |q̈| is ").nth(1).expect("the drift");
+    assert!(drift.split(' ').nth(1) == Some("rad/s²"), "{eq}");
+    // Section 8's error columns are in cm.
+    assert!(md.contains("| error x (cm) | error y (cm) | error z (cm) |"));
 }

@@ -14,36 +14,50 @@ use crate::control::simulate::{step_metrics, SimConfig, StepMetrics};
 use crate::control::tune::{self, Evaluation, TradeoffRow, Tuned};
 use crate::emit::latex;
 use crate::model::ControllerSpec;
-use crate::program::Inputs;
+use crate::program::{Inputs, OpCounts};
 use crate::Analysis;
 
 /// Every section of the report, computed.
 pub struct Report {
     /// Section 2.
     pub equations: Equations,
+    /// Section 2: every emitted function and its operation counts.
+    pub functions: Vec<(String, OpCounts)>,
+    /// Whether this is the paper's arm: the model came with the paper's errata (for the
+    /// built-in model, and for a model file with MODEL.errata.md beside it). Only then does
+    /// the report give the paper's verdict, errata and wording.
+    pub paper: bool,
     /// Section 3: the paper's errata text, when the model has one.
     pub errata: Option<String>,
+    /// Sections 4 to 9, or why they were not computed (no controller section, no
+    /// stabilising design).
+    pub control: Result<Control, String>,
+    /// The last section: the firmware-in-the-loop text, or why it was not run.
+    pub firmware: Result<String, String>,
+    /// The printed equations against the derived ones, when the model has errata and is an
+    /// arm they describe.
+    pub errata_check: Option<ErrataCheck>,
+    /// The verdict, one line per claim (shown first); empty unless [`Report::paper`].
+    pub verdict: Vec<VerdictLine>,
+}
+
+/// The sections that need the controller section (4 to 9).
+pub struct Control {
     /// Section 4.
     pub operating_point: OperatingPoint,
     /// Section 5: the designs of every weight set.
     pub gains: Vec<WeightDesigns>,
     /// Section 5: the gain printed in the source, when the model gives it.
     pub printed_gain: Option<PrintedGain>,
-    /// Section 6 (with the tuned set's step test, when there is one).
-    pub steps: StepSection,
+    /// Section 6 (with the tuned set's step test, when there is one), or why the step test
+    /// failed.
+    pub steps: Result<StepSection, String>,
     /// Section 7, when the model has the sets Table 2 compares.
     pub claims: Option<Claims>,
-    /// Section 8.
-    pub waypoints: Waypoints,
-    /// Section 9, when a spec was given.
-    pub tuning: Option<Tuning>,
-    /// The last section: the firmware-in-the-loop text, or why it was not run.
-    pub firmware: Result<String, String>,
-    /// The printed equations against the derived ones, when the model has errata and is an
-    /// arm they describe.
-    pub errata_check: Option<ErrataCheck>,
-    /// The verdict, one line per claim (shown first).
-    pub verdict: Vec<VerdictLine>,
+    /// Section 8, or why it was not run (no waypoints, no IK solution, a failed run).
+    pub waypoints: Result<Waypoints, String>,
+    /// Section 9, or why it was not run (no spec, a failed search).
+    pub tuning: Result<Tuning, String>,
 }
 
 /// Section 2: the derived equations in LaTeX, or the derivation's structure when they are
@@ -88,8 +102,8 @@ pub struct WeightDesigns {
     pub r_diagonal: Vec<f64>,
     /// Where the set comes from ([`source_label`]).
     pub source: String,
-    /// Per law, the continuous and discrete designs.
-    pub designs: Vec<Design>,
+    /// Per law, the continuous and discrete designs, or why the design failed.
+    pub designs: Vec<(Law, Result<Design, String>)>,
 }
 
 /// Section 5: the gain printed in the source, fitted and closed around each law.
@@ -212,9 +226,12 @@ pub struct Waypoints {
     pub disturbed: WaypointExperiment,
     /// The largest error on any axis (m), nominal and disturbed.
     pub worst: (f64, f64),
-    /// The printed gain's largest errors (m), nominal and disturbed; none where the run fails.
-    pub printed: Option<(Option<f64>, Option<f64>)>,
+    /// The printed gain's largest errors (m), nominal and disturbed, or why the run fails.
+    pub printed: Option<PrintedWaypoints>,
 }
+
+/// The printed gain's waypoint runs: the largest error (m) of each, or why it fails.
+pub type PrintedWaypoints = (Result<f64, String>, Result<f64, String>);
 
 /// Section 9: a weight set tuned to a spec, beside the default set, and its trade-off.
 pub struct Tuning {
@@ -237,29 +254,57 @@ const CLAIMS: [(&str, &str, bool); 4] = [
 ];
 
 impl Report {
-    /// Runs every experiment of the report and fills its sections.
+    /// Runs every experiment of the report and fills its sections; a section whose input is
+    /// missing holds why instead. Fails only when the model cannot be evaluated at all.
     pub fn compute(
         a: &Analysis,
         errata: Option<&str>,
         settings: &ReportSettings,
         progress: &mut dyn FnMut(&str),
     ) -> Result<Report, String> {
-        let ctl = a
-            .model
-            .controller
-            .as_ref()
-            .ok_or("the model has no controller section: nothing to design")?;
-        // Fail before any work: the waypoint experiment needs the closed-form IK.
-        if !a
+        progress("equations");
+        let equations = equations(a);
+        let functions = a
             .functions
             .programs
             .iter()
-            .any(|p| p.name == "inverse_kinematics")
-        {
-            return Err("the model declares no inverse kinematics (an `ik` section), which the report's waypoint experiment needs".into());
+            .map(|p| (p.name.clone(), p.op_counts()))
+            .collect();
+        let control = match &a.model.controller {
+            None => Err(NO_CONTROLLER.to_string()),
+            Some(ctl) => Control::compute(a, ctl, settings, progress),
+        };
+        let paper = errata.is_some();
+        let errata_check = errata.and_then(|_| verdict::errata_check(a));
+        let mut report = Report {
+            equations,
+            functions,
+            paper,
+            errata: errata.map(str::to_string),
+            control,
+            firmware: settings.firmware.clone(),
+            errata_check,
+            verdict: Vec::new(),
+        };
+        if paper {
+            report.verdict = verdict::verdict(a.model.controller.as_ref(), settings, &report);
         }
-        progress("equations");
-        let equations = equations(a);
+        Ok(report)
+    }
+}
+
+/// Why sections 4 to 9 are missing from a model without a controller section, and what
+/// enables them.
+pub const NO_CONTROLLER: &str = "the model has no controller section (`armgen import ROBOT.urdf --out ROBOT.ron` writes one; README, Controller section, lists its fields)";
+
+impl Control {
+    /// Sections 4 to 9 for a model with a controller section.
+    fn compute(
+        a: &Analysis,
+        ctl: &ControllerSpec,
+        settings: &ReportSettings,
+        progress: &mut dyn FnMut(&str),
+    ) -> Result<Control, String> {
         progress("linearisation");
         let operating_point = operating_point(a, ctl)?;
         progress("LQR gains");
@@ -272,22 +317,26 @@ impl Report {
             .reference_gain
             .as_ref()
             .map(|k| printed_gain(a, ctl, &operating_point, k));
-        let mut results = runs::run_steps(a, settings, progress)?;
-        let tuning = match &settings.spec {
-            None => None,
-            Some(spec) => {
-                let (tuning, step) = tuning(a, ctl, settings, spec, progress)?;
-                results.by_weights.push(step);
-                Some(tuning)
-            }
+        let results = runs::run_steps(a, settings, progress)
+            .map_err(|e| format!("the step test failed: {e}"));
+        let (tuning, tuned_step) = match &settings.spec {
+            None => (Err(NO_SPEC.to_string()), None),
+            Some(spec) => match tuning(a, ctl, settings, spec, progress) {
+                Ok((tuning, step)) => (Ok(tuning), Some(step)),
+                Err(e) => (Err(e), None),
+            },
         };
-        let steps = step_section(a, ctl, settings, results, printed_gain.as_ref());
-        let claims = claims(ctl, &steps.results);
-        let waypoints = waypoints(a, ctl, settings, printed_gain.as_ref(), progress)?;
-        let errata_check = errata.and_then(|_| verdict::errata_check(a));
-        let mut report = Report {
-            equations,
-            errata: errata.map(str::to_string),
+        let steps = results.map(|mut results| {
+            results.by_weights.extend(tuned_step);
+            step_section(a, ctl, settings, results, printed_gain.as_ref())
+        });
+        let claims = steps.as_ref().ok().and_then(|s| claims(ctl, &s.results));
+        let waypoints = if a.model.waypoints.len() < 2 {
+            Err(format!("the model lists {} waypoints; the test needs at least two (a `waypoints` list of named positions in m that the arm can reach)", a.model.waypoints.len()))
+        } else {
+            waypoints(a, ctl, settings, printed_gain.as_ref(), progress)
+        };
+        Ok(Control {
             operating_point,
             gains,
             printed_gain,
@@ -295,14 +344,12 @@ impl Report {
             claims,
             waypoints,
             tuning,
-            firmware: settings.firmware.clone(),
-            errata_check,
-            verdict: Vec::new(),
-        };
-        report.verdict = verdict::verdict(ctl, settings, &report);
-        Ok(report)
+        })
     }
 }
+
+/// Why section 9 is missing without a spec, and what enables it.
+pub const NO_SPEC: &str = "no tuning spec was given (`armgen report MODEL --spec SPEC.ron` tunes a weight set to it; models/specs/ has examples)";
 
 /// Section 2.
 fn equations(a: &Analysis) -> Equations {
@@ -365,10 +412,11 @@ fn weight_designs(
     let designs = [Law::Feedforward, Law::GravityCompensation]
         .into_iter()
         .map(|law| {
-            design::design(a, law, &ctl.operating_q, &q, &r, Some(ctl.sample_period))
-                .map_err(|e| format!("weights `{}`: {e}", w.name))
+            let d = design::design(a, law, &ctl.operating_q, &q, &r, Some(ctl.sample_period))
+                .map_err(|e| e.to_string());
+            (law, d)
         })
-        .collect::<Result<Vec<_>, _>>()?;
+        .collect();
     Ok(WeightDesigns {
         name: w.name.clone(),
         q_diagonal: (0..2 * n).map(|i| q[(i, i)]).collect(),
@@ -469,10 +517,14 @@ fn step_section(
     printed: Option<&PrintedGain>,
 ) -> StepSection {
     let n = a.model.dof();
+    // Where each step starts, as the step test ran it.
+    let start = |j: usize| match results.by_weights.first() {
+        Some(e) => e.starts[j].clone(),
+        None => ctl.operating_q.clone(),
+    };
     let conditioning = (0..n)
         .map(|j| {
-            let mut q0 = ctl.operating_q.clone();
-            q0[j] = 0.0;
+            let q0 = start(j);
             let m = a
                 .functions
                 .get("mass_matrix")
@@ -616,7 +668,6 @@ fn waypoints(
         let (nominal_cfg, disturbed_cfg, plant) = runs::waypoint_configs(a, ctl, settings);
         let run = |plant: &Analysis, cfg: &SimConfig| {
             experiments::waypoint_test_with_gain(a, plant, &p.k, law, cfg, move_time, hold_time)
-                .ok()
                 .map(|e| e.worst_error())
         };
         (run(a, &nominal_cfg), run(&plant, &disturbed_cfg))

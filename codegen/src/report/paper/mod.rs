@@ -1,5 +1,8 @@
 //! `armgen report`: the whole chain on one model — derivation, linearisation, LQR for every
-//! weight set, the step and waypoint experiments — as `report.md` plus SVG plots.
+//! weight set, the step and waypoint experiments — as `report.md` plus SVG plots. Any model
+//! gets every section (one whose input is missing says why in one line); the paper's verdict,
+//! errata and wording only the paper's arm, recognised by the errata passed in (the
+//! built-in model's, or MODEL.errata.md beside a model file).
 //!
 //! Compute, then render: [`compute`] runs every experiment and fills one struct per section
 //! (and the verdict, [`verdict`]); [`render`] writes each section's Markdown and plots from
@@ -26,7 +29,8 @@ pub struct ReportSettings {
     pub step: (f64, f64, f64),
     /// Waypoint test: move and hold times per waypoint (s).
     pub waypoint_timing: (f64, f64),
-    /// Disturbance case: payload (kg), encoder bits, torque limit (N·m).
+    /// Disturbance case: payload (kg), encoder bits, torque limit (N·m) of a joint without
+    /// an effort limit of its own.
     pub disturbance: (f64, u32, f64),
     /// A tuning spec (its path as shown, and its text): when given, the report tunes a weight
     /// set to it (`armgen tune`) and shows it beside the model's sets.

@@ -5,60 +5,124 @@
 use std::fmt::Write as _;
 
 use super::compute::{
-    Claims, Equations, OperatingPoint, PrintedGain, Report, StepSection, Tuning, Waypoints,
-    WeightDesigns,
+    Claims, Control, Equations, OperatingPoint, PrintedGain, Report, StepSection, Tuning,
+    Waypoints, WeightDesigns,
 };
-use super::format::{cm, diagonal, eigenvalues, matrix, seconds, vector};
+use super::format::{diagonal, eigenvalues, matrix, seconds, vector};
+use super::verdict::printed_error_text;
 use super::CLAIM_BAND;
 use crate::control::design::Law;
 use crate::control::experiments::{StepExperiment, WaypointExperiment};
 use crate::control::tune::{self, Measured};
 use crate::model::ControllerSpec;
+use crate::program::OpCounts;
 use crate::report::plots;
 use crate::Analysis;
 
 /// The report's files: `report.md` first, then the plots in the order the text shows them.
+/// Every section is there, numbered the same for every model; one whose input is missing
+/// says so in one line and names what would enable it.
 pub fn render(a: &Analysis, r: &Report) -> Result<Vec<(String, String)>, String> {
-    let ctl = a
-        .model
-        .controller
-        .as_ref()
-        .ok_or("the model has no controller section: nothing to design")?;
     let mut md = String::new();
     let mut files = Vec::new();
-    header(&mut md, a);
-    verdict(&mut md, r);
+    header(&mut md, a, r.paper);
+    if r.paper {
+        verdict(&mut md, r);
+    }
     model(&mut md, a);
     equations(&mut md, &r.equations);
+    functions(&mut md, &r.functions);
     errata(&mut md, r.errata.as_deref());
-    operating_point(&mut md, &r.operating_point);
-    gains(&mut md, ctl, &r.gains);
-    if let Some(p) = &r.printed_gain {
-        printed_gain(&mut md, ctl, p);
+    match (&a.model.controller, &r.control) {
+        (Some(ctl), Ok(c)) => files.extend(control(&mut md, a, ctl, c, r.paper)?),
+        (_, Err(why)) => {
+            let _ = writeln!(md, "## {}\n\nNot computed: {why}.\n", CONTROL_SECTIONS[0]);
+            for title in &CONTROL_SECTIONS[1..] {
+                let _ = writeln!(
+                    md,
+                    "## {title}\n\nNot computed: no controller section (section 4).\n"
+                );
+            }
+        }
+        (None, Ok(_)) => unreachable!("the control sections need a controller section"),
     }
-    files.extend(steps(&mut md, a, ctl, &r.steps)?);
-    if let Some(c) = &r.claims {
-        claims(&mut md, c);
-    }
-    files.extend(waypoints(&mut md, a, ctl, &r.waypoints)?);
-    if let Some(t) = &r.tuning {
-        files.extend(tuning(&mut md, ctl, t)?);
-    }
-    firmware(
-        &mut md,
-        &r.firmware,
-        if r.tuning.is_some() { 10 } else { 9 },
-    );
+    firmware(&mut md, &r.firmware, 10);
     files.insert(0, ("report.md".into(), md));
     Ok(files)
 }
 
+/// The headings of sections 4 to 9.
+const CONTROL_SECTIONS: [&str; 6] = [
+    "4. Operating point and linearisation",
+    "5. LQR gains",
+    "6. Step test",
+    "7. Table 2's claims",
+    "8. Waypoint test",
+    "9. A weight set tuned to a spec (`armgen tune`)",
+];
+
+/// Sections 4 to 9, for a model with a controller section.
+fn control(
+    md: &mut String,
+    a: &Analysis,
+    ctl: &ControllerSpec,
+    c: &Control,
+    paper: bool,
+) -> Result<Vec<(String, String)>, String> {
+    let mut files = Vec::new();
+    operating_point(md, &c.operating_point, paper);
+    gains(md, ctl, &c.gains);
+    if let Some(p) = &c.printed_gain {
+        printed_gain(md, ctl, p);
+    }
+    match &c.steps {
+        Ok(steps_) => files.extend(steps(md, a, ctl, steps_, paper)?),
+        Err(why) => {
+            let _ = writeln!(md, "## {}\n\nNot run: {why}.\n", CONTROL_SECTIONS[2]);
+        }
+    }
+    match &c.claims {
+        Some(claims_) => claims(md, claims_),
+        None if c.steps.is_err() => {
+            let _ = writeln!(
+                md,
+                "## {}\n\nNot checked: no step test (section 6).\n",
+                CONTROL_SECTIONS[3]
+            );
+        }
+        None => {
+            let _ = writeln!(md, "## {}\n\nNot checked: Table 2 compares the weight sets `initial`, `q_up`, `q_down`, `r_up` and `r_down` (the paper's arm defines them), and this model does not define `initial` and one of the others.\n", CONTROL_SECTIONS[3]);
+        }
+    }
+    match &c.waypoints {
+        Ok(w) => files.extend(waypoints(md, a, ctl, w, c.printed_gain.as_ref())?),
+        Err(why) => {
+            let _ = writeln!(md, "## {}\n\nNot run: {why}.\n", CONTROL_SECTIONS[4]);
+        }
+    }
+    match &c.tuning {
+        Ok(t) => files.extend(tuning(md, ctl, t)?),
+        Err(why) => {
+            let _ = writeln!(md, "## {}\n\nNot run: {why}.\n", CONTROL_SECTIONS[5]);
+        }
+    }
+    Ok(files)
+}
+
 /// The title, the model's description and what the report contains.
-fn header(md: &mut String, a: &Analysis) {
+fn header(md: &mut String, a: &Analysis, paper: bool) {
     let model = &a.model;
     let _ = writeln!(md, "# armgen report: `{}`\n", model.name);
     let _ = writeln!(md, "{}\n", model.description);
-    let _ = writeln!(md, "Generated by `armgen report` from `{}`: the derivation, the linearisation, the LQR for every weight set, and the paper's step and waypoint experiments on the nonlinear model. SI units throughout (angles in rad unless marked).\n", crate::emit::generated_from(&model.source));
+    let experiments = if paper {
+        "the paper's step and waypoint experiments"
+    } else {
+        "the step and waypoint experiments"
+    };
+    let _ = writeln!(md, "Generated by `armgen report` from `{}`: the derivation, the linearisation, the LQR for every weight set, and {experiments} on the nonlinear model. SI units throughout (angles in rad unless marked).\n", crate::emit::generated_from(&model.source));
+    if !paper {
+        let _ = writeln!(md, "This is not the paper's arm (no errata file MODEL.errata.md beside the model): the paper's verdict and errata are not part of this report.\n");
+    }
 }
 
 /// The verdict table.
@@ -131,6 +195,26 @@ fn equations(md: &mut String, e: &Equations) {
     }
 }
 
+/// Section 2: the emitted functions and their operation counts.
+fn functions(md: &mut String, functions: &[(String, OpCounts)]) {
+    let _ = writeln!(md, "### Derived functions and their operation counts\n\nThe straight-line programs armgen emits (after common-subexpression elimination), per function: additions, multiplications, divisions, negations, sin/cos, square roots, other calls and the total.\n\n| function | adds | muls | divs | negs | trig | sqrt | calls | total |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for (name, c) in functions {
+        let _ = writeln!(
+            md,
+            "| {name} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            c.adds,
+            c.muls,
+            c.divs,
+            c.negs,
+            c.trig,
+            c.sqrts,
+            c.other_calls,
+            c.total()
+        );
+    }
+    md.push('\n');
+}
+
 /// Section 3.
 fn errata(md: &mut String, errata: Option<&str>) {
     if let Some(text) = errata {
@@ -138,17 +222,31 @@ fn errata(md: &mut String, errata: Option<&str>) {
     } else {
         let _ = writeln!(
             md,
-            "## 3. Errata\n\nNo source to compare with for this model.\n"
+            "## 3. Errata\n\nNone checked: no printed equations to compare with (a model's errata come from MODEL.errata.md beside it, as for models/sofyan3dof.ron).\n"
         );
     }
 }
 
 /// Section 4.
-fn operating_point(md: &mut String, op: &OperatingPoint) {
+fn operating_point(md: &mut String, op: &OperatingPoint, paper: bool) {
     let ff = &op.feedforward;
     let _ = writeln!(md, "## 4. Operating point and linearisation\n");
     let _ = writeln!(md, "x* = (q*, 0) with q* = {}. The holding input is u* = G(q*) = {} N·m, and f(x*, u*) = 0: the largest |q̈| there is {:.1e} rad/s² (rounding).\n", vector(&op.q), vector(&ff.u_star), ff.drift);
-    let _ = writeln!(md, "With the paper's u* = 0 instead, q̈(x*, 0) = {} rad/s²: the arm falls, so x* is not an equilibrium and ẋ = Ax + Bu is not the linearisation there. The consistent designs below use u* = G(q*).\n", vector(&op.accel_zero_input));
+    let falls = op.accel_zero_input.iter().any(|v| v.abs() >= 1e-9);
+    let zero = if paper {
+        "the paper's u* = 0"
+    } else {
+        "u* = 0"
+    };
+    if falls {
+        let _ = writeln!(md, "With {zero} instead, q̈(x*, 0) = {} rad/s²: the arm falls, so x* is not an equilibrium and ẋ = Ax + Bu is not the linearisation there. The consistent designs below use u* = G(q*).\n", vector(&op.accel_zero_input));
+    } else {
+        let _ = writeln!(
+            md,
+            "With {zero}, q̈(x*, 0) = {} rad/s²: gravity does not load the joints at q*.\n",
+            vector(&op.accel_zero_input)
+        );
+    }
     let _ = writeln!(md, "Feedforward design model (u = G(q_ref) − K(x − x_ref)), A = ∂f/∂x at (x*, u*), with the gravity gradient −M⁻¹∂G/∂q; rows q̇ then q̈, columns q then q̇ (upper right dimensionless, lower left 1/s², lower right 1/s):\n\n{}", matrix(&ff.a));
     let _ = writeln!(
         md,
@@ -171,23 +269,33 @@ fn gains(md: &mut String, ctl: &ControllerSpec, sets: &[WeightDesigns]) {
             vector(&w.r_diagonal),
             w.source
         );
-        for dsg in &w.designs {
-            let c = &dsg.continuous;
-            let disc = dsg.discrete.as_ref().expect("a period was given");
-            let _ = writeln!(md, "{}: continuous K (residual {:.1e}, closed-loop eigenvalues {} 1/s; stabilising: {}); columns q (N·m/rad) then q̇ (N·m·s/rad):\n\n{}", dsg.law.label(), c.residual, eigenvalues(&c.closed_loop_eigenvalues, false), c.stabilising, matrix(&c.k));
-            let _ = writeln!(
-                md,
-                "discrete K at T = {} s (residual {:.1e}, spectral radius {:.4}; same units):\n\n{}",
-                ctl.sample_period,
-                disc.residual,
-                disc.closed_loop_eigenvalues
-                    .iter()
-                    .map(|l| l.norm())
-                    .fold(0.0, f64::max),
-                matrix(&disc.k)
-            );
+        for (law, dsg) in &w.designs {
+            match dsg {
+                Ok(dsg) => design(md, ctl, dsg),
+                Err(e) => {
+                    let _ = writeln!(md, "{}: no design ({e}).\n", law.label());
+                }
+            }
         }
     }
+}
+
+/// Section 5: one law's continuous and discrete gains.
+fn design(md: &mut String, ctl: &ControllerSpec, dsg: &crate::control::design::Design) {
+    let c = &dsg.continuous;
+    let disc = dsg.discrete.as_ref().expect("a period was given");
+    let _ = writeln!(md, "{}: continuous K (residual {:.1e}, closed-loop eigenvalues {} 1/s; stabilising: {}); columns q (N·m/rad) then q̇ (N·m·s/rad):\n\n{}", dsg.law.label(), c.residual, eigenvalues(&c.closed_loop_eigenvalues, false), c.stabilising, matrix(&c.k));
+    let _ = writeln!(
+        md,
+        "discrete K at T = {} s (residual {:.1e}, spectral radius {:.4}; same units):\n\n{}",
+        ctl.sample_period,
+        disc.residual,
+        disc.closed_loop_eigenvalues
+            .iter()
+            .map(|l| l.norm())
+            .fold(0.0, f64::max),
+        matrix(&disc.k)
+    );
 }
 
 /// Section 5: the gain printed in the source, its fit and its closed loops.
@@ -219,9 +327,14 @@ fn steps(
     a: &Analysis,
     ctl: &ControllerSpec,
     s: &StepSection,
+    paper: bool,
 ) -> Result<Vec<(String, String)>, String> {
     let (period, step, duration) = s.config;
-    let _ = writeln!(md, "## 6. Step test (section 3.1)\n");
+    let _ = writeln!(
+        md,
+        "## 6. Step test{}\n",
+        if paper { " (section 3.1)" } else { "" }
+    );
     let conditioning: Vec<String> = s
         .conditioning
         .iter()
@@ -234,9 +347,44 @@ fn steps(
             )
         })
         .collect();
-    let _ = writeln!(md, "Each joint in turn steps from 0 to 90° from rest while the others sit at q*, on the nonlinear model (RK4, {} s steps), for {} s, with the gain designed at q* and the controller at {} s (zero-order hold). A joint at a time, as the paper does. The condition number of M where each step starts is {} (a large one means fast modes, which is why this test runs the controller faster than the model's {} s period; section 8 uses that period). Rise time 10–90 %, settling to within 2 % of the step, overshoot in % of the step, steady-state error at the end, peak |τ| and ∫τ² dt of the stepping joint.\n", step, duration, period, conditioning.join(", "), ctl.sample_period);
+    let _ = writeln!(md, "Each joint in turn steps from rest ({}) while the others sit at q*, on the nonlinear model (RK4, {} s steps), for {} s, with the gain designed at q* and the controller at {} s (zero-order hold). A joint at a time{}. The condition number of M where each step starts (dimensionless) is {} (a large one means fast modes, which is why this test runs the controller faster than the model's {} s period; section 8 uses that period). Rise time 10–90 %, settling to within 2 % of the step, overshoot in % of the step, steady-state error at the end, peak |τ| and ∫τ² dt of the stepping joint.\n", step_moves(&s.results.by_weights), step, duration, period, if paper { ", as the paper does" } else { "" }, conditioning.join(", "), ctl.sample_period);
+    step_table(md, &s.results.by_weights);
+    let _ = writeln!(
+        md,
+        "\nThe three control laws with the default weights `{}`:\n",
+        ctl.weights[ctl.default_weights].name
+    );
+    law_table(md, &s.results.by_law);
+    let _ = writeln!(md, "\nThe law u* = 0 (the paper's) has no gravity term: where gravity loads a joint its steady-state error above is not zero, since LQR without the holding input cannot reach the reference.\n");
+    let files = step_plots(md, a, &s.results.by_weights)?;
+    if let Some(printed) = &s.printed {
+        printed_steps(md, Law::from(ctl.form), printed);
+    }
+    Ok(files)
+}
+
+/// Each joint's step, start → target in degrees ("θ1: 0° → 90°, …"), from the runs made.
+fn step_moves(by_weights: &[StepExperiment]) -> String {
+    let Some(e) = by_weights.first() else {
+        return "no run".into();
+    };
+    (0..e.starts.len())
+        .map(|j| {
+            format!(
+                "θ{}: {:.1}° → {:.1}°",
+                j + 1,
+                e.starts[j][j].to_degrees() + 0.0,
+                e.targets[j][j].to_degrees() + 0.0
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Section 6: every weight set's step metrics, per joint.
+fn step_table(md: &mut String, by_weights: &[StepExperiment]) {
     let _ = writeln!(md, "| weights | joint | rise (s) | settling (s) | overshoot (%) | steady-state error (rad) | peak torque (N·m) | effort ∫τ²dt (N²·m²·s) |\n|---|---|---:|---:|---:|---:|---:|---:|");
-    for e in &s.results.by_weights {
+    for e in by_weights {
         for (j, m) in e.metrics.iter().enumerate() {
             let _ = writeln!(
                 md,
@@ -252,13 +400,12 @@ fn steps(
             );
         }
     }
-    let _ = writeln!(
-        md,
-        "\nThe three control laws with the default weights `{}`:\n",
-        ctl.weights[ctl.default_weights].name
-    );
+}
+
+/// Section 6: the laws compared, per joint.
+fn law_table(md: &mut String, by_law: &[StepExperiment]) {
     let _ = writeln!(md, "| law | joint | rise (s) | settling (s) | overshoot (%) | steady-state error (rad) | peak torque (N·m) |\n|---|---|---:|---:|---:|---:|---:|");
-    for e in &s.results.by_law {
+    for e in by_law {
         for (j, m) in e.metrics.iter().enumerate() {
             let _ = writeln!(
                 md,
@@ -273,12 +420,6 @@ fn steps(
             );
         }
     }
-    let _ = writeln!(md, "\nThe paper's law has no gravity term: where gravity loads a joint its steady-state error above is not zero, since LQR without the holding input cannot reach the reference.\n");
-    let files = step_plots(md, a, &s.results.by_weights)?;
-    if let Some(printed) = &s.printed {
-        printed_steps(md, Law::from(ctl.form), printed);
-    }
-    Ok(files)
 }
 
 /// Section 6: one step plot per joint, every weight set overlaid, with its caption.
@@ -372,7 +513,7 @@ fn claims(md: &mut String, c: &Claims) {
 
 /// A waypoint run's error table (cm).
 fn waypoint_table(md: &mut String, e: &WaypointExperiment) {
-    let _ = writeln!(md, "| waypoint | reference x, y, z (cm) | reached x, y, z (cm) | error x | error y | error z |");
+    let _ = writeln!(md, "| waypoint | reference x, y, z (cm) | reached x, y, z (cm) | error x (cm) | error y (cm) | error z (cm) |");
     let _ = writeln!(md, "|---|---|---|---:|---:|---:|");
     let cm = |p: [f64; 3]| {
         format!(
@@ -413,35 +554,55 @@ fn waypoints(
     a: &Analysis,
     ctl: &ControllerSpec,
     w: &Waypoints,
+    printed_gain: Option<&PrintedGain>,
 ) -> Result<Vec<(String, String)>, String> {
     let (payload, bits, limit) = w.disturbance;
     let (move_time, hold_time) = w.timing;
     let _ = writeln!(md, "## 8. Waypoint test (section 3.2, Tables 3 and 4)\n");
+    let how = match &a.model.ik {
+        Some(_) => "the model's closed-form IK (its `ik` section; for the paper's arm the paper's branch, θ3 ∈ (0, π))",
+        None => "the numeric IK (damped least squares within the joint limits, `armgen ik`)",
+    };
+    let _ = writeln!(md, "Joint targets by {how}:\n");
+    let n = a.model.dof();
+    let joints: Vec<String> = (1..=n).map(|j| format!("θ{j}")).collect();
     let _ = writeln!(
         md,
-        "Joint targets by the closed-form IK (the paper's branch, θ3 ∈ (0, π)):\n"
-    );
-    let _ = writeln!(
-        md,
-        "| waypoint | x, y, z (cm) | θ1, θ2, θ3 (deg) |\n|---|---|---|"
+        "| waypoint | x, y, z (cm) | {} (deg) |\n|---|---|---|",
+        joints.join(", ")
     );
     for (p, q) in a.model.waypoints.iter().zip(&w.nominal.joint_targets) {
+        let angles: Vec<String> = q
+            .iter()
+            .map(|v| format!("{:.2}", v.to_degrees() + 0.0))
+            .collect();
         let _ = writeln!(
             md,
-            "| {} | {:.1}, {:.1}, {:.1} | {:.2}, {:.2}, {:.2} |",
+            "| {} | {:.1}, {:.1}, {:.1} | {} |",
             p.name,
             p.xyz[0] * 100.0,
             p.xyz[1] * 100.0,
             p.xyz[2] * 100.0,
-            q[0].to_degrees(),
-            q[1].to_degrees(),
-            q[2].to_degrees()
+            angles.join(", ")
         );
     }
     let _ = writeln!(md, "\nThe arm starts at rest on waypoint 1, moves to each next one along a minimum-jerk joint trajectory in {move_time} s and holds for {hold_time} s; the position is measured at the end of each hold. Controller: {}, weights `{}`, at {} Hz, with gains designed at every waypoint and, each tick, the one of the waypoint nearest to the reference applied (gain scheduling: the paper's \"gain tuned for the trajectory\" done per operating point; switching by segment instead applies a gain designed for a very different M11 and goes unstable at this rate leaving the pick and place points).\n", Law::from(ctl.form).label(), ctl.weights[ctl.waypoint_weights].name, (1.0 / ctl.sample_period).round());
     let _ = writeln!(md, "Nominal (plant = model, exact sensors):\n");
     waypoint_table(md, &w.nominal);
-    let _ = writeln!(md, "\nDisturbed: an unmodelled {} g payload at the tool, {}-bit encoders (velocities by differencing), torque limits ±{} N·m:\n", payload * 1000.0, bits, limit);
+    let own = a
+        .model
+        .joints
+        .iter()
+        .filter(|j| j.limits.2.is_finite())
+        .count();
+    let limits = match own {
+        0 => format!("torque limits ±{limit} N·m"),
+        k if k == n => "torque limits at each joint's effort limit".to_string(),
+        _ => format!(
+            "torque limits at each joint's effort limit, ±{limit} N·m where the model states none"
+        ),
+    };
+    let _ = writeln!(md, "\nDisturbed: an unmodelled {} g payload at the tool, {}-bit encoders (velocities by differencing), {limits}:\n", payload * 1000.0, bits);
     waypoint_table(md, &w.disturbed);
     let (worst_nominal, worst_disturbed) = w.worst;
     let meets = |w: f64| if w <= 0.01 { "meets" } else { "misses" };
@@ -463,9 +624,9 @@ fn waypoints(
     ];
     let _ = writeln!(md, "![waypoint path](waypoints.svg)\n");
     let _ = writeln!(md, "![waypoint error per axis, nominal and disturbed, against the 1 cm requirement](waypoint_errors.svg)");
-    if let Some((wn, wd)) = w.printed {
-        let text = |w: Option<f64>| w.map_or_else(|| "none (the run fails)".to_string(), cm);
-        let _ = writeln!(md, "\nThe gain printed in the source, applied as given at every waypoint ({}): largest error {} nominal, {} disturbed.\n", Law::from(ctl.form).label(), text(wn), text(wd));
+    if let Some((wn, wd)) = &w.printed {
+        let diverges = printed_gain.is_some_and(|p| p.model_law(ctl).1 >= 1.0);
+        let _ = writeln!(md, "\nThe gain printed in the source, applied as given at every waypoint ({}): largest error: nominal {}; disturbed {}.\n", Law::from(ctl.form).label(), printed_error_text(wn, diverges), printed_error_text(wd, diverges));
     }
     Ok(files)
 }

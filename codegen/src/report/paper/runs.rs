@@ -45,25 +45,32 @@ pub fn run_steps(
         progress(&format!("step test, weights `{}`", w.name));
         by_weights.push(experiments::step_test(a, w, law, &config)?);
     }
+    // The model's law with the default weights is a run made above (unless the default set
+    // is the waypoint set): the same simulation, so it is reused.
+    let default = &ctl.weights[ctl.default_weights];
     let mut by_law = Vec::new();
     for l in [
         Law::Feedforward,
         Law::GravityCompensation,
         Law::PaperZeroInput,
     ] {
-        progress(&format!("step test, {}", l.label()));
-        by_law.push(experiments::step_test(
-            a,
-            &ctl.weights[ctl.default_weights],
-            l,
-            &config,
-        )?);
+        let made = by_weights
+            .iter()
+            .find(|e| l == law && e.weights == default.name && e.law == l);
+        match made {
+            Some(e) => by_law.push(e.clone()),
+            None => {
+                progress(&format!("step test, {}", l.label()));
+                by_law.push(experiments::step_test(a, default, l, &config)?);
+            }
+        }
     }
     Ok(StepResults { by_weights, by_law })
 }
 
 /// The waypoint test's settings: nominal (the controller's period, exact sensors) and
-/// disturbed (also quantised encoders and torque limits), and the disturbed plant (the
+/// disturbed (also quantised encoders and torque limits: each joint's effort limit, or the
+/// setting's limit for a joint without one), and the disturbed plant (the
 /// model with the payload).
 pub(super) fn waypoint_configs(
     a: &Analysis,
@@ -75,7 +82,20 @@ pub(super) fn waypoint_configs(
     let (payload, bits, limit) = settings.disturbance;
     let mut disturbed = nominal.clone();
     disturbed.encoder_bits = Some(bits);
-    disturbed.torque_limits = Some(vec![limit; a.model.dof()]);
+    // A joint's own effort limit where the model states one, the setting's otherwise.
+    let limits = a
+        .model
+        .joints
+        .iter()
+        .map(|j| {
+            if j.limits.2.is_finite() {
+                j.limits.2
+            } else {
+                limit
+            }
+        })
+        .collect();
+    disturbed.torque_limits = Some(limits);
     (nominal, disturbed, analyze(with_payload(&a.model, payload)))
 }
 

@@ -8,7 +8,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::{color, err, legend, short, waypoint_label, REQUIREMENT};
+use super::{color, err, legend_height, legend_strip, short, waypoint_label, Key, REQUIREMENT};
 use crate::control::experiments::WaypointExperiment;
 
 /// What every panel of the error chart shares: the waypoints' labels, the y range and the
@@ -75,7 +75,7 @@ fn error_panel(
         .draw()
         .map_err(err)?;
     let width = (SLOT * 7 / 10) / runs.len().max(1) as i32;
-    for (ri, (label, e)) in runs.iter().enumerate() {
+    for (ri, (_, e)) in runs.iter().enumerate() {
         let c = color(ri);
         let bar = |k: usize, r: &crate::control::experiments::WaypointRow| {
             let x0 = k as i32 * SLOT + SLOT * 15 / 100 + ri as i32 * width;
@@ -86,9 +86,7 @@ fn error_panel(
                 let (x0, v) = bar(k, r);
                 Rectangle::new([(x0, 0.0), (x0 + width, v)], c.filled())
             }))
-            .map_err(err)?
-            .label(label.to_string())
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], c.filled()));
+            .map_err(err)?;
         // The value above each bar (read upwards), so that an error too small to
         // see as a bar still reads "0.000".
         let font = ("sans-serif", 10)
@@ -104,11 +102,7 @@ fn error_panel(
             }))
             .map_err(err)?;
     }
-    requirement_line(&mut chart, scale, slots)?;
-    if axis == 0 {
-        legend(&mut chart, SeriesLabelPosition::UpperRight)?;
-    }
-    Ok(())
+    requirement_line(&mut chart, scale, slots)
 }
 
 /// A panel of the error chart.
@@ -127,9 +121,7 @@ fn requirement_line(
             [(0, requirement), (slots * SLOT, requirement)],
             REQUIREMENT.stroke_width(2),
         ))
-        .map_err(err)?
-        .label(scale.requirement_label.clone())
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], REQUIREMENT.stroke_width(2)));
+        .map_err(err)?;
     chart
         .draw_series(std::iter::once(Text::new(
             scale.requirement_label.clone(),
@@ -165,14 +157,14 @@ pub fn waypoint_errors(
         .fold(0.0, f64::max);
     let scale = ErrorScale {
         labels,
-        // Headroom above the requirement line for the legend.
-        y_hi: (worst.max(requirement_cm) * 1.6).max(1e-3),
+        // Headroom above the tallest bar for its value, read upwards.
+        y_hi: (worst.max(requirement_cm) * 1.4).max(1e-3),
         requirement_cm,
         requirement_label: format!("requirement: ≤ {} cm", short(requirement_cm, 3)),
     };
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (1260, 460)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (1260, 490)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         let root = root
             .titled(
@@ -180,7 +172,15 @@ pub fn waypoint_errors(
                 ("sans-serif", 20),
             )
             .map_err(err)?;
-        for (axis, panel) in root.split_evenly((1, 3)).iter().enumerate() {
+        let mut entries: Vec<(String, Key)> = runs
+            .iter()
+            .enumerate()
+            .map(|(k, (label, _))| (label.to_string(), Key::Bar(color(k))))
+            .collect();
+        entries.push((scale.requirement_label.clone(), Key::Line(REQUIREMENT)));
+        let (strip, panels) = root.split_vertically(legend_height(&root, &entries));
+        legend_strip(&strip, &entries)?;
+        for (axis, panel) in panels.split_evenly((1, 3)).iter().enumerate() {
             error_panel(panel, axis, runs, &scale)?;
         }
         root.present().map_err(err)?;

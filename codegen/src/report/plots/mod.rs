@@ -21,6 +21,7 @@ pub use path::waypoint_plot;
 pub use step::step_comparison;
 pub use tradeoff::tradeoff_plot;
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 /// Most points drawn for one trace (one polyline).
@@ -93,19 +94,133 @@ fn short(v: f64, digits: usize) -> String {
     }
 }
 
-/// Draws the legend box of a chart.
-fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
-    chart: &mut ChartContext<'a, DB, CT>,
-    position: SeriesLabelPosition,
+/// The fill of a legend strip's frame: every legend of the report is drawn outside the
+/// plotting areas, in a strip framed with this colour (the tests find it by it).
+pub const LEGEND_FILL: RGBColor = RGBColor(250, 250, 250);
+
+/// How a legend entry is drawn.
+#[derive(Clone, Copy)]
+enum Key {
+    /// A solid line of this colour.
+    Line(RGBColor),
+    /// A black dashed line (a reference).
+    Dashed,
+    /// A black circle (a waypoint).
+    Marker,
+    /// A filled box of this colour (a bar).
+    Bar(RGBColor),
+}
+
+/// The height of one row of a legend strip (px).
+const LEGEND_ROW: i32 = 24;
+
+/// The width (px) of a legend label.
+fn text_width(area: &DrawingArea<SVGBackend<'_>, Shift>, label: &str) -> i32 {
+    let style = TextStyle::from(("sans-serif", 13).into_font());
+    area.estimate_text_size(label, &style)
+        .map_or(8 * label.chars().count() as i32, |s| s.0 as i32)
+}
+
+/// The entries' positions in rows across `width` px: (x, row) of each entry's key.
+fn legend_layout(
+    area: &DrawingArea<SVGBackend<'_>, Shift>,
+    entries: &[(String, Key)],
+    width: i32,
+) -> Vec<(i32, i32)> {
+    let (mut x, mut row) = (10, 0);
+    let mut at = Vec::new();
+    for (label, _) in entries {
+        let w = 28 + text_width(area, label) + 18;
+        if x > 10 && x + w > width - 10 {
+            (x, row) = (10, row + 1);
+        }
+        at.push((x, row));
+        x += w;
+    }
+    at
+}
+
+/// Rows a legend strip of `entries` needs across `width` px.
+fn legend_rows(
+    area: &DrawingArea<SVGBackend<'_>, Shift>,
+    entries: &[(String, Key)],
+    width: i32,
+) -> i32 {
+    legend_layout(area, entries, width)
+        .last()
+        .map_or(0, |&(_, row)| row + 1)
+}
+
+/// Draws a legend strip on `area` (which holds no plot): the entries in rows, in a frame
+/// filled with [`LEGEND_FILL`]. A legend outside the plots never covers data.
+fn legend_strip(
+    area: &DrawingArea<SVGBackend<'_>, Shift>,
+    entries: &[(String, Key)],
 ) -> Result<(), String> {
-    chart
-        .configure_series_labels()
-        .position(position)
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.85))
-        .label_font(("sans-serif", 13))
-        .draw()
-        .map_err(err)
+    let (w, _) = area.dim_in_pixel();
+    let layout = legend_layout(area, entries, w as i32);
+    let rows = layout.last().map_or(0, |&(_, row)| row + 1);
+    let right = layout
+        .iter()
+        .zip(entries)
+        .map(|(&(x, _), (label, _))| x + 28 + text_width(area, label))
+        .max()
+        .unwrap_or(10);
+    area.draw(&Rectangle::new(
+        [(4, 2), (right + 8, rows * LEGEND_ROW + 4)],
+        LEGEND_FILL.filled(),
+    ))
+    .map_err(err)?;
+    area.draw(&Rectangle::new(
+        [(4, 2), (right + 8, rows * LEGEND_ROW + 4)],
+        BLACK.stroke_width(1),
+    ))
+    .map_err(err)?;
+    let font = ("sans-serif", 13).into_font();
+    for (&(x, row), (label, key)) in layout.iter().zip(entries) {
+        let y = row * LEGEND_ROW + 3 + LEGEND_ROW / 2;
+        match *key {
+            Key::Line(c) => area.draw(&PathElement::new(
+                vec![(x, y), (x + 20, y)],
+                c.stroke_width(2),
+            )),
+            Key::Dashed => area
+                .draw(&PathElement::new(
+                    vec![(x, y), (x + 8, y)],
+                    BLACK.stroke_width(1),
+                ))
+                .and_then(|()| {
+                    area.draw(&PathElement::new(
+                        vec![(x + 12, y), (x + 20, y)],
+                        BLACK.stroke_width(1),
+                    ))
+                }),
+            Key::Marker => area.draw(&Circle::new((x + 10, y), 4, BLACK.stroke_width(2))),
+            Key::Bar(c) => area.draw(&Rectangle::new(
+                [(x + 3, y - 5), (x + 17, y + 5)],
+                c.filled(),
+            )),
+        }
+        .map_err(err)?;
+        area.draw(&Text::new(
+            label.clone(),
+            (x + 28, y),
+            font.clone()
+                .into_text_style(area)
+                .pos(plotters::style::text_anchor::Pos::new(
+                    plotters::style::text_anchor::HPos::Left,
+                    plotters::style::text_anchor::VPos::Center,
+                )),
+        ))
+        .map_err(err)?;
+    }
+    Ok(())
+}
+
+/// The height (px) of a legend strip of `entries` across `area`'s width, margins included.
+fn legend_height(area: &DrawingArea<SVGBackend<'_>, Shift>, entries: &[(String, Key)]) -> u32 {
+    let (w, _) = area.dim_in_pixel();
+    (legend_rows(area, entries, w as i32) * LEGEND_ROW + 10) as u32
 }
 
 /// The label drawn beside waypoint `k` (0-based): its name, prefixed by its number 1, 2, …

@@ -3,7 +3,9 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{color, decimate, err, legend, range, waypoint_label, MAX_POINTS};
+use super::{
+    color, decimate, err, legend_height, legend_strip, range, waypoint_label, Key, MAX_POINTS,
+};
 use crate::control::experiments::WaypointExperiment;
 
 /// Widens (lo, hi) ranges so that one unit is the same number of pixels on both axes of a
@@ -48,7 +50,6 @@ fn path_view(
     paths: &[(&str, Vec<[f64; 3]>)],
     (a, b): (usize, usize),
     title: &str,
-    legend_at: Option<SeriesLabelPosition>,
 ) -> Result<(), String> {
     const AXES: [&str; 3] = ["x (cm)", "y (cm)", "z (cm)"];
     let area = area.titled(title, ("sans-serif", 16)).map_err(err)?;
@@ -88,17 +89,14 @@ fn path_view(
         .axis_desc_style(("sans-serif", 13))
         .draw()
         .map_err(err)?;
-    for (k, (label, path)) in paths.iter().enumerate() {
-        let c = color(k);
+    for (k, (_, path)) in paths.iter().enumerate() {
         let pts: Vec<(f64, f64)> = path.iter().map(cm).collect();
         chart
             .draw_series(LineSeries::new(
                 decimate(&pts, MAX_POINTS),
-                c.stroke_width(2),
+                color(k).stroke_width(2),
             ))
-            .map_err(err)?
-            .label(label.to_string())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+            .map_err(err)?;
     }
     let px_per_cm = f64::from(pixels.0.max(1)) / (x_hi - x_lo);
     let groups = waypoint_groups(e, &cm, px_per_cm);
@@ -109,18 +107,13 @@ fn path_view(
                 + Circle::new((0, 0), 5, BLACK.stroke_width(2))
                 + Text::new(labels.join(", "), (8, -18), font.clone())
         }))
-        .map_err(err)?
-        .label("waypoint (number, name)")
-        .legend(|(x, y)| Circle::new((x + 9, y), 4, BLACK.stroke_width(2)));
-    if let Some(position) = legend_at {
-        legend(&mut chart, position)?;
-    }
+        .map_err(err)?;
     Ok(())
 }
 
 /// The paper's Figure 9: the tool path in three orthographic views — top (x–y), side (x–z)
 /// and front (y–z), each at equal aspect ratio — with every waypoint marked and labelled with
-/// its number and name. `paths` are (label, tool positions in m) pairs, e.g. nominal and
+/// its number and name; the legend in a strip above the views, clear of the data. `paths` are (label, tool positions in m) pairs, e.g. nominal and
 /// disturbed.
 pub fn waypoint_plot(
     e: &WaypointExperiment,
@@ -128,22 +121,23 @@ pub fn waypoint_plot(
 ) -> Result<String, String> {
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (1260, 520)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (1260, 550)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         let root = root
             .titled("Tool path and waypoints", ("sans-serif", 20))
             .map_err(err)?;
-        let views = root.split_evenly((1, 3));
-        path_view(
-            &views[0],
-            e,
-            paths,
-            (0, 1),
-            "top view (x–y)",
-            Some(SeriesLabelPosition::LowerLeft),
-        )?;
-        path_view(&views[1], e, paths, (0, 2), "side view (x–z)", None)?;
-        path_view(&views[2], e, paths, (1, 2), "front view (y–z)", None)?;
+        let mut entries: Vec<(String, Key)> = paths
+            .iter()
+            .enumerate()
+            .map(|(k, (label, _))| (label.to_string(), Key::Line(color(k))))
+            .collect();
+        entries.push(("waypoint (number, name)".into(), Key::Marker));
+        let (strip, views) = root.split_vertically(legend_height(&root, &entries));
+        legend_strip(&strip, &entries)?;
+        let views = views.split_evenly((1, 3));
+        path_view(&views[0], e, paths, (0, 1), "top view (x–y)")?;
+        path_view(&views[1], e, paths, (0, 2), "side view (x–z)")?;
+        path_view(&views[2], e, paths, (1, 2), "front view (y–z)")?;
         root.present().map_err(err)?;
     }
     Ok(svg)

@@ -6,7 +6,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::{color, decimate, err, legend, nice_ceil, range, short, MAX_POINTS};
+use super::{
+    color, decimate, err, legend_height, legend_strip, nice_ceil, range, short, Key, MAX_POINTS,
+};
 use crate::control::experiments::StepExperiment;
 
 /// The time axis of a step plot.
@@ -128,19 +130,18 @@ fn time_chart<'a, 'b>(
     Ok(chart)
 }
 
-/// One line per weight set, labelled with the set's name.
+/// One line per weight set, in the set's colour (the legend strip above names them).
 fn set_lines(
     chart: &mut TimeChart<'_, '_>,
-    experiments: &[&StepExperiment],
-    traces: &[Vec<(f64, f64)>],
+    traces: &[(usize, &Vec<(f64, f64)>)],
 ) -> Result<(), String> {
-    for (k, (e, pts)) in experiments.iter().zip(traces).enumerate() {
-        let c = color(k);
+    for &(k, pts) in traces {
         chart
-            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
-            .map_err(err)?
-            .label(e.weights.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+            .draw_series(LineSeries::new(
+                pts.iter().copied(),
+                color(k).stroke_width(2),
+            ))
+            .map_err(err)?;
     }
     Ok(())
 }
@@ -148,7 +149,6 @@ fn set_lines(
 /// The top panel of a step plot: joint `j`'s angle per set, the step target dashed.
 fn step_angle_panel(
     area: &DrawingArea<SVGBackend<'_>, Shift>,
-    experiments: &[&StepExperiment],
     angles: &[Vec<(f64, f64)>],
     j: usize,
     t_show: f64,
@@ -164,14 +164,9 @@ fn step_angle_panel(
             4,
             reference,
         ))
-        .map_err(err)?
-        .label(format!("reference: step target {}°", short(target, 1)))
-        .legend(move |(x, y)| {
-            EmptyElement::at((x, y))
-                + PathElement::new(vec![(0, 0), (7, 0)], reference)
-                + PathElement::new(vec![(11, 0), (18, 0)], reference)
-        });
-    set_lines(&mut chart, experiments, angles)?;
+        .map_err(err)?;
+    let traces: Vec<(usize, &Vec<(f64, f64)>)> = angles.iter().enumerate().collect();
+    set_lines(&mut chart, &traces)?;
     chart
         .draw_series(std::iter::once(Text::new(
             format!("target {}°", short(target, 1)),
@@ -182,12 +177,46 @@ fn step_angle_panel(
                 .pos(Pos::new(HPos::Right, VPos::Bottom)),
         )))
         .map_err(err)?;
-    legend(&mut chart, SeriesLabelPosition::LowerRight)
+    Ok(())
 }
 
+/// The torque panels of a step plot: one per weight set, each with its own τ range (so that
+/// one set's spike does not flatten the others), captioned with the set's name and peak.
+fn torque_panels(
+    area: &DrawingArea<SVGBackend<'_>, Shift>,
+    experiments: &[&StepExperiment],
+    torques: &[Vec<(f64, f64)>],
+    j: usize,
+    t_show: f64,
+) -> Result<(), String> {
+    let columns = TORQUE_COLUMNS.min(experiments.len().max(1));
+    let rows = experiments.len().div_ceil(columns).max(1);
+    let panels = area.split_evenly((rows, columns));
+    for (k, ((e, pts), panel)) in experiments.iter().zip(torques).zip(&panels).enumerate() {
+        let peak = pts.iter().fold(0.0_f64, |m, p| m.max(p.1.abs()));
+        let panel = panel
+            .titled(
+                &format!("{} (peak |τ{}| {} N·m)", e.weights, j + 1, short(peak, 3)),
+                ("sans-serif", 14).into_font().color(&color(k)),
+            )
+            .map_err(err)?;
+        let range = range(pts.iter().map(|p| p.1).chain([0.0]));
+        let mut chart = time_chart(&panel, t_show, range, format!("τ{} (N·m)", j + 1))?;
+        set_lines(&mut chart, &[(k, pts)])?;
+    }
+    Ok(())
+}
+
+/// Torque panels per row of a step plot.
+const TORQUE_COLUMNS: usize = 3;
+
+/// Height of one row of torque panels (px).
+const TORQUE_ROW: u32 = 230;
+
 /// The paper's Figures 7 and 8 for one joint: the step of joint `joint` (0-based) under every
-/// weight set in `experiments`, overlaid — the joint angle over time with the step target
-/// marked (top) and the joint's torque over time (bottom). Each joint steps in its own run of
+/// weight set in `experiments` — the joint angle over time, every set overlaid, with the step
+/// target marked (top), and the joint's torque over time in one panel per set, each with its
+/// own range (bottom); the legend in a strip above the plots. Each joint steps in its own run of
 /// the step test while the other joints hold at the operating point; the caption says so.
 pub fn step_comparison(experiments: &[&StepExperiment], joint: usize) -> Result<String, String> {
     let first = experiments.first().ok_or("no step experiments to plot")?;
@@ -207,9 +236,21 @@ pub fn step_comparison(experiments: &[&StepExperiment], joint: usize) -> Result<
         e.runs[j].q[i][j].to_degrees()
     });
     let torques = step_traces(experiments, j, t_show, &|e, i| e.runs[j].u[i][j]);
+    let rows = experiments.len().div_ceil(TORQUE_COLUMNS).max(1) as u32;
+    let notes = step_notes(first, j, &window);
+    let mut entries: Vec<(String, Key)> = experiments
+        .iter()
+        .enumerate()
+        .map(|(k, e)| (e.weights.clone(), Key::Line(color(k))))
+        .collect();
+    entries.push((
+        format!("reference: step target {}°", short(target, 1)),
+        Key::Dashed,
+    ));
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (960, 780)).into_drawing_area();
+        let height = 30 + 22 * notes.len() as u32 + 40 + 380 + rows * TORQUE_ROW;
+        let root = SVGBackend::with_string(&mut svg, (960, height)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         let mut root = root
             .titled(
@@ -223,15 +264,14 @@ pub fn step_comparison(experiments: &[&StepExperiment], joint: usize) -> Result<
                 ("sans-serif", 20),
             )
             .map_err(err)?;
-        for note in &step_notes(first, j, &window) {
+        for note in &notes {
             root = root.titled(note, ("sans-serif", 15)).map_err(err)?;
         }
-        let (top, bottom) = root.split_vertically(380);
-        step_angle_panel(&top, experiments, &angles, j, t_show, (start, target))?;
-        let range = range(torques.iter().flatten().map(|p| p.1).chain([0.0]));
-        let mut chart = time_chart(&bottom, t_show, range, format!("τ{} (N·m)", j + 1))?;
-        set_lines(&mut chart, experiments, &torques)?;
-        legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        let (strip, rest) = root.split_vertically(legend_height(&root, &entries));
+        legend_strip(&strip, &entries)?;
+        let (top, bottom) = rest.split_vertically(380);
+        step_angle_panel(&top, &angles, j, t_show, (start, target))?;
+        torque_panels(&bottom, experiments, &torques, j, t_show)?;
         root.present().map_err(err)?;
     }
     Ok(svg)

@@ -5,17 +5,21 @@ use plotters::prelude::*;
 use super::{color, err, range, short};
 
 /// The trade-off of a weight set as R is scaled by ρ (see `control::tune::tradeoff`): per
-/// joint, peak |τ| against rise time, one point per ρ, labelled with ρ. Points whose step never
+/// joint, peak |τ| against rise time, one point per ρ, labelled with ρ; at most four joints'
+/// panels a row. Points whose step never
 /// rises are left out (their rise time does not exist).
 pub fn tradeoff_plot(
     rows: &[crate::control::tune::TradeoffRow],
     weights: &str,
 ) -> Result<String, String> {
     let n = rows.first().map_or(0, |r| r.1.len());
+    // At most four panels a row, so that a 6- or 7-joint arm stays readable.
+    let columns = n.clamp(1, 4);
+    let grid_rows = n.div_ceil(columns).max(1);
     let mut svg = String::new();
     {
-        let root =
-            SVGBackend::with_string(&mut svg, (420 * n.max(1) as u32, 420)).into_drawing_area();
+        let size = (420 * columns as u32, 40 + 380 * grid_rows as u32);
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         let root = root
             .titled(
@@ -23,8 +27,8 @@ pub fn tradeoff_plot(
                 ("sans-serif", 18),
             )
             .map_err(err)?;
-        let panels = root.split_evenly((1, n.max(1)));
-        for (j, panel) in panels.iter().enumerate() {
+        let panels = root.split_evenly((grid_rows, columns));
+        for (j, panel) in panels.iter().enumerate().take(n) {
             let points: Vec<(f64, f64, f64)> = rows
                 .iter()
                 .filter_map(|(rho, joints)| {

@@ -1,5 +1,7 @@
-//! `armgen report`: the paper report (derivation, LQR, experiments, tuning, firmware in the
-//! loop) computed by the library and written into a directory as report.md and SVG plots.
+//! `armgen report`: the report of any model (derivation, LQR, experiments, tuning, firmware
+//! in the loop) computed by the library and written into a directory as report.md and SVG
+//! plots; the paper's verdict and errata for the paper's arm, recognised by its errata file
+//! (MODEL.errata.md beside the model, or the built-in paper's arm).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -19,7 +21,8 @@ const PAPER_SPEC: &str = include_str!("../../../../../models/specs/sofyan3dof_wa
 const PAPER_MODEL_PATH: &str = "models/sofyan3dof.ron";
 const PAPER_SPEC_PATH: &str = "models/specs/sofyan3dof_waypoints.ron";
 
-/// The main job: derivation, LQR, experiments and plots into DIR/report.md and SVGs.
+/// The main job: derivation, LQR, experiments and plots into DIR/report.md and SVGs, for any
+/// model (sections whose input is missing say so).
 #[derive(clap::Args)]
 pub struct Args {
     /// The model file (default: the paper's arm, built in).
