@@ -95,7 +95,7 @@ fn control(
         }
     }
     match &c.waypoints {
-        Ok(w) => files.extend(waypoints(md, a, ctl, w, c.printed_gain.as_ref())?),
+        Ok(w) => files.extend(waypoints(md, a, ctl, w, c.printed_gain.as_ref(), paper)?),
         Err(why) => {
             let _ = writeln!(md, "## {}\n\nNot run: {why}.\n", CONTROL_SECTIONS[4]);
         }
@@ -555,10 +555,19 @@ fn waypoints(
     ctl: &ControllerSpec,
     w: &Waypoints,
     printed_gain: Option<&PrintedGain>,
+    paper: bool,
 ) -> Result<Vec<(String, String)>, String> {
     let (payload, bits, limit) = w.disturbance;
     let (move_time, hold_time) = w.timing;
-    let _ = writeln!(md, "## 8. Waypoint test (section 3.2, Tables 3 and 4)\n");
+    let _ = writeln!(
+        md,
+        "## 8. Waypoint test{}\n",
+        if paper {
+            " (section 3.2, Tables 3 and 4)"
+        } else {
+            ""
+        }
+    );
     let how = match &a.model.ik {
         Some(_) => "the model's closed-form IK (its `ik` section; for the paper's arm the paper's branch, θ3 ∈ (0, π))",
         None => "the numeric IK (damped least squares within the joint limits, `armgen ik`)",
@@ -586,7 +595,7 @@ fn waypoints(
             angles.join(", ")
         );
     }
-    let _ = writeln!(md, "\nThe arm starts at rest on waypoint 1, moves to each next one along a minimum-jerk joint trajectory in {move_time} s and holds for {hold_time} s; the position is measured at the end of each hold. Controller: {}, weights `{}`, at {} Hz, with gains designed at every waypoint and, each tick, the one of the waypoint nearest to the reference applied (gain scheduling: the paper's \"gain tuned for the trajectory\" done per operating point; switching by segment instead applies a gain designed for a very different M11 and goes unstable at this rate leaving the pick and place points).\n", Law::from(ctl.form).label(), ctl.weights[ctl.waypoint_weights].name, (1.0 / ctl.sample_period).round());
+    let _ = writeln!(md, "\nThe arm starts at rest on waypoint 1, moves to each next one along a minimum-jerk joint trajectory in {move_time} s and holds for {hold_time} s; the position is measured at the end of each hold. Controller: {}, weights `{}`, at {} Hz, with gains designed at every waypoint and, each tick, the one of the waypoint nearest to the reference applied ({}).\n", Law::from(ctl.form).label(), ctl.weights[ctl.waypoint_weights].name, (1.0 / ctl.sample_period).round(), if paper { "gain scheduling: the paper's \"gain tuned for the trajectory\" done per operating point; switching by segment instead applies a gain designed for a very different M11 and goes unstable at this rate leaving the pick and place points" } else { "gain scheduling" });
     let _ = writeln!(md, "Nominal (plant = model, exact sensors):\n");
     waypoint_table(md, &w.nominal);
     let own = a
@@ -606,7 +615,7 @@ fn waypoints(
     waypoint_table(md, &w.disturbed);
     let (worst_nominal, worst_disturbed) = w.worst;
     let meets = |w: f64| if w <= 0.01 { "meets" } else { "misses" };
-    let _ = writeln!(md, "\nLargest error on any axis: {:.3} cm nominal, {:.3} cm disturbed — {} / {} the paper's requirement of ≤ 1 cm on every axis.\n", worst_nominal * 100.0, worst_disturbed * 100.0, meets(worst_nominal), meets(worst_disturbed));
+    let _ = writeln!(md, "\nLargest error on any axis: {:.3} cm nominal, {:.3} cm disturbed — {} / {} {} of ≤ 1 cm on every axis.\n", worst_nominal * 100.0, worst_disturbed * 100.0, meets(worst_nominal), meets(worst_disturbed), if paper { "the paper's requirement" } else { "a requirement" });
     let paths = [
         ("nominal", tool_path(a, &w.nominal)),
         ("disturbed", tool_path(a, &w.disturbed)),
