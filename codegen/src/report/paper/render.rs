@@ -355,6 +355,9 @@ fn steps(
         ctl.weights[ctl.default_weights].name
     );
     law_table(md, &s.results.by_law);
+    for (law, why) in &s.results.law_failures {
+        let _ = writeln!(md, "| {} | no run: {why} | | | | | |", law.label());
+    }
     let _ = writeln!(md, "\nThe law u* = 0 (the paper's) has no gravity term: where gravity loads a joint its steady-state error above is not zero, since LQR without the holding input cannot reach the reference.\n");
     let files = step_plots(md, a, &s.results.by_weights)?;
     if let Some(printed) = &s.printed {

@@ -14,8 +14,10 @@ use crate::{analyze, Analysis};
 pub struct StepResults {
     /// One per weight set, in model order (the model's controller form).
     pub by_weights: Vec<StepExperiment>,
-    /// The default weights with every law.
+    /// The default weights with every law whose run succeeded.
     pub by_law: Vec<StepExperiment>,
+    /// The laws compared whose design or run failed, and why.
+    pub law_failures: Vec<(Law, String)>,
 }
 
 /// The model's controller section, or the error every run gives without one.
@@ -48,7 +50,7 @@ pub fn run_steps(
     // The model's law with the default weights is a run made above (unless the default set
     // is the waypoint set): the same simulation, so it is reused.
     let default = &ctl.weights[ctl.default_weights];
-    let mut by_law = Vec::new();
+    let (mut by_law, mut law_failures) = (Vec::new(), Vec::new());
     for l in [
         Law::Feedforward,
         Law::GravityCompensation,
@@ -61,11 +63,20 @@ pub fn run_steps(
             Some(e) => by_law.push(e.clone()),
             None => {
                 progress(&format!("step test, {}", l.label()));
-                by_law.push(experiments::step_test(a, default, l, &config)?);
+                // A comparison law that fails does not take the model's runs with it.
+                match experiments::step_test(a, default, l, &config) {
+                    Ok(e) => by_law.push(e),
+                    Err(e) if l != law => law_failures.push((l, e)),
+                    Err(e) => return Err(e),
+                }
             }
         }
     }
-    Ok(StepResults { by_weights, by_law })
+    Ok(StepResults {
+        by_weights,
+        by_law,
+        law_failures,
+    })
 }
 
 /// The waypoint test's settings: nominal (the controller's period, exact sensors) and
