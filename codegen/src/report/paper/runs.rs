@@ -14,8 +14,10 @@ use crate::{analyze, Analysis};
 pub struct StepResults {
     /// One per weight set, in model order (the model's controller form).
     pub by_weights: Vec<StepExperiment>,
-    /// The default weights with every law.
+    /// The default weights with every law whose run succeeded.
     pub by_law: Vec<StepExperiment>,
+    /// The laws compared whose design or run failed, and why.
+    pub law_failures: Vec<(Law, String)>,
 }
 
 /// The model's controller section, or the error every run gives without one.
@@ -45,25 +47,41 @@ pub fn run_steps(
         progress(&format!("step test, weights `{}`", w.name));
         by_weights.push(experiments::step_test(a, w, law, &config)?);
     }
-    let mut by_law = Vec::new();
+    // The model's law with the default weights is a run made above (unless the default set
+    // is the waypoint set): the same simulation, so it is reused.
+    let default = &ctl.weights[ctl.default_weights];
+    let (mut by_law, mut law_failures) = (Vec::new(), Vec::new());
     for l in [
         Law::Feedforward,
         Law::GravityCompensation,
         Law::PaperZeroInput,
     ] {
-        progress(&format!("step test, {}", l.label()));
-        by_law.push(experiments::step_test(
-            a,
-            &ctl.weights[ctl.default_weights],
-            l,
-            &config,
-        )?);
+        let made = by_weights
+            .iter()
+            .find(|e| l == law && e.weights == default.name && e.law == l);
+        match made {
+            Some(e) => by_law.push(e.clone()),
+            None => {
+                progress(&format!("step test, {}", l.label()));
+                // A comparison law that fails does not take the model's runs with it.
+                match experiments::step_test(a, default, l, &config) {
+                    Ok(e) => by_law.push(e),
+                    Err(e) if l != law => law_failures.push((l, e)),
+                    Err(e) => return Err(e),
+                }
+            }
+        }
     }
-    Ok(StepResults { by_weights, by_law })
+    Ok(StepResults {
+        by_weights,
+        by_law,
+        law_failures,
+    })
 }
 
 /// The waypoint test's settings: nominal (the controller's period, exact sensors) and
-/// disturbed (also quantised encoders and torque limits), and the disturbed plant (the
+/// disturbed (also quantised encoders and torque limits: each joint's effort limit, or the
+/// setting's limit for a joint without one), and the disturbed plant (the
 /// model with the payload).
 pub(super) fn waypoint_configs(
     a: &Analysis,
@@ -75,7 +93,20 @@ pub(super) fn waypoint_configs(
     let (payload, bits, limit) = settings.disturbance;
     let mut disturbed = nominal.clone();
     disturbed.encoder_bits = Some(bits);
-    disturbed.torque_limits = Some(vec![limit; a.model.dof()]);
+    // A joint's own effort limit where the model states one, the setting's otherwise.
+    let limits = a
+        .model
+        .joints
+        .iter()
+        .map(|j| {
+            if j.limits.2.is_finite() {
+                j.limits.2
+            } else {
+                limit
+            }
+        })
+        .collect();
+    disturbed.torque_limits = Some(limits);
     (nominal, disturbed, analyze(with_payload(&a.model, payload)))
 }
 
