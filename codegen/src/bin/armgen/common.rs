@@ -4,7 +4,7 @@
 //! with its domain errors, weight-set lookup, and the refusal of two outputs with one path.
 //! It prints nothing to stdout; commands return their stdout text to `main`.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use arm_codegen::model::{ControllerSpec, Model, NamedWeights};
 use arm_codegen::program::{Inputs, RunError};
@@ -75,6 +75,12 @@ pub fn load(path: &Path) -> Result<Model, Failure> {
     }
     print_warnings(&model.warnings);
     Ok(model)
+}
+
+/// Where the paper's errata of a model file would be: MODEL.errata.md beside it. A model with
+/// that file is the paper's arm (the report's verdict, the paper's step test).
+pub fn errata_path(model: &Path) -> PathBuf {
+    model.with_extension("errata.md")
 }
 
 /// Prints warnings on stderr, a blank line after each.

@@ -43,12 +43,35 @@ pub struct ReportSettings {
 impl Default for ReportSettings {
     fn default() -> Self {
         ReportSettings {
-            step: (1e-4, 1e-4, 10.0),
+            step: PAPER_STEP,
             waypoint_timing: (1.5, 1.5),
             disturbance: (0.05, 12, 1.5),
             spec: None,
             firmware: Err("not requested".into()),
         }
+    }
+}
+
+/// The paper's step test: a controller every 0.1 ms with RK4 steps of 0.1 ms for 10 s, fine
+/// enough that the discrete loop behaves as the paper's continuous one.
+pub const PAPER_STEP: (f64, f64, f64) = (1e-4, 1e-4, 10.0);
+
+/// The longest RK4 step of the step test on an arm that is not the paper's (s).
+pub const PLANT_STEP: f64 = 1e-3;
+
+impl ReportSettings {
+    /// The settings for `model`: the paper's arm (`paper`: recognised by its errata) keeps the
+    /// paper's step test ([`PAPER_STEP`]); any other arm runs it as its firmware would run the
+    /// controller, every `sample_period` of its controller section, with RK4 steps of at most
+    /// [`PLANT_STEP`] (a whole number of them per period), for the same 10 s.
+    pub fn for_model(model: &crate::model::Model, paper: bool) -> Self {
+        let mut settings = ReportSettings::default();
+        if let (false, Some(c)) = (paper, model.controller.as_ref()) {
+            let period = c.sample_period;
+            let substeps = (period / PLANT_STEP).ceil().max(1.0);
+            settings.step = (period, period / substeps, PAPER_STEP.2);
+        }
+        settings
     }
 }
 

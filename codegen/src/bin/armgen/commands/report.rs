@@ -10,7 +10,7 @@ use arm_codegen::analyze;
 use arm_codegen::model::Model;
 use arm_codegen::report::paper::{self, ReportSettings};
 
-use crate::common::{load, note, output_error, Failure, Outcome};
+use crate::common::{errata_path, load, note, output_error, Failure, Outcome};
 use crate::hil;
 
 /// The paper's arm, built in so that `armgen report` works from any directory.
@@ -50,6 +50,7 @@ pub fn exec(args: Args) -> Outcome {
         )));
     }
     let (m, errata) = model_and_errata(args.model.as_deref())?;
+    let defaults = ReportSettings::for_model(&m, errata.is_some());
     let bar = progress_bar(args.quiet);
     bar.set_message("deriving");
     let a = analyze(m);
@@ -59,7 +60,7 @@ pub fn exec(args: Args) -> Outcome {
     let settings = ReportSettings {
         spec,
         firmware: hil::report_section(args.model.as_deref(), PAPER_MODEL),
-        ..Default::default()
+        ..defaults
     };
     let files = paper::report(&a, errata.as_deref(), &settings, &mut progress)
         .map_err(|e| Failure::input(format!("error: {}: report: {e}", a.model.source)))?;
@@ -87,8 +88,7 @@ fn model_and_errata(path: Option<&Path>) -> Result<(Model, Option<String>), Fail
     Ok(match path {
         Some(path) => {
             let m = load(path)?;
-            let errata_path = path.with_extension("errata.md");
-            (m, std::fs::read_to_string(errata_path).ok())
+            (m, std::fs::read_to_string(errata_path(path)).ok())
         }
         None => (
             Model::parse(PAPER_MODEL, PAPER_MODEL_PATH)

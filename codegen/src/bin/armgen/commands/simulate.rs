@@ -11,7 +11,7 @@ use clap::ValueEnum;
 use serde::Serialize;
 use serde_json::Value;
 
-use crate::common::{controller, json_line, load, weight_set, Failure, Outcome};
+use crate::common::{controller, errata_path, json_line, load, weight_set, Failure, Outcome};
 use crate::flags::{law, LawFlag};
 
 /// Run one of the paper's experiments on the nonlinear model.
@@ -70,7 +70,7 @@ struct StepJson<'a> {
 fn step(a: &Analysis, law: Law, args: &Args) -> Outcome {
     let ctl = controller(&a.model, Some("the step experiment needs one"))?;
     let w = weight_set(&a.model, args.weights.as_deref(), ctl.default_weights)?;
-    let settings = ReportSettings::default();
+    let settings = ReportSettings::for_model(&a.model, errata_path(&args.model).is_file());
     let cfg = arm_codegen::control::simulate::SimConfig::step_test(settings.step);
     let bar = progress_bar(args.json, "step test");
     let e = experiments::step_test_with_progress(a, w, law, &cfg, &mut |share| {
