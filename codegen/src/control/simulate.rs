@@ -554,6 +554,47 @@ pub struct RunNotes {
 }
 
 impl RunNotes {
+    /// One line per finding of the run named `run` (effort saturation, then the first
+    /// position-limit crossing), in the joints' units; empty when the run met no limit.
+    pub fn lines(&self, model: &Model, run: &str) -> Vec<String> {
+        let units = |j: usize| match model.joints[j].kind {
+            crate::model::JointKind::Revolute => ("rad", "N·m"),
+            crate::model::JointKind::Prismatic => ("m", "N"),
+        };
+        let mut out = Vec::new();
+        let saturated: Vec<String> = self
+            .saturation
+            .iter()
+            .map(|s| {
+                let (_, u) = units(s.joint);
+                format!(
+                    "q{} at ±{} {u} for {:.4} s from t = {:.4} s (demand up to {:.2} {u})",
+                    s.joint + 1,
+                    s.limit,
+                    s.duration,
+                    s.first,
+                    s.peak_demand
+                )
+            })
+            .collect();
+        if !saturated.is_empty() {
+            out.push(format!("saturation in {run}: {}", saturated.join("; ")));
+        }
+        if let Some(c) = &self.position_limit {
+            let (q, _) = units(c.joint);
+            let side = if c.position < c.limit {
+                "lower"
+            } else {
+                "upper"
+            };
+            out.push(format!(
+                "position limit in {run}: q{} at {:.4} {q} at t = {:.3} s, beyond its {side} limit {} {q} (recorded; the plant has no hard stop)",
+                c.joint + 1, c.position, c.time, c.limit
+            ));
+        }
+        out
+    }
+
     /// Clamps the demand `u` to ±`limits` at time `t`, recording what was clamped.
     fn saturate(&mut self, t: f64, period: f64, u: &mut [f64], limits: &[f64]) {
         for (j, (ui, &l)) in u.iter_mut().zip(limits).enumerate() {

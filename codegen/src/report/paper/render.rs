@@ -347,8 +347,9 @@ fn steps(
             )
         })
         .collect();
-    let _ = writeln!(md, "Each joint in turn steps from rest ({}) while the others sit at q*, on the nonlinear model (RK4, {} s steps), for {} s, with the gain designed at q* and the controller at {} s (zero-order hold). A joint at a time{}. The condition number of M where each step starts (dimensionless) is {} (a large one means fast modes, which is why this test runs the controller faster than the model's {} s period; section 8 uses that period). Rise time 10–90 %, settling to within 2 % of the step, overshoot in % of the step, steady-state error at the end, peak |τ| and ∫τ² dt of the stepping joint.\n", step_moves(&s.results.by_weights), step, duration, period, if paper { ", as the paper does" } else { "" }, conditioning.join(", "), ctl.sample_period);
+    let _ = writeln!(md, "Each joint in turn steps from rest ({}) while the others sit at q*, on the nonlinear model (RK4, {} s steps), for {} s, with the gain designed at q* and the controller at {} s (zero-order hold). A joint at a time{}. The condition number of M where each step starts (dimensionless) is {} ({}). Rise time 10–90 %, settling to within 2 % of the step, overshoot in % of the step, steady-state error at the end, peak |τ| and ∫τ² dt of the stepping joint.\n", step_moves(&s.results.by_weights), step, duration, period, if paper { ", as the paper does" } else { "" }, conditioning.join(", "), period_reason(period, ctl.sample_period));
     step_table(md, &s.results.by_weights);
+    limit_lines(md, a, &s.results.by_weights);
     let _ = writeln!(
         md,
         "\nThe three control laws with the default weights `{}`:\n",
@@ -364,6 +365,43 @@ fn steps(
         printed_steps(md, Law::from(ctl.form), printed);
     }
     Ok(files)
+}
+
+/// Why the step test's controller runs at `period` when the model's is `sample_period`.
+fn period_reason(period: f64, sample_period: f64) -> String {
+    if period < sample_period {
+        format!("a large one means fast modes, which is why this test runs the controller faster than the model's {sample_period} s period; section 8 uses that period")
+    } else {
+        "the controller runs at the model's own period, as its firmware would; section 8 too".into()
+    }
+}
+
+/// The effort saturation and position-limit crossings of every step run, or one line saying
+/// there were none (only for a model with limits).
+fn limit_lines(md: &mut String, a: &Analysis, by_weights: &[StepExperiment]) {
+    let mut lines = Vec::new();
+    for e in by_weights {
+        for (j, run) in e.runs.iter().enumerate() {
+            let name = format!("`{}`, θ{}'s step", e.weights, j + 1);
+            lines.extend(run.notes.lines(&a.model, &name));
+        }
+    }
+    let limited = a
+        .model
+        .joints
+        .iter()
+        .any(|j| j.limits.0.is_finite() || j.limits.1.is_finite() || j.limits.2.is_finite());
+    if lines.is_empty() && limited {
+        let _ = writeln!(
+            md,
+            "\nNo run saturated an effort limit or passed a position limit."
+        );
+    } else if !lines.is_empty() {
+        let _ = writeln!(md, "\nWhere the runs met the model's limits (the plant holds each input at its effort limit; position limits are recorded, with no hard stop):\n");
+        for l in lines {
+            let _ = writeln!(md, "- {l}");
+        }
+    }
 }
 
 /// Each joint's step, start → target in degrees ("θ1: 0° → 90°, …"), from the runs made.

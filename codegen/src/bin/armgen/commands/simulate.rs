@@ -210,35 +210,9 @@ fn limit_notes(
 ) -> String {
     let mut out = String::new();
     for (k, n) in notes.iter().enumerate() {
-        let saturated: Vec<String> = n
-            .saturation
-            .iter()
-            .map(|s| {
-                let (_, u) = units(a, s.joint);
-                format!(
-                    "q{} at ±{} {u} for {:.4} s from t = {:.4} s (demand up to {:.2} {u})",
-                    s.joint + 1,
-                    s.limit,
-                    s.duration,
-                    s.first,
-                    s.peak_demand
-                )
-            })
-            .collect();
-        if !saturated.is_empty() {
-            out += &format!("saturation in {}: {}\n", run(k), saturated.join("; "));
-        }
-        if let Some(c) = &n.position_limit {
-            let (q, _) = units(a, c.joint);
-            let side = if c.position < c.limit {
-                "lower"
-            } else {
-                "upper"
-            };
-            out += &format!(
-                "position limit in {}: q{} at {:.4} {q} at t = {:.3} s, beyond its {side} limit {} {q} (recorded; the plant has no hard stop)\n",
-                run(k), c.joint + 1, c.position, c.time, c.limit
-            );
+        for line in n.lines(&a.model, &run(k)) {
+            out += &line;
+            out.push('\n');
         }
     }
     if out.is_empty() {
