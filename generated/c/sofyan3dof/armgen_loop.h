@@ -28,7 +28,8 @@
 //                           to each next waypoint and a hold, each tick with the gain of the
 //                           gain-table entry nearest to q_ref; the last waypoint is held.
 //   ARMGEN_STEP_JOINT = j   the step test (section 3.1): hold q* with joint j (1-based) at
-//                           90°, with the header's gain K at q* (control_reference).
+//                           ARMGEN_STEP_TARGET rad (default 90°), with the header's gain K at
+//                           q* (control_reference).
 
 #include <avr/interrupt.h>
 #include <avr/io.h>
@@ -85,13 +86,16 @@ static void armgen_start_timer(void) {
 }
 
 #ifdef ARMGEN_STEP_JOINT
+#ifndef ARMGEN_STEP_TARGET
+#define ARMGEN_STEP_TARGET 1.5707964f
+#endif
 // The step test: a constant reference, so G(q_ref) is cached once (no trigonometry per tick).
 static ARMGEN_FN(reference) armgen_reference;
 
 static void armgen_program_start(void) {
   float x_ref[2 * ARMGEN_DOF];
   ARMGEN_FN(q_star)(x_ref);
-  x_ref[ARMGEN_STEP_JOINT - 1] = 1.5707964f;
+  x_ref[ARMGEN_STEP_JOINT - 1] = ARMGEN_STEP_TARGET;
   for (int i = 0; i < ARMGEN_DOF; ++i) x_ref[ARMGEN_DOF + i] = 0.0f;
   ARMGEN_FN(set_reference)(&armgen_reference, x_ref);
 }

@@ -4,10 +4,12 @@
 //! host, synchronised on simulated AVR time; then compares the run with the host simulation
 //! of the same experiment.
 //!
+//! - [`budget`]: whether the firmware fits the chip (flash, RAM, cycles per tick);
 //! - [`firmware`]: the build (Debian's Arduino core, the flags of tools/arduino-build);
 //! - [`sim`]: simavr and the lockstep loop;
 //! - [`experiment`]: the step and waypoint experiments, the host comparison, the figures.
 
+pub mod budget;
 pub mod experiment;
 pub mod firmware;
 pub mod sim;
@@ -21,6 +23,9 @@ pub struct Error {
     pub message: String,
     /// The exit status.
     pub status: i32,
+    /// The firmware does not fit the ATmega328P (flash, RAM or cycles per tick): the figures
+    /// are in the message (exit 2).
+    pub over_budget: bool,
 }
 
 impl Error {
@@ -29,6 +34,14 @@ impl Error {
         Error {
             message: message.into(),
             status: 2,
+            over_budget: false,
+        }
+    }
+    /// The firmware does not fit the chip (exit 2).
+    pub fn over_budget(message: impl Into<String>) -> Self {
+        Error {
+            over_budget: true,
+            ..Error::input(message)
         }
     }
     /// The firmware failed in the loop (exit 3).
@@ -36,6 +49,7 @@ impl Error {
         Error {
             message: format!("armgen-hil: {}", message.into()),
             status: 3,
+            over_budget: false,
         }
     }
     /// An internal error (exit 1).
@@ -43,6 +57,7 @@ impl Error {
         Error {
             message: message.into(),
             status: 1,
+            over_budget: false,
         }
     }
 }

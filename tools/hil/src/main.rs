@@ -27,9 +27,13 @@ struct Cli {
     /// Weight set of the step test (default: the model's default set).
     #[arg(long)]
     weights: Option<String>,
-    /// 50 g unmodelled payload, 12-bit encoders, ±1.5 N·m torque limits.
+    /// 50 g unmodelled payload, 12-bit encoders, torques limited at the joints' effort
+    /// limits (±1.5 N·m for a joint without one).
     #[arg(long)]
     disturbed: bool,
+    /// Length of each step run (s; default 10).
+    #[arg(long)]
+    duration: Option<f64>,
     /// One JSON object instead of the text.
     #[arg(long)]
     json: bool,
@@ -45,7 +49,7 @@ struct Cli {
     keep: Option<PathBuf>,
     /// Print the report's section instead (markdown: the waypoint test nominal and
     /// disturbed and the step test, firmware beside host, CPU load); `armgen report` runs this.
-    #[arg(long, conflicts_with_all = ["json", "trace", "sketch", "weights", "disturbed"])]
+    #[arg(long, conflicts_with_all = ["json", "trace", "sketch", "weights", "disturbed", "duration"])]
     report: bool,
 }
 
@@ -71,6 +75,18 @@ fn run(cli: &Cli) -> Result<i32, Error> {
             )))
         }
     };
+    if let Some(d) = cli.duration {
+        if !(d.is_finite() && d > 0.0 && d <= 600.0) {
+            return Err(Error::input(format!(
+                "error: --duration: expected a length in (0, 600] s, got {d}"
+            )));
+        }
+        if kind != Kind::Step {
+            return Err(Error::input(
+                "error: --duration is the step test's run length; the waypoint test's timing is the waypoints'",
+            ));
+        }
+    }
     if let Some(t) = &cli.trace {
         if t.is_dir() {
             return Err(Error::input(format!(
@@ -91,6 +107,7 @@ fn run(cli: &Cli) -> Result<i32, Error> {
         disturbed: cli.disturbed,
         sketch: cli.sketch.clone(),
         keep: cli.keep.clone(),
+        step_duration: cli.duration,
     };
     let (outcome, analysis) = experiment::run(&cli.model, &opts)?;
     if let Some(t) = &cli.trace {

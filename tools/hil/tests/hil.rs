@@ -26,6 +26,7 @@ fn options(kind: Kind, disturbed: bool) -> Options {
         disturbed,
         sketch: None,
         keep: None,
+        step_duration: None,
     }
 }
 
@@ -384,5 +385,114 @@ fn report_section() {
         md,
         experiment::report_section(&model(), None).unwrap(),
         "deterministic"
+    );
+}
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures")
+        .join(name)
+}
+
+/// A two-joint arm that is not the paper's (no IK, no waypoints; fixtures/planar2_lqr.ron)
+/// runs in the loop: each joint's step, firmware beside the host simulation, with no
+/// deadline miss; the firmware holds the target the host's step test sets.
+#[test]
+#[cfg_attr(
+    not(all(has_simavr, has_avr_toolchain)),
+    ignore = "needs libsimavr-dev, libelf-dev, pkg-config, gcc-avr, avr-libc, binutils-avr and arduino-core-avr"
+)]
+fn a_two_joint_arm_runs_in_the_loop() {
+    let mut opts = options(Kind::Step, false);
+    opts.step_duration = Some(2.0);
+    let (o, a) = experiment::run(&fixture("planar2_lqr.ron"), &opts).unwrap();
+    println!("{}", o.text());
+    assert_eq!(a.model.dof(), 2);
+    assert_eq!(o.steps.len(), 2);
+    assert_eq!(o.deadline_misses(), 0);
+    assert!(o.failed.is_empty(), "{:?}", o.failed);
+    assert!(o.gap() <= HOST_TOLERANCE, "gap {} m", o.gap());
+    for ((j, f, h), pair) in o.steps.iter().zip(&o.runs) {
+        assert_eq!(f.rise_time, h.rise_time, "joint {j}");
+        // The firmware's run ends where the host's does (the target it was given).
+        let (fq, hq) = (
+            pair.firmware.trajectory.q.last().unwrap()[*j],
+            pair.host.q.last().unwrap()[*j],
+        );
+        assert!((fq - hq).abs() < 1e-3, "joint {j}: {fq} vs {hq}");
+    }
+    // 2 s at 100 Hz per joint.
+    assert_eq!(o.runs[0].firmware.tick_cycles.len(), 200);
+}
+
+/// The same arm at 5 kHz (fixtures/planar2_fast.ron): its tick does not fit the 0.2 ms
+/// period's 3 200 cycles. The runner says so before the experiment, with the budget, the
+/// measured cycles (those of the same controller measured at 100 Hz, where it fits) and a
+/// period that fits, and exits 2.
+#[test]
+#[cfg_attr(
+    not(all(has_simavr, has_avr_toolchain)),
+    ignore = "needs libsimavr-dev, libelf-dev, pkg-config, gcc-avr, avr-libc, binutils-avr and arduino-core-avr"
+)]
+fn a_controller_over_the_tick_budget_is_refused_with_the_figures() {
+    let out = Command::new(env!("CARGO_BIN_EXE_armgen-hil"))
+        .arg(fixture("planar2_fast.ron"))
+        .args(["--experiment", "step"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(out.stdout.is_empty());
+    assert!(
+        err.contains("planar2_fast.ron")
+            && err.contains("does not fit the ATmega328P's tick budget")
+            && err.contains("a tick has 3200 cycles at 16 MHz"),
+        "{err}"
+    );
+    let number_after = |key: &str| -> f64 {
+        let at = err
+            .find(key)
+            .unwrap_or_else(|| panic!("no `{key}` in {err}"))
+            + key.len();
+        err[at..]
+            .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let cycles = number_after("the firmware's tick takes ");
+    let period = number_after("set controller.sample_period to at least ");
+    assert!(cycles > 3200.0, "{err}");
+    assert!(period * F_CPU >= cycles && period < 0.01, "{err}");
+    // The same controller at 100 Hz, where it fits: its ticks take what the refusal says.
+    let mut opts = options(Kind::Step, false);
+    opts.step_duration = Some(0.5);
+    let (o, _) = experiment::run(&fixture("planar2_lqr.ron"), &opts).unwrap();
+    let c = o.cycles_per_tick();
+    assert!(
+        cycles >= c.median as f64 && cycles <= 1.1 * c.max as f64,
+        "{cycles} against {c:?} at 100 Hz"
+    );
+}
+
+/// The report's section for a model without a waypoint test: the step test and the CPU
+/// table, and why there is no waypoint run.
+#[test]
+#[cfg_attr(
+    not(all(has_simavr, has_avr_toolchain)),
+    ignore = "needs libsimavr-dev, libelf-dev, pkg-config, gcc-avr, avr-libc, binutils-avr and arduino-core-avr"
+)]
+fn report_section_of_a_model_without_waypoints() {
+    let md = experiment::report_section(&fixture("planar2_lqr.ron"), None).unwrap();
+    println!("{md}");
+    assert!(md.contains("No waypoint test with the firmware in the loop:"));
+    assert!(md.contains("| θ1 |") && md.contains("| θ2 |") && !md.contains("| θ3 |"));
+    assert!(md.contains("| step |") && !md.contains("| waypoints, nominal |"));
+    assert!(md.contains("settles every joint's step"), "{md}");
+    let md = experiment::report_section(&fixture("planar2_fast.ron"), None).unwrap();
+    assert!(
+        md.starts_with("Not run: ") && md.contains("tick budget"),
+        "{md}"
     );
 }

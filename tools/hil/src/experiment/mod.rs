@@ -12,6 +12,7 @@ pub use outcome::{Outcome, Pair, Spread};
 pub use report::report_section;
 pub use table::{Column, Format, Row, Table, TextLayout};
 
+use std::cell::Cell;
 use std::path::{Path, PathBuf};
 
 use arm_codegen::control::design::{self, Law};
@@ -22,13 +23,14 @@ use arm_codegen::{analyze, Analysis};
 
 use crate::firmware::{self, Firmware, Program};
 use crate::sim::{self, HilRun, LoopConfig};
-use crate::Error;
+use crate::{budget, Error};
 
 /// The waypoint test's move and hold times (s), as `armgen simulate` and the report use them.
 pub const WAYPOINT_TIMING: (f64, f64) = (1.5, 1.5);
-/// The disturbed case: payload (kg), encoder bits per revolution, torque limit (N·m).
+/// The disturbed case: payload (kg), encoder bits per revolution, torque limit (N·m) of a
+/// joint without an effort limit (one with an effort limit is limited there).
 pub const DISTURBANCE: (f64, u32, f64) = (0.05, 12, 1.5);
-/// Length of each joint's step run (s).
+/// Length of each joint's step run (s), unless the options give another.
 pub const STEP_DURATION: f64 = 10.0;
 /// The plant's largest RK4 step (s).
 pub const PLANT_STEP: f64 = 1e-3;
@@ -40,7 +42,8 @@ pub const HOST_TOLERANCE: f64 = 1e-3;
 /// Which experiment.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kind {
-    /// Section 3.1: each joint steps 0 → 90° in its own run.
+    /// Section 3.1: each joint steps in its own run (from and to where the host's step
+    /// test takes it), the others held at q*.
     Step,
     /// Section 3.2: the pick-and-place waypoints.
     Waypoints,
@@ -59,6 +62,8 @@ pub struct Options {
     pub sketch: Option<PathBuf>,
     /// Keep the build in this folder (else a temporary one, removed).
     pub keep: Option<PathBuf>,
+    /// Length of each step run (s); default [`STEP_DURATION`].
+    pub step_duration: Option<f64>,
 }
 
 fn gap(analysis: &Analysis, a: &Trajectory, b: &Trajectory) -> f64 {
@@ -112,6 +117,8 @@ struct Setup<'a> {
     /// The host simulation's settings (the sketch's period, differenced velocities, the
     /// disturbance's sensors and limits).
     host: SimConfig,
+    /// Whether the first firmware was checked against the chip's budget.
+    fit_checked: Cell<bool>,
 }
 
 impl Setup<'_> {
@@ -131,7 +138,9 @@ impl Setup<'_> {
         }
     }
 
-    /// Builds the firmware for `program` and runs it in the loop from `q0`.
+    /// Builds the firmware for `program` and runs it in the loop from `q0`; the first build
+    /// is checked against the chip first (flash and RAM, and for the example sketch the
+    /// cycles per tick: [`Setup::check_tick`]).
     fn build_and_run(
         &self,
         program: Program,
@@ -146,9 +155,49 @@ impl Setup<'_> {
             self.opts.sketch.as_deref(),
             work.path(),
         )?;
+        if !self.fit_checked.replace(true) {
+            budget::check_memory(self.path, fw.flash_bytes, fw.ram_bytes)?;
+            // A sketch of the user's keeps its own time (its overruns are the experiment's
+            // finding); the example sketch's tick is the model's controller.
+            if self.opts.sketch.is_none() {
+                self.check_tick(&fw, q0)?;
+            }
+        }
         let run = sim::run_in_loop(&fw, self.plant, q0, &self.loop_config(duration))?;
         Ok((run, fw))
     }
+
+    /// A run of a few ticks whose cycles per tick must fit the period: a controller too big
+    /// for the ATmega328P at the model's rate is an input error with the figures, before
+    /// the experiment's long runs.
+    fn check_tick(&self, fw: &Firmware, q0: &[f64]) -> Result<(), Error> {
+        let mut config = self.loop_config(0.0);
+        config.ticks = budget::CALIBRATION_TICKS;
+        let run = sim::run_in_loop(fw, self.plant, q0, &config)?;
+        let control = run.control_cycles.iter().copied().max().unwrap_or(0);
+        budget::check_tick(
+            self.path,
+            self.host.period,
+            budget::measured_tick(&run),
+            control,
+        )
+    }
+}
+
+/// The disturbed case's torque limits (N·m): each joint's effort limit, or `default` for a
+/// joint without one (the paper's arm has none: ±1.5 N·m, its section 8).
+pub fn disturbed_limits(model: &Model, default: f64) -> Vec<f64> {
+    model
+        .joints
+        .iter()
+        .map(|j| {
+            if j.limits.2.is_finite() {
+                j.limits.2
+            } else {
+                default
+            }
+        })
+        .collect()
 }
 
 /// Loads and checks the model for the runner.
@@ -198,7 +247,7 @@ pub fn run(path: &Path, opts: &Options) -> Result<(Outcome, Analysis), Error> {
     host.differenced_velocity = true;
     if opts.disturbed {
         host.encoder_bits = Some(bits);
-        host.torque_limits = Some(vec![limit; a.model.dof()]);
+        host.torque_limits = Some(disturbed_limits(&a.model, limit));
     }
     let setup = Setup {
         path,
@@ -207,6 +256,7 @@ pub fn run(path: &Path, opts: &Options) -> Result<(Outcome, Analysis), Error> {
         plant: disturbed_plant.as_ref().unwrap_or(&a),
         opts,
         host,
+        fit_checked: Cell::new(false),
     };
     let mut outcome = Outcome {
         model: a.model.name.clone(),
@@ -219,6 +269,7 @@ pub fn run(path: &Path, opts: &Options) -> Result<(Outcome, Analysis), Error> {
         flash_bytes: 0,
         ram_bytes: 0,
         period: ctl.sample_period,
+        torque_limits: setup.host.torque_limits.clone().unwrap_or_default(),
         failed: Vec::new(),
     };
     match opts.kind {
@@ -296,8 +347,9 @@ fn steps(s: &Setup<'_>, outcome: &mut Outcome) -> Result<(), Error> {
     let (q, r) = design::weights(&ctl.weights[ctl.default_weights]);
     let d = design::design(a, law, &ctl.operating_q, &q, &r, Some(ctl.sample_period))
         .map_err(|e| s.input(format!("step experiment: {e}")))?;
+    let duration = s.opts.step_duration.unwrap_or(STEP_DURATION);
     let mut cfg = s.host.clone();
-    cfg.duration = STEP_DURATION;
+    cfg.duration = duration;
     for j in 0..a.model.dof() {
         let (host, start, target) =
             match experiments::step_run_on(a, s.plant, law, d.gain(), &cfg, j) {
@@ -310,19 +362,22 @@ fn steps(s: &Setup<'_>, outcome: &mut Outcome) -> Result<(), Error> {
                 }
             };
         let label = format!("step{}", j + 1);
-        let (run, fw) =
-            match s.build_and_run(Program::Step { joint: j }, &start, STEP_DURATION, &label) {
-                Ok(r) => r,
-                Err(e) if e.status == 3 => {
-                    outcome.failed.push(format!(
-                        "joint {}: {}",
-                        j + 1,
-                        e.message.trim_start_matches("armgen-hil: ")
-                    ));
-                    continue;
-                }
-                Err(e) => return Err(e),
-            };
+        let program = Program::Step {
+            joint: j,
+            target: target[j],
+        };
+        let (run, fw) = match s.build_and_run(program, &start, duration, &label) {
+            Ok(r) => r,
+            Err(e) if e.status == 3 => {
+                outcome.failed.push(format!(
+                    "joint {}: {}",
+                    j + 1,
+                    e.message.trim_start_matches("armgen-hil: ")
+                ));
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
         outcome.flash_bytes = outcome.flash_bytes.max(fw.flash_bytes);
         outcome.ram_bytes = outcome.ram_bytes.max(fw.ram_bytes);
         if let Some(d) = &run.diverged {
@@ -332,7 +387,7 @@ fn steps(s: &Setup<'_>, outcome: &mut Outcome) -> Result<(), Error> {
         let hm = step_metrics(&host, j, start[j], target[j]);
         if fm.settling_time.is_none() {
             outcome.failed.push(format!(
-                "joint {} does not settle within {STEP_DURATION} s",
+                "joint {} does not settle within {duration} s",
                 j + 1
             ));
         }

@@ -76,6 +76,8 @@ pub struct Outcome {
     pub ram_bytes: u64,
     /// Control period (s).
     pub period: f64,
+    /// The disturbed case's torque limits (N·m), per joint; empty when nominal.
+    pub torque_limits: Vec<f64>,
     /// Checks not met, in words.
     pub failed: Vec<String>,
 }
@@ -301,12 +303,29 @@ impl Outcome {
         }
     }
 
+    /// The disturbed case in words: payload, encoders, torque limits (one figure when every
+    /// joint has the same).
+    pub fn disturbance_text(&self) -> String {
+        let (payload, bits, _) = super::DISTURBANCE;
+        let l = &self.torque_limits;
+        let limits = if l.windows(2).all(|w| w[0] == w[1]) {
+            format!("±{} N·m", l.first().copied().unwrap_or(f64::INFINITY))
+        } else {
+            let each: Vec<String> = l.iter().map(|v| v.to_string()).collect();
+            format!("±({}) N·m", each.join(", "))
+        };
+        format!(
+            "{:.0} g payload, {bits}-bit encoders, {limits}",
+            payload * 1e3
+        )
+    }
+
     /// The text report: the experiment's table, then the figures and the verdict.
     pub fn text(&self) -> String {
         let how = if self.disturbed {
-            "disturbed (50 g payload, 12-bit encoders, ±1.5 N·m)"
+            format!("disturbed ({})", self.disturbance_text())
         } else {
-            "nominal"
+            "nominal".to_string()
         };
         let mut out = match self.kind {
             Kind::Waypoints => format!(

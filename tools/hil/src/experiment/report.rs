@@ -11,7 +11,10 @@ use super::table::{Column, Row, Table};
 use super::{run, Kind, Options, Outcome};
 use crate::Error;
 
-/// The section. Deterministic (no wall times), like the rest of the report.
+/// The section. Deterministic (no wall times), like the rest of the report. The step test
+/// runs on any model; the waypoint runs where the model has a waypoint test (else the
+/// section says why not); a firmware that does not fit the chip gets a section saying so
+/// with the figures.
 pub fn report_section(path: &Path, keep: Option<&Path>) -> Result<String, Error> {
     let opts = |kind, disturbed| Options {
         kind,
@@ -19,28 +22,38 @@ pub fn report_section(path: &Path, keep: Option<&Path>) -> Result<String, Error>
         disturbed,
         sketch: None,
         keep: keep.map(|k| k.join(if disturbed { "disturbed" } else { "nominal" })),
+        step_duration: None,
     };
-    let (nominal, _) = run(path, &opts(Kind::Waypoints, false))?;
-    let (disturbed, _) = run(path, &opts(Kind::Waypoints, true))?;
-    let (step, _) = run(path, &opts(Kind::Step, false))?;
+    let waypoint_runs = match run(path, &opts(Kind::Waypoints, false)) {
+        Ok((nominal, _)) => Ok((nominal, run(path, &opts(Kind::Waypoints, true))?.0)),
+        Err(e) if e.over_budget => return Ok(over_budget(&e)),
+        // The model has no waypoint test (no IK, or fewer than two waypoints).
+        Err(e) if e.status == 2 => Err(e.message),
+        Err(e) => return Err(e),
+    };
+    let step = match run(path, &opts(Kind::Step, false)) {
+        Ok((step, _)) => step,
+        Err(e) if e.over_budget => return Ok(over_budget(&e)),
+        Err(e) => return Err(e),
+    };
     let mut md = String::new();
-    let period_ms = nominal.period * 1e3;
+    let period_ms = step.period * 1e3;
+    let sized = waypoint_runs.as_ref().map_or(&step, |(n, _)| n);
     let _ = writeln!(
         md,
         "The example sketch (generated/c/sofyan3dof/, its loop in armgen_loop.h) with this model's float header, built for the ATmega328P at 16 MHz with the Uno's flags and run in simavr; the simulator's I/O replaces the board's (angles in, torques out, through a mailbox in RAM), and the arm is the double-precision model on the host, in lockstep on simulated AVR time. Torques apply from the cycle the firmware writes them. Host: the same experiment in `armgen simulate`'s double-precision controller, velocities by differencing as the sketch does. Firmware: {} B of flash, {} B of static RAM.\n",
-        nominal.flash_bytes, nominal.ram_bytes
+        sized.flash_bytes, sized.ram_bytes
     );
-    let _ = writeln!(
-        md,
-        "Waypoint errors (cm, largest axis), firmware [host]:\n\n{}",
-        worst_errors(&nominal, &disturbed).markdown()
-    );
-    let _ = writeln!(
-        md,
-        "Largest distance of the tool from the host run: {:.3} mm nominal, {:.3} mm disturbed.\n",
-        nominal.gap() * 1e3,
-        disturbed.gap() * 1e3
-    );
+    match &waypoint_runs {
+        Ok((nominal, disturbed)) => waypoint_part(&mut md, nominal, disturbed),
+        Err(why) => {
+            let _ = writeln!(
+                md,
+                "No waypoint test with the firmware in the loop: {}.\n",
+                why.trim_start_matches("error: ")
+            );
+        }
+    }
     let _ = write!(
         md,
         "Step test at the firmware's {period_ms} ms period, weights `{}`, firmware [host]:\n\n{}",
@@ -54,9 +67,47 @@ pub fn report_section(path: &Path, keep: Option<&Path>) -> Result<String, Error>
             step.failed.join("; ")
         );
     }
-    cpu_table(&mut md, period_ms, [&nominal, &disturbed, &step]);
-    conclusion(&mut md, &nominal, &disturbed);
+    match &waypoint_runs {
+        Ok((nominal, disturbed)) => {
+            cpu_table(
+                &mut md,
+                period_ms,
+                &[
+                    ("waypoints, nominal", nominal),
+                    ("waypoints, disturbed", disturbed),
+                    ("step", &step),
+                ],
+            );
+            conclusion(&mut md, nominal, disturbed);
+        }
+        Err(_) => {
+            cpu_table(&mut md, period_ms, &[("step", &step)]);
+            step_conclusion(&mut md, &step);
+        }
+    }
     Ok(md)
+}
+
+/// The waypoint runs: the worst errors, nominal and disturbed, and the distance from the
+/// host run.
+fn waypoint_part(md: &mut String, nominal: &Outcome, disturbed: &Outcome) {
+    let _ = writeln!(
+        md,
+        "Waypoint errors (cm, largest axis), firmware [host]:\n\n{}",
+        worst_errors(nominal, disturbed).markdown()
+    );
+    let _ = writeln!(
+        md,
+        "Largest distance of the tool from the host run: {:.3} mm nominal, {:.3} mm disturbed.\n",
+        nominal.gap() * 1e3,
+        disturbed.gap() * 1e3
+    );
+}
+
+/// The section of a firmware that does not fit the chip: what was measured, and what would
+/// fit.
+fn over_budget(e: &Error) -> String {
+    format!("Not run: {}.\n", e.message.trim_start_matches("error: "))
 }
 
 /// The largest axis error at each waypoint (cm), nominal and disturbed, firmware beside host.
@@ -82,13 +133,9 @@ fn worst_errors(nominal: &Outcome, disturbed: &Outcome) -> Table {
 
 /// CPU per tick of each run: the load, the control computation and the rest, deadline
 /// misses.
-fn cpu_table(md: &mut String, period_ms: f64, [nominal, disturbed, step]: [&Outcome; 3]) {
+fn cpu_table(md: &mut String, period_ms: f64, runs: &[(&str, &Outcome)]) {
     let _ = writeln!(md, "\nCPU per tick (from the tick's interrupt to its torques out), share of the {period_ms} ms period:\n\n| run | median | max | control computation (median cycles) | I/O and scheduling (cycles) | deadline misses |\n|---|---|---|---|---|---|");
-    for (label, o) in [
-        ("waypoints, nominal", nominal),
-        ("waypoints, disturbed", disturbed),
-        ("step", step),
-    ] {
+    for (label, o) in runs {
         let (median, max) = o.cpu_load();
         let (c, k) = (o.cycles_per_tick(), o.control_cycles());
         let _ = writeln!(
@@ -103,6 +150,19 @@ fn cpu_table(md: &mut String, period_ms: f64, [nominal, disturbed, step]: [&Outc
             o.deadline_misses()
         );
     }
+}
+
+/// What the step runs show (a model without a waypoint test).
+fn step_conclusion(md: &mut String, step: &Outcome) {
+    let _ = writeln!(
+        md,
+        "\n{} What this does not cover: sensor noise, motor and driver dynamics, and the time an ADC or encoder read takes (the mailbox answers at once).\n",
+        if step.failed.is_empty() {
+            format!("What this shows: the binary built from the sketch's source, with the AVR's float library and its {:.0} Hz schedule, settles every joint's step as the host simulation does, with no deadline miss.", 1.0 / step.period)
+        } else {
+            format!("The step test with the firmware in the loop is not met: {}.", step.failed.join("; "))
+        }
+    );
 }
 
 /// What the waypoint runs show, and what they do not cover.

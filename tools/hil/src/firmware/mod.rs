@@ -81,8 +81,8 @@ pub const ARDUINO: &str = "/usr/share/arduino/hardware/arduino/avr";
 pub enum Program {
     /// The waypoint task, with move and hold times (s).
     Waypoints { move_time: f64, hold_time: f64 },
-    /// The step test of one joint (0-based).
-    Step { joint: usize },
+    /// The step test of one joint (0-based) to `target` (rad), the others at q*.
+    Step { joint: usize, target: f64 },
 }
 
 /// A built firmware.
@@ -143,8 +143,10 @@ pub fn defines(program: Program) -> String {
             let _ = writeln!(d, "#define ARMGEN_MOVE_TIME {move_time:?}f");
             let _ = writeln!(d, "#define ARMGEN_HOLD_TIME {hold_time:?}f");
         }
-        Program::Step { joint } => {
+        Program::Step { joint, target } => {
             let _ = writeln!(d, "#define ARMGEN_STEP_JOINT {}", joint + 1);
+            // The float nearest the host's target: the firmware holds what the host run does.
+            let _ = writeln!(d, "#define ARMGEN_STEP_TARGET {:?}f", target as f32);
         }
     }
     d
