@@ -496,3 +496,26 @@ fn report_section_of_a_model_without_waypoints() {
         "{md}"
     );
 }
+
+/// The Panda (7 joints) at 1 kHz (fixtures/panda_1khz.ron, naming models/panda.urdf): its
+/// tick does not fit 1 ms; refused with the figures, exit 2.
+#[test]
+#[cfg_attr(
+    not(all(has_simavr, has_avr_toolchain)),
+    ignore = "needs libsimavr-dev, libelf-dev, pkg-config, gcc-avr, avr-libc, binutils-avr and arduino-core-avr"
+)]
+fn the_panda_at_1_khz_is_refused_with_the_figures() {
+    let out = Command::new(env!("CARGO_BIN_EXE_armgen-hil"))
+        .arg(fixture("panda_1khz.ron"))
+        .args(["--experiment", "step"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("does not fit the ATmega328P's tick budget")
+            && err.contains("a tick has 16000 cycles at 16 MHz")
+            && err.contains("set controller.sample_period to at least"),
+        "{err}"
+    );
+}
