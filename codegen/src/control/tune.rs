@@ -3,7 +3,7 @@
 //!
 //! A [`Spec`] (a RON file, validated like a model) states per joint and overall: rise time,
 //! settling time, overshoot and peak torque bounds (the peak torque defaulting to the joints'
-//! effort limits), and a waypoint error bound under a disturbance scenario. The search works on
+//! effort limits, and held at them), and a waypoint error bound under a disturbance scenario. The search works on
 //! diagonal Q = diag(q_pos, q_vel) and R = diag(r) in log space, from Bryson's rule (or a given
 //! weight set): a compass (pattern) search — each of the 3N log-weights in turn is moved by ±δ
 //! and the move kept when the spec's total violation drops; δ halves after a sweep without
@@ -14,13 +14,14 @@
 //! same weights) and provably reaches a point where no coordinate move of the final size helps
 //! (Kolda, Lewis, Torczon 2003). No optimiser crate is needed for forty lines.
 
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use serde::Deserialize;
 
 use super::design::Law;
 use super::experiments::{step_run, step_test, waypoint_test};
-use super::simulate::{step_metrics, with_mass_error, with_payload, SimConfig};
+use super::simulate::{step_metrics, with_mass_error, with_payload, SimConfig, StepMetrics};
 use crate::model::{ControllerForm, Model, ModelError, NamedWeights, Problem};
 use crate::program::Lowered;
 
@@ -56,7 +57,8 @@ pub struct JointSpec {
     pub settling_time: Option<f64>,
     /// Overshoot ≤ (% of the step).
     pub overshoot: Option<f64>,
-    /// Peak |τ| of the stepping joint ≤ (N·m); default: the joint's effort limit, if any.
+    /// Peak |τ| of the stepping joint ≤ (N·m); default: the joint's effort limit, if any (a
+    /// bound above the effort limit is held at it).
     pub peak_torque: Option<f64>,
 }
 
@@ -68,7 +70,8 @@ pub struct Disturbance {
     pub payload: f64,
     /// Encoder resolution (bits per revolution); none: exact.
     pub encoder_bits: Option<u32>,
-    /// Torque limit (N·m, every joint); none: unlimited.
+    /// Torque limit (N·m, every joint, held at each joint's effort limit where that is lower);
+    /// none: the effort limits (unlimited for a joint without one).
     pub torque_limit: Option<f64>,
     /// Plant masses and inertias scaled by 1 + this (e.g. 0.1: 10 % heavier than modelled).
     pub mass_error: f64,
@@ -111,12 +114,18 @@ impl Measured {
 
     /// The relative violation, 0 when met; a missing value counts as a large one.
     fn violation(&self) -> f64 {
-        match self.value {
-            None => 10.0,
-            Some(v) => {
-                let scale = self.item.limit.abs().max(1e-9);
-                ((v - self.item.limit) / scale).clamp(0.0, 10.0)
-            }
+        violation_of(self.item.limit, self.value)
+    }
+}
+
+/// The relative violation of `value` against the bound `limit`: 0 when within it, at most
+/// 10 (also for a value never reached).
+fn violation_of(limit: f64, value: Option<f64>) -> f64 {
+    match value {
+        None => 10.0,
+        Some(v) => {
+            let scale = limit.abs().max(1e-9);
+            ((v - limit) / scale).clamp(0.0, 10.0)
         }
     }
 }
@@ -219,8 +228,15 @@ fn joint_items(spec: &Spec, model: &Model, report: &mut impl FnMut(String, Strin
                 format!("all_joints.{what}")
             }
         };
+        // A joint cannot be asked for more than its actuator gives: a stated bound above the
+        // effort limit is held at the limit (one `all_joints` bound for a 7-joint arm whose
+        // wrist has less torque than its shoulder).
         let effort = model.joints[j].limits.2;
-        let peak = pick(|s| s.peak_torque).or(effort.is_finite().then_some(effort));
+        let peak = match pick(|s| s.peak_torque) {
+            Some(p) if p > effort => Some(effort),
+            Some(p) => Some(p),
+            None => effort.is_finite().then_some(effort),
+        };
         for (what, value, kind, unit) in [
             ("rise_time", pick(|s| s.rise_time), Kind::Rise(j), "s"),
             (
@@ -382,42 +398,79 @@ impl Evaluation {
     }
 }
 
-/// Measures every item of the plan for a weight set: the step test (each joint in its own
-/// run from 0 to 90°, the others at q*) at the plan's period, and the waypoint test in the
+/// Measures every item of the plan for a weight set: the step test (each joint with an item
+/// in its own run, the others at q*) at the plan's period, and the waypoint test in the
 /// disturbance scenario. A weight set with no stabilising design measures nothing (every item
 /// counts as missed).
 pub fn evaluate(a: &Lowered, plan: &Plan, weights: &NamedWeights) -> Evaluation {
-    let n = a.model.dof();
+    let order: Vec<usize> = (0..a.model.dof()).collect();
+    evaluate_within(a, plan, weights, &order, f64::INFINITY).0
+}
+
+/// The joint whose step measures the item (`None`: the waypoint test).
+fn joint_of(kind: Kind) -> Option<usize> {
+    match kind {
+        Kind::Rise(j) | Kind::Settling(j) | Kind::Overshoot(j) | Kind::PeakTorque(j) => Some(j),
+        Kind::WaypointError => None,
+    }
+}
+
+/// [`evaluate`] with the joints' runs in `order` and the waypoint test last, stopped as soon
+/// as the violation measured so far reaches `bound` (a candidate that cannot beat the best
+/// point needs no more runs): the evaluation, whether every item was measured (items not
+/// run count as missed), and the step runs made (the waypoint test counts as one).
+fn evaluate_within(
+    a: &Lowered,
+    plan: &Plan,
+    weights: &NamedWeights,
+    order: &[usize],
+    bound: f64,
+) -> (Evaluation, bool, usize) {
+    let mut runs = 0;
     let mut values: Vec<Option<f64>> = vec![None; plan.items.len()];
-    let wants_steps = plan.items.iter().any(|i| i.kind != Kind::WaypointError);
-    if wants_steps {
-        let cfg = plan.step_config();
-        // Each joint's run on its own: one that fails (the design, or the simulation leaving
-        // the arm's domain) leaves only that joint's items unmeasured.
-        let ctl = a
-            .model
-            .controller
-            .as_ref()
-            .expect("the plan checked the controller");
-        let (q, r) = super::design::weights(weights);
-        let design =
-            super::design::design(a, plan.law, &ctl.operating_q, &q, &r, Some(plan.period));
-        if let Ok(d) = design {
-            for j in 0..n {
-                let Ok((run, start, target)) = step_run(a, plan.law, d.gain(), &cfg, j) else {
-                    continue;
+    let so_far = |values: &[Option<f64>], done: &dyn Fn(&Item) -> bool| -> f64 {
+        plan.items
+            .iter()
+            .zip(values)
+            .filter(|(i, _)| done(i))
+            .map(|(i, v)| violation_of(i.limit, *v))
+            .sum()
+    };
+    let mut done_joints: Vec<usize> = Vec::new();
+    let mut complete = true;
+    let ctl = a
+        .model
+        .controller
+        .as_ref()
+        .expect("the plan checked the controller");
+    let (q, r) = super::design::weights(weights);
+    let design = super::design::design(a, plan.law, &ctl.operating_q, &q, &r, Some(plan.period));
+    let wanted = |j: usize| plan.items.iter().any(|i| joint_of(i.kind) == Some(j));
+    let joints: Vec<usize> = order.iter().copied().filter(|&j| wanted(j)).collect();
+    for chunk in joints.chunks(PARALLEL_RUNS) {
+        let measured = so_far(&values, &|i| {
+            joint_of(i.kind).is_some_and(|k| done_joints.contains(&k))
+        });
+        if measured >= bound {
+            complete = false;
+            break;
+        }
+        done_joints.extend(chunk);
+        runs += chunk.len();
+        // Each joint's run on its own: one that fails (the design, or the simulation
+        // leaving the arm's domain) leaves only that joint's items unmeasured.
+        let Ok(d) = &design else { continue };
+        for (&j, m) in chunk.iter().zip(step_runs(a, plan, d.gain(), chunk)) {
+            let Some(m) = m else { continue };
+            for (k, item) in plan.items.iter().enumerate() {
+                let v = match item.kind {
+                    Kind::Rise(i) if i == j => m.rise_time,
+                    Kind::Settling(i) if i == j => m.settling_time,
+                    Kind::Overshoot(i) if i == j => Some(m.overshoot),
+                    Kind::PeakTorque(i) if i == j => Some(m.peak_torque),
+                    _ => continue,
                 };
-                let m = step_metrics(&run, j, start[j], target[j]);
-                for (k, item) in plan.items.iter().enumerate() {
-                    let v = match item.kind {
-                        Kind::Rise(i) if i == j => m.rise_time,
-                        Kind::Settling(i) if i == j => m.settling_time,
-                        Kind::Overshoot(i) if i == j => Some(m.overshoot),
-                        Kind::PeakTorque(i) if i == j => Some(m.peak_torque),
-                        _ => continue,
-                    };
-                    values[k] = v.filter(|v| v.is_finite());
-                }
+                values[k] = v.filter(|v| v.is_finite());
             }
         }
     }
@@ -426,16 +479,12 @@ pub fn evaluate(a: &Lowered, plan: &Plan, weights: &NamedWeights) -> Evaluation 
         .iter()
         .position(|i| i.kind == Kind::WaypointError)
     {
-        let d = &plan.disturbance;
-        let plant_model = with_mass_error(&with_payload(&a.model, d.payload), 1.0 + d.mass_error);
-        let plant = Lowered::new(plant_model);
-        let mut cfg = plan.step_config();
-        cfg.encoder_bits = d.encoder_bits;
-        cfg.torque_limits = d.torque_limit.map(|l| vec![l; n]);
-        values[k] = waypoint_test(a, &plant, weights, plan.law, &cfg, 1.5, 1.5)
-            .ok()
-            .map(|e| e.worst_error())
-            .filter(|v| v.is_finite());
+        if complete && so_far(&values, &|i| joint_of(i.kind).is_some()) < bound {
+            values[k] = waypoint_error(a, plan, weights);
+            runs += 1;
+        } else {
+            complete = false;
+        }
     }
     let measured: Vec<Measured> = plan
         .items
@@ -447,11 +496,61 @@ pub fn evaluate(a: &Lowered, plan: &Plan, weights: &NamedWeights) -> Evaluation 
         })
         .collect();
     let violation = measured.iter().map(Measured::violation).sum();
-    Evaluation {
+    let evaluation = Evaluation {
         weights: weights.clone(),
         measured,
         violation,
-    }
+    };
+    (evaluation, complete, runs)
+}
+
+/// Step runs made at once, each on its own thread (the runs are independent; the results do
+/// not depend on the threads).
+const PARALLEL_RUNS: usize = 2;
+
+/// The step metrics of each joint of `joints` in its own run under `gain` (`None`: the run
+/// failed), the runs on parallel threads.
+fn step_runs(
+    a: &Lowered,
+    plan: &Plan,
+    gain: &nalgebra::DMatrix<f64>,
+    joints: &[usize],
+) -> Vec<Option<StepMetrics>> {
+    let cfg = plan.step_config();
+    let one = |j: usize| {
+        step_run(a, plan.law, gain, &cfg, j)
+            .ok()
+            .map(|(run, start, target)| step_metrics(&run, j, start[j], target[j]))
+    };
+    std::thread::scope(|s| {
+        let handles: Vec<_> = joints.iter().map(|&j| s.spawn(move || one(j))).collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("a step run's thread"))
+            .collect()
+    })
+}
+
+/// The waypoint test's largest error (m) in the plan's disturbance scenario: the plant with
+/// the payload and the mass error, the encoders, and the torque limit (each joint's effort
+/// limit where that is lower, or where the scenario gives none).
+fn waypoint_error(a: &Lowered, plan: &Plan, weights: &NamedWeights) -> Option<f64> {
+    let d = &plan.disturbance;
+    let plant_model = with_mass_error(&with_payload(&a.model, d.payload), 1.0 + d.mass_error);
+    let plant = Lowered::new(plant_model);
+    let mut cfg = plan.step_config();
+    cfg.encoder_bits = d.encoder_bits;
+    let limits: Vec<f64> = a
+        .model
+        .joints
+        .iter()
+        .map(|j| d.torque_limit.unwrap_or(f64::INFINITY).min(j.limits.2))
+        .collect();
+    cfg.torque_limits = limits.iter().any(|l| l.is_finite()).then_some(limits);
+    waypoint_test(a, &plant, weights, plan.law, &cfg, 1.5, 1.5)
+        .ok()
+        .map(|e| e.worst_error())
+        .filter(|v| v.is_finite())
 }
 
 /// Bryson's rule: Q = diag(1/x_max²), R = diag(1/u_max²), with x_max the step (π/2) for the
@@ -509,12 +608,23 @@ pub struct Tuned {
     pub best: Evaluation,
     /// The starting point's evaluation.
     pub start: Evaluation,
-    /// Experiment evaluations made.
+    /// Experiment evaluations made (candidates, the count the cap limits).
     pub evaluations: usize,
+    /// Of which simulated (the others were points already measured).
+    pub simulated: usize,
+    /// Runs simulated: each joint's step run, and each waypoint test.
+    pub runs: usize,
 }
 
 /// Searches diagonal Q and R for the plan (see the module documentation), from `from` or from
 /// Bryson's rule. `progress` gets a line per sweep. Deterministic.
+///
+/// No run is wasted: a point already measured is not simulated again (the poll comes back
+/// to points it left), a candidate's runs start with the joints the best point violates
+/// most and stop as soon as its violation so far reaches the best point's (it cannot be
+/// kept), and joints without an item in the spec are not run at all. None of this changes
+/// the path of the search (every candidate is still counted against the cap, and one
+/// stopped early would have been refused): only its time.
 pub fn tune(
     a: &Lowered,
     plan: &Plan,
@@ -527,37 +637,37 @@ pub fn tune(
         Some(w) => log_weights(w)?,
         None => bryson(a, plan),
     };
-    let mut evaluations = 0;
-    let eval = |x: &LogWeights, evaluations: &mut usize| {
-        *evaluations += 1;
-        evaluate(a, plan, &x.weights(n, name))
+    let mut search = Search {
+        a,
+        plan,
+        name,
+        evaluations: 0,
+        simulated: 0,
+        runs: 0,
+        seen: BTreeMap::new(),
     };
-    let start = eval(&x, &mut evaluations);
+    let start = search.measure(&x, &(0..n).collect::<Vec<_>>(), f64::INFINITY);
     let mut best = start.clone();
     // Steps in decades of a weight; stop below 1/64 decade (1.04×) or at the cap.
     let mut delta = 1.0;
     let mut sweep = 0;
-    while !best.met() && delta >= 1.0 / 64.0 && evaluations < plan.max_evaluations {
+    while !best.met() && delta >= 1.0 / 64.0 && search.evaluations < plan.max_evaluations {
         sweep += 1;
         let mut improved = false;
-        // Directions: each log-weight alone, then per joint its position and velocity weights
-        // together (stiffer and more damped at once), then every R together (all gains).
-        let mut directions: Vec<Vec<usize>> = (0..3 * n).map(|k| vec![k]).collect();
-        directions.extend((0..n).map(|j| vec![j, n + j]));
-        directions.push((2 * n..3 * n).collect());
-        for dir in &directions {
+        let order = joints_by_violation(&best, n);
+        for dir in directions(n) {
             for sign in [1.0, -1.0] {
-                if evaluations >= plan.max_evaluations || best.met() {
+                if search.evaluations >= plan.max_evaluations || best.met() {
                     break;
                 }
                 let mut y = x.clone();
-                for &k in dir {
+                for &k in &dir {
                     y.0[k] = (y.0[k] + sign * delta).clamp(-6.0, 9.0);
                 }
                 if y == x {
                     continue;
                 }
-                let e = eval(&y, &mut evaluations);
+                let e = search.measure(&y, &order, best.violation - 1e-12);
                 if e.violation < best.violation - 1e-12 {
                     best = e;
                     x = y;
@@ -567,7 +677,10 @@ pub fn tune(
             }
         }
         progress(&format!(
-            "sweep {sweep}: step {delta} decade, {evaluations} evaluations, violation {:.4}, {} of {} items met",
+            "sweep {sweep}: step {delta} decade, {} evaluations ({} simulated, {} runs), violation {:.4}, {} of {} items met",
+            search.evaluations,
+            search.simulated,
+            search.runs,
             best.violation,
             best.measured.iter().filter(|m| m.met()).count(),
             best.measured.len()
@@ -579,8 +692,72 @@ pub fn tune(
     Ok(Tuned {
         best,
         start,
-        evaluations,
+        evaluations: search.evaluations,
+        simulated: search.simulated,
+        runs: search.runs,
     })
+}
+
+/// The joints, those whose items the evaluation violates most first (ties: joint order).
+fn joints_by_violation(e: &Evaluation, n: usize) -> Vec<usize> {
+    let of = |j: usize| -> f64 {
+        e.measured
+            .iter()
+            .filter(|m| joint_of(m.item.kind) == Some(j))
+            .map(Measured::violation)
+            .sum()
+    };
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| of(b).total_cmp(&of(a)));
+    order
+}
+
+/// The poll's directions over the 3n log-weights (q_pos of every joint, then q_vel, then
+/// r): each log-weight alone, then per joint its position and velocity weights together
+/// (stiffer and more damped at once), then every R together (all gains).
+fn directions(n: usize) -> Vec<Vec<usize>> {
+    let mut dirs: Vec<Vec<usize>> = (0..3 * n).map(|k| vec![k]).collect();
+    dirs.extend((0..n).map(|j| vec![j, n + j]));
+    dirs.push((2 * n..3 * n).collect());
+    dirs
+}
+
+/// The search's evaluations: counted, and remembered by point (a point measured in full is
+/// not measured again; one whose runs stopped at a bound is measured again only for a
+/// looser bound).
+struct Search<'a> {
+    a: &'a Lowered,
+    plan: &'a Plan,
+    name: &'a str,
+    /// Candidates measured (the cap's count).
+    evaluations: usize,
+    /// Of which simulated (not found among the points already measured).
+    simulated: usize,
+    /// Runs simulated.
+    runs: usize,
+    /// Per point (its log-weights in millionths of a decade): the evaluation, and the bound
+    /// its runs stopped at (infinite: complete).
+    seen: BTreeMap<Vec<i64>, (Evaluation, f64)>,
+}
+
+impl Search<'_> {
+    fn measure(&mut self, x: &LogWeights, order: &[usize], bound: f64) -> Evaluation {
+        self.evaluations += 1;
+        let key: Vec<i64> = x.0.iter().map(|v| (v * 1e6).round() as i64).collect();
+        if let Some((e, stopped_at)) = self.seen.get(&key) {
+            if *stopped_at >= bound {
+                return e.clone();
+            }
+        }
+        self.simulated += 1;
+        let n = self.a.model.dof();
+        let (e, complete, runs) =
+            evaluate_within(self.a, self.plan, &x.weights(n, self.name), order, bound);
+        self.runs += runs;
+        let stopped_at = if complete { f64::INFINITY } else { bound };
+        self.seen.insert(key, (e.clone(), stopped_at));
+        e
+    }
 }
 
 /// The items a failed search could not meet, and those it holds at their bound: they

@@ -231,3 +231,90 @@ fn the_copy_and_the_plot_need_two_paths() {
     );
     assert_eq!(std::fs::read_to_string(&x).unwrap(), "the user's own file");
 }
+
+/// models/planar2.ron (two joints, not the paper's three) with a controller section.
+fn planar2_with_controller() -> Model {
+    let text = std::fs::read_to_string(format!("{WORKSPACE}/models/planar2.ron")).unwrap();
+    let end = text.trim_end().strip_suffix(')').unwrap();
+    let text = format!(
+        "{end}    controller: (
+        operating_point: (q: [0.0, 0.0]),
+        sample_period: 0.01,
+        default_weights: \"unit\",
+        weights: [(name: \"unit\", q: Diagonal([1.0, 1.0, 1.0, 1.0]), r: Diagonal([1.0, 1.0]))],
+    ),
+)
+"
+    );
+    Model::parse(&text, "planar2_controller.ron").unwrap()
+}
+
+/// `tune` on a two-joint arm: the search (4 + 2 log-weights here, not 9) meets a spec the
+/// starting point misses, and each item is checked again by the step test itself; a second
+/// search gives the same weights.
+#[test]
+fn tune_meets_a_spec_on_a_two_joint_arm() {
+    use arm_codegen::control::tune;
+    let model = planar2_with_controller();
+    let spec = "(all_joints: (rise_time: 0.4, overshoot: 5.0, peak_torque: 50.0), step_duration: 3.0, max_evaluations: 200)";
+    let plan = tune::load_spec(spec, "spec.ron", &model).unwrap();
+    assert_eq!(plan.items.len(), 6);
+    let a = arm_codegen::analyze(model.clone());
+    let tuned = tune::tune(&a, &plan, None, "tuned", &mut |_| {}).unwrap();
+    assert!(!tuned.start.met(), "Bryson's rule already meets the spec");
+    assert!(tuned.best.met(), "{:?}", tuned.best.measured);
+    let w = &tuned.best.weights;
+    assert_eq!((w.q.len(), w.r.len()), (4, 2));
+    let cfg = SimConfig::step_test((0.01, 1e-3, 3.0));
+    let e = step_test(&a, w, Law::Feedforward, &cfg).unwrap();
+    for (j, m) in e.metrics.iter().enumerate() {
+        assert!(m.rise_time.is_some_and(|t| t <= 0.4), "θ{}: {m:?}", j + 1);
+        assert!(
+            m.overshoot <= 5.0 && m.peak_torque <= 50.0,
+            "θ{}: {m:?}",
+            j + 1
+        );
+    }
+    let again = tune::tune(&a, &plan, None, "tuned", &mut |_| {}).unwrap();
+    assert_eq!(again.best.weights.q, w.q);
+    assert_eq!(again.evaluations, tuned.evaluations);
+}
+
+/// The search's shortcuts (points remembered, runs stopped once a candidate cannot win)
+/// change its time, not its result: the best point's evaluation is a complete one.
+#[test]
+fn the_best_point_is_measured_in_full() {
+    use arm_codegen::control::tune;
+    let model = planar2_with_controller();
+    let spec = "(all_joints: (rise_time: 0.2, overshoot: 1.0, peak_torque: 20.0), step_duration: 2.0, max_evaluations: 40)";
+    let plan = tune::load_spec(spec, "spec.ron", &model).unwrap();
+    let a = arm_codegen::analyze(model);
+    let tuned = tune::tune(&a, &plan, None, "tuned", &mut |_| {}).unwrap();
+    let full = tune::evaluate(&a, &plan, &tuned.best.weights);
+    assert_eq!(full.measured, tuned.best.measured);
+    assert_eq!(full.violation, tuned.best.violation);
+}
+
+/// The Panda's spec (models/specs/panda_step.ron) against its model: 4 items per joint,
+/// the peak torque bounded by each joint's effort limit (87 N·m on joints 1–4, 12 N·m on
+/// 5–7, models/panda.urdf); a stated bound above a joint's effort limit is held at it.
+#[test]
+fn the_panda_spec_bounds_each_joint_by_its_effort_limit() {
+    use arm_codegen::control::tune;
+    let model = Model::load(format!("{WORKSPACE}/models/specs/panda.ron")).unwrap();
+    assert_eq!(model.dof(), 7);
+    let text = std::fs::read_to_string(format!("{WORKSPACE}/models/specs/panda_step.ron")).unwrap();
+    let plan = tune::load_spec(&text, "panda_step.ron", &model).unwrap();
+    assert_eq!(plan.items.len(), 28);
+    let peaks = |plan: &tune::Plan| -> Vec<f64> {
+        plan.items
+            .iter()
+            .filter(|i| i.label.starts_with("peak torque"))
+            .map(|i| i.limit)
+            .collect()
+    };
+    let effort = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0];
+    assert_eq!(peaks(&plan), effort);
+    let plan = tune::load_spec("(all_joints: (peak_torque: 50.0))", "s.ron", &model).unwrap();
+    assert_eq!(peaks(&plan), [50.0, 50.0, 50.0, 50.0, 12.0, 12.0, 12.0]);
+}

@@ -57,11 +57,19 @@ pub fn exec(args: Args) -> Outcome {
     let result = tune::tune(&a, &plan, start.as_ref(), &args.name, &mut progress)
         .map_err(|e| Failure::input(format!("error: --from: {e}")))?;
     note(&format!(
-        "tune: {} evaluations in {:.1} s\n",
+        "tune: {} evaluations ({} simulated, {} runs) in {:.1} s\n",
         result.evaluations,
+        result.simulated,
+        result.runs,
         started.elapsed().as_secs_f64()
     ));
+    let started = Instant::now();
     let rows = tune::tradeoff(&a, &plan, &result.best.weights);
+    note(&format!(
+        "tune: the trade-off ({} step tests) in {:.1} s\n",
+        rows.len(),
+        started.elapsed().as_secs_f64()
+    ));
     if let Some(plot) = &args.plot {
         let svg = arm_codegen::report::plots::tradeoff_plot(&rows, &args.name)
             .map_err(|e| Failure::internal(format!("error: the trade-off plot: {e}")))?;
