@@ -11,3 +11,4 @@ mod report_verdict;
 mod robustness;
 mod scaffold;
 mod tune;
+mod workflow;
