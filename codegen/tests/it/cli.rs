@@ -686,11 +686,11 @@ fn import_of_a_refused_file_is_bad_input_located_in_the_file() {
         out.to_str().unwrap(),
     ]);
     assert!(
-        message.starts_with("error: models/invalid/urdf/mimic_joint.urdf:31:5: joint `elbow` mimics `wrist`, which is not a joint of the model"),
+        message.starts_with("error: models/invalid/urdf/mimic_joint.urdf:31:5: joint `elbow` mimics itself"),
         "{message}"
     );
     assert!(
-        message.contains("<mimic joint=\"wrist\""),
+        message.contains("<mimic joint=\"elbow\""),
         "the line is quoted: {message}"
     );
     let message = assert_input_error(&[

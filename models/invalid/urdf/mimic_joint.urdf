@@ -1,4 +1,4 @@
-<!-- Problem: joint `elbow` mimics `wrist`, which is not a joint. -->
+<!-- Problem: joint `elbow` mimics itself, which couples nothing to anything. -->
 <robot name="arm">
   <link name="base"/>
   <link name="upper_arm">
@@ -28,6 +28,6 @@
     <origin xyz="0.3 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-2" upper="2" effort="5" velocity="2"/>
-    <mimic joint="wrist" multiplier="1" offset="0"/>
+    <mimic joint="elbow" multiplier="1" offset="0"/>
   </joint>
 </robot>
