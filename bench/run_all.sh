@@ -15,6 +15,8 @@
 #                 Arduino core)                                                        -> avr.md
 #     hil         armgen-hil's waypoint test, nominal and disturbed (needs the same)   -> hil.md
 #     report      wall time and size of `armgen report`                                -> report.md
+#     workflow    import, both experiments and report on the Panda and the UR5, and the
+#                 Panda's tune (issue 23)                                              -> workflow.md
 #     peers-arm3  bench/peers/run.sh (needs the peers' harness)                        -> peers-arm3.md
 #     peers-urdf  bench/peers/run_urdf.sh + callgrind_urdf.sh (the harness, valgrind)  -> peers-urdf.md
 #   --ci-time (or the part ci-time): `/usr/bin/time bash .ci/run` in a fresh clone of HEAD,
@@ -295,6 +297,44 @@ part_report() {
   write_result report.md "The report: time and size" "bash bench/run_all.sh report" "$T/report.md"
 }
 
+# time_row LABEL COMMAND...: one table row, the command's wall and user time (s) and peak RSS.
+time_row() {
+  local label="$1"; shift
+  /usr/bin/time -f "%e %U %M" -o "$T/row.time" "$@" > /dev/null 2> "$T/row.err" \
+    || { tail -5 "$T/row.err" >&2; log "workflow: $label failed"; FAILED+=(workflow); return; }
+  local s u kb
+  read -r s u kb < "$T/row.time"
+  echo "| $label | $s | $u | $((kb / 1024)) |"
+}
+
+part_workflow() {
+  build_armgen
+  log "workflow: the Panda and the UR5 from their URDFs through import, experiments, tune, report"
+  local d="$T/workflow"
+  mkdir -p "$d"
+  {
+    echo "The controller workflow on imported arms (release build; armgen-hil not used:"
+    echo "\`ARMGEN_HIL=/nonexistent\`). Each command once; wall and user (CPU) seconds."
+    echo
+    echo "| command | wall (s) | user (s) | peak RSS (MB) |"
+    echo "|---|---:|---:|---:|"
+    for arm in panda ur5; do
+      time_row "\`armgen import models/$arm.urdf --out $arm.ron\` (scaffolds the controller)" \
+        "$ARMGEN" import "models/$arm.urdf" --out "$d/$arm.ron"
+      time_row "\`armgen simulate $arm.ron --experiment step\`" \
+        "$ARMGEN" simulate "$d/$arm.ron" --experiment step
+      time_row "\`armgen simulate $arm.ron --experiment waypoints\`" \
+        "$ARMGEN" simulate "$d/$arm.ron" --experiment waypoints
+      time_row "\`armgen report $arm.ron --out DIR --quiet\`" \
+        env ARMGEN_HIL=/nonexistent "$ARMGEN" report "$d/$arm.ron" --out "$d/report-$arm" --quiet
+    done
+    time_row "\`armgen tune models/specs/panda.ron --spec models/specs/panda_step.ron\`" \
+      "$ARMGEN" tune models/specs/panda.ron --spec models/specs/panda_step.ron
+  } > "$T/workflow.md"
+  write_result workflow.md "The controller workflow on the Panda and the UR5" \
+    "bash bench/run_all.sh workflow" "$T/workflow.md"
+}
+
 have_peers() {
   [ -f "$PEERS/harness/build_bench.sh" ] && [ -f "$PEERS/run_all.sh" ]
 }
@@ -369,13 +409,13 @@ part_ci_time() {
 
 # --- main ------------------------------------------------------------------------------------
 
-ALL=(scaling c-compile sincos avr hil report peers-arm3 peers-urdf)
+ALL=(scaling c-compile sincos avr hil report workflow peers-arm3 peers-urdf)
 parts=()
 for a in "$@"; do
   case "$a" in
     --ci-time) parts+=(ci-time) ;;
     -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
-    scaling|c-compile|sincos|avr|hil|report|peers-arm3|peers-urdf|ci-time) parts+=("$a") ;;
+    scaling|c-compile|sincos|avr|hil|report|workflow|peers-arm3|peers-urdf|ci-time) parts+=("$a") ;;
     *) echo "run_all.sh: unknown part \`$a\` (parts: ${ALL[*]} ci-time; see --help)" >&2; exit 2 ;;
   esac
 done
