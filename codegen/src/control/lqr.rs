@@ -55,13 +55,20 @@ pub enum LqrError {
 const EIGEN_SWEEPS: usize = 10_000;
 
 /// Eigenvalues of a real square matrix by a Schur decomposition with a capped iteration;
-/// `None` when an entry is not finite or the iteration does not converge.
+/// `None` when an entry is not finite or the iteration does not converge, at machine precision
+/// or at the looser tolerances a defective eigenvalue needs.
 pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     if !m.iter().all(|v| v.is_finite()) {
         return None;
     }
-    let schur = nalgebra::linalg::Schur::try_new(m.clone(), f64::EPSILON, EIGEN_SWEEPS)?;
-    Some(schur.complex_eigenvalues().iter().copied().collect())
+    // A defective eigenvalue — the zero-order-hold model of a gravity-compensated arm without
+    // friction has every mode at z = 1, in 2×2 Jordan blocks, plus rounding — can keep the QR
+    // iteration from meeting machine precision (the UR5's 12×12 does); such an eigenvalue is
+    // only defined to about the square root of the rounding anyway, so looser tolerances follow.
+    [f64::EPSILON, 1e-12, 1e-9].iter().find_map(|&tolerance| {
+        let schur = nalgebra::linalg::Schur::try_new(m.clone(), tolerance, EIGEN_SWEEPS)?;
+        Some(schur.complex_eigenvalues().iter().copied().collect())
+    })
 }
 
 fn check_finite(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<(), LqrError> {

@@ -686,7 +686,9 @@ fn import_of_a_refused_file_is_bad_input_located_in_the_file() {
         out.to_str().unwrap(),
     ]);
     assert!(
-        message.starts_with("error: models/invalid/urdf/mimic_joint.urdf:31:5: joint `elbow` mimics itself"),
+        message.starts_with(
+            "error: models/invalid/urdf/mimic_joint.urdf:31:5: joint `elbow` mimics itself"
+        ),
         "{message}"
     );
     assert!(

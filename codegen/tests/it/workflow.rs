@@ -60,14 +60,22 @@ fn workflow(arm: &str) {
     );
     assert!(model.waypoints.len() >= 3, "{arm}: scaffolded waypoints");
 
-    // The discrete closed loop at the operating point is stable.
-    let lqr = json(&["lqr", ron_s, "--discrete", "--json"]);
-    assert_eq!(lqr["stabilising"], Value::Bool(true), "{arm}");
-    let eigen = lqr["closed_loop_eigenvalues"].as_array().unwrap();
-    assert_eq!(eigen.len(), 2 * n);
-    for z in eigen {
-        let z = numbers(z);
-        assert!(z[0].hypot(z[1]) < 1.0, "{arm}: |z| = {}", z[0].hypot(z[1]));
+    // The discrete closed loop at the operating point is stable, with the scaffolded law and
+    // with gravity compensation (whose design model has every mode at z = 1, in Jordan blocks:
+    // the UR5's once defeated the eigenvalue iteration).
+    for law in ["feedforward", "gravity-compensation"] {
+        let lqr = json(&["lqr", ron_s, "--discrete", "--law", law, "--json"]);
+        assert_eq!(lqr["stabilising"], Value::Bool(true), "{arm} {law}");
+        let eigen = lqr["closed_loop_eigenvalues"].as_array().unwrap();
+        assert_eq!(eigen.len(), 2 * n);
+        for z in eigen {
+            let z = numbers(z);
+            assert!(
+                z[0].hypot(z[1]) < 1.0,
+                "{arm} {law}: |z| = {}",
+                z[0].hypot(z[1])
+            );
+        }
     }
 
     // IK of every waypoint: within the limits, and FK (another program) gives the target back.
