@@ -557,10 +557,7 @@ impl RunNotes {
     /// One line per finding of the run named `run` (effort saturation, then the first
     /// position-limit crossing), in the joints' units; empty when the run met no limit.
     pub fn lines(&self, model: &Model, run: &str) -> Vec<String> {
-        let units = |j: usize| match model.joints[j].kind {
-            crate::model::JointKind::Revolute => ("rad", "N·m"),
-            crate::model::JointKind::Prismatic => ("m", "N"),
-        };
+        let units = |j: usize| model.joints[j].kind.units();
         let mut out = Vec::new();
         let saturated: Vec<String> = self
             .saturation

@@ -349,6 +349,27 @@ impl YawPitchPitch {
 }
 
 impl Model {
+    /// Each joint's effort limit (N·m or N), or `default` for a joint without one.
+    pub fn effort_limits_or(&self, default: f64) -> Vec<f64> {
+        self.joints
+            .iter()
+            .map(|j| {
+                if j.limits.2.is_finite() {
+                    j.limits.2
+                } else {
+                    default
+                }
+            })
+            .collect()
+    }
+
+    /// Whether any joint has a position or an effort limit.
+    pub fn has_limits(&self) -> bool {
+        self.joints
+            .iter()
+            .any(|j| j.limits.0.is_finite() || j.limits.1.is_finite() || j.limits.2.is_finite())
+    }
+
     /// The controller section, or the error every controller experiment gives without one.
     pub fn controller_section(&self) -> Result<&ControllerSpec, String> {
         self.controller

@@ -141,6 +141,16 @@ pub enum JointKind {
     Prismatic,
 }
 
+impl JointKind {
+    /// The units of the joint's position and of its effort: ("rad", "N·m") or ("m", "N").
+    pub fn units(self) -> (&'static str, &'static str) {
+        match self {
+            JointKind::Revolute => ("rad", "N·m"),
+            JointKind::Prismatic => ("m", "N"),
+        }
+    }
+}
+
 /// A joint frame placed in the parent link frame, URDF style: translate by `xyz`, rotate by
 /// roll-pitch-yaw (`R = Rz(yaw)·Ry(pitch)·Rx(roll)`), then move about/along `axis`.
 #[derive(Clone, Copy, Debug, Default, Deserialize)]

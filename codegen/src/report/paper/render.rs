@@ -199,18 +199,8 @@ fn equations(md: &mut String, e: &Equations) {
 fn functions(md: &mut String, functions: &[(String, OpCounts)]) {
     let _ = writeln!(md, "### Derived functions and their operation counts\n\nThe straight-line programs armgen emits (after common-subexpression elimination), per function: additions, multiplications, divisions, negations, sin/cos, square roots, other calls and the total.\n\n| function | adds | muls | divs | negs | trig | sqrt | calls | total |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|");
     for (name, c) in functions {
-        let _ = writeln!(
-            md,
-            "| {name} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            c.adds,
-            c.muls,
-            c.divs,
-            c.negs,
-            c.trig,
-            c.sqrts,
-            c.other_calls,
-            c.total()
-        );
+        let counts = crate::emit::counts_in_order(c).map(|v| v.to_string());
+        let _ = writeln!(md, "| {name} | {} |", counts.join(" | "));
     }
     md.push('\n');
 }
@@ -386,12 +376,7 @@ fn limit_lines(md: &mut String, a: &Analysis, by_weights: &[StepExperiment]) {
             lines.extend(run.notes.lines(&a.model, &name));
         }
     }
-    let limited = a
-        .model
-        .joints
-        .iter()
-        .any(|j| j.limits.0.is_finite() || j.limits.1.is_finite() || j.limits.2.is_finite());
-    if lines.is_empty() && limited {
+    if lines.is_empty() && a.model.has_limits() {
         let _ = writeln!(
             md,
             "\nNo run saturated an effort limit or passed a position limit."

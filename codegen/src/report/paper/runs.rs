@@ -94,18 +94,7 @@ pub(super) fn waypoint_configs(
     let mut disturbed = nominal.clone();
     disturbed.encoder_bits = Some(bits);
     // A joint's own effort limit where the model states one, the setting's otherwise.
-    let limits = a
-        .model
-        .joints
-        .iter()
-        .map(|j| {
-            if j.limits.2.is_finite() {
-                j.limits.2
-            } else {
-                limit
-            }
-        })
-        .collect();
+    let limits = a.model.effort_limits_or(limit);
     disturbed.torque_limits = Some(limits);
     (nominal, disturbed, analyze(with_payload(&a.model, payload)))
 }

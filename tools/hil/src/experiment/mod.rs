@@ -184,22 +184,6 @@ impl Setup<'_> {
     }
 }
 
-/// The disturbed case's torque limits (N·m): each joint's effort limit, or `default` for a
-/// joint without one (the paper's arm has none: ±1.5 N·m, its section 8).
-pub fn disturbed_limits(model: &Model, default: f64) -> Vec<f64> {
-    model
-        .joints
-        .iter()
-        .map(|j| {
-            if j.limits.2.is_finite() {
-                j.limits.2
-            } else {
-                default
-            }
-        })
-        .collect()
-}
-
 /// Loads and checks the model for the runner.
 pub fn load(path: &Path, weights: Option<&str>) -> Result<(Analysis, String), Error> {
     let mut model = Model::load(path).map_err(|e| Error::input(e.to_string()))?;
@@ -247,7 +231,8 @@ pub fn run(path: &Path, opts: &Options) -> Result<(Outcome, Analysis), Error> {
     host.differenced_velocity = true;
     if opts.disturbed {
         host.encoder_bits = Some(bits);
-        host.torque_limits = Some(disturbed_limits(&a.model, limit));
+        // Each joint's effort limit; ±`limit` (the paper's section 8) where a joint has none.
+        host.torque_limits = Some(a.model.effort_limits_or(limit));
     }
     let setup = Setup {
         path,

@@ -195,10 +195,7 @@ fn joint_label(a: &Analysis, j: usize) -> String {
 
 /// The units of joint `j`'s position and effort.
 fn units(a: &Analysis, j: usize) -> (&'static str, &'static str) {
-    match a.model.joints[j].kind {
-        arm_codegen::model::JointKind::Revolute => ("rad", "N·m"),
-        arm_codegen::model::JointKind::Prismatic => ("m", "N"),
-    }
+    a.model.joints[j].kind.units()
 }
 
 /// The saturation and position-limit lines of some runs (`run(k)` names run k), or a line
@@ -215,14 +212,8 @@ fn limit_notes(
             out.push('\n');
         }
     }
-    if out.is_empty() {
-        let any_limits =
-            a.model.joints.iter().any(|j| {
-                j.limits.0.is_finite() || j.limits.1.is_finite() || j.limits.2.is_finite()
-            });
-        if any_limits {
-            out += "limits: no effort saturated and no joint passed a position limit\n";
-        }
+    if out.is_empty() && a.model.has_limits() {
+        out += "limits: no effort saturated and no joint passed a position limit\n";
     }
     out
 }
