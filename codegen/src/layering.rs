@@ -13,6 +13,7 @@ const LAYERS: &[&[&str]] = &[
     &["mechanics"],
     &["program"],
     &["control"],
+    &["identify"],
     &["analysis"],
     &["emit"],
     &["build", "report"],

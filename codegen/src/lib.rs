@@ -29,6 +29,7 @@ mod build;
 pub mod control;
 pub mod emit;
 pub mod expr;
+pub mod identify;
 mod io;
 #[cfg(test)]
 mod layering;

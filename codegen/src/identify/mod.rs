@@ -1,0 +1,85 @@
+//! Identification of a model's inertial and friction parameters from logged motion.
+//!
+//! The dynamics are linear in the standard parameters π (per moving link: mass, first moments
+//! m·c and the inertia about the link frame's origin, in the link frame — 10 — plus the joint's
+//! viscous and Coulomb friction and armature — 3): τ = Y(q, q̇, q̈) π. Only the base parameters
+//! β = K π (linear combinations of π, see [`Parameters`]) are identifiable: τ = Y_b(q, q̇, q̈) β.
+//!
+//! This module reads the model only through a [`BaseRegressor`] and a [`Parameters`] table, so
+//! its numerics (excitation design, the least-squares fits) are independent of how Y_b is built.
+
+/// Standard parameters per joint, in this order: the moving link's mass, first moments
+/// m·c (x, y, z), inertia about the link frame's origin (xx, xy, yy, xz, yz, zz — Pinocchio's
+/// order), then the joint's viscous friction, Coulomb friction and armature.
+pub const PER_JOINT: usize = 13;
+
+/// The names of the [`PER_JOINT`] standard parameters of one joint, in order.
+pub const STANDARD_SUFFIXES: [&str; PER_JOINT] = [
+    "m", "mx", "my", "mz", "ixx", "ixy", "iyy", "ixz", "iyz", "izz", "fv", "fc", "ia",
+];
+
+/// The base regressor of a model as a function of the state.
+pub trait BaseRegressor {
+    /// Degrees of freedom n.
+    fn dof(&self) -> usize;
+    /// The number r of base parameters.
+    fn base_count(&self) -> usize;
+    /// Y_b(q, q̇, q̈) into `out`, row-major n × r (row = joint, column = base parameter).
+    fn eval(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]);
+}
+
+/// The parameters of a model: standard and base, and how one gives the other.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Parameters {
+    /// Degrees of freedom n; there are `PER_JOINT · n` standard parameters, joint by joint.
+    pub dof: usize,
+    /// Each standard parameter's name, e.g. `"link2.mx"` or `"elbow.fv"`.
+    pub standard_names: Vec<String>,
+    /// The model's own values of the standard parameters (the prior of a fit).
+    pub prior: Vec<f64>,
+    /// Each base parameter as a combination of standard ones: β_k = Σ coefficient · π_index.
+    /// The first entry of each row is the standard parameter the base parameter is named
+    /// after (coefficient 1).
+    pub base: Vec<Vec<(usize, f64)>>,
+}
+
+impl Parameters {
+    /// The number r of base parameters.
+    pub fn base_count(&self) -> usize {
+        self.base.len()
+    }
+
+    /// β = K π for standard parameters `pi`.
+    pub fn base_values(&self, pi: &[f64]) -> Vec<f64> {
+        self.base
+            .iter()
+            .map(|row| row.iter().map(|&(i, c)| c * pi[i]).sum())
+            .collect()
+    }
+
+    /// The name of base parameter `k`: its leading standard parameter's name with an `R`
+    /// suffix when other parameters are grouped into it (Khalil's notation, e.g. `link2.izzR`).
+    pub fn base_name(&self, k: usize) -> String {
+        let row = &self.base[k];
+        let name = &self.standard_names[row[0].0];
+        if row.len() > 1 {
+            format!("{name}R")
+        } else {
+            name.clone()
+        }
+    }
+}
+
+/// One joint's limits as an excitation trajectory must respect them (SI units; `None`: no
+/// such limit).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JointLimits {
+    /// Lower and upper position (rad or m).
+    pub position: Option<(f64, f64)>,
+    /// |q̇| bound.
+    pub velocity: Option<f64>,
+    /// |q̈| bound.
+    pub acceleration: Option<f64>,
+    /// |τ| bound (N·m or N), checked with the model's own parameters: τ = Y_b β.
+    pub effort: Option<f64>,
+}
