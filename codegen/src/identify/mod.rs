@@ -83,3 +83,19 @@ pub struct JointLimits {
     /// |τ| bound (N·m or N), checked with the model's own parameters: τ = Y_b β.
     pub effort: Option<f64>,
 }
+
+/// A periodic excitation trajectory, a finite Fourier series per joint (Swevers et al.):
+///
+/// q_j(t) = q0_j + Σ_{k=1..K} ( a_jk / (k ω) · sin(k ω t) − b_jk / (k ω) · cos(k ω t) ),
+/// ω = 2π / period, so q̇_j = Σ a_jk cos(k ω t) + b_jk sin(k ω t).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Fourier {
+    /// The period T (s); ω = 2π / T.
+    pub period: f64,
+    /// The offsets q0, one per joint.
+    pub q0: Vec<f64>,
+    /// `a[j][k]`: joint j's cosine coefficient of q̇ at harmonic k + 1 (rad/s or m/s).
+    pub a: Vec<Vec<f64>>,
+    /// `b[j][k]`: joint j's sine coefficient of q̇ at harmonic k + 1.
+    pub b: Vec<Vec<f64>>,
+}
