@@ -12,6 +12,7 @@ mod kinematics;
 mod lagrange;
 mod mimic;
 pub mod recursive;
+pub mod regressor;
 mod tail;
 
 use crate::expr::{ExprId, ExprPool, Normalizer};

@@ -35,28 +35,29 @@ type Spatial = [ExprId; 6];
 type SpatialMatrix = [[ExprId; 6]; 6];
 
 /// One moving body in its working frame.
-struct Body {
+#[derive(Clone)]
+pub(super) struct Body {
     /// Revolute or prismatic.
-    kind: JointKind,
+    pub(super) kind: JointKind,
     /// The body of the parent link's joint, `None` for the base.
-    parent: Option<usize>,
+    pub(super) parent: Option<usize>,
     /// Rotation from the parent's working frame to this joint's frame before the joint
     /// moves (constant; the joint then turns about or slides along +z).
-    e: M3,
+    pub(super) e: M3,
     /// The joint origin in the parent's working frame (m).
-    p: [f64; 3],
+    pub(super) p: [f64; 3],
     /// Mass (kg).
-    mass: f64,
+    pub(super) mass: f64,
     /// First moment m·c in the working frame (kg·m).
-    h: [f64; 3],
+    pub(super) h: [f64; 3],
     /// Inertia about the working frame's origin (kg·m²).
-    inertia: M3,
+    pub(super) inertia: M3,
 }
 
 /// A rotation whose third column is the unit vector `a`: a signed permutation when `a` is a
 /// coordinate axis, otherwise a right-handed basis completed from the coordinate axis least
 /// aligned with `a`.
-fn axis_to_z(a: [f64; 3]) -> M3 {
+pub(super) fn axis_to_z(a: [f64; 3]) -> M3 {
     let a = a.map(snap);
     let columns = |c1: [f64; 3], c2: [f64; 3]| -> M3 { [0, 1, 2].map(|i| [c1[i], c2[i], a[i]]) };
     let unit = |i: usize, sign: f64| {
@@ -366,6 +367,7 @@ impl Spin {
 }
 
 /// The joint's rotation parent → child, as (E, cos q, sin q); (E, 1, 0) for a prismatic joint.
+#[derive(Clone)]
 struct JointRotation {
     e: M3,
     c: ExprId,
@@ -398,7 +400,8 @@ impl JointRotation {
 }
 
 /// The recursive derivation's inputs that do not change between passes.
-struct Chain {
+#[derive(Clone)]
+pub(super) struct Chain {
     bodies: Vec<Body>,
     rotations: Vec<JointRotation>,
     /// Joint origin in the parent's working frame, with a prismatic parent-side offset
@@ -410,7 +413,23 @@ struct Chain {
 }
 
 impl Chain {
-    fn new(pool: &mut ExprPool, model: &Model) -> Chain {
+    /// The chain of a model with other inertial parameters: `bodies` are the model's (as the
+    /// chain holds them, in working frames) with their mass, first moment and inertia
+    /// replaced, regrouped as [`Chain::new`] does.
+    pub(super) fn with_parameters(&self, mut bodies: Vec<Body>) -> Chain {
+        regroup(&mut bodies, &self.order);
+        Chain {
+            bodies,
+            ..self.clone()
+        }
+    }
+
+    /// The bodies as the chain was built from the model, before regrouping.
+    pub(super) fn model_bodies(model: &Model) -> Vec<Body> {
+        bodies(model)
+    }
+
+    pub(super) fn new(pool: &mut ExprPool, model: &Model) -> Chain {
         let mut bodies = bodies(model);
         let n = bodies.len();
         let mut rotations = Vec::with_capacity(n);
@@ -462,7 +481,7 @@ impl Chain {
     /// Joint forces of the recursive Newton–Euler algorithm for joint velocities `qd`,
     /// accelerations `qdd` and gravity `gravity` (exact zeros fold away, so G, C·q̇ and the
     /// full inverse dynamics are passes of one routine).
-    fn rnea(
+    pub(super) fn rnea(
         &self,
         pool: &mut ExprPool,
         qd: &[ExprId],

@@ -16,6 +16,7 @@ mod ldlt;
 mod lower;
 mod lowered;
 pub mod optimize;
+pub mod regressor;
 mod schedule;
 mod specs;
 pub use schedule::schedule;
