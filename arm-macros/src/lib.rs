@@ -76,7 +76,8 @@ use syn::LitStr;
 
 mod stub;
 
-/// `arm_model!("models/x.ron")` or `arm_model!("models/x.ron", precision = f32, libm = true)`:
+/// `arm_model!("models/x.ron")` or `arm_model!("models/x.ron", precision = f32, libm = true)`
+/// (`identification = true` adds the regressor and the base regressor):
 /// expands to `pub mod <model name> { ... }` holding the generated dynamics of the model. See
 /// the crate documentation.
 #[proc_macro]
@@ -88,9 +89,11 @@ pub fn arm_model(input: proc_macro::TokenStream) -> proc_macro::TokenStream {
 struct Args {
     path: LitStr,
     options: RustOptions,
+    /// `identification = true`: the regressor functions too.
+    identification: bool,
 }
 
-const USAGE: &str = "`arm_model!` takes the path of a model file and optional settings, e.g. `arm_model!(\"models/arm.ron\")` or `arm_model!(\"models/arm.ron\", precision = f32, libm = true)`";
+const USAGE: &str = "`arm_model!` takes the path of a model file and optional settings, e.g. `arm_model!(\"models/arm.ron\")` or `arm_model!(\"models/arm.ron\", precision = f32, libm = true, identification = true)`";
 
 impl syn::parse::Parse for Args {
     fn parse(input: syn::parse::ParseStream<'_>) -> syn::Result<Self> {
@@ -98,6 +101,7 @@ impl syn::parse::Parse for Args {
             .parse()
             .map_err(|e| syn::Error::new(e.span(), format!("{e}: {USAGE}")))?;
         let mut options = RustOptions::default();
+        let mut identification = false;
         let mut seen: Vec<String> = Vec::new();
         while !input.is_empty() {
             input.parse::<syn::Token![,]>()?;
@@ -113,10 +117,18 @@ impl syn::parse::Parse for Args {
                     format!("`{name}` is given twice"),
                 ));
             }
-            setting(input, &key, &mut options)?;
+            if name == "identification" {
+                identification = input.parse::<syn::LitBool>()?.value;
+            } else {
+                setting(input, &key, &mut options)?;
+            }
             seen.push(name);
         }
-        Ok(Args { path, options })
+        Ok(Args {
+            path,
+            options,
+            identification,
+        })
     }
 }
 
@@ -171,7 +183,7 @@ fn expand_input(input: TokenStream) -> TokenStream {
         Ok(args) => args,
         Err(e) => return e.to_compile_error(),
     };
-    match expand(&args.path, &args.options) {
+    match expand(&args.path, &args.options, args.identification) {
         Ok(tokens) => tokens,
         Err(error) => {
             let mut tokens = error.to_compile_error();
@@ -182,12 +194,15 @@ fn expand_input(input: TokenStream) -> TokenStream {
 }
 
 /// The module for the model the literal names, or the errors to report at the literal.
-fn expand(lit: &LitStr, options: &RustOptions) -> syn::Result<TokenStream> {
+fn expand(lit: &LitStr, options: &RustOptions, identification: bool) -> syn::Result<TokenStream> {
     let written = lit.value();
     let (path, text) = read(lit, &written)?;
     let model = Model::parse(&text, &written).map_err(|e| model_error(lit, &e))?;
     let name = model.name.clone();
-    let analysis = arm_codegen::analyze(model);
+    let mut analysis = arm_codegen::analyze(model);
+    if identification {
+        analysis.add_identification();
+    }
     // A constant the precision cannot represent: an error at the literal, naming it.
     let code = rust::emit(&analysis, options)
         .map_err(|e| syn::Error::new(lit.span(), format!("{written}: {e}")))?;
@@ -319,7 +334,7 @@ mod tests {
         let expansion = expand_input(input.clone()).to_string();
         let messages = match syn::parse2::<Args>(input) {
             Err(e) => e.into_iter().map(|e| e.to_string()).collect(),
-            Ok(args) => match expand(&args.path, &args.options) {
+            Ok(args) => match expand(&args.path, &args.options, args.identification) {
                 Err(e) => e.into_iter().map(|e| e.to_string()).collect(),
                 Ok(_) => Vec::new(),
             },

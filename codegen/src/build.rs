@@ -78,9 +78,18 @@ pub struct Build {
     c_header: Option<COptions>,
     quiet: bool,
     strict: bool,
+    identification: bool,
 }
 
 impl Build {
+    /// Also emit the identification functions: `regressor` (Y, τ = Y π in the standard
+    /// parameters) and `base_regressor` (Y_b, τ = Y_b β), as `armgen emit --identification`
+    /// does; `armgen derive` lists the base parameters β.
+    pub fn identification(mut self, yes: bool) -> Self {
+        self.identification = yes;
+        self
+    }
+
     /// A build with no models, f64 Rust output and no C header.
     pub fn new() -> Self {
         Self::default()
@@ -181,7 +190,10 @@ impl Build {
                 }
             }
             let name = model.name.clone();
-            let analysis = analyze(model);
+            let mut analysis = analyze(model);
+            if self.identification {
+                analysis.add_identification();
+            }
             if let (Some(Err(why)), false) = (&analysis.control, self.quiet) {
                 println!(
                     "cargo:warning={}: no controller emitted: {why}",

@@ -60,6 +60,9 @@ pub(crate) const C_NAMES: &[&str] = &[
     "inverse_kinematics",
     "forward_kinematics",
     "end_effector_jacobian",
+    // The identification functions, when asked for (`program::regressor`).
+    "regressor",
+    "base_regressor",
     "control_feedforward",
     "control_tick",
     "control_step",

@@ -21,10 +21,33 @@ pub struct Args {
 
 /// The derivation text (or the programs' listing).
 pub fn exec(args: Args) -> Outcome {
-    let a = analyze(args.form.load(&args.model)?);
+    let mut a = analyze(args.form.load(&args.model)?);
     Ok(if args.program {
         a.functions.to_text()
     } else {
-        report::derivation_text(&a)
+        let base = a.identification().parameters;
+        report::derivation_text(&a) + &base_parameters_text(&base)
     })
+}
+
+/// The base parameters as combinations of the standard ones, and the standard parameters
+/// that no torque depends on.
+fn base_parameters_text(p: &arm_codegen::program::regressor::BaseParameters) -> String {
+    let mut out = format!(
+        "\nBase parameters ({} of {} standard parameters; τ = Y_b(q, q̇, q̈) β, Gautier's numerical method):\n",
+        p.kept.len(),
+        p.standard_names.len()
+    );
+    for k in 0..p.kept.len() {
+        out += &format!("  β{:<3} {:<16} = {}\n", k + 1, p.name(k), p.expression(k));
+    }
+    if !p.unidentifiable.is_empty() {
+        let names: Vec<&str> = p
+            .unidentifiable
+            .iter()
+            .map(|&i| p.standard_names[i].as_str())
+            .collect();
+        out += &format!("no effect on any joint torque: {}\n", names.join(", "));
+    }
+    out
 }

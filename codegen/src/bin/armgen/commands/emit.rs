@@ -36,6 +36,10 @@ pub struct Args {
     /// Print the table of the generated functions (Rust and C signatures, units) instead.
     #[arg(long, conflicts_with_all = ["rust", "c"])]
     list: bool,
+    /// Also emit the identification functions: the regressor Y (`<model>_regressor`) and
+    /// the base regressor Y_b (`<model>_base_regressor`; `armgen derive` lists β).
+    #[arg(long)]
+    identification: bool,
 }
 
 /// `--real`: the emitted floating-point type (`float` and `double` are accepted too).
@@ -61,7 +65,10 @@ impl From<Real> for Precision {
 /// Writes the files (nothing on stdout; what was written, on stderr).
 pub fn exec(args: Args) -> Outcome {
     if args.list {
-        let a = analyze(args.form.load(&args.model)?);
+        let mut a = analyze(args.form.load(&args.model)?);
+        if args.identification {
+            a.add_identification();
+        }
         return Ok(arm_codegen::emit::function_table(&a));
     }
     let paths: Vec<(&str, &Path)> = [("rust", &args.rust), ("c", &args.c)]
@@ -74,7 +81,10 @@ pub fn exec(args: Args) -> Outcome {
         ));
     }
     distinct_outputs(&paths)?;
-    let a = analyze(args.form.load(&args.model)?);
+    let mut a = analyze(args.form.load(&args.model)?);
+    if args.identification {
+        a.add_identification();
+    }
     let mut written = String::new();
     if let Some(Err(why)) = &a.control {
         written += &format!(

@@ -43,15 +43,24 @@ pub fn exec(args: Args) -> Outcome {
     let derived = start.elapsed();
     drop(derivation);
     let start = Instant::now();
-    let analysis = analyze(m);
+    let mut analysis = analyze(m);
     let timing = Timing {
         derived,
         analyzed: start.elapsed(),
     };
+    // The identification functions are listed too (emitted on request only).
+    let base = analysis.add_identification();
     if args.json {
-        json_line(&stats_json(&analysis, &timing))
+        let mut json = stats_json(&analysis, &timing);
+        json.base_parameters = base.kept.len();
+        json_line(&json)
     } else {
-        Ok(stats_text(&analysis, &timing))
+        Ok(stats_text(&analysis, &timing)
+            + &format!(
+                "\n{} base parameters (of {} standard ones; `armgen derive` lists them); regressor and base_regressor are emitted with `armgen emit --identification`\n",
+                base.kept.len(),
+                base.standard_names.len()
+            ))
     }
 }
 
@@ -59,6 +68,7 @@ pub fn exec(args: Args) -> Outcome {
 #[derive(Serialize)]
 struct StatsJson<'a> {
     analyze_seconds: f64,
+    base_parameters: usize,
     derive_seconds: f64,
     expression_nodes: usize,
     forms: BTreeMap<&'a str, FormsJson<'a>>,
@@ -149,6 +159,7 @@ fn stats_json<'a>(a: &'a Analysis, timing: &Timing) -> StatsJson<'a> {
     let derivation = &a.derivation;
     StatsJson {
         analyze_seconds: timing.analyzed.as_secs_f64(),
+        base_parameters: 0,
         derive_seconds: timing.derived.as_secs_f64(),
         expression_nodes: derivation.pool.len(),
         forms: a
