@@ -1,0 +1,110 @@
+//! The model's side of identification: its base regressor as a [`BaseRegressor`] (the
+//! lowered `base_regressor` program, run by the interpreter, so identification fits exactly
+//! what the emitted function computes), its [`Parameters`], and identified standard
+//! parameters turned back into link and joint values.
+
+use super::rewrite::{JointValues, LinkValues};
+use super::{BaseRegressor, Parameters, PER_JOINT};
+use crate::mechanics::regressor::standard_parameters;
+use crate::model::Model;
+use crate::program::regressor::BaseParameters;
+use crate::program::{Inputs, Program};
+
+/// The lowered base regressor of a model.
+pub struct ProgramRegressor {
+    program: Program,
+    dof: usize,
+    count: usize,
+    scratch: std::cell::RefCell<Vec<f64>>,
+}
+
+impl ProgramRegressor {
+    /// The base regressor program (`Identification::base_regressor`) of a model with `dof`
+    /// joints and `count` base parameters.
+    pub fn new(program: Program, dof: usize, count: usize) -> Self {
+        ProgramRegressor {
+            program,
+            dof,
+            count,
+            scratch: std::cell::RefCell::new(Vec::new()),
+        }
+    }
+}
+
+impl BaseRegressor for ProgramRegressor {
+    fn dof(&self) -> usize {
+        self.dof
+    }
+
+    fn base_count(&self) -> usize {
+        self.count
+    }
+
+    fn eval(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+        let inputs = Inputs {
+            q,
+            qd,
+            qdd,
+            ..Default::default()
+        };
+        self.program
+            .run_first(&inputs, &mut self.scratch.borrow_mut(), out)
+            .expect("the base regressor has no guards");
+    }
+}
+
+/// The model's parameters: names, its own values as the prior, the base parameters.
+pub fn parameters(model: &Model, base: &BaseParameters) -> Parameters {
+    Parameters {
+        dof: model.dof(),
+        standard_names: base.standard_names.clone(),
+        prior: standard_parameters(model),
+        base: base.combinations.clone(),
+    }
+}
+
+/// Standard parameters `pi` as link values (mass, centre of mass, inertia about it) and joint
+/// values (friction, Coulomb friction, armature), each with `note`. A link whose identified
+/// mass is zero keeps its centre of mass at the origin.
+pub fn values(model: &Model, pi: &[f64], note: &str) -> (Vec<LinkValues>, Vec<JointValues>) {
+    let mut links = Vec::new();
+    let mut joints = Vec::new();
+    for (j, joint) in model.joints.iter().enumerate() {
+        let p = &pi[PER_JOINT * j..PER_JOINT * (j + 1)];
+        let m = p[0];
+        let c = if m > 0.0 {
+            [p[1] / m, p[2] / m, p[3] / m]
+        } else {
+            [0.0; 3]
+        };
+        let c2: f64 = c.iter().map(|v| v * v).sum();
+        // About the origin (xx, xy, yy, xz, yz, zz) to about the centre of mass.
+        let about_com = |v: f64, r: usize, k: usize| {
+            let delta = if r == k { c2 } else { 0.0 };
+            v - m * (delta - c[r] * c[k])
+        };
+        let inertia = [
+            about_com(p[4], 0, 0),
+            about_com(p[6], 1, 1),
+            about_com(p[9], 2, 2),
+            about_com(p[5], 0, 1),
+            about_com(p[7], 0, 2),
+            about_com(p[8], 1, 2),
+        ];
+        links.push(LinkValues {
+            name: model.links[joint.child].name.clone(),
+            mass: m,
+            com: c,
+            inertia,
+            note: note.to_string(),
+        });
+        joints.push(JointValues {
+            name: joint.name.clone(),
+            friction: p[10],
+            coulomb: p[11],
+            armature: p[12],
+            note: note.to_string(),
+        });
+    }
+    (links, joints)
+}
