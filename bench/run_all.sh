@@ -19,6 +19,9 @@
 #                 Panda's tune (issue 23)                                              -> workflow.md
 #     peers-arm3  bench/peers/run.sh (needs the peers' harness)                        -> peers-arm3.md
 #     peers-urdf  bench/peers/run_urdf.sh + callgrind_urdf.sh (the harness, valgrind)  -> peers-urdf.md
+#     regressor   ops of the joint-torque regressor: Pinocchio-CasADi on the UR5, the Panda and
+#                 the paper's arm, and armgen's when it emits one (bench/peers/regressor_ops.sh;
+#                 needs the peers' venv and opcount.py)                              -> regressor.md
 #   --ci-time (or the part ci-time): `/usr/bin/time bash .ci/run` in a fresh clone of HEAD,
 #     then the same test command again warm; slow (about ten minutes on 2 cores) and it
 #     installs packages with apt-get like CI does                                      -> test-time.md
@@ -381,6 +384,38 @@ part_peers_urdf() {
     "$T/peers-urdf.md"
 }
 
+part_regressor() {
+  [ -f "$PEERS/opcount.py" ] || { skip regressor "the peers' opcount.py is not at $PEERS (set ARMPEERS_DIR)"; return; }
+  [ -x "${ARMPEERS_VENV:-$HOME/.cache/armpeers-venv}/bin/python" ] \
+    || { skip regressor "the peers' venv is missing (run $PEERS/setup.sh)"; return; }
+  have g++ || { skip regressor "g++ is missing"; return; }
+  build_armgen
+  log "regressor: bench/peers/regressor_ops.sh (log: $T/regressor.log)"
+  ARMPEERS_DIR="$PEERS" ARMGEN="$ARMGEN" bash bench/peers/regressor_ops.sh > "$T/ops.md" 2> "$T/regressor.log" \
+    || { tail -30 "$T/regressor.log" >&2; log "regressor: regressor_ops.sh failed"; FAILED+=(regressor); return; }
+  {
+    echo "Operations of the joint-torque regressor Y(q, q̇, q̈) (τ = Y π), counted by the peers'"
+    echo "\`opcount.py\` on generated C: Pinocchio's \`computeJointTorqueRegressor\` instantiated on"
+    echo "\`casadi::SX\` (\`bench/peers/regressor_casadi.cpp\`, cse on, CodeGenerator; the function"
+    echo "body \`casadi_f0\`), its values checked against Pinocchio in double at a seeded state; and"
+    echo "armgen's regressor functions from \`armgen emit MODEL --c\` (the sines and cosines of its"
+    echo "sincos kernel counted as calls), plus armgen's own counts (\`armgen stats --json\`)."
+    echo
+    echo "Pinocchio's Y has 10 columns per joint (m, m·c, inertia about the joint frame's origin);"
+    echo "armgen's Y has 13 (the ten, then viscous and Coulomb friction and armature, whose columns"
+    echo "are q̇_j, tanh(q̇_j/ε), q̈_j on row j: n tanh calls and no other operation) and its base"
+    echo "regressor Y_b fewer. \"Placements as read\": the URDF's joint rotations unsnapped (the UR5's"
+    echo "1.57079632679, the Panda's cos(π/2) = 6e-17 stay as live terms); the first row of each model"
+    echo "snaps them as armgen does. Models: \`models/ur5.urdf\`, \`models/panda.urdf\`, the peers'"
+    echo "\`models/arm3.urdf\` (the paper's arm as a URDF). A row saying \"no regressor in this"
+    echo "build\" marks where armgen's Y and Y_b go once \`armgen emit\` has them."
+    echo
+    cat "$T/ops.md"
+  } > "$T/regressor.md"
+  write_result regressor.md "Operations of the joint-torque regressor: armgen and Pinocchio-CasADi" \
+    "bash bench/run_all.sh regressor" "$T/regressor.md"
+}
+
 part_ci_time() {
   local clone="$T/clone" s tests warm
   log "ci-time: a fresh clone of HEAD, then /usr/bin/time bash .ci/run (slow)"
@@ -409,13 +444,13 @@ part_ci_time() {
 
 # --- main ------------------------------------------------------------------------------------
 
-ALL=(scaling c-compile sincos avr hil report workflow peers-arm3 peers-urdf)
+ALL=(scaling c-compile sincos avr hil report workflow peers-arm3 peers-urdf regressor)
 parts=()
 for a in "$@"; do
   case "$a" in
     --ci-time) parts+=(ci-time) ;;
     -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
-    scaling|c-compile|sincos|avr|hil|report|workflow|peers-arm3|peers-urdf|ci-time) parts+=("$a") ;;
+    scaling|c-compile|sincos|avr|hil|report|workflow|peers-arm3|peers-urdf|regressor|ci-time) parts+=("$a") ;;
     *) echo "run_all.sh: unknown part \`$a\` (parts: ${ALL[*]} ci-time; see --help)" >&2; exit 2 ;;
   esac
 done
