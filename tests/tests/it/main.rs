@@ -23,6 +23,7 @@ mod paper;
 mod properties;
 mod readme;
 mod recursive;
+mod regressor;
 mod textbook;
 mod urdf;
 mod urdf_c;

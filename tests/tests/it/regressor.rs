@@ -1,0 +1,330 @@
+//! The joint-torque regressor Y(q, q̇, q̈) (τ = Y π, 13 standard parameters per joint) against
+//! Pinocchio's `computeJointTorqueRegressor` for the UR5 and the Franka Panda: fixtures
+//! `tests/fixtures/pinocchio/regressor_<model>.json`, written by
+//! `tools/oracle/regressor_fixtures.py` (Pinocchio's n × 10n, its standard parameters π, rnea,
+//! and τ with chosen friction and armature).
+//!
+//! [`check_regressor`] compares any regressor of armgen's (n × 13n, armgen's joint order) with
+//! them; here it checks a Newton–Euler regressor written in this file from the model's joints
+//! and links, which is independent of both armgen's derivation and Pinocchio.
+
+use arm_codegen::identify::PER_JOINT;
+use arm_codegen::mechanics::COULOMB_WIDTH;
+use arm_codegen::model::{JointKind, Model, ROTATION_SNAP};
+use arm_tests::{assert_close, workspace_root};
+use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
+use serde_json::Value;
+
+/// Pinocchio's parameters per body: m, m·c, inertia about the joint frame's origin.
+const PINOCCHIO: usize = 10;
+
+/// One state of a fixture, in the fixture's (Pinocchio's) joint order.
+struct State {
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    /// n × 10n, row-major.
+    regressor: Vec<f64>,
+    rnea: Vec<f64>,
+    tau_friction: Vec<f64>,
+}
+
+/// A regressor fixture.
+struct Fixture {
+    model: String,
+    joint_names: Vec<String>,
+    /// π: 10 per joint.
+    parameters: Vec<f64>,
+    /// Per joint: viscous, Coulomb friction and armature (the fixture's choice, not the model's).
+    friction: [Vec<f64>; 3],
+    states: Vec<State>,
+}
+
+fn numbers(v: &Value) -> Vec<f64> {
+    match v {
+        Value::Array(items) => items.iter().flat_map(numbers).collect(),
+        other => vec![other.as_f64().expect("a number")],
+    }
+}
+
+fn load_fixture(name: &str) -> Fixture {
+    let path = workspace_root().join(format!("tests/fixtures/pinocchio/regressor_{name}.json"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
+    let fx: Value = serde_json::from_str(&text).expect("fixture JSON");
+    assert_eq!(
+        fx["friction"]["coulomb_width"].as_f64(),
+        Some(COULOMB_WIDTH)
+    );
+    let states = fx["states"].as_array().unwrap().iter().map(|s| State {
+        q: numbers(&s["q"]),
+        qd: numbers(&s["qd"]),
+        qdd: numbers(&s["qdd"]),
+        regressor: numbers(&s["regressor"]),
+        rnea: numbers(&s["rnea"]),
+        tau_friction: numbers(&s["tau_friction"]),
+    });
+    Fixture {
+        model: fx["model"].as_str().unwrap().to_string(),
+        joint_names: fx["joint_names"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap().to_string())
+            .collect(),
+        parameters: numbers(&fx["parameters"]),
+        friction: ["fv", "fc", "ia"].map(|k| numbers(&fx["friction"][k])),
+        states: states.collect(),
+    }
+}
+
+fn mat_vec(m: &[f64], cols: usize, v: &[f64]) -> Vec<f64> {
+    m.chunks(cols)
+        .map(|row| row.iter().zip(v).map(|(a, b)| a * b).sum())
+        .collect()
+}
+
+impl Fixture {
+    fn dof(&self) -> usize {
+        self.joint_names.len()
+    }
+
+    /// π with armgen's 13 per joint: Pinocchio's ten, then fv, fc, ia.
+    fn standard_parameters(&self) -> Vec<f64> {
+        (0..self.dof())
+            .flat_map(|j| {
+                let ten = &self.parameters[PINOCCHIO * j..PINOCCHIO * (j + 1)];
+                ten.iter()
+                    .copied()
+                    .chain(self.friction.iter().map(move |f| f[j]))
+            })
+            .collect()
+    }
+
+    /// The n × 13n regressor Pinocchio's gives with the friction and armature columns added by
+    /// hand: joint j's are zero except in row j, where they are q̇_j, tanh(q̇_j / ε), q̈_j.
+    fn extended(&self, s: &State) -> Vec<f64> {
+        let n = self.dof();
+        let mut y = vec![0.0; n * PER_JOINT * n];
+        for r in 0..n {
+            for j in 0..n {
+                let at = r * PER_JOINT * n + PER_JOINT * j;
+                let from = r * PINOCCHIO * n + PINOCCHIO * j;
+                y[at..at + PINOCCHIO].copy_from_slice(&s.regressor[from..from + PINOCCHIO]);
+            }
+            let at = r * PER_JOINT * n + PER_JOINT * r + PINOCCHIO;
+            y[at..at + 3].copy_from_slice(&[s.qd[r], (s.qd[r] / COULOMB_WIDTH).tanh(), s.qdd[r]]);
+        }
+        y
+    }
+}
+
+#[test]
+fn pinocchio_regressor_times_its_parameters_is_its_rnea() {
+    for name in ["ur5", "panda"] {
+        let fx = load_fixture(name);
+        let n = fx.dof();
+        let pi = fx.standard_parameters();
+        for (k, s) in fx.states.iter().enumerate() {
+            let at = format!("{name} state {k}");
+            let y_pi = mat_vec(&s.regressor, PINOCCHIO * n, &fx.parameters);
+            assert_close(&format!("{at}: Y π = rnea"), &y_pi, &s.rnea, 1e-10);
+            let with_friction = mat_vec(&fx.extended(s), PER_JOINT * n, &pi);
+            assert_close(
+                &format!("{at}: Y π = τ with friction and armature"),
+                &with_friction,
+                &s.tau_friction,
+                1e-10,
+            );
+        }
+    }
+}
+
+fn load_model(fx: &Fixture) -> Model {
+    Model::load(workspace_root().join(&fx.model)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Armgen's joint i is the fixture's joint `order[i]`.
+fn joint_order(model: &Model, fx: &Fixture) -> Vec<usize> {
+    let order: Vec<usize> = model
+        .joints
+        .iter()
+        .map(|j| {
+            fx.joint_names
+                .iter()
+                .position(|n| *n == j.name)
+                .unwrap_or_else(|| panic!("{}: joint {} not in the fixture", fx.model, j.name))
+        })
+        .collect();
+    assert_eq!(order.len(), fx.dof(), "{}: joint count", fx.model);
+    order
+}
+
+/// The ten standard parameters of joint i's child link, from armgen's model: m, m·c, and the
+/// inertia about the link frame's origin (parallel-axis theorem), in Pinocchio's order.
+fn link_parameters(model: &Model, i: usize) -> [f64; PINOCCHIO] {
+    let link = &model.links[model.joints[i].child];
+    let (m, c) = (link.mass, Vector3::from(link.com));
+    let about_com = Matrix3::from_fn(|r, k| link.inertia[r][k]);
+    let o = about_com + m * (Matrix3::identity() * c.dot(&c) - c * c.transpose());
+    [
+        m,
+        m * c.x,
+        m * c.y,
+        m * c.z,
+        o[(0, 0)],
+        o[(0, 1)],
+        o[(1, 1)],
+        o[(0, 2)],
+        o[(1, 2)],
+        o[(2, 2)],
+    ]
+}
+
+#[test]
+fn armgen_links_carry_pinocchios_standard_parameters() {
+    // Pinocchio merges the links behind fixed joints (the Panda's hand and fingers on
+    // panda_link7) into the moving body, in the joint frame; armgen's import must give each
+    // moving link the same mass, first moments and inertia about its frame's origin.
+    for name in ["ur5", "panda"] {
+        let fx = load_fixture(name);
+        let model = load_model(&fx);
+        for (i, &f) in joint_order(&model, &fx).iter().enumerate() {
+            let want = &fx.parameters[PINOCCHIO * f..PINOCCHIO * (f + 1)];
+            let at = format!("{name}: {}'s link", model.joints[i].name);
+            assert_close(&at, &link_parameters(&model, i), want, 1e-12);
+        }
+    }
+}
+
+/// Compares `regressor` (q, q̇, q̈ in armgen's joint order ↦ Y row-major n × 13n, rows and
+/// parameter blocks in armgen's joint order, 13 per joint as `identify::STANDARD_SUFFIXES`)
+/// with the fixture `regressor_<name>.json` at every state: the first ten columns of each joint
+/// against Pinocchio's, the friction and armature columns against q̇_j, tanh(q̇_j / ε), q̈_j, to
+/// 1e-10 (norm-wise relative); and Y π (fixture π, friction and armature) against the fixture's
+/// τ. `model` must be the fixture's model (its joint names give the order).
+pub(crate) fn check_regressor(
+    name: &str,
+    model: &Model,
+    regressor: impl Fn(&[f64], &[f64], &[f64]) -> Vec<f64>,
+) {
+    let fx = load_fixture(name);
+    let n = fx.dof();
+    let order = joint_order(model, &fx);
+    let to_armgen = |v: &[f64]| order.iter().map(|&f| v[f]).collect::<Vec<f64>>();
+    let pi = fx.standard_parameters();
+    let pi_armgen: Vec<f64> = order
+        .iter()
+        .flat_map(|&f| pi[PER_JOINT * f..PER_JOINT * (f + 1)].to_vec())
+        .collect();
+    for (k, s) in fx.states.iter().enumerate() {
+        let got = regressor(&to_armgen(&s.q), &to_armgen(&s.qd), &to_armgen(&s.qdd));
+        assert_eq!(got.len(), n * PER_JOINT * n, "{name}: the regressor's size");
+        let want = fx.extended(s);
+        let reordered: Vec<f64> = (0..n * PER_JOINT * n)
+            .map(|e| {
+                let (r, c) = (e / (PER_JOINT * n), e % (PER_JOINT * n));
+                want[order[r] * PER_JOINT * n + order[c / PER_JOINT] * PER_JOINT + c % PER_JOINT]
+            })
+            .collect();
+        assert_close(&format!("{name} state {k}: Y"), &got, &reordered, 1e-10);
+        let tau = mat_vec(&got, PER_JOINT * n, &pi_armgen);
+        assert_close(
+            &format!("{name} state {k}: Y π"),
+            &tau,
+            &to_armgen(&s.tau_friction),
+            1e-10,
+        );
+    }
+}
+
+/// The joint's fixed rotation (roll-pitch-yaw, snapped as armgen's model loader does) and
+/// translation in its parent link's frame.
+fn origin(model: &Model, i: usize) -> (Matrix3<f64>, Vector3<f64>) {
+    let j = &model.joints[i];
+    let r = Rotation3::from_euler_angles(j.rpy[0], j.rpy[1], j.rpy[2]).into_inner();
+    let snap = |v: f64| {
+        [0.0, 1.0, -1.0]
+            .into_iter()
+            .find(|t| (v - t).abs() < ROTATION_SNAP)
+            .unwrap_or(v)
+    };
+    (r.map(snap), Vector3::from(j.xyz))
+}
+
+/// The wrench (force, moment at the origin) a body with parameters `p` (Pinocchio's order)
+/// needs for angular velocity w, angular acceleration dw and origin acceleration a, in its
+/// frame: f = m a + ẇ × mc + w × (w × mc), n = I ẇ + w × (I w) + mc × a. Linear in p.
+fn body_wrench(
+    p: &[f64],
+    w: &Vector3<f64>,
+    dw: &Vector3<f64>,
+    a: &Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let mc = Vector3::new(p[1], p[2], p[3]);
+    let i = Matrix3::new(p[4], p[5], p[7], p[5], p[6], p[8], p[7], p[8], p[9]);
+    let f = p[0] * a + dw.cross(&mc) + w.cross(&w.cross(&mc));
+    let n = i * dw + w.cross(&(i * w)) + mc.cross(a);
+    (f, n)
+}
+
+/// Y(q, q̇, q̈) of a fixed-base tree of revolute joints by Newton–Euler, n × 13n row-major in
+/// armgen's joint order: column (j, k) is τ for unit parameter k of joint j (each wrench is
+/// linear in its body's parameters), carried from link j to every joint between it and the base.
+fn newton_euler_regressor(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]) -> Vec<f64> {
+    let n = model.dof();
+    let parent = |i: usize| model.links[model.joints[i].parent].parent_joint;
+    // Per joint: rotation parent link -> link (columns: link axes), translation, axis, and the
+    // link's angular velocity, angular acceleration and origin acceleration in its own frame.
+    let mut frames = Vec::with_capacity(n);
+    let mut motion: Vec<[Vector3<f64>; 3]> = Vec::with_capacity(n);
+    for i in 0..n {
+        assert_eq!(
+            model.joints[i].kind,
+            JointKind::Revolute,
+            "revolute joints only"
+        );
+        assert!(parent(i).is_none_or(|p| p < i), "parents before children");
+        let (r0, p) = origin(model, i);
+        let axis = Unit::new_normalize(Vector3::from(model.joints[i].axis));
+        let r = r0 * Rotation3::from_axis_angle(&axis, q[i]).into_inner();
+        let g = -Vector3::from(model.gravity);
+        let [w0, dw0, a0] =
+            parent(i).map_or([Vector3::zeros(), Vector3::zeros(), g], |k| motion[k]);
+        let (wp, z) = (r.transpose() * w0, axis.into_inner());
+        let w = wp + z * qd[i];
+        let dw = r.transpose() * dw0 + z * qdd[i] + wp.cross(&(z * qd[i]));
+        let a = r.transpose() * (a0 + dw0.cross(&p) + w0.cross(&w0.cross(&p)));
+        frames.push((r, p, z));
+        motion.push([w, dw, a]);
+    }
+    let cols = PER_JOINT * n;
+    let mut y = vec![0.0; n * cols];
+    for j in 0..n {
+        let [w, dw, a] = motion[j];
+        for k in 0..PINOCCHIO {
+            let mut unit = [0.0; PINOCCHIO];
+            unit[k] = 1.0;
+            let (mut f, mut m) = body_wrench(&unit, &w, &dw, &a);
+            let mut at = Some(j);
+            while let Some(i) = at {
+                let (r, p, z) = frames[i];
+                y[i * cols + PER_JOINT * j + k] = z.dot(&m);
+                (f, m) = (r * f, r * m + p.cross(&(r * f)));
+                at = parent(i);
+            }
+        }
+        let row = j * cols + PER_JOINT * j + PINOCCHIO;
+        y[row..row + 3].copy_from_slice(&[qd[j], (qd[j] / COULOMB_WIDTH).tanh(), qdd[j]]);
+    }
+    y
+}
+
+#[test]
+fn a_newton_euler_regressor_of_armgens_models_matches_pinocchios() {
+    for name in ["ur5", "panda"] {
+        let model = load_model(&load_fixture(name));
+        check_regressor(name, &model, |q, qd, qdd| {
+            newton_euler_regressor(&model, q, qd, qdd)
+        });
+    }
+}
