@@ -6,7 +6,8 @@
 //!
 //! [`check_regressor`] compares any regressor of armgen's (n × 13n, armgen's joint order) with
 //! them; here it checks a Newton–Euler regressor written in this file from the model's joints
-//! and links, which is independent of both armgen's derivation and Pinocchio.
+//! and links, which is independent of both armgen's derivation and Pinocchio. [`check_prior`]
+//! compares standard parameters (13 per joint) with Pinocchio's π; here those of the links.
 
 use arm_codegen::identify::PER_JOINT;
 use arm_codegen::mechanics::COULOMB_WIDTH;
@@ -180,19 +181,41 @@ fn link_parameters(model: &Model, i: usize) -> [f64; PINOCCHIO] {
     ]
 }
 
+/// Compares `prior` (13 standard parameters per joint in armgen's joint order, as
+/// `identify::Parameters::prior`) with the fixture's π for the model as written: the first ten
+/// of each joint to 1e-12 (norm-wise relative), and friction and armature zero (the UR5's and
+/// the Panda's URDFs have none). `model` must be the fixture's model.
+pub(crate) fn check_prior(name: &str, model: &Model, prior: &[f64]) {
+    let fx = load_fixture(name);
+    assert_eq!(
+        prior.len(),
+        PER_JOINT * fx.dof(),
+        "{name}: the prior's size"
+    );
+    for (i, &f) in joint_order(model, &fx).iter().enumerate() {
+        let at = format!("{name}: {}'s standard parameters", model.joints[i].name);
+        let block = &prior[PER_JOINT * i..PER_JOINT * (i + 1)];
+        let want = &fx.parameters[PINOCCHIO * f..PINOCCHIO * (f + 1)];
+        assert_close(&at, &block[..PINOCCHIO], want, 1e-12);
+        assert_eq!(block[PINOCCHIO..], [0.0; 3], "{at}: friction and armature");
+    }
+}
+
 #[test]
 fn armgen_links_carry_pinocchios_standard_parameters() {
     // Pinocchio merges the links behind fixed joints (the Panda's hand and fingers on
     // panda_link7) into the moving body, in the joint frame; armgen's import must give each
     // moving link the same mass, first moments and inertia about its frame's origin.
     for name in ["ur5", "panda"] {
-        let fx = load_fixture(name);
-        let model = load_model(&fx);
-        for (i, &f) in joint_order(&model, &fx).iter().enumerate() {
-            let want = &fx.parameters[PINOCCHIO * f..PINOCCHIO * (f + 1)];
-            let at = format!("{name}: {}'s link", model.joints[i].name);
-            assert_close(&at, &link_parameters(&model, i), want, 1e-12);
-        }
+        let model = load_model(&load_fixture(name));
+        let prior: Vec<f64> = (0..model.dof())
+            .flat_map(|i| {
+                let j = &model.joints[i];
+                let friction = [j.friction, j.coulomb, j.armature];
+                link_parameters(&model, i).into_iter().chain(friction)
+            })
+            .collect();
+        check_prior(name, &model, &prior);
     }
 }
 
