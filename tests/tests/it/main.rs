@@ -24,6 +24,7 @@ mod properties;
 mod readme;
 mod recursive;
 mod regressor;
+mod regressor_pinocchio;
 mod textbook;
 mod urdf;
 mod urdf_c;
