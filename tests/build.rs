@@ -616,7 +616,9 @@ fn main() {
     for path in &paths {
         println!("cargo:rerun-if-changed={}", path.display());
         let model = Model::load(path).unwrap_or_else(|e| panic!("{e}"));
-        let analysis = analyze(model);
+        // With the identification functions, as arm-generated builds them.
+        let mut analysis = analyze(model);
+        analysis.add_identification();
         let name = analysis.model.name.clone();
         let functions: Vec<Function> = analysis
             .functions

@@ -48,11 +48,12 @@ impl Arm {
         Self::from_model(load_model(name))
     }
 
-    /// Derives an in-memory (possibly modified) model.
+    /// Derives an in-memory (possibly modified) model, with the identification functions
+    /// (as `tests/build.rs` and arm-generated emit them).
     pub fn from_model(model: Model) -> Self {
-        Arm {
-            analysis: analyze(model),
-        }
+        let mut analysis = analyze(model);
+        analysis.add_identification();
+        Arm { analysis }
     }
 
     /// Degrees of freedom.

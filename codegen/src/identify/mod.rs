@@ -34,7 +34,9 @@ pub trait BaseRegressor {
 /// The parameters of a model: standard and base, and how one gives the other.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Parameters {
-    /// Degrees of freedom n; there are `PER_JOINT · n` standard parameters, joint by joint.
+    /// Degrees of freedom n; there are `PER_JOINT` standard parameters per joint, joint by
+    /// joint (per joint of the full tree for a model with mimic joints, whose mimic joints
+    /// carry parameters too).
     pub dof: usize,
     /// Each standard parameter's name, e.g. `"link2.mx"` or `"elbow.fv"`.
     pub standard_names: Vec<String>,

@@ -66,7 +66,10 @@ pub fn parameters(model: &Model, base: &BaseParameters) -> Parameters {
 /// Standard parameters `pi` as link values (mass, centre of mass, inertia about it) and joint
 /// values (friction, Coulomb friction, armature), each with `note`. A link whose identified
 /// mass is zero keeps its centre of mass at the origin.
+///
+/// A model with mimic joints has the parameters of its full tree (its mimic joints too).
 pub fn values(model: &Model, pi: &[f64], note: &str) -> (Vec<LinkValues>, Vec<JointValues>) {
+    let model = &model.with_mimics_as_joints();
     let mut links = Vec::new();
     let mut joints = Vec::new();
     for (j, joint) in model.joints.iter().enumerate() {

@@ -77,6 +77,27 @@ pub(super) fn derive_coupled(model: &Model, choice: FormChoice) -> Derivation {
     d
 }
 
+/// The regressor of a coupled model: the full tree's (columns: its standard parameters),
+/// with q_full = G q + b substituted and each column projected by Gᵀ, as the forces are.
+pub(super) fn regressor(pool: &mut ExprPool, model: &Model) -> Vec<Vec<ExprId>> {
+    let full = model.with_mimics_as_joints();
+    let y = super::regressor::tree_regressor(pool, &full);
+    let projection = Projection::new(model);
+    let map = projection.substitution(pool);
+    let columns = y[0].len();
+    let flat: Vec<ExprId> = y.iter().flatten().copied().collect();
+    let substituted = pool.substitute_many(&flat, &map);
+    let projected: Vec<Vec<ExprId>> = (0..columns)
+        .map(|c| {
+            let column: Vec<ExprId> = (0..y.len()).map(|r| substituted[r * columns + c]).collect();
+            projection.forces(pool, &column)
+        })
+        .collect();
+    (0..model.dof())
+        .map(|i| projected.iter().map(|column| column[i]).collect())
+        .collect()
+}
+
 /// Every expression of a form, in a fixed order.
 fn collect(dy: &Dynamics, out: &mut Vec<ExprId>) {
     for m in [

@@ -32,7 +32,12 @@ const INERTIA_ENTRIES: [(usize, usize); 6] = [(0, 0), (0, 1), (1, 1), (0, 2), (1
 /// The model's own standard parameters, [`PER_JOINT`] per joint: the moving link's mass,
 /// m·c and the inertia about the link origin (parallel-axis theorem from the COM inertia),
 /// in the link frame, then friction, Coulomb friction and armature.
+///
+/// A model with mimic joints has the parameters of its full tree
+/// ([`Model::with_mimics_as_joints`]): a mimic joint's link and friction act through its
+/// leader, so they are parameters too.
 pub fn standard_parameters(model: &Model) -> Vec<f64> {
+    let model = &model.with_mimics_as_joints();
     let mut pi = Vec::with_capacity(PER_JOINT * model.dof());
     for joint in &model.joints {
         let link = &model.links[joint.child];
@@ -50,9 +55,19 @@ pub fn standard_parameters(model: &Model) -> Vec<f64> {
     pi
 }
 
-/// Y(q, q̇, q̈), `[joint][parameter]`, N × [`PER_JOINT`]·N, for a model without mimic joints.
+/// Y(q, q̇, q̈), `[joint][parameter]`, N × [`PER_JOINT`]·N_full (N_full counts the mimic
+/// joints too; see [`standard_parameters`]).
 pub fn regressor(pool: &mut ExprPool, model: &Model) -> Vec<Vec<ExprId>> {
-    assert!(model.mimics.is_empty(), "the regressor of a tree");
+    if model.mimics.is_empty() {
+        tree_regressor(pool, model)
+    } else {
+        super::mimic::regressor(pool, model)
+    }
+}
+
+/// [`regressor`] of a model without mimic joints.
+pub(super) fn tree_regressor(pool: &mut ExprPool, model: &Model) -> Vec<Vec<ExprId>> {
+    debug_assert!(model.mimics.is_empty(), "the regressor of a tree");
     let n = model.dof();
     let chain = Chain::new(pool, model);
     let base = Chain::model_bodies(model);

@@ -115,7 +115,7 @@ impl Lowered {
         let n = model.dof();
         let pool = &mut self.derivation.pool;
         let y = regressor::regressor(pool, model);
-        let columns = PER_JOINT * n;
+        let columns = y[0].len();
         let flat: Vec<_> = y.iter().flatten().copied().collect();
         let spec = |name: &str, doc: String, cols: usize, values| {
             FunctionSpec::infallible(
@@ -130,7 +130,7 @@ impl Lowered {
         let full = spec("regressor", doc, columns, flat);
         let standard = lower_functions(&mut self.derivation, &[full]).remove(0);
         let names = standard_names(model);
-        let parameters = base_parameters(&standard, n, names);
+        let parameters = base_parameters(&standard, n, columns, names);
         let values = y
             .iter()
             .flat_map(|row| parameters.kept.iter().map(move |&c| row[c]))
@@ -157,6 +157,7 @@ impl Lowered {
 
 /// `link.m`, `link.mx`, …, per joint, named after the joint's moving link.
 fn standard_names(model: &crate::model::Model) -> Vec<String> {
+    let model = model.with_mimics_as_joints();
     model
         .joints
         .iter()
@@ -167,7 +168,8 @@ fn standard_names(model: &crate::model::Model) -> Vec<String> {
         .collect()
 }
 
-/// The number of generic states Y is stacked at: N rows each, four rows per column of Y.
+/// The number of generic states Y is stacked at: N rows each, four rows per column of Y
+/// (more for a model with mimic joints, whose columns are those of its full tree).
 pub const SAMPLES: usize = 4 * PER_JOINT;
 
 /// A generic state number `k`: the Halton sequence in bases of the first primes, q in
@@ -196,9 +198,8 @@ fn state(k: usize, n: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
 }
 
 /// W: Y stacked at [`SAMPLES`] generic states.
-fn stacked(program: &Program, n: usize) -> DMatrix<f64> {
-    let columns = PER_JOINT * n;
-    let s = SAMPLES;
+fn stacked(program: &Program, n: usize, columns: usize) -> DMatrix<f64> {
+    let s = SAMPLES * columns.div_ceil(PER_JOINT * n);
     let mut w = DMatrix::zeros(s * n, columns);
     for k in 0..s {
         let (q, qd, qdd) = state(k, n);
@@ -219,8 +220,13 @@ fn stacked(program: &Program, n: usize) -> DMatrix<f64> {
 }
 
 /// Gautier's numerical base parameters of a lowered regressor (see the module docs).
-fn base_parameters(program: &Program, n: usize, standard_names: Vec<String>) -> BaseParameters {
-    let w = stacked(program, n);
+fn base_parameters(
+    program: &Program,
+    n: usize,
+    columns: usize,
+    standard_names: Vec<String>,
+) -> BaseParameters {
+    let w = stacked(program, n, columns);
     let mut basis: Vec<DVector<f64>> = Vec::new();
     let mut kept = Vec::new();
     let mut dropped = Vec::new();

@@ -143,6 +143,29 @@ macro_rules! emitted {
     }};
 }
 
+/// A table with the identification functions appended (emitted after all others).
+macro_rules! with_regressors {
+    ($m:ident, $table:expr) => {{
+        let (name, mut table): Table = $table;
+        use arm_generated::$m as m;
+        const N: usize = m::DOF;
+        table.push(("regressor", |q, v, a, _| {
+            Some(vec![
+                m::regressor(&arr::<N>(q), &arr::<N>(v), &arr::<N>(a)).flat()
+            ])
+        }));
+        table.push(("base_regressor", |q, v, a, _| {
+            Some(vec![m::base_regressor(
+                &arr::<N>(q),
+                &arr::<N>(v),
+                &arr::<N>(a),
+            )
+            .flat()])
+        }));
+        (name, table)
+    }};
+}
+
 /// A model's name and its emitted functions.
 type Table = (
     &'static str,
@@ -154,9 +177,9 @@ type Table = (
 
 fn all_models() -> Vec<Table> {
     vec![
-        emitted!(pendulum),
-        emitted!(planar2),
-        emitted!(sofyan3dof, ik, control),
+        with_regressors!(pendulum, emitted!(pendulum)),
+        with_regressors!(planar2, emitted!(planar2)),
+        with_regressors!(sofyan3dof, emitted!(sofyan3dof, ik, control)),
     ]
 }
 
@@ -388,10 +411,25 @@ fn at_most_one_sin_and_one_cos_per_joint() {
                 );
                 continue;
             }
-            assert_eq!(c.other_calls + c.sqrts, 0, "{name}::{}", p.name);
+            // The regressors' Coulomb columns are tanh(q̇_j / ε), one call per joint.
+            let tanh = p
+                .ops
+                .iter()
+                .filter(|op| matches!(op, Op::Call(arm_codegen::expr::Func::Tanh, _)))
+                .count();
+            let coulomb = if p.name.ends_with("regressor") {
+                arm.dof()
+            } else {
+                0
+            };
+            assert_eq!(tanh, coulomb, "{name}::{}: tanh calls", p.name);
+            assert_eq!(c.other_calls + c.sqrts, coulomb, "{name}::{}", p.name);
             let mut seen = std::collections::BTreeSet::new();
             for op in &p.ops {
                 if let Op::Call(f, args) = op {
+                    if *f == arm_codegen::expr::Func::Tanh {
+                        continue;
+                    }
                     assert!(
                         seen.insert((f.name(), args.clone())),
                         "{name}::{}: {} called twice on one argument",
