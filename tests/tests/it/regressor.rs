@@ -102,6 +102,30 @@ fn regressor_times_parameters_is_the_inverse_dynamics_in_both_forms() {
 }
 
 #[test]
+fn a_mimic_models_regressor_carries_the_mimic_joints_parameters() {
+    // The gripper of the mimic tests: two independent joints, two mimic joints whose links
+    // and friction act through their leaders, so Y has 13 columns per joint of the full tree.
+    let text = include_str!("../../fixtures/pinocchio/mimic_gripper.urdf");
+    let options = arm_codegen::model::urdf::ImportOptions::default();
+    let model = arm_codegen::model::urdf::import(text, "gripper.urdf", &options)
+        .and_then(|i| i.into_model())
+        .unwrap_or_else(|e| panic!("{e}"));
+    let model = geared(model);
+    let full = model.with_mimics_as_joints();
+    assert!(full.dof() > model.dof());
+    let pi = standard_parameters(&model);
+    assert_eq!(pi.len(), PER_JOINT * full.dof());
+    for form in [Form::Lagrangian, Form::Recursive] {
+        let (lowered, id) = identification(model.clone(), FormChoice::Only(form));
+        let rnea = lowered.functions.get("inverse_dynamics").unwrap();
+        for s in states(model.dof(), 6, 15) {
+            let want = rnea.run(&inputs(&s)).unwrap().remove(0);
+            close(&format!("gripper {form:?}: Y·π"), &times(&y(&id, &s), &pi), &want, 1e-12);
+        }
+    }
+}
+
+#[test]
 fn base_regressor_times_base_parameters_is_regressor_times_parameters() {
     let mut rng = rand::rngs::StdRng::seed_from_u64(5);
     for file in MODELS {
