@@ -398,7 +398,7 @@ part_regressor() {
     echo "\`opcount.py\` on generated C: Pinocchio's \`computeJointTorqueRegressor\` instantiated on"
     echo "\`casadi::SX\` (\`bench/peers/regressor_casadi.cpp\`, cse on, CodeGenerator; the function"
     echo "body \`casadi_f0\`), its values checked against Pinocchio in double at a seeded state; and"
-    echo "armgen's regressor functions from \`armgen emit MODEL --c\` (the sines and cosines of its"
+    echo "armgen's regressor functions from \`armgen emit MODEL --c --identification\` (the sines and cosines of its"
     echo "sincos kernel counted as calls), plus armgen's own counts (\`armgen stats --json\`)."
     echo
     echo "Pinocchio's Y has 10 columns per joint (m, m·c, inertia about the joint frame's origin);"

@@ -2,7 +2,7 @@
 # Operation counts of the joint-torque regressor Y(q, qd, qdd): Pinocchio's
 # computeJointTorqueRegressor on casadi::SX (cse on, CodeGenerator -> C) for the UR5, the Panda
 # and the paper's arm (../shared/peers/models/arm3.urdf), counted with the peers' opcount.py, and
-# armgen's regressor functions in `armgen emit MODEL --c` counted the same way when this build
+# armgen's regressor functions in `armgen emit MODEL --c --identification` counted the same way when this build
 # of armgen emits any (a function whose name contains `regressor`). Prints a Markdown table.
 #   1. g++ builds bench/peers/regressor_casadi.cpp against the peers' venv (casadi's headers and
 #      libcasadi.so, pinocchio's headers) once: ~1.5 min, ~2.7 GB, kept in $B keyed by the
@@ -68,7 +68,7 @@ pinocchio() {
 # row saying so). The sines and cosines read from the header's sincos kernel count as calls.
 armgen_rows() {
   local model="$1" label="$2" h="$B/armgen_$2.h" fns f
-  if ! "$ARMGEN" emit "$model" --c "$h" > /dev/null 2> "$B/armgen_$label.err"; then
+  if ! "$ARMGEN" emit "$model" --c "$h" --identification > /dev/null 2> "$B/armgen_$label.err"; then
     echo "| $label | armgen | (\`armgen emit\` failed: $(head -1 "$B/armgen_$label.err")) | | | | | | | | |"
     return
   fi
@@ -91,8 +91,9 @@ label = sys.argv[1]
 for name, c in json.load(sys.stdin)["functions"].items():
     if "regressor" in name:
         row = [c.get(k, 0) for k in ("adds", "muls", "divs", "negs", "trig", "sqrt")]
+        other, total = c.get("other_calls", 0), c["total"]
         print(f"| {label} | armgen stats `{name}` | " + " | ".join(map(str, row))
-              + f" | | {c.get('other_calls', 0)} | {c['total']} |")' "$label"
+              + f" | | {other} | {total} |")' "$label"
 }
 
 build_generator

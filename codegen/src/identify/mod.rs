@@ -8,6 +8,7 @@
 //! This module reads the model only through a [`BaseRegressor`] and a [`Parameters`] table, so
 //! its numerics (excitation design, the least-squares fits) are independent of how Y_b is built.
 
+pub mod experiment;
 pub mod model;
 pub mod rewrite;
 

@@ -120,7 +120,12 @@ fn a_mimic_models_regressor_carries_the_mimic_joints_parameters() {
         let rnea = lowered.functions.get("inverse_dynamics").unwrap();
         for s in states(model.dof(), 6, 15) {
             let want = rnea.run(&inputs(&s)).unwrap().remove(0);
-            close(&format!("gripper {form:?}: Y·π"), &times(&y(&id, &s), &pi), &want, 1e-12);
+            close(
+                &format!("gripper {form:?}: Y·π"),
+                &times(&y(&id, &s), &pi),
+                &want,
+                1e-12,
+            );
         }
     }
 }
