@@ -8,6 +8,10 @@
 //! This module reads the model only through a [`BaseRegressor`] and a [`Parameters`] table, so
 //! its numerics (excitation design, the least-squares fits) are independent of how Y_b is built.
 
+pub mod excite;
+
+pub use excite::{design_excitation, write_trajectory_csv, Design, ExciteError, ExciteOptions};
+
 /// Standard parameters per joint, in this order: the moving link's mass, first moments
 /// m·c (x, y, z), inertia about the link frame's origin (xx, xy, yy, xz, yz, zz — Pinocchio's
 /// order), then the joint's viscous friction, Coulomb friction and armature.
