@@ -10,7 +10,7 @@
 //! built from, so it costs no extra evaluation), and the result is checked again on the fine
 //! grid of [`Fourier::extrema`], its amplitudes shrunk by 0.9 at a time if needed.
 
-use nalgebra::{DMatrix, SymmetricEigen};
+use nalgebra::DMatrix;
 
 use super::limits::{fit_kinematic, kinematic_excess, resolve, Bounds};
 use super::nelder_mead::{minimize, SplitMix64};
@@ -87,10 +87,22 @@ pub fn condition_number(w: DMatrix<f64>, equilibrate: bool) -> f64 {
     }
 }
 
+/// WᵀW, each entry one dot product of two (contiguous) columns, the lower triangle mirrored.
+fn gram(w: &DMatrix<f64>) -> DMatrix<f64> {
+    let r = w.ncols();
+    let mut g = DMatrix::zeros(r, r);
+    for a in 0..r {
+        for b in a..r {
+            let dot = w.column(a).dot(&w.column(b));
+            (g[(a, b)], g[(b, a)]) = (dot, dot);
+        }
+    }
+    g
+}
+
 /// The cheaper estimate the search ranks by: √(λ_max / λ_min) of WᵀW.
 fn condition_estimate(w: DMatrix<f64>, equilibrate: bool) -> f64 {
-    let w = scaled(w, equilibrate);
-    let eig = SymmetricEigen::new(w.tr_mul(&w)).eigenvalues;
+    let eig = gram(&scaled(w, equilibrate)).symmetric_eigenvalues();
     let (max, min) = (eig.max(), eig.min());
     if min > 0.0 && max.is_finite() {
         (max / min).sqrt()

@@ -271,3 +271,22 @@ fn bad_comment_lines_name_the_line() {
         Err("no `# q0 = …` comment line".into())
     );
 }
+
+#[test]
+fn equilibrated_columns_are_an_option_stated_in_the_csv() {
+    let o = ExciteOptions {
+        equilibrate: true,
+        ..quick(None)
+    };
+    let d = design_excitation(&Planar2R, &PLANAR_BETA, &planar_limits(), &o).unwrap();
+    assert!(d.condition <= d.start_condition);
+    // Unit-norm columns: the condition number is that of W_b D⁻¹, D the column norms.
+    let raw = design_excitation(
+        &Planar2R,
+        &PLANAR_BETA,
+        &planar_limits(),
+        &quick(Some(d.trajectory.clone())),
+    );
+    assert!(raw.unwrap().start_condition >= d.condition);
+    assert!(write_trajectory_csv(&d, 10.0, None).contains("# condition_columns = equilibrated\n"));
+}

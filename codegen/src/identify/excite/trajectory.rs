@@ -52,18 +52,25 @@ impl Fourier {
     }
 
     /// q, q̇ and q̈ at time `t` (s), written into the three slices (length n each).
+    ///
+    /// sin(kωt) and cos(kωt) come from one `sin_cos` of ωt by the angle-addition recurrence
+    /// (an error growing like k · 1e-16, far below any limit or noise).
     pub fn state_into(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
         let w = self.omega();
-        for j in 0..self.dof() {
-            let (mut p, mut v, mut acc) = (self.q0[j], 0.0, 0.0);
-            for (k, (&a, &b)) in self.a[j].iter().zip(&self.b[j]).enumerate() {
-                let kw = (k + 1) as f64 * w;
-                let (s, c) = (kw * t).sin_cos();
-                p += (a * s - b * c) / kw;
-                v += a * c + b * s;
-                acc += kw * (b * c - a * s);
+        q.copy_from_slice(&self.q0);
+        qd.fill(0.0);
+        qdd.fill(0.0);
+        let (s1, c1) = (w * t).sin_cos();
+        let (mut s, mut c) = (s1, c1);
+        for k in 0..self.harmonics() {
+            let kw = (k + 1) as f64 * w;
+            for j in 0..self.dof() {
+                let (a, b) = (self.a[j][k], self.b[j][k]);
+                q[j] += (a * s - b * c) / kw;
+                qd[j] += a * c + b * s;
+                qdd[j] += kw * (b * c - a * s);
             }
-            (q[j], qd[j], qdd[j]) = (p, v, acc);
+            (s, c) = (s * c1 + c * s1, c * c1 - s * s1);
         }
     }
 
