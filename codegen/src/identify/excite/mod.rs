@@ -99,6 +99,27 @@ pub struct Design {
     pub evaluations: usize,
 }
 
+impl Design {
+    /// What the command line prints: the condition numbers reached and started from, how they
+    /// were taken, and the margin, e.g. `cond(W_b) = 2.154e2 (start 4.229e2; 100 samples per
+    /// 10 s period, raw columns; limits with a 5 % margin)`.
+    pub fn summary(&self) -> String {
+        let columns = if self.equilibrated {
+            "unit-norm columns"
+        } else {
+            "raw columns"
+        };
+        format!(
+            "cond(W_b) = {:.3e} (start {:.3e}; {} samples per {} s period, {columns}; limits with a {} % margin)",
+            self.condition,
+            self.start_condition,
+            self.samples,
+            self.trajectory.period,
+            self.margin * 100.0
+        )
+    }
+}
+
 /// Why no excitation trajectory could be designed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ExciteError {

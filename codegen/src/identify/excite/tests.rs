@@ -248,6 +248,12 @@ fn csv_states_the_coefficients_exactly() {
     let values: Vec<f64> = rows[123].split(',').map(|v| v.parse().unwrap()).collect();
     let p = d.trajectory.state(values[0]);
     assert_eq!(values[1..], [p.q, p.qd, p.qdd].concat()[..]);
+    let summary = d.summary();
+    assert!(
+        summary.starts_with("cond(W_b) = ")
+            && summary.contains("40 samples per 5 s period, raw columns"),
+        "{summary}"
+    );
     let plain = write_trajectory_csv(&d, 100.0, None);
     assert!(plain.contains("\nt,q1,q2,qd1,qd2,qdd1,qdd2\n"));
 }
