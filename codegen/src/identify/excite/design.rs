@@ -78,6 +78,9 @@ fn scaled(mut w: DMatrix<f64>, equilibrate: bool) -> DMatrix<f64> {
 /// The condition number σ_max / σ_min of `w` (after scaling), by its singular values;
 /// ∞ when σ_min is zero.
 pub fn condition_number(w: DMatrix<f64>, equilibrate: bool) -> f64 {
+    if w.iter().any(|v| !v.is_finite()) {
+        return f64::INFINITY;
+    }
     let sv = scaled(w, equilibrate).svd(false, false).singular_values;
     let (max, min) = (sv.max(), sv.min());
     if min > 0.0 {
@@ -102,6 +105,9 @@ fn gram(w: &DMatrix<f64>) -> DMatrix<f64> {
 
 /// The cheaper estimate the search ranks by: √(λ_max / λ_min) of WᵀW.
 fn condition_estimate(w: DMatrix<f64>, equilibrate: bool) -> f64 {
+    if w.iter().any(|v| !v.is_finite()) {
+        return f64::INFINITY;
+    }
     let eig = gram(&scaled(w, equilibrate)).symmetric_eigenvalues();
     let (max, min) = (eig.max(), eig.min());
     if min > 0.0 && max.is_finite() {
@@ -230,9 +236,11 @@ fn check_inputs(
 ///
 /// The search evaluates Y_b at `options.samples` points per candidate and stops after
 /// `options.budget` regressor evaluations; the whole design makes at most
-/// budget + 4 · samples + 61 · (64 K) evaluations (the start and the result, each scored
-/// twice, and at most 60 shrinks of the result checked on the fine grid). The same inputs
-/// give the same bits.
+/// budget + 4 · samples + 62 · (64 K) evaluations (the start checked for non-finite values,
+/// the start scored, start and result given their exact condition numbers; the start and at
+/// most 61 versions of the result checked on the fine grid when a joint has an effort limit).
+/// For 7 joints, K = 5 and the defaults that is ≤ 120 240. The same inputs give the same
+/// bits.
 pub fn design_excitation(
     y: &dyn BaseRegressor,
     beta: &[f64],
@@ -255,7 +263,8 @@ pub fn design_excitation(
         ),
         None => random_start(n, o, &bounds),
     };
-    let mut evaluations = 0;
+    let mut evaluations = count;
+    non_finite_check(y, &start, count)?;
     let score = |f: &Fourier, evaluations: &mut usize| -> Score {
         *evaluations += count;
         let s = stack(y, beta, f, count, &bounds, o.margin);
@@ -310,6 +319,24 @@ pub fn design_excitation(
         equilibrated: o.equilibrate,
         evaluations,
     })
+}
+
+/// An error if Y_b is not finite somewhere on `f`'s `count` samples.
+fn non_finite_check(y: &dyn BaseRegressor, f: &Fourier, count: usize) -> Result<(), ExciteError> {
+    let mut block = vec![0.0; y.dof() * y.base_count()];
+    for p in f.sample_uniform(count) {
+        y.eval(&p.q, &p.qd, &p.qdd, &mut block);
+        if let Some(i) = block.iter().position(|v| !v.is_finite()) {
+            let (joint, column) = (i / y.base_count() + 1, i % y.base_count() + 1);
+            return Err(ExciteError::NonFinite {
+                t: p.t,
+                joint,
+                column,
+                q: p.q,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// The relative effort excess of `f` on the fine grid of [`Fourier::extrema_grid`].

@@ -151,6 +151,18 @@ pub enum ExciteError {
         /// Base parameters.
         base: usize,
     },
+    /// The base regressor gave a value that is not finite on the starting trajectory.
+    #[error("the base regressor is not finite at t = {t} s of the start (joint {joint}, base parameter {column}, q = {q:?})")]
+    NonFinite {
+        /// The time in the start's period.
+        t: f64,
+        /// The row (joint), from 1.
+        joint: usize,
+        /// The column (base parameter), from 1.
+        column: usize,
+        /// The position there.
+        q: Vec<f64>,
+    },
     /// A joint's effort limit is broken even when the trajectory barely moves.
     #[error("joint {joint}: the effort limit {limit} (less the {}% margin) is exceeded ({peak:.4}) even by a nearly static trajectory: raise the limit or move the position range", margin * 100.0)]
     EffortUnreachable {

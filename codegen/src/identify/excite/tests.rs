@@ -130,7 +130,7 @@ fn the_design_improves_on_its_start_and_is_deterministic() {
         format!("{:?}", again.trajectory)
     );
     assert_eq!(d.condition.to_bits(), again.condition.to_bits());
-    assert!(d.evaluations <= 16_000 + 4 * 40 + 61 * 64 * 3);
+    assert!(d.evaluations <= 16_000 + 4 * 40 + 62 * 64 * 3);
 }
 
 /// The stacked W_b's numerical rank (singular values above 1e-10 σ_max).
@@ -295,4 +295,48 @@ fn equilibrated_columns_are_an_option_stated_in_the_csv() {
     );
     assert!(raw.unwrap().start_condition >= d.condition);
     assert!(write_trajectory_csv(&d, 10.0, None).contains("# condition_columns = equilibrated\n"));
+}
+
+/// A pendulum whose regressor breaks below q = −1.
+struct Broken;
+
+impl BaseRegressor for Broken {
+    fn dof(&self) -> usize {
+        1
+    }
+    fn base_count(&self) -> usize {
+        5
+    }
+    fn eval(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+        Pendulum.eval(q, qd, qdd, out);
+        out[2] = (q[0] + 1.0).sqrt();
+    }
+}
+
+#[test]
+fn a_non_finite_regressor_is_an_error() {
+    let start = Fourier {
+        period: 5.0,
+        q0: vec![-1.5],
+        a: vec![vec![0.1, 0.0, 0.0]],
+        b: vec![vec![0.0; 3]],
+    };
+    let limits = [JointLimits::default()];
+    let err = design_excitation(&Broken, &PENDULUM_BETA, &limits, &quick(Some(start))).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            ExciteError::NonFinite {
+                joint: 1,
+                column: 3,
+                ..
+            }
+        ),
+        "{err}"
+    );
+    assert!(
+        err.to_string()
+            .starts_with("the base regressor is not finite at t = 0 s"),
+        "{err}"
+    );
 }
