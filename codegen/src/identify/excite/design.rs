@@ -251,18 +251,7 @@ pub fn design_excitation(
     let o = options;
     let bounds = resolve(limits, &o.defaults)?;
     let (n, k, count) = (y.dof(), o.harmonics, o.samples);
-    let start = match &o.start {
-        Some(s) => fit_kinematic(
-            &Fourier {
-                period: o.period,
-                ..s.clone()
-            },
-            &bounds,
-            o.margin,
-            1.0,
-        ),
-        None => random_start(n, o, &bounds),
-    };
+    let start = start_of(o, &bounds, n);
     let mut evaluations = count;
     non_finite_check(y, &start, count)?;
     let score = |f: &Fourier, evaluations: &mut usize| -> Score {
@@ -298,7 +287,7 @@ pub fn design_excitation(
     let (trajectory, condition) = match found {
         Ok(f) => {
             let c = exact(&f, &mut evaluations);
-            if start_ok && start_condition <= c || c.is_nan() {
+            if start_ok && start_condition <= c {
                 (start.clone(), start_condition)
             } else {
                 (f, c)
@@ -319,6 +308,20 @@ pub fn design_excitation(
         equilibrated: o.equilibrate,
         evaluations,
     })
+}
+
+/// The search's start: `options.start` held inside the limits, or the seeded random start.
+fn start_of(o: &ExciteOptions, bounds: &[Bounds], n: usize) -> Fourier {
+    match &o.start {
+        Some(s) => {
+            let given = Fourier {
+                period: o.period,
+                ..s.clone()
+            };
+            fit_kinematic(&given, bounds, o.margin, 1.0)
+        }
+        None => random_start(n, o, bounds),
+    }
 }
 
 /// An error if Y_b is not finite somewhere on `f`'s `count` samples.

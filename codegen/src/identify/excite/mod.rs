@@ -85,7 +85,9 @@ pub struct Design {
     pub condition: f64,
     /// The starting trajectory (the random start, or the given one held inside the limits).
     pub start: Fourier,
-    /// cond(W_b) of `start`; never below `condition`.
+    /// cond(W_b) of `start`. When the start is inside every limit, `condition` ≤ this (the
+    /// start is returned if the search found nothing better); a start outside an effort limit
+    /// may be better conditioned than any trajectory inside.
     pub start_condition: f64,
     /// The limits used, defaults filled in (before the margin).
     pub bounds: Vec<Bounds>,
