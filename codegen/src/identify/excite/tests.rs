@@ -60,13 +60,13 @@ fn planar_limits() -> Vec<JointLimits> {
             position: Some((-1.0, 2.0)),
             velocity: Some(1.5),
             acceleration: Some(6.0),
-            effort: Some(5.0),
+            effort: Some(3.2),
         },
         JointLimits {
             position: Some((-2.0, 0.5)),
             velocity: None,
             acceleration: Some(8.0),
-            effort: Some(1.5),
+            effort: Some(1.2),
         },
     ]
 }
@@ -87,25 +87,29 @@ fn every_sample_is_inside_every_limit() {
     let d = design_excitation(&Planar2R, &PLANAR_BETA, &planar_limits(), &quick(None)).unwrap();
     let limits = planar_limits();
     let mut row = vec![0.0; 22];
+    // Inside with the 5 % margin, up to the grid's slack (0.12 % for q, q̇, q̈; the effort,
+    // not a trigonometric polynomial, gets half the margin).
+    let within = |v: f64, limit: f64| v.abs() <= 0.95 * 1.0013 * limit;
     for p in d.trajectory.sample(500.0) {
         Planar2R.eval(&p.q, &p.qd, &p.qdd, &mut row);
         for (j, l) in limits.iter().enumerate() {
             let (lo, hi) = l.position.unwrap();
+            let (inset, slack) = (0.025 * (hi - lo), 0.0013 * (hi - lo));
             assert!(
-                p.q[j] >= lo && p.q[j] <= hi,
+                p.q[j] >= lo + inset - slack && p.q[j] <= hi - inset + slack,
                 "joint {j} at {}: q {}",
                 p.t,
                 p.q[j]
             );
-            assert!(p.qd[j].abs() <= l.velocity.unwrap_or(2.0), "q̇ {}", p.qd[j]);
-            assert!(p.qdd[j].abs() <= l.acceleration.unwrap(), "q̈ {}", p.qdd[j]);
+            assert!(within(p.qd[j], l.velocity.unwrap_or(2.0)), "q̇ {}", p.qd[j]);
+            assert!(within(p.qdd[j], l.acceleration.unwrap()), "q̈ {}", p.qdd[j]);
             let tau: f64 = row[j * 11..(j + 1) * 11]
                 .iter()
                 .zip(&PLANAR_BETA)
                 .map(|(y, b)| y * b)
                 .sum();
             assert!(
-                tau.abs() <= l.effort.unwrap(),
+                tau.abs() <= 0.975 * l.effort.unwrap(),
                 "joint {j} at {}: τ {tau}",
                 p.t
             );
