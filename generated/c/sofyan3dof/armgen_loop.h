@@ -30,6 +30,8 @@
 //   ARMGEN_STEP_JOINT = j   the step test (section 3.1): hold q* with joint j (1-based) at
 //                           ARMGEN_STEP_TARGET rad (default 90°), with the header's gain K at
 //                           q* (control_reference).
+//   ARMGEN_PROGRAM = "file" a header that defines armgen_program_start() and
+//                           armgen_control(x, u) (armgen-hil's excitation program).
 
 #include <avr/interrupt.h>
 #include <avr/io.h>
@@ -85,7 +87,11 @@ static void armgen_start_timer(void) {
   sei();
 }
 
-#ifdef ARMGEN_STEP_JOINT
+#if defined(ARMGEN_PROGRAM)
+// A program of the includer's (armgen-hil's excitation trajectory, tools/hil/firmware/
+// armgen_excite.h): a header that defines armgen_program_start() and armgen_control().
+#include ARMGEN_PROGRAM
+#elif defined(ARMGEN_STEP_JOINT)
 #ifndef ARMGEN_STEP_TARGET
 #define ARMGEN_STEP_TARGET 1.5707964f
 #endif

@@ -7,9 +7,11 @@
 //! - [`budget`]: whether the firmware fits the chip (flash, RAM, cycles per tick);
 //! - [`firmware`]: the build (Debian's Arduino core, the flags of tools/arduino-build);
 //! - [`sim`]: simavr and the lockstep loop;
-//! - [`experiment`]: the step and waypoint experiments, the host comparison, the figures.
+//! - [`experiment`]: the step and waypoint experiments, the host comparison, the figures;
+//! - [`excite`]: the excitation trajectory followed by the firmware, logged for identification.
 
 pub mod budget;
+pub mod excite;
 pub mod experiment;
 pub mod firmware;
 pub mod sim;

@@ -9,6 +9,7 @@
 use std::io::Write as _;
 use std::path::PathBuf;
 
+use armgen_hil::excite;
 use armgen_hil::experiment::{self, Kind, Options};
 use armgen_hil::Error;
 use clap::Parser;
@@ -21,9 +22,33 @@ use clap::Parser;
 struct Cli {
     /// The model (.ron or .urdf) with a controller section.
     model: PathBuf,
-    /// step or waypoints.
+    /// step, waypoints or excite (follow the excitation trajectory of --trajectory and write
+    /// the identification log to --log).
     #[arg(long, default_value = "waypoints")]
     experiment: String,
+    /// excite: the excitation trajectory (TRAJ.csv; its `# fourier` comment lines give the
+    /// coefficients).
+    #[arg(long)]
+    trajectory: Option<PathBuf>,
+    /// excite: write the log (t, q1..qn as the firmware measured them, tau1..taun as it
+    /// commanded them) to this CSV file.
+    #[arg(long)]
+    log: Option<PathBuf>,
+    /// excite: add the plant's true angles to the log (columns q_true1..q_truen).
+    #[arg(long)]
+    log_true: bool,
+    /// excite: the true arm, a model file with the same joints (default: the model).
+    #[arg(long)]
+    plant: Option<PathBuf>,
+    /// excite: encoder bits per revolution of the angles the firmware reads (0: exact).
+    #[arg(long, default_value_t = 12)]
+    encoder_bits: u32,
+    /// excite: Gaussian noise of this σ (N·m) on every applied torque.
+    #[arg(long)]
+    torque_noise: Option<f64>,
+    /// excite: the torque noise's seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
     /// Weight set of the step test (default: the model's default set).
     #[arg(long)]
     weights: Option<String>,
@@ -31,7 +56,8 @@ struct Cli {
     /// limits (±1.5 N·m for a joint without one).
     #[arg(long)]
     disturbed: bool,
-    /// Length of each step run (s; default 10).
+    /// Length of each step run (s; default 10), or of the excitation run (default: one
+    /// period of the trajectory).
     #[arg(long)]
     duration: Option<f64>,
     /// One JSON object instead of the text.
@@ -66,12 +92,20 @@ fn main() {
 }
 
 fn run(cli: &Cli) -> Result<i32, Error> {
+    if cli.experiment == "excite" {
+        return excite(cli);
+    }
+    if let Some(flag) = excite_only(cli) {
+        return Err(Error::input(format!(
+            "error: {flag} is an option of --experiment excite"
+        )));
+    }
     let kind = match cli.experiment.as_str() {
         "step" => Kind::Step,
         "waypoints" => Kind::Waypoints,
         other => {
             return Err(Error::input(format!(
-                "error: --experiment: expected step or waypoints, got `{other}`"
+                "error: --experiment: expected step, waypoints or excite, got `{other}`"
             )))
         }
     };
@@ -127,4 +161,84 @@ fn run(cli: &Cli) -> Result<i32, Error> {
         }
     }
     Ok(if outcome.failed.is_empty() { 0 } else { 3 })
+}
+
+/// The first option given that only the excitation run takes.
+fn excite_only(cli: &Cli) -> Option<&'static str> {
+    [
+        (cli.trajectory.is_some(), "--trajectory"),
+        (cli.log.is_some(), "--log"),
+        (cli.log_true, "--log-true"),
+        (cli.plant.is_some(), "--plant"),
+        (cli.torque_noise.is_some(), "--torque-noise"),
+    ]
+    .into_iter()
+    .find_map(|(given, flag)| given.then_some(flag))
+}
+
+/// `--experiment excite`: the firmware follows the trajectory; the log is written.
+fn excite(cli: &Cli) -> Result<i32, Error> {
+    let others = [
+        (cli.weights.is_some(), "--weights"),
+        (
+            cli.disturbed,
+            "--disturbed (give the true arm with --plant, --torque-noise)",
+        ),
+        (cli.trace.is_some(), "--trace"),
+        (cli.sketch.is_some(), "--sketch"),
+        (cli.report, "--report"),
+    ];
+    if let Some((_, flag)) = others.iter().find(|(given, _)| *given) {
+        return Err(Error::input(format!(
+            "error: {flag} is not an option of --experiment excite"
+        )));
+    }
+    let (Some(traj), Some(log)) = (&cli.trajectory, &cli.log) else {
+        return Err(Error::input(
+            "error: --experiment excite needs --trajectory TRAJ.csv and --log LOG.csv",
+        ));
+    };
+    if log.is_dir() {
+        return Err(Error::input(format!(
+            "error: --log {}: is a folder; give a file name",
+            log.display()
+        )));
+    }
+    if let Some(s) = cli.torque_noise {
+        if !(s.is_finite() && s >= 0.0) {
+            return Err(Error::input(format!(
+                "error: --torque-noise: expected a σ ≥ 0 (N·m), got {s}"
+            )));
+        }
+    }
+    if cli.encoder_bits > 30 {
+        return Err(Error::input(format!(
+            "error: --encoder-bits: expected 0 (exact) to 30, got {}",
+            cli.encoder_bits
+        )));
+    }
+    let opts = excite::ExciteOptions {
+        trajectory: excite::read_fourier(traj)?,
+        plant: cli.plant.clone(),
+        duration: cli.duration,
+        encoder_bits: (cli.encoder_bits > 0).then_some(cli.encoder_bits),
+        torque_noise: cli.torque_noise.map(|s| (s, cli.seed)),
+        keep: cli.keep.clone(),
+    };
+    let run = excite::run(&cli.model, &opts)?;
+    let csv = excite::log_csv(&run, cli.log_true);
+    arm_codegen::write_all_or_nothing(&[(log.as_path(), csv.as_str())])
+        .map_err(|(p, e)| Error::input(format!("error: --log {}: {e}", p.display())))?;
+    let text = if cli.json {
+        format!("{}\n", run.json())
+    } else {
+        run.text()
+    };
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        if e.kind() != std::io::ErrorKind::BrokenPipe {
+            return Err(Error::input(format!("error: writing to stdout: {e}")));
+        }
+    }
+    Ok(if run.failed.is_empty() { 0 } else { 3 })
 }

@@ -22,6 +22,8 @@ use std::time::Instant;
 
 use arm_codegen::control::simulate::{quantise, Plant, Trajectory};
 use arm_codegen::Analysis;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
 
 use crate::firmware::Firmware;
 use crate::Error;
@@ -202,6 +204,18 @@ pub struct LoopConfig {
     pub torque_limits: Option<Vec<f64>>,
 }
 
+/// What a run may add to the mailbox exchange.
+#[derive(Clone, Debug, Default)]
+pub struct Extras {
+    /// A block of floats the firmware leaves in RAM each tick (address, count), read when
+    /// the tick's torques are out into [`HilRun::reports`].
+    pub report: Option<(u32, usize)>,
+    /// Zero-mean Gaussian noise of σ (N·m or N) added to every torque the plant applies, a
+    /// fresh draw per joint and tick held through the tick, from a generator seeded with the
+    /// second entry (the same seed, the same noise).
+    pub torque_noise: Option<(f64, u64)>,
+}
+
 /// A run with the firmware in the loop.
 #[derive(Clone, Debug)]
 pub struct HilRun {
@@ -223,6 +237,12 @@ pub struct HilRun {
     pub simulated_seconds: f64,
     /// Wall time of the run (s).
     pub wall_seconds: f64,
+    /// With [`Extras::report`]: per tick that put out torques, the tick (the period it
+    /// sampled in) and the report's floats.
+    pub reports: Vec<(usize, Vec<f32>)>,
+    /// Torques (commanded plus any noise) beyond the torque limits, clamped: a count over
+    /// ticks and joints.
+    pub clamped: usize,
 }
 
 /// Runs the firmware through its setup until its first tick, answering the setup's sample
@@ -267,6 +287,17 @@ pub fn run_in_loop(
     q0: &[f64],
     config: &LoopConfig,
 ) -> Result<HilRun, Error> {
+    run_in_loop_with(firmware, plant, q0, config, &Extras::default())
+}
+
+/// [`run_in_loop`] with a per-tick report read from the firmware and torque noise.
+pub fn run_in_loop_with(
+    firmware: &Firmware,
+    plant: &Analysis,
+    q0: &[f64],
+    config: &LoopConfig,
+    extras: &Extras,
+) -> Result<HilRun, Error> {
     let started = Instant::now();
     let n = q0.len();
     let mut avr = Avr::open(&firmware.elf)?;
@@ -283,6 +314,8 @@ pub fn run_in_loop(
         diverged: None,
         simulated_seconds: 0.0,
         wall_seconds: 0.0,
+        reports: Vec::new(),
+        clamped: 0,
     };
     let mut ls = Lockstep {
         config,
@@ -296,6 +329,10 @@ pub fn run_in_loop(
         pending: Some(c0),
         control_start: None,
         sample_period: None,
+        extras,
+        noise: extras
+            .torque_noise
+            .map(|(sigma, seed)| (sigma, StdRng::seed_from_u64(seed))),
         out,
     };
     ls.record();
@@ -348,6 +385,9 @@ struct Lockstep<'a> {
     control_start: Option<u64>,
     /// The tick in which the firmware last sampled, until its torques are out.
     sample_period: Option<usize>,
+    extras: &'a Extras,
+    /// The torque noise's σ and generator.
+    noise: Option<(f64, StdRng)>,
     out: HilRun,
 }
 
@@ -450,7 +490,18 @@ impl Lockstep<'_> {
                         .torque_limits
                         .as_ref()
                         .map_or(f64::INFINITY, |l| l[i]);
-                    *h = v.clamp(-l, l);
+                    let applied = v + self.noise.as_mut().map_or(0.0, |(s, r)| *s * gaussian(r));
+                    self.out.clamped += usize::from(applied.abs() > l);
+                    *h = applied.clamp(-l, l);
+                }
+                if let Some((addr, count)) = self.extras.report {
+                    let bytes = avr.read(addr, 4 * count)?;
+                    let values = bytes
+                        .chunks_exact(4)
+                        .map(|b| f32::from_le_bytes(b.try_into().expect("4 bytes")))
+                        .collect();
+                    let tick = self.sample_period.unwrap_or(self.k);
+                    self.out.reports.push((tick, values));
                 }
                 self.released = true;
                 self.pending = None;
@@ -463,6 +514,13 @@ impl Lockstep<'_> {
         }
         Ok(())
     }
+}
+
+/// A standard normal draw (Box–Muller).
+fn gaussian(rng: &mut StdRng) -> f64 {
+    let u1 = 1.0 - rng.gen::<f64>();
+    let u2 = rng.gen::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 /// The angles the firmware reads: quantised when encoders are modelled.

@@ -308,7 +308,7 @@ fn bad_input_exits_2() {
     let m = m.to_str().unwrap();
     let (code, err) = run(&[m, "--experiment", "jump"]);
     assert_eq!(code, Some(2));
-    assert!(err.contains("expected step or waypoints"), "{err}");
+    assert!(err.contains("expected step, waypoints or excite"), "{err}");
     let (code, err) = run(&[m, "--experiment", "waypoints", "--weights", "initial"]);
     assert_eq!(code, Some(2));
     assert!(err.contains("--weights is for the step test"), "{err}");

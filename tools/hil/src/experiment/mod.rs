@@ -81,13 +81,13 @@ fn gap(analysis: &Analysis, a: &Trajectory, b: &Trajectory) -> f64 {
 
 /// A work folder for one build: `keep/<label>`, left in place, or a fresh temporary folder,
 /// removed when this is dropped.
-enum WorkDir {
+pub(crate) enum WorkDir {
     Kept(PathBuf),
     Temporary(tempfile::TempDir),
 }
 
 impl WorkDir {
-    fn new(keep: Option<&Path>, label: &str) -> Result<WorkDir, Error> {
+    pub(crate) fn new(keep: Option<&Path>, label: &str) -> Result<WorkDir, Error> {
         match keep {
             Some(k) => Ok(WorkDir::Kept(k.join(label))),
             None => tempfile::Builder::new()
@@ -98,7 +98,7 @@ impl WorkDir {
         }
     }
 
-    fn path(&self) -> &Path {
+    pub(crate) fn path(&self) -> &Path {
         match self {
             WorkDir::Kept(p) => p,
             WorkDir::Temporary(t) => t.path(),

@@ -5,6 +5,7 @@
 //! ([`core`]).
 
 mod core;
+pub mod excite;
 
 pub use self::core::cache_dir;
 use self::core::core_archive;
@@ -152,12 +153,21 @@ pub fn defines(program: Program) -> String {
     d
 }
 
+/// What one firmware build compiles: the defines before the sketch, the header's functions
+/// (a comma-separated list) and further files written beside the sketch (name, text).
+struct Sources<'a> {
+    defines: String,
+    functions: &'a str,
+    extra: Vec<(String, String)>,
+}
+
 /// Writes the sketch's sources into `work`: the model's float header, the loop and the
-/// example sketch (unless the user gave a sketch folder), the simulator's I/O, and the
-/// wrapper that defines the program and includes the sketch. Returns the sketch's .ino.
+/// example sketch (unless the user gave a sketch folder), the simulator's I/O, the extra
+/// files, and the wrapper that defines the program and includes the sketch. Returns the
+/// sketch's .ino.
 fn write_sources(
     analysis: &Analysis,
-    program: Program,
+    sources: &Sources<'_>,
     sketch: Option<&Path>,
     work: &Path,
 ) -> Result<PathBuf, Error> {
@@ -185,7 +195,7 @@ fn write_sources(
             std::fs::canonicalize(&ino).map_err(|e| err(&ino, e))?
         }
         None => {
-            let functions: Vec<String> = FUNCTIONS.split(',').map(String::from).collect();
+            let functions: Vec<String> = sources.functions.split(',').map(String::from).collect();
             let header = emit_functions(
                 analysis,
                 &COptions {
@@ -201,11 +211,14 @@ fn write_sources(
         }
     };
     write("armgen_hil_io.h", HIL_IO)?;
+    for (file, text) in &sources.extra {
+        write(file, text)?;
+    }
     // The sketch itself is included unchanged after the defines.
     let wrapper = format!(
         "// armgen-hil: {} with the simulator's I/O.\n{}#include \"{}\"\n",
         ino.display(),
-        defines(program),
+        sources.defines,
         ino.display()
     );
     write("armgen_hil.ino", &wrapper)?;
@@ -294,17 +307,33 @@ pub fn build(
     sketch: Option<&Path>,
     work: &Path,
 ) -> Result<Firmware, Error> {
-    let ino = write_sources(analysis, program, sketch, work)?;
+    let sources = Sources {
+        defines: defines(program),
+        functions: FUNCTIONS,
+        extra: Vec::new(),
+    };
+    build_sources(analysis, &sources, sketch, work).map(|(fw, _)| fw)
+}
+
+/// Builds the firmware of `sources` in `work`: the firmware and avr-nm's symbol listing.
+fn build_sources(
+    analysis: &Analysis,
+    sources: &Sources<'_>,
+    sketch: Option<&Path>,
+    work: &Path,
+) -> Result<(Firmware, String), Error> {
+    let ino = write_sources(analysis, sources, sketch, work)?;
     let core = core_archive(&cache_dir())?;
     let elf = compile_and_link(work, &ino, &core)?;
     let (flash_bytes, ram_bytes) = sizes(&elf)?;
     let symbols = run(Command::new("avr-nm").arg(&elf), "avr-nm")?;
-    Ok(Firmware {
+    let fw = Firmware {
         flash_bytes,
         ram_bytes,
         q_address: address(&symbols, "armgen_hil_q")?,
         tau_address: address(&symbols, "armgen_hil_tau")?,
         overruns_address: address(&symbols, "armgen_overruns")?,
         elf,
-    })
+    };
+    Ok((fw, symbols))
 }
