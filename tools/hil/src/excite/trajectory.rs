@@ -13,7 +13,10 @@
 //! # fourier a2 …                  … up to an and bn
 //! ```
 //!
-//! with q_j(t) = q0_j + Σ_k a_jk/(kω) sin(kωt) − b_jk/(kω) cos(kωt), ω = 2π/T.
+//! with q_j(t) = q0_j + Σ_k a_jk/(kω) sin(kωt) − b_jk/(kω) cos(kωt), ω = 2π/T. The same keys
+//! are also read in the form `# period = T`, `# q0 = q0_1,…,q0_n`, `# a1 = a_11,…,a_1K`
+//! (numbers separated by commas; other `# key = value` lines are skipped), which is how
+//! `armgen excite`'s trajectory CSV states them.
 
 use std::path::Path;
 
@@ -55,6 +58,34 @@ fn words(text: &str) -> Vec<(&str, usize)> {
     out
 }
 
+/// A comment `key = v1,v2,…` with a key of the series (period, q0, a<j>, b<j>) as the words
+/// of the `fourier` form (`fourier` at the key's column, then the key and the values, with
+/// their columns in `rest`); `None` for any other comment.
+fn equals_form(rest: &str) -> Option<Vec<(&str, usize)>> {
+    let (key, values) = rest.split_once('=')?;
+    let k = key.trim();
+    let series = matches!(k, "period" | "q0")
+        || (k.len() > 1
+            && (k.starts_with('a') || k.starts_with('b'))
+            && k[1..].bytes().all(|b| b.is_ascii_digit()));
+    if !series {
+        return None;
+    }
+    let key_column = key.chars().take_while(|c| c.is_whitespace()).count() + 1;
+    let mut w = vec![("fourier", key_column), (k, key_column)];
+    let start = key.chars().count() + 1;
+    let mut column = start;
+    for item in values.split(',') {
+        let lead = item.chars().take_while(|c| c.is_whitespace()).count();
+        let v = item.trim();
+        if !v.is_empty() {
+            w.push((v, column + lead + 1));
+        }
+        column += item.chars().count() + 1;
+    }
+    Some(w)
+}
+
 /// The `# fourier` lines of the comment block at the top of `text`.
 fn fourier_lines(text: &str) -> Result<Vec<Line<'_>>, String> {
     let mut lines = Vec::new();
@@ -64,10 +95,13 @@ fn fourier_lines(text: &str) -> Result<Vec<Line<'_>>, String> {
             break;
         };
         let offset = raw.chars().count() - rest.chars().count();
-        let w: Vec<(&str, usize)> = words(rest)
-            .into_iter()
-            .map(|(s, c)| (s, c + offset))
-            .collect();
+        let w: Vec<(&str, usize)> = match equals_form(rest) {
+            Some(w) => w,
+            None => words(rest),
+        }
+        .into_iter()
+        .map(|(s, c)| (s, c + offset))
+        .collect();
         if w.first().map(|x| x.0) != Some("fourier") {
             continue;
         }
@@ -113,10 +147,10 @@ pub fn parse_fourier(text: &str) -> Result<Fourier, String> {
         }
         Ok(first)
     };
-    let missing = |what: &str| {
-        format!("1:1: no `# fourier {what}` line in the comments at the top (the excitation trajectory's coefficients)")
+    let missing = |key: &str, values: &str| {
+        format!("1:1: no `# fourier {key} {values}` (or `# {key} = …`) line in the comments at the top (the excitation trajectory's coefficients)")
     };
-    let period_line = find("period")?.ok_or_else(|| missing("period T"))?;
+    let period_line = find("period")?.ok_or_else(|| missing("period", "T"))?;
     let period = match period_line.values[..] {
         [(t, _)] if t > 0.0 => t,
         _ => {
@@ -126,7 +160,7 @@ pub fn parse_fourier(text: &str) -> Result<Fourier, String> {
             ))
         }
     };
-    let q0_line = find("q0")?.ok_or_else(|| missing("q0 q0_1 … q0_n"))?;
+    let q0_line = find("q0")?.ok_or_else(|| missing("q0", "q0_1 … q0_n"))?;
     let q0: Vec<f64> = q0_line.values.iter().map(|v| v.0).collect();
     if q0.is_empty() {
         return Err(format!(
@@ -156,7 +190,7 @@ pub fn parse_fourier(text: &str) -> Result<Fourier, String> {
     for j in 1..=n {
         for (p, out) in [("a", &mut a), ("b", &mut b)] {
             let key = format!("{p}{j}");
-            let l = find(&key)?.ok_or_else(|| missing(&format!("{key} …")))?;
+            let l = find(&key)?.ok_or_else(|| missing(&key, "…"))?;
             let (len, first) = (
                 l.values.len(),
                 *harmonics.get_or_insert((l.values.len(), l)),
@@ -203,6 +237,19 @@ mod tests {
         assert_eq!(f.q0, vec![0.5, -1.0]);
         assert_eq!(f.a, vec![vec![0.1, 0.2], vec![1.0, 2.0]]);
         assert_eq!(f.b, vec![vec![0.0, 0.3], vec![3.0, 4.0]]);
+    }
+
+    /// The `key = v1,v2` form of `armgen excite`'s CSV gives the same series; its other
+    /// keys are skipped.
+    #[test]
+    fn the_equals_form_gives_the_same_coefficients() {
+        let text = "# armgen excitation trajectory\n# period = 2e0\n# harmonics = 2\n# joints = 2\n# q0 = 5e-1,-1e0\n# a1 = 1e-1,2e-1\n# b1 = 0e0,3e-1\n# a2 = 1e0,2e0\n# b2 = 3e0,4e0\n# condition_number = 4.2e1\n# limit1 = position -1e0,1e0 velocity 1e0 acceleration 1e0 effort none\nt,q1,q2\n";
+        assert_eq!(
+            parse_fourier(text).unwrap(),
+            parse_fourier(TWO_JOINTS).unwrap()
+        );
+        let e = parse_fourier(&text.replace("# a1 = 1e-1,2e-1", "# a1 = 1e-1, x")).unwrap_err();
+        assert!(e.starts_with("6:14: `x` is not a finite number"), "{e}");
     }
 
     #[test]
