@@ -34,7 +34,8 @@ struct Cli {
     /// commanded them) to this CSV file.
     #[arg(long)]
     log: Option<PathBuf>,
-    /// excite: add the plant's true angles to the log (columns q_true1..q_truen).
+    /// excite: add the plant's true angles to the log (columns q_true1..q_truen) and when
+    /// each row's torques came out (t_tau, s).
     #[arg(long)]
     log_true: bool,
     /// excite: the true arm, a model file with the same joints (default: the model).

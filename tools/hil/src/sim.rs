@@ -204,6 +204,17 @@ pub struct LoopConfig {
     pub torque_limits: Option<Vec<f64>>,
 }
 
+/// What the firmware reported at one tick's torques out ([`Extras::report`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Report {
+    /// The tick: the period it sampled in.
+    pub tick: usize,
+    /// When its torques came out (s from the first tick's interrupt).
+    pub out: f64,
+    /// The report's floats.
+    pub values: Vec<f32>,
+}
+
 /// What a run may add to the mailbox exchange.
 #[derive(Clone, Debug, Default)]
 pub struct Extras {
@@ -237,9 +248,8 @@ pub struct HilRun {
     pub simulated_seconds: f64,
     /// Wall time of the run (s).
     pub wall_seconds: f64,
-    /// With [`Extras::report`]: per tick that put out torques, the tick (the period it
-    /// sampled in) and the report's floats.
-    pub reports: Vec<(usize, Vec<f32>)>,
+    /// With [`Extras::report`]: one per tick that put out torques.
+    pub reports: Vec<Report>,
     /// Torques (commanded plus any noise) beyond the torque limits, clamped: a count over
     /// ticks and joints.
     pub clamped: usize,
@@ -500,8 +510,11 @@ impl Lockstep<'_> {
                         .chunks_exact(4)
                         .map(|b| f32::from_le_bytes(b.try_into().expect("4 bytes")))
                         .collect();
-                    let tick = self.sample_period.unwrap_or(self.k);
-                    self.out.reports.push((tick, values));
+                    self.out.reports.push(Report {
+                        tick: self.sample_period.unwrap_or(self.k),
+                        out: (c - c0) as f64 / F_CPU,
+                        values,
+                    });
                 }
                 self.released = true;
                 self.pending = None;

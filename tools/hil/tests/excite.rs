@@ -214,7 +214,7 @@ fn tracking_stays_bounded_on_the_paper_arm() {
 }
 
 /// The CLI writes the log: comment lines, the header `t,q1,q2,q3,tau1,tau2,tau3` (and the
-/// true angles with --log-true), one row per tick of the run (1 s at 10 ms: 100), t at the
+/// true angles and the torques' time with --log-true), one row per tick of the run (1 s at 10 ms: 100), t at the
 /// ticks, every measured angle a whole number of 12-bit encoder steps (2π/4096).
 #[test]
 #[cfg_attr(
@@ -225,7 +225,7 @@ fn the_log_has_the_identification_columns_and_a_row_per_tick() {
     let dir = tempfile::tempdir().unwrap();
     let traj = dir.path().join("traj.csv");
     std::fs::write(&traj, trajectory_csv(&trajectory())).unwrap();
-    for (with_true, extra) in [(false, ""), (true, ",q_true1,q_true2,q_true3")] {
+    for (with_true, extra) in [(false, ""), (true, ",q_true1,q_true2,q_true3,t_tau")] {
         let log = dir.path().join("log.csv");
         let mut cmd = Command::new(env!("CARGO_BIN_EXE_armgen-hil"));
         cmd.arg(model())
@@ -253,7 +253,7 @@ fn the_log_has_the_identification_columns_and_a_row_per_tick() {
         assert_eq!(rows.len(), 100);
         let lsb = std::f64::consts::TAU / 4096.0;
         for (k, r) in rows.iter().enumerate() {
-            assert_eq!(r.len(), if with_true { 10 } else { 7 });
+            assert_eq!(r.len(), if with_true { 11 } else { 7 });
             assert!((r[0] - k as f64 * 0.01).abs() < 1e-9, "{r:?}");
             for q in &r[1..4] {
                 // A float of a whole number of steps: within float rounding of one.
@@ -266,6 +266,9 @@ fn the_log_has_the_identification_columns_and_a_row_per_tick() {
                 for j in 0..3 {
                     assert!((r[1 + j] - r[7 + j]).abs() <= 0.5 * lsb + 1e-4, "{r:?}");
                 }
+                // The torques come out within the tick, after the computation (> 1 000
+                // cycles: 62.5 µs).
+                assert!(r[10] > r[0] + 62.5e-6 && r[10] < r[0] + 0.01, "{r:?}");
             }
         }
     }

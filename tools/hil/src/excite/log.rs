@@ -8,7 +8,9 @@
 //! - `tau1`…`taun`: the torques it commanded (N·m or N), before the plant's torque noise and
 //!   limits;
 //! - with the true angles asked for, `q_true1`…`q_truen`: the plant's angles at the tick's
-//!   start, unquantised.
+//!   start, unquantised; and `t_tau`: when the row's torques came out (s). They act from
+//!   then until the next row's come out (zero-order hold), so the torque acting at a row's
+//!   `t` is the previous row's: the firmware's computing time (a few ms) is a real delay.
 //!
 //! Numbers are printed in the shortest form that reads back to the same float (f32 for what
 //! the firmware reported, f64 for the plant).
@@ -60,7 +62,20 @@ fn comments(run: &ExciteRun) -> String {
     );
     let _ = writeln!(
         c,
-        "# columns: t tick start (s); q measured by the firmware (rad or m); tau commanded (N·m or N), before noise and limits; q_true the plant's angles at the tick start"
+        "# columns: t tick start (s); q measured by the firmware (rad or m); tau commanded (N·m or N), before noise and limits; q_true the plant's angles at the tick start; t_tau when the row's torques came out (s)"
+    );
+    let (d0, d1) = run
+        .samples
+        .iter()
+        .map(|s| s.t_tau - s.t)
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), d| {
+            (lo.min(d), hi.max(d))
+        });
+    let _ = writeln!(
+        c,
+        "# timing: a row's tau is put out {:.2}..{:.2} ms after its t and held until the next row's: the torque acting at t is the previous row's",
+        d0 * 1e3,
+        d1 * 1e3
     );
     c
 }
@@ -74,6 +89,7 @@ pub fn log_csv(run: &ExciteRun, with_true: bool) -> String {
     header.extend((1..=n).map(|j| format!("tau{j}")));
     if with_true {
         header.extend((1..=n).map(|j| format!("q_true{j}")));
+        header.push("t_tau".into());
     }
     let _ = writeln!(out, "{}", header.join(","));
     for s in &run.samples {
@@ -82,6 +98,7 @@ pub fn log_csv(run: &ExciteRun, with_true: bool) -> String {
         row.extend(s.q.iter().chain(&s.tau).map(|v| v.to_string()));
         if with_true {
             row.extend(s.q_true.iter().map(|v| v.to_string()));
+            row.push(format!("{}", (s.t_tau * 1e9).round() / 1e9));
         }
         let _ = writeln!(out, "{}", row.join(","));
     }

@@ -57,6 +57,9 @@ pub struct Sample {
     pub qdd_ref: Vec<f32>,
     /// The plant's angles at the tick's start.
     pub q_true: Vec<f64>,
+    /// When the tick's torques came out (s; they act from then until the next tick's):
+    /// t plus the tick's computing time.
+    pub t_tau: f64,
 }
 
 /// What an excitation run found.
@@ -241,15 +244,19 @@ fn check_tick(
 fn samples(hil: &HilRun, period: f64, n: usize) -> Vec<Sample> {
     hil.reports
         .iter()
-        .filter(|(tick, _)| *tick < hil.trajectory.q.len())
-        .map(|(tick, r)| Sample {
-            t: *tick as f64 * period,
-            q: r[..n].to_vec(),
-            tau: r[n..2 * n].to_vec(),
-            q_ref: r[2 * n..3 * n].to_vec(),
-            qd_ref: r[3 * n..4 * n].to_vec(),
-            qdd_ref: r[4 * n..5 * n].to_vec(),
-            q_true: hil.trajectory.q[*tick].clone(),
+        .filter(|r| r.tick < hil.trajectory.q.len())
+        .map(|r| {
+            let v = &r.values;
+            Sample {
+                t: r.tick as f64 * period,
+                q: v[..n].to_vec(),
+                tau: v[n..2 * n].to_vec(),
+                q_ref: v[2 * n..3 * n].to_vec(),
+                qd_ref: v[3 * n..4 * n].to_vec(),
+                qdd_ref: v[4 * n..5 * n].to_vec(),
+                q_true: hil.trajectory.q[r.tick].clone(),
+                t_tau: r.out,
+            }
         })
         .collect()
 }
