@@ -327,3 +327,29 @@ fn bad_excitation_input_exits_2() {
     assert!(err.contains("--duration"), "{err}");
     assert!(!log.exists());
 }
+
+/// The excitation firmware goes through the same budget check as the other experiments: the
+/// Panda at 1 kHz (tests/fixtures/panda_1khz.ron; 16 000 cycles a tick) is refused with
+/// exit 2 and the figures, before the run.
+#[test]
+#[cfg_attr(
+    not(all(has_simavr, has_avr_toolchain)),
+    ignore = "needs libsimavr-dev, libelf-dev, pkg-config, gcc-avr, avr-libc, binutils-avr and arduino-core-avr"
+)]
+fn an_excitation_over_the_tick_budget_is_refused() {
+    let panda = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/panda_1khz.ron");
+    let mut opts = options(1.0);
+    opts.trajectory = Fourier {
+        period: 5.0,
+        q0: vec![0.1; 7],
+        a: vec![vec![0.1, -0.1]; 7],
+        b: vec![vec![0.05, -0.025]; 7],
+    };
+    let e = excite::run(&panda, &opts).unwrap_err();
+    assert_eq!((e.status, e.over_budget), (2, true), "{}", e.message);
+    assert!(
+        e.message.contains("a tick has 16000 cycles"),
+        "{}",
+        e.message
+    );
+}
