@@ -48,23 +48,6 @@ pub struct ExperimentLog {
     pub q_true: Vec<Vec<f64>>,
 }
 
-/// q, q̇, q̈ of the trajectory at `t`.
-pub fn reference(f: &Fourier, t: f64) -> [Vec<f64>; 3] {
-    let w = std::f64::consts::TAU / f.period;
-    let n = f.q0.len();
-    let mut out = [f.q0.clone(), vec![0.0; n], vec![0.0; n]];
-    for j in 0..n {
-        for (k, (&a, &b)) in f.a[j].iter().zip(&f.b[j]).enumerate() {
-            let kw = (k + 1) as f64 * w;
-            let (s, c) = (kw * t).sin_cos();
-            out[0][j] += (a * s - b * c) / kw;
-            out[1][j] += a * c + b * s;
-            out[2][j] += kw * (b * c - a * s);
-        }
-    }
-    out
-}
-
 /// The computed-torque tracking law with its record of commanded torques.
 struct Tracking<'a> {
     trajectory: &'a Fourier,
@@ -86,7 +69,8 @@ impl Tracking<'_> {
 
 impl Control for Tracking<'_> {
     fn control(&mut self, m: &Measurement<'_>) -> (Vec<f64>, Vec<f64>) {
-        let [q, qd, qdd] = reference(self.trajectory, m.t);
+        let p = self.trajectory.state(m.t);
+        let (q, qd, qdd) = (p.q, p.qd, p.qdd);
         let (kp, kd) = (
             TRACKING_BANDWIDTH * TRACKING_BANDWIDTH,
             2.0 * TRACKING_BANDWIDTH,
@@ -140,8 +124,8 @@ pub fn run(
         encoder_bits: conditions.encoder_bits,
         differenced_velocity: conditions.encoder_bits.is_some(),
     };
-    let [q0, qd0, _] = reference(trajectory, 0.0);
-    let run = simulate(plant, &mut control, &q0, &qd0, &config)?;
+    let start = trajectory.state(0.0);
+    let run = simulate(plant, &mut control, &start.q, &start.qd, &config)?;
     let measured = |q: &Vec<f64>| match conditions.encoder_bits {
         Some(bits) => q.iter().map(|&v| quantise(v, bits)).collect(),
         None => q.clone(),

@@ -111,3 +111,52 @@ pub fn values(model: &Model, pi: &[f64], note: &str) -> (Vec<LinkValues>, Vec<Jo
     }
     (links, joints)
 }
+
+/// Each joint's limits as the model states them (a limit the model does not have is `None`;
+/// no model states an acceleration limit).
+pub fn joint_limits(model: &Model) -> Vec<super::JointLimits> {
+    let finite = |v: f64| v.is_finite().then_some(v);
+    model
+        .joints
+        .iter()
+        .map(|j| super::JointLimits {
+            position: (j.limits.0.is_finite() && j.limits.1.is_finite())
+                .then_some((j.limits.0, j.limits.1)),
+            velocity: finite(j.velocity_limit),
+            acceleration: None,
+            effort: finite(j.limits.2),
+        })
+        .collect()
+}
+
+/// A model ready for identification: lowered, with its base regressor and parameters.
+pub struct Setup {
+    /// The model, its derivation and its functions.
+    pub lowered: crate::program::Lowered,
+    /// The base parameters as combinations of the standard ones.
+    pub base: BaseParameters,
+    /// The same for the numerics, with the model's own values as the prior.
+    pub parameters: Parameters,
+    /// The lowered base regressor.
+    pub regressor: ProgramRegressor,
+}
+
+impl Setup {
+    /// Lowers `model` and its identification functions.
+    pub fn new(model: Model) -> Setup {
+        let mut lowered = crate::program::Lowered::new(model);
+        let id = lowered.identification();
+        let parameters = parameters(&lowered.model, &id.parameters);
+        let regressor = ProgramRegressor::new(
+            id.base_regressor,
+            lowered.model.dof(),
+            id.parameters.kept.len(),
+        );
+        Setup {
+            lowered,
+            base: id.parameters,
+            parameters,
+            regressor,
+        }
+    }
+}

@@ -17,7 +17,9 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use commands::{check, derive, emit, eval, fk, ik, import, lqr, report, simulate, stats, tune};
+use commands::{
+    check, derive, emit, eval, excite, fk, ik, import, lqr, report, simulate, stats, tune,
+};
 use common::{Failure, Outcome};
 
 #[derive(Parser)]
@@ -62,6 +64,8 @@ enum Command {
     Fk(fk::Args),
     /// Evaluate M, C·q̇, G, energies (and inverse/forward dynamics) at a state.
     Eval(eval::Args),
+    /// An excitation trajectory for identification, inside the limits, as CSV.
+    Excite(excite::Args),
 }
 
 /// The subcommand's module.
@@ -79,6 +83,7 @@ fn run(command: Command) -> Outcome {
         Command::Report(args) => report::exec(args),
         Command::Fk(args) => fk::exec(args),
         Command::Eval(args) => eval::exec(args),
+        Command::Excite(args) => excite::exec(args),
     }
 }
 

@@ -207,21 +207,10 @@ pub fn parse_fourier(text: &str) -> Result<Fourier, String> {
     Ok(Fourier { period, q0, a, b })
 }
 
-/// q, q̇, q̈ of the series `f` at time `t` (s), in double precision.
+/// q, q̇, q̈ of the series `f` at time `t` (s), in double precision ([`Fourier::state`]).
 pub fn reference(f: &Fourier, t: f64) -> [Vec<f64>; 3] {
-    let w = std::f64::consts::TAU / f.period;
-    let n = f.q0.len();
-    let (mut q, mut qd, mut qdd) = (f.q0.clone(), vec![0.0; n], vec![0.0; n]);
-    for j in 0..n {
-        for (k, (&a, &b)) in f.a[j].iter().zip(&f.b[j]).enumerate() {
-            let kw = (k + 1) as f64 * w;
-            let (s, c) = (kw * t).sin_cos();
-            q[j] += (a * s - b * c) / kw;
-            qd[j] += a * c + b * s;
-            qdd[j] += kw * (b * c - a * s);
-        }
-    }
-    [q, qd, qdd]
+    let p = f.state(t);
+    [p.q, p.qd, p.qdd]
 }
 
 #[cfg(test)]
