@@ -5,6 +5,7 @@ pub mod check;
 pub mod derive;
 pub mod emit;
 pub mod eval;
+pub mod excitation;
 pub mod excite;
 pub mod fk;
 pub mod ik;

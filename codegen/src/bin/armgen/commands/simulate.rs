@@ -19,7 +19,8 @@ use crate::flags::{law, LawFlag};
 pub struct Args {
     /// The model file (RON, or URDF when it ends in .urdf).
     model: PathBuf,
-    /// `step` (section 3.1) or `waypoints` (section 3.2).
+    /// `step` (section 3.1), `waypoints` (section 3.2), or `excitation` (a trajectory of
+    /// `armgen excite` followed and logged for `armgen identify`).
     #[arg(long, value_enum, hide_possible_values = true)]
     experiment: Experiment,
     /// Weight set (default: the model's default for step, its waypoint set for waypoints).
@@ -34,6 +35,8 @@ pub struct Args {
     /// One JSON object on stdout.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    excitation: super::excitation::Args,
 }
 
 /// `--experiment`.
@@ -43,15 +46,21 @@ pub enum Experiment {
     Step,
     // The pick-and-place path through the model's waypoints (section 3.2).
     Waypoints,
+    // An excitation trajectory followed by computed torque, logged for `armgen identify`.
+    Excitation,
 }
 
 /// Runs the experiment the flags name.
 pub fn exec(args: Args) -> Outcome {
+    if let Experiment::Excitation = args.experiment {
+        return super::excitation::exec(load(&args.model)?, &args.excitation);
+    }
     let a = analyze(load(&args.model)?);
     let law = law(args.law, &a.model);
     match args.experiment {
         Experiment::Step => step(&a, law, &args),
         Experiment::Waypoints => waypoints(&a, law, &args),
+        Experiment::Excitation => unreachable!("handled above"),
     }
 }
 
