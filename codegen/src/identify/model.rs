@@ -160,3 +160,27 @@ impl Setup {
         }
     }
 }
+
+/// `model` with the standard parameters `pi`: each moving link's mass, centre of mass and
+/// inertia and each joint's friction, Coulomb friction and armature (the model the next
+/// design uses, as the file [`super::rewrite`] writes would load). A model with mimic joints
+/// takes its independent joints' values (its mimic joints' own are in the file written).
+pub fn apply(model: &Model, pi: &[f64]) -> Model {
+    let (links, joints) = values(model, pi, "");
+    let mut m = model.clone();
+    for (l, j) in links.iter().zip(&joints) {
+        let Some(link) = m.links.iter_mut().find(|x| x.name == l.name) else {
+            continue;
+        };
+        let [xx, yy, zz, xy, xz, yz] = l.inertia;
+        link.mass = l.mass;
+        link.com = l.com;
+        link.inertia = [[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]];
+        if let Some(joint) = m.joints.iter_mut().find(|x| x.name == j.name) {
+            joint.friction = j.friction;
+            joint.coulomb = j.coulomb;
+            joint.armature = j.armature;
+        }
+    }
+    m
+}
