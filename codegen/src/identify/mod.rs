@@ -99,3 +99,13 @@ pub struct Fourier {
     /// `b[j][k]`: joint j's sine coefficient of q̇ at harmonic k + 1.
     pub b: Vec<Vec<f64>>,
 }
+
+pub mod filter;
+pub mod fit;
+pub mod log;
+#[cfg(test)]
+mod test_arms;
+
+pub use filter::{samples, Derivatives, FilterNote, Samples};
+pub use fit::{fit, Fit, FitError, NormalEquations};
+pub use log::{Log, LogError};
