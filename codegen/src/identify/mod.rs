@@ -100,12 +100,17 @@ pub struct Fourier {
     pub b: Vec<Vec<f64>>,
 }
 
+pub mod consistent;
 pub mod filter;
 pub mod fit;
 pub mod log;
 #[cfg(test)]
 mod test_arms;
 
+pub use consistent::{
+    consistent_fit, is_physically_consistent, pseudo_inertia, pseudo_inertia_is_psd, Consistent,
+    ConsistentOptions,
+};
 pub use filter::{samples, Derivatives, FilterNote, Samples};
 pub use fit::{fit, Fit, FitError, NormalEquations};
 pub use log::{Log, LogError};
