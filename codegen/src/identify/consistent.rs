@@ -55,7 +55,7 @@ impl Default for ConsistentOptions {
         ConsistentOptions {
             lambda: 1.0,
             relative_scale: 0.2,
-            max_iterations: 500,
+            max_iterations: 2000,
         }
     }
 }
@@ -76,7 +76,8 @@ pub struct Consistent {
     pub prior_cost: f64,
     /// Iterations taken.
     pub iterations: usize,
-    /// Whether the relative cost decrease fell below 1e-12 before the iteration limit.
+    /// Whether the last stage ended at a minimum (a relative cost decrease below 1e-13, or no
+    /// descent left) before the iteration limit.
     pub converged: bool,
 }
 
@@ -638,6 +639,37 @@ mod tests {
         let held_out = simulate(&Planar2R, &beta, &exciting(2), (50.0, 3.0), |_| 0.0);
         let rms = crate::identify::fit::residual_rms(&Planar2R, &consistent.beta, &held_out);
         assert!(rms.iter().all(|&r| r < 1e-5), "{rms:?}");
+    }
+
+    /// With torque noise (0.05 and 0.02 N·m, 2000 samples) and the prior 30 % off: the result
+    /// is consistent and predicts a held-out trajectory's noise-free torques within 0.2 σ
+    /// (the estimate's own uncertainty is about σ √(r / N n) ≈ 0.05 σ).
+    #[test]
+    fn with_noise_the_consistent_fit_predicts_a_held_out_trajectory() {
+        use rand::SeedableRng;
+        let truth = truth();
+        let mut prior = link(1.0, [0.25, 0.0, 0.0], [0.25, 0.02, 0.02], [0.0; 3]);
+        prior.extend(link(1.1, [0.2, 0.0, 0.0], [0.2, 0.02, 0.02], [0.0; 3]));
+        let parameters = planar_parameters(prior);
+        let beta = parameters.base_values(&truth);
+        let noise = [0.05, 0.02];
+        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+        let samples = simulate(&Planar2R, &beta, &exciting(2), (200.0, 10.0), |j| {
+            noise[j] * gaussian(&mut rng)
+        });
+        let fitted = fit(&Planar2R, &parameters, &samples).unwrap();
+        let consistent = consistent_fit(&fitted, &parameters, &ConsistentOptions::default());
+        assert!(
+            is_physically_consistent(&consistent.pi),
+            "{:?}",
+            consistent.pi
+        );
+        let mut trajectory = exciting(2);
+        trajectory.q0 = vec![-0.4, 0.9];
+        trajectory.a[0][1] = 0.2;
+        let held_out = simulate(&Planar2R, &beta, &trajectory, (100.0, 5.0), |_| 0.0);
+        let rms = crate::identify::fit::residual_rms(&Planar2R, &consistent.beta, &held_out);
+        assert!((0..2).all(|j| rms[j] < 0.2 * noise[j]), "{rms:?}");
     }
 
     /// Data that ask for an impossible arm (link 2's izz and the elbow's viscous friction

@@ -429,6 +429,20 @@ mod tests {
     }
 
     #[test]
+    fn a_log_shorter_than_the_filters_settling_is_refused() {
+        let log = sine_log(1000.0, 0.5, |k| k as f64 * 1e-3);
+        let message = super::samples(&log, Derivatives::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.starts_with(
+                "sine.csv:502:1: the log has 501 samples; filtering at 20 Hz drops 301"
+            ),
+            "{message}"
+        );
+    }
+
+    #[test]
     fn a_cutoff_above_nyquist_is_refused() {
         let log = sine_log(100.0, 1.0, |k| k as f64 * 0.01);
         let message = super::samples(&log, Derivatives { cutoff: Some(60.0) })

@@ -374,8 +374,8 @@ impl Solved {
     }
 }
 
-/// `direction` (in β) as text: terms of at least 1e-3 of the largest, largest first, scaled so
-/// the largest coefficient is 1, e.g. `link1.mxR − 0.5·link2.m`.
+/// `direction` (in β) as text: terms of at least 1e-3 of the largest, largest first (at most
+/// [`SHOWN_TERMS`]), scaled so the largest coefficient is 1, e.g. `link1.mxR − 0.5·link2.m`.
 fn combination(direction: &DVector<f64>, parameters: &Parameters) -> String {
     let largest = direction.amax();
     let sign = direction
@@ -390,6 +390,8 @@ fn combination(direction: &DVector<f64>, parameters: &Parameters) -> String {
         .filter(|(_, v)| v.abs() >= 1e-3)
         .collect();
     terms.sort_by(|x, y| y.1.abs().total_cmp(&x.1.abs()).then(x.0.cmp(&y.0)));
+    let more = terms.len().saturating_sub(SHOWN_TERMS);
+    terms.truncate(SHOWN_TERMS);
     let mut text = String::new();
     for (i, (k, v)) in terms.iter().enumerate() {
         let name = parameters.base_name(*k);
@@ -407,8 +409,14 @@ fn combination(direction: &DVector<f64>, parameters: &Parameters) -> String {
             let _ = write!(text, "{}·{name}", significant(magnitude));
         }
     }
+    if more > 0 {
+        let _ = write!(text, " + … ({more} smaller terms)");
+    }
     text
 }
+
+/// The most terms a combination shows, largest first.
+const SHOWN_TERMS: usize = 8;
 
 /// `x` to 3 significant digits, trailing zeros dropped.
 fn significant(x: f64) -> String {
@@ -560,6 +568,42 @@ mod tests {
                 z2.sqrt()
             );
         }
+    }
+
+    /// The whole path from a CSV log of positions and torques only (1 kHz, 10 s, noise-free):
+    /// read, filtered, differentiated, fitted. The central differences' errors (≈ 5e-6 of q̈)
+    /// bound the recovery: every β within 1e-4 relative, the held-out RMS under 1e-4 N·m.
+    #[test]
+    fn a_csv_log_of_positions_and_torques_is_identified() {
+        let truth = planar_truth();
+        let parameters = planar_parameters(truth.clone());
+        let beta = parameters.base_values(&truth);
+        let simulated = simulate(&Planar2R, &beta, &exciting(2), (1000.0, 10.0), |_| 0.0);
+        let mut text = String::from("# planar arm, simulated\ntau2,t,q1,q2,tau1\n");
+        for k in 0..simulated.len() {
+            let (q, tau) = (
+                &simulated.q[2 * k..2 * k + 2],
+                &simulated.tau[2 * k..2 * k + 2],
+            );
+            let _ = writeln!(
+                text,
+                "{},{},{},{},{}",
+                tau[1], simulated.time[k], q[0], q[1], tau[0]
+            );
+        }
+        let names = vec!["shoulder".to_string(), "elbow".to_string()];
+        let log = crate::identify::log::Log::parse(&text, "arm.csv", &names).unwrap();
+        let (samples, note) = crate::identify::filter::samples(&log, Default::default()).unwrap();
+        assert!(note.is_some());
+        let fit = fit(&Planar2R, &parameters, &samples).unwrap();
+        assert!(
+            relative_error(&fit.beta, &beta) < 1e-4,
+            "{:?} vs {beta:?}",
+            fit.beta
+        );
+        let held_out = simulate(&Planar2R, &beta, &exciting(2), (50.0, 3.0), |_| 0.0);
+        let rms = fit.validate(&Planar2R, &held_out);
+        assert!(rms.iter().all(|&r| r < 1e-4), "{rms:?}");
     }
 
     #[test]
