@@ -27,7 +27,8 @@ use std::fmt::Write as _;
 
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 
-use super::filter::Samples;
+use super::filter::{Derivatives, Samples};
+use super::log::{Log, LogError};
 use super::{BaseRegressor, Parameters};
 
 /// The smallest eigenvalue of the equilibrated normal matrix, relative to its largest, for
@@ -289,6 +290,18 @@ impl Fit {
     /// from the residuals themselves (N·m or N).
     pub fn validate(&self, regressor: &dyn BaseRegressor, samples: &Samples) -> Vec<f64> {
         residual_rms(regressor, &self.beta, samples)
+    }
+
+    /// [`Fit::validate`] on a held-out log, its derivatives computed as `derivatives` says
+    /// (the same filter as the fitting log's, normally).
+    pub fn validate_log(
+        &self,
+        regressor: &dyn BaseRegressor,
+        log: &Log,
+        derivatives: Derivatives,
+    ) -> Result<Vec<f64>, LogError> {
+        let (samples, _) = super::filter::samples(log, derivatives)?;
+        Ok(self.validate(regressor, &samples))
     }
 }
 
@@ -604,6 +617,15 @@ mod tests {
         let held_out = simulate(&Planar2R, &beta, &exciting(2), (50.0, 3.0), |_| 0.0);
         let rms = fit.validate(&Planar2R, &held_out);
         assert!(rms.iter().all(|&r| r < 1e-4), "{rms:?}");
+        // The fitting log itself as a held-out log: its RMS is the fit's, to rounding.
+        let again = fit
+            .validate_log(&Planar2R, &log, Default::default())
+            .unwrap();
+        assert!(
+            (0..2).all(|j| (again[j] - fit.fit_rms[j]).abs() < 1e-6),
+            "{again:?} {:?}",
+            fit.fit_rms
+        );
     }
 
     #[test]

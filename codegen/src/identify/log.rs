@@ -1,6 +1,6 @@
 //! Reading a logged motion: a CSV file of time, joint positions, optionally velocities and
 //! accelerations, and joint torques (SI units). It owns the file format and its diagnostics;
-//! it never filters, differentiates or fits (see [`super::filter`], [`super::fit`]).
+//! it never filters, differentiates or fits (see [`super::filter`], [`super::fit`](mod@super::fit)).
 //!
 //! The format: lines starting with `#` (after optional blanks) are comments, blank lines are
 //! skipped, the first other line is the header, every later line one sample. Fields are
