@@ -18,7 +18,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use commands::{
-    check, derive, emit, eval, excite, fk, ik, import, lqr, report, simulate, stats, tune,
+    check, derive, emit, eval, excite, fk, identify, ik, import, lqr, report, simulate, stats, tune,
 };
 use common::{Failure, Outcome};
 
@@ -66,6 +66,8 @@ enum Command {
     Eval(eval::Args),
     /// An excitation trajectory for identification, inside the limits, as CSV.
     Excite(excite::Args),
+    /// Fit the base parameters (and a physically consistent model) to a logged motion.
+    Identify(identify::Args),
 }
 
 /// The subcommand's module.
@@ -84,6 +86,7 @@ fn run(command: Command) -> Outcome {
         Command::Fk(args) => fk::exec(args),
         Command::Eval(args) => eval::exec(args),
         Command::Excite(args) => excite::exec(args),
+        Command::Identify(args) => identify::exec(args),
     }
 }
 

@@ -36,6 +36,11 @@ pub struct Args {
     /// these factors, one per joint, comma-separated (e.g. 1.2,0.8,1.2).
     #[arg(long, value_delimiter = ',', action = clap::ArgAction::Set)]
     mass_scale: Option<Vec<f64>>,
+    /// Excitation only: the true arm's rotor inertia reflected to each joint (kg·m² or kg),
+    /// comma-separated, added to the model's (a point-mass arm pointing straight up has a
+    /// singular M without it).
+    #[arg(long, value_delimiter = ',', action = clap::ArgAction::Set)]
+    armature: Option<Vec<f64>>,
     /// Excitation only: encoder resolution (bits per revolution).
     #[arg(long)]
     encoder_bits: Option<u32>,
@@ -52,9 +57,32 @@ fn bad(message: String) -> Failure {
     Failure::input(format!("error: {message}"))
 }
 
-/// The true arm: `model` with its moving links scaled and the payload added.
-pub fn true_arm(model: &Model, payload: f64, scale: Option<&[f64]>) -> Result<Model, Failure> {
+/// The true arm: `model` with its moving links scaled, armature added and the payload added.
+pub fn true_arm(
+    model: &Model,
+    payload: f64,
+    scale: Option<&[f64]>,
+    armature: Option<&[f64]>,
+) -> Result<Model, Failure> {
     let mut m = model.clone();
+    if let Some(a) = armature {
+        if a.len() != m.dof() {
+            return Err(bad(format!(
+                "--armature has {} values for {} joints",
+                a.len(),
+                m.dof()
+            )));
+        }
+        for (j, &v) in a.iter().enumerate() {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(bad(format!(
+                    "--armature: value {} must be ≥ 0, got {v}",
+                    j + 1
+                )));
+            }
+            m.joints[j].armature += v;
+        }
+    }
     if let Some(f) = scale {
         if f.len() != m.dof() {
             return Err(bad(format!(
@@ -105,7 +133,12 @@ pub fn exec(model: Model, args: &Args) -> Outcome {
         return Err(bad("the excitation experiment needs --trajectory TRAJ.csv (from `armgen excite`) and --log LOG.csv".into()));
     };
     let f = read_trajectory(trajectory, model.dof())?;
-    let plant = true_arm(&model, args.payload, args.mass_scale.as_deref())?;
+    let plant = true_arm(
+        &model,
+        args.payload,
+        args.mass_scale.as_deref(),
+        args.armature.as_deref(),
+    )?;
     let default = model.controller.as_ref().map_or(1e-3, |c| c.sample_period);
     let period = args.period.unwrap_or(default);
     let duration = args.duration.unwrap_or(f.period);
@@ -124,8 +157,8 @@ pub fn exec(model: Model, args: &Args) -> Outcome {
     let (nominal, plant) = (Lowered::new(model), Lowered::new(plant));
     let run = experiment::run(&nominal, &plant, &f, &conditions).map_err(bad)?;
     let comment = format!(
-        "armgen simulate --experiment excitation: {} s at {} s, payload {} kg, mass scale {:?}, encoders {:?} bits, actuation noise σ {} N·m (seed {})",
-        duration, period, args.payload, args.mass_scale, args.encoder_bits, args.torque_noise, args.seed
+        "armgen simulate --experiment excitation: {} s at {} s, payload {} kg, mass scale {:?}, armature {:?}, encoders {:?} bits, actuation noise σ {} N·m (seed {})",
+        duration, period, args.payload, args.mass_scale, args.armature, args.encoder_bits, args.torque_noise, args.seed
     );
     let csv = experiment::to_csv(&run, &comment);
     arm_codegen::write_all_or_nothing(&[(log.as_path(), csv.as_str())])

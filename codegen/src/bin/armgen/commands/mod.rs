@@ -8,6 +8,7 @@ pub mod eval;
 pub mod excitation;
 pub mod excite;
 pub mod fk;
+pub mod identify;
 pub mod ik;
 pub mod import;
 pub mod lqr;
