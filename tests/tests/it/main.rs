@@ -16,6 +16,7 @@ mod experiments;
 mod finite_differences;
 mod float_controller;
 mod header_hygiene;
+mod identification;
 mod identities;
 mod inverse_kinematics;
 mod mimic;
