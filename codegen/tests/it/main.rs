@@ -3,6 +3,7 @@
 
 mod cli;
 mod corpus;
+mod identify_cli;
 mod lowering;
 mod paper_report;
 mod report_generic;

@@ -15,7 +15,7 @@ use crate::common::{note, output_error, Failure, Outcome};
 
 /// The excitation experiment's flags.
 #[derive(clap::Args)]
-pub struct Args {
+pub struct ExcitationArgs {
     /// Excitation only: the trajectory to follow (a CSV of `armgen excite`).
     #[arg(long)]
     trajectory: Option<PathBuf>,
@@ -128,7 +128,7 @@ fn read_trajectory(path: &Path, dof: usize) -> Result<Fourier, Failure> {
 }
 
 /// Runs the experiment and writes the log.
-pub fn exec(model: Model, args: &Args) -> Outcome {
+pub fn exec(model: Model, args: &ExcitationArgs) -> Outcome {
     let (Some(trajectory), Some(log)) = (&args.trajectory, &args.log) else {
         return Err(bad("the excitation experiment needs --trajectory TRAJ.csv (from `armgen excite`) and --log LOG.csv".into()));
     };

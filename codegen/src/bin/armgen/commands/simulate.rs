@@ -36,7 +36,7 @@ pub struct Args {
     #[arg(long)]
     json: bool,
     #[command(flatten)]
-    excitation: super::excitation::Args,
+    excitation: super::excitation::ExcitationArgs,
 }
 
 /// `--experiment`.
