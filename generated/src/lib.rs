@@ -8,10 +8,11 @@
 include!(concat!(env!("OUT_DIR"), "/models.rs"));
 
 /// The paper's arm once more, expanded by the `arm_model!` proc macro instead of `build.rs`.
-/// Both paths print the same emitter text, so `via_macro::sofyan3dof` and [`sofyan3dof`] are
+/// Both paths print the same emitter text (the identification functions too, as build.rs
+/// asks for them), so `via_macro::sofyan3dof` and [`sofyan3dof`] are
 /// the same code; `tests/macro_matches_build.rs` checks that they compute the same bits.
 pub mod via_macro {
-    arm_macros::arm_model!("../models/sofyan3dof.ron");
+    arm_macros::arm_model!("../models/sofyan3dof.ron", identification = true);
 }
 
 /// The pendulum expanded by `arm_model!` with a setting: `f32` code (what

@@ -151,6 +151,8 @@ fn compare(s: &State) -> (Vec<&'static str>, bool) {
     same!(called, s, infallible, control_feedforward(x_ref));
     same!(called, s, infallible, control_tick(x, x_ref, g_ref));
     same!(called, s, infallible, control_step(x, x_ref));
+    same!(called, s, infallible, regressor(q, qd, qdd));
+    same!(called, s, infallible, base_regressor(q, qd, qdd));
     // The hand-written controller API: a cached reference and its tick.
     let (a, b) = (build::set_reference(&s.x_ref), mac::set_reference(&s.x_ref));
     assert_eq!(
