@@ -3,9 +3,14 @@
 //! is; the log holds what a sketch can record — the encoder readings and the torques it
 //! commanded.
 //!
-//! - Control: τ = ID_model(q_m, q̇_m, q̈_ref + K_p (q_ref − q_m) + K_d (q̇_ref − q̇_m)) at the
-//!   model's sample period, K_p = ω², K_d = 2ω (critically damped, ω = [`TRACKING_BANDWIDTH`]).
-//!   q_m is the encoder reading, q̇_m its difference quotient when the encoders quantise.
+//! - Control: τ = ID_model(q_m, q̇_ref, q̈_ref + K_p (q_ref − q_m) + K_d (q̇_ref − q̇_m)) at
+//!   the model's sample period, K_p = ω², K_d = 2ω (critically damped, ω =
+//!   [`TRACKING_BANDWIDTH`]). q_m is the encoder reading; q̇_m its difference quotient when
+//!   the encoders quantise, low-passed at [`VELOCITY_FILTER`] × ω (first order), and only the
+//!   PD term sees it (the velocity terms of the model take the reference's): the steps of a
+//!   differenced encoder, amplified by M K_d, would otherwise saturate a large arm's joints.
+//! - The log's torque is the commanded one held at the plant's effort limits, as a drive
+//!   that reports its applied torque gives it; the run's saturation is in [`ExperimentLog`].
 //! - Actuation noise: the plant receives the commanded torque plus Gaussian noise of the
 //!   stated σ (seeded, so a run is reproducible); the log holds the commanded torque, so the
 //!   noise is what the fit sees as error.
@@ -18,6 +23,9 @@ use crate::program::{Inputs, Lowered, Program};
 
 /// The tracking loop's natural frequency ω (rad/s).
 pub const TRACKING_BANDWIDTH: f64 = 20.0;
+
+/// The measured velocity's low-pass cutoff, in multiples of ω.
+pub const VELOCITY_FILTER: f64 = 5.0;
 
 /// What the simulated experiment does besides following the trajectory.
 #[derive(Clone, Debug, PartialEq)]
@@ -46,6 +54,8 @@ pub struct ExperimentLog {
     pub tau: Vec<Vec<f64>>,
     /// True positions.
     pub q_true: Vec<Vec<f64>>,
+    /// Effort saturation and position-limit crossings of the run.
+    pub notes: crate::control::simulate::RunNotes,
 }
 
 /// The computed-torque tracking law with its record of commanded torques.
@@ -56,6 +66,9 @@ struct Tracking<'a> {
     rng: rand::rngs::StdRng,
     commanded: Vec<Vec<f64>>,
     scratch: Vec<f64>,
+    /// The low-passed velocity and the filter's coefficient per tick (1: no filter).
+    velocity: Option<Vec<f64>>,
+    smoothing: f64,
 }
 
 impl Tracking<'_> {
@@ -71,16 +84,27 @@ impl Control for Tracking<'_> {
     fn control(&mut self, m: &Measurement<'_>) -> (Vec<f64>, Vec<f64>) {
         let p = self.trajectory.state(m.t);
         let (q, qd, qdd) = (p.q, p.qd, p.qdd);
+        let k = self.smoothing;
+        // The first tick has no previous reading to difference: the reference's velocity.
+        let v: Vec<f64> = match &self.velocity {
+            Some(v) => v
+                .iter()
+                .zip(m.qd)
+                .map(|(old, new)| old + k * (new - old))
+                .collect(),
+            None => qd.clone(),
+        };
         let (kp, kd) = (
             TRACKING_BANDWIDTH * TRACKING_BANDWIDTH,
             2.0 * TRACKING_BANDWIDTH,
         );
         let a: Vec<f64> = (0..q.len())
-            .map(|j| qdd[j] + kp * (q[j] - m.q[j]) + kd * (qd[j] - m.qd[j]))
+            .map(|j| qdd[j] + kp * (q[j] - m.q[j]) + kd * (qd[j] - v[j]))
             .collect();
+        self.velocity = Some(v);
         let inputs = Inputs {
             q: m.q,
-            qd: m.qd,
+            qd: &qd,
             qdd: &a,
             ..Default::default()
         };
@@ -115,6 +139,13 @@ pub fn run(
         rng: rand::rngs::StdRng::seed_from_u64(conditions.seed),
         commanded: Vec::new(),
         scratch: Vec::new(),
+        velocity: None,
+        smoothing: if conditions.encoder_bits.is_some() {
+            // First order at ω_f: y += (1 − e^{−ω_f T}) (x − y).
+            1.0 - (-VELOCITY_FILTER * TRACKING_BANDWIDTH * conditions.period).exp()
+        } else {
+            1.0
+        },
     };
     let config = SimConfig {
         step: (conditions.period / 10.0).min(1e-3),
@@ -131,11 +162,19 @@ pub fn run(
         None => q.clone(),
     };
     let samples = control.commanded.len().min(run.t.len());
+    let limits = plant.model.effort_limits_or(f64::INFINITY);
+    let held = |tau: &Vec<f64>| -> Vec<f64> {
+        tau.iter()
+            .zip(&limits)
+            .map(|(t, l)| t.clamp(-l, *l))
+            .collect()
+    };
     Ok(ExperimentLog {
         t: run.t[..samples].to_vec(),
         q: run.q[..samples].iter().map(measured).collect(),
-        tau: control.commanded[..samples].to_vec(),
+        tau: control.commanded[..samples].iter().map(held).collect(),
         q_true: run.q[..samples].to_vec(),
+        notes: run.notes,
     })
 }
 

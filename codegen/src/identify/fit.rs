@@ -82,25 +82,27 @@ impl NormalEquations {
                 rows: 0,
             })
             .collect();
-        let mut y = vec![0.0; n * r];
+        let mut y = vec![0.0; BLOCK * n * r];
         // Per joint, the block's rows as columns (r × BLOCK) and its torques.
         let mut blocks = vec![DMatrix::<f64>::zeros(r, BLOCK); n];
         let mut torques = vec![DVector::<f64>::zeros(BLOCK); n];
         for start in (0..samples.len()).step_by(BLOCK) {
             let count = BLOCK.min(samples.len() - start);
+            let at = start * n..(start + count) * n;
+            let y = &mut y[..count * n * r];
+            regressor.eval_block(
+                &samples.q[at.clone()],
+                &samples.qd[at.clone()],
+                &samples.qdd[at],
+                y,
+            );
             for i in 0..count {
                 let k = start + i;
-                let at = k * n..(k + 1) * n;
-                regressor.eval(
-                    &samples.q[at.clone()],
-                    &samples.qd[at.clone()],
-                    &samples.qdd[at],
-                    &mut y,
-                );
+                let yi = &y[i * n * r..(i + 1) * n * r];
                 for j in 0..n {
                     blocks[j]
                         .column_mut(i)
-                        .copy_from_slice(&y[j * r..(j + 1) * r]);
+                        .copy_from_slice(&yi[j * r..(j + 1) * r]);
                     torques[j][i] = samples.tau[k * n + j];
                 }
             }

@@ -33,6 +33,17 @@ pub trait BaseRegressor {
     fn base_count(&self) -> usize;
     /// Y_b(q, q̇, q̈) into `out`, row-major n × r (row = joint, column = base parameter).
     fn eval(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]);
+
+    /// [`BaseRegressor::eval`] at consecutive states: `q`, `qd`, `qdd` hold `m` states of n
+    /// entries each, `out` their m regressors one after another (an implementation may
+    /// evaluate several at once; this one goes one by one).
+    fn eval_block(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+        let (n, r) = (self.dof(), self.base_count());
+        for (k, y) in out.chunks_mut(n * r).enumerate() {
+            let at = k * n..(k + 1) * n;
+            self.eval(&q[at.clone()], &qd[at.clone()], &qdd[at], y);
+        }
+    }
 }
 
 /// The parameters of a model: standard and base, and how one gives the other.

@@ -5,28 +5,37 @@
 
 use super::rewrite::{JointValues, LinkValues};
 use super::{BaseRegressor, Parameters, PER_JOINT};
+use crate::expr::{SignalKind, Symbol};
 use crate::mechanics::regressor::standard_parameters;
 use crate::model::Model;
+use crate::program::batch::{Batch, Row, LANES};
 use crate::program::regressor::BaseParameters;
 use crate::program::{Inputs, Program};
 
 /// The lowered base regressor of a model.
 pub struct ProgramRegressor {
     program: Program,
+    /// The same program for [`LANES`] states at once (the same bits as one by one).
+    batch: Batch,
     dof: usize,
     count: usize,
     scratch: std::cell::RefCell<Vec<f64>>,
+    rows: std::cell::RefCell<(Vec<Row>, Vec<Row>)>,
 }
 
 impl ProgramRegressor {
     /// The base regressor program (`Identification::base_regressor`) of a model with `dof`
     /// joints and `count` base parameters.
     pub fn new(program: Program, dof: usize, count: usize) -> Self {
+        let batch = Batch::new(&program);
+        let rows = (batch.scratch(), vec![[0.0; LANES]; dof * count]);
         ProgramRegressor {
             program,
+            batch,
             dof,
             count,
             scratch: std::cell::RefCell::new(Vec::new()),
+            rows: std::cell::RefCell::new(rows),
         }
     }
 }
@@ -50,6 +59,32 @@ impl BaseRegressor for ProgramRegressor {
         self.program
             .run_first(&inputs, &mut self.scratch.borrow_mut(), out)
             .expect("the base regressor has no guards");
+    }
+
+    fn eval_block(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+        let (n, size) = (self.dof, self.dof * self.count);
+        let mut rows = self.rows.borrow_mut();
+        let (scratch, result) = &mut *rows;
+        for (b, y) in out.chunks_mut(LANES * size).enumerate() {
+            let lanes = y.len() / size;
+            let first = b * LANES;
+            // Lanes past the block's end repeat its last state (their results are dropped).
+            let at = |v: &[f64], i: usize, l: usize| v[(first + l.min(lanes - 1)) * n + i];
+            let input = |s: Symbol| -> Row {
+                let i = s.index as usize;
+                std::array::from_fn(|l| match s.kind {
+                    SignalKind::Q => at(q, i, l),
+                    SignalKind::Qd => at(qd, i, l),
+                    _ => at(qdd, i, l),
+                })
+            };
+            self.batch.run_first(input, scratch, result);
+            for l in 0..lanes {
+                for (k, row) in result.iter().enumerate() {
+                    y[l * size + k] = row[l];
+                }
+            }
+        }
     }
 }
 

@@ -207,3 +207,24 @@ fn the_loop_closes_on_the_paper_arm() {
         "waypoint error {after} m after, {before} m before"
     );
 }
+
+#[test]
+fn the_batched_base_regressor_is_the_scalar_one_to_the_bit() {
+    use arm_codegen::identify::BaseRegressor;
+    let setup = Setup::new(load("panda.urdf"));
+    let reg = &setup.regressor;
+    let (n, r) = (reg.dof(), reg.base_count());
+    // 11 states: one full batch of 8 lanes and a partial one.
+    let states: Vec<f64> = (0..11 * n)
+        .map(|i| ((i * 7919) % 1000) as f64 / 400.0 - 1.2)
+        .collect();
+    let (qd, qdd): (Vec<f64>, Vec<f64>) = states.iter().map(|v| (0.5 * v, -0.3 * v)).unzip();
+    let mut block = vec![0.0; 11 * n * r];
+    reg.eval_block(&states, &qd, &qdd, &mut block);
+    for k in 0..11 {
+        let at = k * n..(k + 1) * n;
+        let mut one = vec![0.0; n * r];
+        reg.eval(&states[at.clone()], &qd[at.clone()], &qdd[at], &mut one);
+        assert_eq!(one, block[k * n * r..(k + 1) * n * r], "state {k}");
+    }
+}

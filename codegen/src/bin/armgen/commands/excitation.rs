@@ -176,8 +176,12 @@ pub fn exec(model: Model, args: &ExcitationArgs) -> Outcome {
                 .fold(0.0, f64::max)
         })
         .fold(0.0, f64::max);
-    Ok(format!(
+    let mut out = format!(
         "{} samples over {duration} s; largest tracking error {worst:.4} rad\n",
         run.t.len()
-    ))
+    );
+    for line in run.notes.lines(&plant.model, "excitation") {
+        out += &format!("{line}\n");
+    }
+    Ok(out)
 }
