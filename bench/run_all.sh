@@ -22,6 +22,8 @@
 #     regressor   ops of the joint-torque regressor: Pinocchio-CasADi on the UR5, the Panda and
 #                 the paper's arm, and armgen's when it emits one (bench/peers/regressor_ops.sh;
 #                 needs the peers' venv and opcount.py)                              -> regressor.md
+#     identify    excite, the simulated excitation experiment and identify on the paper's
+#                 arm and the Panda (60 s logs; the Panda's at 1 kHz)                   -> identify.md
 #   --ci-time (or the part ci-time): `/usr/bin/time bash .ci/run` in a fresh clone of HEAD,
 #     then the same test command again warm; slow (about ten minutes on 2 cores) and it
 #     installs packages with apt-get like CI does                                      -> test-time.md
@@ -304,7 +306,7 @@ part_report() {
 time_row() {
   local label="$1"; shift
   /usr/bin/time -f "%e %U %M" -o "$T/row.time" "$@" > /dev/null 2> "$T/row.err" \
-    || { tail -5 "$T/row.err" >&2; log "workflow: $label failed"; FAILED+=(workflow); return; }
+    || { tail -5 "$T/row.err" >&2; log "${PART:-workflow}: $label failed"; FAILED+=("${PART:-workflow}"); return; }
   local s u kb
   read -r s u kb < "$T/row.time"
   echo "| $label | $s | $u | $((kb / 1024)) |"
@@ -336,6 +338,36 @@ part_workflow() {
   } > "$T/workflow.md"
   write_result workflow.md "The controller workflow on the Panda and the UR5" \
     "bash bench/run_all.sh workflow" "$T/workflow.md"
+}
+
+part_identify() {
+  build_armgen
+  log "identify: excite, simulate --experiment excitation, identify (paper arm, Panda)"
+  local d="$T/identify" PART=identify
+  mkdir -p "$d"
+  local paper="--payload 0.05 --mass-scale 1.2,0.8,1.2 --armature 2e-4,2e-4,2e-4 --encoder-bits 12 --torque-noise 0.005"
+  local panda="--payload 0.5 --encoder-bits 16 --torque-noise 0.05"
+  {
+    echo "Identification on the paper's arm (log at its 100 Hz controller rate) and the Panda"
+    echo "(no controller section: 1 kHz), each log 60 s, the true arm as the flags say (release"
+    echo "build). Each command once; wall and user (CPU) seconds."
+    echo
+    echo "| command | wall (s) | user (s) | peak RSS (MB) |"
+    echo "|---|---:|---:|---:|"
+    for arm in sofyan3dof panda; do
+      local m="models/$arm.ron" flags="$paper"
+      [ "$arm" = panda ] && { m="models/panda.urdf"; flags="$panda"; }
+      time_row "\`armgen excite $m --out traj.csv\`" "$ARMGEN" excite "$m" --out "$d/$arm-traj.csv"
+      # shellcheck disable=SC2086
+      time_row "\`armgen simulate $m --experiment excitation … --duration 60 $flags\`" \
+        "$ARMGEN" simulate "$m" --experiment excitation --trajectory "$d/$arm-traj.csv" \
+        --log "$d/$arm-log.csv" --duration 60 $flags
+      time_row "\`armgen identify $m --data log.csv --out identified.ron\` ($(($(wc -l < "$d/$arm-log.csv") - 2)) samples)" \
+        "$ARMGEN" identify "$m" --data "$d/$arm-log.csv" --out "$d/$arm-identified.ron"
+    done
+  } > "$T/identify.md"
+  write_result identify.md "Identification: excite, a simulated excitation, identify" \
+    "bash bench/run_all.sh identify" "$T/identify.md"
 }
 
 have_peers() {
@@ -444,13 +476,13 @@ part_ci_time() {
 
 # --- main ------------------------------------------------------------------------------------
 
-ALL=(scaling c-compile sincos avr hil report workflow peers-arm3 peers-urdf regressor)
+ALL=(scaling c-compile sincos avr hil report workflow identify peers-arm3 peers-urdf regressor)
 parts=()
 for a in "$@"; do
   case "$a" in
     --ci-time) parts+=(ci-time) ;;
     -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
-    scaling|c-compile|sincos|avr|hil|report|workflow|peers-arm3|peers-urdf|regressor|ci-time) parts+=("$a") ;;
+    scaling|c-compile|sincos|avr|hil|report|workflow|identify|peers-arm3|peers-urdf|regressor|ci-time) parts+=("$a") ;;
     *) echo "run_all.sh: unknown part \`$a\` (parts: ${ALL[*]} ci-time; see --help)" >&2; exit 2 ;;
   esac
 done
