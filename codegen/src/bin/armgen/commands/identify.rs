@@ -101,7 +101,13 @@ pub fn exec(args: Args) -> Outcome {
         .as_ref()
         .map(|h| arm_codegen::identify::fit::residual_rms(&setup.regressor, &consistent.beta, h));
     if let Some(out) = &args.out {
-        write_model(&args.model, &setup, &consistent, out, &args.data)?;
+        write_model(
+            &args.model,
+            &setup,
+            (&consistent, &fitted.sigma),
+            out,
+            &args.data,
+        )?;
     }
     let report = Report {
         setup: &setup,
@@ -211,7 +217,7 @@ impl Report<'_> {
 fn write_model(
     source: &Path,
     setup: &Setup,
-    consistent: &Consistent,
+    (consistent, sigma): (&Consistent, &[f64]),
     out: &Path,
     data: &Path,
 ) -> Result<(), Failure> {
@@ -229,14 +235,42 @@ fn write_model(
         .map_or(String::new(), |f| f.to_string_lossy().into_owned());
     let note_text =
         format!("identified from {file} by armgen identify (physically consistent fit)");
-    let (links, joints) = values(&setup.lowered.model, &consistent.pi, &note_text);
+    let (mut links, mut joints) = values(&setup.lowered.model, &consistent.pi, "identified");
+    // The σ of each standard parameter that is a base parameter by itself (a grouped one has
+    // no σ of its own: only its group's combination is identifiable).
+    let suffixes = arm_codegen::identify::STANDARD_SUFFIXES;
+    let sigma_of = |range: std::ops::Range<usize>, j: usize| -> String {
+        let parts: Vec<String> = setup
+            .base
+            .combinations
+            .iter()
+            .zip(sigma)
+            .filter(|(c, _)| {
+                c.len() == 1
+                    && range.contains(&(c[0].0 % suffixes.len()))
+                    && c[0].0 / suffixes.len() == j
+            })
+            .map(|(c, s)| format!("{} {s:.2e}", suffixes[c[0].0 % suffixes.len()]))
+            .collect();
+        if parts.is_empty() {
+            String::new()
+        } else {
+            format!("; σ {}", parts.join(", "))
+        }
+    };
+    for (j, l) in links.iter_mut().enumerate() {
+        l.note = format!("{}{}", l.note, sigma_of(0..10, j));
+    }
+    for (j, jt) in joints.iter_mut().enumerate() {
+        jt.note = format!("{}{}", jt.note, sigma_of(10..13, j));
+    }
     let written = rewrite(&text, &links, &joints).map_err(|e| {
         Failure::internal(format!(
             "error: {}: cannot write the identified values: {e}",
             source.display()
         ))
     })?;
-    let written = format!("// Parameters {note_text}.\n{written}");
+    let written = format!("// Parameters {note_text}; σ: the standard deviation of a value that is a base parameter by itself.\n{written}");
     let shown = out.display().to_string();
     if let Err(e) = Model::parse(&written, &shown) {
         return Err(Failure::internal(format!(
