@@ -181,7 +181,7 @@ fn state(k: usize, n: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let halton = |i: usize| {
         let (mut f, mut r, mut x) = (1.0, 0.0, k as u64 + 1);
         let b = PRIMES[i % PRIMES.len()] as f64;
-        let shift = (i / PRIMES.len()) as f64 * 0.318_309_886;
+        let shift = (i / PRIMES.len()) as f64 * std::f64::consts::FRAC_1_PI;
         while x > 0 {
             f /= b;
             r += f * (x % b as u64) as f64;

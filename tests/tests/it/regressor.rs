@@ -219,9 +219,8 @@ fn dropped_combinations_change_no_torque() {
         let n = model.dof();
         let (_, id) = identification(model, FormChoice::Only(Form::Recursive));
         let directions = null_directions(&id.parameters, PER_JOINT * n);
-        assert_eq!(
-            directions.iter().map(|_| 1).sum::<usize>() > 0,
-            true,
+        assert!(
+            !directions.is_empty(),
             "{file}: every model here has unidentifiable parameters"
         );
         for s in states(n, 3, 14) {
