@@ -477,6 +477,25 @@ def dumps(fixture):
     return text
 
 
+def write_fixtures(texts, check):
+    """Writes each {path: text} that changed (atomically), or with `check` only reports; exits 1
+    when `check` finds a fixture out of date."""
+    changed = []
+    for target, text in texts.items():
+        old = target.read_text() if target.is_file() else None
+        if old != text:
+            changed.append(str(target.relative_to(REPO)))
+        if not check and old != text:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            tmp = target.with_suffix(".json.tmp")
+            tmp.write_text(text)
+            os.replace(tmp, target)
+        print(f"{target.relative_to(REPO)}: {len(text.encode())} bytes"
+              + (" (changed)" if old != text else " (unchanged)"))
+    if check and changed:
+        sys.exit(f"fixtures out of date: {changed}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--check", action="store_true",
@@ -494,23 +513,8 @@ def main():
         print(f"{name}: {len(fixture['states'])} states, n = {len(fixture['joint_names'])}, "
               f"worst relative FD error of daba {worst_fd:.2e}")
 
-    out_dir = REPO / OUT_DIR
-    changed = []
-    for name, text in texts.items():
-        target = out_dir / f"{name}.json"
-        old = target.read_text() if target.is_file() else None
-        if old != text:
-            changed.append(str(target.relative_to(REPO)))
-        if not args.check and old != text:
-            out_dir.mkdir(parents=True, exist_ok=True)
-            tmp = target.with_suffix(".json.tmp")
-            tmp.write_text(text)
-            os.replace(tmp, target)
-        print(f"{target.relative_to(REPO)}: {len(text.encode())} bytes"
-              + (" (changed)" if old != text else " (unchanged)"))
-    if args.check and changed:
-        sys.exit(f"fixtures out of date: {changed}")
-
+    write_fixtures({REPO / OUT_DIR / f"{name}.json": text for name, text in texts.items()},
+                   args.check)
 
 if __name__ == "__main__":
     main()

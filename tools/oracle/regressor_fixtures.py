@@ -20,7 +20,6 @@ Usage (from the repository root, in the venv described in README.md):
 import argparse
 import hashlib
 import math
-import os
 import platform
 import sys
 import xml.etree.ElementTree as ET
@@ -31,7 +30,8 @@ import pinocchio as pin
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from pinocchio_fixtures import (  # noqa: E402  (the same loading, checks, snapping and JSON)
-    GRAVITY, Urdf, _floats, _hom, _rpy_matrix, check_close, check_model, dumps, snap_rotations)
+    GRAVITY, Urdf, _floats, _hom, _rpy_matrix, check_close, check_model, dumps, snap_rotations,
+    write_fixtures)
 
 REPO = Path(__file__).resolve().parents[2]
 GENERATOR = "tools/oracle/regressor_fixtures.py"
@@ -248,22 +248,8 @@ def main():
         fixture = build_fixture(rel_path, tool_frame, q_clip)
         texts[name] = dumps(fixture)
         print(f"{name}: {len(fixture['states'])} states, n = {len(fixture['joint_names'])}")
-    out_dir = REPO / OUT_DIR
-    changed = []
-    for name, text in texts.items():
-        target = out_dir / f"regressor_{name}.json"
-        old = target.read_text() if target.is_file() else None
-        if old != text:
-            changed.append(str(target.relative_to(REPO)))
-            if not args.check:
-                tmp = target.with_suffix(".json.tmp")
-                tmp.write_text(text)
-                os.replace(tmp, target)
-        print(f"{target.relative_to(REPO)}: {len(text.encode())} bytes"
-              + (" (changed)" if old != text else " (unchanged)"))
-    if args.check and changed:
-        sys.exit(f"fixtures out of date: {changed}")
-
+    write_fixtures({REPO / OUT_DIR / f"regressor_{name}.json": text
+                    for name, text in texts.items()}, args.check)
 
 if __name__ == "__main__":
     main()

@@ -685,6 +685,20 @@ pub fn with_mass_error(model: &Model, factor: f64) -> Model {
     m
 }
 
+/// The model with each joint's moving link's mass and inertia scaled by `scale[j]` and
+/// `armature[j]` added to joint j's armature: a plant that differs from the model link by
+/// link (e.g. an arm whose links were weighed wrong and whose rotors were left out).
+pub fn with_link_errors(model: &Model, scale: &[f64], armature: &[f64]) -> Model {
+    let mut m = model.clone();
+    for (j, (&k, &a)) in scale.iter().zip(armature).enumerate() {
+        let link = &mut m.links[m.joints[j].child];
+        link.mass *= k;
+        link.inertia = link.inertia.map(|row| row.map(|v| v * k));
+        m.joints[j].armature += a;
+    }
+    m
+}
+
 /// Step-response metrics of one joint.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepMetrics {

@@ -600,25 +600,19 @@ mod tests {
         }
     }
 
-    fn truth() -> Vec<f64> {
-        let mut pi = link(1.3, [0.2, 0.05, 0.0], [0.2, 0.03, 0.03], [0.3, 0.2, 0.05]);
-        pi.extend(link(
-            0.8,
-            [0.15, -0.04, 0.01],
-            [0.15, 0.02, 0.02],
-            [0.1, 0.15, 0.02],
-        ));
-        pi
+    /// The 2R prior of these tests: 30 % off [`planar_truth`] in mass and size, no friction.
+    fn prior_30_percent_off() -> Vec<f64> {
+        let mut prior = link(1.0, [0.25, 0.0, 0.0], [0.25, 0.02, 0.02], [0.0; 3]);
+        prior.extend(link(1.1, [0.2, 0.0, 0.0], [0.2, 0.02, 0.02], [0.0; 3]));
+        prior
     }
 
     /// A prior 30 % off in mass and size and without friction: noise-free data from a
     /// consistent truth are fitted as well as the data allow, and the result is consistent.
     #[test]
     fn noise_free_data_from_a_consistent_truth_are_fitted_consistently() {
-        let truth = truth();
-        let mut prior = link(1.0, [0.25, 0.0, 0.0], [0.25, 0.02, 0.02], [0.0; 3]);
-        prior.extend(link(1.1, [0.2, 0.0, 0.0], [0.2, 0.02, 0.02], [0.0; 3]));
-        let parameters = planar_parameters(prior);
+        let truth = planar_truth();
+        let parameters = planar_parameters(prior_30_percent_off());
         let beta = parameters.base_values(&truth);
         let samples = simulate(&Planar2R, &beta, &exciting(2), (200.0, 10.0), |_| 0.0);
         let fitted = fit(&Planar2R, &parameters, &samples).unwrap();
@@ -647,10 +641,8 @@ mod tests {
     #[test]
     fn with_noise_the_consistent_fit_predicts_a_held_out_trajectory() {
         use rand::SeedableRng;
-        let truth = truth();
-        let mut prior = link(1.0, [0.25, 0.0, 0.0], [0.25, 0.02, 0.02], [0.0; 3]);
-        prior.extend(link(1.1, [0.2, 0.0, 0.0], [0.2, 0.02, 0.02], [0.0; 3]));
-        let parameters = planar_parameters(prior);
+        let truth = planar_truth();
+        let parameters = planar_parameters(prior_30_percent_off());
         let beta = parameters.base_values(&truth);
         let noise = [0.05, 0.02];
         let mut rng = rand::rngs::StdRng::seed_from_u64(3);
@@ -677,7 +669,7 @@ mod tests {
     /// the boundary (izz2 ≈ 0 with link 2's mass on its x axis, fv2 ≈ 0).
     #[test]
     fn an_infeasible_estimate_is_moved_onto_the_feasible_set() {
-        let mut truth = truth();
+        let mut truth = planar_truth();
         truth[index(1, "izz")] = -0.01;
         truth[index(1, "fv")] = -0.05;
         let parameters = planar_parameters(truth.clone());

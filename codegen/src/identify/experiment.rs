@@ -71,13 +71,11 @@ struct Tracking<'a> {
     smoothing: f64,
 }
 
-impl Tracking<'_> {
-    /// A standard normal number (Box–Muller).
-    fn gaussian(&mut self) -> f64 {
-        let u: f64 = 1.0 - self.rng.gen::<f64>();
-        let v: f64 = self.rng.gen();
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
+/// A standard normal number from `rng` (Box–Muller), for seeded noise.
+pub fn gaussian(rng: &mut impl Rng) -> f64 {
+    let u: f64 = 1.0 - rng.gen::<f64>();
+    let v: f64 = rng.gen();
+    (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
 }
 
 impl Control for Tracking<'_> {
@@ -115,7 +113,7 @@ impl Control for Tracking<'_> {
         self.commanded.push(tau.clone());
         let applied = tau
             .iter()
-            .map(|t| t + self.noise * self.gaussian())
+            .map(|t| t + self.noise * gaussian(&mut self.rng))
             .collect();
         (applied, q)
     }

@@ -450,18 +450,6 @@ mod tests {
     use crate::identify::test_arms::*;
     use rand::SeedableRng;
 
-    /// A consistent 2R arm with friction and armature.
-    fn planar_truth() -> Vec<f64> {
-        let mut pi = link(1.3, [0.2, 0.05, 0.0], [0.2, 0.03, 0.03], [0.3, 0.2, 0.05]);
-        pi.extend(link(
-            0.8,
-            [0.15, -0.04, 0.01],
-            [0.15, 0.02, 0.02],
-            [0.1, 0.15, 0.02],
-        ));
-        pi
-    }
-
     fn pendulum_truth() -> Vec<f64> {
         link(2.0, [0.3, 0.04, 0.0], [0.3, 0.02, 0.02], [0.05, 0.1, 0.01])
     }

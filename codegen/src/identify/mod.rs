@@ -15,15 +15,10 @@ pub mod rewrite;
 
 pub use excite::{design_excitation, write_trajectory_csv, Design, ExciteError, ExciteOptions};
 
-/// Standard parameters per joint, in this order: the moving link's mass, first moments
-/// m·c (x, y, z), inertia about the link frame's origin (xx, xy, yy, xz, yz, zz — Pinocchio's
-/// order), then the joint's viscous friction, Coulomb friction and armature.
-pub const PER_JOINT: usize = 13;
-
-/// The names of the [`PER_JOINT`] standard parameters of one joint, in order.
-pub const STANDARD_SUFFIXES: [&str; PER_JOINT] = [
-    "m", "mx", "my", "mz", "ixx", "ixy", "iyy", "ixz", "iyz", "izz", "fv", "fc", "ia",
-];
+/// The standard parameters per joint and their names, in order (the regressor's: the moving
+/// link's mass, first moments m·c, inertia about the link frame's origin in Pinocchio's
+/// order, then viscous friction, Coulomb friction and armature).
+pub use crate::mechanics::regressor::{PARAMETER_SUFFIXES as STANDARD_SUFFIXES, PER_JOINT};
 
 /// The base regressor of a model as a function of the state.
 pub trait BaseRegressor {
@@ -71,22 +66,13 @@ impl Parameters {
 
     /// β = K π for standard parameters `pi`.
     pub fn base_values(&self, pi: &[f64]) -> Vec<f64> {
-        self.base
-            .iter()
-            .map(|row| row.iter().map(|&(i, c)| c * pi[i]).sum())
-            .collect()
+        crate::program::regressor::combination_values(&self.base, pi)
     }
 
     /// The name of base parameter `k`: its leading standard parameter's name with an `R`
     /// suffix when other parameters are grouped into it (Khalil's notation, e.g. `link2.izzR`).
     pub fn base_name(&self, k: usize) -> String {
-        let row = &self.base[k];
-        let name = &self.standard_names[row[0].0];
-        if row.len() > 1 {
-            format!("{name}R")
-        } else {
-            name.clone()
-        }
+        crate::program::regressor::combination_name(&self.base[k], &self.standard_names)
     }
 }
 

@@ -1,6 +1,7 @@
 //! Hand-derived base regressors for the fits' tests: a 1-DOF pendulum and a planar 2R arm,
 //! with their base parameters as combinations of the standard ones, and trajectories to
-//! sample them along. Independent of armgen's derivation: the equations are derived below.
+//! sample them along, and their energies (for the excitation tests' power balance).
+//! Independent of armgen's derivation: the equations are derived below.
 
 use super::filter::Samples;
 use super::{BaseRegressor, Fourier, Parameters, PER_JOINT, STANDARD_SUFFIXES};
@@ -162,21 +163,42 @@ pub fn link(m: f64, c: [f64; 3], half: [f64; 3], friction: [f64; 3]) -> Vec<f64>
     out
 }
 
-/// Position, velocity and acceleration of a Fourier trajectory (see [`Fourier`]) at `t`.
-pub fn fourier_state(trajectory: &Fourier, t: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-    let omega = 2.0 * std::f64::consts::PI / trajectory.period;
-    let dof = trajectory.q0.len();
-    let (mut q, mut qd, mut qdd) = (trajectory.q0.clone(), vec![0.0; dof], vec![0.0; dof]);
-    for j in 0..dof {
-        for (k, (&a, &b)) in trajectory.a[j].iter().zip(&trajectory.b[j]).enumerate() {
-            let w = (k + 1) as f64 * omega;
-            let (s, c) = (w * t).sin_cos();
-            q[j] += a / w * s - b / w * c;
-            qd[j] += a * c + b * s;
-            qdd[j] += -a * w * s + b * w * c;
-        }
-    }
-    (q, qd, qdd)
+/// The pendulum's base parameter values the excitation tests use.
+pub const PENDULUM_BETA: [f64; 5] = [0.02, 0.15, 0.01, 0.03, 0.05];
+
+/// The pendulum's energy with base parameters `b` (friction left out).
+pub fn pendulum_energy(b: &[f64], q: &[f64], qd: &[f64]) -> f64 {
+    0.5 * b[0] * qd[0] * qd[0] + G * (b[1] * q[0].sin() + b[2] * q[0].cos())
+}
+
+/// The 2R arm's base parameter values the excitation tests use.
+pub const PLANAR_BETA: [f64; 11] = [
+    0.05, 0.2, 0.01, 0.02, 0.1, 0.005, 0.003, 0.05, 0.1, 0.04, 0.08,
+];
+
+/// The 2R arm's energy with base parameters `b` (friction left out).
+pub fn planar_energy(b: &[f64], q: &[f64], qd: &[f64]) -> f64 {
+    let (v1, w) = (qd[0], qd[0] + qd[1]);
+    let (s2, c2) = q[1].sin_cos();
+    let th = q[0] + q[1];
+    let kinetic = 0.5 * b[0] * v1 * v1
+        + 0.5 * b[3] * w * w
+        + L1 * v1 * w * (b[4] * c2 - b[5] * s2)
+        + 0.5 * b[6] * qd[1] * qd[1];
+    let potential = G * (b[1] * q[0].sin() + b[2] * q[0].cos() + b[4] * th.sin() + b[5] * th.cos());
+    kinetic + potential
+}
+
+/// A consistent 2R arm with friction and armature, as standard parameters.
+pub fn planar_truth() -> Vec<f64> {
+    let mut pi = link(1.3, [0.2, 0.05, 0.0], [0.2, 0.03, 0.03], [0.3, 0.2, 0.05]);
+    pi.extend(link(
+        0.8,
+        [0.15, -0.04, 0.01],
+        [0.15, 0.02, 0.02],
+        [0.1, 0.15, 0.02],
+    ));
+    pi
 }
 
 /// A trajectory that excites every base parameter of the test arms: a few harmonics per
@@ -214,7 +236,8 @@ pub fn simulate(
     let mut y = vec![0.0; n * r];
     for k in 0..count {
         let t = k as f64 / rate;
-        let (q, qd, qdd) = fourier_state(trajectory, t);
+        let p = trajectory.state(t);
+        let (q, qd, qdd) = (p.q, p.qd, p.qdd);
         regressor.eval(&q, &qd, &qdd, &mut y);
         for j in 0..n {
             let tau: f64 = (0..r).map(|c| y[j * r + c] * beta[c]).sum();
@@ -228,12 +251,7 @@ pub fn simulate(
     samples
 }
 
-/// A standard-normal sampler (Box–Muller) over a seeded generator.
-pub fn gaussian(rng: &mut impl rand::Rng) -> f64 {
-    let u: f64 = 1.0 - rng.gen::<f64>();
-    let v: f64 = rng.gen();
-    (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
-}
+pub use super::experiment::gaussian;
 
 #[cfg(test)]
 mod tests {
@@ -283,14 +301,14 @@ mod tests {
         let mut y = vec![0.0; 22];
         for k in 0..20 {
             let (t, h) = (0.23 * k as f64, 1e-5);
-            let (q, qd, qdd) = fourier_state(&trajectory, t);
+            let p = trajectory.state(t);
+            let (q, qd, qdd) = (p.q, p.qd, p.qdd);
             Planar2R.eval(&q, &qd, &qdd, &mut y);
             let power: f64 = (0..2)
                 .map(|j| qd[j] * (0..11).map(|c| y[j * 11 + c] * beta[c]).sum::<f64>())
                 .sum();
-            let (qa, qda, _) = fourier_state(&trajectory, t + h);
-            let (qb, qdb, _) = fourier_state(&trajectory, t - h);
-            let rate = (energy(&qa, &qda) - energy(&qb, &qdb)) / (2.0 * h);
+            let (a, b) = (trajectory.state(t + h), trajectory.state(t - h));
+            let rate = (energy(&a.q, &a.qd) - energy(&b.q, &b.qd)) / (2.0 * h);
             assert!(
                 (power - rate).abs() < 1e-6 * (1.0 + rate.abs()),
                 "{power} vs {rate}"

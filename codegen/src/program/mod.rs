@@ -12,6 +12,7 @@
 pub mod batch;
 mod factor;
 mod functions;
+pub mod halton;
 mod ldlt;
 mod lower;
 mod lowered;

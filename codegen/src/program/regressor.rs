@@ -18,6 +18,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::halton::{primes, radical_inverse};
 use super::lower::{FunctionSpec, OutputSpec};
 use super::{lower_functions, Inputs, Lowered, Program};
 use crate::expr::SignalKind::{Qd, Qdd, Q};
@@ -51,22 +52,13 @@ pub struct BaseParameters {
 impl BaseParameters {
     /// β = K π.
     pub fn values(&self, pi: &[f64]) -> Vec<f64> {
-        self.combinations
-            .iter()
-            .map(|row| row.iter().map(|&(i, c)| c * pi[i]).sum())
-            .collect()
+        combination_values(&self.combinations, pi)
     }
 
     /// Base parameter `k`'s name: its standard parameter's, with `R` when others are
     /// grouped into it (Khalil's notation).
     pub fn name(&self, k: usize) -> String {
-        let row = &self.combinations[k];
-        let name = &self.standard_names[row[0].0];
-        if row.len() > 1 {
-            format!("{name}R")
-        } else {
-            name.clone()
-        }
+        combination_name(&self.combinations[k], &self.standard_names)
     }
 
     /// Base parameter `k` as text, e.g. `link2.izz + 0.0225·link3.m + link3.iyy`.
@@ -82,6 +74,24 @@ impl BaseParameters {
             }
         }
         out
+    }
+}
+
+/// The values of combinations of standard parameters: Σ coefficient · π_index per row.
+pub fn combination_values(rows: &[Vec<(usize, f64)>], pi: &[f64]) -> Vec<f64> {
+    rows.iter()
+        .map(|row| row.iter().map(|&(i, c)| c * pi[i]).sum())
+        .collect()
+}
+
+/// A combination's name: its first standard parameter's, with `R` when others are grouped
+/// into it (Khalil's notation, e.g. `link2.izzR`).
+pub fn combination_name(row: &[(usize, f64)], standard_names: &[String]) -> String {
+    let name = &standard_names[row[0].0];
+    if row.len() > 1 {
+        format!("{name}R")
+    } else {
+        name.clone()
     }
 }
 
@@ -172,23 +182,11 @@ fn standard_names(model: &crate::model::Model) -> Vec<String> {
 /// (more for a model with mimic joints, whose columns are those of its full tree).
 pub const SAMPLES: usize = 4 * PER_JOINT;
 
-/// A generic state number `k`: the Halton sequence in bases of the first primes, q in
-/// [−π, π], q̇ and q̈ in [−2, 2] (deterministic).
+/// A generic state number `k`: Halton point k + 1 of 3N coordinates, q in [−π, π], q̇ and q̈
+/// in [−2, 2] (deterministic).
 fn state(k: usize, n: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-    const PRIMES: [u64; 24] = [
-        2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53, 59, 61, 67, 71, 73, 79, 83, 89,
-    ];
-    let halton = |i: usize| {
-        let (mut f, mut r, mut x) = (1.0, 0.0, k as u64 + 1);
-        let b = PRIMES[i % PRIMES.len()] as f64;
-        let shift = (i / PRIMES.len()) as f64 * std::f64::consts::FRAC_1_PI;
-        while x > 0 {
-            f /= b;
-            r += f * (x % b as u64) as f64;
-            x /= b as u64;
-        }
-        (r + shift).fract()
-    };
+    let bases = primes(3 * n);
+    let halton = |i: usize| radical_inverse(k + 1, bases[i]);
     let q = (0..n)
         .map(|i| (2.0 * halton(i) - 1.0) * std::f64::consts::PI)
         .collect();

@@ -7,9 +7,10 @@ use std::process::{Command, Output};
 
 use serde_json::Value;
 
-const WORKSPACE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+pub(crate) const WORKSPACE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
 
-fn armgen(args: &[&str]) -> Output {
+/// The binary run from the workspace root.
+pub(crate) fn armgen(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_armgen"))
         .args(args)
         .current_dir(WORKSPACE)

@@ -4,19 +4,10 @@
 //! (exit 2) and changes no output file.
 
 use std::path::Path;
-use std::process::{Command, Output};
 
 use serde_json::Value;
 
-const WORKSPACE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
-
-fn armgen(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_armgen"))
-        .args(args)
-        .current_dir(WORKSPACE)
-        .output()
-        .expect("armgen runs")
-}
+use crate::cli::{armgen, WORKSPACE};
 
 fn ok(args: &[&str]) -> String {
     let o = armgen(args);

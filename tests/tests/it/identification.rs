@@ -10,7 +10,7 @@
 
 use arm_codegen::control::design::Law;
 use arm_codegen::control::experiments::waypoint_test;
-use arm_codegen::control::simulate::{with_payload, SimConfig};
+use arm_codegen::control::simulate::{with_link_errors, with_payload, SimConfig};
 use arm_codegen::identify::experiment::{self, Conditions};
 use arm_codegen::identify::model::{apply, joint_limits, Setup};
 use arm_codegen::identify::{
@@ -28,13 +28,7 @@ fn load(file: &str) -> Model {
 
 /// The paper's arm as it "really" is.
 fn true_arm(model: &Model) -> Model {
-    let mut m = model.clone();
-    for (j, k) in [1.2, 0.8, 1.2].into_iter().enumerate() {
-        let link = &mut m.links[m.joints[j].child];
-        link.mass *= k;
-        link.inertia = link.inertia.map(|row| row.map(|v| v * k));
-        m.joints[j].armature += 2e-4;
-    }
+    let m = with_link_errors(model, &[1.2, 0.8, 1.2], &[2e-4; 3]);
     with_payload(&m, 0.05)
 }
 
@@ -101,16 +95,14 @@ fn an_exact_log_gives_back_the_true_base_parameters() {
     }
 }
 
-/// A true arm for any model: every moving link 10 % heavier, friction on every joint.
+/// A true arm for any model: every moving link 10 % heavier, rotor inertia and friction on
+/// every joint.
 fn true_arm_of(model: &Model) -> Model {
-    let mut m = model.clone();
-    for j in 0..m.dof() {
-        let link = &mut m.links[m.joints[j].child];
-        link.mass *= 1.1;
-        link.inertia = link.inertia.map(|row| row.map(|v| v * 1.1));
-        m.joints[j].friction += 0.01 * (j + 1) as f64;
-        m.joints[j].coulomb += 0.02;
-        m.joints[j].armature += 1e-3;
+    let n = model.dof();
+    let mut m = with_link_errors(model, &vec![1.1; n], &vec![1e-3; n]);
+    for (j, joint) in m.joints.iter_mut().enumerate() {
+        joint.friction += 0.01 * (j + 1) as f64;
+        joint.coulomb += 0.02;
     }
     m
 }

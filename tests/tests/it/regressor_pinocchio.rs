@@ -4,16 +4,14 @@
 //! `tools/oracle/regressor_fixtures.py` (Pinocchio's n × 10n, its standard parameters π, rnea,
 //! and τ with chosen friction and armature).
 //!
-//! [`check_regressor`] compares any regressor of armgen's (n × 13n, armgen's joint order) with
-//! them; here it checks a Newton–Euler regressor written in this file from the model's joints
-//! and links, which is independent of both armgen's derivation and Pinocchio. [`check_prior`]
-//! compares standard parameters (13 per joint) with Pinocchio's π; here those of the links.
+//! [`check_regressor`] compares a regressor of armgen's (n × 13n, armgen's joint order) with
+//! them, [`check_prior`] standard parameters (13 per joint) with Pinocchio's π: here the
+//! lowered `regressor` program and `mechanics::regressor::standard_parameters`.
 
 use arm_codegen::identify::PER_JOINT;
 use arm_codegen::mechanics::COULOMB_WIDTH;
-use arm_codegen::model::{JointKind, Model, ROTATION_SNAP};
+use arm_codegen::model::Model;
 use arm_tests::{assert_close, workspace_root};
-use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 use serde_json::Value;
 
 /// Pinocchio's parameters per body: m, m·c, inertia about the joint frame's origin.
@@ -160,32 +158,11 @@ fn joint_order(model: &Model, fx: &Fixture) -> Vec<usize> {
     order
 }
 
-/// The ten standard parameters of joint i's child link, from armgen's model: m, m·c, and the
-/// inertia about the link frame's origin (parallel-axis theorem), in Pinocchio's order.
-fn link_parameters(model: &Model, i: usize) -> [f64; PINOCCHIO] {
-    let link = &model.links[model.joints[i].child];
-    let (m, c) = (link.mass, Vector3::from(link.com));
-    let about_com = Matrix3::from_fn(|r, k| link.inertia[r][k]);
-    let o = about_com + m * (Matrix3::identity() * c.dot(&c) - c * c.transpose());
-    [
-        m,
-        m * c.x,
-        m * c.y,
-        m * c.z,
-        o[(0, 0)],
-        o[(0, 1)],
-        o[(1, 1)],
-        o[(0, 2)],
-        o[(1, 2)],
-        o[(2, 2)],
-    ]
-}
-
 /// Compares `prior` (13 standard parameters per joint in armgen's joint order, as
 /// `identify::Parameters::prior`) with the fixture's π for the model as written: the first ten
 /// of each joint to 1e-12 (norm-wise relative), and friction and armature zero (the UR5's and
 /// the Panda's URDFs have none). `model` must be the fixture's model.
-pub(crate) fn check_prior(name: &str, model: &Model, prior: &[f64]) {
+fn check_prior(name: &str, model: &Model, prior: &[f64]) {
     let fx = load_fixture(name);
     assert_eq!(
         prior.len(),
@@ -201,31 +178,13 @@ pub(crate) fn check_prior(name: &str, model: &Model, prior: &[f64]) {
     }
 }
 
-#[test]
-fn armgen_links_carry_pinocchios_standard_parameters() {
-    // Pinocchio merges the links behind fixed joints (the Panda's hand and fingers on
-    // panda_link7) into the moving body, in the joint frame; armgen's import must give each
-    // moving link the same mass, first moments and inertia about its frame's origin.
-    for name in ["ur5", "panda"] {
-        let model = load_model(&load_fixture(name));
-        let prior: Vec<f64> = (0..model.dof())
-            .flat_map(|i| {
-                let j = &model.joints[i];
-                let friction = [j.friction, j.coulomb, j.armature];
-                link_parameters(&model, i).into_iter().chain(friction)
-            })
-            .collect();
-        check_prior(name, &model, &prior);
-    }
-}
-
 /// Compares `regressor` (q, q̇, q̈ in armgen's joint order ↦ Y row-major n × 13n, rows and
 /// parameter blocks in armgen's joint order, 13 per joint as `identify::STANDARD_SUFFIXES`)
 /// with the fixture `regressor_<name>.json` at every state: the first ten columns of each joint
 /// against Pinocchio's, the friction and armature columns against q̇_j, tanh(q̇_j / ε), q̈_j, to
 /// 1e-10 (norm-wise relative); and Y π (fixture π, friction and armature) against the fixture's
 /// τ. `model` must be the fixture's model (its joint names give the order).
-pub(crate) fn check_regressor(
+fn check_regressor(
     name: &str,
     model: &Model,
     regressor: impl Fn(&[f64], &[f64], &[f64]) -> Vec<f64>,
@@ -257,98 +216,6 @@ pub(crate) fn check_regressor(
             &to_armgen(&s.tau_friction),
             1e-10,
         );
-    }
-}
-
-/// The joint's fixed rotation (roll-pitch-yaw, snapped as armgen's model loader does) and
-/// translation in its parent link's frame.
-fn origin(model: &Model, i: usize) -> (Matrix3<f64>, Vector3<f64>) {
-    let j = &model.joints[i];
-    let r = Rotation3::from_euler_angles(j.rpy[0], j.rpy[1], j.rpy[2]).into_inner();
-    let snap = |v: f64| {
-        [0.0, 1.0, -1.0]
-            .into_iter()
-            .find(|t| (v - t).abs() < ROTATION_SNAP)
-            .unwrap_or(v)
-    };
-    (r.map(snap), Vector3::from(j.xyz))
-}
-
-/// The wrench (force, moment at the origin) a body with parameters `p` (Pinocchio's order)
-/// needs for angular velocity w, angular acceleration dw and origin acceleration a, in its
-/// frame: f = m a + ẇ × mc + w × (w × mc), n = I ẇ + w × (I w) + mc × a. Linear in p.
-fn body_wrench(
-    p: &[f64],
-    w: &Vector3<f64>,
-    dw: &Vector3<f64>,
-    a: &Vector3<f64>,
-) -> (Vector3<f64>, Vector3<f64>) {
-    let mc = Vector3::new(p[1], p[2], p[3]);
-    let i = Matrix3::new(p[4], p[5], p[7], p[5], p[6], p[8], p[7], p[8], p[9]);
-    let f = p[0] * a + dw.cross(&mc) + w.cross(&w.cross(&mc));
-    let n = i * dw + w.cross(&(i * w)) + mc.cross(a);
-    (f, n)
-}
-
-/// Y(q, q̇, q̈) of a fixed-base tree of revolute joints by Newton–Euler, n × 13n row-major in
-/// armgen's joint order: column (j, k) is τ for unit parameter k of joint j (each wrench is
-/// linear in its body's parameters), carried from link j to every joint between it and the base.
-fn newton_euler_regressor(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]) -> Vec<f64> {
-    let n = model.dof();
-    let parent = |i: usize| model.links[model.joints[i].parent].parent_joint;
-    // Per joint: rotation parent link -> link (columns: link axes), translation, axis, and the
-    // link's angular velocity, angular acceleration and origin acceleration in its own frame.
-    let mut frames = Vec::with_capacity(n);
-    let mut motion: Vec<[Vector3<f64>; 3]> = Vec::with_capacity(n);
-    for i in 0..n {
-        assert_eq!(
-            model.joints[i].kind,
-            JointKind::Revolute,
-            "revolute joints only"
-        );
-        assert!(parent(i).is_none_or(|p| p < i), "parents before children");
-        let (r0, p) = origin(model, i);
-        let axis = Unit::new_normalize(Vector3::from(model.joints[i].axis));
-        let r = r0 * Rotation3::from_axis_angle(&axis, q[i]).into_inner();
-        let g = -Vector3::from(model.gravity);
-        let [w0, dw0, a0] =
-            parent(i).map_or([Vector3::zeros(), Vector3::zeros(), g], |k| motion[k]);
-        let (wp, z) = (r.transpose() * w0, axis.into_inner());
-        let w = wp + z * qd[i];
-        let dw = r.transpose() * dw0 + z * qdd[i] + wp.cross(&(z * qd[i]));
-        let a = r.transpose() * (a0 + dw0.cross(&p) + w0.cross(&w0.cross(&p)));
-        frames.push((r, p, z));
-        motion.push([w, dw, a]);
-    }
-    let cols = PER_JOINT * n;
-    let mut y = vec![0.0; n * cols];
-    for j in 0..n {
-        let [w, dw, a] = motion[j];
-        for k in 0..PINOCCHIO {
-            let mut unit = [0.0; PINOCCHIO];
-            unit[k] = 1.0;
-            let (mut f, mut m) = body_wrench(&unit, &w, &dw, &a);
-            let mut at = Some(j);
-            while let Some(i) = at {
-                let (r, p, z) = frames[i];
-                y[i * cols + PER_JOINT * j + k] = z.dot(&m);
-                (f, m) = (r * f, r * m + p.cross(&(r * f)));
-                at = parent(i);
-            }
-        }
-        let row = j * cols + PER_JOINT * j + PINOCCHIO;
-        y[row..row + 3].copy_from_slice(&[qd[j], (qd[j] / COULOMB_WIDTH).tanh(), qdd[j]]);
-    }
-    y
-}
-
-#[test]
-fn a_newton_euler_regressor_of_armgens_models_matches_pinocchios() {
-    for name in ["ur5", "panda"] {
-        let model = load_model(&load_fixture(name));
-        check_regressor(name, &model, |q, qd, qdd| {
-            newton_euler_regressor(&model, q, qd, qdd)
-        });
     }
 }
 

@@ -26,8 +26,8 @@ struct Cli {
     /// the identification log to --log).
     #[arg(long, default_value = "waypoints")]
     experiment: String,
-    /// excite: the excitation trajectory (TRAJ.csv; its `# fourier` comment lines give the
-    /// coefficients).
+    /// excite: the excitation trajectory (TRAJ.csv of `armgen excite`; its comment lines give
+    /// the coefficients).
     #[arg(long)]
     trajectory: Option<PathBuf>,
     /// excite: write the log (t, q1..qn as the firmware measured them, tau1..taun as it

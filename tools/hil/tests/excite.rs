@@ -43,17 +43,19 @@ fn trajectory() -> Fourier {
     }
 }
 
-/// The same trajectory as `# fourier` comment lines (the format armgen-hil reads).
+/// The same trajectory as the comment lines of `armgen excite`'s CSV (what armgen-hil reads).
 fn trajectory_csv(f: &Fourier) -> String {
-    let join = |v: &[f64]| v.iter().map(f64::to_string).collect::<Vec<_>>().join(" ");
+    let join = |v: &[f64]| v.iter().map(f64::to_string).collect::<Vec<_>>().join(",");
     let mut s = format!(
-        "# an excitation trajectory\n# fourier period {}\n# fourier q0 {}\n",
+        "# an excitation trajectory\n# period = {}\n# harmonics = {}\n# joints = {}\n# q0 = {}\n",
         f.period,
+        f.a[0].len(),
+        f.q0.len(),
         join(&f.q0)
     );
     for j in 0..f.q0.len() {
-        s += &format!("# fourier a{} {}\n", j + 1, join(&f.a[j]));
-        s += &format!("# fourier b{} {}\n", j + 1, join(&f.b[j]));
+        s += &format!("# a{} = {}\n", j + 1, join(&f.a[j]));
+        s += &format!("# b{} = {}\n", j + 1, join(&f.b[j]));
     }
     s + "t,q1,q2,q3\n"
 }
@@ -296,15 +298,15 @@ fn bad_excitation_input_exits_2() {
     let t = traj.to_str().unwrap();
     let l = log.to_str().unwrap();
     let excite = ["--experiment", "excite", "--trajectory", t, "--log", l];
-    let bad = good.replace("# fourier a2 -0.3", "# fourier a2 x");
+    let bad = good.replace("# a2 = -0.3", "# a2 = x");
     let (code, err) = hil(&bad, &excite);
     assert_eq!(code, Some(2), "{err}");
     assert!(
-        err.contains("traj.csv:6:14: `x` is not a finite number"),
+        err.contains("traj.csv: line 8: `a2`: `x` is not a finite number"),
         "{err}"
     );
     // A trajectory for two joints on the three-joint arm.
-    let two = "# fourier period 2\n# fourier q0 0 0\n# fourier a1 1\n# fourier b1 0\n# fourier a2 1\n# fourier b2 0\n";
+    let two = "# period = 2\n# harmonics = 1\n# joints = 2\n# q0 = 0,0\n# a1 = 1\n# b1 = 0\n# a2 = 1\n# b2 = 0\n";
     let (code, err) = hil(two, &excite);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("has 2 joints"), "{err}");

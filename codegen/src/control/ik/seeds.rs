@@ -5,6 +5,7 @@
 use std::fmt;
 
 use crate::model::{JointKind, Model};
+use crate::program::halton::{primes, radical_inverse};
 
 /// Where a search started.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -95,30 +96,6 @@ pub(super) fn clamp(model: &Model, q: &[f64]) -> Vec<f64> {
         .zip(&model.joints)
         .map(|(v, j)| v.clamp(j.limits.0, j.limits.1))
         .collect()
-}
-
-/// Element `index` (from 1) of the van der Corput sequence in `base`, in (0, 1).
-fn radical_inverse(mut index: usize, base: usize) -> f64 {
-    let (mut value, mut scale) = (0.0, 1.0 / base as f64);
-    while index > 0 {
-        value += (index % base) as f64 * scale;
-        index /= base;
-        scale /= base as f64;
-    }
-    value
-}
-
-/// The first `n` primes (the Halton bases, one per joint).
-fn primes(n: usize) -> Vec<usize> {
-    let mut out = Vec::with_capacity(n);
-    let mut k = 2;
-    while out.len() < n {
-        if out.iter().all(|p| k % p != 0) {
-            out.push(k);
-        }
-        k += 1;
-    }
-    out
 }
 
 /// Every seed in order, each within the limits, repeats left out.

@@ -20,8 +20,6 @@ mod design;
 mod limits;
 mod nelder_mead;
 #[cfg(test)]
-mod test_arms;
-#[cfg(test)]
 mod tests;
 mod trajectory;
 

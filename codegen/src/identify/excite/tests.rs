@@ -1,7 +1,7 @@
-//! Tests of the excitation design and its CSV, on the hand-derived arms of `test_arms`.
+//! Tests of the excitation design and its CSV, on the hand-derived arms of `identify::test_arms`.
 
-use super::test_arms::*;
 use super::*;
+use crate::identify::test_arms::*;
 use crate::identify::{BaseRegressor, JointLimits};
 
 /// The friction-free power balance: d/dt E = q̇ · Y_b β along a trajectory.

@@ -9,7 +9,7 @@ mod summary;
 pub mod trajectory;
 
 pub use log::log_csv;
-pub use trajectory::{parse_fourier, read_fourier, reference};
+pub use trajectory::{read_fourier, reference};
 
 use std::path::{Path, PathBuf};
 

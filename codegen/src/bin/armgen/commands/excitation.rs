@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use arm_codegen::control::simulate::with_payload;
+use arm_codegen::control::simulate::{with_link_errors, with_payload};
 use arm_codegen::identify::experiment::{self, Conditions};
 use arm_codegen::identify::Fourier;
 use arm_codegen::model::Model;
@@ -57,58 +57,40 @@ fn bad(message: String) -> Failure {
     Failure::input(format!("error: {message}"))
 }
 
-/// The true arm: `model` with its moving links scaled, armature added and the payload added.
+/// The true arm: `model` with its moving links scaled, armature added and the payload added
+/// (every value checked first).
 pub fn true_arm(
     model: &Model,
     payload: f64,
     scale: Option<&[f64]>,
     armature: Option<&[f64]>,
 ) -> Result<Model, Failure> {
-    let mut m = model.clone();
-    if let Some(a) = armature {
-        if a.len() != m.dof() {
-            return Err(bad(format!(
-                "--armature has {} values for {} joints",
-                a.len(),
-                m.dof()
-            )));
+    let n = model.dof();
+    let per_joint = |flag: &str, v: Option<&[f64]>, default: f64| -> Result<Vec<f64>, Failure> {
+        let v = v.map_or_else(|| vec![default; n], <[f64]>::to_vec);
+        if v.len() != n {
+            return Err(bad(format!("{flag} has {} values for {n} joints", v.len())));
         }
-        for (j, &v) in a.iter().enumerate() {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(bad(format!(
-                    "--armature: value {} must be ≥ 0, got {v}",
-                    j + 1
-                )));
-            }
-            m.joints[j].armature += v;
+        match v.iter().position(|x| !(x.is_finite() && *x >= 0.0)) {
+            Some(j) => Err(bad(format!(
+                "{flag}: value {} must be ≥ 0, got {}",
+                j + 1,
+                v[j]
+            ))),
+            None => Ok(v),
         }
-    }
-    if let Some(f) = scale {
-        if f.len() != m.dof() {
-            return Err(bad(format!(
-                "--mass-scale has {} factors for {} joints",
-                f.len(),
-                m.dof()
-            )));
-        }
-        for (j, &k) in f.iter().enumerate() {
-            if !(k.is_finite() && k >= 0.0) {
-                return Err(bad(format!(
-                    "--mass-scale: factor {} must be ≥ 0, got {k}",
-                    j + 1
-                )));
-            }
-            let link = &mut m.links[m.joints[j].child];
-            link.mass *= k;
-            link.inertia = link.inertia.map(|row| row.map(|v| v * k));
-        }
-    }
+    };
+    let scale = per_joint("--mass-scale", scale, 1.0)?;
+    let armature = per_joint("--armature", armature, 0.0)?;
     if !(payload.is_finite() && payload >= 0.0) {
         return Err(bad(format!(
             "--payload must be a mass ≥ 0 (kg), got {payload}"
         )));
     }
-    Ok(with_payload(&m, payload))
+    Ok(with_payload(
+        &with_link_errors(model, &scale, &armature),
+        payload,
+    ))
 }
 
 /// Reads the trajectory's coefficients from its comment lines.

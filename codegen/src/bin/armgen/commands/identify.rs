@@ -238,19 +238,19 @@ fn write_model(
     let (mut links, mut joints) = values(&setup.lowered.model, &consistent.pi, "identified");
     // The σ of each standard parameter that is a base parameter by itself (a grouped one has
     // no σ of its own: only its group's combination is identifiable).
-    let suffixes = arm_codegen::identify::STANDARD_SUFFIXES;
-    let sigma_of = |range: std::ops::Range<usize>, j: usize| -> String {
-        let parts: Vec<String> = setup
-            .base
-            .combinations
+    use arm_codegen::identify::{PER_JOINT, STANDARD_SUFFIXES};
+    // σ per standard parameter that is a base parameter by itself (ascending, as the kept
+    // columns are).
+    let own: Vec<(usize, f64)> = (setup.base.combinations.iter().zip(sigma))
+        .filter(|(c, _)| c.len() == 1)
+        .map(|(c, &s)| (c[0].0, s))
+        .collect();
+    // "; σ mx 3.9e-5, …" for joint j's parameters in `range` (of the PER_JOINT).
+    let sigma_of = |j: usize, range: std::ops::Range<usize>| {
+        let parts: Vec<String> = own
             .iter()
-            .zip(sigma)
-            .filter(|(c, _)| {
-                c.len() == 1
-                    && range.contains(&(c[0].0 % suffixes.len()))
-                    && c[0].0 / suffixes.len() == j
-            })
-            .map(|(c, s)| format!("{} {s:.2e}", suffixes[c[0].0 % suffixes.len()]))
+            .filter(|&&(i, _)| i / PER_JOINT == j && range.contains(&(i % PER_JOINT)))
+            .map(|&(i, s)| format!("{} {s:.2e}", STANDARD_SUFFIXES[i % PER_JOINT]))
             .collect();
         if parts.is_empty() {
             String::new()
@@ -258,11 +258,9 @@ fn write_model(
             format!("; σ {}", parts.join(", "))
         }
     };
-    for (j, l) in links.iter_mut().enumerate() {
-        l.note = format!("{}{}", l.note, sigma_of(0..10, j));
-    }
-    for (j, jt) in joints.iter_mut().enumerate() {
-        jt.note = format!("{}{}", jt.note, sigma_of(10..13, j));
+    for (j, (l, jt)) in links.iter_mut().zip(&mut joints).enumerate() {
+        l.note += &sigma_of(j, 0..10);
+        jt.note += &sigma_of(j, 10..PER_JOINT);
     }
     let written = rewrite(&text, &links, &joints).map_err(|e| {
         Failure::internal(format!(
