@@ -65,9 +65,17 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     // friction has every mode at z = 1, in 2×2 Jordan blocks, plus rounding — can keep the QR
     // iteration from meeting machine precision (the UR5's 12×12 does); such an eigenvalue is
     // only defined to about the square root of the rounding anyway, so looser tolerances follow.
-    [f64::EPSILON, 1e-12, 1e-9].iter().find_map(|&tolerance| {
-        let schur = nalgebra::linalg::Schur::try_new(m.clone(), tolerance, EIGEN_SWEEPS)?;
-        Some(schur.complex_eigenvalues().iter().copied().collect())
+    // The shifted QR iteration can also stall on such a cluster from one start and not from
+    // another: Aᵀ and the reversal P A P have A's eigenvalues exactly (an orthogonal
+    // similarity, a transpose) and start it elsewhere.
+    let n = m.nrows();
+    let reversed = DMatrix::from_fn(n, n, |i, j| m[(n - 1 - i, n - 1 - j)]);
+    let starts = [m.clone(), m.transpose(), reversed];
+    starts.iter().find_map(|start| {
+        [f64::EPSILON, 1e-12, 1e-9].iter().find_map(|&tolerance| {
+            let schur = nalgebra::linalg::Schur::try_new(start.clone(), tolerance, EIGEN_SWEEPS)?;
+            Some(schur.complex_eigenvalues().iter().copied().collect())
+        })
     })
 }
 

@@ -96,7 +96,10 @@ fn rust_items(analysis: &Analysis) -> RustItems {
     let mut consts: Vec<(String, String)> = Vec::new();
     for item in file.map(|f| f.items).unwrap_or_default() {
         match item {
-            Item::Fn(f) => rust_fns.push((f.sig.ident.to_string(), rust_signature(&f.sig))),
+            // The public functions (not the private `sincos` kernel they call).
+            Item::Fn(f) if matches!(f.vis, syn::Visibility::Public(_)) => {
+                rust_fns.push((f.sig.ident.to_string(), rust_signature(&f.sig)))
+            }
             Item::Const(k) => {
                 let ty = &k.ty;
                 consts.push((

@@ -35,6 +35,8 @@ enum Kind {
     Div,
     Neg,
     Call(Func),
+    /// A sine or cosine from the `sincos` kernel ([`super::trig`]).
+    Kernel(Func),
 }
 
 /// A program prepared for batched runs. See the module documentation.
@@ -51,8 +53,8 @@ pub struct Batch {
     program: Program,
 }
 
-/// The kind and operands of an arithmetic op; `None` for inputs and constants.
-fn arithmetic(op: &Op) -> Option<(Kind, Vec<u32>)> {
+/// The kind and operands of an arithmetic op of `program`; `None` for inputs and constants.
+fn arithmetic(program: &Program, op: &Op) -> Option<(Kind, Vec<u32>)> {
     let (kind, args) = match op {
         Op::Input(_) | Op::Const(_) => return None,
         Op::Add(a, b) => (Kind::Add, vec![a.0, b.0]),
@@ -60,7 +62,10 @@ fn arithmetic(op: &Op) -> Option<(Kind, Vec<u32>)> {
         Op::Mul(a, b) => (Kind::Mul, vec![a.0, b.0]),
         Op::Div(a, b) => (Kind::Div, vec![a.0, b.0]),
         Op::Neg(a) => (Kind::Neg, vec![a.0]),
-        Op::Call(f, args) => (Kind::Call(*f), args.iter().map(|t| t.0).collect()),
+        Op::Call(f, args) => {
+            let kind = program.kernel_func(op).map_or(Kind::Call(*f), Kind::Kernel);
+            (kind, args.iter().map(|t| t.0).collect())
+        }
     };
     Some((kind, args))
 }
@@ -78,7 +83,7 @@ impl Batch {
                 Op::Const(c) => consts.push((i as u32, c.get())),
                 _ => {}
             }
-            arith.push(arithmetic(op));
+            arith.push(arithmetic(program, op));
         }
         let mut batch = Batch {
             len: ops.len(),
@@ -226,6 +231,12 @@ fn execute(kind: Kind, run: &[Step], t: &mut [Row]) {
             for &(d, [a, _]) in run {
                 let x = t[a as usize];
                 t[d as usize] = std::array::from_fn(|l| -x[l]);
+            }
+        }
+        Kind::Kernel(f) => {
+            for &(d, [a, _]) in run {
+                let (sin, cos) = super::trig::sin_cos_lanes(&t[a as usize]);
+                t[d as usize] = if f == Func::Sin { sin } else { cos };
             }
         }
         Kind::Call(f) => {

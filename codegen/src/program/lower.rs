@@ -728,7 +728,7 @@ impl Lowering<'_> {
             })
             .collect();
         guards.sort_by_key(|g| g.value);
-        Program {
+        let mut p = Program {
             name: spec.name.clone(),
             doc: spec.doc.clone(),
             inputs: spec.inputs.clone(),
@@ -738,7 +738,10 @@ impl Lowering<'_> {
             guards,
             fallible: spec.fallible,
             failure: spec.failure,
-        }
+            trig: None,
+        };
+        p.choose_trig_kernel();
+        p
     }
 }
 

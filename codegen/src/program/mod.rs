@@ -20,6 +20,7 @@ pub mod optimize;
 pub mod regressor;
 mod schedule;
 mod specs;
+pub mod trig;
 pub use schedule::schedule;
 
 use std::fmt::Write as _;
@@ -180,6 +181,9 @@ pub struct Program {
     pub fallible: bool,
     /// What a failure means, for fallible functions.
     pub failure: FailureKind,
+    /// The sines and cosines taken from the `sincos` kernel ([`trig`]), chosen from the ops
+    /// whenever they are set (lowering and every pass).
+    trig: Option<trig::TrigKernel>,
 }
 
 /// The kinds of failure a fallible function reports; the code is the failed guard's.
@@ -347,6 +351,25 @@ impl Program {
         for g in &mut self.guards {
             g.value = new[g.value.0 as usize];
         }
+        self.choose_trig_kernel();
+    }
+
+    /// Chooses the sines and cosines the kernel computes, for the current ops.
+    pub(super) fn choose_trig_kernel(&mut self) {
+        self.trig = trig::choose(&self.ops, &self.op_counts());
+    }
+
+    /// The sines and cosines taken from the `sincos` kernel ([`trig`]) in double precision:
+    /// by the interpreters, the emitted Rust and the emitted C alike.
+    pub fn trig_kernel(&self) -> Option<trig::TrigKernel> {
+        self.trig
+    }
+
+    /// Whether op `op` is a sine or cosine the kernel computes.
+    #[inline]
+    pub(super) fn kernel_func(&self, op: &Op) -> Option<Func> {
+        let k = self.trig.as_ref()?;
+        k.entry(self, op).map(|(f, _)| f)
     }
 
     /// Runs the program: every output, in order, or the first failed guard.
@@ -400,7 +423,11 @@ impl Program {
                 Op::Mul(a, b) => t[a.0 as usize] * t[b.0 as usize],
                 Op::Div(a, b) => t[a.0 as usize] / t[b.0 as usize],
                 Op::Neg(a) => -t[a.0 as usize],
-                Op::Call(f, args) => f.apply(|k| t[args[k].0 as usize]),
+                Op::Call(f, args) => match self.kernel_func(op) {
+                    Some(Func::Sin) => trig::sin_cos(t[args[0].0 as usize]).0,
+                    Some(_) => trig::sin_cos(t[args[0].0 as usize]).1,
+                    None => f.apply(|k| t[args[k].0 as usize]),
+                },
             };
             t[i] = v;
             // A guard is checked as soon as its value exists, before anything divides by it;

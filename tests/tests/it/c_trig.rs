@@ -23,6 +23,7 @@ use arm_tests::load_model;
 
 const DRIVER: &str = r#"#include <stdio.h>
 #include <stdint.h>
+#include <string.h>
 #include "planar2.h"
 
 static uint64_t state = 0x9E3779B97F4A7C15ull;
@@ -48,6 +49,13 @@ static volatile int lanes = 8;
 
 static double worst = 0.0, worst_at = 0.0;
 static long samples = 0, differing = 0;
+static uint64_t digest = 14695981039346656037ull; /* FNV-1a over the results' bits */
+
+static void fold(double v) {
+    uint64_t bits;
+    memcpy(&bits, &v, sizeof bits);
+    digest = (digest ^ bits) * 1099511628211ull;
+}
 
 static void batch(const double x[8]) {
     double s[8], c[8];
@@ -62,6 +70,8 @@ static void batch(const double x[8]) {
         }
         differing += e > 0.0;
         samples += 1;
+        fold(s[i]);
+        fold(c[i]);
     }
 }
 
@@ -88,8 +98,8 @@ int main(void) {
         }
         batch(x);
     }
-    printf("samples %ld\nworst_ulp %.3f\nworst_at %.17g\ndiffering %ld\n", samples, worst, worst_at,
-           differing);
+    printf("samples %ld\nworst_ulp %.3f\nworst_at %.17g\ndiffering %ld\ndigest %llu\n", samples,
+           worst, worst_at, differing, (unsigned long long)digest);
     /* A lane beyond 1e5 goes to libm alone: the other lanes keep their results. */
     {
         long coupled = 0;
@@ -228,14 +238,69 @@ fn check_special(special: &[[String; 4]], flags: &str) {
     }
 }
 
+/// The driver's arguments and FNV-1a digest of the results, with armgen's own kernel
+/// (`arm_codegen::program::trig`, which the interpreter runs and the emitted Rust prints).
+fn rust_digest() -> u64 {
+    use arm_codegen::program::trig::sin_cos;
+    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut uniform = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / 9007199254740992.0
+    };
+    let mut digest: u64 = 14695981039346656037;
+    let mut fold = |v: f64| digest = (digest ^ v.to_bits()).wrapping_mul(1099511628211);
+    for b in 0..400_000u32 {
+        for _ in 0..8 {
+            let u = 2.0 * uniform() - 1.0;
+            let v = match b % 6 {
+                0 => 3.5 * u,
+                1 => 50.0 * u,
+                2 => 1e5 * u,
+                3 => 1e-8 * u,
+                4 => 1e-310 * u,
+                _ => {
+                    let k = (63662.0 * uniform()) as i64 as f64 * std::f64::consts::FRAC_PI_2;
+                    // nextafter(k, ±inf)
+                    let up = u > 0.0;
+                    if k == 0.0 {
+                        if up {
+                            f64::from_bits(1)
+                        } else {
+                            -f64::from_bits(1)
+                        }
+                    } else if (k > 0.0) == up {
+                        f64::from_bits(k.to_bits() + 1)
+                    } else {
+                        f64::from_bits(k.to_bits() - 1)
+                    }
+                }
+            };
+            let (s, c) = sin_cos(v);
+            fold(s);
+            fold(c);
+        }
+    }
+    digest
+}
+
+/// Against libm, and the scalar builds against armgen's Rust kernel bit for bit: the same
+/// arithmetic, operation for operation, over all 3.2 M arguments (the interpreter = emitted
+/// C then holds for every function that takes its sines and cosines from the kernel).
 #[test]
 fn the_kernel_is_within_two_ulp_of_libm() {
+    let rust = rust_digest().to_string();
     for (flags, tag) in [
         (&["-std=c99", "-O0", "-ffp-contract=off"][..], "scalar"),
         (&["-std=c99", "-O3"][..], "optimised"),
     ] {
         let (keys, special, _) = run(env!("ARMTEST_CC"), flags, tag);
         check_kernel(&keys, &special, tag);
+        assert_eq!(
+            keys["digest"], rust,
+            "{tag}: the C kernel's bits are not the Rust's"
+        );
     }
 }
 

@@ -1355,9 +1355,8 @@ fn emitted_c_equals_emitted_rust_on_random_arms() {
     let (c_exe, rust_exe) = (dir.join("driver_c"), dir.join("driver_rust"));
     // Both at -O0 (the quickest to compile); -ffp-contract=off keeps C from fusing a·b + c
     // (Rust never does): both then round every operation as the program says.
-    // ARMGEN_LIBM_TRIG takes sin and cos from libm, as Rust and the interpreter do, instead
-    // of the header's kernel (within 2 ulp of libm: `c_trig.rs`; the kernel's wiring is
-    // checked to 1e-12 in `c_header.rs` and `urdf_c.rs`). ARMTEST_CC is
+    // The header's `sincos` kernel is the arithmetic of the Rust's and the interpreter's
+    // (program/trig.rs), so without contraction the three agree to the bit. ARMTEST_CC is
     // the compiler build.rs compiled every model's header with, so it exists wherever this
     // test builds (without one, the build fails); rustc comes with cargo.
     let mut cc = Command::new(env!("ARMTEST_CC"));
@@ -1369,7 +1368,6 @@ fn emitted_c_equals_emitted_rust_on_random_arms() {
         "-pedantic",
         "-O0",
         "-ffp-contract=off",
-        "-DARMGEN_LIBM_TRIG",
     ])
     .arg("-I")
     .arg(&dir)
@@ -1421,8 +1419,8 @@ fn emitted_c_equals_emitted_rust_on_random_arms() {
                 compared += 1;
                 // Bit for bit: the emitters print the interpreter's program, one statement per
                 // operation in its order, every operation is IEEE-rounded alike in C (no
-                // contraction), Rust and the interpreter, and all three call the same libm (the C
-                // with ARMGEN_LIBM_TRIG).
+                // contraction), Rust and the interpreter, all three take the same sines and
+                // cosines from the same kernel arithmetic and call the same libm otherwise.
                 let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 if c_out.0 != r_out.0 || bits(&c_out.1) != bits(&r_out.1) {
                     bad.push(format!(

@@ -5,9 +5,10 @@
 
 use std::fmt::Write as _;
 
-use super::sincos::TrigKernel;
+use super::sincos::read;
 use super::Printer;
 use crate::emit::{c_comment_text, describe_counts, Schedule};
+use crate::program::trig::TrigKernel;
 use crate::program::{signal_name, FailureKind, Op, Program, Temp};
 
 impl Printer {
@@ -71,7 +72,8 @@ impl Printer {
                 let _ = writeln!(out, "    (void){v};");
             }
         }
-        if let Some(TrigKernel { signal: v, lo, len }) = kernel {
+        if let Some(TrigKernel { signal, lo, len }) = kernel {
+            let v = signal_name(signal);
             let from = if lo == 0 {
                 v.to_string()
             } else {
@@ -98,7 +100,7 @@ impl Printer {
         let mut guards = p.guards.iter().peekable();
         for (i, k, op) in s.statements() {
             let o = |x: &Temp| self.operand(s, *x);
-            let from_kernel = kernel.and_then(|k| k.read(p, op));
+            let from_kernel = kernel.and_then(|k| read(&k, p, op));
             let value = from_kernel.unwrap_or_else(|| match op {
                 Op::Add(a, b) => format!("{} + {}", o(a), o(b)),
                 Op::Sub(a, b) => format!("{} - {}", o(a), o(b)),

@@ -27,10 +27,11 @@ use std::fmt::Write as _;
 use super::{c_comment_text, generated_from, EmitError, Operand, Precision, RangeCheck, Schedule};
 use crate::expr::Func;
 use crate::model::Model;
+use crate::program::trig::TrigKernel;
 use crate::program::{Program, Temp};
 use crate::text::number::{number, Target};
 use crate::Analysis;
-use sincos::{trig_kernel, TrigKernel};
+use sincos::trig_kernel;
 
 /// Options of the C back end.
 #[derive(Clone, Copy, Debug, Default)]

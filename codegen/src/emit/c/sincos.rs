@@ -1,76 +1,25 @@
 //! The header's `sincos` kernel: which functions take their sines and cosines from it
-//! ([`trig_kernel`]), how a statement reads them from its arrays ([`TrigKernel::read`]), and
-//! the kernel's C text ([`Printer::sincos_kernel`]).
+//! ([`trig_kernel`], the program's choice), how a statement reads them from its arrays
+//! ([`read`]), and the kernel's C text ([`Printer::sincos_kernel`]), whose arithmetic is
+//! [`crate::program::trig`]'s, operation for operation.
 
-use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
 use super::Printer;
 use crate::emit::Precision;
-use crate::expr::Func;
+use crate::program::trig::TrigKernel;
 use crate::program::{signal_name, Op, Program};
 
-/// The sines and cosines a function takes from the header's `sincos` kernel: those of the
-/// entries `lo .. lo + len` of one input vector (in double precision only).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) struct TrigKernel {
-    /// The input vector, e.g. `q`.
-    pub signal: &'static str,
-    /// Its first entry the kernel computes.
-    pub lo: usize,
-    /// How many entries, from `lo`.
-    pub len: usize,
-}
-
-/// The kernel is used when sin and cos are at least this share (in percent) of a function's
-/// cost under [`crate::program::OpCounts::cost`]. Measured on the Panda (`bench/peers/run_urdf.sh`,
-/// 2026-12-16): `linearize`, where they are 2 %, ran 10 % slower with the kernel (gcc
-/// addressed its 3 KB stack frame with longer instructions), the UR5's `linearize` (4 %)
-/// 8 % faster, and M, C·q̇, ID and FD (10–30 %) 20–35 % faster.
-const TRIG_KERNEL_SHARE: usize = 3;
-
-/// `(sin or cos, vector, entry)` when `op` is the sine or cosine of an input entry.
-fn trig_of_input(p: &Program, op: &Op) -> Option<(Func, &'static str, usize)> {
-    let Op::Call(f @ (Func::Sin | Func::Cos), args) = op else {
-        return None;
-    };
-    let [a] = args[..] else { return None };
-    match &p.ops[a.0 as usize] {
-        Op::Input(x) => Some((*f, signal_name(x.kind), x.index as usize)),
-        _ => None,
-    }
-}
-
-/// Which input vector's sines and cosines a function takes from the kernel, if any: double
-/// precision, at least two distinct entries of one vector (the one with most; the first by
-/// name on a tie), and trigonometry at least [`TRIG_KERNEL_SHARE`] percent of the cost.
+/// The sines and cosines a function takes from the header's `sincos` kernel: the program's
+/// choice ([`Program::trig_kernel`]), in double precision only.
 pub(super) fn trig_kernel(p: &Program, precision: Precision) -> Option<TrigKernel> {
-    let counts = p.op_counts();
-    if precision != Precision::F64
-        || 100 * crate::program::TRIG_COST * counts.trig < TRIG_KERNEL_SHARE * counts.cost()
-    {
-        return None;
-    }
-    let mut entries: BTreeMap<&'static str, BTreeSet<usize>> = BTreeMap::new();
-    for (_, v, i) in p.ops.iter().filter_map(|op| trig_of_input(p, op)) {
-        entries.entry(v).or_default().insert(i);
-    }
-    // The most entries; on a tie the first by name (max_by_key keeps the last maximum).
-    let (signal, set) = entries.into_iter().rev().max_by_key(|(_, set)| set.len())?;
-    let (lo, hi) = (*set.first()?, *set.last()?);
-    (set.len() >= 2).then_some(TrigKernel {
-        signal,
-        lo,
-        len: hi - lo + 1,
-    })
+    p.trig_kernel().filter(|_| precision == Precision::F64)
 }
 
-impl TrigKernel {
-    /// `sin_q[j]` or `cos_q[j]` when `op` is a sine or cosine this kernel computes.
-    pub(super) fn read(&self, p: &Program, op: &Op) -> Option<String> {
-        let (f, v, i) = trig_of_input(p, op)?;
-        (v == self.signal).then(|| format!("{}_{v}[{}]", f.name(), i - self.lo))
-    }
+/// `sin_q[j]` or `cos_q[j]` when `op` is a sine or cosine `kernel` computes.
+pub(super) fn read(kernel: &TrigKernel, p: &Program, op: &Op) -> Option<String> {
+    let (f, j) = kernel.entry(p, op)?;
+    Some(format!("{}_{}[{j}]", f.name(), signal_name(kernel.signal)))
 }
 
 impl Printer {
@@ -94,10 +43,11 @@ impl Printer {
  * depends on x[i] alone. For |x| <= 1e5, x = k pi/2 + r with pi/2 in four parts (the
  * products k times a part are exact) and fdlibm's minimax polynomials for sin and cos on
  * [-pi/4, pi/4] (Sun Microsystems, 1993): within 2 ulp of glibc's sin and cos (checked
- * over 3.2 M arguments by arm-codegen's test suite). Otherwise libm: for |x| > 1e5, inf
- * and NaN, where this arithmetic does not hold (-ffast-math, double evaluated in long
- * double, a double that is not IEEE binary64), and with ARMGEN_LIBM_TRIG defined (then the
- * results equal the emitted Rust's to the bit).
+ * over 3.2 M arguments by arm-codegen's test suite), and bit for bit the arithmetic of
+ * the emitted Rust and of armgen's interpreter when built without contraction of a*b+c
+ * (-ffp-contract=off, or a target without FMA). Otherwise libm: for |x| > 1e5, inf and
+ * NaN, where this arithmetic does not hold (-ffast-math, double evaluated in long double,
+ * a double that is not IEEE binary64), and with ARMGEN_LIBM_TRIG defined.
  */
 #if defined(ARMGEN_LIBM_TRIG) || defined(__FAST_MATH__) || FLT_EVAL_METHOD == 2 || FLT_EVAL_METHOD < 0 || DBL_MANT_DIG != 53
 {signature} {{

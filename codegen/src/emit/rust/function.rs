@@ -7,7 +7,8 @@ use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 
 use super::Printer;
-use crate::emit::{comment_text, describe_counts, Schedule};
+use crate::emit::{comment_text, describe_counts, Precision, Schedule};
+use crate::program::trig::TrigKernel;
 use crate::program::{signal_name, FailureKind, Guard, Op, Program, Shape, Side, Temp};
 
 impl Printer {
@@ -30,7 +31,9 @@ impl Printer {
             .collect();
         let unused = p.inputs.iter().any(|k| !s.reads(signal_name(*k)));
         let allow_unused = unused.then(|| quote!(#[allow(unused_variables)]));
-        let body = self.body(p, &s);
+        let kernel = self.trig_kernel(p);
+        let call = kernel.map(|k| self.sincos_call(&k, p));
+        let body = self.body(p, &s, kernel.as_ref());
         let (ty, value) = self.returns(p, &s);
         let output_doc = (p.outputs.len() > 1).then(|| {
             let names: Vec<&str> = p.outputs.iter().map(|o| o.name.as_str()).collect();
@@ -54,19 +57,29 @@ impl Printer {
             )]
             #allow_unused
             pub fn #name(#(#params),*) -> #ty {
+                #call
                 #(#body)*
                 #value
             }
         }
     }
 
+    /// The sines and cosines the function takes from the `sincos` kernel: the program's
+    /// choice, in double precision.
+    pub(super) fn trig_kernel(&self, p: &Program) -> Option<TrigKernel> {
+        p.trig_kernel()
+            .filter(|_| self.options.precision == Precision::F64)
+    }
+
     /// One `let` per scheduled op, each guard after the temporary it tests.
-    fn body(&self, p: &Program, s: &Schedule<'_>) -> Vec<TokenStream> {
+    fn body(&self, p: &Program, s: &Schedule<'_>, kernel: Option<&TrigKernel>) -> Vec<TokenStream> {
         let mut body = Vec::new();
         let mut guards = p.guards.iter().peekable();
         for (i, k, op) in s.statements() {
             let t = format_ident!("t{}", k);
-            let value = self.value(s, op);
+            let value = kernel
+                .and_then(|kernel| self.kernel_read(kernel, p, op))
+                .unwrap_or_else(|| self.value(s, op));
             body.push(quote!(let #t = #value;));
             while let Some(g) = guards.next_if(|g| g.value.0 as usize == i) {
                 body.push(self.guard(p, g, &t));

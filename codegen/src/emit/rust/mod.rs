@@ -3,7 +3,9 @@
 //! The output is a list of items (constants, an error type, one function per program) meant to
 //! be `include!`d into a module or expanded by `arm_model!`. It has no dependencies: math
 //! goes through `f64::sin` and friends, or `libm::sin` with [`RustOptions::libm`] for
-//! `#![no_std]` crates.
+//! `#![no_std]` crates; in double precision the sines and cosines of a function's joint
+//! angles come from a private `sincos` kernel where the program says so
+//! ([`crate::program::Program::trig_kernel`]; [`sincos`]).
 //!
 //! User text reaches the output in string literals (`MODEL`, `JOINT_NAMES`,
 //! `GAIN_TABLE_NAMES`: escaped by `quote`), in doc comments and in the `@generated` line (both
@@ -11,11 +13,13 @@
 
 //!
 //! Files of one concern: [`function`] (one generated function), [`control`] (the
-//! controller's constants and cached reference); this module holds the printer's literals
+//! controller's constants and cached reference), [`sincos`] (the trigonometry kernel); this
+//! module holds the printer's literals
 //! and operands and assembles the items.
 
 mod control;
 mod function;
+mod sincos;
 
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
@@ -158,6 +162,12 @@ pub(crate) fn render(
         .iter()
         .any(|p| p.fallible && p.failure == FailureKind::Unreachable);
     let errors = error_types(has_ik);
+    let kernel = analysis
+        .functions
+        .programs
+        .iter()
+        .any(|p| printer.trig_kernel(p).is_some())
+        .then(|| printer.sincos_kernel());
     let control = match &analysis.control {
         Some(Ok(c)) => printer.control_items(c, n),
         _ => TokenStream::new(),
@@ -168,6 +178,8 @@ pub(crate) fn render(
         #errors
 
         #control
+
+        #kernel
 
         #(#functions)*
     };
