@@ -311,7 +311,10 @@ mod tests {
                 }
             }
         }
-        let mut owner: std::collections::HashMap<String, usize> = Default::default();
+        // FxHash and one allocation: millions of C names (SipHash and rehashing were most of
+        // the test's time).
+        let mut owner: rustc_hash::FxHashMap<String, usize> = Default::default();
+        owner.reserve(names.len() * C_NAMES.len());
         let mut accepted = 0;
         for (i, name) in names.iter().enumerate() {
             if name_problem(name).is_some() {

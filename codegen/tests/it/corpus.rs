@@ -355,6 +355,43 @@ fn corpus() -> Vec<(String, Vec<u8>)> {
     cases
 }
 
+/// The emitted Rust with each float literal (a number with a point or an exponent) replaced
+/// by one placeholder, the literals collected: two cases of one shape differ only in their
+/// constants, so rustc checks each shape once and every literal once (in one `const` array),
+/// a third of the text for the same verdict. Integer literals (indices, lengths) stay.
+fn rust_shape(text: &str, literals: &mut std::collections::BTreeSet<String>) -> String {
+    let b = text.as_bytes();
+    let (mut out, mut i) = (String::with_capacity(text.len()), 0);
+    while i < b.len() {
+        let starts = b[i].is_ascii_digit()
+            && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_'));
+        if !starts {
+            let next = text[i..].chars().next().expect("in the text");
+            out.push(next);
+            i += next.len_utf8();
+            continue;
+        }
+        let mut j = i;
+        while j < b.len()
+            && (b[j].is_ascii_alphanumeric()
+                || b[j] == b'.'
+                || b[j] == b'_'
+                || ((b[j] == b'-' || b[j] == b'+') && matches!(b[j - 1], b'e' | b'E')))
+        {
+            j += 1;
+        }
+        let token = &text[i..j];
+        if token.contains(['.', 'e', 'E']) && !token.contains("..") {
+            literals.insert(token.to_string());
+            out.push_str("LITERAL");
+        } else {
+            out.push_str(token);
+        }
+        i = j;
+    }
+    out
+}
+
 /// Runs the binary; returns (status, stdout, stderr).
 fn armgen(args: &[&std::ffi::OsStr]) -> (Option<i32>, String, String) {
     let o = Command::new(env!("CARGO_BIN_EXE_armgen"))
@@ -521,6 +558,8 @@ fn the_corpus_never_panics_and_every_accepted_model_emits_code_that_compiles() {
     let mut tally = Tally::default();
     let mut failures = Vec::new();
     let (mut c64, mut c32, mut rs) = (String::new(), String::new(), String::new());
+    let mut shapes = std::collections::BTreeSet::new();
+    let mut literals = std::collections::BTreeSet::new();
     for (k, (label, bytes)) in cases.iter().enumerate() {
         let path = dir.join(format!("case{k}.ron"));
         std::fs::write(&path, bytes).unwrap();
@@ -576,9 +615,15 @@ fn the_corpus_never_panics_and_every_accepted_model_emits_code_that_compiles() {
                 match precision {
                     Precision::F64 => {
                         c64 += &format!("#include \"{h}\"\n");
-                        let f = format!("case{k}.rs");
-                        std::fs::write(dir.join(&f), text).unwrap();
-                        rs += &format!("pub mod case{k} {{ include!(\"{f}\"); }}\n");
+                        // Type-checked once per shape; every float literal of every case
+                        // is type-checked as an f64 constant below.
+                        let shape =
+                            rust_shape(&text.replace(&format!("case{k}"), "case"), &mut literals);
+                        if shapes.insert(shape) {
+                            let f = format!("case{k}.rs");
+                            std::fs::write(dir.join(&f), text).unwrap();
+                            rs += &format!("pub mod case{k} {{ include!(\"{f}\"); }}\n");
+                        }
                     }
                     Precision::F32 => c32 += &format!("#include \"{h}\"\n"),
                 }
@@ -644,9 +689,13 @@ fn the_corpus_never_panics_and_every_accepted_model_emits_code_that_compiles() {
                 .collect::<String>()
         );
     }
+    let literals: Vec<&str> = literals.iter().map(String::as_str).collect();
     std::fs::write(
         dir.join("lib.rs"),
-        format!("#![allow(dead_code, clippy::all)]\n{rs}"),
+        format!(
+            "#![allow(dead_code, clippy::all)]\n{rs}pub const LITERALS: &[f64] = &[{}];\n",
+            literals.join(", ")
+        ),
     )
     .unwrap();
     let out = Command::new(rustc())

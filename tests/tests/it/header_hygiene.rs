@@ -137,9 +137,11 @@ fn random_sweep_is_clean_under_address_and_undefined_behaviour_sanitizers() {
         let exe = dir.join(format!("{name}_{}", precision.rust_name()));
         let (ok, text) = run(Command::new("gcc")
             .args(WARNINGS)
+            // -O0: every access instrumented as written (nothing optimised away before the
+            // sanitizers see it), and a quarter of -O1's compile time on these headers.
             .args([
                 "-g",
-                "-O1",
+                "-O0",
                 "-fsanitize=address,undefined",
                 "-fno-sanitize-recover=all",
                 "-fno-omit-frame-pointer",

@@ -365,7 +365,8 @@ fn json_and_trace() {
 }
 
 /// The report's section (`armgen-hil MODEL --report`, which `armgen report` embeds): both
-/// waypoint runs and the step test, firmware beside host, the CPU load; deterministic.
+/// waypoint runs and the step test, firmware beside host, the CPU load. (Determinism is
+/// checked on the two-joint arm below: the same runner, a fifth of the simulated time.)
 #[test]
 #[cfg_attr(
     not(all(has_simavr, has_avr_toolchain)),
@@ -381,11 +382,6 @@ fn report_section() {
         "meets every waypoint within 1 cm, nominal and disturbed, with no deadline miss"
     ));
     assert!(!md.contains("NaN") && !md.contains("-0.000"));
-    assert_eq!(
-        md,
-        experiment::report_section(&model(), None).unwrap(),
-        "deterministic"
-    );
 }
 
 fn fixture(name: &str) -> PathBuf {
@@ -477,7 +473,7 @@ fn a_controller_over_the_tick_budget_is_refused_with_the_figures() {
 }
 
 /// The report's section for a model without a waypoint test: the step test and the CPU
-/// table, and why there is no waypoint run.
+/// table, and why there is no waypoint run; the same text on a second run (deterministic).
 #[test]
 #[cfg_attr(
     not(all(has_simavr, has_avr_toolchain)),
@@ -490,6 +486,8 @@ fn report_section_of_a_model_without_waypoints() {
     assert!(md.contains("| θ1 |") && md.contains("| θ2 |") && !md.contains("| θ3 |"));
     assert!(md.contains("| step |") && !md.contains("| waypoints, nominal |"));
     assert!(md.contains("settles every joint's step"), "{md}");
+    let again = experiment::report_section(&fixture("planar2_lqr.ron"), None).unwrap();
+    assert_eq!(md, again, "deterministic");
     let md = experiment::report_section(&fixture("planar2_fast.ron"), None).unwrap();
     assert!(
         md.starts_with("Not run: ") && md.contains("tick budget"),
