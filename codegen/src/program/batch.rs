@@ -35,8 +35,6 @@ enum Kind {
     Div,
     Neg,
     Call(Func),
-    /// A sine or cosine from the `sincos` kernel ([`super::trig`]).
-    Kernel(Func),
 }
 
 /// A program prepared for batched runs. See the module documentation.
@@ -45,6 +43,9 @@ pub struct Batch {
     len: usize,
     inputs: Vec<(u32, Symbol)>,
     consts: Vec<(u32, f64)>,
+    /// The sines and cosines from the `sincos` kernel ([`super::trig`]), computed once per
+    /// angle before the runs: (the angle's row, [the sine's row, the cosine's row]).
+    kernel: Vec<(u32, [Option<u32>; 2])>,
     /// Runs of one kind: (destination, operands) per op.
     runs: Vec<RunOfOps>,
     first_output: Vec<u32>,
@@ -62,10 +63,9 @@ fn arithmetic(program: &Program, op: &Op) -> Option<(Kind, Vec<u32>)> {
         Op::Mul(a, b) => (Kind::Mul, vec![a.0, b.0]),
         Op::Div(a, b) => (Kind::Div, vec![a.0, b.0]),
         Op::Neg(a) => (Kind::Neg, vec![a.0]),
-        Op::Call(f, args) => {
-            let kind = program.kernel_func(op).map_or(Kind::Call(*f), Kind::Kernel);
-            (kind, args.iter().map(|t| t.0).collect())
-        }
+        // The kernel's sines and cosines are computed before the runs (`Batch::kernel`).
+        Op::Call(..) if program.kernel_func(op).is_some() => return None,
+        Op::Call(f, args) => (Kind::Call(*f), args.iter().map(|t| t.0).collect()),
     };
     Some((kind, args))
 }
@@ -76,11 +76,25 @@ impl Batch {
     pub fn new(program: &Program) -> Self {
         let ops = &program.ops;
         let (mut inputs, mut consts) = (Vec::new(), Vec::new());
+        let mut kernel: Vec<(u32, [Option<u32>; 2])> = Vec::new();
         let mut arith: Vec<Option<(Kind, Vec<u32>)>> = Vec::with_capacity(ops.len());
         for (i, op) in ops.iter().enumerate() {
             match op {
                 Op::Input(s) => inputs.push((i as u32, *s)),
                 Op::Const(c) => consts.push((i as u32, c.get())),
+                Op::Call(_, args) => {
+                    if let Some(f) = program.kernel_func(op) {
+                        let angle = args[0].0;
+                        let at = match kernel.iter().position(|(a, _)| *a == angle) {
+                            Some(at) => at,
+                            None => {
+                                kernel.push((angle, [None; 2]));
+                                kernel.len() - 1
+                            }
+                        };
+                        kernel[at].1[usize::from(f == Func::Cos)] = Some(i as u32);
+                    }
+                }
                 _ => {}
             }
             arith.push(arithmetic(program, op));
@@ -89,6 +103,7 @@ impl Batch {
             len: ops.len(),
             inputs,
             consts,
+            kernel,
             runs: list_schedule(&arith),
             first_output: program.outputs[0].values.iter().map(|t| t.0).collect(),
             guards: program.guards.iter().map(|g| g.value.0).collect(),
@@ -105,11 +120,16 @@ impl Batch {
         let mut slot = vec![u32::MAX; self.len];
         let mut next = 0u32;
         let mut pinned = vec![false; self.len];
+        let kernel_rows = self
+            .kernel
+            .iter()
+            .flat_map(|(_, rows)| rows.iter().flatten());
         for &t in self
             .inputs
             .iter()
             .map(|(t, _)| t)
             .chain(self.consts.iter().map(|(t, _)| t))
+            .chain(kernel_rows)
         {
             slot[t as usize] = next;
             next += 1;
@@ -153,6 +173,10 @@ impl Batch {
         let renumber = |t: &mut u32| *t = slot[*t as usize];
         self.inputs.iter_mut().for_each(|(t, _)| renumber(t));
         self.consts.iter_mut().for_each(|(t, _)| renumber(t));
+        for (angle, rows) in &mut self.kernel {
+            renumber(angle);
+            rows.iter_mut().flatten().for_each(renumber);
+        }
         self.first_output.iter_mut().for_each(renumber);
         self.guards.iter_mut().for_each(renumber);
         self.len = next as usize;
@@ -183,6 +207,15 @@ impl Batch {
     ) -> [Option<RunError>; LANES] {
         for &(i, s) in &self.inputs {
             scratch[i as usize] = input(s);
+        }
+        for &(angle, [sin, cos]) in &self.kernel {
+            let (s, c) = super::trig::sin_cos_lanes(&scratch[angle as usize]);
+            if let Some(d) = sin {
+                scratch[d as usize] = s;
+            }
+            if let Some(d) = cos {
+                scratch[d as usize] = c;
+            }
         }
         for (kind, run) in &self.runs {
             execute(*kind, run, scratch);
@@ -231,12 +264,6 @@ fn execute(kind: Kind, run: &[Step], t: &mut [Row]) {
             for &(d, [a, _]) in run {
                 let x = t[a as usize];
                 t[d as usize] = std::array::from_fn(|l| -x[l]);
-            }
-        }
-        Kind::Kernel(f) => {
-            for &(d, [a, _]) in run {
-                let (sin, cos) = super::trig::sin_cos_lanes(&t[a as usize]);
-                t[d as usize] = if f == Func::Sin { sin } else { cos };
             }
         }
         Kind::Call(f) => {

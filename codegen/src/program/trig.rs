@@ -117,29 +117,35 @@ pub const COS: [f64; 6] = [
     -1.13596475577881948265e-11,
 ];
 
+/// The sign bit of an f64.
+const SIGN: u64 = 1 << 63;
+
 /// The kernel's arithmetic for |a| ≤ [`KERNEL_RANGE`] (0 for any other argument, which the
-/// callers replace by libm's): (sin a, cos a).
+/// callers replace by libm's): (sin a, cos a). Branch-free, in integer and float operations
+/// that vectorise: the quadrant is the low bits of `a·2/π + 1.5·2⁵²` (whose unit in the last
+/// place is 1, so its mantissa holds k in two's complement), the quadrant's swap and signs are
+/// bit masks, copysign is the sign bit. The values are those of the C header's ternaries.
 #[inline(always)]
 fn reduced(a: f64) -> (f64, f64) {
-    let k = (a * TWO_OVER_PI + ROUNDING) - ROUNDING;
-    let quadrant = k as i64;
+    let y = a * TWO_OVER_PI + ROUNDING;
+    let k = y - ROUNDING;
+    let quadrant = y.to_bits();
     let r = (((a - k * PIO2[0]) - k * PIO2[1]) - k * PIO2[2]) - k * PIO2[3];
     let z = r * r;
     let p = SIN[0] + z * (SIN[1] + z * (SIN[2] + z * (SIN[3] + z * (SIN[4] + z * SIN[5]))));
     // copysign: sin(−0) is −0 (r + r z p would round −0 + +0 to +0).
-    let sine = (r + r * z * p).copysign(r);
+    let sine = ((r + r * z * p).to_bits() & !SIGN) | (r.to_bits() & SIGN);
     let h = 0.5 * z;
     let w = 1.0 - h;
     let c = COS[0] + z * (COS[1] + z * (COS[2] + z * (COS[3] + z * (COS[4] + z * COS[5]))));
-    let cosine = w + (((1.0 - w) - h) + z * z * c);
-    let (sa, ca) = if quadrant & 1 != 0 {
-        (cosine, sine)
-    } else {
-        (sine, cosine)
-    };
+    let cosine = (w + (((1.0 - w) - h) + z * z * c)).to_bits();
+    // Odd quadrants swap sine and cosine; quadrants 2 and 3 negate the sine, 1 and 2 the cosine.
+    let odd = 0u64.wrapping_sub(quadrant & 1);
+    let sa = (cosine & odd) | (sine & !odd);
+    let ca = (sine & odd) | (cosine & !odd);
     (
-        if quadrant & 2 != 0 { -sa } else { sa },
-        if (quadrant + 1) & 2 != 0 { -ca } else { ca },
+        f64::from_bits(sa ^ ((quadrant & 2) << 62)),
+        f64::from_bits(ca ^ ((quadrant.wrapping_add(1) & 2) << 62)),
     )
 }
 
