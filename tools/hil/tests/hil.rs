@@ -19,6 +19,13 @@ fn model() -> PathBuf {
     root().join("models/sofyan3dof.ron")
 }
 
+/// The paper arm's report-section runs (waypoints nominal and disturbed, the step test),
+/// made once: the waypoint test and the section's test read the same runs.
+fn paper_section_runs() -> &'static experiment::SectionRuns {
+    static RUNS: std::sync::OnceLock<experiment::SectionRuns> = std::sync::OnceLock::new();
+    RUNS.get_or_init(|| experiment::section_runs(&model(), None).unwrap())
+}
+
 fn options(kind: Kind, disturbed: bool) -> Options {
     Options {
         kind,
@@ -61,8 +68,14 @@ fn broken_sketch(label: &str, edit: impl Fn(&str) -> String) -> (tempfile::TempD
     ignore = "needs libsimavr-dev, libelf-dev, pkg-config, gcc-avr, avr-libc, binutils-avr and arduino-core-avr"
 )]
 fn waypoints_with_the_firmware_in_the_loop_meet_one_centimetre() {
-    for disturbed in [false, true] {
-        let (o, _) = experiment::run(&model(), &options(Kind::Waypoints, disturbed)).unwrap();
+    let experiment::SectionRuns::Ran {
+        waypoints: Ok((nominal, disturbed_run)),
+        ..
+    } = paper_section_runs()
+    else {
+        panic!("the paper arm's waypoint runs did not run");
+    };
+    for (disturbed, o) in [(false, nominal), (true, disturbed_run)] {
         println!("{}", o.text());
         assert_eq!(o.rows.len(), 7);
         for (f, _) in &o.rows {
@@ -373,7 +386,7 @@ fn json_and_trace() {
     ignore = "needs libsimavr-dev, libelf-dev, pkg-config, gcc-avr, avr-libc, binutils-avr and arduino-core-avr"
 )]
 fn report_section() {
-    let md = experiment::report_section(&model(), None).unwrap();
+    let md = experiment::render_section(paper_section_runs());
     println!("{md}");
     assert_eq!(md.matches("| 5 place |").count(), 1);
     assert!(md.contains("| θ1 |"));

@@ -9,7 +9,7 @@ mod report;
 mod table;
 
 pub use outcome::{Outcome, Pair, Spread};
-pub use report::report_section;
+pub use report::{render_section, report_section, section_runs, SectionRuns};
 pub use table::{Column, Format, Row, Table, TextLayout};
 
 use std::cell::Cell;

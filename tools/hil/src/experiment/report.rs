@@ -11,11 +11,30 @@ use super::table::{Column, Row, Table};
 use super::{run, Kind, Options, Outcome};
 use crate::Error;
 
+/// The runs a section shows, made by [`section_runs`] and written by [`render_section`].
+pub enum SectionRuns {
+    /// The firmware does not fit the chip: the section says so with the figures.
+    OverBudget(String),
+    /// The experiments ran.
+    Ran {
+        /// The waypoint test, nominal and disturbed, or why the model has none.
+        waypoints: Result<(Outcome, Outcome), String>,
+        /// The step test.
+        step: Outcome,
+    },
+}
+
 /// The section. Deterministic (no wall times), like the rest of the report. The step test
 /// runs on any model; the waypoint runs where the model has a waypoint test (else the
 /// section says why not); a firmware that does not fit the chip gets a section saying so
 /// with the figures.
 pub fn report_section(path: &Path, keep: Option<&Path>) -> Result<String, Error> {
+    Ok(render_section(&section_runs(path, keep)?))
+}
+
+/// The experiments of the section: the waypoint test nominal and disturbed, and the step
+/// test.
+pub fn section_runs(path: &Path, keep: Option<&Path>) -> Result<SectionRuns, Error> {
     let opts = |kind, disturbed| Options {
         kind,
         weights: None,
@@ -24,27 +43,35 @@ pub fn report_section(path: &Path, keep: Option<&Path>) -> Result<String, Error>
         keep: keep.map(|k| k.join(if disturbed { "disturbed" } else { "nominal" })),
         step_duration: None,
     };
-    let waypoint_runs = match run(path, &opts(Kind::Waypoints, false)) {
+    let waypoints = match run(path, &opts(Kind::Waypoints, false)) {
         Ok((nominal, _)) => Ok((nominal, run(path, &opts(Kind::Waypoints, true))?.0)),
-        Err(e) if e.over_budget => return Ok(over_budget(&e)),
+        Err(e) if e.over_budget => return Ok(SectionRuns::OverBudget(over_budget(&e))),
         // The model has no waypoint test (no IK, or fewer than two waypoints).
         Err(e) if e.status == 2 => Err(e.message),
         Err(e) => return Err(e),
     };
-    let step = match run(path, &opts(Kind::Step, false)) {
-        Ok((step, _)) => step,
-        Err(e) if e.over_budget => return Ok(over_budget(&e)),
-        Err(e) => return Err(e),
+    match run(path, &opts(Kind::Step, false)) {
+        Ok((step, _)) => Ok(SectionRuns::Ran { waypoints, step }),
+        Err(e) if e.over_budget => Ok(SectionRuns::OverBudget(over_budget(&e))),
+        Err(e) => Err(e),
+    }
+}
+
+/// The section's Markdown.
+pub fn render_section(runs: &SectionRuns) -> String {
+    let (waypoint_runs, step) = match runs {
+        SectionRuns::OverBudget(why) => return why.clone(),
+        SectionRuns::Ran { waypoints, step } => (waypoints, step),
     };
     let mut md = String::new();
     let period_ms = step.period * 1e3;
-    let sized = waypoint_runs.as_ref().map_or(&step, |(n, _)| n);
+    let sized = waypoint_runs.as_ref().map_or(step, |(n, _)| n);
     let _ = writeln!(
         md,
         "The example sketch (generated/c/sofyan3dof/, its loop in armgen_loop.h) with this model's float header, built for the ATmega328P at 16 MHz with the Uno's flags and run in simavr; the simulator's I/O replaces the board's (angles in, torques out, through a mailbox in RAM), and the arm is the double-precision model on the host, in lockstep on simulated AVR time. Torques apply from the cycle the firmware writes them. Host: the same experiment in `armgen simulate`'s double-precision controller, velocities by differencing as the sketch does. Firmware: {} B of flash, {} B of static RAM.\n",
         sized.flash_bytes, sized.ram_bytes
     );
-    match &waypoint_runs {
+    match waypoint_runs {
         Ok((nominal, disturbed)) => waypoint_part(&mut md, nominal, disturbed),
         Err(why) => {
             let _ = writeln!(
@@ -67,7 +94,7 @@ pub fn report_section(path: &Path, keep: Option<&Path>) -> Result<String, Error>
             step.failed.join("; ")
         );
     }
-    match &waypoint_runs {
+    match waypoint_runs {
         Ok((nominal, disturbed)) => {
             cpu_table(
                 &mut md,
@@ -75,17 +102,17 @@ pub fn report_section(path: &Path, keep: Option<&Path>) -> Result<String, Error>
                 &[
                     ("waypoints, nominal", nominal),
                     ("waypoints, disturbed", disturbed),
-                    ("step", &step),
+                    ("step", step),
                 ],
             );
             conclusion(&mut md, nominal, disturbed);
         }
         Err(_) => {
-            cpu_table(&mut md, period_ms, &[("step", &step)]);
-            step_conclusion(&mut md, &step);
+            cpu_table(&mut md, period_ms, &[("step", step)]);
+            step_conclusion(&mut md, step);
         }
     }
-    Ok(md)
+    md
 }
 
 /// The waypoint runs: the worst errors, nominal and disturbed, and the distance from the
