@@ -311,9 +311,22 @@ mod tests {
                 }
             }
         }
-        // FxHash and one allocation: millions of C names (SipHash and rehashing were most of
-        // the test's time).
-        let mut owner: rustc_hash::FxHashMap<String, usize> = Default::default();
+        // Millions of C names: each is keyed by a byte-wise FNV-1a hash of its text, computed
+        // without building the string (the strings and SipHash were most of the test's
+        // time); a hash seen twice is confirmed on the texts, so only a real collision fails.
+        let fnv = |bytes: &mut dyn Iterator<Item = u8>| {
+            bytes.fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+                (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+            })
+        };
+        let c_name_hash = |name: &str, e: &str| {
+            let upper = e.starts_with(|c: char| c.is_ascii_uppercase());
+            let head = name
+                .bytes()
+                .map(|b| if upper { b.to_ascii_uppercase() } else { b });
+            fnv(&mut head.chain(std::iter::once(b'_')).chain(e.bytes()))
+        };
+        let mut owner: rustc_hash::FxHashMap<u64, (usize, usize)> = Default::default();
         owner.reserve(names.len() * C_NAMES.len());
         let mut accepted = 0;
         for (i, name) in names.iter().enumerate() {
@@ -321,11 +334,21 @@ mod tests {
                 continue;
             }
             accepted += 1;
-            for c_name in c_names_of(name) {
-                if let Some(&j) = owner.get(&c_name) {
-                    panic!("`{}` and `{name}` both declare `{c_name}`", names[j]);
+            for (k, e) in C_NAMES.iter().enumerate() {
+                let h = c_name_hash(name, e);
+                if let Some(&(j, l)) = owner.get(&h) {
+                    let (mine, theirs) = (
+                        c_names_of(name).nth(k).unwrap(),
+                        c_names_of(&names[j]).nth(l).unwrap(),
+                    );
+                    assert_ne!(
+                        mine, theirs,
+                        "`{}` and `{name}` both declare `{mine}`",
+                        names[j]
+                    );
+                    continue;
                 }
-                owner.insert(c_name, i);
+                owner.insert(h, (i, k));
             }
         }
         assert!(accepted > names.len() / 2, "{accepted} of {}", names.len());
