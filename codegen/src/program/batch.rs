@@ -223,6 +223,20 @@ impl Batch {
         for (o, &t) in out.iter_mut().zip(&self.first_output) {
             *o = scratch[t as usize];
         }
+        // Almost always every guard holds in every lane: checked row by row first.
+        let all_hold = self
+            .program
+            .guards
+            .iter()
+            .zip(&self.guards)
+            .all(|(g, &row)| {
+                scratch[row as usize]
+                    .iter()
+                    .all(|&v| g.side.holds(v, g.threshold))
+            });
+        if all_hold {
+            return std::array::from_fn(|_| None);
+        }
         std::array::from_fn(|l| self.failed_guard(scratch, l))
     }
 

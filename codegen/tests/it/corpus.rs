@@ -427,8 +427,9 @@ fn the_binary_exits_0_or_2_on_a_share_of_the_corpus_and_leaves_no_temporary_file
     let mut failures = Vec::new();
     let mut runs = 0;
     for (k, (label, bytes)) in cases.iter().enumerate() {
-        // Every extreme and every ninth mutation.
-        if k >= extremes && k % 9 != 0 {
+        // Every extreme and every twelfth mutation (every ninth until the warm test run had to
+        // fit in 45 s, issue 21).
+        if k >= extremes && k % 12 != 0 {
             continue;
         }
         let case_dir = dir.join(format!("case{k}"));

@@ -1031,13 +1031,14 @@ fn run_cases(test: &str, joints: std::ops::RangeInclusive<usize>, cases: u32, se
     }
 }
 
-// Case counts: 160 arms of 1–4 joints, 48 of 5–7, 3 states each, and the 6 arms of `C_ARMS`
+// Case counts: 128 arms of 1–4 joints, 36 of 5–7, 3 states each, and the 6 arms of `C_ARMS`
 // compiled; `PROPTEST_CASES=N` runs N arms in each of the two property tests instead (the same
 // seeds, so the default cases are the first N). Each arm is derived in both forms (about 10 ms
 // for 1–4 joints, 30–50 ms for 5–7, where the Lagrangian form stops at its budget) and checked
 // at its states with finite differences. The counts were 400 and 160 until the warm test run
-// had to fit in under a minute (issue 21); `PROPTEST_CASES=400 cargo test -p arm-tests --test
-// it properties::` runs the first 400 arms of each seed, the old counts and more. The
+// had to fit in under a minute, then 160 and 48 until it had to fit in 45 s (issue 21);
+// `PROPTEST_CASES=400 cargo test -p arm-tests --test it properties::` runs the first 400
+// arms of each seed, the old counts and more. The
 // tolerances were chosen on 1500 and 800 arms of the same seeds, where every check but the
 // Euler–Lagrange one (230×) kept over 4000× room; `--nocapture` prints the room left.
 
@@ -1045,14 +1046,14 @@ fn run_cases(test: &str, joints: std::ops::RangeInclusive<usize>, cases: u32, se
 /// arms), so both forms are checked and compared.
 #[test]
 fn small_random_arms_satisfy_every_identity_in_both_forms() {
-    run_cases("1–4 joints", 1..=4, cases(160), 0x5eed_0101);
+    run_cases("1–4 joints", 1..=4, cases(128), 0x5eed_0101);
 }
 
 /// 5–7 joints: mostly the recursive form alone (the Lagrangian one stops at its budget on all
 /// but 10 of the first 160 arms).
 #[test]
 fn large_random_arms_satisfy_every_identity() {
-    run_cases("5–7 joints", 5..=MAX_JOINTS, cases(48), 0x5eed_0102);
+    run_cases("5–7 joints", 5..=MAX_JOINTS, cases(36), 0x5eed_0102);
 }
 
 /// `default` arms, or `PROPTEST_CASES` when it is set (proptest's own variable).
