@@ -12,6 +12,8 @@ use super::{run, Kind, Options, Outcome};
 use crate::Error;
 
 /// The runs a section shows, made by [`section_runs`] and written by [`render_section`].
+/// (One per section: the size of the variants does not matter.)
+#[allow(clippy::large_enum_variant)]
 pub enum SectionRuns {
     /// The firmware does not fit the chip: the section says so with the figures.
     OverBudget(String),
