@@ -57,6 +57,7 @@ pub(crate) const C_NAMES: &[&str] = &[
     "gravity_jacobian",
     "coriolis_jacobians",
     "linearize",
+    "aba_derivatives",
     "inverse_kinematics",
     "forward_kinematics",
     "end_effector_jacobian",

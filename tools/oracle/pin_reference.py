@@ -333,9 +333,23 @@ class Reference:
             tol = max(TOL_SELF, 1e-13 * cond) if "aba" in what else TOL_SELF
             assert err <= tol, f"self-check {what}: {err:.2e} (cond(M) {cond:.1e})"
         out = {"M": M, "nle": nle, "G": G, "h": h, "rnea": rnea, "aba": aba}
+        if not self.coupled:
+            out.update(self.aba_derivatives(x, q, qd, tau, M))
         for k, v in out.items():
             assert np.all(np.isfinite(v)), k
         return out
+
+    def aba_derivatives(self, x, q, qd, tau, M):
+        """Pinocchio's computeABADerivatives at tau - b qd (the viscous friction, which its ABA
+        leaves out; Coulomb friction is left out of the derivatives, as armgen's aba_derivatives
+        and linearize leave it): daba_dq = ddq_dq, daba_dqd = ddq_dv - Minv diag(b), daba_dtau =
+        Minv (checked against inv(M))."""
+        dq, dv, minv = (np.array(m, dtype=float) for m in pin.computeABADerivatives(
+            self.model, self.data, x, qd, tau - self.damping * qd))
+        minv = np.triu(minv) + np.triu(minv, 1).T
+        err = relative_error(minv, np.linalg.inv(M))
+        assert err <= max(TOL_SELF, 1e-13 * float(np.linalg.cond(M))), f"Minv: {err:.2e}"
+        return {"daba_dq": dq, "daba_dqd": dv - minv * self.damping[None, :], "daba_dtau": minv}
 
 
 def set_angle(jm, x, v):

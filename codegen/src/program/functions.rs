@@ -117,7 +117,15 @@ pub fn build_functions(model: &Model, derivation: &mut Derivation) -> FunctionSe
             (dy.form, programs)
         })
         .collect();
-    let (mut programs, choices) = choose_forms(lowered, &mut variants);
+    let (mut programs, mut choices) = choose_forms(lowered, &mut variants);
+    if let Some(at) = programs.iter().position(|p| p.name == "linearize") {
+        programs.insert(at + 1, super::lower::aba_derivatives(&programs[at]));
+        if let Some(c) = choices.iter().position(|c| c.function == "linearize") {
+            let mut record = choices[c].clone();
+            record.function = "aba_derivatives".into();
+            choices.insert(c + 1, record);
+        }
+    }
     // Inverse kinematics does not depend on the form; it goes before forward kinematics.
     let fk_at = programs
         .iter()

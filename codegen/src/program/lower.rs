@@ -774,6 +774,38 @@ pub fn refine(program: &mut Program) {
     super::schedule::schedule(program);
 }
 
+/// The name of the function [`aba_derivatives`] makes. The emitters print it as a call of
+/// `linearize` and a copy of the blocks (the same ops, so the same bits, without a second
+/// copy of the model's largest function in every header).
+pub const ABA_DERIVATIVES: &str = "aba_derivatives";
+
+/// `aba_derivatives` from the lowered `linearize`: the blocks of A and B that are not
+/// constant, ∂q̈/∂q, ∂q̈/∂q̇ and M⁻¹ (what Pinocchio's `computeABADerivatives` gives), as the
+/// same ops with the constant blocks' zeros and ones dropped. Lowering it as a function of
+/// its own would repeat the model's most expensive lowering for the same program.
+pub fn aba_derivatives(linearize: &Program) -> Program {
+    let n = linearize.dof;
+    let (a, b) = (&linearize.outputs[0].values, &linearize.outputs[1].values);
+    let block = |name: &str, at: &dyn Fn(usize, usize) -> Temp| Output {
+        name: name.into(),
+        shape: Shape::Matrix,
+        rows: n,
+        cols: n,
+        values: (0..n * n).map(|e| at(e / n, e % n)).collect(),
+    };
+    let mut p = linearize.clone();
+    p.name = ABA_DERIVATIVES.into();
+    p.doc = "The derivatives of the forward dynamics q̈(q, q̇, τ) at any state and input, as Pinocchio's `computeABADerivatives` gives them: `dqdd_dq` = ∂q̈/∂q, `dqdd_dqd` = ∂q̈/∂q̇ (with the viscous friction) and `minv` = M⁻¹ = ∂q̈/∂τ, each N×N row-major; `linearize`'s A and B without their constant blocks. Coulomb friction is left out, as in `linearize`. Fails (status 1) where M is singular.".into();
+    p.outputs = vec![
+        block("dqdd_dq", &|i, j| a[(n + i) * 2 * n + j]),
+        block("dqdd_dqd", &|i, j| a[(n + i) * 2 * n + n + j]),
+        block("minv", &|i, j| b[(n + i) * n + j]),
+    ];
+    remove_dead_ops(&mut p);
+    super::schedule::schedule(&mut p);
+    p
+}
+
 /// Drops ops no output or guard needs (e.g. a negation whose users subtract its operand
 /// instead) and renumbers the rest, keeping their order.
 fn remove_dead_ops(p: &mut Program) {

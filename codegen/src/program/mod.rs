@@ -29,7 +29,10 @@ use crate::expr::{Func, Real, SignalKind, Symbol};
 
 pub use crate::model::SINGULAR_PIVOT_RATIO;
 pub use functions::{build_functions, lower_functions, FormChoiceRecord, FunctionSet};
-pub use lower::{factor_and_lower, lower, refine, FunctionSpec, GuardSpec, OutputSpec, TRIG_COST};
+pub use lower::{
+    aba_derivatives, factor_and_lower, lower, refine, FunctionSpec, GuardSpec, OutputSpec,
+    ABA_DERIVATIVES, TRIG_COST,
+};
 pub use lowered::Lowered;
 pub use specs::{IK_BEYOND_REACH, IK_TOO_CLOSE};
 

@@ -145,6 +145,7 @@ fn compare(s: &State) -> (Vec<&'static str>, bool) {
     same!(called, s, infallible, gravity_jacobian(q));
     same!(called, s, infallible, coriolis_jacobians(q, qd));
     same!(called, s, fallible, linearize(q, qd, tau));
+    same!(called, s, fallible, aba_derivatives(q, qd, tau));
     same!(called, s, fallible, inverse_kinematics(p));
     same!(called, s, infallible, forward_kinematics(q));
     same!(called, s, infallible, end_effector_jacobian(q));

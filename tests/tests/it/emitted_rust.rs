@@ -132,6 +132,11 @@ macro_rules! emitted {
                     .ok()
                     .map(|(a, b)| vec![a.flat(), b.flat()])
             }),
+            ("aba_derivatives", |q, v, _, t| {
+                m::aba_derivatives(&arr::<N>(q), &arr::<N>(v), &arr::<N>(t))
+                    .ok()
+                    .map(|(a, b, c)| vec![a.flat(), b.flat(), c.flat()])
+            }),
             ("forward_kinematics", |q, _, _, _| {
                 Some(vec![m::forward_kinematics(&arr::<N>(q)).flat()])
             }),

@@ -106,7 +106,8 @@ fn numbers(v: &Value) -> Vec<f64> {
     }
 }
 
-/// Pinocchio's M, nle, G, C·q̇, RNEA, ABA and the ABA derivatives at the fixtures' states,
+/// Pinocchio's M, nle, G, C·q̇, RNEA, ABA and the ABA derivatives (as `linearize`'s blocks and as
+/// `aba_derivatives`) at the fixtures' states,
 /// against every form armgen derives for the model.
 fn check_against_pinocchio(file: &str, fixture: &str) {
     let text = std::fs::read_to_string(
@@ -158,6 +159,8 @@ fn check_against_pinocchio(file: &str, fixture: &str) {
                     .collect()
             };
             let ours = |name: &str| run(a, name, &inputs)[0].clone();
+            // Pinocchio's computeABADerivatives (ddq_dq, ddq_dv, Minv) as one function.
+            let derivatives = run(a, "aba_derivatives", &inputs);
             for (what, got, key) in [
                 ("M", ours("mass_matrix"), "M"),
                 ("nle", ours("nonlinear_effects"), "nle"),
@@ -174,6 +177,9 @@ fn check_against_pinocchio(file: &str, fixture: &str) {
                 ("∂q̈/∂q", lower_a(0), "daba_dq"),
                 ("∂q̈/∂q̇", lower_a(n), "daba_dqd"),
                 ("∂q̈/∂τ", lin[1][n * n..].to_vec(), "daba_dtau"),
+                ("aba_derivatives ∂q̈/∂q", derivatives[0].clone(), "daba_dq"),
+                ("aba_derivatives ∂q̈/∂q̇", derivatives[1].clone(), "daba_dqd"),
+                ("aba_derivatives M⁻¹", derivatives[2].clone(), "daba_dtau"),
             ] {
                 let at = format!("{file} {form} state {s} {what}");
                 close(&at, &got, &numbers(&st[key]), 1e-10);

@@ -160,6 +160,7 @@ fn check(name: &str) {
     };
     let a = analyze_with(model, FormChoice::Only(Form::Recursive));
     let mut worst = (0.0_f64, String::new());
+    let mut derivatives = 0;
     for (s, st) in fx["states"].as_array().expect("states").iter().enumerate() {
         let (q, qd, qdd, tau) = (
             pick(&st["q"]),
@@ -198,8 +199,36 @@ fn check(name: &str) {
                 worst = (e, format!("{function}, state {s}"));
             }
         }
+        // Pinocchio's computeABADerivatives, where the fixture has it (every model without
+        // coupled joints): ∂q̈/∂q, ∂q̈/∂q̇ (with the viscous friction) and M⁻¹.
+        if st.get("daba_dq").is_some() {
+            let got = a
+                .functions
+                .get("aba_derivatives")
+                .expect("aba_derivatives")
+                .run(&inputs)
+                .unwrap_or_else(|g| panic!("{name} state {s}: aba_derivatives: {g:?}"));
+            for (k, key) in ["daba_dq", "daba_dqd", "daba_dtau"].into_iter().enumerate() {
+                let want = pick_matrix(&st[key]);
+                let e = relative_error(&got[k], &want);
+                assert!(
+                    e <= TOL,
+                    "{name} state {s}: aba_derivatives output {k} vs Pinocchio's {key}: \
+                     relative error {e:e}"
+                );
+                if e > worst.0 {
+                    worst = (e, format!("aba_derivatives {key}, state {s}"));
+                }
+            }
+            derivatives += 1;
+        }
     }
     eprintln!("{name}: worst relative error {:.1e} ({})", worst.0, worst.1);
+    let coupled = fx["coupled"].as_array().is_some_and(|c| !c.is_empty());
+    assert!(
+        coupled || derivatives > 0,
+        "{name}: the fixture has no ABA derivatives (run tools/oracle/corpus_fixtures.py)"
+    );
 }
 
 /// Imports today: the comparison itself.

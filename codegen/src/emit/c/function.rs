@@ -9,7 +9,7 @@ use super::sincos::read;
 use super::Printer;
 use crate::emit::{c_comment_text, describe_counts, Schedule};
 use crate::program::trig::TrigKernel;
-use crate::program::{signal_name, FailureKind, Op, Program, Temp};
+use crate::program::{signal_name, FailureKind, Op, Program, Temp, ABA_DERIVATIVES};
 
 impl Printer {
     /// The C signature (without `static inline`), e.g.
@@ -40,6 +40,9 @@ impl Printer {
         n: usize,
         out: &mut String,
     ) {
+        if p.name == ABA_DERIVATIVES {
+            return self.aba_derivatives(p, n, out);
+        }
         let s = Schedule::new(p);
         self.range.at(format!("function `{}`", p.name));
         doc_comment(p, out);
@@ -56,6 +59,27 @@ impl Printer {
             let _ = writeln!(out, "    return 0;");
         }
         let _ = writeln!(out, "}}\n");
+    }
+
+    /// `aba_derivatives`: `linearize` into local A and B, then their blocks that are not
+    /// constant (the program is linearize's ops, so the numbers are the same).
+    fn aba_derivatives(&self, p: &Program, n: usize, out: &mut String) {
+        let real = self.real();
+        doc_comment(p, out);
+        let _ = writeln!(out, "static inline {} {{", self.signature(p, n));
+        let _ = writeln!(
+            out,
+            "    {real} a[{}], b[{}];\n    int i, j;\n    const int status = {}(q, qd, tau, a, b);\n    if (status != 0) return status;",
+            4 * n * n,
+            2 * n * n,
+            self.name("linearize")
+        );
+        let _ = writeln!(
+            out,
+            "    for (i = 0; i < {n}; ++i) {{\n        for (j = 0; j < {n}; ++j) {{\n            dqdd_dq[i * {n} + j] = a[({n} + i) * {} + j];\n            dqdd_dqd[i * {n} + j] = a[({n} + i) * {} + {n} + j];\n            minv[i * {n} + j] = b[({n} + i) * {n} + j];\n        }}\n    }}\n    return 0;\n}}\n",
+            2 * n,
+            2 * n
+        );
     }
 
     /// `(void)v;` for each input the body does not read, and the call of the kernel.

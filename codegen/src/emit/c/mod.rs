@@ -28,6 +28,7 @@ use super::{c_comment_text, generated_from, EmitError, Operand, Precision, Range
 use crate::expr::Func;
 use crate::model::Model;
 use crate::program::trig::TrigKernel;
+use crate::program::ABA_DERIVATIVES;
 use crate::program::{Program, Temp};
 use crate::text::number::{number, Target};
 use crate::Analysis;
@@ -148,7 +149,8 @@ pub(crate) fn render(
         .functions
         .programs
         .iter()
-        .filter(|p| wanted(&p.name))
+        // aba_derivatives calls linearize.
+        .filter(|p| wanted(&p.name) || (p.name == "linearize" && wanted(ABA_DERIVATIVES)))
         .map(|p| (p, trig_kernel(p, options.precision)))
         .collect();
     let uses_kernel = programs.iter().any(|(_, k)| k.is_some());

@@ -234,3 +234,19 @@ fn user_text_stays_inside_its_comments() {
         assert!(names.contains(r#""2 */ pick\n#error""#), "{names}");
     }
 }
+
+/// `aba_derivatives` calls `linearize`: a selection of it alone brings linearize along, and
+/// the header declares both, linearize first.
+#[test]
+fn aba_derivatives_alone_brings_linearize() {
+    let a = analysis(PENDULUM);
+    let only = vec!["aba_derivatives".to_string()];
+    let header = emit_functions(&a, &options(Precision::F64), Some(&only)).unwrap();
+    let names = declared(&header);
+    let at = |f: &str| names.iter().position(|n| n == f);
+    assert!(
+        at("pendulum_linearize") < at("pendulum_aba_derivatives"),
+        "{names:?}"
+    );
+    assert!(at("pendulum_linearize").is_some() && at("pendulum_mass_matrix").is_none());
+}

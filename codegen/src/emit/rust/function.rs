@@ -9,7 +9,9 @@ use quote::{format_ident, quote};
 use super::Printer;
 use crate::emit::{comment_text, describe_counts, Precision, Schedule};
 use crate::program::trig::TrigKernel;
-use crate::program::{signal_name, FailureKind, Guard, Op, Program, Shape, Side, Temp};
+use crate::program::{
+    signal_name, FailureKind, Guard, Op, Program, Shape, Side, Temp, ABA_DERIVATIVES,
+};
 
 impl Printer {
     /// One function of the generated module.
@@ -33,8 +35,18 @@ impl Printer {
         let allow_unused = unused.then(|| quote!(#[allow(unused_variables)]));
         let kernel = self.trig_kernel(p);
         let call = kernel.map(|k| self.sincos_call(&k, p));
-        let body = self.body(p, &s, kernel.as_ref());
+        let body = if p.name == ABA_DERIVATIVES {
+            vec![aba_derivatives_body(n)]
+        } else {
+            self.body(p, &s, kernel.as_ref())
+        };
         let (ty, value) = self.returns(p, &s);
+        let (call, value) = if p.name == ABA_DERIVATIVES {
+            (None, quote!(Ok((dqdd_dq, dqdd_dqd, minv))))
+        } else {
+            (call, value)
+        };
+        let body: Vec<TokenStream> = call.into_iter().chain(body).collect();
         let output_doc = (p.outputs.len() > 1).then(|| {
             let names: Vec<&str> = p.outputs.iter().map(|o| o.name.as_str()).collect();
             let d = format!(" Returns ({}).", names.join(", "));
@@ -57,7 +69,6 @@ impl Printer {
             )]
             #allow_unused
             pub fn #name(#(#params),*) -> #ty {
-                #call
                 #(#body)*
                 #value
             }
@@ -177,5 +188,17 @@ impl Printer {
         } else {
             (ty, value)
         }
+    }
+}
+
+/// `aba_derivatives`: `linearize`, then the blocks of A and B that are not constant (the
+/// program is linearize's ops, so the numbers are the same).
+fn aba_derivatives_body(n: usize) -> TokenStream {
+    let n = Literal::usize_unsuffixed(n);
+    quote! {
+        let (a, b) = linearize(q, qd, tau)?;
+        let dqdd_dq = core::array::from_fn(|i| core::array::from_fn(|j| a[#n + i][j]));
+        let dqdd_dqd = core::array::from_fn(|i| core::array::from_fn(|j| a[#n + i][#n + j]));
+        let minv = core::array::from_fn(|i| core::array::from_fn(|j| b[#n + i][j]));
     }
 }
