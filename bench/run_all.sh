@@ -10,6 +10,8 @@
 #     c-compile   gcc -O2 time of the UR5 and Panda headers                            -> c-compile.md
 #     sincos      ns per call of the double header's sincos kernel against libm
 #                 (bench/sincos/sincos.c; gcc, and clang when present)                 -> sincos.md
+#     rust-vs-c   ns per call of the UR5's and the Panda's emitted Rust against their emitted C,
+#                 per function, in one process (bench/rust-vs-c/; gcc)             -> rust-vs-c.md
 #     avr         cycles per call on the ATmega328P (bench/avr/sofyan3dof_cycles.c) and the
 #                 example sketch's flash and RAM (needs avr-gcc, avr-libc, simavr, the
 #                 Arduino core)                                                        -> avr.md
@@ -448,6 +450,28 @@ part_regressor() {
     "bash bench/run_all.sh regressor" "$T/regressor.md"
 }
 
+part_rust_vs_c() {
+  have gcc || { skip rust-vs-c "gcc is missing"; return; }
+  log "rust-vs-c: cargo build --release in bench/rust-vs-c (the UR5's and the Panda's Rust and C)"
+  (cd bench/rust-vs-c && env -u CARGO_TARGET_DIR cargo build --release -q) >&2
+  local run=(bench/rust-vs-c/target/release/armgen-bench-rust-vs-c)
+  have taskset && run=(taskset -c 1 "${run[@]}")
+  {
+    echo "ns per call of each function of the UR5 and the Panda, the emitted Rust (\`armgen emit"
+    echo "--rust\`, release, opt-level 3) against the emitted C (\`armgen emit --c\`, \`cc -O2\`) in one"
+    echo "process behind the same black-boxed inputs: 31 rounds of about 2 ms per side, alternating"
+    echo "which goes first, the median ns of each and the median of the rounds' ratios. The C side"
+    echo "is called through an \`extern \"C\"\` wrapper that also fills an output array (a few ns)."
+    echo "Pinned to one CPU with taskset where it exists (\`bench/rust-vs-c/\`)."
+    echo
+    "${run[@]}"
+    echo
+    echo "C compiler: \`$(cc --version | head -1)\`; rustc: \`$(rustc --version)\`"
+  } > "$T/rust-vs-c.md"
+  write_result rust-vs-c.md "Emitted Rust against emitted C, per function" \
+    "bash bench/run_all.sh rust-vs-c" "$T/rust-vs-c.md"
+}
+
 part_ci_time() {
   local clone="$T/clone" s tests warm
   log "ci-time: a fresh clone of HEAD, then /usr/bin/time bash .ci/run (slow)"
@@ -476,13 +500,13 @@ part_ci_time() {
 
 # --- main ------------------------------------------------------------------------------------
 
-ALL=(scaling c-compile sincos avr hil report workflow identify peers-arm3 peers-urdf regressor)
+ALL=(scaling c-compile sincos rust-vs-c avr hil report workflow identify peers-arm3 peers-urdf regressor)
 parts=()
 for a in "$@"; do
   case "$a" in
     --ci-time) parts+=(ci-time) ;;
     -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
-    scaling|c-compile|sincos|avr|hil|report|workflow|identify|peers-arm3|peers-urdf|regressor|ci-time) parts+=("$a") ;;
+    scaling|c-compile|sincos|rust-vs-c|avr|hil|report|workflow|identify|peers-arm3|peers-urdf|regressor|ci-time) parts+=("$a") ;;
     *) echo "run_all.sh: unknown part \`$a\` (parts: ${ALL[*]} ci-time; see --help)" >&2; exit 2 ;;
   esac
 done
