@@ -356,7 +356,8 @@ fn corpus() -> Vec<(String, Vec<u8>)> {
 }
 
 /// The emitted Rust with each float literal (a number with a point or an exponent) replaced
-/// by one placeholder, the literals collected: two cases of one shape differ only in their
+/// (one that parses as an f64, suffix aside) by one placeholder, the literals collected: two
+/// cases of one shape differ only in their
 /// constants, so rustc checks each shape once and every literal once (in one `const` array),
 /// a third of the text for the same verdict. Integer literals (indices, lengths) stay.
 fn rust_shape(text: &str, literals: &mut std::collections::BTreeSet<String>) -> String {
@@ -381,7 +382,8 @@ fn rust_shape(text: &str, literals: &mut std::collections::BTreeSet<String>) -> 
             j += 1;
         }
         let token = &text[i..j];
-        if token.contains(['.', 'e', 'E']) && !token.contains("..") {
+        let bare = token.trim_end_matches("f64").trim_end_matches('_');
+        if token.contains(['.', 'e', 'E']) && !token.contains("..") && bare.parse::<f64>().is_ok() {
             literals.insert(token.to_string());
             out.push_str("LITERAL");
         } else {

@@ -19,54 +19,54 @@ impl Printer {
         let [p0, p1, p2, p3] = PIO2.map(l);
         let [s0, s1, s2, s3, s4, s5] = SIN.map(l);
         let [c0, c1, c2, c3, c4, c5] = COS.map(l);
-        let (abs, copysign, sin, cos) = if self.options.libm {
+        let (abs, sin, cos) = if self.options.libm {
             (
                 quote!(libm::fabs(x[i])),
-                quote!(libm::copysign(r + r * z * p, r)),
                 quote!(libm::sin(x[i])),
                 quote!(libm::cos(x[i])),
             )
         } else {
-            (
-                quote!(x[i].abs()),
-                quote!((r + r * z * p).copysign(r)),
-                quote!(x[i].sin()),
-                quote!(x[i].cos()),
-            )
+            (quote!(x[i].abs()), quote!(x[i].sin()), quote!(x[i].cos()))
         };
         quote! {
             /// `(sin x[i], cos x[i])` for every i, for the functions below: for |x| ≤ 1e5 a
             /// reduction by π/2 in four parts and fdlibm's minimax polynomials on [−π/4, π/4]
             /// (within 2 ulp of the C library's `sin` and `cos`), otherwise and for inf and
             /// NaN those. The same arithmetic as armgen's interpreter and the C header's
-            /// kernel, so the three give the same bits.
+            /// kernel, so the three give the same bits; branch-free (the quadrant from the
+            /// low bits of a·2/π + 1.5·2⁵², its swap and signs as bit masks), so the loop
+            /// vectorises.
             #[allow(
                 clippy::excessive_precision,
                 clippy::unreadable_literal,
                 clippy::approx_constant,
                 clippy::needless_range_loop
             )]
-            #[inline]
+            #[inline(always)]
             fn sincos<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
+                const SIGN: u64 = 1 << 63;
                 let mut s = [0.0; N];
                 let mut c = [0.0; N];
                 let mut large = false;
                 for i in 0..N {
                     let small = #abs <= #range;
                     let a = if small { x[i] } else { 0.0 };
-                    let k = (a * #two_over_pi + #rounding) - #rounding;
-                    let quadrant = k as i64;
+                    let y = a * #two_over_pi + #rounding;
+                    let k = y - #rounding;
+                    let quadrant = y.to_bits();
                     let r = (((a - k * #p0) - k * #p1) - k * #p2) - k * #p3;
                     let z = r * r;
                     let p = #s0 + z * (#s1 + z * (#s2 + z * (#s3 + z * (#s4 + z * #s5))));
-                    let sine = #copysign;
+                    let sine = ((r + r * z * p).to_bits() & !SIGN) | (r.to_bits() & SIGN);
                     let h = 0.5 * z;
                     let w = 1.0 - h;
                     let q = #c0 + z * (#c1 + z * (#c2 + z * (#c3 + z * (#c4 + z * #c5))));
-                    let cosine = w + (((1.0 - w) - h) + z * z * q);
-                    let (sa, ca) = if quadrant & 1 != 0 { (cosine, sine) } else { (sine, cosine) };
-                    s[i] = if quadrant & 2 != 0 { -sa } else { sa };
-                    c[i] = if (quadrant + 1) & 2 != 0 { -ca } else { ca };
+                    let cosine = (w + (((1.0 - w) - h) + z * z * q)).to_bits();
+                    let odd = 0u64.wrapping_sub(quadrant & 1);
+                    let sa = (cosine & odd) | (sine & !odd);
+                    let ca = (sine & odd) | (cosine & !odd);
+                    s[i] = f64::from_bits(sa ^ ((quadrant & 2) << 62));
+                    c[i] = f64::from_bits(ca ^ ((quadrant.wrapping_add(1) & 2) << 62));
                     large |= !small;
                 }
                 if large {
