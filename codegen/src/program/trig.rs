@@ -1,6 +1,7 @@
 //! The `sincos` kernel: which sines and cosines of a program it computes ([`TrigKernel`],
-//! chosen with the program: [`super::Program::trig_kernel`]) and its arithmetic ([`sin_cos`], [`sin_cos_lanes`]), which the
-//! interpreters run and the emitted Rust and C print.
+//! chosen with the program: [`super::Program::trig_kernel`]) and its arithmetic
+//! ([`sin_cos`], [`sin_cos_lanes`]), which the interpreters run and the emitted Rust and C
+//! print.
 //!
 //! For |x| ≤ 1e5: x = k·π/2 + r with π/2 in four parts (each product k · part is exact) and
 //! fdlibm's minimax polynomials for sin and cos on [−π/4, π/4] (Sun Microsystems, 1993),
