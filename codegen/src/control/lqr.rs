@@ -69,9 +69,11 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     // another: Aᵀ and the reversal P A P have A's eigenvalues exactly (an orthogonal
     // similarity, a transpose) and start it elsewhere.
     let n = m.nrows();
-    let reversed = DMatrix::from_fn(n, n, |i, j| m[(n - 1 - i, n - 1 - j)]);
-    let starts = [m.clone(), m.transpose(), reversed];
+    let starts: [&dyn Fn() -> DMatrix<f64>; 3] = [&|| m.clone(), &|| m.transpose(), &|| {
+        DMatrix::from_fn(n, n, |i, j| m[(n - 1 - i, n - 1 - j)])
+    }];
     starts.iter().find_map(|start| {
+        let start = start();
         [f64::EPSILON, 1e-12, 1e-9].iter().find_map(|&tolerance| {
             let schur = nalgebra::linalg::Schur::try_new(start.clone(), tolerance, EIGEN_SWEEPS)?;
             Some(schur.complex_eigenvalues().iter().copied().collect())

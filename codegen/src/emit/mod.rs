@@ -45,6 +45,16 @@ impl Precision {
             Precision::F64 => "f64",
         }
     }
+
+    /// The sines and cosines `p` takes from the `sincos` kernel in this precision: the
+    /// program's choice ([`crate::program::Program::trig_kernel`]) in double precision,
+    /// none in `float` code (libm there), for every emitter.
+    pub fn trig_kernel(
+        self,
+        p: &crate::program::Program,
+    ) -> Option<crate::program::trig::TrigKernel> {
+        p.trig_kernel().filter(|_| self == Precision::F64)
+    }
 }
 
 /// Why a model's code cannot be emitted in the chosen precision.

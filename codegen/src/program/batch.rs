@@ -54,8 +54,8 @@ pub struct Batch {
     program: Program,
 }
 
-/// The kind and operands of an arithmetic op of `program`; `None` for inputs and constants.
-fn arithmetic(program: &Program, op: &Op) -> Option<(Kind, Vec<u32>)> {
+/// The kind and operands of an arithmetic op; `None` for inputs and constants.
+fn arithmetic(op: &Op) -> Option<(Kind, Vec<u32>)> {
     let (kind, args) = match op {
         Op::Input(_) | Op::Const(_) => return None,
         Op::Add(a, b) => (Kind::Add, vec![a.0, b.0]),
@@ -63,8 +63,6 @@ fn arithmetic(program: &Program, op: &Op) -> Option<(Kind, Vec<u32>)> {
         Op::Mul(a, b) => (Kind::Mul, vec![a.0, b.0]),
         Op::Div(a, b) => (Kind::Div, vec![a.0, b.0]),
         Op::Neg(a) => (Kind::Neg, vec![a.0]),
-        // The kernel's sines and cosines are computed before the runs (`Batch::kernel`).
-        Op::Call(..) if program.kernel_func(op).is_some() => return None,
         Op::Call(f, args) => (Kind::Call(*f), args.iter().map(|t| t.0).collect()),
     };
     Some((kind, args))
@@ -82,22 +80,23 @@ impl Batch {
             match op {
                 Op::Input(s) => inputs.push((i as u32, *s)),
                 Op::Const(c) => consts.push((i as u32, c.get())),
-                Op::Call(_, args) => {
-                    if let Some(f) = program.kernel_func(op) {
-                        let angle = args[0].0;
-                        let at = match kernel.iter().position(|(a, _)| *a == angle) {
-                            Some(at) => at,
-                            None => {
-                                kernel.push((angle, [None; 2]));
-                                kernel.len() - 1
-                            }
-                        };
-                        kernel[at].1[usize::from(f == Func::Cos)] = Some(i as u32);
-                    }
-                }
                 _ => {}
             }
-            arith.push(arithmetic(program, op));
+            // The kernel's sines and cosines are computed before the runs, not scheduled.
+            if let (Some(f), Op::Call(_, args)) = (program.kernel_func(op), op) {
+                let angle = args[0].0;
+                let at = kernel
+                    .iter()
+                    .position(|(a, _)| *a == angle)
+                    .unwrap_or_else(|| {
+                        kernel.push((angle, [None; 2]));
+                        kernel.len() - 1
+                    });
+                kernel[at].1[usize::from(f == Func::Cos)] = Some(i as u32);
+                arith.push(None);
+            } else {
+                arith.push(arithmetic(op));
+            }
         }
         let mut batch = Batch {
             len: ops.len(),

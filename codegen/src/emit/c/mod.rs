@@ -32,7 +32,6 @@ use crate::program::ABA_DERIVATIVES;
 use crate::program::{Program, Temp};
 use crate::text::number::{number, Target};
 use crate::Analysis;
-use sincos::trig_kernel;
 
 /// Options of the C back end.
 #[derive(Clone, Copy, Debug, Default)]
@@ -151,7 +150,7 @@ pub(crate) fn render(
         .iter()
         // aba_derivatives calls linearize.
         .filter(|p| wanted(&p.name) || (p.name == "linearize" && wanted(ABA_DERIVATIVES)))
-        .map(|p| (p, trig_kernel(p, options.precision)))
+        .map(|p| (p, options.precision.trig_kernel(p)))
         .collect();
     let uses_kernel = programs.iter().any(|(_, k)| k.is_some());
     let mut out = String::new();

@@ -1,20 +1,13 @@
-//! The header's `sincos` kernel: which functions take their sines and cosines from it
-//! ([`trig_kernel`], the program's choice), how a statement reads them from its arrays
-//! ([`read`]), and the kernel's C text ([`Printer::sincos_kernel`]), whose arithmetic is
+//! The header's `sincos` kernel: how a statement reads the sines and cosines it computes
+//! ([`read`]; which ones: [`crate::emit::Precision::trig_kernel`], the program's choice),
+//! and the kernel's C text ([`Printer::sincos_kernel`]), whose arithmetic is
 //! [`crate::program::trig`]'s, operation for operation.
 
 use std::fmt::Write as _;
 
 use super::Printer;
-use crate::emit::Precision;
 use crate::program::trig::TrigKernel;
 use crate::program::{signal_name, Op, Program};
-
-/// The sines and cosines a function takes from the header's `sincos` kernel: the program's
-/// choice ([`Program::trig_kernel`]), in double precision only.
-pub(super) fn trig_kernel(p: &Program, precision: Precision) -> Option<TrigKernel> {
-    p.trig_kernel().filter(|_| precision == Precision::F64)
-}
 
 /// `sin_q[j]` or `cos_q[j]` when `op` is a sine or cosine `kernel` computes.
 pub(super) fn read(kernel: &TrigKernel, p: &Program, op: &Op) -> Option<String> {
@@ -24,7 +17,7 @@ pub(super) fn read(kernel: &TrigKernel, p: &Program, op: &Op) -> Option<String> 
 
 impl Printer {
     /// The `sincos` kernel, for functions that take their sines and cosines from it
-    /// ([`trig_kernel`]): a branch-free loop over the angles, in place of one libm call per
+    /// ([`crate::emit::Precision::trig_kernel`]): a branch-free loop over the angles, in place of one libm call per
     /// angle. clang vectorises it for any x86-64 target, gcc 12 only with AVX-512 (for the
     /// double → 64-bit integer conversion of the quadrant); scalar, six angles took 45 ns
     /// against libm's 61–69 (README, Generated code). libm's `sin` and `cos` where the kernel's arithmetic

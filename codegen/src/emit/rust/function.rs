@@ -7,7 +7,7 @@ use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 
 use super::Printer;
-use crate::emit::{comment_text, describe_counts, Precision, Schedule};
+use crate::emit::{comment_text, describe_counts, Schedule};
 use crate::program::trig::TrigKernel;
 use crate::program::{
     signal_name, FailureKind, Guard, Op, Program, Shape, Side, Temp, ABA_DERIVATIVES,
@@ -33,7 +33,7 @@ impl Printer {
             .collect();
         let unused = p.inputs.iter().any(|k| !s.reads(signal_name(*k)));
         let allow_unused = unused.then(|| quote!(#[allow(unused_variables)]));
-        let kernel = self.trig_kernel(p);
+        let kernel = self.options.precision.trig_kernel(p);
         let call = kernel.map(|k| self.sincos_call(&k, p));
         let body = if p.name == ABA_DERIVATIVES {
             vec![aba_derivatives_body(n)]
@@ -73,13 +73,6 @@ impl Printer {
                 #value
             }
         }
-    }
-
-    /// The sines and cosines the function takes from the `sincos` kernel: the program's
-    /// choice, in double precision.
-    pub(super) fn trig_kernel(&self, p: &Program) -> Option<TrigKernel> {
-        p.trig_kernel()
-            .filter(|_| self.options.precision == Precision::F64)
     }
 
     /// One `let` per scheduled op, each guard after the temporary it tests.

@@ -166,7 +166,7 @@ pub(crate) fn render(
         .functions
         .programs
         .iter()
-        .any(|p| printer.trig_kernel(p).is_some())
+        .any(|p| options.precision.trig_kernel(p).is_some())
         .then(|| printer.sincos_kernel());
     let control = match &analysis.control {
         Some(Ok(c)) => printer.control_items(c, n),
